@@ -31,6 +31,7 @@ pub mod lcp;
 pub mod loading;
 pub mod material;
 pub mod population;
+pub mod shakedown_sparse;
 pub mod solver;
 pub mod sparse;
 pub mod spatial;

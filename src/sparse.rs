@@ -472,8 +472,35 @@ impl SparseStiffness {
         y
     }
 
+    /// `K̃_39 x` with the far field summed directly (all pairs, O(N²) time, O(N) memory):
+    /// the exact near pairs plus Eq. (39) for every other pair, without FMM error. For
+    /// certification and validation.
+    pub fn apply_direct(&self, x: &[f64]) -> Vec<f64> {
+        let n = self.n;
+        let mut y = self.fields_to_forces(x, true);
+        let (yq, yp) = y.split_at_mut(n);
+        yq.par_iter_mut()
+            .zip(yp.par_iter_mut())
+            .enumerate()
+            .with_min_len(1024)
+            .for_each(|(j, (q, p))| {
+                let (s, e) = (self.row_ptr[j], self.row_ptr[j + 1]);
+                for (&i, b) in self.col[s..e].iter().zip(&self.model[s..e]) {
+                    let (v, w) = (x[i as usize], x[n + i as usize]);
+                    *q -= b[0] * v + b[1] * w;
+                    *p -= b[2] * v + b[3] * w;
+                }
+            });
+        self.add_near(x, &mut y);
+        y
+    }
+
     /// `F_39 x`: Eq. (39) summed over all pairs `i ≠ j` by the FMM.
     pub fn far_field_all(&self, x: &[f64]) -> Vec<f64> {
+        self.fields_to_forces(x, false)
+    }
+
+    fn fields_to_forces(&self, x: &[f64], direct: bool) -> Vec<f64> {
         let n = self.n;
         assert_eq!(x.len(), 2 * n, "x must have length 2N");
         if !self.far {
@@ -483,7 +510,11 @@ impl SparseStiffness {
             .map(|i| self.e2[i].conj() * C64::new(x[i], -x[n + i]) * self.a[i])
             .collect();
         let tau: Vec<f64> = (0..n).map(|i| self.a[i] * x[n + i]).collect();
-        let fields = self.fmm.evaluate(&sigma, &tau);
+        let fields = if direct {
+            self.fmm.evaluate_direct(&sigma, &tau)
+        } else {
+            self.fmm.evaluate(&sigma, &tau)
+        };
         let mut y = vec![0.0; 2 * n];
         let h = 0.5 * self.k;
         for (j, f) in fields.iter().enumerate() {
@@ -717,6 +748,26 @@ impl Fmm {
         }
         self.m2m = m2m;
         self.l2l = l2l;
+    }
+
+    /// Eq. (39) fields at every crack by direct summation over all pairs (original order).
+    fn evaluate_direct(&self, sigma: &[C64], tau: &[f64]) -> Vec<Fields> {
+        let n = self.z.len();
+        let sg: Vec<C64> = self.order.iter().map(|&i| sigma[i as usize]).collect();
+        let tg: Vec<f64> = self.order.iter().map(|&i| tau[i as usize]).collect();
+        let sorted: Vec<Fields> = (0..n)
+            .into_par_iter()
+            .map(|t| {
+                let mut f = Fields::default();
+                p2p(self.z[t], t, 0..n, &self.z, &sg, &tg, &mut f);
+                f
+            })
+            .collect();
+        let mut out = vec![Fields::default(); n];
+        for (s, &i) in self.order.iter().enumerate() {
+            out[i as usize] = sorted[s];
+        }
+        out
     }
 
     /// Eq. (39) fields at every crack (original order) for source strengths `sigma`,

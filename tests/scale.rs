@@ -139,7 +139,7 @@ fn large_n_converges_to_exact_solver_with_steps() {
 /// End to end: `run_large` (sparse operator, FMM, Morton renumbering, default options)
 /// against the dense exact solver; the result has the exact solver's shape, and its
 /// outputs are in input order (reversing the input order permutes the state only).
-/// Measured (N = 200, seed 7): relative W error −1.0e-4.
+/// Measured (N = 200, seed 7): relative W error 7.2e-5.
 #[test]
 fn run_large_matches_dense_exact_end_to_end() {
     let set = population(200, 7);
@@ -334,4 +334,70 @@ fn uncoupled_sums_at_scale_agree() {
         );
     }
     assert_eq!(sin_cos_fast(1e7), 1e7f64.sin_cos());
+}
+
+/// λ2 (complete-contact shakedown LP): the dense LP reduces to Melan crack by crack for
+/// an uncoupled system; with coupling the sparse-operator LP (far field as a primal and
+/// dual fixed point) converges to the dense LP's value and its certified lower bound is
+/// admissible. Measured (N = 120, seed 5): dense λ2 = 0.606215 (uncoupled 0.6), sparse
+/// 0.606218 (relative error 3.7e-6 at the default eps), 20 LPs.
+#[test]
+fn lambda2_sparse_matches_dense_lp() {
+    use crackdamp::shakedown_sparse::{Lambda2Options, Lambda2Status, lambda2_dense, lambda2_sparse};
+    let set = population(120, 5);
+    let mat = Material::default();
+    let unc = crackdamp::uncoupled::dissipation(&set, &mat, F, &s0(), &s1(), LAMBDA, 1.0).unwrap();
+    let sys0 = FrictionSystem::from_cracks(&set, &mat, F, &s0(), &s1(), 1.0, Coupling::None).unwrap();
+    let r0 = lambda2_dense(&sys0).unwrap();
+    assert_eq!(r0.status, Lambda2Status::Converged);
+    let lu = unc.lambda_uncoupled.unwrap();
+    assert!(
+        (r0.lambda2.unwrap() / lu - 1.0).abs() < 1e-8,
+        "{:?} vs {lu}",
+        r0.lambda2
+    );
+
+    let sys = FrictionSystem::from_cracks(&set, &mat, F, &s0(), &s1(), 1.0, Coupling::Full).unwrap();
+    let rd = lambda2_dense(&sys).unwrap();
+    let ld = rd.lambda2.unwrap();
+    // The optimal v is admissible at λ2 (direct evaluation), and coupling matters.
+    assert!((rd.lambda_certified.unwrap() / ld - 1.0).abs() < 1e-8);
+    assert!(
+        (ld / lu - 1.0).abs() > 1e-4,
+        "coupling should change λ2: {ld} vs {lu}"
+    );
+    assert!(!rd.critical.is_empty());
+
+    let rs = lambda2_sparse(&set, &mat, F, &s0(), &s1(), 1.0, &Lambda2Options::default()).unwrap();
+    eprintln!(
+        "λ2 dense {ld}, sparse {:?} ({:?}, {} iterations), certified {:?}",
+        rs.lambda2,
+        rs.status,
+        rs.lambda_history.len(),
+        rs.lambda_certified
+    );
+    assert_eq!(rs.status, Lambda2Status::Converged);
+    let ls = rs.lambda2.unwrap();
+    assert!((ls / ld - 1.0).abs() < 1e-4, "{ls} vs {ld}");
+    let lc = rs.lambda_certified.unwrap();
+    assert!(lc <= ls * (1.0 + 1e-8) && lc >= ls * (1.0 - 1e-6), "{lc} vs {ls}");
+
+    // No amplitude: unbounded; bad options: errors.
+    let r = lambda2_sparse(
+        &set,
+        &mat,
+        F,
+        &s0(),
+        &Stress::default(),
+        1.0,
+        &Lambda2Options::default(),
+    )
+    .unwrap();
+    assert_eq!(r.status, Lambda2Status::Unbounded);
+    assert!(r.lambda2.is_none());
+    let bad = Lambda2Options {
+        bind_tol: 0.0,
+        ..Default::default()
+    };
+    assert!(lambda2_sparse(&set, &mat, F, &s0(), &s1(), 1.0, &bad).is_err());
 }

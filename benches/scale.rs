@@ -1,0 +1,95 @@
+//! Large-N benchmarks (issue 6): the sparse operator (build, one FMM far-field
+//! evaluation, near part), the large-N steady cycle and the uncoupled sum.
+//!
+//! Populations: `population::generate`, N cracks in the unit square, sizes uniform on
+//! [ā/2, 3ā/2], ā = 0.1/√N (I ≈ 0.27–0.31). Loading S0 = {−1, 0, −1}, S1 = {0, 1, 0},
+//! p0 = 1, f = 0.6, λ = 5. Run: `cargo bench --bench scale`. The full-size timings
+//! (N = 10⁴, 10⁵ steady state, 10⁷ uncoupled) are `crackdamp bench scale|uncoupled`,
+//! which also report CPU time, peak memory (VmHWM) and the machine.
+
+use crackdamp::geometry::CrackSet;
+use crackdamp::loading::Stress;
+use crackdamp::material::Material;
+use crackdamp::population::{PopulationSpec, generate};
+use crackdamp::solver::largen::{LargeOptions, run_large};
+use crackdamp::sparse::{SparseOptions, SparseStiffness};
+use crackdamp::uncoupled::{dissipation_sum, random_sizes_angles};
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use std::hint::black_box;
+use std::time::Duration;
+
+fn population(n: usize) -> CrackSet {
+    let spec = PopulationSpec {
+        n,
+        mean_a: 0.1 / (n as f64).sqrt(),
+        ..Default::default()
+    };
+    generate(&spec, 1).expect("moderate density always places").set
+}
+
+fn bench_operator(c: &mut Criterion) {
+    let mat = Material::default();
+    let mut g = c.benchmark_group("sparse_operator");
+    g.sample_size(10).measurement_time(Duration::from_secs(4));
+    for n in [10_000usize, 100_000] {
+        let set = population(n);
+        let opts = SparseOptions::default();
+        g.bench_with_input(BenchmarkId::new("build", n), &set, |b, s| {
+            b.iter(|| SparseStiffness::new(black_box(s), &mat, &opts).unwrap())
+        });
+        let op = SparseStiffness::new(&set, &mat, &opts).unwrap();
+        let x: Vec<f64> = (0..2 * n)
+            .map(|i| ((i * 7919 % 1000) as f64 - 500.0) * 1e-6)
+            .collect();
+        g.bench_with_input(BenchmarkId::new("far_field_fmm", n), &x, |b, x| {
+            b.iter(|| op.far_field_all(black_box(x)))
+        });
+        g.bench_with_input(BenchmarkId::new("near_part", n), &x, |b, x| {
+            b.iter(|| {
+                let mut y = vec![0.0; 2 * n];
+                op.add_near(black_box(x), &mut y);
+                y
+            })
+        });
+    }
+    g.finish();
+}
+
+fn bench_cycle(c: &mut Criterion) {
+    let mat = Material::default();
+    let (s0, s1) = (Stress::new(-1.0, 0.0, -1.0), Stress::new(0.0, 1.0, 0.0));
+    let mut g = c.benchmark_group("large_n_steady_cycle");
+    g.sample_size(10).measurement_time(Duration::from_secs(10));
+    for n in [1_000usize, 10_000] {
+        let set = population(n);
+        let opts = LargeOptions::default();
+        g.bench_with_input(BenchmarkId::from_parameter(n), &set, |b, s| {
+            b.iter(|| {
+                let r = run_large(black_box(s), &mat, 0.6, &s0, &s1, 1.0, 5.0, &opts);
+                assert!(r.cycle.converged);
+                r.cycle.w
+            })
+        });
+    }
+    g.finish();
+}
+
+fn bench_uncoupled(c: &mut Criterion) {
+    let mat = Material::default();
+    let (s0, s1) = (Stress::new(-1.0, 0.0, -1.0), Stress::new(0.0, 1.0, 0.0));
+    let mut g = c.benchmark_group("uncoupled_sum");
+    g.sample_size(10).measurement_time(Duration::from_secs(4));
+    let n = 1_000_000;
+    let pairs = random_sizes_angles(n, 1e-4, 0.5, 1).unwrap();
+    g.bench_function(BenchmarkId::from_parameter(n), |b| {
+        b.iter(|| dissipation_sum(black_box(&pairs), &mat, 0.6, &s0, &s1, 5.0, 1.0).unwrap())
+    });
+    g.finish();
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().without_plots();
+    targets = bench_operator, bench_cycle, bench_uncoupled
+}
+criterion_main!(benches);

@@ -1,0 +1,627 @@
+//! λ2 for large populations (issue 6, item 5): the complete-contact shakedown LP with the
+//! sparse operator of [`crate::sparse`].
+//!
+//! # The LP
+//! Under `F = F0 + λ g F1` (g between ±1) a state with constant slips `v` and `w = 0`
+//! is a shaken-down (dissipation-free) state iff at both extremes `g = ±1` every node is
+//! closed and inside its friction cone (the forces are affine in g, the cone is convex):
+//!
+//! ```text
+//! λ2 = max λ  s.t.  ∃ v:  f P_j(g) − Q_j(g) ≥ 0,  f P_j(g) + Q_j(g) ≥ 0,  P_j(g) ≥ 0,
+//!                        g = ±1,  Q(g) = Q0 + λ g Q1 + A v,  P(g) = P0 + λ g P1 + D v
+//! ```
+//!
+//! (`A`, `D` the v-columns of `Ks`, Section 3.1). Above this λ no initial condition can
+//! shake down into complete contact, and below it the state `v` does not slip (Melan's
+//! static condition, Ahn, Bertocchi & Barber 2008); it is λ2 whenever shaken-down
+//! states are in complete contact (true near λ2 for the loading of Section 5, where
+//! `P_j > 0` throughout), and a lower bound of λ2 otherwise. For an uncoupled system it
+//! is `min_j min(f P0_j/|Q1_j|, P0_j/|P1_j|)`
+//! ([`crate::uncoupled::node_lambda_uncoupled`], tested).
+//!
+//! # Large N: a working set of exact rows
+//! `A` and `D` are dense. The *model* is the sparse operator's: exact near coefficients
+//! (CSR) and Eq. (39) for every other pair. The LP is solved with
+//!
+//! * for nodes in a working set `W`: their six rows exactly, the far part through two
+//!   auxiliary variables `F_Q,j = Σ_i A39_ji v_i`, `F_P,j = Σ_i D39_ji v_i` (one dense
+//!   equality each; dense *rows* are harmless for the sparse factorisation);
+//! * for the other nodes: near coefficients only, with their far forces at the previous
+//!   iterate's `v` as data (one FMM evaluation, [`SparseStiffness::far_lagged`]).
+//!
+//! The lagged rows enter the objective too: with `y` their multipliers, the LP maximises
+//! `λ + cᵀ v`, `c = M_fᵀ y` (one FMM evaluation, `F` being symmetric), so that at a fixed
+//! point the full stationarity `(M_n + M_f)ᵀ y = 0` holds. After each LP the far forces
+//! are evaluated at the new `v` and every row's true slack is computed; a node outside
+//! `W` joins it when one of its rows is violated by more than `bind_tol ×` force scale or
+//! carries a multiplier above 1e-2 of the largest. When no node joins and λ repeats to
+//! `tol`, the LP's optimality conditions hold with exact rows for the nodes that carry the
+//! multipliers and a converged far correction for the rest, and `v` is feasible for the
+//! model to `bind_tol`. (With the far coupling nearly every node ends on its cone at the
+//! optimum, cooperating through the far field with tiny multipliers; the working set
+//! holds the few that matter.) [`Lambda2Result::lambda_certified`], the largest λ at which the
+//! final `v` is admissible evaluated directly with the model (Eq. 39 summed directly over
+//! all pairs up to [`DIRECT_MAX`] cracks, by the FMM beyond), is a certified lower bound
+//! whatever happened. The first iterations only settle the lagged far forces (no node
+//! joins while they move by more than `10 bind_tol`). Memory O(N + |W| N); the error against the dense LP
+//! ([`lambda2_dense`]) is measured in the tests and benchmarks.
+
+use crate::error::InputError;
+use crate::geometry::CrackSet;
+use crate::influence::pair_far_field;
+use crate::loading::{Stress, nodal_forces};
+use crate::material::Material;
+use crate::sparse::{SparseOptions, SparseStiffness};
+use crate::system::FrictionSystem;
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus,
+    SupportedConeT::{NonnegativeConeT, ZeroConeT},
+};
+use rayon::prelude::*;
+use serde::Serialize;
+use std::time::Instant;
+
+/// Largest N for which [`lambda2_sparse`] evaluates slacks and the certificate with
+/// direct (O(N²) time) Eq. (39) sums; the FMM is used above.
+pub const DIRECT_MAX: usize = 30_000;
+
+/// λ above which the LP is reported unbounded (no amplitude on any constraint).
+pub const LAMBDA_CAP: f64 = 1e6;
+
+/// Settings of [`lambda2_sparse`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Lambda2Options {
+    /// Sparse-operator accuracy. Default [`crate::sparse::DEFAULT_EPS`]; valid as there.
+    pub eps: f64,
+    /// FMM leaf size (performance only). Default 32.
+    pub leaf_target: usize,
+    /// Relative change of λ between iterations below which (with no node joining the
+    /// working set) the iteration stops. Default 1e-9; valid `1e-14 ≤ tol ≤ 1e-3`.
+    pub tol: f64,
+    /// A node joins the working set when one of its rows is violated by more than
+    /// `bind_tol ×` force scale (or carries a significant multiplier). Default 1e-7;
+    /// valid `0 < bind_tol ≤ 0.1`.
+    pub bind_tol: f64,
+    /// Maximum LP solves. Default 30; valid ≥ 1.
+    pub max_iter: usize,
+}
+
+impl Default for Lambda2Options {
+    fn default() -> Self {
+        Lambda2Options {
+            eps: crate::sparse::DEFAULT_EPS,
+            leaf_target: 32,
+            tol: 1e-9,
+            bind_tol: 1e-7,
+            max_iter: 30,
+        }
+    }
+}
+
+/// Outcome of a λ2 computation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Lambda2Status {
+    /// The LP (with a complete working set) was solved.
+    Converged,
+    /// No constraint depends on λ (λ2 = ∞, `lambda2` is `None`).
+    Unbounded,
+    /// No admissible `v` even at λ = 0 (e.g. a crack open at the mean load): λ2 = 0.
+    Infeasible,
+    /// `max_iter` LPs without a complete working set (values of the last).
+    MaxIterations,
+    /// The LP solver failed (message in `note`).
+    LpFailed,
+}
+
+/// Result of [`lambda2_sparse`] / [`lambda2_dense`].
+#[derive(Debug, Clone, Serialize)]
+pub struct Lambda2Result {
+    /// Outcome.
+    pub status: Lambda2Status,
+    /// λ2 of the model (`None` = ∞).
+    pub lambda2: Option<f64>,
+    /// The largest λ at which the final `v` is admissible, evaluated directly with the
+    /// model's operator: a certified lower bound of the model's λ2.
+    pub lambda_certified: Option<f64>,
+    /// The residual slips `v` at the optimum (input order).
+    pub v: Vec<f64>,
+    /// Nodes with a binding constraint at the optimum (slack below 1e-8 of the force
+    /// scale and multiplier above 1e-3 of the largest).
+    pub critical: Vec<usize>,
+    /// Nodes whose rows are exact in the last LP (empty for dense).
+    pub working_set: Vec<usize>,
+    /// λ after each LP.
+    pub lambda_history: Vec<f64>,
+    /// Change of the far forces over the last iteration relative to the force scale.
+    pub far_change: f64,
+    /// Interior-point iterations in all LPs.
+    pub lp_iterations: u32,
+    /// Seconds in the LP solver.
+    pub lp_seconds: f64,
+    /// Seconds in all.
+    pub total_seconds: f64,
+    /// Notes (why unbounded / infeasible, solver messages).
+    pub note: String,
+}
+
+/// Exact far coefficients `(i, A39_ji, D39_ji)` of one node.
+type FarRow = Vec<(usize, f64, f64)>;
+
+/// The LP data of one system.
+struct LpData<'a> {
+    n: usize,
+    k: f64,
+    f: Vec<f64>,
+    f0: Vec<f64>,
+    f1: Vec<f64>,
+    /// Per node j: `(i, A_ji, D_ji)` of the near (or all) coefficients, diagonal included.
+    rows: Vec<Vec<(usize, f64, f64)>>,
+    /// The cracks, for the exact Eq. (39) far rows of the working set (`None`: dense).
+    cracks: Option<&'a CrackSet>,
+}
+
+/// `(coefficient of Q, coefficient of P)` of constraint type `t`: 0 `fP − Q`, 1
+/// `fP + Q`, 2 `P`. Row `6 j + 3 gi + t`, `gi` 0: g = +1, 1: g = −1.
+fn coefficients(f: f64, t: usize) -> (f64, f64) {
+    match t {
+        0 => (-1.0, f),
+        1 => (1.0, f),
+        _ => (0.0, 1.0),
+    }
+}
+
+/// One LP solution.
+struct LpSolution {
+    lambda: f64,
+    /// `[v; 0]` (length 2N), physical units.
+    x: Vec<f64>,
+    /// Multipliers and slacks of the 6N inequality rows.
+    z: Vec<f64>,
+    s: Vec<f64>,
+    iterations: u32,
+    seconds: f64,
+}
+
+enum LpOutcome {
+    Solved(LpSolution),
+    Infeasible,
+    Failed(String),
+}
+
+impl LpData<'_> {
+    fn fscale(&self) -> f64 {
+        self.f0
+            .iter()
+            .chain(&self.f1)
+            .fold(0.0f64, |m, x| m.max(x.abs()))
+            .max(f64::MIN_POSITIVE)
+    }
+
+    /// Exact far coefficients `(i, A39_ji, D39_ji)` of node `j` (all pairs not in its row).
+    fn far_row(&self, j: usize) -> FarRow {
+        let set = self.cracks.expect("far rows need the cracks");
+        let c = set.cracks();
+        let mut near: Vec<usize> = self.rows[j].iter().map(|e| e.0).collect();
+        near.sort_unstable();
+        (0..self.n)
+            .filter(|i| near.binary_search(i).is_err())
+            .map(|i| {
+                let p = pair_far_field(&c[i], &c[j], self.k);
+                (i, p.a, p.d)
+            })
+            .collect()
+    }
+
+    /// Solve the LP with exact rows for `work` (with their far rows `far_rows`) and the
+    /// far forces `far` (`[Q; P]`) as data for the other nodes. Variables (scaled):
+    /// `ṽ = v k / fs` (N), λ, then `F̃_Q, F̃_P` (force / fs) per working node.
+    fn solve(&self, work: &[usize], far_rows: &[FarRow], far: &[f64], qv: &[f64]) -> LpOutcome {
+        let n = self.n;
+        let fs = self.fscale();
+        let nw = work.len();
+        let nv = n + 1 + 2 * nw;
+        let meq = 2 * nw;
+        let m = meq + 6 * n + 1;
+        let mut pos = vec![usize::MAX; n];
+        for (w, &j) in work.iter().enumerate() {
+            pos[j] = w;
+        }
+        let mut cols: Vec<Vec<(usize, f64)>> = vec![Vec::new(); nv];
+        // Equalities: F̃_Q,w − Σ_i (A39_ji / k) ṽ_i = 0 and likewise for P.
+        for (w, fr) in far_rows.iter().enumerate() {
+            for &(i, a, d) in fr {
+                if a != 0.0 {
+                    cols[i].push((2 * w, -a / self.k));
+                }
+                if d != 0.0 {
+                    cols[i].push((2 * w + 1, -d / self.k));
+                }
+            }
+            cols[n + 1 + 2 * w].push((2 * w, 1.0));
+            cols[n + 2 + 2 * w].push((2 * w + 1, 1.0));
+        }
+        let mut b = vec![0.0; m];
+        for j in 0..n {
+            for gi in 0..2 {
+                let g = if gi == 0 { 1.0 } else { -1.0 };
+                for t in 0..3 {
+                    let r = meq + 6 * j + 3 * gi + t;
+                    let (cq, cp) = coefficients(self.f[j], t);
+                    for &(i, a, d) in &self.rows[j] {
+                        let val = (cq * a + cp * d) / self.k;
+                        if val != 0.0 {
+                            cols[i].push((r, -val));
+                        }
+                    }
+                    let gc = g * (cq * self.f1[j] + cp * self.f1[n + j]) / fs;
+                    if gc != 0.0 {
+                        cols[n].push((r, -gc));
+                    }
+                    let mut h = cq * self.f0[j] + cp * self.f0[n + j];
+                    if pos[j] == usize::MAX {
+                        h += cq * far[j] + cp * far[n + j];
+                    } else {
+                        let w = pos[j];
+                        if cq != 0.0 {
+                            cols[n + 1 + 2 * w].push((r, -cq));
+                        }
+                        cols[n + 2 + 2 * w].push((r, -cp));
+                    }
+                    b[r] = h / fs;
+                }
+            }
+        }
+        cols[n].push((m - 1, 1.0)); // λ ≤ LAMBDA_CAP
+        b[m - 1] = LAMBDA_CAP;
+        let mut colptr = vec![0usize];
+        let (mut rowval, mut nzval) = (Vec::new(), Vec::new());
+        for c in cols.iter_mut() {
+            c.sort_by_key(|e| e.0);
+            for &(r, v) in c.iter() {
+                rowval.push(r);
+                nzval.push(v);
+            }
+            colptr.push(rowval.len());
+        }
+        let a = CscMatrix::new(m, nv, colptr, rowval, nzval);
+        let p = CscMatrix::<f64>::zeros((nv, nv));
+        let mut q = vec![0.0; nv];
+        q[..n].copy_from_slice(qv);
+        q[n] = -1.0;
+        let settings = match DefaultSettingsBuilder::default()
+            .verbose(false)
+            .tol_gap_abs(1e-10)
+            .tol_gap_rel(1e-10)
+            .tol_feas(1e-10)
+            .max_iter(200)
+            .build()
+        {
+            Ok(s) => s,
+            Err(e) => return LpOutcome::Failed(format!("clarabel settings: {e:?}")),
+        };
+        let cones = if meq > 0 {
+            vec![ZeroConeT(meq), NonnegativeConeT(6 * n + 1)]
+        } else {
+            vec![NonnegativeConeT(6 * n + 1)]
+        };
+        let t = Instant::now();
+        let mut solver = match DefaultSolver::new(&p, &q, &a, &b, &cones, settings) {
+            Ok(s) => s,
+            Err(e) => return LpOutcome::Failed(format!("clarabel: {e:?}")),
+        };
+        solver.solve();
+        let sol = &solver.solution;
+        match sol.status {
+            SolverStatus::Solved | SolverStatus::AlmostSolved => {}
+            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
+                return LpOutcome::Infeasible;
+            }
+            other => return LpOutcome::Failed(format!("clarabel: {other:?}")),
+        }
+        let mut x = vec![0.0; 2 * n];
+        for (xi, si) in x.iter_mut().zip(&sol.x[..n]) {
+            *xi = si * fs / self.k;
+        }
+        LpOutcome::Solved(LpSolution {
+            lambda: sol.x[n],
+            x,
+            z: sol.z[meq..m - 1].to_vec(),
+            s: sol.s[meq..m - 1].to_vec(),
+            iterations: sol.iterations,
+            seconds: t.elapsed().as_secs_f64(),
+        })
+    }
+
+    /// True slacks (relative to the force scale) of every row at `λ`, `x = [v; 0]`, with
+    /// the full forces `kv = K x`.
+    fn slacks(&self, lambda: f64, kv: &[f64]) -> Vec<f64> {
+        let n = self.n;
+        let fs = self.fscale();
+        (0..6 * n)
+            .map(|r| {
+                let (j, gi, t) = (r / 6, (r % 6) / 3, r % 3);
+                let g = if gi == 0 { 1.0 } else { -1.0 };
+                let (cq, cp) = coefficients(self.f[j], t);
+                (cq * (self.f0[j] + lambda * g * self.f1[j] + kv[j])
+                    + cp * (self.f0[n + j] + lambda * g * self.f1[n + j] + kv[n + j]))
+                    / fs
+            })
+            .collect()
+    }
+}
+
+/// Largest λ ≥ 0 at which the slips `v` are admissible given the full forces
+/// `kv = K v` (`[Q; P]` contributions, length 2N): `None` if `v` is not admissible even
+/// at λ = 0 (to 1e-9 of the force scale), `Some(∞)` if no constraint limits λ.
+fn admissible_lambda(d: &LpData, kv: &[f64]) -> Option<f64> {
+    let n = d.n;
+    let mut hi = f64::INFINITY;
+    let tol = 1e-9 * d.fscale();
+    for j in 0..n {
+        for t in 0..3 {
+            let (cq, cp) = coefficients(d.f[j], t);
+            let h = cq * (d.f0[j] + kv[j]) + cp * (d.f0[n + j] + kv[n + j]);
+            let gc = (cq * d.f1[j] + cp * d.f1[n + j]).abs(); // worst of g = ±1
+            if h < -tol {
+                return None;
+            }
+            if gc > 0.0 {
+                hi = hi.min(h.max(0.0) / gc);
+            }
+        }
+    }
+    Some(hi)
+}
+
+fn empty_result(status: Lambda2Status, n: usize, note: String) -> Lambda2Result {
+    Lambda2Result {
+        status,
+        lambda2: None,
+        lambda_certified: None,
+        v: vec![0.0; n],
+        critical: Vec::new(),
+        working_set: Vec::new(),
+        lambda_history: Vec::new(),
+        far_change: 0.0,
+        lp_iterations: 0,
+        lp_seconds: 0.0,
+        total_seconds: 0.0,
+        note,
+    }
+}
+
+/// The working-set iteration of the module doc (`op = None`: dense, one LP).
+fn run(
+    d: &LpData,
+    op: Option<&SparseStiffness>,
+    apply: &dyn Fn(&[f64]) -> Vec<f64>,
+    opts: &Lambda2Options,
+) -> Lambda2Result {
+    let t0 = Instant::now();
+    let n = d.n;
+    let mut res = empty_result(Lambda2Status::MaxIterations, n, String::new());
+    let mut work: Vec<usize> = Vec::new();
+    let mut far_rows: Vec<FarRow> = Vec::new();
+    let mut far = vec![0.0; 2 * n];
+    let mut qv = vec![0.0; n];
+    let mut last: Option<LpSolution> = None;
+    for _ in 0..opts.max_iter {
+        let sol = match d.solve(&work, &far_rows, &far, &qv) {
+            LpOutcome::Solved(s) => s,
+            LpOutcome::Infeasible => {
+                res.status = Lambda2Status::Infeasible;
+                res.lambda2 = Some(0.0);
+                res.note =
+                    "no admissible residual slips even at λ = 0 (a crack is open or outside its friction \
+                            cone at the mean load whatever v): complete-contact shakedown is impossible"
+                        .into();
+                break;
+            }
+            LpOutcome::Failed(e) => {
+                res.status = Lambda2Status::LpFailed;
+                res.note = e;
+                break;
+            }
+        };
+        res.lp_iterations += sol.iterations;
+        res.lp_seconds += sol.seconds;
+        res.lambda_history.push(sol.lambda);
+        if sol.lambda >= 0.999 * LAMBDA_CAP {
+            res.status = Lambda2Status::Unbounded;
+            res.note = "no constraint depends on λ (S1 induces no force that matters): λ2 = ∞".into();
+            last = Some(sol);
+            break;
+        }
+        let Some(op) = op else {
+            res.status = Lambda2Status::Converged;
+            last = Some(sol);
+            break;
+        };
+        // True slacks with the far forces at the new v.
+        let far_new = op.far_lagged(&sol.x);
+        res.far_change = far_new
+            .iter()
+            .zip(&far)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max)
+            / d.fscale();
+        far = far_new;
+        // Dual correction for the lagged rows: q_v = (A_fᵀ z)_v over rows outside W
+        // (A_f = −F/k in the scaled variables; F symmetric, so (Fᵀ u)_v = (F u)_Q).
+        let mut u = vec![0.0; 2 * n];
+        for j in (0..n).filter(|j| work.binary_search(j).is_err()) {
+            for gi in 0..2 {
+                for t in 0..3 {
+                    let y = sol.z[6 * j + 3 * gi + t];
+                    let (cq, cp) = coefficients(d.f[j], t);
+                    u[j] += cq * y;
+                    u[n + j] += cp * y;
+                }
+            }
+        }
+        let fu = op.far_lagged(&u);
+        for (q, r) in qv.iter_mut().zip(&fu[..n]) {
+            *q = -r / d.k;
+        }
+        let kv = apply(&sol.x);
+        let slack = d.slacks(sol.lambda, &kv);
+        // While the lagged far forces still move, only iterate them (joining nodes on
+        // the slack of a poor lag would fill the working set with spurious nodes).
+        let settling = res.far_change > 10.0 * opts.bind_tol && res.lambda_history.len() < opts.max_iter / 2;
+        let mut joined: Vec<usize> = if settling {
+            Vec::new()
+        } else {
+            let zmax = sol.z.iter().fold(0.0f64, |m, v| m.max(*v));
+            (0..n)
+                .filter(|j| work.binary_search(j).is_err())
+                .filter(|&j| {
+                    (0..6).any(|c| slack[6 * j + c] < -opts.bind_tol || sol.z[6 * j + c] > 1e-2 * zmax)
+                })
+                .collect()
+        };
+        let prev = res.lambda_history.iter().rev().nth(1).copied();
+        let steady = prev.is_some_and(|p| (sol.lambda - p).abs() <= opts.tol * sol.lambda.abs());
+        last = Some(sol);
+        if !settling && joined.is_empty() && steady {
+            res.status = Lambda2Status::Converged;
+            break;
+        }
+        let new_rows: Vec<FarRow> = joined.par_iter().map(|&j| d.far_row(j)).collect();
+        // Keep `work` sorted with `far_rows` in the same order.
+        let mut all: Vec<(usize, FarRow)> = work
+            .drain(..)
+            .zip(far_rows.drain(..))
+            .chain(joined.drain(..).zip(new_rows))
+            .collect();
+        all.sort_by_key(|e| e.0);
+        for (j, r) in all {
+            work.push(j);
+            far_rows.push(r);
+        }
+    }
+    if let Some(sol) = last
+        && !matches!(res.status, Lambda2Status::Infeasible | Lambda2Status::LpFailed)
+    {
+        if res.status != Lambda2Status::Unbounded {
+            res.lambda2 = Some(sol.lambda);
+        }
+        res.lambda_certified = admissible_lambda(d, &apply(&sol.x));
+        let zmax = sol.z.iter().fold(0.0f64, |m, v| m.max(*v));
+        res.critical = (0..n)
+            .filter(|&j| (0..6).any(|c| sol.s[6 * j + c] < 1e-8 && sol.z[6 * j + c] > 1e-3 * zmax))
+            .collect();
+        res.v = sol.x[..n].to_vec();
+    }
+    res.working_set = work;
+    res.total_seconds = t0.elapsed().as_secs_f64();
+    res
+}
+
+/// λ2 (module doc) of a crack set under `S(t) = p0 (S0 + λ g S1)` with friction `f`,
+/// for the sparse model of accuracy `opts.eps` (exact near pairs, Eq. 39 beyond), by the
+/// working-set LP. Errors: invalid options or loads.
+#[allow(clippy::too_many_arguments)]
+pub fn lambda2_sparse(
+    set: &CrackSet,
+    mat: &Material,
+    f: f64,
+    s0: &Stress,
+    s1: &Stress,
+    p0: f64,
+    opts: &Lambda2Options,
+) -> Result<Lambda2Result, InputError> {
+    if !(f.is_finite() && f >= 0.0) {
+        return Err(InputError::invalid(
+            "--friction",
+            format!("must be finite and ≥ 0, got {f}"),
+        ));
+    }
+    if !(p0.is_finite() && p0 > 0.0) {
+        return Err(InputError::invalid(
+            "--p0",
+            format!("must be finite and > 0, got {p0}"),
+        ));
+    }
+    if !(1e-14..=1e-3).contains(&opts.tol)
+        || opts.max_iter == 0
+        || !(opts.bind_tol > 0.0 && opts.bind_tol <= 0.1)
+    {
+        return Err(InputError::invalid(
+            "lambda2 options",
+            format!(
+                "need 1e-14 ≤ tol ≤ 1e-3, max_iter ≥ 1 and 0 < bind_tol ≤ 0.1, got {}, {} and {}",
+                opts.tol, opts.max_iter, opts.bind_tol
+            ),
+        ));
+    }
+    let op = SparseStiffness::new(
+        set,
+        mat,
+        &SparseOptions {
+            eps: opts.eps,
+            leaf_target: opts.leaf_target,
+        },
+    )?;
+    let n = set.len();
+    let rows = (0..n)
+        .map(|j| {
+            let (cols, blocks) = op.near_row(j);
+            let mut r: Vec<(usize, f64, f64)> = vec![(j, op.k(), 0.0)];
+            r.extend(cols.iter().zip(blocks).map(|(&i, b)| (i as usize, b[0], b[2])));
+            r
+        })
+        .collect();
+    let d = LpData {
+        n,
+        k: op.k(),
+        f: vec![f; n],
+        f0: nodal_forces(set, &s0.scaled(p0)).as_slice().to_vec(),
+        f1: nodal_forces(set, &s1.scaled(p0)).as_slice().to_vec(),
+        rows,
+        cracks: Some(set),
+    };
+    // Slacks and the certificate with the model's exact far field (direct O(N²) sums,
+    // O(N) memory) up to DIRECT_MAX cracks, with the FMM beyond.
+    let apply = |x: &[f64]| {
+        if n <= DIRECT_MAX {
+            op.apply_direct(x)
+        } else {
+            op.apply(x)
+        }
+    };
+    Ok(run(&d, Some(&op), &apply, opts))
+}
+
+/// λ2 (module doc) of a discrete system with its dense stiffness: one LP with every
+/// coefficient (reference for [`lambda2_sparse`]; O(N²) memory, for N up to about 10³).
+pub fn lambda2_dense(sys: &FrictionSystem) -> Result<Lambda2Result, InputError> {
+    let n = sys.n();
+    let ks = &sys.stiffness;
+    let k = sys.k_scale();
+    let rows = (0..n)
+        .map(|j| {
+            (0..n)
+                .filter_map(|i| {
+                    let (a, d) = (ks[(j, i)], ks[(n + j, i)]);
+                    (a != 0.0 || d != 0.0).then_some((i, a, d))
+                })
+                .collect()
+        })
+        .collect();
+    let d = LpData {
+        n,
+        k,
+        f: sys.friction.clone(),
+        f0: sys.mean_load.as_slice().to_vec(),
+        f1: sys.amplitude.as_slice().to_vec(),
+        rows,
+        cracks: None,
+    };
+    let apply = |x: &[f64]| {
+        let xv = nalgebra::DVector::from_column_slice(x);
+        (ks * xv).as_slice().to_vec()
+    };
+    Ok(run(&d, None, &apply, &Lambda2Options::default()))
+}
