@@ -33,8 +33,9 @@
 //! `λ + cᵀ v`, `c = M_fᵀ y` (one FMM evaluation, `F` being symmetric), so that at a fixed
 //! point the full stationarity `(M_n + M_f)ᵀ y = 0` holds. After each LP the far forces
 //! are evaluated at the new `v` and every row's true slack is computed; a node outside
-//! `W` joins it when one of its rows is violated by more than `bind_tol ×` force scale or
-//! carries a multiplier above 1e-2 of the largest. When no node joins and λ repeats to
+//! `W` joins it when one of its rows is violated by more than `max(bind_tol, 10 δ)` (δ the
+//! last change of the far forces, both relative to the force scale) or carries a
+//! multiplier above 1e-2 of the largest. When no node joins and λ repeats to
 //! `tol`, the LP's optimality conditions hold with exact rows for the nodes that carry the
 //! multipliers and a converged far correction for the rest, and `v` is feasible for the
 //! model to `bind_tol`. (With the far coupling nearly every node ends on its cone at the
@@ -474,11 +475,12 @@ fn run(
             Vec::new()
         } else {
             let zmax = sol.z.iter().fold(0.0f64, |m, v| m.max(*v));
+            // A lagged row on its cone is violated by about the far change of the last
+            // iteration; only violations beyond that indicate a missing exact row.
+            let viol = opts.bind_tol.max(10.0 * res.far_change);
             (0..n)
                 .filter(|j| work.binary_search(j).is_err())
-                .filter(|&j| {
-                    (0..6).any(|c| slack[6 * j + c] < -opts.bind_tol || sol.z[6 * j + c] > 1e-2 * zmax)
-                })
+                .filter(|&j| (0..6).any(|c| slack[6 * j + c] < -viol || sol.z[6 * j + c] > 1e-2 * zmax))
                 .collect()
         };
         let prev = res.lambda_history.iter().rev().nth(1).copied();

@@ -9,6 +9,8 @@
 //!   a crack CSV.
 //! * `population`: generating N non-intersecting cracks and computing I (Eq. 42).
 //! * `study`: the realisation spread of W/W_uncoupled at λ for several N (Section 5.1).
+//! * `lambda2`: λ2 (complete-contact shakedown LP) with the sparse model, optionally
+//!   against the dense LP.
 
 use super::{CliError, CmdResult, EXIT_SOLVER, MaterialArgs, print_json, read_cracks, stress};
 use crackdamp::geometry::CrackSet;
@@ -43,6 +45,26 @@ pub enum Which {
     Population(PopulationArgs),
     /// Realisation spread of W/W_uncoupled for several N (Section 5.1, Fig. 5 type).
     Study(StudyArgs),
+    /// λ2 (complete-contact shakedown LP) with the sparse model, optionally against the dense LP.
+    Lambda2(Lambda2Args),
+}
+
+#[derive(clap::Args, Debug)]
+pub struct Lambda2Args {
+    /// Number of cracks of the generated population.
+    #[arg(long, default_value_t = 10_000)]
+    pub n: usize,
+    /// Sparse-operator accuracy eps.
+    #[arg(long, allow_hyphen_values = true)]
+    pub eps: Option<f64>,
+    /// Also solve the dense LP (O(N²) memory; N up to about 10³) and report the error.
+    #[arg(long)]
+    pub dense: bool,
+    #[command(flatten)]
+    pub load: Load,
+    /// Print one JSON object.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Method selection on the CLI.
@@ -425,7 +447,53 @@ pub fn run(a: &Args) -> CmdResult {
         Which::Uncoupled(u) => uncoupled_bench(u),
         Which::Population(p) => population_bench(p),
         Which::Study(s) => study(s),
+        Which::Lambda2(l) => lambda2_bench(l),
     }
+}
+
+fn lambda2_bench(a: &Lambda2Args) -> CmdResult {
+    use crackdamp::shakedown_sparse::{Lambda2Options, lambda2_dense, lambda2_sparse};
+    let ld = loads(&a.load)?;
+    let (set, interaction) = population(a.n, a.load.mean_a, a.load.seed)?;
+    let mut opts = Lambda2Options::default();
+    if let Some(e) = a.eps {
+        opts.eps = e;
+    }
+    let clock = Clock::start();
+    let r = lambda2_sparse(&set, &ld.mat, ld.f, &ld.s0, &ld.s1, ld.p0, &opts)?;
+    let (w, c) = clock.read();
+    let unc = uncoupled::dissipation(&set, &ld.mat, ld.f, &ld.s0, &ld.s1, ld.lambda, ld.p0)?;
+    let mut out = json!({
+        "n": set.len(), "interaction": interaction, "eps": opts.eps,
+        "status": r.status, "lambda2": r.lambda2, "lambda_certified": r.lambda_certified,
+        "lambda_uncoupled": unc.lambda_uncoupled,
+        "working_set": r.working_set.len(), "critical": r.critical.len(),
+        "lps": r.lambda_history.len(), "lp_iterations": r.lp_iterations, "lambda_history": r.lambda_history,
+        "far_change": r.far_change, "note": r.note,
+        "lp_seconds": r.lp_seconds, "wall_seconds": w, "cpu_seconds": c,
+    });
+    if a.dense {
+        let sys = FrictionSystem::from_cracks(&set, &ld.mat, ld.f, &ld.s0, &ld.s1, ld.p0, Coupling::Full)?;
+        let clock = Clock::start();
+        let rd = lambda2_dense(&sys)?;
+        let (dw, dc) = clock.read();
+        out["lambda2_dense"] = json!(rd.lambda2);
+        out["dense_status"] = json!(rd.status);
+        out["dense_wall_seconds"] = json!(dw);
+        out["dense_cpu_seconds"] = json!(dc);
+        out["rel_error"] = json!(match (r.lambda2, rd.lambda2) {
+            (Some(x), Some(y)) => Some(x / y - 1.0),
+            _ => None,
+        });
+    }
+    out["peak_rss_bytes"] = json!(peak_rss_bytes());
+    out["machine"] = machine();
+    if a.json {
+        print_json(&out);
+    } else {
+        println!("{}", serde_json::to_string_pretty(&out).expect("JSON"));
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 fn scale(a: &ScaleArgs) -> CmdResult {
