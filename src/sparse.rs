@@ -47,13 +47,20 @@
 //! * far pairs: Eq. (39) differs from the exact coefficient by at most
 //!   `C k a_i a_j (a_i² + a_j²)/r⁴ ≤ (eps/2) c_ij` by the choice of the near radius.
 //! * FMM: the effective kernel of a well-separated pair is the double power series of
-//!   `1/(z − z_i)^m` about the two cell centres truncated at order `p` (translations are
-//!   exact re-expansions). With source and target within `s/√2` of centres at least
-//!   `2s` apart, the relative kernel error is at most
-//!   `e_m(p) = (1 + 2ρ)^m Σ_{k>p or l>p−m+1} (k+l+m−1)!/(k! l! (m−1)!) ρ^{k+l}`,
-//!   `ρ = √2/4`, and the coefficient error at most `c_ij (e_3 + 2 e_2)/2`. The order `p`
-//!   is the smallest with `e_3 + 2 e_2 ≤ eps` ([`fmm_order`]).
+//!   `1/(z − z_i)^m` about the two cell centres, truncated at order `p` for multipoles and
+//!   `p + 2` for local expansions (translations are exact re-expansions). Its relative
+//!   error `e_m(p)` is a polynomial in the source and target offsets, so its maximum
+//!   over the two cells is on their boundaries (maximum modulus principle); it is sampled
+//!   there for the seven separated offsets up to symmetry ([`kernel_error_sampled`],
+//!   converged in the sampling density, tabulated) and used with a safety factor 1.25
+//!   ([`kernel_error_bound`]). The coefficient error is at most `c_ij (e_3 + 2 e_2)/2`;
+//!   `p` is the smallest order with `e_3 + 2 e_2 ≤ eps` ([`fmm_order`]: p = 8, 10, 13,
+//!   17 at eps = 0.3, 0.1, 0.01, 1e-3). This part of the bound rests on sampling, not a
+//!   proof; a rigorous absolute-value majorant of the tail exists but needs p ≈ 21 at
+//!   eps = 0.1 and is far from sharp.
 //!
+//! In practice the errors are far below the bound: measured W errors 1e-5–4e-5 relative
+//! at eps = 0.3–0.5 and 5e-8 at eps = 0.01 (tests/scale.rs, `crackdamp bench compare`).
 //! The bound is per coefficient; a row of `K̃ − Ks` therefore sums to at most
 //! `eps Σ_i c_ij`. `K̃` is not exactly symmetric (the FMM error is not), by at most the
 //! same bound. Memory is O(N): the near CSR holds about `π R² n` pairs per crack
