@@ -43,8 +43,8 @@
 //! holds the few that matter.) [`Lambda2Result::lambda_certified`], the largest λ at which the
 //! final `v` is admissible evaluated directly with the model (Eq. 39 summed directly over
 //! all pairs up to [`DIRECT_MAX`] cracks, by the FMM beyond), is a certified lower bound
-//! whatever happened. The first iterations only settle the lagged far forces (no node
-//! joins while they move by more than `10 bind_tol`). Memory O(N + |W| N); the error against the dense LP
+//! whatever happened. The first [`SETTLE_MAX`] iterations only settle the lagged far
+//! forces (no node joins while they move by more than `10 bind_tol`). Memory O(N + |W| N); the error against the dense LP
 //! ([`lambda2_dense`]) is measured in the tests and benchmarks.
 
 use crate::error::InputError;
@@ -67,6 +67,10 @@ use std::time::Instant;
 /// direct (O(N²) time) Eq. (39) sums; the FMM is used above.
 pub const DIRECT_MAX: usize = 30_000;
 
+/// At most this many initial LPs only settle the lagged far forces (no node joins the
+/// working set while they move by more than `10 bind_tol`).
+pub const SETTLE_MAX: usize = 3;
+
 /// λ above which the LP is reported unbounded (no amplitude on any constraint).
 pub const LAMBDA_CAP: f64 = 1e6;
 
@@ -84,7 +88,7 @@ pub struct Lambda2Options {
     /// `bind_tol ×` force scale (or carries a significant multiplier). Default 1e-7;
     /// valid `0 < bind_tol ≤ 0.1`.
     pub bind_tol: f64,
-    /// Maximum LP solves. Default 30; valid ≥ 1.
+    /// Maximum LP solves. Default 60; valid ≥ 1.
     pub max_iter: usize,
 }
 
@@ -95,7 +99,7 @@ impl Default for Lambda2Options {
             leaf_target: 32,
             tol: 1e-9,
             bind_tol: 1e-7,
-            max_iter: 30,
+            max_iter: 60,
         }
     }
 }
@@ -470,7 +474,7 @@ fn run(
         let slack = d.slacks(sol.lambda, &kv);
         // While the lagged far forces still move, only iterate them (joining nodes on
         // the slack of a poor lag would fill the working set with spurious nodes).
-        let settling = res.far_change > 10.0 * opts.bind_tol && res.lambda_history.len() < opts.max_iter / 2;
+        let settling = res.far_change > 10.0 * opts.bind_tol && res.lambda_history.len() < SETTLE_MAX;
         let mut joined: Vec<usize> = if settling {
             Vec::new()
         } else {
