@@ -62,6 +62,7 @@ pub mod material;
 pub mod plot;
 pub mod population;
 pub mod shakedown;
+pub mod shakedown_sparse;
 pub mod solver;
 pub mod sparse;
 pub mod spatial;

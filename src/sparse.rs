@@ -47,13 +47,20 @@
 //! * far pairs: Eq. (39) differs from the exact coefficient by at most
 //!   `C k a_i a_j (a_i² + a_j²)/r⁴ ≤ (eps/2) c_ij` by the choice of the near radius.
 //! * FMM: the effective kernel of a well-separated pair is the double power series of
-//!   `1/(z − z_i)^m` about the two cell centres truncated at order `p` (translations are
-//!   exact re-expansions). With source and target within `s/√2` of centres at least
-//!   `2s` apart, the relative kernel error is at most
-//!   `e_m(p) = (1 + 2ρ)^m Σ_{k>p or l>p−m+1} (k+l+m−1)!/(k! l! (m−1)!) ρ^{k+l}`,
-//!   `ρ = √2/4`, and the coefficient error at most `c_ij (e_3 + 2 e_2)/2`. The order `p`
-//!   is the smallest with `e_3 + 2 e_2 ≤ eps` ([`fmm_order`]).
+//!   `1/(z − z_i)^m` about the two cell centres, truncated at order `p` for multipoles and
+//!   `p + 2` for local expansions (translations are exact re-expansions). Its relative
+//!   error `e_m(p)` is a polynomial in the source and target offsets, so its maximum
+//!   over the two cells is on their boundaries (maximum modulus principle); it is sampled
+//!   there for the seven separated offsets up to symmetry ([`kernel_error_sampled`],
+//!   converged in the sampling density, tabulated) and used with a safety factor 1.25
+//!   ([`kernel_error_bound`]). The coefficient error is at most `c_ij (e_3 + 2 e_2)/2`;
+//!   `p` is the smallest order with `e_3 + 2 e_2 ≤ eps` ([`fmm_order`]: p = 8, 10, 13,
+//!   17 at eps = 0.3, 0.1, 0.01, 1e-3). This part of the bound rests on sampling, not a
+//!   proof; a rigorous absolute-value majorant of the tail exists but needs p ≈ 21 at
+//!   eps = 0.1 and is far from sharp.
 //!
+//! In practice the errors are far below the bound: measured W errors 1e-5–4e-5 relative
+//! at eps = 0.3–0.5 and 5e-8 at eps = 0.01 (tests/scale.rs, `crackdamp bench compare`).
 //! The bound is per coefficient; a row of `K̃ − Ks` therefore sums to at most
 //! `eps Σ_i c_ij`. `K̃` is not exactly symmetric (the FMM error is not), by at most the
 //! same bound. Memory is O(N): the near CSR holds about `π R² n` pairs per crack
@@ -472,8 +479,35 @@ impl SparseStiffness {
         y
     }
 
+    /// `K̃_39 x` with the far field summed directly (all pairs, O(N²) time, O(N) memory):
+    /// the exact near pairs plus Eq. (39) for every other pair, without FMM error. For
+    /// certification and validation.
+    pub fn apply_direct(&self, x: &[f64]) -> Vec<f64> {
+        let n = self.n;
+        let mut y = self.fields_to_forces(x, true);
+        let (yq, yp) = y.split_at_mut(n);
+        yq.par_iter_mut()
+            .zip(yp.par_iter_mut())
+            .enumerate()
+            .with_min_len(1024)
+            .for_each(|(j, (q, p))| {
+                let (s, e) = (self.row_ptr[j], self.row_ptr[j + 1]);
+                for (&i, b) in self.col[s..e].iter().zip(&self.model[s..e]) {
+                    let (v, w) = (x[i as usize], x[n + i as usize]);
+                    *q -= b[0] * v + b[1] * w;
+                    *p -= b[2] * v + b[3] * w;
+                }
+            });
+        self.add_near(x, &mut y);
+        y
+    }
+
     /// `F_39 x`: Eq. (39) summed over all pairs `i ≠ j` by the FMM.
     pub fn far_field_all(&self, x: &[f64]) -> Vec<f64> {
+        self.fields_to_forces(x, false)
+    }
+
+    fn fields_to_forces(&self, x: &[f64], direct: bool) -> Vec<f64> {
         let n = self.n;
         assert_eq!(x.len(), 2 * n, "x must have length 2N");
         if !self.far {
@@ -483,7 +517,11 @@ impl SparseStiffness {
             .map(|i| self.e2[i].conj() * C64::new(x[i], -x[n + i]) * self.a[i])
             .collect();
         let tau: Vec<f64> = (0..n).map(|i| self.a[i] * x[n + i]).collect();
-        let fields = self.fmm.evaluate(&sigma, &tau);
+        let fields = if direct {
+            self.fmm.evaluate_direct(&sigma, &tau)
+        } else {
+            self.fmm.evaluate(&sigma, &tau)
+        };
         let mut y = vec![0.0; 2 * n];
         let h = 0.5 * self.k;
         for (j, f) in fields.iter().enumerate() {
@@ -717,6 +755,26 @@ impl Fmm {
         }
         self.m2m = m2m;
         self.l2l = l2l;
+    }
+
+    /// Eq. (39) fields at every crack by direct summation over all pairs (original order).
+    fn evaluate_direct(&self, sigma: &[C64], tau: &[f64]) -> Vec<Fields> {
+        let n = self.z.len();
+        let sg: Vec<C64> = self.order.iter().map(|&i| sigma[i as usize]).collect();
+        let tg: Vec<f64> = self.order.iter().map(|&i| tau[i as usize]).collect();
+        let sorted: Vec<Fields> = (0..n)
+            .into_par_iter()
+            .map(|t| {
+                let mut f = Fields::default();
+                p2p(self.z[t], t, 0..n, &self.z, &sg, &tg, &mut f);
+                f
+            })
+            .collect();
+        let mut out = vec![Fields::default(); n];
+        for (s, &i) in self.order.iter().enumerate() {
+            out[i as usize] = sorted[s];
+        }
+        out
     }
 
     /// Eq. (39) fields at every crack (original order) for source strengths `sigma`,
