@@ -141,6 +141,9 @@ pub struct Lambda2Result {
     pub lambda_history: Vec<f64>,
     /// Change of the far forces over the last iteration relative to the force scale.
     pub far_change: f64,
+    /// A node at `P = 0` (to 1e-9 of the force scale) at `g = ±1` in the final state: the
+    /// value is then the complete-contact number and the node would open just above it.
+    pub separation_node: Option<usize>,
     /// Interior-point iterations in all LPs.
     pub lp_iterations: u32,
     /// Seconds in the LP solver.
@@ -380,6 +383,18 @@ fn admissible_lambda(d: &LpData, kv: &[f64]) -> Option<f64> {
     Some(hi)
 }
 
+/// The node with the smallest normal force `min_g P_j(g)` if it is at most 1e-9 of the
+/// force scale (the bound is then separation-limited).
+fn separation_node(d: &LpData, lambda: f64, kv: &[f64]) -> Option<usize> {
+    let n = d.n;
+    let tol = 1e-9 * d.fscale();
+    (0..n)
+        .map(|j| (j, d.f0[n + j] + kv[n + j] - lambda * d.f1[n + j].abs()))
+        .filter(|&(_, p)| p <= tol)
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(j, _)| j)
+}
+
 fn empty_result(status: Lambda2Status, n: usize, note: String) -> Lambda2Result {
     Lambda2Result {
         status,
@@ -390,6 +405,7 @@ fn empty_result(status: Lambda2Status, n: usize, note: String) -> Lambda2Result 
         working_set: Vec::new(),
         lambda_history: Vec::new(),
         far_change: 0.0,
+        separation_node: None,
         lp_iterations: 0,
         lp_seconds: 0.0,
         total_seconds: 0.0,
@@ -513,7 +529,9 @@ fn run(
         if res.status != Lambda2Status::Unbounded {
             res.lambda2 = Some(sol.lambda);
         }
-        res.lambda_certified = admissible_lambda(d, &apply(&sol.x));
+        let kv = apply(&sol.x);
+        res.lambda_certified = admissible_lambda(d, &kv);
+        res.separation_node = separation_node(d, sol.lambda, &kv);
         let zmax = sol.z.iter().fold(0.0f64, |m, v| m.max(*v));
         res.critical = (0..n)
             .filter(|&j| (0..6).any(|c| sol.s[6 * j + c] < 1e-8 && sol.z[6 * j + c] > 1e-3 * zmax))

@@ -427,3 +427,85 @@ fn bench_command_reports_method_and_memory() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("eps"));
 }
+
+/// λ2 of the sparse model against the vertex-exact dense simplex
+/// (`shakedown::lambda2_bound`, the dense model): the error falls as eps tightens and is
+/// far inside the per-coefficient bound eps·c_ij (a coupling-weighted sum of coefficient
+/// errors, i.e. a small fraction of λ2 − λ_uncoupled). The certified lower bound is
+/// admissible for the sparse model, so it may exceed the dense λ2 by the model error but
+/// not more.
+#[test]
+fn lambda2_sparse_converges_to_dense_simplex_as_eps_tightens() {
+    use crackdamp::shakedown::{LpMethod, lambda2_bound};
+    use crackdamp::shakedown_sparse::{Lambda2Options, lambda2_sparse};
+    let set = population(150, 3);
+    let mat = Material::default();
+    let sys = FrictionSystem::from_cracks(&set, &mat, F, &s0(), &s1(), 1.0, Coupling::Full).unwrap();
+    let dense = lambda2_bound(&sys, LpMethod::Simplex).lambda2.unwrap();
+    let mut errs = Vec::new();
+    for eps in [0.3, 0.1, 0.01] {
+        let opts = Lambda2Options {
+            eps,
+            ..Default::default()
+        };
+        let r = lambda2_sparse(&set, &mat, F, &s0(), &s1(), 1.0, &opts).unwrap();
+        let (l, lc) = (r.lambda2.unwrap(), r.lambda_certified.unwrap());
+        let err = (l / dense - 1.0).abs();
+        eprintln!("eps {eps}: λ2 {l} (certified ≥ {lc}) vs dense {dense}: {err:.2e}");
+        assert!(lc <= l * (1.0 + 1e-9));
+        assert!((lc / dense - 1.0).abs() < 1e-4, "{lc} vs {dense}");
+        errs.push(err);
+    }
+    assert!(errs[0] < 1e-4, "{errs:?}");
+    assert!(errs[2] < errs[0] && errs[2] < 1e-6, "{errs:?}");
+}
+
+/// `crackdamp shakedown --method large-n`: the JSON of the dense command with λ1 not
+/// computed, λ2 within 1e-4 of the dense model's, the uncoupled bound identical; options
+/// that cannot apply are input errors (exit 2).
+#[test]
+fn shakedown_command_large_n() {
+    let dir = std::env::temp_dir().join(format!("crackdamp-scale-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("c120.csv");
+    population(120, 5).write_csv(&csv, &[]).unwrap();
+    let exe = env!("CARGO_BIN_EXE_crackdamp");
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "shakedown",
+            csv.to_str().unwrap(),
+            "--friction",
+            "0.6",
+            "--s0=-1,0,-1",
+            "--s1=0,1,0",
+        ];
+        args.extend_from_slice(extra);
+        std::process::Command::new(exe).args(&args).output().unwrap()
+    };
+    let json = |o: &std::process::Output| -> serde_json::Value {
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        serde_json::from_slice(&o.stdout).unwrap()
+    };
+    let d = json(&run(&["--json"]));
+    let l = json(&run(&["--method", "large-n", "--json"]));
+    assert_eq!(l["method"], "large-n");
+    assert!(l["lambda1"].is_null());
+    assert_eq!(l["lambda1_status"], "not_computed");
+    assert_eq!(l["status"], d["status"]);
+    assert_eq!(l["lambda_uncoupled"], d["lambda_uncoupled"]);
+    assert_eq!(l["lambda_uncoupled_node"], d["lambda_uncoupled_node"]);
+    let (a, b) = (l["lambda2"].as_f64().unwrap(), d["lambda2"].as_f64().unwrap());
+    assert!((a / b - 1.0).abs() < 1e-4, "{a} vs {b}");
+    assert!(l["lambda2_certified_lower"].as_f64().unwrap() <= a);
+    assert_eq!(l["safe_slip_at_lambda2"].as_array().unwrap().len(), 120);
+    for bad in [
+        vec!["--method", "large-n", "--verify", "2"],
+        vec!["--eps", "0.1"],
+        vec!["--method", "large-n", "--eps", "7"],
+        vec!["--method", "large-n", "--coupling", "none"],
+    ] {
+        let o = run(&bad);
+        assert_eq!(o.status.code(), Some(2), "{bad:?}");
+        assert!(String::from_utf8_lossy(&o.stderr).contains("error"), "{bad:?}");
+    }
+}

@@ -1,10 +1,19 @@
 //! `crackdamp shakedown`: λ1, λ2 and the uncoupled bound, with an optional empirical check.
+//!
+//! Two models: the dense stiffness (default up to [`DENSE_MAX_N`] cracks: λ1, λ2 and the
+//! uncoupled bound, vertex-exact) and, for larger crack sets, the sparse operator of issue
+//! 6 ([`crackdamp::shakedown_sparse`]: λ2 and its certified lower bound, the uncoupled
+//! bound; λ1 is not computed there).
 
 use super::{
     CliError, CmdResult, EXIT_SOLVER, MaterialArgs, check_scalar, friction_and_loads, print_json, read_cracks,
 };
 use crackdamp::ensemble::{initial_slips, run_ensemble, summarise};
-use crackdamp::shakedown::{ShakedownOptions, ShakedownStatus, shakedown_bounds};
+use crackdamp::geometry::CrackSet;
+use crackdamp::shakedown::{
+    NodeBound, ShakedownOptions, ShakedownStatus, melan_node_bound, shakedown_bounds,
+};
+use crackdamp::shakedown_sparse::{Lambda2Options, Lambda2Status, lambda2_sparse};
 use crackdamp::solver::cycle::CycleOptions;
 use crackdamp::system::{Coupling, FrictionSystem};
 use std::path::PathBuf;
@@ -41,6 +50,13 @@ pub struct Args {
     /// Seed for --verify.
     #[arg(long, default_value_t = super::cycle::DEFAULT_SEED)]
     pub seed: u64,
+    /// Stiffness model: dense (λ1, λ2, exact) up to 2000 cracks with `auto`, the sparse
+    /// operator (λ2 with a certified lower bound; no λ1) above.
+    #[arg(long, value_enum, default_value_t = Method::Auto)]
+    pub method: Method,
+    /// Accuracy of the sparse operator (large-n only; default 0.1, valid 1e-6 ≤ eps ≤ 0.5).
+    #[arg(long, allow_hyphen_values = true)]
+    pub eps: Option<f64>,
     #[command(flatten)]
     pub material: MaterialArgs,
     /// Print one JSON object.
@@ -48,7 +64,22 @@ pub struct Args {
     pub json: bool,
 }
 
-fn system(a: &Args) -> Result<FrictionSystem, CliError> {
+/// Largest crack count for which `--method auto` uses the dense model (the dense simplex
+/// costs O(N²) per pivot with O(N) pivots, and λ1 one LP per candidate node).
+pub const DENSE_MAX_N: usize = 2000;
+
+/// Stiffness model of the bounds.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Method {
+    /// Dense up to [`DENSE_MAX_N`] cracks (and for `--system`), large-n above.
+    Auto,
+    /// The dense symmetric stiffness: λ1, λ2 and the uncoupled bound.
+    Dense,
+    /// The sparse operator (exact near pairs, Eq. 39 far field, accuracy `--eps`): λ2.
+    LargeN,
+}
+
+fn system(a: &Args, set: Option<CrackSet>) -> Result<FrictionSystem, CliError> {
     let p0 = check_scalar("--p0", a.p0, true)?;
     if let Some(p) = &a.system {
         if a.friction.is_some() || a.s0.is_some() || a.s1.is_some() {
@@ -58,7 +89,10 @@ fn system(a: &Args) -> Result<FrictionSystem, CliError> {
         }
         return Ok(FrictionSystem::read_json(p)?);
     }
-    let set = read_cracks(a.cracks.as_ref().expect("clap requires cracks or --system"))?;
+    let set = match set {
+        Some(s) => s,
+        None => read_cracks(a.cracks.as_ref().expect("clap requires cracks or --system"))?,
+    };
     let mat = a.material.material()?;
     let (f, s0, s1) = friction_and_loads(a.friction, a.s0.as_deref(), a.s1.as_deref())?;
     Ok(FrictionSystem::from_cracks(
@@ -86,7 +120,31 @@ pub fn verify_lambdas(l1: Option<f64>, l2: Option<f64>) -> Vec<f64> {
 }
 
 pub fn run(a: &Args) -> CmdResult {
-    let sys = system(a)?;
+    let cracks = || read_cracks(a.cracks.as_ref().expect("clap requires cracks or --system"));
+    let mut set = None;
+    match (a.method, &a.system) {
+        (Method::LargeN, Some(_)) => {
+            return Err(CliError::input(
+                "--method large-n needs a crack CSV (the sparse operator is built from the cracks), not --system",
+            ));
+        }
+        (Method::LargeN, None) => return run_large(a, cracks()?, "--method large-n".into()),
+        (Method::Auto, None) => {
+            let s = cracks()?;
+            if s.len() > DENSE_MAX_N {
+                let why = format!("auto: N = {} > {DENSE_MAX_N}", s.len());
+                return run_large(a, s, why);
+            }
+            set = Some(s);
+        }
+        _ => {}
+    }
+    if a.eps.is_some() {
+        return Err(CliError::input(
+            "--eps is the accuracy of the sparse operator; it applies only with --method large-n (or auto above 2000 cracks)",
+        ));
+    }
+    let sys = system(a, set)?;
     let bounds = shakedown_bounds(&sys, &ShakedownOptions::default());
     let mut out = serde_json::to_value(&bounds).expect("serialisable");
     let mut verify = Vec::new();
@@ -130,6 +188,136 @@ pub fn run(a: &Args) -> CmdResult {
     }
     if verify.iter().any(|v| v.not_converged > 0) {
         eprintln!("crackdamp: some verification runs did not reach a guaranteed steady state");
+        return Ok(ExitCode::from(EXIT_SOLVER));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The more severe of two statuses (failed > no safe state > unbounded > separation > ok),
+/// as the dense [`crackdamp::shakedown::ShakedownBounds::status`].
+fn most_severe(a: ShakedownStatus, b: ShakedownStatus) -> ShakedownStatus {
+    let rank = |s: ShakedownStatus| match s {
+        ShakedownStatus::Ok | ShakedownStatus::NotComputed => 0,
+        ShakedownStatus::SeparationLimited => 1,
+        ShakedownStatus::Unbounded => 2,
+        ShakedownStatus::NoSafeState => 3,
+        ShakedownStatus::SolverFailed => 4,
+    };
+    if rank(b) > rank(a) { b } else { a }
+}
+
+/// Map the sparse λ2 status to the shakedown status (and whether `lambda2` is a number).
+fn large_status(r: &crackdamp::shakedown_sparse::Lambda2Result) -> ShakedownStatus {
+    match r.status {
+        Lambda2Status::Converged if r.separation_node.is_some() => ShakedownStatus::SeparationLimited,
+        Lambda2Status::Converged => ShakedownStatus::Ok,
+        Lambda2Status::Unbounded => ShakedownStatus::Unbounded,
+        Lambda2Status::Infeasible => ShakedownStatus::NoSafeState,
+        Lambda2Status::MaxIterations | Lambda2Status::LpFailed => ShakedownStatus::SolverFailed,
+    }
+}
+
+/// λ2 with the sparse operator and the uncoupled bound (no λ1, no --verify).
+fn run_large(a: &Args, set: CrackSet, why: String) -> CmdResult {
+    if a.verify > 0 {
+        return Err(CliError::input(format!(
+            "--verify runs the dense evolution and is available with the dense model only (N ≤ {DENSE_MAX_N} \
+             or --method dense); this run uses the sparse operator ({why})"
+        )));
+    }
+    if a.coupling != Coupling::Full {
+        return Err(CliError::input(
+            "--coupling none with the sparse model: without interaction the bounds are the crack-by-crack Melan \
+             bound, lambda_uncoupled of `crackdamp uncoupled`",
+        ));
+    }
+    let p0 = check_scalar("--p0", a.p0, true)?;
+    let mat = a.material.material()?;
+    let (f, s0, s1) = friction_and_loads(a.friction, a.s0.as_deref(), a.s1.as_deref())?;
+    let mut opts = Lambda2Options::default();
+    if let Some(e) = a.eps {
+        opts.eps = check_scalar("--eps", e, true)?;
+    }
+    let unc = crackdamp::uncoupled::dissipation(&set, &mat, f, &s0, &s1, 1.0, p0)?;
+    let unc_status = match unc.lambda_uncoupled_crack {
+        None => ShakedownStatus::Unbounded,
+        Some(j) => {
+            let l = crackdamp::uncoupled::crack_loads(&set, &s0, &s1, p0);
+            match melan_node_bound(l[j].p0, l[j].q1, l[j].p1, f)? {
+                NodeBound::NoSafeState => ShakedownStatus::NoSafeState,
+                NodeBound::Bounded { separation: true, .. } => ShakedownStatus::SeparationLimited,
+                NodeBound::Bounded { .. } => ShakedownStatus::Ok,
+                NodeBound::Unbounded => ShakedownStatus::Unbounded,
+            }
+        }
+    };
+    let r = lambda2_sparse(&set, &mat, f, &s0, &s1, p0, &opts)?;
+    let status = large_status(&r);
+    let lambda2 = match status {
+        ShakedownStatus::SolverFailed | ShakedownStatus::Unbounded => None,
+        _ => r.lambda2,
+    };
+    let mut notes = vec![
+        format!(
+            "method large-n ({why}): sparse operator with eps = {}; lambda1 is not computed (it needs one dense LP per node)",
+            opts.eps
+        ),
+        "lambda2 is the LP optimum of the sparse model; lambda2_certified_lower is the largest lambda at which \
+         the returned safe slip is admissible for that model (direct evaluation)"
+            .to_string(),
+    ];
+    if !r.note.is_empty() {
+        notes.push(r.note.clone());
+    }
+    if let Some(j) = r.separation_node {
+        notes.push(format!(
+            "crack {j} reaches P = 0 at lambda2: the value is the complete-contact number"
+        ));
+    }
+    let out = serde_json::json!({
+        "method": "large-n",
+        "eps": opts.eps,
+        "lambda1": null,
+        "lambda1_node": null,
+        "lambda1_status": ShakedownStatus::NotComputed,
+        "lambda2": lambda2,
+        "lambda2_certified_lower": r.lambda_certified,
+        "lambda2_status": status,
+        "lambda2_critical_nodes": r.critical,
+        "safe_slip_at_lambda2": if lambda2.is_some() { r.v.clone() } else { Vec::new() },
+        "lambda_uncoupled": unc.lambda_uncoupled,
+        "lambda_uncoupled_node": unc.lambda_uncoupled_crack,
+        "lambda_uncoupled_status": unc_status,
+        "status": most_severe(status, unc_status),
+        "separation_node": r.separation_node,
+        "notes": notes,
+        "verify": [],
+        "lambda2_detail": r,
+    });
+    if a.json {
+        print_json(&out);
+    } else {
+        let show = |x: Option<f64>| x.map_or("none".to_string(), |v| format!("{v:.10}"));
+        println!(
+            "lambda2          = {}  (sparse model, eps = {})",
+            show(lambda2),
+            opts.eps
+        );
+        println!(
+            "lambda2 ≥        = {}  (certified for the sparse model)",
+            show(r.lambda_certified)
+        );
+        println!("lambda_uncoupled = {}", show(unc.lambda_uncoupled));
+        println!("status           = {status:?}");
+        for n in &notes {
+            println!("note: {n}");
+        }
+    }
+    if status == ShakedownStatus::SolverFailed {
+        eprintln!(
+            "crackdamp: the large-N lambda2 iteration did not converge ({:?}); see notes",
+            r.status
+        );
         return Ok(ExitCode::from(EXIT_SOLVER));
     }
     Ok(ExitCode::SUCCESS)
