@@ -11,7 +11,9 @@
 //!                        g = ±1,  Q(g) = Q0 + λ g Q1 + A v,  P(g) = P0 + λ g P1 + D v
 //! ```
 //!
-//! (`A`, `D` the v-columns of `Ks`, Section 3.1). Above this λ no initial condition can
+//! (`A`, `D` the v-columns of `Ks`, Section 3.1). For λ ≥ 0 each pair of `g = ±1` rows
+//! collapses exactly to the row at its more restrictive extreme (`λ g c ≤ λ |c|`), so the LP
+//! has three rows per node and the row `λ ≥ 0`. Above this λ no initial condition can
 //! shake down into complete contact, and below it the state `v` does not slip (Melan's
 //! static condition, Ahn, Bertocchi & Barber 2008); it is λ2 whenever shaken-down
 //! states are in complete contact (true near λ2 for the loading of Section 5, where
@@ -23,7 +25,7 @@
 //! `A` and `D` are dense. The *model* is the sparse operator's: exact near coefficients
 //! (CSR) and Eq. (39) for every other pair. The LP is solved with
 //!
-//! * for nodes in a working set `W`: their six rows exactly, the far part through two
+//! * for nodes in a working set `W`: their three rows exactly, the far part through two
 //!   auxiliary variables `F_Q,j = Σ_i A39_ji v_i`, `F_P,j = Σ_i D39_ji v_i` (one dense
 //!   equality each; dense *rows* are harmless for the sparse factorisation);
 //! * for the other nodes: near coefficients only, with their far forces at the previous
@@ -171,7 +173,8 @@ struct LpData<'a> {
 }
 
 /// `(coefficient of Q, coefficient of P)` of constraint type `t`: 0 `fP − Q`, 1
-/// `fP + Q`, 2 `P`. Row `6 j + 3 gi + t`, `gi` 0: g = +1, 1: g = −1.
+/// `fP + Q`, 2 `P`, each at its more restrictive extreme `g = −sgn(c_Q Q1 + c_P P1)` (row
+/// `3 j + t`; for λ ≥ 0 the pair of `g = ±1` rows collapses exactly to it).
 fn coefficients(f: f64, t: usize) -> (f64, f64) {
     match t {
         0 => (-1.0, f),
@@ -185,7 +188,7 @@ struct LpSolution {
     lambda: f64,
     /// `[v; 0]` (length 2N), physical units.
     x: Vec<f64>,
-    /// Multipliers and slacks of the 6N inequality rows.
+    /// Multipliers and slacks of the 3N node rows.
     z: Vec<f64>,
     s: Vec<f64>,
     iterations: u32,
@@ -231,7 +234,8 @@ impl LpData<'_> {
         let nw = work.len();
         let nv = n + 1 + 2 * nw;
         let meq = 2 * nw;
-        let m = meq + 6 * n + 1;
+        // Node rows, then λ ≥ 0 (the collapsed rows assume it), then λ ≤ LAMBDA_CAP.
+        let m = meq + 3 * n + 2;
         let mut pos = vec![usize::MAX; n];
         for (w, &j) in work.iter().enumerate() {
             pos[j] = w;
@@ -252,35 +256,34 @@ impl LpData<'_> {
         }
         let mut b = vec![0.0; m];
         for j in 0..n {
-            for gi in 0..2 {
-                let g = if gi == 0 { 1.0 } else { -1.0 };
-                for t in 0..3 {
-                    let r = meq + 6 * j + 3 * gi + t;
-                    let (cq, cp) = coefficients(self.f[j], t);
-                    for &(i, a, d) in &self.rows[j] {
-                        let val = (cq * a + cp * d) / self.k;
-                        if val != 0.0 {
-                            cols[i].push((r, -val));
-                        }
+            for t in 0..3 {
+                let r = meq + 3 * j + t;
+                let (cq, cp) = coefficients(self.f[j], t);
+                for &(i, a, d) in &self.rows[j] {
+                    let val = (cq * a + cp * d) / self.k;
+                    if val != 0.0 {
+                        cols[i].push((r, -val));
                     }
-                    let gc = g * (cq * self.f1[j] + cp * self.f1[n + j]) / fs;
-                    if gc != 0.0 {
-                        cols[n].push((r, -gc));
-                    }
-                    let mut h = cq * self.f0[j] + cp * self.f0[n + j];
-                    if pos[j] == usize::MAX {
-                        h += cq * far[j] + cp * far[n + j];
-                    } else {
-                        let w = pos[j];
-                        if cq != 0.0 {
-                            cols[n + 1 + 2 * w].push((r, -cq));
-                        }
-                        cols[n + 2 + 2 * w].push((r, -cp));
-                    }
-                    b[r] = h / fs;
                 }
+                // Worst extreme: the λ term is −λ |c_Q Q1 + c_P P1|.
+                let gc = -(cq * self.f1[j] + cp * self.f1[n + j]).abs() / fs;
+                if gc != 0.0 {
+                    cols[n].push((r, -gc));
+                }
+                let mut h = cq * self.f0[j] + cp * self.f0[n + j];
+                if pos[j] == usize::MAX {
+                    h += cq * far[j] + cp * far[n + j];
+                } else {
+                    let w = pos[j];
+                    if cq != 0.0 {
+                        cols[n + 1 + 2 * w].push((r, -cq));
+                    }
+                    cols[n + 2 + 2 * w].push((r, -cp));
+                }
+                b[r] = h / fs;
             }
         }
+        cols[n].push((m - 2, -1.0)); // λ ≥ 0
         cols[n].push((m - 1, 1.0)); // λ ≤ LAMBDA_CAP
         b[m - 1] = LAMBDA_CAP;
         let mut colptr = vec![0usize];
@@ -310,9 +313,9 @@ impl LpData<'_> {
             Err(e) => return LpOutcome::Failed(format!("clarabel settings: {e:?}")),
         };
         let cones = if meq > 0 {
-            vec![ZeroConeT(meq), NonnegativeConeT(6 * n + 1)]
+            vec![ZeroConeT(meq), NonnegativeConeT(3 * n + 2)]
         } else {
-            vec![NonnegativeConeT(6 * n + 1)]
+            vec![NonnegativeConeT(3 * n + 2)]
         };
         let t = Instant::now();
         let mut solver = match DefaultSolver::new(&p, &q, &a, &b, &cones, settings) {
@@ -335,8 +338,8 @@ impl LpData<'_> {
         LpOutcome::Solved(LpSolution {
             lambda: sol.x[n],
             x,
-            z: sol.z[meq..m - 1].to_vec(),
-            s: sol.s[meq..m - 1].to_vec(),
+            z: sol.z[meq..meq + 3 * n].to_vec(),
+            s: sol.s[meq..meq + 3 * n].to_vec(),
             iterations: sol.iterations,
             seconds: t.elapsed().as_secs_f64(),
         })
@@ -347,13 +350,12 @@ impl LpData<'_> {
     fn slacks(&self, lambda: f64, kv: &[f64]) -> Vec<f64> {
         let n = self.n;
         let fs = self.fscale();
-        (0..6 * n)
+        (0..3 * n)
             .map(|r| {
-                let (j, gi, t) = (r / 6, (r % 6) / 3, r % 3);
-                let g = if gi == 0 { 1.0 } else { -1.0 };
+                let (j, t) = (r / 3, r % 3);
                 let (cq, cp) = coefficients(self.f[j], t);
-                (cq * (self.f0[j] + lambda * g * self.f1[j] + kv[j])
-                    + cp * (self.f0[n + j] + lambda * g * self.f1[n + j] + kv[n + j]))
+                (cq * (self.f0[j] + kv[j]) + cp * (self.f0[n + j] + kv[n + j])
+                    - lambda * (cq * self.f1[j] + cp * self.f1[n + j]).abs())
                     / fs
             })
             .collect()
@@ -473,13 +475,11 @@ fn run(
         // (A_f = −F/k in the scaled variables; F symmetric, so (Fᵀ u)_v = (F u)_Q).
         let mut u = vec![0.0; 2 * n];
         for j in (0..n).filter(|j| work.binary_search(j).is_err()) {
-            for gi in 0..2 {
-                for t in 0..3 {
-                    let y = sol.z[6 * j + 3 * gi + t];
-                    let (cq, cp) = coefficients(d.f[j], t);
-                    u[j] += cq * y;
-                    u[n + j] += cp * y;
-                }
+            for t in 0..3 {
+                let y = sol.z[3 * j + t];
+                let (cq, cp) = coefficients(d.f[j], t);
+                u[j] += cq * y;
+                u[n + j] += cp * y;
             }
         }
         let fu = op.far_lagged(&u);
@@ -500,7 +500,7 @@ fn run(
             let viol = opts.bind_tol.max(10.0 * res.far_change);
             (0..n)
                 .filter(|j| work.binary_search(j).is_err())
-                .filter(|&j| (0..6).any(|c| slack[6 * j + c] < -viol || sol.z[6 * j + c] > 1e-2 * zmax))
+                .filter(|&j| (0..3).any(|c| slack[3 * j + c] < -viol || sol.z[3 * j + c] > 1e-2 * zmax))
                 .collect()
         };
         let prev = res.lambda_history.iter().rev().nth(1).copied();
@@ -534,7 +534,7 @@ fn run(
         res.separation_node = separation_node(d, sol.lambda, &kv);
         let zmax = sol.z.iter().fold(0.0f64, |m, v| m.max(*v));
         res.critical = (0..n)
-            .filter(|&j| (0..6).any(|c| sol.s[6 * j + c] < 1e-8 && sol.z[6 * j + c] > 1e-3 * zmax))
+            .filter(|&j| (0..3).any(|c| sol.s[3 * j + c] < 1e-8 && sol.z[3 * j + c] > 1e-3 * zmax))
             .collect();
         res.v = sol.x[..n].to_vec();
     }
