@@ -16,6 +16,15 @@
 //! λ2 = 0.59450, 656 pivots + 2142 flips, 23 critical nodes, residuals 2e-16 / 0;
 //! λ1 = 0.51184 (node 315): 448 of 1000 nodes excluded a priori, 392 by the dual bound,
 //! 3 node LPs. λ2 alone at N = 1000 measured 5.1 s single-threaded CPU time.
+//!
+//! After the multi-source crash for λ2 (src/shakedown.rs, *Cost*), timed with a scratch
+//! driver around `lambda2_bound` on these systems (same machine, two other single-core
+//! jobs running, CPU seconds, before → after): N = 250: 0.04 s → 0.04 s (unchanged,
+//! below the multi-source size); N = 500: 0.48 s → 0.18 s (192 + 933 → 110 + 408
+//! pivots + flips); N = 1000: 6.9 s → 0.81 s (656 + 2142 → 142 + 523, wall 0.66 s),
+//! λ2 identical to the last digit. Other seeds at N = 1000 (not benchmarked here):
+//! seed 3 10.8 s → 5.4 s; seeds 1 and 2 unchanged (5.5 s, 8.5 s: the reduced LP's
+//! crash is not dual feasible and the single-source crash runs as before).
 
 use crackdamp::geometry::{Crack, CrackSet, segment_distance};
 use crackdamp::loading::Stress;

@@ -113,7 +113,8 @@
 //!   changes it by product-form updates, O(N²) each, refactorising every 768 updates. It
 //!   starts from a *dual-feasible* basis given by the fixed point `t = ±e_s + |G t|`
 //!   (one tight row per node with the sign of `u = G t`, both rows at the source `s`,
-//!   the node with the smallest uncoupled bound); if that fails (`A` not positive
+//!   the node with the smallest uncoupled bound; for λ2 at N ≥ 300 first the
+//!   multi-source crash of a reduced LP, see *Cost*); if that fails (`A` not positive
 //!   definite, `G` not contracting) it starts from an artificial box instead (exact,
 //!   O(N) more pivots). Pricing is Devex; the ratio test is long-step: when the
 //!   blocking row belongs to a node with one tight row, the node is moved to its
@@ -134,14 +135,27 @@
 //!   equalities (it stalled on some infeasible equality forms). Non-`Solved` statuses map
 //!   to statuses, never to numbers.
 //!
-//! Cost. On random crack sets under pure-shear amplitude about 6 % of the nodes are
+//! Cost. On random crack sets under pure-shear amplitude about 2–7 % of the nodes are
 //! critical at λ2 (both rows tight) and as many have none tight (their slip is a free
 //! parameter supporting the critical ones), so the single-source crash is far from the
-//! optimal basis: the path takes about 0.4–0.7 N pivots and 2 N flips. Measured for λ2
-//! (benches/shakedown.rs, loaded 2-core machine, medians): N = 250: 0.04 s,
-//! N = 500: 0.5 s, N = 1000: 5–9 s (clarabel: 0.6 s at N = 250). The 1 s target at
-//! N = 1000 is not met; the time is spent in O(N²) basis solves (~3500 of them), so a
-//! substantially better crash (a multi-source dual) is what would be needed.
+//! optimal basis: its path takes about 0.4–0.9 N pivots and 2–4 N flips, each an O(N²)
+//! basis solve. For N ≥ 300 (no frictionless nodes) λ2 therefore first tries a
+//! *multi-source* crash: λ2 of the weakest 3N/5 nodes alone (the others held at zero
+//! slip), solved the same way recursively, gives the critical set, the set without a
+//! tight row and the critical multipliers; pinning those in the fixed point gives every
+//! other node's row, one-tight nodes with a negative multiplier are moved to their
+//! opposite row (at most eight rounds), and if the start is still not dual feasible the
+//! single-source crash follows as before (the result is the same exact vertex either
+//! way; only the work differs). Measured with `examples`-style timing of
+//! `lambda2_bound` (benches/shakedown.rs systems, 2-core machine with two other
+//! single-core jobs running, CPU seconds): N = 250: 0.04 s (52 pivots + 273 flips,
+//! below the multi-source size, unchanged); N = 500: 0.18 s (110 + 408; was 0.48 s,
+//! 192 + 933); N = 1000, seed 2024: 0.81 s (142 + 523, reduced LPs included; was 6.9 s,
+//! 656 + 2142). The reduced LP is not always representative: at N = 1000 with seeds 1,
+//! 2, 3 (56–69 critical nodes, several times more than their reduced LPs) the crash was
+//! not dual feasible for seeds 1 and 2 (5.8 s and 8.5 s, as before plus the wasted
+//! reduced LP) and needed 462 + 2971 after repair for seed 3 (5.4 s; was 10.8 s).
+//! Interior point (clarabel): 0.6 s at N = 250.
 //!
 //! λ1 needs one LP per node. Nodes are excluded first by a rigorous a-priori bound
 //! (an enclosure of `S(0)`, [`a_priori_bounds`]), then by the weak-duality bound of the
@@ -810,6 +824,8 @@ const DUAL_TOL: f64 = 1e-11;
 const PIVOT_TOL: f64 = 1e-9;
 /// Residuals above this are not accepted as an answer.
 const CERT_TOL: f64 = 1e-8;
+/// Smallest N for which λ2 starts from the multi-source crash (of a reduced LP).
+const MULTI_SOURCE_MIN: usize = 300;
 /// Artificial box `|x_i| ≤ BOX` (scaled units) of the fallback start.
 const BOX: f64 = 1e5;
 /// Relative tolerance for "tight" rows and `P = 0` when reporting (exact vertices).
@@ -872,6 +888,32 @@ impl Model {
             hp,
             hm,
             prow,
+        }
+    }
+
+    /// The model of the nodes `idx` alone: the other nodes keep zero slip and lose their
+    /// rows (principal submatrices of `A` and `D`, the same scales).
+    fn subset(&self, idx: &[usize]) -> Model {
+        let pick = |x: &[f64]| -> Vec<f64> { idx.iter().map(|&i| x[i]).collect() };
+        let sub = |m: &DMatrix<f64>| DMatrix::from_fn(idx.len(), idx.len(), |i, l| m[(idx[i], idx[l])]);
+        let f = pick(&self.f);
+        Model {
+            n: idx.len(),
+            ks: self.ks,
+            fs: self.fs,
+            a: sub(&self.a),
+            d: sub(&self.d),
+            dt: sub(&self.dt),
+            prow: (0..idx.len()).filter(|&j| f[j] == 0.0).collect(),
+            f,
+            q0: pick(&self.q0),
+            p0: pick(&self.p0),
+            q1: pick(&self.q1),
+            p1: pick(&self.p1),
+            cp: pick(&self.cp),
+            cm: pick(&self.cm),
+            hp: pick(&self.hp),
+            hm: pick(&self.hm),
         }
     }
 
@@ -958,6 +1000,8 @@ struct LpData {
     h: Vec<f64>,
     /// Scaled τ-coefficients before normalisation (used for crash sources).
     raw_e: Vec<f64>,
+    /// The normalisation of each row (its length in scaled units).
+    norm: Vec<f64>,
     m: usize,
     nc: usize,
 }
@@ -998,6 +1042,7 @@ impl LpData {
             w,
             h: meta.iter().map(|m| m.0).collect(),
             raw_e: meta.iter().map(|m| m.2).collect(),
+            norm: meta.iter().map(|m| m.1).collect(),
             m,
             nc,
         }
@@ -1007,17 +1052,20 @@ impl LpData {
 impl LpData {
     /// A copy with one more row (normalised), inserted before the last (λ ≥ 0) row's
     /// end: rows keep their indices, the new row is `m`.
-    fn with_row(&self, (row, rhs): (Vec<f64>, f64)) -> LpData {
+    fn with_row(&self, (row, rhs, norm): (Vec<f64>, f64, f64)) -> LpData {
         let mut w = self.w.clone();
         w.extend_from_slice(&row);
         let mut h = self.h.clone();
         h.push(rhs);
         let mut raw_e = self.raw_e.clone();
-        raw_e.push(row[self.nc - 1]);
+        raw_e.push(row[self.nc - 1] * norm);
+        let mut norms = self.norm.clone();
+        norms.push(norm);
         LpData {
             w,
             h,
             raw_e,
+            norm: norms,
             m: self.m + 1,
             nc: self.nc,
         }
@@ -1026,7 +1074,7 @@ impl LpData {
 
 /// The reversed width row of node `j` in scaled, normalised form:
 /// `2 f_j D_j·v / k − 2 β_j λ / F ≤ −2 f_j P0_j / F` (both rows tight ⇔ equality).
-fn width_row(model: &Model, j: usize) -> (Vec<f64>, f64) {
+fn width_row(model: &Model, j: usize) -> (Vec<f64>, f64, f64) {
     let n = model.n;
     let f = model.f[j];
     let mut row: Vec<f64> = (0..n).map(|i| 2.0 * f * model.dt[(i, j)] / model.ks).collect();
@@ -1034,7 +1082,7 @@ fn width_row(model: &Model, j: usize) -> (Vec<f64>, f64) {
     let rhs = -(model.hp[j] + model.hm[j]) / model.fs;
     let norm = dot(&row, &row).sqrt();
     let norm = if norm > 0.0 { norm } else { 1.0 };
-    (row.iter().map(|x| x / norm).collect(), rhs / norm)
+    (row.iter().map(|x| x / norm).collect(), rhs / norm, norm)
 }
 
 // ---------------------------------------------------------------------------------------
@@ -1329,6 +1377,9 @@ impl Lp<'_> {
 struct LpRun {
     status: LpStatus,
     x: Vec<f64>,
+    /// The final basis and its multipliers `y_B` (empty unless `finish` was reached).
+    basis: Vec<usize>,
+    y: Vec<f64>,
     pivots: usize,
     flips: usize,
     primal_residual: f64,
@@ -1340,6 +1391,8 @@ impl LpRun {
         LpRun {
             status,
             x: vec![],
+            basis: vec![],
+            y: vec![],
             pivots,
             flips: 0,
             primal_residual: f64::INFINITY,
@@ -1353,7 +1406,12 @@ impl LpRun {
 /// violated row (negative reduced cost = slack) enters, the ratio test on `y` picks the
 /// leaving row. Devex pricing (Forrest–Goldfarb reference weights); its pivot-row entries
 /// `(W d)_j`, `d = B⁻¹ e_p`, are the same product that updates the slacks.
-fn dual_simplex(lp: &Lp, mut basis: Vec<usize>, max_pivots: usize) -> LpRun {
+///
+/// A start that is not dual feasible fails (`NotDualFeasible`) unless `repairs > 0`: then
+/// up to `repairs` rounds move every one-tight node with a negative multiplier to its
+/// opposite row before the first pivot (a node with both rows and a negative multiplier
+/// still fails).
+fn dual_simplex(lp: &Lp, mut basis: Vec<usize>, max_pivots: usize, mut repairs: usize) -> LpRun {
     let n = lp.data.nc;
     let rows = lp.rows();
     let mut in_basis = vec![false; rows];
@@ -1398,7 +1456,40 @@ fn dual_simplex(lp: &Lp, mut basis: Vec<usize>, max_pivots: usize) -> LpRun {
                 .zip(&y)
                 .any(|(&r, &yi)| !lp.is_free(r) && yi < -1e3 * dtol)
         {
-            return LpRun::fail(LpStatus::NotDualFeasible, 0);
+            if repairs == 0 {
+                return LpRun::fail(LpStatus::NotDualFeasible, 0);
+            }
+            // Sign repair: a one-tight node with a negative multiplier moves to its
+            // opposite face (its u has the other sign), then y is re-derived.
+            repairs -= 1;
+            let neg: Vec<usize> = (0..n)
+                .filter(|&i| !lp.is_free(basis[i]) && y[i] < -1e3 * dtol)
+                .collect();
+            for i in neg {
+                let Some(b) = lp.opposite(basis[i]).filter(|&b| !in_basis[b]) else {
+                    return LpRun::fail(LpStatus::NotDualFeasible, 0);
+                };
+                lp.row(b, &mut rowbuf);
+                let mut alpha_b = rowbuf.clone();
+                fac.solve_t(&mut alpha_b);
+                let amax = alpha_b.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+                if alpha_b[i].abs() <= PIVOT_TOL * amax.max(1.0) {
+                    return LpRun::fail(LpStatus::NotDualFeasible, 0);
+                }
+                in_basis[basis[i]] = false;
+                in_basis[b] = true;
+                basis[i] = b;
+                fac.etas.push((i, alpha_b));
+                flips += 1;
+            }
+            if fac.etas.len() >= 768 {
+                match Factor::new(lp, &basis) {
+                    Some(f) => fac = f,
+                    None => return LpRun::fail(LpStatus::Singular, 0),
+                }
+            }
+            fresh = true;
+            continue;
         }
         // Pricing: a violated free row first, else max s_r²/w_r (Bland: first violated).
         let bland = degenerate_run > 50;
@@ -1704,6 +1795,8 @@ fn finish(lp: &Lp, basis: Vec<usize>, pivots: usize, fac: Factor) -> LpRun {
     LpRun {
         status,
         x,
+        basis,
+        y,
         pivots,
         flips: 0,
         primal_residual: primal,
@@ -1784,12 +1877,23 @@ impl CouplingOps {
         t0: Option<Vec<f64>>,
         steps: usize,
     ) -> Option<(Vec<f64>, Vec<f64>)> {
+        let mut pin = vec![None; model.n];
+        pin[s] = Some(ts);
+        let t0 = t0.unwrap_or_else(|| pin.iter().map(|p| p.unwrap_or(0.0)).collect());
+        self.pinned_fixed_point(model, &pin, tol, t0, steps)
+    }
+
+    /// Fixed point `t_i = pin_i` where pinned, `t_i = |(G t)_i|` elsewhere, iterated from
+    /// `t` for at most `steps` iterations (stopping criteria of [`Self::fixed_point`]).
+    fn pinned_fixed_point(
+        &self,
+        model: &Model,
+        pin: &[Option<f64>],
+        tol: f64,
+        mut t: Vec<f64>,
+        steps: usize,
+    ) -> Option<(Vec<f64>, Vec<f64>)> {
         let n = model.n;
-        let mut t = t0.unwrap_or_else(|| {
-            let mut t = vec![0.0; n];
-            t[s] = ts;
-            t
-        });
         let mut prev = f64::INFINITY;
         for it in 0..steps.min(2000) {
             if it + 1 == steps {
@@ -1799,7 +1903,7 @@ impl CouplingOps {
             let u = self.g_apply(model, &t);
             let (mut diff, mut big) = (0.0_f64, 0.0_f64);
             for i in 0..n {
-                let ti = if i == s { ts } else { u[i].abs() };
+                let ti = pin[i].unwrap_or(u[i].abs());
                 diff = diff.max((ti - t[i]).abs());
                 big = big.max(ti.abs());
                 t[i] = ti;
@@ -1992,6 +2096,51 @@ struct LpResult {
     certificate: LpCertificate,
 }
 
+impl LpResult {
+    /// The result of a simplex run, its work added to `cert`.
+    fn from_run(run: LpRun, mut cert: LpCertificate) -> LpResult {
+        cert.pivots += run.pivots;
+        cert.flips += run.flips;
+        cert.exact_vertex = run.status == LpStatus::Optimal;
+        cert.primal_residual = run.primal_residual;
+        cert.dual_residual = run.dual_residual;
+        LpResult {
+            status: run.status,
+            x: run.x,
+            exact: cert.exact_vertex,
+            certificate: cert,
+        }
+    }
+}
+
+/// The dual simplex from the single-source crash of each of `sources` in turn (the first
+/// that is dual feasible); `None` if none is (or `G` does not contract). The pivots of
+/// rejected starts are added to `wasted`.
+fn single_source_simplex(
+    model: &Model,
+    lp: &Lp,
+    ops: &CouplingOps,
+    sources: &[usize],
+    max_pivots: usize,
+    wasted: &mut usize,
+) -> Option<LpRun> {
+    for &src in sources {
+        let Some((_, u)) = ops.fixed_point(model, src, lp.spec.goal, 1e-14, None) else {
+            continue;
+        };
+        // λ2-type crash needs both multipliers of the source ≥ 0: t_s = 1 ≥ |u_s|.
+        if lp.spec.free.is_empty() && u[src].abs() > 1.0 {
+            continue;
+        }
+        let run = dual_simplex(lp, crash_basis(model.n, src, &u), max_pivots, 0);
+        match run.status {
+            LpStatus::NotDualFeasible | LpStatus::Singular => *wasted += run.pivots,
+            _ => return Some(run),
+        }
+    }
+    None
+}
+
 fn solve_lp(
     model: &Model,
     data: &LpData,
@@ -2015,19 +2164,7 @@ fn solve_lp(
         method: Some(method),
         ..Default::default()
     };
-    let from_run = |run: LpRun, mut cert: LpCertificate| {
-        cert.pivots += run.pivots;
-        cert.flips += run.flips;
-        cert.exact_vertex = run.status == LpStatus::Optimal;
-        cert.primal_residual = run.primal_residual;
-        cert.dual_residual = run.dual_residual;
-        LpResult {
-            status: run.status,
-            x: run.x,
-            exact: cert.exact_vertex,
-            certificate: cert,
-        }
-    };
+    let from_run = LpResult::from_run;
     if method == LpMethod::InteriorPoint {
         // clarabel stalls on some infeasible problems with the node's two rows as
         // equalities; the equivalent form keeps them as inequalities and adds the
@@ -2061,7 +2198,7 @@ fn solve_lp(
         idx.sort_by(|&a, &b| ipm.z[b].total_cmp(&ipm.z[a]).then(a.cmp(&b)));
         let mut basis = spec.free.clone();
         basis.extend(idx.into_iter().take(data.nc - spec.free.len()));
-        let run = dual_simplex(&lp, basis, 4 * data.nc + 100);
+        let run = dual_simplex(&lp, basis, 4 * data.nc + 100, 0);
         if run.status == LpStatus::Optimal {
             return from_run(run, cert);
         }
@@ -2090,24 +2227,10 @@ fn solve_lp(
             certificate: cert,
         };
     }
-    if let Some(ops) = ops {
-        for &src in sources {
-            let Some((_, u)) = ops.fixed_point(model, src, spec.goal, 1e-14, None) else {
-                continue;
-            };
-            // λ2-type crash needs both multipliers of the source ≥ 0: t_s = 1 ≥ |u_s|.
-            if spec.free.is_empty() && u[src].abs() > 1.0 {
-                continue;
-            }
-            let run = dual_simplex(&lp, crash_basis(model.n, src, &u), maxp);
-            match run.status {
-                LpStatus::NotDualFeasible | LpStatus::Singular => {
-                    cert.pivots += run.pivots;
-                    continue;
-                }
-                _ => return from_run(run, cert),
-            }
-        }
+    if let Some(ops) = ops
+        && let Some(run) = single_source_simplex(model, &lp, ops, sources, maxp, &mut cert.pivots)
+    {
+        return from_run(run, cert);
     }
     // Fallback: artificial box; any basis of box rows matching sgn(goal) is dual feasible.
     cert.fallback = true;
@@ -2126,7 +2249,7 @@ fn solve_lp(
             }
         })
         .collect();
-    let run = dual_simplex(&lpb, basis, maxp.max(40 * nc + 1000));
+    let run = dual_simplex(&lpb, basis, maxp.max(40 * nc + 1000), 0);
     from_run(run, cert)
 }
 
@@ -2158,7 +2281,10 @@ struct Ctx {
 
 impl Ctx {
     fn new(sys: &FrictionSystem) -> Ctx {
-        let model = Model::new(sys);
+        Ctx::from_model(Model::new(sys))
+    }
+
+    fn from_model(model: Model) -> Ctx {
         let data = LpData::build(&model, Column::Amplitude);
         let ops = CouplingOps::new(&model);
         let mut keyed: Vec<(f64, usize)> = (0..model.n)
@@ -2185,16 +2311,27 @@ impl Ctx {
             goal: 1.0,
             free: vec![],
         };
-        let sources: Vec<usize> = self.order.iter().take(3).copied().collect();
-        let res = solve_lp(
-            &self.model,
-            &self.data,
-            self.ops.as_ref(),
-            &spec,
-            &sources,
-            method,
-            max_pivots,
-        );
+        let multi = (method == LpMethod::Simplex)
+            .then(|| self.multi_source_simplex(max_pivots))
+            .flatten();
+        let res = match multi {
+            Some(run) => LpResult::from_run(
+                run,
+                LpCertificate {
+                    method: Some(method),
+                    ..Default::default()
+                },
+            ),
+            None => solve_lp(
+                &self.model,
+                &self.data,
+                self.ops.as_ref(),
+                &spec,
+                &self.sources(),
+                method,
+                max_pivots,
+            ),
+        };
         let mut out = Lambda2Bound {
             lambda2: None,
             status: ShakedownStatus::SolverFailed,
@@ -2243,6 +2380,112 @@ impl Ctx {
             }
         }
         out
+    }
+
+    /// Single-source crash candidates for λ2: the three weakest nodes.
+    fn sources(&self) -> Vec<usize> {
+        self.order.iter().take(3).copied().collect()
+    }
+
+    /// λ2 by the dual simplex from the multi-source crash, with the work of the reduced LP
+    /// included in the counts; `None` if the crash is unavailable or not dual feasible.
+    ///
+    /// The reduced LP is λ2 of the `N/4` weakest nodes alone (the others held at zero slip;
+    /// solved the same way, recursively, down to [`MULTI_SOURCE_MIN`] nodes). Its optimal
+    /// basis gives the critical set `C` (both rows), the set `Z` without a tight row and
+    /// the multipliers `t_C`; the crash is the fixed point `t_C` pinned, `t_Z = 0`,
+    /// `t_i = |(G t)_i|` elsewhere, with row `sgn (G t)_i` for every other node
+    /// (`|Z| = |C| − 1`, so these are `N + 1` rows).
+    fn multi_source_simplex(&self, max_pivots: usize) -> Option<LpRun> {
+        let model = &self.model;
+        let n = model.n;
+        let ops = self.ops.as_ref()?;
+        if n < MULTI_SOURCE_MIN || !model.prow.is_empty() {
+            return None;
+        }
+        let maxp = if max_pivots == 0 {
+            20 * (n + 1) + 1000
+        } else {
+            max_pivots
+        };
+        let mut weak: Vec<usize> = self.order[..3 * n / 5].to_vec();
+        weak.sort_unstable();
+        let sub = Ctx::from_model(model.subset(&weak));
+        let spec = LpSpec {
+            goal: 1.0,
+            free: vec![],
+        };
+        let sub_lp = Lp {
+            data: &sub.data,
+            spec: &spec,
+            boxed: false,
+        };
+        let mut wasted = 0;
+        let red = sub.multi_source_simplex(max_pivots).or_else(|| {
+            single_source_simplex(
+                &sub.model,
+                &sub_lp,
+                sub.ops.as_ref()?,
+                &sub.sources(),
+                maxp,
+                &mut wasted,
+            )
+        })?;
+        if red.status != LpStatus::Optimal {
+            return None;
+        }
+        // Multipliers of the unnormalised rows: t = y⁺ + y⁻ of each reduced node.
+        let m = weak.len();
+        let mut yp = vec![0.0; m];
+        let mut ym = vec![0.0; m];
+        for (&r, &yr) in red.basis.iter().zip(&red.y) {
+            let y = yr / sub.data.norm[r];
+            match r {
+                r if r < m => yp[r] = y,
+                r if r < 2 * m => ym[r - m] = y,
+                _ => return None, // λ ≥ 0 tight: nothing to learn
+            }
+        }
+        let in_rows = |k: usize| red.basis.contains(&k);
+        let mut pin = vec![None; n];
+        let mut both = vec![false; n];
+        for (k, &j) in weak.iter().enumerate() {
+            match (in_rows(k), in_rows(m + k)) {
+                (true, true) => {
+                    pin[j] = Some(yp[k] + ym[k]);
+                    both[j] = true;
+                }
+                (false, false) => pin[j] = Some(0.0),
+                _ => {}
+            }
+        }
+        let mut t0 = vec![0.0; n];
+        for (k, &j) in weak.iter().enumerate() {
+            t0[j] = yp[k] + ym[k];
+        }
+        let (_, u) = ops.pinned_fixed_point(model, &pin, 1e-12, t0, 2000)?;
+        let basis: Vec<usize> = (0..n)
+            .flat_map(|j| match (both[j], pin[j]) {
+                (true, _) => vec![j, n + j],
+                (false, Some(_)) => vec![],
+                (false, None) => vec![if u[j] >= 0.0 { j } else { n + j }],
+            })
+            .collect();
+        if basis.len() != n + 1 {
+            return None;
+        }
+        let lp = Lp {
+            data: &self.data,
+            spec: &spec,
+            boxed: false,
+        };
+        let mut run = dual_simplex(&lp, basis, maxp, 8);
+        if matches!(run.status, LpStatus::NotDualFeasible | LpStatus::Singular) {
+            return None;
+        }
+        run.pivots += red.pivots + wasted;
+        run.flips += red.flips;
+        Some(run)
     }
 
     fn node_spec(&self, j: usize) -> LpSpec {
@@ -2524,7 +2767,7 @@ impl Ctx {
                 spec,
                 boxed: false,
             };
-            let run = dual_simplex(&lp, crash_basis(self.model.n, j, u), maxp);
+            let run = dual_simplex(&lp, crash_basis(self.model.n, j, u), maxp, 0);
             if !matches!(run.status, LpStatus::NotDualFeasible | LpStatus::Singular) {
                 let exact = run.status == LpStatus::Optimal;
                 return LpResult {
@@ -2633,6 +2876,70 @@ fn enclosure_bounds(model: &Model, v_ref: &[f64]) -> Option<AprioriBounds> {
 mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
+
+    /// The multi-source crash (a reduced LP of the weakest nodes) and today's
+    /// single-source crash reach the same λ2 vertex on random crack sets above
+    /// `MULTI_SOURCE_MIN`; at least one seed must actually take the multi-source path.
+    #[test]
+    fn multi_source_crash_matches_single_source() {
+        use crate::geometry::{Crack, CrackSet, segment_distance};
+        use crate::loading::Stress;
+        use crate::material::Material;
+        use crate::system::Coupling;
+        let n = 400;
+        let a = (0.025 / n as f64).sqrt();
+        let mut taken = 0;
+        for seed in [2024u64, 1, 3] {
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            let mut v: Vec<Crack> = Vec::new();
+            while v.len() < n {
+                let c = Crack::new(
+                    rng.random_range(0.0..1.0),
+                    rng.random_range(0.0..1.0),
+                    a * rng.random_range(0.5..1.5),
+                    rng.random_range(0.0..std::f64::consts::PI),
+                );
+                if v.iter().all(|o| segment_distance(o, &c) > 0.2 * (o.a + c.a)) {
+                    v.push(c);
+                }
+            }
+            let sys = FrictionSystem::from_cracks(
+                &CrackSet::new(v).unwrap(),
+                &Material::default(),
+                0.6,
+                &Stress::new(-1.0, 0.0, -1.0),
+                &Stress::new(0.0, 1.0, 0.0),
+                1.0,
+                Coupling::Full,
+            )
+            .unwrap();
+            let ctx = Ctx::new(&sys);
+            let spec = LpSpec {
+                goal: 1.0,
+                free: vec![],
+            };
+            let single = solve_lp(
+                &ctx.model,
+                &ctx.data,
+                ctx.ops.as_ref(),
+                &spec,
+                &ctx.sources(),
+                LpMethod::Simplex,
+                0,
+            );
+            assert_eq!(single.status, LpStatus::Optimal);
+            let Some(multi) = ctx.multi_source_simplex(0) else {
+                continue;
+            };
+            taken += 1;
+            assert_eq!(multi.status, LpStatus::Optimal, "seed {seed}");
+            let (l1, l2) = (single.x[n], multi.x[n]);
+            // Both are vertex-exact (residuals ≤ CERT_TOL); the optimum is generically
+            // unique, so the two values agree to rounding.
+            assert!((l1 - l2).abs() <= 1e-12 * l1.abs(), "seed {seed}: {l1} vs {l2}");
+        }
+        assert!(taken > 0, "no seed took the multi-source path");
+    }
 
     /// LU solves with B and Bᵀ and product-form updates agree with a direct dense solve.
     #[test]
