@@ -25,6 +25,12 @@
 //! λ2 identical to the last digit. Other seeds at N = 1000 (not benchmarked here):
 //! seed 3 10.8 s → 5.4 s; seeds 1 and 2 unchanged (5.5 s, 8.5 s: the reduced LP's
 //! crash is not dual feasible and the single-source crash runs as before).
+//!
+//! After batching the long-step flips' transposed solves (four at a time), same driver,
+//! old and new binaries run alternately (CPU s, before → after; pivots, flips and λ2
+//! unchanged): N = 1000 seed 2024 0.68 → 0.67; seeds 1, 2, 3, 5, 6 (not benchmarked
+//! here): 5.5 → 4.9, 8.8 → 7.9, 5.2 → 4.9, 7.3 → 6.5, 5.1 → 4.5; N = 500 (seeds 2024,
+//! 1, 2) 0.15 / 0.41 / 0.64 s before, the same within ±0.02 s after.
 
 use crackdamp::geometry::{Crack, CrackSet, segment_distance};
 use crackdamp::loading::Stress;

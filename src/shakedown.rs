@@ -155,6 +155,13 @@
 //! 2, 3 (56–69 critical nodes, several times more than their reduced LPs) the crash was
 //! not dual feasible for seeds 1 and 2 (5.8 s and 8.5 s, as before plus the wasted
 //! reduced LP) and needed 462 + 2971 after repair for seed 3 (5.4 s; was 10.8 s).
+//! In the long-step ratio test each flip needs `B⁻ᵀ W_b` of the opposite row; these are
+//! solved four at a time for the next breakpoints (one pass over the LU factors,
+//! later etas applied when taken, about 70 % taken). Side by side on the same machine
+//! (CPU s, before → after, same pivots, flips and λ2): N = 1000 seeds 1, 2, 3, 5, 6:
+//! 5.5 → 4.9, 8.8 → 7.9, 5.2 → 4.9, 7.3 → 6.5, 5.1 → 4.5; seed 2024 0.68 → 0.67;
+//! N = 500 unchanged within noise (0.15–0.64 s). Random sets at N = 1000 with 55–75
+//! critical nodes thus still take 4.5–8 s, dominated by ~2–3 k basis solves.
 //! Interior point (clarabel): 0.6 s at N = 250.
 //!
 //! λ1 needs one LP per node. Nodes are excluded first by a rigorous a-priori bound
@@ -1207,6 +1214,49 @@ impl DenseLu {
             b[self.perm[k]] = w[k];
         }
     }
+
+    /// `Bᵀ z = b` for [`LANES`] right-hand sides at once (`b[i]` holds entry `i` of each):
+    /// one pass over the factors instead of one per right-hand side.
+    fn solve_t_lanes(&self, b: &mut [[f64; LANES]]) {
+        let n = self.n;
+        let a = &self.a;
+        let mut w = b.to_vec();
+        for k in 0..n {
+            let piv = a[k * n + k];
+            w[k].iter_mut().for_each(|x| *x /= piv);
+            let wk = w[k];
+            for (wj, &u) in w[k + 1..].iter_mut().zip(&a[k * n + k + 1..(k + 1) * n]) {
+                for r in 0..LANES {
+                    wj[r] -= u * wk[r];
+                }
+            }
+        }
+        for k in (0..n).rev() {
+            let qk = w[k];
+            for (wj, &l) in w[..k].iter_mut().zip(&a[k * n..k * n + k]) {
+                for r in 0..LANES {
+                    wj[r] -= l * qk[r];
+                }
+            }
+        }
+        for k in 0..n {
+            b[self.perm[k]] = w[k];
+        }
+    }
+}
+
+/// Right-hand sides of one batched transposed solve ([`DenseLu::solve_t_lanes`]).
+const LANES: usize = 4;
+
+/// `z ← E⁻ᵀ z` for the eta factor `E = I + e_p (α − e_p)ᵀ`.
+fn eta_solve_t(p: usize, al: &[f64], b: &mut [f64]) {
+    let zp = b[p] / al[p];
+    for (i, (bi, a)) in b.iter_mut().zip(al).enumerate() {
+        if i != p {
+            *bi -= a * zp;
+        }
+    }
+    b[p] = zp;
 }
 
 /// The basis matrix `B_k = E_k ⋯ E_1 B_0` with `E = I + e_p (α − e_p)ᵀ` (row `p` of the
@@ -1242,14 +1292,81 @@ impl Factor {
     fn solve_t(&self, b: &mut [f64]) {
         self.lu.solve_t(b);
         for (p, al) in &self.etas {
-            let zp = b[*p] / al[*p];
-            for (i, (bi, a)) in b.iter_mut().zip(al).enumerate() {
-                if i != *p {
-                    *bi -= a * zp;
+            eta_solve_t(*p, al, b);
+        }
+    }
+
+    /// `Bᵀ z_k = b_k` for up to [`LANES`] right-hand sides in one pass over `B₀`'s
+    /// factors; returns the solutions in order.
+    fn solve_t_many(&self, rhs: &[Vec<f64>]) -> Vec<Vec<f64>> {
+        let n = self.lu.n;
+        let mut b = vec![[0.0; LANES]; n];
+        for (r, v) in rhs.iter().enumerate() {
+            for i in 0..n {
+                b[i][r] = v[i];
+            }
+        }
+        self.lu.solve_t_lanes(&mut b);
+        for (p, al) in &self.etas {
+            let zp: [f64; LANES] = std::array::from_fn(|r| b[*p][r] / al[*p]);
+            for (bi, a) in b.iter_mut().zip(al) {
+                for r in 0..LANES {
+                    bi[r] -= a * zp[r];
                 }
             }
             b[*p] = zp;
         }
+        (0..rhs.len()).map(|r| b.iter().map(|l| l[r]).collect()).collect()
+    }
+}
+
+/// Transposed solves `B⁻ᵀ W_b` of opposite rows for the long-step ratio test, computed
+/// [`LANES`] at a time for the rows most likely to be flipped next; each entry records
+/// how many eta factors it has seen, the later ones are applied when it is taken.
+/// Cleared when the basis is refactorised.
+#[derive(Default)]
+struct FlipCache {
+    entries: Vec<(usize, Vec<f64>, usize)>,
+}
+
+impl FlipCache {
+    /// `B⁻ᵀ W_b` for the current basis: from the cache, else solved together with up to
+    /// `LANES − 1` rows of `more` not yet cached (further candidates, most likely first).
+    fn get(&mut self, lp: &Lp, fac: &Factor, b: usize, more: impl Iterator<Item = usize>) -> Vec<f64> {
+        if let Some(k) = self.entries.iter().position(|e| e.0 == b) {
+            let (_, mut v, seen) = self.entries.swap_remove(k);
+            for (p, al) in &fac.etas[seen..] {
+                eta_solve_t(*p, al, &mut v);
+            }
+            return v;
+        }
+        if self.entries.len() > 4 * LANES {
+            self.entries.clear();
+        }
+        let n = lp.data.nc;
+        let mut rows = vec![b];
+        for r in more {
+            if rows.len() == LANES {
+                break;
+            }
+            if !rows.contains(&r) && self.entries.iter().all(|e| e.0 != r) {
+                rows.push(r);
+            }
+        }
+        let rhs: Vec<Vec<f64>> = rows
+            .iter()
+            .map(|&r| {
+                let mut v = vec![0.0; n];
+                lp.row(r, &mut v);
+                v
+            })
+            .collect();
+        let mut sol = fac.solve_t_many(&rhs).into_iter();
+        let first = sol.next().expect("one right-hand side");
+        let seen = fac.etas.len();
+        self.entries
+            .extend(rows[1..].iter().zip(sol).map(|(&r, v)| (r, v, seen)));
+        first
     }
 }
 
@@ -1434,6 +1551,7 @@ fn dual_simplex(lp: &Lp, mut basis: Vec<usize>, max_pivots: usize, mut repairs: 
     let mut flips = 0usize;
     let mut degenerate_run = 0usize;
     let mut fresh = true;
+    let mut cache = FlipCache::default();
     // Basis changes since x, y, s were last derived from the factorisation directly.
     let mut since_fresh = 0usize;
     loop {
@@ -1487,6 +1605,7 @@ fn dual_simplex(lp: &Lp, mut basis: Vec<usize>, max_pivots: usize, mut repairs: 
                     Some(f) => fac = f,
                     None => return LpRun::fail(LpStatus::Singular, 0),
                 }
+                cache.entries.clear();
             }
             fresh = true;
             continue;
@@ -1596,9 +1715,22 @@ fn dual_simplex(lp: &Lp, mut basis: Vec<usize>, max_pivots: usize, mut repairs: 
             if bland || lp.is_free(a_row) {
                 break p;
             }
-            lp.row(b_row, &mut rowbuf);
-            let mut alpha_b = rowbuf.clone();
-            fac.solve_t(&mut alpha_b);
+            // Further candidates: the next breakpoints' opposite rows.
+            let mut next: Vec<(f64, usize)> = (0..n)
+                .filter(|&i| i != p && !lp.is_free(basis[i]) && alpha[i] > ptol)
+                .filter_map(|i| {
+                    let b = lp
+                        .opposite(basis[i])
+                        .filter(|&b| !in_basis[b] && !lp.is_free(b))?;
+                    Some((y[i].max(0.0) / alpha[i], b))
+                })
+                .collect();
+            let k = next.len().min(LANES);
+            if k > 0 && k < next.len() {
+                next.select_nth_unstable_by(k, |a, b| a.0.total_cmp(&b.0));
+            }
+            next[..k].sort_by(|a, b| a.0.total_cmp(&b.0));
+            let alpha_b = cache.get(lp, &fac, b_row, next[..k].iter().map(|c| c.1));
             // s_b at the current vertex x + B⁻¹ z: W_b B⁻¹ z = α_b · z.
             let sb = s[b_row] - dot(&alpha_b, &z);
             if !(alpha_b[p] < -ptol && sb >= 0.0) {
@@ -1704,6 +1836,7 @@ fn dual_simplex(lp: &Lp, mut basis: Vec<usize>, max_pivots: usize, mut repairs: 
                 Some(f) => fac = f,
                 None => return LpRun::fail(LpStatus::Singular, pivots),
             }
+            cache.entries.clear();
             fresh = true;
         }
     }
@@ -2984,12 +3117,22 @@ mod tests {
         let mut z = b.clone();
         fac.solve_t(&mut z);
         let rx = &cur * DVector::from_vec(x) - &bv;
-        let rz = cur.transpose() * DVector::from_vec(z) - &bv;
+        let rz = cur.transpose() * DVector::from_vec(z.clone()) - &bv;
         assert!(
             rx.amax() < 1e-10 && rz.amax() < 1e-10,
             "{} {}",
             rx.amax(),
             rz.amax()
         );
+        // The batched transposed solve gives the single solves' results (same operations
+        // in the same order per right-hand side), for a partly filled batch too.
+        let rhs: Vec<Vec<f64>> = (0..LANES - 1)
+            .map(|k| (0..n).map(|i| b[i] * (k + 1) as f64 + i as f64).collect())
+            .collect();
+        for (v, zk) in rhs.iter().zip(fac.solve_t_many(&rhs)) {
+            let mut single = v.clone();
+            fac.solve_t(&mut single);
+            assert_eq!(single, zk);
+        }
     }
 }
