@@ -73,6 +73,10 @@ pub const DIRECT_MAX: usize = 30_000;
 /// working set while they move by more than `10 bind_tol`).
 pub const SETTLE_MAX: usize = 3;
 
+/// Nodes (largest multipliers first) that join the working set when the lagged iteration
+/// stops contracting without any row violated beyond the lag.
+pub const GROW_ON_STALL: usize = 16;
+
 /// λ above which the LP is reported unbounded (no amplitude on any constraint).
 pub const LAMBDA_CAP: f64 = 1e6;
 
@@ -503,8 +507,26 @@ fn run(
                 .filter(|&j| (0..3).any(|c| slack[3 * j + c] < -viol || sol.z[3 * j + c] > 1e-2 * zmax))
                 .collect()
         };
-        let prev = res.lambda_history.iter().rev().nth(1).copied();
-        let steady = prev.is_some_and(|p| (sol.lambda - p).abs() <= opts.tol * sol.lambda.abs());
+        let h = &res.lambda_history;
+        let step = |back: usize| (h.len() > back + 1).then(|| (h[h.len() - 1 - back] - h[h.len() - 2 - back]).abs());
+        let steady = step(0).is_some_and(|d| d <= opts.tol * sol.lambda.abs());
+        // Not contracting: the change of λ did not halve over the last two iterations. The
+        // lag alone then need not settle (LP optima jump between faces, and the iterates
+        // can cycle), so the rows carrying the largest multipliers outside W become exact.
+        let stalled = match (step(0), step(1), step(2)) {
+            (Some(a), Some(b), Some(c)) => a > 0.5 * c && b > 0.25 * c.max(a),
+            _ => false,
+        };
+        if !settling && !steady && joined.is_empty() && stalled {
+            let mut cand: Vec<(f64, usize)> = (0..n)
+                .filter(|j| work.binary_search(j).is_err())
+                .map(|j| ((0..3).map(|c| sol.z[3 * j + c]).fold(0.0f64, f64::max), j))
+                .filter(|e| e.0 > 0.0)
+                .collect();
+            cand.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+            joined = cand.into_iter().take(GROW_ON_STALL).map(|e| e.1).collect();
+            joined.sort_unstable();
+        }
         last = Some(sol);
         if !settling && joined.is_empty() && steady {
             res.status = Lambda2Status::Converged;
