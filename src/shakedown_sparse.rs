@@ -46,8 +46,20 @@
 //! final `v` is admissible evaluated directly with the model (Eq. 39 summed directly over
 //! all pairs up to [`DIRECT_MAX`] cracks, by the FMM beyond), is a certified lower bound
 //! whatever happened. The first [`SETTLE_MAX`] iterations only settle the lagged far
-//! forces (no node joins while they move by more than `10 bind_tol`). Memory O(N + |W| N); the error against the dense LP
-//! ([`lambda2_dense`]) is measured in the tests and benchmarks.
+//! forces (no node joins while they move by more than `10 bind_tol`). When the change of λ
+//! stops contracting with no row violated beyond the lag, the iterates can cycle (LP optima
+//! jump between faces); the [`GROW_ON_STALL`] nodes with the largest multipliers outside `W`
+//! then join it. Memory O(N + |W| N); the error against the dense LP ([`lambda2_dense`], and
+//! the dense simplex of [`crate::shakedown`]) is measured in the tests and benchmarks.
+//!
+//! # Cost and limits (measured, `crackdamp bench lambda2`, 2-core machine)
+//! N = 1000: 23 LPs, |W| = 42, 10.5 s CPU, λ2 within 4.5e-6 of the dense LP. N = 3000:
+//! without growth on stall the iterates cycled with period three (amplitude 1.4e-6 relative)
+//! until `max_iter` (reported as `MaxIterations`); with it, 48 LPs, |W| = 261, 800 s CPU, and
+//! the certified lower bound only 1.8 % below λ2. Each LP is a fresh interior-point solve
+//! whose KKT factorisation is dominated by the |W| dense far rows, so this method does not
+//! reach N = 10⁴ in reasonable time; the certificate is sharp only when the far field has
+//! settled to well below the rows' margins.
 
 use crate::error::InputError;
 use crate::geometry::CrackSet;
@@ -508,7 +520,8 @@ fn run(
                 .collect()
         };
         let h = &res.lambda_history;
-        let step = |back: usize| (h.len() > back + 1).then(|| (h[h.len() - 1 - back] - h[h.len() - 2 - back]).abs());
+        let step =
+            |back: usize| (h.len() > back + 1).then(|| (h[h.len() - 1 - back] - h[h.len() - 2 - back]).abs());
         let steady = step(0).is_some_and(|d| d <= opts.tol * sol.lambda.abs());
         // Not contracting: the change of λ did not halve over the last two iterations. The
         // lag alone then need not settle (LP optima jump between faces, and the iterates
