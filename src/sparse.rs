@@ -461,8 +461,15 @@ impl SparseStiffness {
     /// The far part `(F_39 − N_39) x` (everything but the diagonal and the exact near
     /// pairs), the part a Gauss–Seidel sweep over the near field keeps frozen.
     pub fn far_lagged(&self, x: &[f64]) -> Vec<f64> {
-        let n = self.n;
         let mut y = self.far_field_all(x);
+        self.subtract_near_model(x, &mut y);
+        y
+    }
+
+    /// `y −= N_39 x`: removes the Eq. (39) values of the near pairs (which the near CSR
+    /// holds exactly) from an all-pairs far field.
+    fn subtract_near_model(&self, x: &[f64], y: &mut [f64]) {
+        let n = self.n;
         let (yq, yp) = y.split_at_mut(n);
         yq.par_iter_mut()
             .zip(yp.par_iter_mut())
@@ -476,28 +483,14 @@ impl SparseStiffness {
                     *p -= b[2] * v + b[3] * w;
                 }
             });
-        y
     }
 
     /// `K̃_39 x` with the far field summed directly (all pairs, O(N²) time, O(N) memory):
     /// the exact near pairs plus Eq. (39) for every other pair, without FMM error. For
     /// certification and validation.
     pub fn apply_direct(&self, x: &[f64]) -> Vec<f64> {
-        let n = self.n;
         let mut y = self.fields_to_forces(x, true);
-        let (yq, yp) = y.split_at_mut(n);
-        yq.par_iter_mut()
-            .zip(yp.par_iter_mut())
-            .enumerate()
-            .with_min_len(1024)
-            .for_each(|(j, (q, p))| {
-                let (s, e) = (self.row_ptr[j], self.row_ptr[j + 1]);
-                for (&i, b) in self.col[s..e].iter().zip(&self.model[s..e]) {
-                    let (v, w) = (x[i as usize], x[n + i as usize]);
-                    *q -= b[0] * v + b[1] * w;
-                    *p -= b[2] * v + b[3] * w;
-                }
-            });
+        self.subtract_near_model(x, &mut y);
         self.add_near(x, &mut y);
         y
     }
