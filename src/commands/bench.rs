@@ -271,6 +271,16 @@ pub fn cpu_seconds() -> Option<f64> {
     Some((ut + st) / 100.0)
 }
 
+/// Print a benchmark's result (one JSON object with `--json`, pretty JSON otherwise).
+fn emit(out: &Value, json: bool) -> CmdResult {
+    if json {
+        print_json(out);
+    } else {
+        println!("{}", serde_json::to_string_pretty(out).expect("JSON"));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
 fn machine() -> Value {
     let cpu = std::fs::read_to_string("/proc/cpuinfo")
         .ok()
@@ -488,12 +498,7 @@ fn lambda2_bench(a: &Lambda2Args) -> CmdResult {
     }
     out["peak_rss_bytes"] = json!(peak_rss_bytes());
     out["machine"] = machine();
-    if a.json {
-        print_json(&out);
-    } else {
-        println!("{}", serde_json::to_string_pretty(&out).expect("JSON"));
-    }
-    Ok(ExitCode::SUCCESS)
+    emit(&out, a.json)
 }
 
 fn scale(a: &ScaleArgs) -> CmdResult {
@@ -636,12 +641,7 @@ fn compare(a: &CompareArgs) -> CmdResult {
         "dense_exact_cycles": exact.cycle.cycles, "dense_exact_details": exact.details,
         "runs": rows, "peak_rss_bytes": peak_rss_bytes(), "machine": machine(),
     });
-    if a.json {
-        print_json(&out);
-    } else {
-        println!("{}", serde_json::to_string_pretty(&out).expect("JSON"));
-    }
-    Ok(ExitCode::SUCCESS)
+    emit(&out, a.json)
 }
 
 fn uncoupled_bench(a: &UncoupledArgs) -> CmdResult {
@@ -702,12 +702,7 @@ fn uncoupled_bench(a: &UncoupledArgs) -> CmdResult {
         out["input_bytes"] = json!(pairs.len() * 16);
     }
     out["peak_rss_bytes"] = json!(peak_rss_bytes());
-    if a.json {
-        print_json(&out);
-    } else {
-        println!("{}", serde_json::to_string_pretty(&out).expect("JSON"));
-    }
-    Ok(ExitCode::SUCCESS)
+    emit(&out, a.json)
 }
 
 fn population_bench(a: &PopulationArgs) -> CmdResult {
@@ -728,12 +723,7 @@ fn population_bench(a: &PopulationArgs) -> CmdResult {
         "interaction_wall_seconds": iw, "interaction_cpu_seconds": ic,
         "peak_rss_bytes": peak_rss_bytes(), "machine": machine(),
     });
-    if a.json {
-        print_json(&out);
-    } else {
-        println!("{}", serde_json::to_string_pretty(&out).expect("JSON"));
-    }
-    Ok(ExitCode::SUCCESS)
+    emit(&out, a.json)
 }
 
 fn study(a: &StudyArgs) -> CmdResult {
