@@ -509,3 +509,18 @@ fn shakedown_command_large_n() {
         assert!(String::from_utf8_lossy(&o.stderr).contains("error"), "{bad:?}");
     }
 }
+
+/// A λ2 iteration stopped by `max_iter` says so (`MaxIterations`), so the commands exit 3
+/// instead of printing a number; its certified lower bound stays admissible.
+#[test]
+fn lambda2_sparse_reports_unconverged_iteration() {
+    use crackdamp::shakedown_sparse::{Lambda2Options, Lambda2Status, lambda2_sparse};
+    let set = population(120, 5);
+    let opts = Lambda2Options {
+        max_iter: 1,
+        ..Default::default()
+    };
+    let r = lambda2_sparse(&set, &Material::default(), F, &s0(), &s1(), 1.0, &opts).unwrap();
+    assert_eq!(r.status, Lambda2Status::MaxIterations);
+    assert_eq!(r.lambda_history.len(), 1);
+}

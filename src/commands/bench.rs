@@ -462,7 +462,7 @@ pub fn run(a: &Args) -> CmdResult {
 }
 
 fn lambda2_bench(a: &Lambda2Args) -> CmdResult {
-    use crackdamp::shakedown_sparse::{Lambda2Options, lambda2_dense, lambda2_sparse};
+    use crackdamp::shakedown_sparse::{Lambda2Options, Lambda2Status, lambda2_dense, lambda2_sparse};
     let ld = loads(&a.load)?;
     let (set, interaction) = population(a.n, a.load.mean_a, a.load.seed)?;
     let mut opts = Lambda2Options::default();
@@ -498,7 +498,15 @@ fn lambda2_bench(a: &Lambda2Args) -> CmdResult {
     }
     out["peak_rss_bytes"] = json!(peak_rss_bytes());
     out["machine"] = machine();
-    emit(&out, a.json)
+    emit(&out, a.json)?;
+    if matches!(r.status, Lambda2Status::MaxIterations | Lambda2Status::LpFailed) {
+        eprintln!(
+            "crackdamp: the large-N lambda2 iteration did not converge ({:?})",
+            r.status
+        );
+        return Ok(ExitCode::from(EXIT_SOLVER));
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 fn scale(a: &ScaleArgs) -> CmdResult {
