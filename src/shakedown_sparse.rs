@@ -591,18 +591,7 @@ pub fn lambda2_sparse(
     p0: f64,
     opts: &Lambda2Options,
 ) -> Result<Lambda2Result, InputError> {
-    if !(f.is_finite() && f >= 0.0) {
-        return Err(InputError::invalid(
-            "--friction",
-            format!("must be finite and ≥ 0, got {f}"),
-        ));
-    }
-    if !(p0.is_finite() && p0 > 0.0) {
-        return Err(InputError::invalid(
-            "--p0",
-            format!("must be finite and > 0, got {p0}"),
-        ));
-    }
+    crate::loading::check_friction_and_scale(f, p0)?;
     if !(1e-14..=1e-3).contains(&opts.tol)
         || opts.max_iter == 0
         || !(opts.bind_tol > 0.0 && opts.bind_tol <= 0.1)

@@ -158,18 +158,7 @@ impl FrictionSystem {
         p0: f64,
         coupling: Coupling,
     ) -> Result<Self, InputError> {
-        if !(friction.is_finite() && friction >= 0.0) {
-            return Err(InputError::invalid(
-                "--friction",
-                format!("must be finite and ≥ 0, got {friction}"),
-            ));
-        }
-        if !(p0.is_finite() && p0 > 0.0) {
-            return Err(InputError::invalid(
-                "--p0",
-                format!("must be finite and > 0, got {p0}"),
-            ));
-        }
+        crate::loading::check_friction_and_scale(friction, p0)?;
         let n = set.len();
         let stiffness = match coupling {
             Coupling::Full => symmetric_part(&stiffness_raw(set, mat)),

@@ -294,22 +294,11 @@ const PAR_MIN_LEN: usize = 2048;
 
 /// Validate `f ≥ 0`, `λ ≥ 0` (finite) and `p0 > 0` (finite), naming the CLI option.
 fn check_load_parameters(f: f64, lambda: f64, p0: f64) -> Result<(), InputError> {
-    if !(f.is_finite() && f >= 0.0) {
-        return Err(InputError::invalid(
-            "--friction",
-            format!("must be finite and ≥ 0, got {f}"),
-        ));
-    }
+    crate::loading::check_friction_and_scale(f, p0)?;
     if !(lambda.is_finite() && lambda >= 0.0) {
         return Err(InputError::invalid(
             "--lambda",
             format!("must be finite and ≥ 0, got {lambda}"),
-        ));
-    }
-    if !(p0.is_finite() && p0 > 0.0) {
-        return Err(InputError::invalid(
-            "--p0",
-            format!("must be finite and > 0, got {p0}"),
         ));
     }
     Ok(())

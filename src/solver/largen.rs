@@ -714,18 +714,7 @@ impl LargeProblem {
         eps: f64,
         leaf_target: usize,
     ) -> Result<Self, InputError> {
-        if !(friction.is_finite() && friction >= 0.0) {
-            return Err(InputError::invalid(
-                "--friction",
-                format!("must be finite and ≥ 0, got {friction}"),
-            ));
-        }
-        if !(p0.is_finite() && p0 > 0.0) {
-            return Err(InputError::invalid(
-                "--p0",
-                format!("must be finite and > 0, got {p0}"),
-            ));
-        }
+        crate::loading::check_friction_and_scale(friction, p0)?;
         let t = Instant::now();
         let pts: Vec<(f64, f64)> = set.cracks().iter().map(|c| (c.x, c.y)).collect();
         let perm = morton_order(&pts);
