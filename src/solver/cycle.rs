@@ -171,6 +171,29 @@ pub struct CycleResult {
     pub shakes_down: bool,
 }
 
+impl CycleResult {
+    /// A result with status `Failed`, no W and nothing run yet, for `n` nodes (the start
+    /// of every run, and the answer when a run cannot start).
+    pub(crate) fn failed(n: usize, failure: Option<SegmentFailure>) -> CycleResult {
+        CycleResult {
+            status: RunStatus::Failed,
+            failure,
+            w: None,
+            w_per_cycle: Vec::new(),
+            w_initial: 0.0,
+            beta: 0.0,
+            active_last_cycle: vec![false; n],
+            cycles: 0,
+            converged: false,
+            initial_ramp_used: false,
+            state_at_g1: Vec::new(),
+            events: 0,
+            unverified_events: 0,
+            shakes_down: false,
+        }
+    }
+}
+
 /// True if `x = [v0; 0]` is admissible under external forces `f`.
 pub fn admissible(sys: &FrictionSystem, f: &DVector<f64>, x: &DVector<f64>) -> bool {
     let n = sys.n();
@@ -215,22 +238,7 @@ fn drive(
     if let Some(v0) = v0 {
         x.rows_mut(0, n).copy_from_slice(v0);
     }
-    let mut res = CycleResult {
-        status: RunStatus::Failed,
-        failure: None,
-        w: None,
-        w_per_cycle: Vec::new(),
-        w_initial: 0.0,
-        beta: 0.0,
-        active_last_cycle: vec![false; n],
-        cycles: 0,
-        converged: false,
-        initial_ramp_used: false,
-        state_at_g1: Vec::new(),
-        events: 0,
-        unverified_events: 0,
-        shakes_down: false,
-    };
+    let mut res = CycleResult::failed(n, None);
     let g0 = 0.0;
     let mut steps: usize = 0;
     let mut go = |x: &mut DVector<f64>,

@@ -772,22 +772,7 @@ pub fn run_large(
 
 fn failed_result(n: usize, opts: &LargeOptions, message: String) -> LargeResult {
     LargeResult {
-        cycle: CycleResult {
-            status: RunStatus::Failed,
-            failure: Some(SegmentFailure::LcpFailed { g: 0.0, message }),
-            w: None,
-            w_per_cycle: Vec::new(),
-            w_initial: 0.0,
-            beta: 0.0,
-            active_last_cycle: vec![false; n],
-            cycles: 0,
-            converged: false,
-            initial_ramp_used: false,
-            state_at_g1: Vec::new(),
-            events: 0,
-            unverified_events: 0,
-            shakes_down: false,
-        },
+        cycle: CycleResult::failed(n, Some(SegmentFailure::LcpFailed { g: 0.0, message })),
         options: *opts,
         fmm_order: 0,
         fmm_levels: 0,
