@@ -1,7 +1,7 @@
 //! `crackdamp cycle`: steady-cycle dissipation of a crack set or a bare discrete system.
 
 use super::{
-    CliError, CmdResult, EXIT_SOLVER, MaterialArgs, check_scalar, friction_and_loads, print_json,
+    CliError, CmdResult, EXIT_SOLVER, MaterialArgs, SystemArgs, check_scalar, friction_and_loads, print_json,
     read_cracks, stress,
 };
 use crackdamp::loading::Stress;
@@ -33,30 +33,14 @@ pub enum MethodArg {
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Crack CSV file (header x,y,a,phi); omit when using --system.
-    #[arg(required_unless_present = "system", conflicts_with = "system")]
-    pub cracks: Option<PathBuf>,
-    /// A bare discrete system as JSON {"stiffness","friction","mean_load","amplitude"}.
-    #[arg(long)]
-    pub system: Option<PathBuf>,
-    /// Friction coefficient f ≥ 0 (crack sets).
-    #[arg(long, allow_hyphen_values = true)]
-    pub friction: Option<f64>,
-    /// Mean stress S0 = SXX,SXY,SYY (multiplied by p0).
-    #[arg(long, allow_hyphen_values = true)]
-    pub s0: Option<String>,
-    /// Oscillating stress S1 = SXX,SXY,SYY (multiplied by p0 λ g(t)).
-    #[arg(long, allow_hyphen_values = true)]
-    pub s1: Option<String>,
+    #[command(flatten)]
+    pub input: SystemArgs,
     /// A closed load path instead of S0/S1: CSV with columns sxx,sxy,syy (vertices, repeated cyclically, times p0).
     #[arg(long, conflicts_with_all = ["s0", "s1", "system"])]
     pub path: Option<PathBuf>,
     /// Load factor λ ≥ 0.
     #[arg(long, allow_hyphen_values = true, default_value_t = 1.0)]
     pub lambda: f64,
-    /// Stress scale p0 > 0.
-    #[arg(long, allow_hyphen_values = true, default_value_t = 1.0)]
-    pub p0: f64,
     /// Initial slips: `zero`, `random` (hit-and-run over the admissible set, with --seed), or a CSV file with column v0.
     #[arg(long, default_value = "zero")]
     pub init: String,
@@ -121,12 +105,12 @@ pub fn build(a: &Args) -> Result<Problem, CliError> {
             "invalid --lambda: must be ≥ 0, got {lambda}"
         )));
     }
-    let p0 = check_scalar("--p0", a.p0, true)?;
-    if let Some(sys_path) = &a.system {
+    let p0 = check_scalar("--p0", a.input.p0, true)?;
+    if let Some(sys_path) = &a.input.system {
         for (set, name) in [
-            (a.friction.is_some(), "--friction"),
-            (a.s0.is_some(), "--s0"),
-            (a.s1.is_some(), "--s1"),
+            (a.input.friction.is_some(), "--friction"),
+            (a.input.s0.is_some(), "--s0"),
+            (a.input.s1.is_some(), "--s1"),
         ] {
             if set {
                 return Err(CliError::input(format!(
@@ -142,10 +126,11 @@ pub fn build(a: &Args) -> Result<Problem, CliError> {
             w_star_factor: None,
         });
     }
-    let path = a.cracks.as_ref().expect("clap requires cracks or --system");
+    let path = a.input.cracks.as_ref().expect("clap requires cracks or --system");
     let set = read_cracks(path)?;
     let mat = a.material.material()?;
     let f = a
+        .input
         .friction
         .ok_or_else(|| CliError::input("--friction is required with a crack set"))?;
     let f = check_scalar("--friction", f, false)?;
@@ -156,12 +141,16 @@ pub fn build(a: &Args) -> Result<Problem, CliError> {
         (sys, program)
     } else {
         let s0 = stress(
-            a.s0.as_deref()
+            a.input
+                .s0
+                .as_deref()
                 .ok_or_else(|| CliError::input("--s0 is required (or --path)"))?,
             "--s0",
         )?;
         let s1 = stress(
-            a.s1.as_deref()
+            a.input
+                .s1
+                .as_deref()
                 .ok_or_else(|| CliError::input("--s1 is required (or --path)"))?,
             "--s1",
         )?;
@@ -255,7 +244,11 @@ pub fn result_json(
 fn resolve_method(a: &Args, n: usize) -> (MethodArg, Option<String>) {
     match a.method {
         MethodArg::Auto => {
-            if a.system.is_some() || a.path.is_some() || a.coupling == Coupling::None || a.init == "random" {
+            if a.input.system.is_some()
+                || a.path.is_some()
+                || a.coupling == Coupling::None
+                || a.init == "random"
+            {
                 return (
                     MethodArg::Exact,
                     Some("dense exact: the input needs the dense system".into()),
@@ -282,7 +275,7 @@ fn available_bytes() -> Option<u64> {
 }
 
 fn run_large_n(a: &Args, reason: Option<String>) -> CmdResult {
-    if a.system.is_some()
+    if a.input.system.is_some()
         || a.path.is_some()
         || a.coupling == Coupling::None
         || a.init == "random"
@@ -293,10 +286,10 @@ fn run_large_n(a: &Args, reason: Option<String>) -> CmdResult {
         ));
     }
     let lambda = check_scalar("--lambda", a.lambda, false)?;
-    let p0 = check_scalar("--p0", a.p0, true)?;
-    let set = read_cracks(a.cracks.as_ref().expect("clap requires cracks or --system"))?;
+    let p0 = check_scalar("--p0", a.input.p0, true)?;
+    let set = read_cracks(a.input.cracks.as_ref().expect("clap requires cracks or --system"))?;
     let mat = a.material.material()?;
-    let (f, s0, s1) = friction_and_loads(a.friction, a.s0.as_deref(), a.s1.as_deref())?;
+    let (f, s0, s1) = friction_and_loads(a.input.friction, a.input.s0.as_deref(), a.input.s1.as_deref())?;
     let mut opts = LargeOptions {
         max_cycles: a.max_cycles,
         ..Default::default()
@@ -346,7 +339,7 @@ fn run_large_n(a: &Args, reason: Option<String>) -> CmdResult {
 }
 
 pub fn run(a: &Args) -> CmdResult {
-    let n_hint = match &a.cracks {
+    let n_hint = match &a.input.cracks {
         Some(p) if a.method == MethodArg::Auto => read_cracks(p)?.len(),
         _ => 0,
     };

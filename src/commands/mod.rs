@@ -4,7 +4,7 @@ use crackdamp::error::InputError;
 use crackdamp::geometry::CrackSet;
 use crackdamp::loading::Stress;
 use crackdamp::material::{Material, Plane};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 pub mod bench;
 pub mod cycle;
@@ -49,6 +49,30 @@ impl CliError {
 }
 
 pub type CmdResult = Result<std::process::ExitCode, CliError>;
+
+/// The system of `cycle` and `shakedown`: a crack CSV with `--friction`, `--s0`, `--s1`,
+/// `--p0`, or a bare `--system` JSON.
+#[derive(clap::Args, Debug, Clone)]
+pub struct SystemArgs {
+    /// Crack CSV file (header x,y,a,phi); omit when using --system.
+    #[arg(required_unless_present = "system", conflicts_with = "system")]
+    pub cracks: Option<PathBuf>,
+    /// A bare discrete system as JSON {"stiffness","friction","mean_load","amplitude"}.
+    #[arg(long)]
+    pub system: Option<PathBuf>,
+    /// Friction coefficient f ≥ 0 (crack sets).
+    #[arg(long, allow_hyphen_values = true)]
+    pub friction: Option<f64>,
+    /// Mean stress S0 = SXX,SXY,SYY (times p0).
+    #[arg(long, allow_hyphen_values = true)]
+    pub s0: Option<String>,
+    /// Oscillating stress S1 = SXX,SXY,SYY (times p0 λ g(t)).
+    #[arg(long, allow_hyphen_values = true)]
+    pub s1: Option<String>,
+    /// Stress scale p0 > 0.
+    #[arg(long, allow_hyphen_values = true, default_value_t = 1.0)]
+    pub p0: f64,
+}
 
 /// `--mu`, `--nu`, `--plane`.
 #[derive(clap::Args, Debug, Clone)]

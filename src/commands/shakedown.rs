@@ -6,7 +6,8 @@
 //! bound; λ1 is not computed there).
 
 use super::{
-    CliError, CmdResult, EXIT_SOLVER, MaterialArgs, check_scalar, friction_and_loads, print_json, read_cracks,
+    CliError, CmdResult, EXIT_SOLVER, MaterialArgs, SystemArgs, check_scalar, friction_and_loads, print_json,
+    read_cracks,
 };
 use crackdamp::ensemble::{initial_slips, run_ensemble, summarise};
 use crackdamp::geometry::CrackSet;
@@ -16,29 +17,12 @@ use crackdamp::shakedown::{
 use crackdamp::shakedown_sparse::{Lambda2Options, Lambda2Status, lambda2_sparse};
 use crackdamp::solver::cycle::CycleOptions;
 use crackdamp::system::{Coupling, FrictionSystem};
-use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Crack CSV file (header x,y,a,phi); omit when using --system.
-    #[arg(required_unless_present = "system", conflicts_with = "system")]
-    pub cracks: Option<PathBuf>,
-    /// A bare discrete system as JSON {"stiffness","friction","mean_load","amplitude"}.
-    #[arg(long)]
-    pub system: Option<PathBuf>,
-    /// Friction coefficient f ≥ 0 (crack sets).
-    #[arg(long, allow_hyphen_values = true)]
-    pub friction: Option<f64>,
-    /// Mean stress S0 = SXX,SXY,SYY (times p0).
-    #[arg(long, allow_hyphen_values = true)]
-    pub s0: Option<String>,
-    /// Oscillating stress S1 = SXX,SXY,SYY (times p0 λ g).
-    #[arg(long, allow_hyphen_values = true)]
-    pub s1: Option<String>,
-    /// Stress scale p0 > 0.
-    #[arg(long, allow_hyphen_values = true, default_value_t = 1.0)]
-    pub p0: f64,
+    #[command(flatten)]
+    pub input: SystemArgs,
     /// Crack interaction: full or none.
     #[arg(long, value_enum, default_value_t = Coupling::Full)]
     pub coupling: Coupling,
@@ -80,9 +64,9 @@ pub enum Method {
 }
 
 fn system(a: &Args, set: Option<CrackSet>) -> Result<FrictionSystem, CliError> {
-    let p0 = check_scalar("--p0", a.p0, true)?;
-    if let Some(p) = &a.system {
-        if a.friction.is_some() || a.s0.is_some() || a.s1.is_some() {
+    let p0 = check_scalar("--p0", a.input.p0, true)?;
+    if let Some(p) = &a.input.system {
+        if a.input.friction.is_some() || a.input.s0.is_some() || a.input.s1.is_some() {
             return Err(CliError::input(
                 "--friction/--s0/--s1 cannot be used with --system (the JSON holds them)",
             ));
@@ -91,10 +75,10 @@ fn system(a: &Args, set: Option<CrackSet>) -> Result<FrictionSystem, CliError> {
     }
     let set = match set {
         Some(s) => s,
-        None => read_cracks(a.cracks.as_ref().expect("clap requires cracks or --system"))?,
+        None => read_cracks(a.input.cracks.as_ref().expect("clap requires cracks or --system"))?,
     };
     let mat = a.material.material()?;
-    let (f, s0, s1) = friction_and_loads(a.friction, a.s0.as_deref(), a.s1.as_deref())?;
+    let (f, s0, s1) = friction_and_loads(a.input.friction, a.input.s0.as_deref(), a.input.s1.as_deref())?;
     Ok(FrictionSystem::from_cracks(
         &set, &mat, f, &s0, &s1, p0, a.coupling,
     )?)
@@ -120,9 +104,9 @@ pub fn verify_lambdas(l1: Option<f64>, l2: Option<f64>) -> Vec<f64> {
 }
 
 pub fn run(a: &Args) -> CmdResult {
-    let cracks = || read_cracks(a.cracks.as_ref().expect("clap requires cracks or --system"));
+    let cracks = || read_cracks(a.input.cracks.as_ref().expect("clap requires cracks or --system"));
     let mut set = None;
-    match (a.method, &a.system) {
+    match (a.method, &a.input.system) {
         (Method::LargeN, Some(_)) => {
             return Err(CliError::input(
                 "--method large-n needs a crack CSV (the sparse operator is built from the cracks), not --system",
@@ -231,9 +215,9 @@ fn run_large(a: &Args, set: CrackSet, why: String) -> CmdResult {
              bound, lambda_uncoupled of `crackdamp uncoupled`",
         ));
     }
-    let p0 = check_scalar("--p0", a.p0, true)?;
+    let p0 = check_scalar("--p0", a.input.p0, true)?;
     let mat = a.material.material()?;
-    let (f, s0, s1) = friction_and_loads(a.friction, a.s0.as_deref(), a.s1.as_deref())?;
+    let (f, s0, s1) = friction_and_loads(a.input.friction, a.input.s0.as_deref(), a.input.s1.as_deref())?;
     let mut opts = Lambda2Options::default();
     if let Some(e) = a.eps {
         opts.eps = check_scalar("--eps", e, true)?;
