@@ -559,10 +559,22 @@ impl Drawer<'_> {
             fit_y(f, 0.01);
         }
         lin.title = format!("{title} (λ ≤ {})", lmax.map_or("all".into(), num));
-        let stem = self.out.join("ratio_lambda");
-        save_panels(&[lin.clone(), log], 1, &stem).map_err(|e| e.to_string())?;
+        self.save_with_companion("ratio_lambda", FigureKind::RatioLambda, lin, log)
+    }
+
+    /// Save `main` above `companion` as `<name>.png/.svg` and keep `main` for the
+    /// summary panels.
+    fn save_with_companion(
+        &mut self,
+        name: &str,
+        kind: FigureKind,
+        main: Figure,
+        companion: Figure,
+    ) -> Result<(), String> {
+        let stem = self.out.join(name);
+        save_panels(&[main.clone(), companion], 1, &stem).map_err(|e| e.to_string())?;
         self.push_files(&stem);
-        self.panels.push((FigureKind::RatioLambda, lin));
+        self.panels.push((kind, main));
         Ok(())
     }
 
@@ -675,11 +687,7 @@ impl Drawer<'_> {
         fig.legend = LegendPos::Outside;
         fig.size = (1100, 600);
         spread.size = (1100, 600);
-        let stem = self.out.join("ratio_interaction");
-        save_panels(&[fig.clone(), spread], 1, &stem).map_err(|e| e.to_string())?;
-        self.push_files(&stem);
-        self.panels.push((FigureKind::RatioInteraction, fig));
-        Ok(())
+        self.save_with_companion("ratio_interaction", FigureKind::RatioInteraction, fig, spread)
     }
 
     fn crack_maps(&mut self) -> Result<(), String> {
