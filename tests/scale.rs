@@ -524,3 +524,23 @@ fn lambda2_sparse_reports_unconverged_iteration() {
     assert_eq!(r.status, Lambda2Status::MaxIterations);
     assert_eq!(r.lambda_history.len(), 1);
 }
+
+/// Separation: under a hydrostatic amplitude (Q1 = 0 on every crack alone) λ2 is reached
+/// with a crack at P = 0. The sparse λ2 names such a crack, the dense bounds call the same
+/// λ2 separation-limited, and the values agree (to the sparse model's error).
+#[test]
+fn lambda2_sparse_names_the_separating_crack() {
+    use crackdamp::shakedown::{LpMethod, ShakedownStatus, lambda2_bound};
+    use crackdamp::shakedown_sparse::{Lambda2Options, Lambda2Status, lambda2_sparse};
+    let set = population(60, 2);
+    let mat = Material::default();
+    let (s0, s1) = (Stress::new(-1.0, 0.0, -1.0), Stress::new(1.0, 0.0, 1.0));
+    let sys = FrictionSystem::from_cracks(&set, &mat, F, &s0, &s1, 1.0, Coupling::Full).unwrap();
+    let dense = lambda2_bound(&sys, LpMethod::Simplex);
+    assert_eq!(dense.status, ShakedownStatus::SeparationLimited);
+    let r = lambda2_sparse(&set, &mat, F, &s0, &s1, 1.0, &Lambda2Options::default()).unwrap();
+    assert_eq!(r.status, Lambda2Status::Converged);
+    assert!(r.separation_node.is_some());
+    let (a, b) = (r.lambda2.unwrap(), dense.lambda2.unwrap());
+    assert!((a / b - 1.0).abs() < 1e-4, "{a} vs {b}");
+}
