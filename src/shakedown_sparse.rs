@@ -52,14 +52,44 @@
 //! then join it. Memory O(N + |W| N); the error against the dense LP ([`lambda2_dense`], and
 //! the dense simplex of [`crate::shakedown`]) is measured in the tests and benchmarks.
 //!
+//! # Certified bracket
+//! Whatever the iteration did, λ2 of the model is bracketed by two certificates that use
+//! only the model's operator (direct Eq. 39 sums up to [`DIRECT_MAX`] cracks):
+//!
+//! * **lower** ([`Lambda2Result::lambda_certified`], slip [`Lambda2Result::v`]): each LP's
+//!   slip is repaired (Jacobi sweeps moving each violated node's own slip back into its
+//!   friction band, at the largest λ at which no band is empty; FMM increments between
+//!   exact evaluations) and then pulled towards the best slip so far or `v = 0` along the
+//!   segment maximising the admissible λ (concave along a segment: the admissible set of
+//!   `(v, λ)` is convex; golden section). The result is the largest λ at which that slip
+//!   is admissible, evaluated directly.
+//! * **upper** ([`Lambda2Result::lambda_upper`]): weak duality. For multipliers `y ≥ 0` of
+//!   the 3N rows with `u_Q,j = Σ_t c_Q,t y_jt`, `u_P,j = Σ_t c_P,t y_jt` and exact
+//!   stationarity `(K u)_v = 0` (`K` symmetric), every admissible `(v, λ ≥ 0)` gives
+//!   `0 ≤ Σ_r y_r (h_r − λ g_r)`, so `λ2 ≤ Σ y h / Σ y g`. The LP's multipliers are made
+//!   stationary by adding `Δ_j` to node j's forward (`Δ > 0`) or backward row: defect
+//!   correction with the direct residual and FMM Jacobi sweeps, to a relative residual
+//!   below [`DUAL_RESIDUAL_TOL`] (reported as [`Lambda2Result::dual_residual`]). Any `y`
+//!   gives a valid bound (tested with random multipliers against the dense simplex); the
+//!   LP's give a sharp one.
+//!
+//! With [`Lambda2Options::gap`] > 0 the bracket is updated after every LP and the iteration
+//! stops ([`Lambda2Status::Bracketed`]) once `upper − lower ≤ gap · upper`; `lambda2` is then
+//! the lower end. Both ends are certified up to the floating-point rounding of the direct
+//! sums (the dual's residual is reported); they bound λ2 of the *sparse model*, whose
+//! distance to the dense model is the operator error controlled by `eps` (measured below).
+//!
 //! # Cost and limits (measured, `crackdamp bench lambda2`, 2-core machine)
-//! N = 1000: 23 LPs, |W| = 42, 10.5 s CPU, λ2 within 4.5e-6 of the dense LP. N = 3000:
-//! without growth on stall the iterates cycled with period three (amplitude 1.4e-6 relative)
-//! until `max_iter` (reported as `MaxIterations`); with it, 48 LPs, |W| = 261, 800 s CPU, and
-//! the certified lower bound only 1.8 % below λ2. Each LP is a fresh interior-point solve
-//! whose KKT factorisation is dominated by the |W| dense far rows, so this method does not
-//! reach N = 10⁴ in reasonable time; the certificate is sharp only when the far field has
-//! settled to well below the rows' margins.
+//! To convergence (`gap = 0`): N = 1000: 28 LPs, |W| = 90, 18 s CPU, λ2 within 4.5e-6 of the
+//! dense LP, bracket 1.7e-5 wide. N = 3000: without growth on stall the iterates cycled with
+//! period three (amplitude 1.4e-6 relative) until `max_iter` (reported as `MaxIterations`);
+//! with it, 48 LPs, |W| = 261, 800 s CPU. Each LP is a fresh interior-point solve whose KKT
+//! factorisation is dominated by the |W| dense far rows, so convergence is out of reach at
+//! N = 10⁴. The bracket is not: the upper end is sharp after a few LPs (the multipliers
+//! settle long before the lagged primal), and the lower end follows once the far-field lag
+//! is small. With `gap = 1e-4`: N = 10⁴ (seed 1, I ≈ 0.3), 3 LPs, bracket
+//! [0.585710, 0.585734] (4.1e-5), 44 s wall, 46 s CPU, 107 MB peak; direct evaluation at
+//! N = 10⁴ costs 1.2 s, an FMM one 26 ms (relative difference 7e-6).
 
 use crate::error::InputError;
 use crate::geometry::CrackSet;
@@ -108,6 +138,11 @@ pub struct Lambda2Options {
     pub bind_tol: f64,
     /// Maximum LP solves. Default 60; valid ≥ 1.
     pub max_iter: usize,
+    /// Stop as soon as the certified bracket `[lambda_certified, lambda_upper]` is
+    /// narrower than `gap × lambda_upper` (status [`Lambda2Status::Bracketed`]); the
+    /// upper bound is then computed after every LP. 0 (default): iterate to convergence
+    /// and bound once at the end. Valid `0 ≤ gap < 1`.
+    pub gap: f64,
 }
 
 impl Default for Lambda2Options {
@@ -118,6 +153,7 @@ impl Default for Lambda2Options {
             tol: 1e-9,
             bind_tol: 1e-7,
             max_iter: 60,
+            gap: 0.0,
         }
     }
 }
@@ -132,6 +168,9 @@ pub enum Lambda2Status {
     Unbounded,
     /// No admissible `v` even at λ = 0 (e.g. a crack open at the mean load): λ2 = 0.
     Infeasible,
+    /// Stopped with the certified bracket narrower than [`Lambda2Options::gap`]:
+    /// `lambda2` is its lower end `lambda_certified` (a safe state exists there).
+    Bracketed,
     /// `max_iter` LPs without a complete working set (values of the last).
     MaxIterations,
     /// The LP solver failed (message in `note`).
@@ -145,11 +184,19 @@ pub struct Lambda2Result {
     pub status: Lambda2Status,
     /// λ2 of the model (`None` = ∞).
     pub lambda2: Option<f64>,
-    /// The largest λ at which the final `v` is admissible, evaluated directly with the
-    /// model's operator: a certified lower bound of the model's λ2.
+    /// The largest λ at which `v` is admissible, evaluated directly with the model's
+    /// operator: a certified lower bound of the model's λ2 (the best over the LPs).
     pub lambda_certified: Option<f64>,
-    /// The residual slips `v` at the optimum (input order).
+    /// The residual slips `v` (input order) certifying `lambda_certified`: admissible
+    /// there, evaluated directly (module doc, *Certified bracket*).
     pub v: Vec<f64>,
+    /// A certified upper bound of the model's λ2 by weak duality from LP multipliers made
+    /// exactly stationary (module doc, *Certified bracket*; the smallest over the LPs with
+    /// `gap > 0`, from the last LP otherwise); `None` if the correction did not reach
+    /// [`DUAL_RESIDUAL_TOL`].
+    pub lambda_upper: Option<f64>,
+    /// Relative stationarity residual of that dual, `‖(K u)_v‖∞ / (k ‖u‖∞)`.
+    pub dual_residual: Option<f64>,
     /// Nodes with a binding constraint at the optimum (slack below 1e-8 of the force
     /// scale and multiplier above 1e-3 of the largest).
     pub critical: Vec<usize>,
@@ -157,6 +204,9 @@ pub struct Lambda2Result {
     pub working_set: Vec<usize>,
     /// λ after each LP.
     pub lambda_history: Vec<f64>,
+    /// The certified bracket `[lower, upper]` after each LP of the sparse iteration (the
+    /// upper end only with [`Lambda2Options::gap`] > 0; `None`: none yet).
+    pub bracket_history: Vec<[Option<f64>; 2]>,
     /// Change of the far forces over the last iteration relative to the force scale.
     pub far_change: f64,
     /// A node at `P = 0` (to 1e-9 of the force scale) at `g = ±1` in the final state: the
@@ -401,6 +451,307 @@ fn admissible_lambda(d: &LpData, kv: &[f64]) -> Option<f64> {
     Some(hi)
 }
 
+/// Jacobi sweeps per outer round of [`dual_upper_bound`] at most.
+const DUAL_INNER_MAX: usize = 400;
+
+/// Outer (exact-residual) rounds of [`dual_upper_bound`] at most.
+const DUAL_OUTER_MAX: usize = 8;
+
+/// Relative stationarity residual `‖(K u)_v‖∞ / (k ‖u‖∞)` at which the dual is accepted as
+/// exactly feasible (a few hundred ulps of the sums).
+pub const DUAL_RESIDUAL_TOL: f64 = 1e-12;
+
+/// A weak-duality upper bound of the model's λ2.
+#[derive(Debug, Clone, Copy)]
+struct DualBound {
+    upper: f64,
+    residual: f64,
+}
+
+/// Upper bound of λ2 by weak duality (Eq. of the module doc, *Certified bracket*): from
+/// multipliers `z ≥ 0` of the 3N node rows (any source), the nearest `y ≥ 0` with exact
+/// stationarity `(K u(y))_v = 0` is built, `u_Q,j = Σ_t c_Q,t y_jt`, `u_P,j = Σ_t c_P,t y_jt`;
+/// then every admissible `(v, λ ≥ 0)` satisfies `0 ≤ Σ_r y_r (h_r − λ g_r) + (K u)_v · v`,
+/// so `λ2 ≤ Σ y h / Σ y g`. The correction `Δ_j` adds to the forward row (`Δ > 0`) or the
+/// backward row (`Δ < 0`) of node `j`, so `u_Q += Δ`, `u_P += f |Δ|`; it solves
+/// `(K u(Δ))_v = 0` by defect correction: the residual with `exact` (the model's operator,
+/// direct sums), then Jacobi sweeps on the diagonal `k_jj` with `approx` (the FMM; may be
+/// `exact`). `None` when the sweeps do not reach [`DUAL_RESIDUAL_TOL`] or `Σ y g ≤ 0`.
+fn dual_upper_bound(
+    d: &LpData,
+    z: &[f64],
+    exact: &dyn Fn(&[f64]) -> Vec<f64>,
+    approx: &dyn Fn(&[f64]) -> Vec<f64>,
+) -> Option<DualBound> {
+    let n = d.n;
+    let diag: Vec<f64> = (0..n)
+        .map(|j| d.rows[j].iter().find(|e| e.0 == j).map_or(d.k, |e| e.1))
+        .collect();
+    let y_of = |delta: &[f64]| -> Vec<f64> {
+        let mut y: Vec<f64> = z.iter().map(|v| v.max(0.0)).collect();
+        for (j, &dj) in delta.iter().enumerate() {
+            y[3 * j] += (-dj).max(0.0);
+            y[3 * j + 1] += dj.max(0.0);
+        }
+        y
+    };
+    let u_of = |y: &[f64]| -> Vec<f64> {
+        let mut u = vec![0.0; 2 * n];
+        for j in 0..n {
+            for t in 0..3 {
+                let (cq, cp) = coefficients(d.f[j], t);
+                u[j] += cq * y[3 * j + t];
+                u[n + j] += cp * y[3 * j + t];
+            }
+        }
+        u
+    };
+    let norm = |x: &[f64]| x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let mut delta = vec![0.0; n];
+    let mut residual = f64::INFINITY;
+    for round in 0..=DUAL_OUTER_MAX {
+        let u = u_of(&y_of(&delta));
+        let scale = (d.k * norm(&u)).max(f64::MIN_POSITIVE);
+        let rho = exact(&u);
+        residual = norm(&rho[..n]) / scale;
+        if residual <= DUAL_RESIDUAL_TOL || round == DUAL_OUTER_MAX {
+            break;
+        }
+        // Target of the approximate operator: its value now minus the exact defect.
+        let base = approx(&u);
+        let target: Vec<f64> = (0..n).map(|j| base[j] - rho[j]).collect();
+        let goal = 1e-3 * norm(&rho[..n]);
+        let mut trial = delta.clone();
+        for _ in 0..DUAL_INNER_MAX {
+            let r = approx(&u_of(&y_of(&trial)));
+            let mut worst = 0.0f64;
+            for j in 0..n {
+                let e = r[j] - target[j];
+                worst = worst.max(e.abs());
+                trial[j] -= e / diag[j];
+            }
+            if !worst.is_finite() {
+                return None;
+            }
+            if worst <= goal {
+                break;
+            }
+        }
+        delta = trial;
+    }
+    if residual > DUAL_RESIDUAL_TOL {
+        return None;
+    }
+    let y = y_of(&delta);
+    let (mut yh, mut yg) = (0.0, 0.0);
+    for j in 0..n {
+        for t in 0..3 {
+            let (cq, cp) = coefficients(d.f[j], t);
+            let r = 3 * j + t;
+            yh += y[r] * (cq * d.f0[j] + cp * d.f0[n + j]);
+            yg += y[r] * (cq * d.f1[j] + cp * d.f1[n + j]).abs();
+        }
+    }
+    (yg > 0.0 && yh.is_finite()).then(|| DualBound {
+        upper: yh / yg,
+        residual,
+    })
+}
+
+/// The largest admissible λ on the segment `v_θ = θ v + (1 − θ) v_c`, `θ ∈ [0, 1]`, given
+/// `kv = K v`, `kc = K v_c` (`K v_θ` is the same combination, no further operator
+/// evaluation): `(λ, θ)`. The admissible set of `(v, λ)` is convex, so `λ_adm(v_θ)` is
+/// concave in θ (−∞ where inadmissible, an interval containing θ = 0 when `v_c` is
+/// admissible); golden-section search to 1e-12 in θ. A slip `v` whose rows are violated
+/// by the far-field lag is thereby pulled towards an admissible `v_c` just enough:
+/// the loss in λ is about (violation / margin of `v_c`) × λ.
+fn admissible_on_segment(d: &LpData, kv: &[f64], kc: &[f64]) -> Option<(f64, f64)> {
+    let at = |theta: f64| -> f64 {
+        let kt: Vec<f64> = kv
+            .iter()
+            .zip(kc)
+            .map(|(a, c)| theta * a + (1.0 - theta) * c)
+            .collect();
+        admissible_lambda(d, &kt).unwrap_or(f64::NEG_INFINITY)
+    };
+    let (f0, f1) = (at(0.0), at(1.0));
+    let g = 0.5 * (5f64.sqrt() - 1.0);
+    let (mut lo, mut hi) = (0.0f64, 1.0f64);
+    let (mut x1, mut x2) = (hi - g * (hi - lo), lo + g * (hi - lo));
+    let (mut y1, mut y2) = (at(x1), at(x2));
+    while hi - lo > 1e-12 {
+        // With −∞ on both probes the feasible interval lies left of x1.
+        if y1 >= y2 {
+            hi = x2;
+            x2 = x1;
+            y2 = y1;
+            x1 = hi - g * (hi - lo);
+            y1 = at(x1);
+        } else {
+            lo = x1;
+            x1 = x2;
+            y1 = y2;
+            x2 = lo + g * (hi - lo);
+            y2 = at(x2);
+        }
+    }
+    [(f0, 0.0), (f1, 1.0), (y1, x1), (y2, x2)]
+        .into_iter()
+        .filter(|e| e.0 > f64::NEG_INFINITY)
+        .max_by(|a, b| a.0.total_cmp(&b.0))
+}
+
+/// Jacobi sweeps of [`repair_slip`] at most.
+const REPAIR_SWEEPS: usize = 30;
+
+/// Repair of an LP slip whose rows are violated by the far-field lag: Jacobi sweeps, each
+/// moving every violated node's own slip (which shifts its `Q` by `k_jj δ` and leaves its
+/// `P`, `D_jj = 0`) back inside its friction band at `lambda` (lowered, per sweep, to where
+/// no band is empty), with the exact operator `apply` between sweeps; the segment search
+/// of [`Lower`] then finds the admissible λ. Returns `(v, K [v; 0])`.
+fn repair_slip(
+    d: &LpData,
+    v: &[f64],
+    kv: &[f64],
+    lambda: f64,
+    apply: &dyn Fn(&[f64]) -> Vec<f64>,
+    approx: &dyn Fn(&[f64]) -> Vec<f64>,
+) -> (Vec<f64>, Vec<f64>) {
+    let n = d.n;
+    let tau_max = 1e-9 * d.fscale();
+    let mut x = vec![0.0; 2 * n];
+    x[..n].copy_from_slice(v);
+    let mut kv = kv.to_vec();
+    // Between sweeps `K x ≈ K x_ref + approx(x − x_ref)` with `x_ref` the last exact
+    // evaluation (the FMM error then scales with the small correction only); one exact
+    // evaluation when the sweeps stop and, if that moved the forces, a second round.
+    let mut x_ref = x.clone();
+    let mut kv_ref = kv.clone();
+    let mut exact_rounds = 0;
+    for _ in 0..REPAIR_SWEEPS {
+        // Repair at the largest λ ≤ `lambda` at which every band is non-empty and every
+        // node closed with the current forces (a critical node's band has zero width at
+        // the LP optimum, so the lag alone can empty it at `lambda`).
+        let mut lambda = lambda;
+        for j in 0..n {
+            let h = |t: usize| {
+                let (cq, cp) = coefficients(d.f[j], t);
+                (
+                    cq * (d.f0[j] + kv[j]) + cp * (d.f0[n + j] + kv[n + j]),
+                    (cq * d.f1[j] + cp * d.f1[n + j]).abs(),
+                )
+            };
+            let ((h0, g0), (h1, g1), (h2, g2)) = (h(0), h(1), h(2));
+            if g0 + g1 > 0.0 {
+                lambda = lambda.min((h0 + h1).max(0.0) / (g0 + g1));
+            }
+            if g2 > 0.0 {
+                lambda = lambda.min(h2.max(0.0) / g2);
+            }
+        }
+        let mut moved = false;
+        for j in 0..n {
+            let k = d.rows[j].iter().find(|e| e.0 == j).map_or(d.k, |e| e.1);
+            let s: Vec<f64> = (0..2)
+                .map(|t| {
+                    let (cq, cp) = coefficients(d.f[j], t);
+                    cq * (d.f0[j] + kv[j]) + cp * (d.f0[n + j] + kv[n + j])
+                        - lambda * (cq * d.f1[j] + cp * d.f1[n + j]).abs()
+                })
+                .collect();
+            let width = s[0] + s[1];
+            if (s[0] >= 0.0 && s[1] >= 0.0) || width < 0.0 || k <= 0.0 {
+                continue;
+            }
+            // Row 0 is fP − Q (falls by k δ), row 1 fP + Q (rises by k δ).
+            let tau = (0.5 * width).min(tau_max);
+            let delta = if s[0] < tau {
+                (s[0] - tau) / k
+            } else {
+                (tau - s[1]) / k
+            };
+            x[j] += delta;
+            moved = true;
+        }
+        if !moved {
+            if x == x_ref || exact_rounds == 2 {
+                break;
+            }
+            kv = apply(&x);
+            exact_rounds += 1;
+            x_ref.clone_from(&x);
+            kv_ref.clone_from(&kv);
+            continue;
+        }
+        let dx: Vec<f64> = x.iter().zip(&x_ref).map(|(a, b)| a - b).collect();
+        kv = approx(&dx).iter().zip(&kv_ref).map(|(a, b)| a + b).collect();
+    }
+    if x != x_ref {
+        kv = apply(&x);
+    }
+    x.truncate(n);
+    (x, kv)
+}
+
+/// The best certified lower bound of λ2 so far: `λ_adm(v)` of the best slip found on the
+/// segments from the previous best (initially `v = 0`) and from `v = 0` to each LP's slip.
+struct Lower {
+    lambda: Option<f64>,
+    v: Vec<f64>,
+    kv: Vec<f64>,
+}
+
+impl Lower {
+    fn new(n: usize) -> Lower {
+        Lower {
+            lambda: None,
+            v: vec![0.0; n],
+            kv: vec![0.0; 2 * n],
+        }
+    }
+
+    /// Offer the slip `v` with `kv = K [v; 0]` from an LP at `lambda`: first repaired
+    /// ([`repair_slip`]), then the segments are searched.
+    fn offer(
+        &mut self,
+        d: &LpData,
+        (v, kv): (&[f64], &[f64]),
+        lambda: f64,
+        apply: &dyn Fn(&[f64]) -> Vec<f64>,
+        approx: &dyn Fn(&[f64]) -> Vec<f64>,
+    ) {
+        let (vr, kvr) = repair_slip(d, v, kv, lambda, apply, approx);
+        self.update(d, &vr, &kvr);
+    }
+
+    /// Offer the slip `v` with `kv = K [v; 0]`.
+    fn update(&mut self, d: &LpData, v: &[f64], kv: &[f64]) {
+        let zero = vec![0.0; kv.len()];
+        let mut best: Option<(f64, f64, bool)> = None;
+        for from_best in [true, false] {
+            let kc = if from_best { &self.kv } else { &zero };
+            if let Some((l, theta)) = admissible_on_segment(d, kv, kc)
+                && best.is_none_or(|b| l > b.0)
+            {
+                best = Some((l, theta, from_best));
+            }
+        }
+        let Some((l, theta, from_best)) = best else { return };
+        if self.lambda.is_some_and(|b| l <= b) {
+            return;
+        }
+        let mix = |a: &[f64], c: &[f64], keep: bool| -> Vec<f64> {
+            a.iter()
+                .zip(c)
+                .map(|(x, y)| theta * x + if keep { (1.0 - theta) * y } else { 0.0 })
+                .collect()
+        };
+        self.v = mix(v, &self.v, from_best);
+        self.kv = mix(kv, &self.kv, from_best);
+        self.lambda = Some(l);
+    }
+}
+
 /// The node with the smallest normal force `min_g P_j(g)` if it is at most 1e-9 of the
 /// force scale (the bound is then separation-limited).
 fn separation_node(d: &LpData, lambda: f64, kv: &[f64]) -> Option<usize> {
@@ -418,10 +769,13 @@ fn empty_result(status: Lambda2Status, n: usize, note: String) -> Lambda2Result 
         status,
         lambda2: None,
         lambda_certified: None,
+        lambda_upper: None,
+        dual_residual: None,
         v: vec![0.0; n],
         critical: Vec::new(),
         working_set: Vec::new(),
         lambda_history: Vec::new(),
+        bracket_history: Vec::new(),
         far_change: 0.0,
         separation_node: None,
         lp_iterations: 0,
@@ -436,6 +790,7 @@ fn run(
     d: &LpData,
     op: Option<&SparseStiffness>,
     apply: &dyn Fn(&[f64]) -> Vec<f64>,
+    approx: &dyn Fn(&[f64]) -> Vec<f64>,
     opts: &Lambda2Options,
 ) -> Lambda2Result {
     let t0 = Instant::now();
@@ -446,6 +801,9 @@ fn run(
     let mut far = vec![0.0; 2 * n];
     let mut qv = vec![0.0; n];
     let mut last: Option<LpSolution> = None;
+    let mut lower = Lower::new(n);
+    // Whether the last LP's slip (and, with `gap > 0`, its multipliers) entered the bracket.
+    let mut offered_last = false;
     for _ in 0..opts.max_iter {
         let sol = match d.solve(&work, &far_rows, &far, &qv) {
             LpOutcome::Solved(s) => s,
@@ -467,6 +825,7 @@ fn run(
         res.lp_iterations += sol.iterations;
         res.lp_seconds += sol.seconds;
         res.lambda_history.push(sol.lambda);
+        offered_last = false;
         if sol.lambda >= 0.999 * LAMBDA_CAP {
             res.status = Lambda2Status::Unbounded;
             res.note = "no constraint depends on λ (S1 induces no force that matters): λ2 = ∞".into();
@@ -504,6 +863,23 @@ fn run(
         }
         let kv = apply(&sol.x);
         let slack = d.slacks(sol.lambda, &kv);
+        lower.offer(d, (&sol.x[..n], &kv), sol.lambda, apply, approx);
+        offered_last = true;
+        if opts.gap > 0.0
+            && let Some(b) = dual_upper_bound(d, &sol.z, apply, approx)
+            && res.lambda_upper.is_none_or(|u| b.upper < u)
+        {
+            res.lambda_upper = Some(b.upper);
+            res.dual_residual = Some(b.residual);
+        }
+        res.bracket_history.push([lower.lambda, res.lambda_upper]);
+        if let (Some(lo), Some(up)) = (lower.lambda, res.lambda_upper)
+            && up - lo <= opts.gap * up
+        {
+            res.status = Lambda2Status::Bracketed;
+            last = Some(sol);
+            break;
+        }
         // While the lagged far forces still move, only iterate them (joining nodes on
         // the slack of a poor lag would fill the working set with spurious nodes).
         let settling = res.far_change > 10.0 * opts.bind_tol && res.lambda_history.len() < SETTLE_MAX;
@@ -565,13 +941,27 @@ fn run(
             res.lambda2 = Some(sol.lambda);
         }
         let kv = apply(&sol.x);
-        res.lambda_certified = admissible_lambda(d, &kv);
+        if !offered_last {
+            lower.offer(d, (&sol.x[..n], &kv), sol.lambda, apply, approx);
+        }
+        res.lambda_certified = lower.lambda;
+        if res.status != Lambda2Status::Unbounded
+            && !(offered_last && opts.gap > 0.0)
+            && let Some(b) = dual_upper_bound(d, &sol.z, apply, approx)
+            && res.lambda_upper.is_none_or(|u| b.upper < u)
+        {
+            res.lambda_upper = Some(b.upper);
+            res.dual_residual = Some(b.residual);
+        }
+        if res.status == Lambda2Status::Bracketed {
+            res.lambda2 = res.lambda_certified;
+        }
         res.separation_node = separation_node(d, sol.lambda, &kv);
         let zmax = sol.z.iter().fold(0.0f64, |m, v| m.max(*v));
         res.critical = (0..n)
             .filter(|&j| (0..3).any(|c| sol.s[3 * j + c] < 1e-8 && sol.z[3 * j + c] > 1e-3 * zmax))
             .collect();
-        res.v = sol.x[..n].to_vec();
+        res.v = lower.v;
     }
     res.working_set = work;
     res.total_seconds = t0.elapsed().as_secs_f64();
@@ -592,15 +982,17 @@ pub fn lambda2_sparse(
     opts: &Lambda2Options,
 ) -> Result<Lambda2Result, InputError> {
     crate::loading::check_friction_and_scale(f, p0)?;
-    if !(1e-14..=1e-3).contains(&opts.tol)
-        || opts.max_iter == 0
-        || !(opts.bind_tol > 0.0 && opts.bind_tol <= 0.1)
-    {
+    let valid = (1e-14..=1e-3).contains(&opts.tol)
+        && opts.max_iter != 0
+        && opts.bind_tol > 0.0
+        && opts.bind_tol <= 0.1
+        && (0.0..1.0).contains(&opts.gap);
+    if !valid {
         return Err(InputError::invalid(
             "lambda2 options",
             format!(
-                "need 1e-14 ≤ tol ≤ 1e-3, max_iter ≥ 1 and 0 < bind_tol ≤ 0.1, got {}, {} and {}",
-                opts.tol, opts.max_iter, opts.bind_tol
+                "need 1e-14 ≤ tol ≤ 1e-3, max_iter ≥ 1, 0 < bind_tol ≤ 0.1 and 0 ≤ gap < 1, got {}, {}, {} and {}",
+                opts.tol, opts.max_iter, opts.bind_tol, opts.gap
             ),
         ));
     }
@@ -639,15 +1031,14 @@ pub fn lambda2_sparse(
             op.apply(x)
         }
     };
-    Ok(run(&d, Some(&op), &apply, opts))
+    let approx = |x: &[f64]| op.apply(x);
+    Ok(run(&d, Some(&op), &apply, &approx, opts))
 }
 
-/// λ2 (module doc) of a discrete system with its dense stiffness: one LP with every
-/// coefficient (reference for [`lambda2_sparse`]; O(N²) memory, for N up to about 10³).
-pub fn lambda2_dense(sys: &FrictionSystem) -> Result<Lambda2Result, InputError> {
+/// The LP data of a discrete system with its dense stiffness (every coefficient exact).
+fn dense_data(sys: &FrictionSystem) -> LpData<'static> {
     let n = sys.n();
     let ks = &sys.stiffness;
-    let k = sys.k_scale();
     let rows = (0..n)
         .map(|j| {
             (0..n)
@@ -658,18 +1049,107 @@ pub fn lambda2_dense(sys: &FrictionSystem) -> Result<Lambda2Result, InputError> 
                 .collect()
         })
         .collect();
-    let d = LpData {
+    LpData {
         n,
-        k,
+        k: sys.k_scale(),
         f: sys.friction.clone(),
         f0: sys.mean_load.as_slice().to_vec(),
         f1: sys.amplitude.as_slice().to_vec(),
         rows,
         cracks: None,
-    };
+    }
+}
+
+/// λ2 (module doc) of a discrete system with its dense stiffness: one LP with every
+/// coefficient (reference for [`lambda2_sparse`]; O(N²) memory, for N up to about 10³),
+/// with the certified bracket of its optimum.
+pub fn lambda2_dense(sys: &FrictionSystem) -> Result<Lambda2Result, InputError> {
+    let d = dense_data(sys);
+    let ks = &sys.stiffness;
     let apply = |x: &[f64]| {
         let xv = nalgebra::DVector::from_column_slice(x);
         (ks * xv).as_slice().to_vec()
     };
-    Ok(run(&d, None, &apply, &Lambda2Options::default()))
+    Ok(run(&d, None, &apply, &apply, &Lambda2Options::default()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::loading::Stress;
+    use crate::population::{PopulationSpec, generate};
+    use crate::shakedown::{LpMethod, lambda2_bound};
+    use crate::system::Coupling;
+    use rand::{Rng, SeedableRng};
+
+    fn system(n: usize, seed: u64) -> FrictionSystem {
+        let spec = PopulationSpec {
+            n,
+            mean_a: 0.1 / (n as f64).sqrt(),
+            ..Default::default()
+        };
+        let set = generate(&spec, seed).unwrap().set;
+        FrictionSystem::from_cracks(
+            &set,
+            &Material::default(),
+            0.6,
+            &Stress::new(-1.0, 0.0, -1.0),
+            &Stress::new(0.0, 1.0, 0.0),
+            1.0,
+            Coupling::Full,
+        )
+        .unwrap()
+    }
+
+    /// Weak duality holds for *any* multipliers once made stationary: random `z ≥ 0`
+    /// give upper bounds of the vertex-exact λ2 (dense simplex, an independent LP
+    /// route), random slips pulled onto the admissible segment give lower bounds, and
+    /// the LP's own multipliers and slip close the bracket to round-off. The dual
+    /// residual tolerance is a few hundred ulps of the sums (1e-12 relative).
+    #[test]
+    fn bracket_from_any_multipliers_and_slips_contains_lambda2() {
+        let sys = system(60, 7);
+        let exact = lambda2_bound(&sys, LpMethod::Simplex).lambda2.unwrap();
+        let d = dense_data(&sys);
+        let ks = &sys.stiffness;
+        let apply = |x: &[f64]| {
+            let xv = nalgebra::DVector::from_column_slice(x);
+            (ks * xv).as_slice().to_vec()
+        };
+        let n = d.n;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let vscale = d.fscale() / d.k;
+        for trial in 0..20 {
+            let z: Vec<f64> = (0..3 * n).map(|_| rng.random_range(0.0..1.0)).collect();
+            let b = dual_upper_bound(&d, &z, &apply, &apply).expect("stationary dual");
+            assert!(b.residual <= DUAL_RESIDUAL_TOL);
+            assert!(
+                b.upper >= exact * (1.0 - 1e-12),
+                "trial {trial}: {} < {exact}",
+                b.upper
+            );
+            let mut x = vec![0.0; 2 * n];
+            for xi in x.iter_mut().take(n) {
+                *xi = rng.random_range(-0.3..0.3) * vscale;
+            }
+            let kv = apply(&x);
+            let mut lower = Lower::new(n);
+            lower.offer(&d, (&x[..n], &kv), exact, &apply, &apply);
+            if let Some(l) = lower.lambda {
+                assert!(l <= exact * (1.0 + 1e-9), "trial {trial}: {l} > {exact}");
+                // The certifying slip is admissible at that λ (direct check).
+                let kl = apply(&[lower.v.clone(), vec![0.0; n]].concat());
+                assert!(admissible_lambda(&d, &kl).unwrap() >= l * (1.0 - 1e-12));
+            }
+        }
+        let r = lambda2_dense(&sys).unwrap();
+        let (lo, up, l2) = (
+            r.lambda_certified.unwrap(),
+            r.lambda_upper.unwrap(),
+            r.lambda2.unwrap(),
+        );
+        assert!((l2 / exact - 1.0).abs() < 1e-8, "{l2} vs {exact}");
+        assert!(lo <= exact * (1.0 + 1e-9) && up >= exact * (1.0 - 1e-12));
+        assert!((up - lo) / up < 1e-8, "[{lo}, {up}]");
+    }
 }

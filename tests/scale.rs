@@ -496,11 +496,22 @@ fn shakedown_command_large_n() {
     assert_eq!(l["lambda_uncoupled_node"], d["lambda_uncoupled_node"]);
     let (a, b) = (l["lambda2"].as_f64().unwrap(), d["lambda2"].as_f64().unwrap());
     assert!((a / b - 1.0).abs() < 1e-4, "{a} vs {b}");
-    assert!(l["lambda2_certified_lower"].as_f64().unwrap() <= a);
+    let (lo, up) = (
+        l["lambda2_certified_lower"].as_f64().unwrap(),
+        l["lambda2_certified_upper"].as_f64().unwrap(),
+    );
+    // The default --gap 1e-4 stops at a bracket at least that narrow; lambda2 lies in it.
+    assert!(lo <= a && a <= up && up - lo <= 1e-4 * up, "[{lo}, {up}] ∌ {a}");
+    assert!((l["lambda2_gap"].as_f64().unwrap() - (up - lo) / up).abs() < 1e-15);
     assert_eq!(l["safe_slip_at_lambda2"].as_array().unwrap().len(), 120);
+    let tight = json(&run(&["--method", "large-n", "--gap", "0", "--json"]));
+    assert_eq!(tight["lambda2_status"], d["lambda2_status"]);
     for bad in [
         vec!["--method", "large-n", "--verify", "2"],
         vec!["--eps", "0.1"],
+        vec!["--gap", "1e-3"],
+        vec!["--method", "large-n", "--gap", "1"],
+        vec!["--method", "large-n", "--gap", "nan"],
         vec!["--method", "large-n", "--eps", "7"],
         vec!["--method", "large-n", "--coupling", "none"],
     ] {
@@ -508,6 +519,59 @@ fn shakedown_command_large_n() {
         assert_eq!(o.status.code(), Some(2), "{bad:?}");
         assert!(String::from_utf8_lossy(&o.stderr).contains("error"), "{bad:?}");
     }
+}
+
+/// The certified bracket of the sparse λ2: a slip admissible at the lower end (repaired
+/// and pulled onto an admissible segment, evaluated directly) and a weak-duality upper end
+/// (the LP multipliers made exactly stationary with direct sums). With eps = 0.01 the
+/// sparse model is within 2.7e-8 of the dense one (measured, previous test), so the bracket
+/// must contain the vertex-exact dense λ2 up to 1e-7. Stopping on `gap` gives a bracket at
+/// least that narrow and reports its lower end; run to convergence the bracket closes to
+/// the LP's own accuracy (measured 5.7e-9 at N = 1000).
+#[test]
+fn lambda2_sparse_bracket_contains_the_dense_lp_value() {
+    use crackdamp::shakedown::{LpMethod, lambda2_bound};
+    use crackdamp::shakedown_sparse::{Lambda2Options, Lambda2Status, lambda2_sparse};
+    let set = population(150, 3);
+    let mat = Material::default();
+    let sys = FrictionSystem::from_cracks(&set, &mat, F, &s0(), &s1(), 1.0, Coupling::Full).unwrap();
+    let dense = lambda2_bound(&sys, LpMethod::Simplex).lambda2.unwrap();
+    for gap in [1e-3, 1e-5, 0.0] {
+        let opts = Lambda2Options {
+            eps: 0.01,
+            gap,
+            ..Default::default()
+        };
+        let r = lambda2_sparse(&set, &mat, F, &s0(), &s1(), 1.0, &opts).unwrap();
+        let (lo, up) = (r.lambda_certified.unwrap(), r.lambda_upper.unwrap());
+        eprintln!(
+            "gap {gap}: {:?} after {} LPs, [{lo}, {up}] ({:.1e}), dense {dense}",
+            r.status,
+            r.lambda_history.len(),
+            (up - lo) / up
+        );
+        assert!(
+            lo <= dense * (1.0 + 1e-7) && up >= dense * (1.0 - 1e-7),
+            "[{lo}, {up}] vs {dense}"
+        );
+        assert!(r.dual_residual.unwrap() <= 1e-12);
+        assert_eq!(r.bracket_history.len(), r.lambda_history.len());
+        if gap > 0.0 {
+            assert_eq!(r.status, Lambda2Status::Bracketed);
+            assert!(up - lo <= gap * up);
+            assert_eq!(r.lambda2, Some(lo));
+        } else {
+            assert_eq!(r.status, Lambda2Status::Converged);
+            let l2 = r.lambda2.unwrap();
+            assert!(lo <= l2 * (1.0 + 1e-12) && up >= l2 * (1.0 - 1e-9));
+            assert!((up - lo) / up < 1e-5, "[{lo}, {up}]");
+        }
+    }
+    let bad = Lambda2Options {
+        gap: 1.0,
+        ..Default::default()
+    };
+    assert!(lambda2_sparse(&set, &mat, F, &s0(), &s1(), 1.0, &bad).is_err());
 }
 
 /// A λ2 iteration stopped by `max_iter` says so (`MaxIterations`), so the commands exit 3

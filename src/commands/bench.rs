@@ -60,6 +60,13 @@ pub struct Lambda2Args {
     /// Also solve the dense LP (O(N²) memory; N up to about 10³) and report the error.
     #[arg(long)]
     pub dense: bool,
+    /// Stop when the certified bracket of λ2 is narrower than this (relative); 0 = iterate
+    /// the working-set LP to convergence.
+    #[arg(long, default_value_t = 0.0)]
+    pub gap: f64,
+    /// Maximum LP solves of the working-set iteration.
+    #[arg(long, default_value_t = 60)]
+    pub max_iter: usize,
     #[command(flatten)]
     pub load: Load,
     /// Print one JSON object.
@@ -469,16 +476,19 @@ fn lambda2_bench(a: &Lambda2Args) -> CmdResult {
     if let Some(e) = a.eps {
         opts.eps = e;
     }
+    opts.gap = a.gap;
+    opts.max_iter = a.max_iter;
     let clock = Clock::start();
     let r = lambda2_sparse(&set, &ld.mat, ld.f, &ld.s0, &ld.s1, ld.p0, &opts)?;
     let (w, c) = clock.read();
     let unc = uncoupled::dissipation(&set, &ld.mat, ld.f, &ld.s0, &ld.s1, ld.lambda, ld.p0)?;
     let mut out = json!({
         "n": set.len(), "interaction": interaction, "eps": opts.eps,
-        "status": r.status, "lambda2": r.lambda2, "lambda_certified": r.lambda_certified,
+        "status": r.status, "lambda2": r.lambda2, "lambda_certified": r.lambda_certified, "lambda_upper": r.lambda_upper, "dual_residual": r.dual_residual,
+        "gap": r.lambda_upper.zip(r.lambda_certified).map(|(u, l)| (u - l) / u),
         "lambda_uncoupled": unc.lambda_uncoupled,
         "working_set": r.working_set.len(), "critical": r.critical.len(),
-        "lps": r.lambda_history.len(), "lp_iterations": r.lp_iterations, "lambda_history": r.lambda_history,
+        "lps": r.lambda_history.len(), "lp_iterations": r.lp_iterations, "lambda_history": r.lambda_history, "bracket_history": r.bracket_history,
         "far_change": r.far_change, "note": r.note,
         "lp_seconds": r.lp_seconds, "wall_seconds": w, "cpu_seconds": c,
     });

@@ -41,6 +41,11 @@ pub struct Args {
     /// Accuracy of the sparse operator (large-n only; default 0.1, valid 1e-6 ≤ eps ≤ 0.5).
     #[arg(long, allow_hyphen_values = true)]
     pub eps: Option<f64>,
+    /// Large-n only: stop once the certified bracket of λ2 (a safe slip below, weak duality
+    /// above) is narrower than this, relative (default 1e-4; 0 = iterate the working-set LP
+    /// to convergence; valid 0 ≤ gap < 1).
+    #[arg(long, allow_hyphen_values = true)]
+    pub gap: Option<f64>,
     #[command(flatten)]
     pub material: MaterialArgs,
     /// Print one JSON object.
@@ -51,6 +56,9 @@ pub struct Args {
 /// Largest crack count for which `--method auto` uses the dense model (the dense simplex
 /// costs O(N²) per pivot with O(N) pivots, and λ1 one LP per candidate node).
 pub const DENSE_MAX_N: usize = 2000;
+
+/// Default `--gap` of the large-n λ2: the certified bracket is narrower than this (relative).
+pub const DEFAULT_GAP: f64 = 1e-4;
 
 /// Stiffness model of the bounds.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
@@ -123,9 +131,10 @@ pub fn run(a: &Args) -> CmdResult {
         }
         _ => {}
     }
-    if a.eps.is_some() {
+    if a.eps.is_some() || a.gap.is_some() {
         return Err(CliError::input(
-            "--eps is the accuracy of the sparse operator; it applies only with --method large-n (or auto above 2000 cracks)",
+            "--eps and --gap belong to the sparse operator's lambda2; they apply only with --method large-n (or auto \
+             above 2000 cracks)",
         ));
     }
     let sys = system(a, set)?;
@@ -193,8 +202,10 @@ fn most_severe(a: ShakedownStatus, b: ShakedownStatus) -> ShakedownStatus {
 /// Map the sparse λ2 status to the shakedown status (and whether `lambda2` is a number).
 fn large_status(r: &crackdamp::shakedown_sparse::Lambda2Result) -> ShakedownStatus {
     match r.status {
-        Lambda2Status::Converged if r.separation_node.is_some() => ShakedownStatus::SeparationLimited,
-        Lambda2Status::Converged => ShakedownStatus::Ok,
+        Lambda2Status::Converged | Lambda2Status::Bracketed if r.separation_node.is_some() => {
+            ShakedownStatus::SeparationLimited
+        }
+        Lambda2Status::Converged | Lambda2Status::Bracketed => ShakedownStatus::Ok,
         Lambda2Status::Unbounded => ShakedownStatus::Unbounded,
         Lambda2Status::Infeasible => ShakedownStatus::NoSafeState,
         Lambda2Status::MaxIterations | Lambda2Status::LpFailed => ShakedownStatus::SolverFailed,
@@ -222,6 +233,15 @@ fn run_large(a: &Args, set: CrackSet, why: String) -> CmdResult {
     if let Some(e) = a.eps {
         opts.eps = check_scalar("--eps", e, true)?;
     }
+    opts.gap = DEFAULT_GAP;
+    if let Some(g) = a.gap {
+        if !(0.0..1.0).contains(&g) {
+            return Err(CliError::input(format!(
+                "invalid --gap: need 0 ≤ gap < 1, got {g}"
+            )));
+        }
+        opts.gap = g;
+    }
     let unc = crackdamp::uncoupled::dissipation(&set, &mat, f, &s0, &s1, 1.0, p0)?;
     let unc_status = match unc.lambda_uncoupled_crack {
         None => ShakedownStatus::Unbounded,
@@ -247,9 +267,18 @@ fn run_large(a: &Args, set: CrackSet, why: String) -> CmdResult {
             opts.eps
         ),
         "lambda2 is the LP optimum of the sparse model; lambda2_certified_lower is the largest lambda at which \
-         the returned safe slip is admissible for that model (direct evaluation)"
+         the returned safe slip is admissible for that model (direct evaluation), lambda2_certified_upper a \
+         weak-duality bound from the LP multipliers made exactly stationary: lambda2 of the sparse model lies \
+         between them"
             .to_string(),
     ];
+    if r.status == Lambda2Status::Bracketed {
+        notes.push(format!(
+            "stopped when the certified bracket was narrower than --gap {}: lambda2 is its lower end (a safe \
+             state exists there)",
+            opts.gap
+        ));
+    }
     if !r.note.is_empty() {
         notes.push(r.note.clone());
     }
@@ -266,6 +295,8 @@ fn run_large(a: &Args, set: CrackSet, why: String) -> CmdResult {
         "lambda1_status": ShakedownStatus::NotComputed,
         "lambda2": lambda2,
         "lambda2_certified_lower": r.lambda_certified,
+        "lambda2_certified_upper": r.lambda_upper,
+        "lambda2_gap": r.lambda_upper.zip(r.lambda_certified).map(|(u, l)| (u - l) / u),
         "lambda2_status": status,
         "lambda2_critical_nodes": r.critical,
         "safe_slip_at_lambda2": if lambda2.is_some() { r.v.clone() } else { Vec::new() },
@@ -288,8 +319,9 @@ fn run_large(a: &Args, set: CrackSet, why: String) -> CmdResult {
             opts.eps
         );
         println!(
-            "lambda2 ≥        = {}  (certified for the sparse model)",
-            show(r.lambda_certified)
+            "lambda2 in       [{}, {}]  (certified for the sparse model)",
+            show(r.lambda_certified),
+            show(r.lambda_upper)
         );
         println!("lambda_uncoupled = {}", show(unc.lambda_uncoupled));
         println!("status           = {status:?}");
