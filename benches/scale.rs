@@ -1,5 +1,6 @@
 //! Large-N benchmarks (issue 6): the sparse operator (build, one FMM far-field
-//! evaluation, near part), the large-N steady cycle and the uncoupled sum.
+//! evaluation, near part), the large-N steady cycle, the uncoupled sum and the certified
+//! λ2 bracket at N = 10⁴ (`cargo bench --bench scale -- lambda2` alone).
 //!
 //! Populations: `population::generate`, N cracks in the unit square, sizes uniform on
 //! [ā/2, 3ā/2], ā = 0.1/√N (I ≈ 0.27–0.31). Loading S0 = {−1, 0, −1}, S1 = {0, 1, 0},
@@ -87,9 +88,34 @@ fn bench_uncoupled(c: &mut Criterion) {
     g.finish();
 }
 
+/// The certified λ2 bracket of the sparse model at N = 10⁴ to a relative width of 1e-3
+/// (`crackdamp bench lambda2 --n 10000 --gap 1e-3` reports the same run with its bracket,
+/// CPU time and peak memory). About 40 s per sample: ten samples take several minutes.
+fn bench_lambda2(c: &mut Criterion) {
+    use crackdamp::shakedown_sparse::{Lambda2Options, Lambda2Status, lambda2_sparse};
+    let mat = Material::default();
+    let (s0, s1) = (Stress::new(-1.0, 0.0, -1.0), Stress::new(0.0, 1.0, 0.0));
+    let mut g = c.benchmark_group("lambda2_bracket");
+    g.sample_size(10).measurement_time(Duration::from_secs(60));
+    let n = 10_000;
+    let set = population(n);
+    let opts = Lambda2Options {
+        gap: 1e-3,
+        ..Default::default()
+    };
+    g.bench_function(BenchmarkId::from_parameter(n), |b| {
+        b.iter(|| {
+            let r = lambda2_sparse(black_box(&set), &mat, 0.6, &s0, &s1, 1.0, &opts).unwrap();
+            assert_eq!(r.status, Lambda2Status::Bracketed);
+            r.lambda_certified
+        })
+    });
+    g.finish();
+}
+
 criterion_group! {
     name = benches;
     config = Criterion::default().without_plots();
-    targets = bench_operator, bench_cycle, bench_uncoupled
+    targets = bench_operator, bench_cycle, bench_uncoupled, bench_lambda2
 }
 criterion_main!(benches);

@@ -88,7 +88,8 @@
 //! N = 10⁴. The bracket is not: the upper end is sharp after a few LPs (the multipliers
 //! settle long before the lagged primal), and the lower end follows once the far-field lag
 //! is small. With `gap = 1e-4`: N = 10⁴ (seed 1, I ≈ 0.3), 3 LPs, bracket
-//! [0.585710, 0.585734] (4.1e-5), 44 s wall, 46 s CPU, 107 MB peak; direct evaluation at
+//! [0.585710, 0.585734] (4.1e-5), 44 s wall, 46 s CPU, 107 MB peak (seeds 2 and 3: 7 LPs,
+//! 106 s and 115 s wall, widths 7.2e-5 and 1.8e-5; N = 3000: 28 LPs, 157 s); direct evaluation at
 //! N = 10⁴ costs 1.2 s, an FMM one 26 ms (relative difference 7e-6).
 
 use crate::error::InputError;
