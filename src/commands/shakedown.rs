@@ -266,7 +266,7 @@ fn run_large(a: &Args, set: CrackSet, why: String) -> CmdResult {
             "method large-n ({why}): sparse operator with eps = {}; lambda1 is not computed (it needs one dense LP per node)",
             opts.eps
         ),
-        "lambda2 is the LP optimum of the sparse model; lambda2_certified_lower is the largest lambda at which \
+        "lambda2 is the LP optimum of the sparse model (the bracket's lower end when stopped on --gap); lambda2_certified_lower is the largest lambda at which \
          the returned safe slip is admissible for that model (direct evaluation), lambda2_certified_upper a \
          weak-duality bound from the LP multipliers made exactly stationary: lambda2 of the sparse model lies \
          between them"
