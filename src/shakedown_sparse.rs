@@ -65,7 +65,7 @@
 //!   is admissible, evaluated directly.
 //! * **upper** ([`Lambda2Result::lambda_upper`]): weak duality. For multipliers `y ≥ 0` of
 //!   the 3N rows with `u_Q,j = Σ_t c_Q,t y_jt`, `u_P,j = Σ_t c_P,t y_jt` and exact
-//!   stationarity `(K u)_v = 0` (`K` symmetric), every admissible `(v, λ ≥ 0)` gives
+//!   stationarity `(Kᵀ u)_v = 0` (the model's `K` is symmetric), every admissible `(v, λ ≥ 0)` gives
 //!   `0 ≤ Σ_r y_r (h_r − λ g_r)`, so `λ2 ≤ Σ y h / Σ y g`. The LP's multipliers are made
 //!   stationary by adding `Δ_j` to node j's forward (`Δ > 0`) or backward row: defect
 //!   correction with the direct residual and FMM Jacobi sweeps, to a relative residual
@@ -196,7 +196,7 @@ pub struct Lambda2Result {
     /// `gap > 0`, from the last LP otherwise); `None` if the correction did not reach
     /// [`DUAL_RESIDUAL_TOL`].
     pub lambda_upper: Option<f64>,
-    /// Relative stationarity residual of that dual, `‖(K u)_v‖∞ / (k ‖u‖∞)`.
+    /// Relative stationarity residual of that dual, `‖(Kᵀ u)_v‖∞ / (k ‖u‖∞)`.
     pub dual_residual: Option<f64>,
     /// Nodes with a binding constraint at the optimum (slack below 1e-8 of the force
     /// scale and multiplier above 1e-3 of the largest).
@@ -452,13 +452,23 @@ fn admissible_lambda(d: &LpData, kv: &[f64]) -> Option<f64> {
     Some(hi)
 }
 
+/// The operator evaluations of the iteration and its certificates: `K x` exactly (the
+/// model's direct sums) and approximately (FMM; used only between exact evaluations), and
+/// the same for `Kᵀ` (the dual certificate's stationarity is `(Kᵀ u)_v = 0`).
+struct Ops<'a> {
+    apply: &'a dyn Fn(&[f64]) -> Vec<f64>,
+    approx: &'a dyn Fn(&[f64]) -> Vec<f64>,
+    apply_t: &'a dyn Fn(&[f64]) -> Vec<f64>,
+    approx_t: &'a dyn Fn(&[f64]) -> Vec<f64>,
+}
+
 /// Jacobi sweeps per outer round of [`dual_upper_bound`] at most.
 const DUAL_INNER_MAX: usize = 400;
 
 /// Outer (exact-residual) rounds of [`dual_upper_bound`] at most.
 const DUAL_OUTER_MAX: usize = 8;
 
-/// Relative stationarity residual `‖(K u)_v‖∞ / (k ‖u‖∞)` at which the dual is accepted as
+/// Relative stationarity residual `‖(Kᵀ u)_v‖∞ / (k ‖u‖∞)` at which the dual is accepted as
 /// exactly feasible (a few hundred ulps of the sums).
 pub const DUAL_RESIDUAL_TOL: f64 = 1e-12;
 
@@ -471,19 +481,15 @@ struct DualBound {
 
 /// Upper bound of λ2 by weak duality (Eq. of the module doc, *Certified bracket*): from
 /// multipliers `z ≥ 0` of the 3N node rows (any source), the nearest `y ≥ 0` with exact
-/// stationarity `(K u(y))_v = 0` is built, `u_Q,j = Σ_t c_Q,t y_jt`, `u_P,j = Σ_t c_P,t y_jt`;
-/// then every admissible `(v, λ ≥ 0)` satisfies `0 ≤ Σ_r y_r (h_r − λ g_r) + (K u)_v · v`,
+/// stationarity `(Kᵀ u(y))_v = 0` is built, `u_Q,j = Σ_t c_Q,t y_jt`, `u_P,j = Σ_t c_P,t y_jt`;
+/// then every admissible `(v, λ ≥ 0)` satisfies `0 ≤ Σ_r y_r (h_r − λ g_r) + (Kᵀ u)_v · v`,
 /// so `λ2 ≤ Σ y h / Σ y g`. The correction `Δ_j` adds to the forward row (`Δ > 0`) or the
 /// backward row (`Δ < 0`) of node `j`, so `u_Q += Δ`, `u_P += f |Δ|`; it solves
-/// `(K u(Δ))_v = 0` by defect correction: the residual with `exact` (the model's operator,
-/// direct sums), then Jacobi sweeps on the diagonal `k_jj` with `approx` (the FMM; may be
+/// `(Kᵀ u(Δ))_v = 0` by defect correction: the residual with `ops.apply_t` (the model's operator,
+/// direct sums), then Jacobi sweeps on the diagonal `k_jj` with `ops.approx_t` (the FMM; may be
 /// `exact`). `None` when the sweeps do not reach [`DUAL_RESIDUAL_TOL`] or `Σ y g ≤ 0`.
-fn dual_upper_bound(
-    d: &LpData,
-    z: &[f64],
-    exact: &dyn Fn(&[f64]) -> Vec<f64>,
-    approx: &dyn Fn(&[f64]) -> Vec<f64>,
-) -> Option<DualBound> {
+fn dual_upper_bound(d: &LpData, z: &[f64], ops: &Ops) -> Option<DualBound> {
+    let (exact, approx) = (ops.apply_t, ops.approx_t);
     let n = d.n;
     let diag: Vec<f64> = (0..n)
         .map(|j| d.rows[j].iter().find(|e| e.0 == j).map_or(d.k, |e| e.1))
@@ -610,14 +616,8 @@ const REPAIR_SWEEPS: usize = 30;
 /// `P`, `D_jj = 0`) back inside its friction band at `lambda` (lowered, per sweep, to where
 /// no band is empty), with the exact operator `apply` between sweeps; the segment search
 /// of [`Lower`] then finds the admissible λ. Returns `(v, K [v; 0])`.
-fn repair_slip(
-    d: &LpData,
-    v: &[f64],
-    kv: &[f64],
-    lambda: f64,
-    apply: &dyn Fn(&[f64]) -> Vec<f64>,
-    approx: &dyn Fn(&[f64]) -> Vec<f64>,
-) -> (Vec<f64>, Vec<f64>) {
+fn repair_slip(d: &LpData, v: &[f64], kv: &[f64], lambda: f64, ops: &Ops) -> (Vec<f64>, Vec<f64>) {
+    let (apply, approx) = (ops.apply, ops.approx);
     let n = d.n;
     let tau_max = 1e-9 * d.fscale();
     let mut x = vec![0.0; 2 * n];
@@ -713,15 +713,8 @@ impl Lower {
 
     /// Offer the slip `v` with `kv = K [v; 0]` from an LP at `lambda`: first repaired
     /// ([`repair_slip`]), then the segments are searched.
-    fn offer(
-        &mut self,
-        d: &LpData,
-        (v, kv): (&[f64], &[f64]),
-        lambda: f64,
-        apply: &dyn Fn(&[f64]) -> Vec<f64>,
-        approx: &dyn Fn(&[f64]) -> Vec<f64>,
-    ) {
-        let (vr, kvr) = repair_slip(d, v, kv, lambda, apply, approx);
+    fn offer(&mut self, d: &LpData, (v, kv): (&[f64], &[f64]), lambda: f64, ops: &Ops) {
+        let (vr, kvr) = repair_slip(d, v, kv, lambda, ops);
         self.update(d, &vr, &kvr);
     }
 
@@ -787,13 +780,8 @@ fn empty_result(status: Lambda2Status, n: usize, note: String) -> Lambda2Result 
 }
 
 /// The working-set iteration of the module doc (`op = None`: dense, one LP).
-fn run(
-    d: &LpData,
-    op: Option<&SparseStiffness>,
-    apply: &dyn Fn(&[f64]) -> Vec<f64>,
-    approx: &dyn Fn(&[f64]) -> Vec<f64>,
-    opts: &Lambda2Options,
-) -> Lambda2Result {
+fn run(d: &LpData, op: Option<&SparseStiffness>, ops: &Ops, opts: &Lambda2Options) -> Lambda2Result {
+    let apply = ops.apply;
     let t0 = Instant::now();
     let n = d.n;
     let mut res = empty_result(Lambda2Status::MaxIterations, n, String::new());
@@ -864,10 +852,10 @@ fn run(
         }
         let kv = apply(&sol.x);
         let slack = d.slacks(sol.lambda, &kv);
-        lower.offer(d, (&sol.x[..n], &kv), sol.lambda, apply, approx);
+        lower.offer(d, (&sol.x[..n], &kv), sol.lambda, ops);
         offered_last = true;
         if opts.gap > 0.0
-            && let Some(b) = dual_upper_bound(d, &sol.z, apply, approx)
+            && let Some(b) = dual_upper_bound(d, &sol.z, ops)
             && res.lambda_upper.is_none_or(|u| b.upper < u)
         {
             res.lambda_upper = Some(b.upper);
@@ -943,12 +931,12 @@ fn run(
         }
         let kv = apply(&sol.x);
         if !offered_last {
-            lower.offer(d, (&sol.x[..n], &kv), sol.lambda, apply, approx);
+            lower.offer(d, (&sol.x[..n], &kv), sol.lambda, ops);
         }
         res.lambda_certified = lower.lambda;
         if res.status != Lambda2Status::Unbounded
             && !(offered_last && opts.gap > 0.0)
-            && let Some(b) = dual_upper_bound(d, &sol.z, apply, approx)
+            && let Some(b) = dual_upper_bound(d, &sol.z, ops)
             && res.lambda_upper.is_none_or(|u| b.upper < u)
         {
             res.lambda_upper = Some(b.upper);
@@ -1032,8 +1020,16 @@ pub fn lambda2_sparse(
             op.apply(x)
         }
     };
+    // The model's operator is symmetric (near blocks of Ks, Eq. 39 pairs; tested), so the
+    // transposed products of the dual certificate are the same evaluations.
     let approx = |x: &[f64]| op.apply(x);
-    Ok(run(&d, Some(&op), &apply, &approx, opts))
+    let ops = Ops {
+        apply: &apply,
+        approx: &approx,
+        apply_t: &apply,
+        approx_t: &approx,
+    };
+    Ok(run(&d, Some(&op), &ops, opts))
 }
 
 /// The LP data of a discrete system with its dense stiffness (every coefficient exact).
@@ -1071,7 +1067,18 @@ pub fn lambda2_dense(sys: &FrictionSystem) -> Result<Lambda2Result, InputError> 
         let xv = nalgebra::DVector::from_column_slice(x);
         (ks * xv).as_slice().to_vec()
     };
-    Ok(run(&d, None, &apply, &apply, &Lambda2Options::default()))
+    // A system may carry a non-symmetric stiffness: the dual certificate uses Kᵀ.
+    let apply_t = |x: &[f64]| {
+        let xv = nalgebra::DVector::from_column_slice(x);
+        ks.tr_mul(&xv).as_slice().to_vec()
+    };
+    let ops = Ops {
+        apply: &apply,
+        approx: &apply,
+        apply_t: &apply_t,
+        approx_t: &apply_t,
+    };
+    Ok(run(&d, None, &ops, &Lambda2Options::default()))
 }
 
 #[cfg(test)]
@@ -1117,12 +1124,18 @@ mod tests {
             let xv = nalgebra::DVector::from_column_slice(x);
             (ks * xv).as_slice().to_vec()
         };
+        let ops = Ops {
+            apply: &apply,
+            approx: &apply,
+            apply_t: &apply,
+            approx_t: &apply,
+        };
         let n = d.n;
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
         let vscale = d.fscale() / d.k;
         for trial in 0..20 {
             let z: Vec<f64> = (0..3 * n).map(|_| rng.random_range(0.0..1.0)).collect();
-            let b = dual_upper_bound(&d, &z, &apply, &apply).expect("stationary dual");
+            let b = dual_upper_bound(&d, &z, &ops).expect("stationary dual");
             assert!(b.residual <= DUAL_RESIDUAL_TOL);
             assert!(
                 b.upper >= exact * (1.0 - 1e-12),
@@ -1135,7 +1148,7 @@ mod tests {
             }
             let kv = apply(&x);
             let mut lower = Lower::new(n);
-            lower.offer(&d, (&x[..n], &kv), exact, &apply, &apply);
+            lower.offer(&d, (&x[..n], &kv), exact, &ops);
             if let Some(l) = lower.lambda {
                 assert!(l <= exact * (1.0 + 1e-9), "trial {trial}: {l} > {exact}");
                 // The certifying slip is admissible at that λ (direct check).

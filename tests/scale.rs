@@ -536,6 +536,16 @@ fn lambda2_sparse_bracket_contains_the_dense_lp_value() {
     let mat = Material::default();
     let sys = FrictionSystem::from_cracks(&set, &mat, F, &s0(), &s1(), 1.0, Coupling::Full).unwrap();
     let dense = lambda2_bound(&sys, LpMethod::Simplex).lambda2.unwrap();
+    // The dual certificate uses Kᵀ = K: the model's direct evaluation is symmetric to
+    // round-off (x·Ky = y·Kx; near blocks symmetrised, Eq. 39 pairs symmetric bit for bit).
+    let op = SparseStiffness::new(&set, &mat, &SparseOptions::default()).unwrap();
+    let m = 2 * set.len();
+    let x: Vec<f64> = (0..m).map(|i| ((i * 7919 % 113) as f64 / 113.0) - 0.5).collect();
+    let y: Vec<f64> = (0..m).map(|i| ((i * 104729 % 97) as f64 / 97.0) - 0.5).collect();
+    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(p, q)| p * q).sum::<f64>();
+    let (kx, ky) = (op.apply_direct(&x), op.apply_direct(&y));
+    let scale = op.k() * (dot(&x, &x) * dot(&y, &y)).sqrt();
+    assert!((dot(&x, &ky) - dot(&y, &kx)).abs() < 1e-12 * scale);
     for gap in [1e-3, 1e-5, 0.0] {
         let opts = Lambda2Options {
             eps: 0.01,
