@@ -833,6 +833,8 @@ const PIVOT_TOL: f64 = 1e-9;
 const CERT_TOL: f64 = 1e-8;
 /// Smallest N for which λ2 starts from the multi-source crash (of a reduced LP).
 const MULTI_SOURCE_MIN: usize = 300;
+/// Product-form updates between refactorisations of the basis.
+const REFACTOR_EVERY: usize = 256;
 /// Artificial box `|x_i| ≤ BOX` (scaled units) of the fallback start.
 const BOX: f64 = 1e5;
 /// Relative tolerance for "tight" rows and `P = 0` when reporting (exact vertices).
@@ -1123,50 +1125,31 @@ struct DenseLu {
 }
 
 impl DenseLu {
-    /// `P B = L U`; `None` if a pivot falls below `1e-13 max|B|` (singular).
+    /// `P B = L U`; `None` if a pivot falls below `1e-13 max|B|` (singular). Blocked
+    /// partial-pivoting LU of faer, in place in the row-major array (unit `L` strictly
+    /// below the diagonal, `U` on and above it).
     fn factor(mut a: Vec<f64>, n: usize) -> Option<DenseLu> {
+        use faer::dyn_stack::{MemBuffer, MemStack};
+        use faer::linalg::lu::partial_pivoting::factor::{lu_in_place, lu_in_place_scratch};
         let scale = a.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
         if !(scale > 0.0 && scale.is_finite()) {
             return None;
         }
-        let mut perm: Vec<usize> = (0..n).collect();
-        for k in 0..n {
-            let (mut p, mut best) = (k, a[k * n + k].abs());
-            for i in k + 1..n {
-                let v = a[i * n + k].abs();
-                if v > best {
-                    best = v;
-                    p = i;
-                }
-            }
-            if best <= 1e-13 * scale {
-                return None;
-            }
-            if p != k {
-                for c in 0..n {
-                    a.swap(k * n + c, p * n + c);
-                }
-                perm.swap(k, p);
-            }
-            let (top, rest) = a.split_at_mut((k + 1) * n);
-            let prow = &top[k * n..];
-            let piv = prow[k];
-            let tail = &prow[k + 1..];
-            let upd = |row: &mut [f64]| {
-                let l = row[k];
-                if l != 0.0 {
-                    let l = l / piv;
-                    row[k] = l;
-                    for (x, &u) in row[k + 1..].iter_mut().zip(tail) {
-                        *x -= l * u;
-                    }
-                }
-            };
-            if (n - k) * (n - k) > 1 << 16 {
-                rest.par_chunks_mut(n).for_each(upd);
-            } else {
-                rest.chunks_mut(n).for_each(upd);
-            }
+        let par = faer::Par::Seq;
+        let mut perm = vec![0usize; n];
+        let mut perm_inv = vec![0usize; n];
+        let mut buf = MemBuffer::new(lu_in_place_scratch::<usize, f64>(n, n, par, Default::default()));
+        let mat = faer::MatMut::from_row_major_slice_mut(&mut a, n, n);
+        let _ = lu_in_place(
+            mat,
+            &mut perm,
+            &mut perm_inv,
+            par,
+            MemStack::new(&mut buf),
+            Default::default(),
+        );
+        if !(0..n).all(|k| a[k * n + k].abs() > 1e-13 * scale) {
+            return None;
         }
         Some(DenseLu { n, a, perm })
     }
@@ -1600,7 +1583,7 @@ fn dual_simplex(lp: &Lp, mut basis: Vec<usize>, max_pivots: usize, mut repairs: 
                 fac.etas.push((i, alpha_b));
                 flips += 1;
             }
-            if fac.etas.len() >= 768 {
+            if fac.etas.len() >= REFACTOR_EVERY {
                 match Factor::new(lp, &basis) {
                     Some(f) => fac = f,
                     None => return LpRun::fail(LpStatus::Singular, 0),
@@ -1831,7 +1814,7 @@ fn dual_simplex(lp: &Lp, mut basis: Vec<usize>, max_pivots: usize, mut repairs: 
         if pivots + flips >= max_pivots {
             return LpRun::fail(LpStatus::IterationLimit, pivots);
         }
-        if fac.etas.len() >= 768 {
+        if fac.etas.len() >= REFACTOR_EVERY {
             match Factor::new(lp, &basis) {
                 Some(f) => fac = f,
                 None => return LpRun::fail(LpStatus::Singular, pivots),
@@ -1847,7 +1830,7 @@ fn dual_simplex(lp: &Lp, mut basis: Vec<usize>, max_pivots: usize, mut repairs: 
 /// re-checked on all rows: the certificate does not depend on the factorisation.
 fn finish(lp: &Lp, basis: Vec<usize>, pivots: usize, fac: Factor) -> LpRun {
     let n = lp.data.nc;
-    let fac = if fac.etas.len() > 512 {
+    let fac = if fac.etas.len() > REFACTOR_EVERY / 2 {
         match Factor::new(lp, &basis) {
             Some(f) => f,
             None => return LpRun::fail(LpStatus::Singular, pivots),
