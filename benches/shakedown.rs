@@ -31,6 +31,12 @@
 //! unchanged): N = 1000 seed 2024 0.68 → 0.67; seeds 1, 2, 3, 5, 6 (not benchmarked
 //! here): 5.5 → 4.9, 8.8 → 7.9, 5.2 → 4.9, 7.3 → 6.5, 5.1 → 4.5; N = 500 (seeds 2024,
 //! 1, 2) 0.15 / 0.41 / 0.64 s before, the same within ±0.02 s after.
+//!
+//! After faer's blocked LU for the basis refactorisation (refactorising every 256 instead
+//! of 768 updates), same driver, binaries alternated (CPU s, before → after; pivots,
+//! flips and λ2 bit-identical): N = 1000 seed 2024 0.66 → 0.49; seeds 1, 2, 3, 5, 6 (not
+//! benchmarked here): 4.8 → 3.9, 7.7 → 6.0, 4.4 → 3.4, 6.3 → 4.8, 4.4 → 3.6; N = 500
+//! (seeds 2024, 1, 2) 0.16 → 0.15, 0.38 → 0.30, 0.61 → 0.47.
 
 use crackdamp::geometry::{Crack, CrackSet, segment_distance};
 use crackdamp::loading::Stress;

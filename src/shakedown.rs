@@ -109,8 +109,9 @@
 //!   The rows `[±A_j − f_j D_j, c]` are dense (Kachanov coupling decays only as `1/r²`),
 //!   so an interior-point KKT system is dense too: clarabel's sparse LDLᵀ took 0.74 s at
 //!   N = 200 on the development machine and grows as N³ per iteration (about a minute at
-//!   N = 1000). The simplex factors one dense (N+1)² basis (LU with partial pivoting) and
-//!   changes it by product-form updates, O(N²) each, refactorising every 768 updates. It
+//!   N = 1000). The simplex factors one dense (N+1)² basis (faer's blocked LU with
+//!   partial pivoting; the solves are our own) and changes it by product-form updates,
+//!   O(N²) each, refactorising every 256 updates. It
 //!   starts from a *dual-feasible* basis given by the fixed point `t = ±e_s + |G t|`
 //!   (one tight row per node with the sign of `u = G t`, both rows at the source `s`,
 //!   the node with the smallest uncoupled bound; for λ2 at N ≥ 300 first the
@@ -162,6 +163,25 @@
 //! 5.5 → 4.9, 8.8 → 7.9, 5.2 → 4.9, 7.3 → 6.5, 5.1 → 4.5; seed 2024 0.68 → 0.67;
 //! N = 500 unchanged within noise (0.15–0.64 s). Random sets at N = 1000 with 55–75
 //! critical nodes thus still take 4.5–8 s, dominated by ~2–3 k basis solves.
+//! The refactorisation was a hand-written unblocked LU (about 0.3 s at N = 1000, so
+//! refactorising was rationed to every 768 updates); faer's blocked LU takes a small
+//! fraction of that, and refactorising every 256 updates keeps the eta files short
+//! (64 and 128 were slower again: each refactorisation also re-derives `x`, `y` and all
+//! slacks). Same pivots, flips and λ2 on every seed (CPU s, before → after, base and new
+//! binaries run alternately, N = 1000): seeds 1, 2, 3, 5, 6: 4.8 → 3.9, 7.7 → 6.0, 4.4 → 3.4,
+//! 6.3 → 4.8, 4.4 → 3.6; seed 2024: 0.66 → 0.49; N = 500 seeds 2024, 1, 2: 0.16 → 0.15,
+//! 0.38 → 0.30, 0.61 → 0.47. The remaining cost is the path itself: ~2.5–3.7 k
+//! basis changes of about 1 ms each (two triangular solves and one pass over the 2N
+//! dense rows per pivot, one batched transposed solve per flip), memory-bound at this
+//! size. What did not help (measured on seeds 1, 2, 3, 5): a larger reduced LP (the
+//! weakest 4N/5 or 9N/10 nodes: its critical and zero sets still differ from the full
+//! LP's in a third to a half of the nodes, and the crash was not dual feasible); making
+//! such a crash dual feasible by replacing a critical node's negative row with an
+//! oriented box row (dual feasible, but 605 + 3671 and 1132 + 3974 pivots + flips for
+//! seeds 5 and 2 instead of 531 + 2896 and 798 + 2852); pricing that favours rows of the
+//! weakest nodes (up to 2–3× more pivots). With the optimal critical and zero sets and
+//! their multipliers perturbed by 10 %, the pinned fixed point gives a start only 15–26
+//! flips from the optimum, so a cheap way to find those two sets is what is missing.
 //! Interior point (clarabel): 0.6 s at N = 250.
 //!
 //! λ1 needs one LP per node. Nodes are excluded first by a rigorous a-priori bound
