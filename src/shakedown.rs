@@ -182,6 +182,23 @@
 //! weakest nodes (up to 2–3× more pivots). With the optimal critical and zero sets and
 //! their multipliers perturbed by 10 %, the pinned fixed point gives a start only 15–26
 //! flips from the optimum, so a cheap way to find those two sets is what is missing.
+//! Tried next, none faster (N = 1000, seeds 1, 2, 3, 5, 6): block active-set rounds on
+//! the full basis from the multi-source crash (fresh LU each round; one-tight nodes with a
+//! negative multiplier switch face, negative critical rows drop, violated rows join, the
+//! smallest one-tight multipliers leave) diverge from the first round (seed 1: 91
+//! violated rows and 16 negative multipliers become ~500 and ~300), also when only the 4
+//! or 16 most violated rows join per round; the same rounds with the pinned fixed point
+//! giving the faces (zero set by smallest `|u|`) diverge alike, and where they reached a
+//! dual-feasible start (seed 2, dropping only) it had 317 violated rows and cost 1361 +
+//! 3883 instead of 798 + 2852. The zero set cannot be read off `u`: with the optimal
+//! critical set and its multipliers perturbed by 10 %, the smallest `|u|` find 15 of 55
+//! (seed 3) and 24 of 65 (seed 1) zero nodes and the start is not dual feasible, while the
+//! optimal zero set with the same perturbation is 14 and 7 flips from the optimum. Fixing
+//! the nodes outside the reduced LP on their crash face (equality rows, seeds 3 and 6) is
+//! a worse model than zero slip (λ 0.566 instead of 0.602; 970 + 5133 and 767 + 3373 in
+//! all). Note that a dual-feasible basis's own `(t, u)` is already a fixed point of the
+//! map pinned with its critical and zero sets, so re-pinning along the path changes
+//! nothing. Eight lanes instead of four in the batched flip solves: 4–8 % slower.
 //! Interior point (clarabel): 0.6 s at N = 250.
 //!
 //! λ1 needs one LP per node. Nodes are excluded first by a rigorous a-priori bound
