@@ -198,7 +198,11 @@
 //! a worse model than zero slip (λ 0.566 instead of 0.602; 970 + 5133 and 767 + 3373 in
 //! all). Note that a dual-feasible basis's own `(t, u)` is already a fixed point of the
 //! map pinned with its critical and zero sets, so re-pinning along the path changes
-//! nothing. Eight lanes instead of four in the batched flip solves: 4–8 % slower.
+//! nothing. Where the multi-source crash is not dual feasible (seeds 1, 2), unpinning its
+//! critical nodes with a negative multiplier and as many zero nodes (largest `|u|`) makes
+//! it dual feasible after one or two rounds, but the path is no shorter than the
+//! single-source one: 424 + 2068 (seed 1, was 413 + 1980) and 1131 + 3942 (seed 2, was
+//! 798 + 2852). Eight lanes instead of four in the batched flip solves: 4–8 % slower.
 //! Interior point (clarabel): 0.6 s at N = 250.
 //!
 //! λ1 needs one LP per node. Nodes are excluded first by a rigorous a-priori bound
