@@ -109,8 +109,9 @@
 //!   The rows `[±A_j − f_j D_j, c]` are dense (Kachanov coupling decays only as `1/r²`),
 //!   so an interior-point KKT system is dense too: clarabel's sparse LDLᵀ took 0.74 s at
 //!   N = 200 on the development machine and grows as N³ per iteration (about a minute at
-//!   N = 1000). The simplex factors one dense (N+1)² basis (LU with partial pivoting) and
-//!   changes it by product-form updates, O(N²) each, refactorising every 768 updates. It
+//!   N = 1000). The simplex factors one dense (N+1)² basis (faer's blocked LU with
+//!   partial pivoting; the solves are our own) and changes it by product-form updates,
+//!   O(N²) each, refactorising every 256 updates. It
 //!   starts from a *dual-feasible* basis given by the fixed point `t = ±e_s + |G t|`
 //!   (one tight row per node with the sign of `u = G t`, both rows at the source `s`,
 //!   the node with the smallest uncoupled bound; for λ2 at N ≥ 300 first the
@@ -162,6 +163,46 @@
 //! 5.5 → 4.9, 8.8 → 7.9, 5.2 → 4.9, 7.3 → 6.5, 5.1 → 4.5; seed 2024 0.68 → 0.67;
 //! N = 500 unchanged within noise (0.15–0.64 s). Random sets at N = 1000 with 55–75
 //! critical nodes thus still take 4.5–8 s, dominated by ~2–3 k basis solves.
+//! The refactorisation was a hand-written unblocked LU (about 0.3 s at N = 1000, so
+//! refactorising was rationed to every 768 updates); faer's blocked LU takes a small
+//! fraction of that, and refactorising every 256 updates keeps the eta files short
+//! (64 and 128 were slower again: each refactorisation also re-derives `x`, `y` and all
+//! slacks). Same pivots, flips and λ2 on every seed (CPU s, before → after, base and new
+//! binaries run alternately, N = 1000): seeds 1, 2, 3, 5, 6: 4.8 → 3.9, 7.7 → 6.0, 4.4 → 3.4,
+//! 6.3 → 4.8, 4.4 → 3.6; seed 2024: 0.66 → 0.49; N = 500 seeds 2024, 1, 2: 0.16 → 0.15,
+//! 0.38 → 0.30, 0.61 → 0.47. The remaining cost is the path itself: ~2.5–3.7 k
+//! basis changes of about 1 ms each (two triangular solves and one pass over the 2N
+//! dense rows per pivot, one batched transposed solve per flip), memory-bound at this
+//! size. What did not help (measured on seeds 1, 2, 3, 5): a larger reduced LP (the
+//! weakest 4N/5 or 9N/10 nodes: its critical and zero sets still differ from the full
+//! LP's in a third to a half of the nodes, and the crash was not dual feasible); making
+//! such a crash dual feasible by replacing a critical node's negative row with an
+//! oriented box row (dual feasible, but 605 + 3671 and 1132 + 3974 pivots + flips for
+//! seeds 5 and 2 instead of 531 + 2896 and 798 + 2852); pricing that favours rows of the
+//! weakest nodes (up to 2–3× more pivots). With the optimal critical and zero sets and
+//! their multipliers perturbed by 10 %, the pinned fixed point gives a start only 15–26
+//! flips from the optimum, so a cheap way to find those two sets is what is missing.
+//! Tried next, none faster (N = 1000, seeds 1, 2, 3, 5, 6): block active-set rounds on
+//! the full basis from the multi-source crash (fresh LU each round; one-tight nodes with a
+//! negative multiplier switch face, negative critical rows drop, violated rows join, the
+//! smallest one-tight multipliers leave) diverge from the first round (seed 1: 91
+//! violated rows and 16 negative multipliers become ~500 and ~300), also when only the 4
+//! or 16 most violated rows join per round; the same rounds with the pinned fixed point
+//! giving the faces (zero set by smallest `|u|`) diverge alike, and where they reached a
+//! dual-feasible start (seed 2, dropping only) it had 317 violated rows and cost 1361 +
+//! 3883 instead of 798 + 2852. The zero set cannot be read off `u`: with the optimal
+//! critical set and its multipliers perturbed by 10 %, the smallest `|u|` find 15 of 55
+//! (seed 3) and 24 of 65 (seed 1) zero nodes and the start is not dual feasible, while the
+//! optimal zero set with the same perturbation is 14 and 7 flips from the optimum. Fixing
+//! the nodes outside the reduced LP on their crash face (equality rows, seeds 3 and 6) is
+//! a worse model than zero slip (λ 0.566 instead of 0.602; 970 + 5133 and 767 + 3373 in
+//! all). Note that a dual-feasible basis's own `(t, u)` is already a fixed point of the
+//! map pinned with its critical and zero sets, so re-pinning along the path changes
+//! nothing. Where the multi-source crash is not dual feasible (seeds 1, 2), unpinning its
+//! critical nodes with a negative multiplier and as many zero nodes (largest `|u|`) makes
+//! it dual feasible after one or two rounds, but the path is no shorter than the
+//! single-source one: 424 + 2068 (seed 1, was 413 + 1980) and 1131 + 3942 (seed 2, was
+//! 798 + 2852). Eight lanes instead of four in the batched flip solves: 4–8 % slower.
 //! Interior point (clarabel): 0.6 s at N = 250.
 //!
 //! λ1 needs one LP per node. Nodes are excluded first by a rigorous a-priori bound
@@ -833,6 +874,8 @@ const PIVOT_TOL: f64 = 1e-9;
 const CERT_TOL: f64 = 1e-8;
 /// Smallest N for which λ2 starts from the multi-source crash (of a reduced LP).
 const MULTI_SOURCE_MIN: usize = 300;
+/// Product-form updates between refactorisations of the basis.
+const REFACTOR_EVERY: usize = 256;
 /// Artificial box `|x_i| ≤ BOX` (scaled units) of the fallback start.
 const BOX: f64 = 1e5;
 /// Relative tolerance for "tight" rows and `P = 0` when reporting (exact vertices).
@@ -1123,50 +1166,31 @@ struct DenseLu {
 }
 
 impl DenseLu {
-    /// `P B = L U`; `None` if a pivot falls below `1e-13 max|B|` (singular).
+    /// `P B = L U`; `None` if a pivot falls below `1e-13 max|B|` (singular). Blocked
+    /// partial-pivoting LU of faer, in place in the row-major array (unit `L` strictly
+    /// below the diagonal, `U` on and above it).
     fn factor(mut a: Vec<f64>, n: usize) -> Option<DenseLu> {
+        use faer::dyn_stack::{MemBuffer, MemStack};
+        use faer::linalg::lu::partial_pivoting::factor::{lu_in_place, lu_in_place_scratch};
         let scale = a.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
         if !(scale > 0.0 && scale.is_finite()) {
             return None;
         }
-        let mut perm: Vec<usize> = (0..n).collect();
-        for k in 0..n {
-            let (mut p, mut best) = (k, a[k * n + k].abs());
-            for i in k + 1..n {
-                let v = a[i * n + k].abs();
-                if v > best {
-                    best = v;
-                    p = i;
-                }
-            }
-            if best <= 1e-13 * scale {
-                return None;
-            }
-            if p != k {
-                for c in 0..n {
-                    a.swap(k * n + c, p * n + c);
-                }
-                perm.swap(k, p);
-            }
-            let (top, rest) = a.split_at_mut((k + 1) * n);
-            let prow = &top[k * n..];
-            let piv = prow[k];
-            let tail = &prow[k + 1..];
-            let upd = |row: &mut [f64]| {
-                let l = row[k];
-                if l != 0.0 {
-                    let l = l / piv;
-                    row[k] = l;
-                    for (x, &u) in row[k + 1..].iter_mut().zip(tail) {
-                        *x -= l * u;
-                    }
-                }
-            };
-            if (n - k) * (n - k) > 1 << 16 {
-                rest.par_chunks_mut(n).for_each(upd);
-            } else {
-                rest.chunks_mut(n).for_each(upd);
-            }
+        let par = faer::Par::Seq;
+        let mut perm = vec![0usize; n];
+        let mut perm_inv = vec![0usize; n];
+        let mut buf = MemBuffer::new(lu_in_place_scratch::<usize, f64>(n, n, par, Default::default()));
+        let mat = faer::MatMut::from_row_major_slice_mut(&mut a, n, n);
+        let _ = lu_in_place(
+            mat,
+            &mut perm,
+            &mut perm_inv,
+            par,
+            MemStack::new(&mut buf),
+            Default::default(),
+        );
+        if !(0..n).all(|k| a[k * n + k].abs() > 1e-13 * scale) {
+            return None;
         }
         Some(DenseLu { n, a, perm })
     }
@@ -1600,7 +1624,7 @@ fn dual_simplex(lp: &Lp, mut basis: Vec<usize>, max_pivots: usize, mut repairs: 
                 fac.etas.push((i, alpha_b));
                 flips += 1;
             }
-            if fac.etas.len() >= 768 {
+            if fac.etas.len() >= REFACTOR_EVERY {
                 match Factor::new(lp, &basis) {
                     Some(f) => fac = f,
                     None => return LpRun::fail(LpStatus::Singular, 0),
@@ -1831,7 +1855,7 @@ fn dual_simplex(lp: &Lp, mut basis: Vec<usize>, max_pivots: usize, mut repairs: 
         if pivots + flips >= max_pivots {
             return LpRun::fail(LpStatus::IterationLimit, pivots);
         }
-        if fac.etas.len() >= 768 {
+        if fac.etas.len() >= REFACTOR_EVERY {
             match Factor::new(lp, &basis) {
                 Some(f) => fac = f,
                 None => return LpRun::fail(LpStatus::Singular, pivots),
@@ -1847,7 +1871,7 @@ fn dual_simplex(lp: &Lp, mut basis: Vec<usize>, max_pivots: usize, mut repairs: 
 /// re-checked on all rows: the certificate does not depend on the factorisation.
 fn finish(lp: &Lp, basis: Vec<usize>, pivots: usize, fac: Factor) -> LpRun {
     let n = lp.data.nc;
-    let fac = if fac.etas.len() > 512 {
+    let fac = if fac.etas.len() > REFACTOR_EVERY / 2 {
         match Factor::new(lp, &basis) {
             Some(f) => f,
             None => return LpRun::fail(LpStatus::Singular, pivots),
