@@ -203,6 +203,12 @@
 //! it dual feasible after one or two rounds, but the path is no shorter than the
 //! single-source one: 424 + 2068 (seed 1, was 413 + 1980) and 1131 + 3942 (seed 2, was
 //! 798 + 2852). Eight lanes instead of four in the batched flip solves: 4–8 % slower.
+//! A dense Mehrotra interior point (faer matmul for `Wᵀ(Z/S)W`, Cholesky) as the crash,
+//! the N+1 rows of largest dual as the start: 130 ms per iteration at N = 1000, and the
+//! start was still not dual feasible after 10, 15 and 25 iterations (seed 1). The dual
+//! simplex's objective along the path converges slowly too (seed 1: 1e-3 relative above
+//! λ2 only after three quarters of the 2393 steps), so stopping early with the certified
+//! bracket of [`crate::shakedown_sparse`] would not save much either.
 //! Interior point (clarabel): 0.6 s at N = 250.
 //!
 //! λ1 needs one LP per node. Nodes are excluded first by a rigorous a-priori bound
