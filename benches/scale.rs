@@ -91,6 +91,7 @@ fn bench_uncoupled(c: &mut Criterion) {
 /// The certified λ2 bracket of the sparse model at N = 10⁴ to a relative width of 1e-3
 /// (`crackdamp bench lambda2 --n 10000 --gap 1e-3` reports the same run with its bracket,
 /// CPU time and peak memory). About 40 s per sample: ten samples take several minutes.
+/// Measured (2-core machine, otherwise idle): median 32.5 s [31.0, 33.7].
 fn bench_lambda2(c: &mut Criterion) {
     use crackdamp::shakedown_sparse::{Lambda2Options, Lambda2Status, lambda2_sparse};
     let mat = Material::default();

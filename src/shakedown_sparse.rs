@@ -76,7 +76,9 @@
 //! With [`Lambda2Options::gap`] > 0 the bracket is updated after every LP and the iteration
 //! stops ([`Lambda2Status::Bracketed`]) once `upper − lower ≤ gap · upper`; `lambda2` is then
 //! the lower end. Both ends are certified up to the floating-point rounding of the direct
-//! sums (the dual's residual is reported); they bound λ2 of the *sparse model*, whose
+//! sums (the dual's residual is reported) — above [`DIRECT_MAX`] cracks the evaluations are
+//! the FMM's and the ends hold only to its accuracy (relative 7e-6 at eps 0.1, measured at
+//! N = 10⁴), a note says so; they bound λ2 of the *sparse model*, whose
 //! distance to the dense model is the operator error controlled by `eps` (measured below).
 //!
 //! # Cost and limits (measured, `crackdamp bench lambda2`, 2-core machine)

@@ -2,7 +2,7 @@
 //!
 //! Two models: the dense stiffness (default up to [`DENSE_MAX_N`] cracks: λ1, λ2 and the
 //! uncoupled bound, vertex-exact) and, for larger crack sets, the sparse operator of issue
-//! 6 ([`crackdamp::shakedown_sparse`]: λ2 and its certified lower bound, the uncoupled
+//! 6 ([`crackdamp::shakedown_sparse`]: λ2 and its certified bracket, the uncoupled
 //! bound; λ1 is not computed there).
 
 use super::{
@@ -35,7 +35,7 @@ pub struct Args {
     #[arg(long, default_value_t = super::cycle::DEFAULT_SEED)]
     pub seed: u64,
     /// Stiffness model: dense (λ1, λ2, exact) up to 2000 cracks with `auto`, the sparse
-    /// operator (λ2 with a certified lower bound; no λ1) above.
+    /// operator (λ2 with its certified bracket; no λ1) above.
     #[arg(long, value_enum, default_value_t = Method::Auto)]
     pub method: Method,
     /// Accuracy of the sparse operator (large-n only; default 0.1, valid 1e-6 ≤ eps ≤ 0.5).
@@ -272,6 +272,13 @@ fn run_large(a: &Args, set: CrackSet, why: String) -> CmdResult {
          between them"
             .to_string(),
     ];
+    if set.len() > crackdamp::shakedown_sparse::DIRECT_MAX {
+        notes.push(format!(
+            "N > {}: the bracket is evaluated with the FMM (not direct sums), so it holds to the FMM's accuracy \
+             (about 1e-5 relative), not to round-off",
+            crackdamp::shakedown_sparse::DIRECT_MAX
+        ));
+    }
     if r.status == Lambda2Status::Bracketed {
         notes.push(format!(
             "stopped when the certified bracket was narrower than --gap {}: lambda2 is its lower end (a safe \
