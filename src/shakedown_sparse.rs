@@ -414,18 +414,32 @@ impl LpData<'_> {
         })
     }
 
+    /// The self-stiffness `k_jj` of node `j` (its own slip moves its `Q` by `k_jj v_j`).
+    fn diag(&self, j: usize) -> f64 {
+        self.rows[j].iter().find(|e| e.0 == j).map_or(self.k, |e| e.1)
+    }
+
+    /// Row `(j, t)` as `(h, g)`: its value `h − λ g` at the worst extreme, with
+    /// `h = c_Q (Q0 + kv_Q) + c_P (P0 + kv_P)` and `g = |c_Q Q1 + c_P P1|`; `kv` the forces
+    /// of the slips (`None`: no slip).
+    fn row(&self, j: usize, t: usize, kv: Option<&[f64]>) -> (f64, f64) {
+        let n = self.n;
+        let (cq, cp) = coefficients(self.f[j], t);
+        let (kq, kp) = kv.map_or((0.0, 0.0), |k| (k[j], k[n + j]));
+        (
+            cq * (self.f0[j] + kq) + cp * (self.f0[n + j] + kp),
+            (cq * self.f1[j] + cp * self.f1[n + j]).abs(),
+        )
+    }
+
     /// True slacks (relative to the force scale) of every row at `λ`, `x = [v; 0]`, with
     /// the full forces `kv = K x`.
     fn slacks(&self, lambda: f64, kv: &[f64]) -> Vec<f64> {
-        let n = self.n;
         let fs = self.fscale();
-        (0..3 * n)
+        (0..3 * self.n)
             .map(|r| {
-                let (j, t) = (r / 3, r % 3);
-                let (cq, cp) = coefficients(self.f[j], t);
-                (cq * (self.f0[j] + kv[j]) + cp * (self.f0[n + j] + kv[n + j])
-                    - lambda * (cq * self.f1[j] + cp * self.f1[n + j]).abs())
-                    / fs
+                let (h, g) = self.row(r / 3, r % 3, Some(kv));
+                (h - lambda * g) / fs
             })
             .collect()
     }
@@ -440,9 +454,7 @@ fn admissible_lambda(d: &LpData, kv: &[f64]) -> Option<f64> {
     let tol = 1e-9 * d.fscale();
     for j in 0..n {
         for t in 0..3 {
-            let (cq, cp) = coefficients(d.f[j], t);
-            let h = cq * (d.f0[j] + kv[j]) + cp * (d.f0[n + j] + kv[n + j]);
-            let gc = (cq * d.f1[j] + cp * d.f1[n + j]).abs(); // worst of g = ±1
+            let (h, gc) = d.row(j, t, Some(kv)); // gc: worst of g = ±1
             if h < -tol {
                 return None;
             }
@@ -493,9 +505,7 @@ struct DualBound {
 fn dual_upper_bound(d: &LpData, z: &[f64], ops: &Ops) -> Option<DualBound> {
     let (exact, approx) = (ops.apply_t, ops.approx_t);
     let n = d.n;
-    let diag: Vec<f64> = (0..n)
-        .map(|j| d.rows[j].iter().find(|e| e.0 == j).map_or(d.k, |e| e.1))
-        .collect();
+    let diag: Vec<f64> = (0..n).map(|j| d.diag(j)).collect();
     let y_of = |delta: &[f64]| -> Vec<f64> {
         let mut y: Vec<f64> = z.iter().map(|v| v.max(0.0)).collect();
         for (j, &dj) in delta.iter().enumerate() {
@@ -555,10 +565,9 @@ fn dual_upper_bound(d: &LpData, z: &[f64], ops: &Ops) -> Option<DualBound> {
     let (mut yh, mut yg) = (0.0, 0.0);
     for j in 0..n {
         for t in 0..3 {
-            let (cq, cp) = coefficients(d.f[j], t);
-            let r = 3 * j + t;
-            yh += y[r] * (cq * d.f0[j] + cp * d.f0[n + j]);
-            yg += y[r] * (cq * d.f1[j] + cp * d.f1[n + j]).abs();
+            let (h, g) = d.row(j, t, None);
+            yh += y[3 * j + t] * h;
+            yg += y[3 * j + t] * g;
         }
     }
     (yg > 0.0 && yh.is_finite()).then(|| DualBound {
@@ -637,13 +646,7 @@ fn repair_slip(d: &LpData, v: &[f64], kv: &[f64], lambda: f64, ops: &Ops) -> (Ve
         // the LP optimum, so the lag alone can empty it at `lambda`).
         let mut lambda = lambda;
         for j in 0..n {
-            let h = |t: usize| {
-                let (cq, cp) = coefficients(d.f[j], t);
-                (
-                    cq * (d.f0[j] + kv[j]) + cp * (d.f0[n + j] + kv[n + j]),
-                    (cq * d.f1[j] + cp * d.f1[n + j]).abs(),
-                )
-            };
+            let h = |t: usize| d.row(j, t, Some(&kv));
             let ((h0, g0), (h1, g1), (h2, g2)) = (h(0), h(1), h(2));
             if g0 + g1 > 0.0 {
                 lambda = lambda.min((h0 + h1).max(0.0) / (g0 + g1));
@@ -653,13 +656,12 @@ fn repair_slip(d: &LpData, v: &[f64], kv: &[f64], lambda: f64, ops: &Ops) -> (Ve
             }
         }
         let mut moved = false;
-        for j in 0..n {
-            let k = d.rows[j].iter().find(|e| e.0 == j).map_or(d.k, |e| e.1);
+        for (j, xj) in x.iter_mut().enumerate().take(n) {
+            let k = d.diag(j);
             let s: Vec<f64> = (0..2)
                 .map(|t| {
-                    let (cq, cp) = coefficients(d.f[j], t);
-                    cq * (d.f0[j] + kv[j]) + cp * (d.f0[n + j] + kv[n + j])
-                        - lambda * (cq * d.f1[j] + cp * d.f1[n + j]).abs()
+                    let (h, g) = d.row(j, t, Some(&kv));
+                    h - lambda * g
                 })
                 .collect();
             let width = s[0] + s[1];
@@ -673,7 +675,7 @@ fn repair_slip(d: &LpData, v: &[f64], kv: &[f64], lambda: f64, ops: &Ops) -> (Ve
             } else {
                 (tau - s[1]) / k
             };
-            x[j] += delta;
+            *xj += delta;
             moved = true;
         }
         if !moved {
