@@ -83,7 +83,7 @@
 //!
 //! # Cost and limits (measured, `crackdamp bench lambda2`, 2-core machine)
 //! To convergence (`gap = 0`): N = 1000: 28 LPs, |W| = 90, 18 s CPU, λ2 within 4.5e-6 of the
-//! dense LP, bracket 1.7e-5 wide. N = 3000: without growth on stall the iterates cycled with
+//! dense LP, bracket [0.60072553, 0.60072556] (4.4e-8 wide). N = 3000: without growth on stall the iterates cycled with
 //! period three (amplitude 1.4e-6 relative) until `max_iter` (reported as `MaxIterations`);
 //! with it, 48 LPs, |W| = 261, 800 s CPU. Each LP is a fresh interior-point solve whose KKT
 //! factorisation is dominated by the |W| dense far rows, so convergence is out of reach at
