@@ -225,6 +225,15 @@ pub struct Lambda2Result {
     pub note: String,
 }
 
+impl Lambda2Result {
+    /// Relative width `(upper − lower) / upper` of the certified bracket, when both ends exist.
+    pub fn gap(&self) -> Option<f64> {
+        self.lambda_upper
+            .zip(self.lambda_certified)
+            .map(|(u, l)| (u - l) / u)
+    }
+}
+
 /// Exact far coefficients `(i, A39_ji, D39_ji)` of one node.
 type FarRow = Vec<(usize, f64, f64)>;
 
@@ -432,6 +441,21 @@ impl LpData<'_> {
         )
     }
 
+    /// `u = Σ_t y_jt (c_Q,t, c_P,t)` per node `j` of `nodes` (zero elsewhere), `[u_Q; u_P]`
+    /// for multipliers `y` of the 3N node rows: `(Kᵀ u)_v` is their stationarity residual.
+    fn dual_forces(&self, y: &[f64], nodes: impl Iterator<Item = usize>) -> Vec<f64> {
+        let n = self.n;
+        let mut u = vec![0.0; 2 * n];
+        for j in nodes {
+            for t in 0..3 {
+                let (cq, cp) = coefficients(self.f[j], t);
+                u[j] += cq * y[3 * j + t];
+                u[n + j] += cp * y[3 * j + t];
+            }
+        }
+        u
+    }
+
     /// True slacks (relative to the force scale) of every row at `λ`, `x = [v; 0]`, with
     /// the full forces `kv = K x`.
     fn slacks(&self, lambda: f64, kv: &[f64]) -> Vec<f64> {
@@ -514,17 +538,7 @@ fn dual_upper_bound(d: &LpData, z: &[f64], ops: &Ops) -> Option<DualBound> {
         }
         y
     };
-    let u_of = |y: &[f64]| -> Vec<f64> {
-        let mut u = vec![0.0; 2 * n];
-        for j in 0..n {
-            for t in 0..3 {
-                let (cq, cp) = coefficients(d.f[j], t);
-                u[j] += cq * y[3 * j + t];
-                u[n + j] += cp * y[3 * j + t];
-            }
-        }
-        u
-    };
+    let u_of = |y: &[f64]| d.dual_forces(y, 0..n);
     let norm = |x: &[f64]| x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     let mut delta = vec![0.0; n];
     let mut residual = f64::INFINITY;
@@ -658,12 +672,10 @@ fn repair_slip(d: &LpData, v: &[f64], kv: &[f64], lambda: f64, ops: &Ops) -> (Ve
         let mut moved = false;
         for (j, xj) in x.iter_mut().enumerate().take(n) {
             let k = d.diag(j);
-            let s: Vec<f64> = (0..2)
-                .map(|t| {
-                    let (h, g) = d.row(j, t, Some(&kv));
-                    h - lambda * g
-                })
-                .collect();
+            let s: [f64; 2] = std::array::from_fn(|t| {
+                let (h, g) = d.row(j, t, Some(&kv));
+                h - lambda * g
+            });
             let width = s[0] + s[1];
             if (s[0] >= 0.0 && s[1] >= 0.0) || width < 0.0 || k <= 0.0 {
                 continue;
@@ -726,7 +738,8 @@ impl Lower {
     fn update(&mut self, d: &LpData, v: &[f64], kv: &[f64]) {
         let zero = vec![0.0; kv.len()];
         let mut best: Option<(f64, f64, bool)> = None;
-        for from_best in [true, false] {
+        // Until a first slip is accepted the best one is v = 0: one segment suffices.
+        for from_best in [true, false].into_iter().filter(|&b| !b || self.lambda.is_some()) {
             let kc = if from_best { &self.kv } else { &zero };
             if let Some((l, theta)) = admissible_on_segment(d, kv, kc)
                 && best.is_none_or(|b| l > b.0)
@@ -793,10 +806,10 @@ fn run(d: &LpData, op: Option<&SparseStiffness>, ops: &Ops, opts: &Lambda2Option
     let mut far_rows: Vec<FarRow> = Vec::new();
     let mut far = vec![0.0; 2 * n];
     let mut qv = vec![0.0; n];
-    let mut last: Option<LpSolution> = None;
+    // The last LP, with `K x` of its slip when that slip (and, with `gap > 0`, its
+    // multipliers) already entered the bracket.
+    let mut last: Option<(LpSolution, Option<Vec<f64>>)> = None;
     let mut lower = Lower::new(n);
-    // Whether the last LP's slip (and, with `gap > 0`, its multipliers) entered the bracket.
-    let mut offered_last = false;
     for _ in 0..opts.max_iter {
         let sol = match d.solve(&work, &far_rows, &far, &qv) {
             LpOutcome::Solved(s) => s,
@@ -818,16 +831,15 @@ fn run(d: &LpData, op: Option<&SparseStiffness>, ops: &Ops, opts: &Lambda2Option
         res.lp_iterations += sol.iterations;
         res.lp_seconds += sol.seconds;
         res.lambda_history.push(sol.lambda);
-        offered_last = false;
         if sol.lambda >= 0.999 * LAMBDA_CAP {
             res.status = Lambda2Status::Unbounded;
             res.note = "no constraint depends on λ (S1 induces no force that matters): λ2 = ∞".into();
-            last = Some(sol);
+            last = Some((sol, None));
             break;
         }
         let Some(op) = op else {
             res.status = Lambda2Status::Converged;
-            last = Some(sol);
+            last = Some((sol, None));
             break;
         };
         // True slacks with the far forces at the new v.
@@ -841,15 +853,7 @@ fn run(d: &LpData, op: Option<&SparseStiffness>, ops: &Ops, opts: &Lambda2Option
         far = far_new;
         // Dual correction for the lagged rows: q_v = (A_fᵀ z)_v over rows outside W
         // (A_f = −F/k in the scaled variables; F symmetric, so (Fᵀ u)_v = (F u)_Q).
-        let mut u = vec![0.0; 2 * n];
-        for j in (0..n).filter(|j| work.binary_search(j).is_err()) {
-            for t in 0..3 {
-                let y = sol.z[3 * j + t];
-                let (cq, cp) = coefficients(d.f[j], t);
-                u[j] += cq * y;
-                u[n + j] += cp * y;
-            }
-        }
+        let u = d.dual_forces(&sol.z, (0..n).filter(|j| work.binary_search(j).is_err()));
         let fu = op.far_lagged(&u);
         for (q, r) in qv.iter_mut().zip(&fu[..n]) {
             *q = -r / d.k;
@@ -857,7 +861,6 @@ fn run(d: &LpData, op: Option<&SparseStiffness>, ops: &Ops, opts: &Lambda2Option
         let kv = apply(&sol.x);
         let slack = d.slacks(sol.lambda, &kv);
         lower.offer(d, (&sol.x[..n], &kv), sol.lambda, ops);
-        offered_last = true;
         if opts.gap > 0.0
             && let Some(b) = dual_upper_bound(d, &sol.z, ops)
             && res.lambda_upper.is_none_or(|u| b.upper < u)
@@ -870,7 +873,7 @@ fn run(d: &LpData, op: Option<&SparseStiffness>, ops: &Ops, opts: &Lambda2Option
             && up - lo <= opts.gap * up
         {
             res.status = Lambda2Status::Bracketed;
-            last = Some(sol);
+            last = Some((sol, Some(kv)));
             break;
         }
         // While the lagged far forces still move, only iterate them (joining nodes on
@@ -909,7 +912,7 @@ fn run(d: &LpData, op: Option<&SparseStiffness>, ops: &Ops, opts: &Lambda2Option
             joined = cand.into_iter().take(GROW_ON_STALL).map(|e| e.1).collect();
             joined.sort_unstable();
         }
-        last = Some(sol);
+        last = Some((sol, Some(kv)));
         if !settling && joined.is_empty() && steady {
             res.status = Lambda2Status::Converged;
             break;
@@ -927,16 +930,18 @@ fn run(d: &LpData, op: Option<&SparseStiffness>, ops: &Ops, opts: &Lambda2Option
             far_rows.push(r);
         }
     }
-    if let Some(sol) = last
+    if let Some((sol, offered)) = last
         && !matches!(res.status, Lambda2Status::Infeasible | Lambda2Status::LpFailed)
     {
         if res.status != Lambda2Status::Unbounded {
             res.lambda2 = Some(sol.lambda);
         }
-        let kv = apply(&sol.x);
-        if !offered_last {
+        let offered_last = offered.is_some();
+        let kv = offered.unwrap_or_else(|| {
+            let kv = apply(&sol.x);
             lower.offer(d, (&sol.x[..n], &kv), sol.lambda, ops);
-        }
+            kv
+        });
         res.lambda_certified = lower.lambda;
         if res.status != Lambda2Status::Unbounded
             && !(offered_last && opts.gap > 0.0)

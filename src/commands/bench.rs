@@ -485,7 +485,7 @@ fn lambda2_bench(a: &Lambda2Args) -> CmdResult {
     let mut out = json!({
         "n": set.len(), "interaction": interaction, "eps": opts.eps,
         "status": r.status, "lambda2": r.lambda2, "lambda_certified": r.lambda_certified, "lambda_upper": r.lambda_upper, "dual_residual": r.dual_residual,
-        "gap": r.lambda_upper.zip(r.lambda_certified).map(|(u, l)| (u - l) / u),
+        "gap": r.gap(),
         "lambda_uncoupled": unc.lambda_uncoupled,
         "working_set": r.working_set.len(), "critical": r.critical.len(),
         "lps": r.lambda_history.len(), "lp_iterations": r.lp_iterations, "lambda_history": r.lambda_history, "bracket_history": r.bracket_history,
