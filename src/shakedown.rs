@@ -291,6 +291,16 @@ pub enum ShakedownStatus {
 }
 
 impl ShakedownStatus {
+    /// The more severe of `self` and `other` (failed > no safe state > unbounded >
+    /// separation > ok / not computed; `self` on a tie), as [`ShakedownBounds::status`].
+    pub fn worse(self, other: ShakedownStatus) -> ShakedownStatus {
+        if other.severity() > self.severity() {
+            other
+        } else {
+            self
+        }
+    }
+
     fn severity(self) -> u8 {
         match self {
             ShakedownStatus::Ok | ShakedownStatus::NotComputed => 0,

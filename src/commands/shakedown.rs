@@ -186,19 +186,6 @@ pub fn run(a: &Args) -> CmdResult {
     Ok(ExitCode::SUCCESS)
 }
 
-/// The more severe of two statuses (failed > no safe state > unbounded > separation > ok),
-/// as the dense [`crackdamp::shakedown::ShakedownBounds::status`].
-fn most_severe(a: ShakedownStatus, b: ShakedownStatus) -> ShakedownStatus {
-    let rank = |s: ShakedownStatus| match s {
-        ShakedownStatus::Ok | ShakedownStatus::NotComputed => 0,
-        ShakedownStatus::SeparationLimited => 1,
-        ShakedownStatus::Unbounded => 2,
-        ShakedownStatus::NoSafeState => 3,
-        ShakedownStatus::SolverFailed => 4,
-    };
-    if rank(b) > rank(a) { b } else { a }
-}
-
 /// Map the sparse λ2 status to the shakedown status (and whether `lambda2` is a number).
 fn large_status(r: &crackdamp::shakedown_sparse::Lambda2Result) -> ShakedownStatus {
     match r.status {
@@ -303,14 +290,14 @@ fn run_large(a: &Args, set: CrackSet, why: String) -> CmdResult {
         "lambda2": lambda2,
         "lambda2_certified_lower": r.lambda_certified,
         "lambda2_certified_upper": r.lambda_upper,
-        "lambda2_gap": r.lambda_upper.zip(r.lambda_certified).map(|(u, l)| (u - l) / u),
+        "lambda2_gap": r.gap(),
         "lambda2_status": status,
         "lambda2_critical_nodes": r.critical,
         "safe_slip_at_lambda2": if lambda2.is_some() { r.v.clone() } else { Vec::new() },
         "lambda_uncoupled": unc.lambda_uncoupled,
         "lambda_uncoupled_node": unc.lambda_uncoupled_crack,
         "lambda_uncoupled_status": unc_status,
-        "status": most_severe(status, unc_status),
+        "status": status.worse(unc_status),
         "separation_node": r.separation_node,
         "notes": notes,
         "verify": [],
