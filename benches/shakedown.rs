@@ -9,34 +9,18 @@
 //! comparison. Criterion reports medians; each size also prints the LP work once
 //! (pivots, long-step flips, λ1 search counts, λ values) on stderr.
 //!
-//! Measured (commit of this file; 2-core AMD EPYC VM shared with other jobs, load 3–6,
-//! so absolute times are pessimistic by up to ~2×): medians `lambda2` 38 ms / 0.52 s /
-//! 9.1 s and `bounds` 0.31 s / 2.8 s / 23.6 s at N = 250 / 500 / 1000;
-//! `lambda2_interior_point` 0.59 s at N = 250 (15× the simplex). Work at N = 1000:
-//! λ2 = 0.59450, 656 pivots + 2142 flips, 23 critical nodes, residuals 2e-16 / 0;
-//! λ1 = 0.51184 (node 315): 448 of 1000 nodes excluded a priori, 392 by the dual bound,
-//! 3 node LPs. λ2 alone at N = 1000 measured 5.1 s single-threaded CPU time.
+//! Measured when this bench was added (2-core AMD EPYC VM shared with other jobs, load
+//! 3–6, before the multi-source crash, the batched flip solves and the faer LU): medians
+//! `lambda2` 38 ms / 0.52 s / 9.1 s and `bounds` 0.31 s / 2.8 s / 23.6 s at N = 250 /
+//! 500 / 1000; `lambda2_interior_point` 0.59 s at N = 250 (15× the simplex). λ1 at
+//! N = 1000 = 0.51184 (node 315): 448 of 1000 nodes excluded a priori, 392 by the dual
+//! bound, 3 node LPs.
 //!
-//! After the multi-source crash for λ2 (src/shakedown.rs, *Cost*), timed with a scratch
-//! driver around `lambda2_bound` on these systems (same machine, two other single-core
-//! jobs running, CPU seconds, before → after): N = 250: 0.04 s → 0.04 s (unchanged,
-//! below the multi-source size); N = 500: 0.48 s → 0.18 s (192 + 933 → 110 + 408
-//! pivots + flips); N = 1000: 6.9 s → 0.81 s (656 + 2142 → 142 + 523, wall 0.66 s),
-//! λ2 identical to the last digit. Other seeds at N = 1000 (not benchmarked here):
-//! seed 3 10.8 s → 5.4 s; seeds 1 and 2 unchanged (5.5 s, 8.5 s: the reduced LP's
-//! crash is not dual feasible and the single-source crash runs as before).
-//!
-//! After batching the long-step flips' transposed solves (four at a time), same driver,
-//! old and new binaries run alternately (CPU s, before → after; pivots, flips and λ2
-//! unchanged): N = 1000 seed 2024 0.68 → 0.67; seeds 1, 2, 3, 5, 6 (not benchmarked
-//! here): 5.5 → 4.9, 8.8 → 7.9, 5.2 → 4.9, 7.3 → 6.5, 5.1 → 4.5; N = 500 (seeds 2024,
-//! 1, 2) 0.15 / 0.41 / 0.64 s before, the same within ±0.02 s after.
-//!
-//! After faer's blocked LU for the basis refactorisation (refactorising every 256 instead
-//! of 768 updates), same driver, binaries alternated (CPU s, before → after; pivots,
-//! flips and λ2 bit-identical): N = 1000 seed 2024 0.66 → 0.49; seeds 1, 2, 3, 5, 6 (not
-//! benchmarked here): 4.8 → 3.9, 7.7 → 6.0, 4.4 → 3.4, 6.3 → 4.8, 4.4 → 3.6; N = 500
-//! (seeds 2024, 1, 2) 0.16 → 0.15, 0.38 → 0.30, 0.61 → 0.47.
+//! Now (scratch driver around `lambda2_bound` on these systems, CPU s, each step checked
+//! bit-identical in λ2, pivots and flips): N = 1000 seed 2024 6.9 → 0.7–0.8 (multi-source
+//! crash) → 0.67 (batched flips) → 0.49 (faer LU); seeds 1, 2, 3, 5, 6 (not benchmarked
+//! here; crash not dual feasible): 3.9, 6.0, 3.4, 4.8, 3.6; N = 500 (seeds 2024, 1, 2)
+//! 0.15, 0.30, 0.47. Where the time goes and what did not help: src/shakedown.rs, *Cost*.
 
 use crackdamp::geometry::{Crack, CrackSet, segment_distance};
 use crackdamp::loading::Stress;

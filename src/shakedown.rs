@@ -147,68 +147,34 @@
 //! other node's row, one-tight nodes with a negative multiplier are moved to their
 //! opposite row (at most eight rounds), and if the start is still not dual feasible the
 //! single-source crash follows as before (the result is the same exact vertex either
-//! way; only the work differs). Measured with `examples`-style timing of
-//! `lambda2_bound` (benches/shakedown.rs systems, 2-core machine with two other
-//! single-core jobs running, CPU seconds): N = 250: 0.04 s (52 pivots + 273 flips,
-//! below the multi-source size, unchanged); N = 500: 0.18 s (110 + 408; was 0.48 s,
-//! 192 + 933); N = 1000, seed 2024: 0.81 s (142 + 523, reduced LPs included; was 6.9 s,
-//! 656 + 2142). The reduced LP is not always representative: at N = 1000 with seeds 1,
-//! 2, 3 (56–69 critical nodes, several times more than their reduced LPs) the crash was
-//! not dual feasible for seeds 1 and 2 (5.8 s and 8.5 s, as before plus the wasted
-//! reduced LP) and needed 462 + 2971 after repair for seed 3 (5.4 s; was 10.8 s).
-//! In the long-step ratio test each flip needs `B⁻ᵀ W_b` of the opposite row; these are
-//! solved four at a time for the next breakpoints (one pass over the LU factors,
-//! later etas applied when taken, about 70 % taken). Side by side on the same machine
-//! (CPU s, before → after, same pivots, flips and λ2): N = 1000 seeds 1, 2, 3, 5, 6:
-//! 5.5 → 4.9, 8.8 → 7.9, 5.2 → 4.9, 7.3 → 6.5, 5.1 → 4.5; seed 2024 0.68 → 0.67;
-//! N = 500 unchanged within noise (0.15–0.64 s). Random sets at N = 1000 with 55–75
-//! critical nodes thus still take 4.5–8 s, dominated by ~2–3 k basis solves.
-//! The refactorisation was a hand-written unblocked LU (about 0.3 s at N = 1000, so
-//! refactorising was rationed to every 768 updates); faer's blocked LU takes a small
-//! fraction of that, and refactorising every 256 updates keeps the eta files short
-//! (64 and 128 were slower again: each refactorisation also re-derives `x`, `y` and all
-//! slacks). Same pivots, flips and λ2 on every seed (CPU s, before → after, base and new
-//! binaries run alternately, N = 1000): seeds 1, 2, 3, 5, 6: 4.8 → 3.9, 7.7 → 6.0, 4.4 → 3.4,
-//! 6.3 → 4.8, 4.4 → 3.6; seed 2024: 0.66 → 0.49; N = 500 seeds 2024, 1, 2: 0.16 → 0.15,
-//! 0.38 → 0.30, 0.61 → 0.47. The remaining cost is the path itself: ~2.5–3.7 k
-//! basis changes of about 1 ms each (two triangular solves and one pass over the 2N
-//! dense rows per pivot, one batched transposed solve per flip), memory-bound at this
-//! size. What did not help (measured on seeds 1, 2, 3, 5): a larger reduced LP (the
-//! weakest 4N/5 or 9N/10 nodes: its critical and zero sets still differ from the full
-//! LP's in a third to a half of the nodes, and the crash was not dual feasible); making
-//! such a crash dual feasible by replacing a critical node's negative row with an
-//! oriented box row (dual feasible, but 605 + 3671 and 1132 + 3974 pivots + flips for
-//! seeds 5 and 2 instead of 531 + 2896 and 798 + 2852); pricing that favours rows of the
-//! weakest nodes (up to 2–3× more pivots). With the optimal critical and zero sets and
-//! their multipliers perturbed by 10 %, the pinned fixed point gives a start only 15–26
-//! flips from the optimum, so a cheap way to find those two sets is what is missing.
-//! Tried next, none faster (N = 1000, seeds 1, 2, 3, 5, 6): block active-set rounds on
-//! the full basis from the multi-source crash (fresh LU each round; one-tight nodes with a
-//! negative multiplier switch face, negative critical rows drop, violated rows join, the
-//! smallest one-tight multipliers leave) diverge from the first round (seed 1: 91
-//! violated rows and 16 negative multipliers become ~500 and ~300), also when only the 4
-//! or 16 most violated rows join per round; the same rounds with the pinned fixed point
-//! giving the faces (zero set by smallest `|u|`) diverge alike, and where they reached a
-//! dual-feasible start (seed 2, dropping only) it had 317 violated rows and cost 1361 +
-//! 3883 instead of 798 + 2852. The zero set cannot be read off `u`: with the optimal
-//! critical set and its multipliers perturbed by 10 %, the smallest `|u|` find 15 of 55
-//! (seed 3) and 24 of 65 (seed 1) zero nodes and the start is not dual feasible, while the
-//! optimal zero set with the same perturbation is 14 and 7 flips from the optimum. Fixing
-//! the nodes outside the reduced LP on their crash face (equality rows, seeds 3 and 6) is
-//! a worse model than zero slip (λ 0.566 instead of 0.602; 970 + 5133 and 767 + 3373 in
-//! all). Note that a dual-feasible basis's own `(t, u)` is already a fixed point of the
-//! map pinned with its critical and zero sets, so re-pinning along the path changes
-//! nothing. Where the multi-source crash is not dual feasible (seeds 1, 2), unpinning its
-//! critical nodes with a negative multiplier and as many zero nodes (largest `|u|`) makes
-//! it dual feasible after one or two rounds, but the path is no shorter than the
-//! single-source one: 424 + 2068 (seed 1, was 413 + 1980) and 1131 + 3942 (seed 2, was
-//! 798 + 2852). Eight lanes instead of four in the batched flip solves: 4–8 % slower.
-//! A dense Mehrotra interior point (faer matmul for `Wᵀ(Z/S)W`, Cholesky) as the crash,
-//! the N+1 rows of largest dual as the start: 130 ms per iteration at N = 1000, and the
-//! start was still not dual feasible after 10, 15 and 25 iterations (seed 1). The dual
-//! simplex's objective along the path converges slowly too (seed 1: 1e-3 relative above
-//! λ2 only after three quarters of the 2393 steps), so stopping early with the certified
-//! bracket of [`crate::shakedown_sparse`] would not save much either.
+//! way; only the work differs). In the long-step ratio test each flip needs `B⁻ᵀ W_b` of
+//! the opposite row; these are solved four at a time for the next breakpoints (one pass
+//! over the LU factors, later etas applied when taken, about 70 % taken). The basis is
+//! refactorised by faer's blocked LU every 256 updates (64 and 128 were slower: each
+//! refactorisation also re-derives `x`, `y` and all slacks).
+//!
+//! Measured (`lambda2_bound` on the benches/shakedown.rs systems, 2-core machine, CPU s,
+//! pivots + flips): N = 1000, seed 2024 (multi-source crash dual feasible): 0.49 s
+//! (142 + 523; 6.9 s with the single-source crash); seeds 1, 2, 3, 5, 6 (55–75 critical
+//! nodes, several times more than their reduced LPs find, so the crash is not dual
+//! feasible and the single-source path runs): 3.9, 6.0, 3.4, 4.8, 3.6 s (413 + 1980 …
+//! 798 + 2852); N = 500: 0.15–0.47 s; N = 250: 0.04 s. The remaining cost is the path
+//! itself: 2.4–3.7 k basis changes of about 1 ms each (two triangular solves and one pass
+//! over the 2N dense rows per pivot, one batched transposed solve per flip), memory-bound
+//! at this size, so the 1 s target at N = 1000 needs a start a few hundred steps from the
+//! optimum. With the optimal critical and zero sets pinned (multipliers off by 10 %) the
+//! start is only 7–26 flips away; what is missing is a cheap way to find those two sets.
+//! Tried without gain (N = 1000, seeds 1–6; details in the session notes): larger reduced
+//! LPs (their sets still differ from the full LP's in a third to a half of the nodes);
+//! making the crash dual feasible with box rows or by unpinning negative critical nodes
+//! (dual feasible, but as long a path or longer); pricing biased to weak nodes (1.5–3×
+//! more pivots); block active-set rounds on the full basis (diverge from the first round);
+//! the zero set from the smallest `|u|` (finds 15 of 55 zero nodes); strong nodes fixed
+//! on their crash face (a worse model than zero slip); eight lanes in the batched flip
+//! solves (4–8 % slower); a dense Mehrotra interior point as the crash (130 ms per
+//! iteration, start still not dual feasible after 25 iterations); stopping the simplex
+//! early with the certified bracket of [`crate::shakedown_sparse`] (the objective is within
+//! 1e-3 of λ2 only after three quarters of the path).
 //! Interior point (clarabel): 0.6 s at N = 250.
 //!
 //! λ1 needs one LP per node. Nodes are excluded first by a rigorous a-priori bound
@@ -2563,7 +2529,7 @@ impl Ctx {
     /// λ2 by the dual simplex from the multi-source crash, with the work of the reduced LP
     /// included in the counts; `None` if the crash is unavailable or not dual feasible.
     ///
-    /// The reduced LP is λ2 of the `N/4` weakest nodes alone (the others held at zero slip;
+    /// The reduced LP is λ2 of the `3N/5` weakest nodes alone (the others held at zero slip;
     /// solved the same way, recursively, down to [`MULTI_SOURCE_MIN`] nodes). Its optimal
     /// basis gives the critical set `C` (both rows), the set `Z` without a tight row and
     /// the multipliers `t_C`; the crash is the fixed point `t_C` pinned, `t_Z = 0`,
