@@ -105,13 +105,20 @@
 //! # Solvers and accuracy
 //!
 //! Two independent LP methods ([`LpMethod`]):
-//! - [`LpMethod::Simplex`] (default): a dense dual simplex written for this structure.
-//!   The rows `[±A_j − f_j D_j, c]` are dense (Kachanov coupling decays only as `1/r²`),
-//!   so an interior-point KKT system is dense too: clarabel's sparse LDLᵀ took 0.74 s at
+//! - [`LpMethod::Simplex`] (default): a dense dual simplex written for this structure,
+//!   which returns the optimal *vertex* with its own certificate. The rows
+//!   `[±A_j − f_j D_j, c]` are dense (Kachanov coupling decays only as `1/r²`), so a
+//!   sparse interior-point KKT system is dense too: clarabel's sparse LDLᵀ took 0.74 s at
 //!   N = 200 on the development machine and grows as N³ per iteration (about a minute at
 //!   N = 1000). The simplex factors one dense (N+1)² basis (faer's blocked LU with
 //!   partial pivoting; the solves are our own) and changes it by product-form updates,
-//!   O(N²) each, refactorising every 256 updates. It
+//!   O(N²) each, refactorising every 256 updates. For λ2 with N ≥ 100 (no frictionless
+//!   nodes) its start is the basis found by a dense primal–dual interior point of our own
+//!   (module `ipm`: normal equations in `z = A v` coordinates formed by faer's GEMM and
+//!   Cholesky, single precision while that suffices), run until a certified bracket of
+//!   λ2 is 1e-8 wide; the simplex then only certifies that vertex (0–1 pivots on every
+//!   random set tried), or the crashes below take over if it is not dual feasible.
+//!   Otherwise (λ1's node LPs, small N) it
 //!   starts from a *dual-feasible* basis given by the fixed point `t = ±e_s + |G t|`
 //!   (one tight row per node with the sign of `u = G t`, both rows at the source `s`,
 //!   the node with the smallest uncoupled bound; for λ2 at N ≥ 300 first the
@@ -124,7 +131,9 @@
 //!   The answer is a basis *vertex*, re-solved with two steps of iterative refinement;
 //!   primal feasibility (all rows) and dual feasibility (multipliers) are then checked
 //!   directly and reported in [`LpCertificate`] (typically 1e-16 / 0 relative); above
-//!   `CERT_TOL = 1e-8` the LP is `SolverFailed`, never a plausible number.
+//!   `CERT_TOL = 1e-8` the LP is `SolverFailed`, never a plausible number. A λ2 LP with
+//!   no row loaded by λ (zero amplitude) whose `v = 0` is safe is `Unbounded` without an
+//!   LP.
 //! - [`LpMethod::InteriorPoint`]: clarabel 0.11 (pure Rust, no BLAS, actively maintained,
 //!   handles thousands of variables when the KKT system is sparse) at tolerances 1e-10
 //!   on gap and feasibility, retried at its defaults if it stalls. Interior-point
@@ -137,10 +146,26 @@
 //!   to statuses, never to numbers.
 //!
 //! Cost. On random crack sets under pure-shear amplitude about 2–7 % of the nodes are
-//! critical at λ2 (both rows tight) and as many have none tight (their slip is a free
-//! parameter supporting the critical ones), so the single-source crash is far from the
-//! optimal basis: its path takes about 0.4–0.9 N pivots and 2–4 N flips, each an O(N²)
-//! basis solve. For N ≥ 300 (no frictionless nodes) λ2 therefore first tries a
+//! critical at λ2 (both rows tight) and as many have no tight row (their slip is a free
+//! parameter supporting the critical ones). Which nodes these are depends on the far
+//! field: with the coupling truncated below 1e-4 of the diagonal (318 entries per row
+//! kept at N = 1000), the optimal pattern of seed 1 still differs in 137 of 1000 nodes,
+//! and below 1e-2 only 15 of its 66 critical nodes are found. No cheap model therefore
+//! supplies a start near the optimum, and from the fixed-point crashes the dual simplex
+//! needs 2.4–3.7 k basis changes at N = 1000 (about 1 ms each, memory-bound: 3.4–6.0 s).
+//! The interior point does not need a start: 10–15 iterations of O(N³) dense linear
+//! algebra (at N = 1000 about 40 ms in single and 60 ms in double precision), after
+//! which its basis is the optimal one.
+//!
+//! Measured (`lambda2_bound` on the benches/shakedown.rs systems, 2-core machine, wall,
+//! best of three): N = 1000, seeds 1, 2, 3, 5, 6, 2024: 0.66–0.79 s (of which
+//! `G = A⁻¹ Dᵀ F` 65 ms, the simplex certification 60 ms), every λ2 bit-identical to
+//! the single-source simplex, 0–1 pivots; N = 500: 0.11–0.13 s; N = 250: 0.02 s; N = 100:
+//! 4 ms. Before the interior-point crash: N = 1000 seed 2024 0.49 s (multi-source crash
+//! dual feasible), seeds 1, 2, 3, 5, 6 3.4–6.0 s; N = 500 0.15–0.49 s.
+//!
+//! The fixed-point crashes (small N, λ1, and the fallback of λ2): for N ≥ 300 (no
+//! frictionless nodes) λ2 first tries a
 //! *multi-source* crash: λ2 of the weakest 3N/5 nodes alone (the others held at zero
 //! slip), solved the same way recursively, gives the critical set, the set without a
 //! tight row and the critical multipliers; pinning those in the fixed point gives every
@@ -152,29 +177,15 @@
 //! over the LU factors, later etas applied when taken, about 70 % taken). The basis is
 //! refactorised by faer's blocked LU every 256 updates (64 and 128 were slower: each
 //! refactorisation also re-derives `x`, `y` and all slacks).
-//!
-//! Measured (`lambda2_bound` on the benches/shakedown.rs systems, 2-core machine, CPU s,
-//! pivots + flips): N = 1000, seed 2024 (multi-source crash dual feasible): 0.49 s
-//! (142 + 523; 6.9 s with the single-source crash); seeds 1, 2, 3, 5, 6 (55–75 critical
-//! nodes, several times more than their reduced LPs find, so the crash is not dual
-//! feasible and the single-source path runs): 3.9, 6.0, 3.4, 4.8, 3.6 s (413 + 1980 …
-//! 798 + 2852); N = 500: 0.15–0.47 s; N = 250: 0.04 s. The remaining cost is the path
-//! itself: 2.4–3.7 k basis changes of about 1 ms each (two triangular solves and one pass
-//! over the 2N dense rows per pivot, one batched transposed solve per flip), memory-bound
-//! at this size, so the 1 s target at N = 1000 needs a start a few hundred steps from the
-//! optimum. With the optimal critical and zero sets pinned (multipliers off by 10 %) the
-//! start is only 7–26 flips away; what is missing is a cheap way to find those two sets.
-//! Tried without gain (N = 1000, seeds 1–6; details in the session notes): larger reduced
-//! LPs (their sets still differ from the full LP's in a third to a half of the nodes);
-//! making the crash dual feasible with box rows or by unpinning negative critical nodes
-//! (dual feasible, but as long a path or longer); pricing biased to weak nodes (1.5–3×
-//! more pivots); block active-set rounds on the full basis (diverge from the first round);
-//! the zero set from the smallest `|u|` (finds 15 of 55 zero nodes); strong nodes fixed
-//! on their crash face (a worse model than zero slip); eight lanes in the batched flip
-//! solves (4–8 % slower); a dense Mehrotra interior point as the crash (130 ms per
-//! iteration, start still not dual feasible after 25 iterations); stopping the simplex
-//! early with the certified bracket of [`crate::shakedown_sparse`] (the objective is within
-//! 1e-3 of λ2 only after three quarters of the path).
+//! Tried as crashes without gain before the interior point (N = 1000, seeds 1–6; details
+//! in the session notes): larger reduced LPs; holding the strong nodes at the edge of
+//! their bands instead of at zero slip (the reduced LP then has one critical node: with
+//! no free strong slip there are no zero nodes, and `|C| = |Z| + 1` at a vertex);
+//! making the crash dual feasible with box rows or by unpinning negative critical nodes;
+//! pricing biased to weak nodes; block active-set rounds on the full basis (diverge);
+//! the zero set from the smallest `|u|`; strong nodes fixed on their crash face; eight
+//! lanes in the batched flip solves; stopping the simplex early with the certified
+//! bracket of [`crate::shakedown_sparse`].
 //! Interior point (clarabel): 0.6 s at N = 250.
 //!
 //! λ1 needs one LP per node. Nodes are excluded first by a rigorous a-priori bound
@@ -193,12 +204,14 @@ use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus, SupportedConeT,
     ZeroConeT,
 };
-use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
+use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
+
+mod ipm;
 
 // ---------------------------------------------------------------------------------------
 // Public types
@@ -208,7 +221,8 @@ use std::time::Instant;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "snake_case")]
 pub enum LpMethod {
-    /// Dense dual simplex with a fixed-point crash basis: vertex-exact, fast. Default.
+    /// Dense dual simplex (from an interior-point or fixed-point crash basis): vertex-exact,
+    /// fast. Default.
     #[default]
     Simplex,
     /// clarabel's interior-point method, polished to a vertex where possible. Slow for
@@ -294,8 +308,11 @@ pub struct LpCertificate {
     pub pivots: usize,
     /// Long-step flips (a node moved to its opposite face inside one ratio test).
     pub flips: usize,
-    /// Interior-point iterations.
+    /// Interior-point iterations (of clarabel, or of the interior-point crash of λ2).
     pub ipm_iterations: usize,
+    /// The certified bracket `[lower, upper]` of λ2 from the interior-point crash
+    /// (a safe slip at `lower`, weak duality for `upper`), when that crash was used.
+    pub ipm_bracket: Option<[f64; 2]>,
     /// True if the artificial-box start was needed (crash basis unavailable).
     pub fallback: bool,
 }
@@ -700,10 +717,7 @@ pub fn chebyshev_slip(
         .collect();
     src.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
     let sources: Vec<usize> = src.iter().take(3).map(|x| x.1).collect();
-    let spec = LpSpec {
-        goal: 1.0,
-        free: vec![],
-    };
+    let spec = LpSpec::lambda2();
     let res = solve_lp(&model, &data, ops.as_ref(), &spec, &sources, method, 0);
     let mut out = ChebyshevSlip {
         slip: None,
@@ -856,6 +870,8 @@ const PIVOT_TOL: f64 = 1e-9;
 const CERT_TOL: f64 = 1e-8;
 /// Smallest N for which λ2 starts from the multi-source crash (of a reduced LP).
 const MULTI_SOURCE_MIN: usize = 300;
+/// Smallest N for which λ2 first tries the interior-point crash ([`ipm`]).
+const IPM_MIN: usize = 100;
 /// Product-form updates between refactorisations of the basis.
 const REFACTOR_EVERY: usize = 256;
 /// Artificial box `|x_i| ≤ BOX` (scaled units) of the fallback start.
@@ -1396,6 +1412,16 @@ enum LpStatus {
 struct LpSpec {
     goal: f64,
     free: Vec<usize>,
+}
+
+impl LpSpec {
+    /// λ2: maximise τ = λ, no equalities.
+    fn lambda2() -> LpSpec {
+        LpSpec {
+            goal: 1.0,
+            free: vec![],
+        }
+    }
 }
 
 struct Lp<'a> {
@@ -1948,39 +1974,49 @@ fn finish(lp: &Lp, basis: Vec<usize>, pivots: usize, fac: Factor) -> LpRun {
 // ---------------------------------------------------------------------------------------
 
 struct CouplingOps {
-    chol: Cholesky<f64, Dyn>,
+    /// Cholesky factor of `A` (faer).
+    llt: faer::linalg::solvers::Llt<f64>,
     /// `G = A⁻¹ Dᵀ F` formed explicitly (one O(N³) solve) when many applications follow.
-    g: Option<DMatrix<f64>>,
+    g: Option<faer::Mat<f64>>,
 }
 
 impl CouplingOps {
     fn new(model: &Model) -> Option<CouplingOps> {
+        let a = faer::Mat::<f64>::from_fn(model.n, model.n, |i, j| model.a[(i, j)]);
         Some(CouplingOps {
-            chol: Cholesky::new(model.a.clone())?,
+            llt: a.llt(faer::Side::Lower).ok()?,
             g: None,
         })
     }
 
+    /// `G = A⁻¹ Dᵀ F` explicitly (column-major).
+    fn explicit_g(&self, model: &Model) -> faer::Mat<f64> {
+        use faer::linalg::solvers::Solve;
+        if let Some(g) = &self.g {
+            return g.clone();
+        }
+        let mut g = faer::Mat::<f64>::from_fn(model.n, model.n, |i, j| model.dt[(i, j)] * model.f[j]);
+        self.llt.solve_in_place(g.as_mut());
+        g
+    }
+
     /// Form `G` explicitly: worth it before hundreds of fixed points (the λ1 search).
     fn with_explicit_g(&self, model: &Model) -> CouplingOps {
-        let mut dtf = model.dt.clone();
-        for (j, mut col) in dtf.column_iter_mut().enumerate() {
-            col *= model.f[j];
-        }
         CouplingOps {
-            chol: self.chol.clone(),
-            g: Some(self.chol.solve(&dtf)),
+            llt: self.llt.clone(),
+            g: Some(self.explicit_g(model)),
         }
     }
 
     /// `u = G t = A⁻¹ Dᵀ (F t)`.
     fn g_apply(&self, model: &Model, t: &[f64]) -> Vec<f64> {
+        use faer::linalg::solvers::Solve;
         if let Some(g) = &self.g {
             let mut u = vec![0.0; model.n];
             // Row-wise dots of the column-major G would stride; accumulate columns instead.
             for (j, &tj) in t.iter().enumerate() {
                 if tj != 0.0 {
-                    for (ui, gij) in u.iter_mut().zip(g.column(j).iter()) {
+                    for (ui, gij) in u.iter_mut().zip(g.col(j).iter()) {
                         *ui += gij * tj;
                     }
                 }
@@ -1989,7 +2025,9 @@ impl CouplingOps {
         }
         let ft = DVector::from_iterator(model.n, t.iter().zip(&model.f).map(|(t, f)| t * f));
         let w = &model.dt * ft;
-        self.chol.solve(&w).as_slice().to_vec()
+        let mut col = faer::Col::<f64>::from_fn(model.n, |i| w[i]);
+        self.llt.solve_in_place(col.as_mut().as_mat_mut());
+        col.iter().copied().collect()
     }
 
     /// Fixed point `t_s = ts`, `t_i = |(G t)_i|` (i ≠ s), iterated from `t0` (or `ts e_s`)
@@ -2280,6 +2318,15 @@ fn single_source_simplex(
     None
 }
 
+/// The pivot cap of an LP with `nc` columns: `max_pivots`, or `20 nc + 1000` for `0`.
+fn pivot_cap(nc: usize, max_pivots: usize) -> usize {
+    if max_pivots == 0 {
+        20 * nc + 1000
+    } else {
+        max_pivots
+    }
+}
+
 fn solve_lp(
     model: &Model,
     data: &LpData,
@@ -2289,11 +2336,7 @@ fn solve_lp(
     method: LpMethod,
     max_pivots: usize,
 ) -> LpResult {
-    let maxp = if max_pivots == 0 {
-        20 * data.nc + 1000
-    } else {
-        max_pivots
-    };
+    let maxp = pivot_cap(data.nc, max_pivots);
     let lp = Lp {
         data,
         spec,
@@ -2446,18 +2489,41 @@ impl Ctx {
     }
 
     fn lambda2(&self, method: LpMethod, max_pivots: usize) -> Lambda2Bound {
-        let spec = LpSpec {
-            goal: 1.0,
-            free: vec![],
+        let spec = LpSpec::lambda2();
+        // No row loads λ (zero amplitude) and v = 0 is safe: λ2 = ∞ without an LP (the
+        // simplex can cycle on this degenerate unbounded problem).
+        let m = self.data.m - 1;
+        if (0..m).all(|r| self.data.raw_e[r] == 0.0 && self.data.h[r] >= 0.0) {
+            return self.lambda2_result(
+                &spec,
+                LpResult {
+                    status: LpStatus::Unbounded,
+                    x: vec![],
+                    exact: true,
+                    certificate: LpCertificate {
+                        method: Some(method),
+                        ..Default::default()
+                    },
+                },
+            );
+        }
+        let (crashed, ipm_iterations, ipm_bracket) = if method == LpMethod::Simplex {
+            let (run, its, bracket) = self.ipm_simplex(max_pivots);
+            (
+                run.or_else(|| self.multi_source_simplex(max_pivots)),
+                its,
+                bracket,
+            )
+        } else {
+            (None, 0, None)
         };
-        let multi = (method == LpMethod::Simplex)
-            .then(|| self.multi_source_simplex(max_pivots))
-            .flatten();
-        let res = match multi {
+        let res = match crashed {
             Some(run) => LpResult::from_run(
                 run,
                 LpCertificate {
                     method: Some(method),
+                    ipm_iterations,
+                    ipm_bracket,
                     ..Default::default()
                 },
             ),
@@ -2471,6 +2537,11 @@ impl Ctx {
                 max_pivots,
             ),
         };
+        self.lambda2_result(&spec, res)
+    }
+
+    /// The [`Lambda2Bound`] of a solved λ2 LP.
+    fn lambda2_result(&self, spec: &LpSpec, res: LpResult) -> Lambda2Bound {
         let mut out = Lambda2Bound {
             lambda2: None,
             status: ShakedownStatus::SolverFailed,
@@ -2488,7 +2559,7 @@ impl Ctx {
                 let tol = if res.exact { TIGHT_TOL } else { TIGHT_TOL_IPM };
                 let lp = Lp {
                     data: &self.data,
-                    spec: &spec,
+                    spec,
                     boxed: false,
                 };
                 let mut s = vec![0.0; self.data.m];
@@ -2526,6 +2597,42 @@ impl Ctx {
         self.order.iter().take(3).copied().collect()
     }
 
+    /// λ2 by the dual simplex from the interior-point crash ([`ipm`]):
+    /// `(run, iterations, bracket)`, the run `None` if the crash is unavailable
+    /// (N < [`IPM_MIN`], frictionless nodes, `A` not positive definite), the interior point
+    /// did not converge, or its basis is not dual feasible. The iterations (and the
+    /// bracket, if reached) are reported either way.
+    fn ipm_simplex(&self, max_pivots: usize) -> (Option<LpRun>, usize, Option<[f64; 2]>) {
+        let model = &self.model;
+        let n = model.n;
+        let Some(ops) = self.ops.as_ref() else {
+            return (None, 0, None);
+        };
+        if n < IPM_MIN || !model.prow.is_empty() {
+            return (None, 0, None);
+        }
+        let g = ops.explicit_g(model);
+        let gt = g.transpose().to_owned();
+        let spec = LpSpec::lambda2();
+        let lp = Lp {
+            data: &self.data,
+            spec: &spec,
+            boxed: false,
+        };
+        let maxp = pivot_cap(n + 1, max_pivots);
+        // The simplex accepts the interior point's basis if it is dual feasible (after at
+        // most eight sign repairs); it then only certifies the vertex.
+        let (out, iterations) = ipm::lambda2_crash(model, &g, &gt, |crash| {
+            let run = dual_simplex(&lp, crash.basis, maxp, 8);
+            (!matches!(run.status, LpStatus::NotDualFeasible | LpStatus::Singular))
+                .then_some((run, [crash.lower, crash.upper]))
+        });
+        match out {
+            Some((run, bracket)) => (Some(run), iterations, Some(bracket)),
+            None => (None, iterations, None),
+        }
+    }
+
     /// λ2 by the dual simplex from the multi-source crash, with the work of the reduced LP
     /// included in the counts; `None` if the crash is unavailable or not dual feasible.
     ///
@@ -2542,18 +2649,11 @@ impl Ctx {
         if n < MULTI_SOURCE_MIN || !model.prow.is_empty() {
             return None;
         }
-        let maxp = if max_pivots == 0 {
-            20 * (n + 1) + 1000
-        } else {
-            max_pivots
-        };
+        let maxp = pivot_cap(n + 1, max_pivots);
         let mut weak: Vec<usize> = self.order[..3 * n / 5].to_vec();
         weak.sort_unstable();
         let sub = Ctx::from_model(model.subset(&weak));
-        let spec = LpSpec {
-            goal: 1.0,
-            free: vec![],
-        };
+        let spec = LpSpec::lambda2();
         let sub_lp = Lp {
             data: &sub.data,
             spec: &spec,
@@ -3016,63 +3116,131 @@ mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
 
+    /// A random set of `n` cracks (uniform centres in the unit square, density 0.025,
+    /// half-lengths ×(0.5…1.5), no two closer than 0.2 (a + a′)) under hydrostatic
+    /// compression with a shear amplitude: the sampler of benches/shakedown.rs.
+    fn random_system(n: usize, seed: u64, s1: &crate::loading::Stress) -> FrictionSystem {
+        use crate::geometry::{Crack, CrackSet, segment_distance};
+        use crate::loading::Stress;
+        use crate::material::Material;
+        use crate::system::Coupling;
+        let a = (0.025 / n as f64).sqrt();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let mut v: Vec<Crack> = Vec::new();
+        while v.len() < n {
+            let c = Crack::new(
+                rng.random_range(0.0..1.0),
+                rng.random_range(0.0..1.0),
+                a * rng.random_range(0.5..1.5),
+                rng.random_range(0.0..std::f64::consts::PI),
+            );
+            if v.iter().all(|o| segment_distance(o, &c) > 0.2 * (o.a + c.a)) {
+                v.push(c);
+            }
+        }
+        FrictionSystem::from_cracks(
+            &CrackSet::new(v).unwrap(),
+            &Material::default(),
+            0.6,
+            &Stress::new(-1.0, 0.0, -1.0),
+            s1,
+            1.0,
+            Coupling::Full,
+        )
+        .unwrap()
+    }
+
+    fn shear() -> crate::loading::Stress {
+        crate::loading::Stress::new(0.0, 1.0, 0.0)
+    }
+
+    /// The λ2 vertex of the single-source simplex (no interior point, no reduced LP).
+    fn single_source_lambda2(ctx: &Ctx) -> f64 {
+        let spec = LpSpec::lambda2();
+        let res = solve_lp(
+            &ctx.model,
+            &ctx.data,
+            ctx.ops.as_ref(),
+            &spec,
+            &ctx.sources(),
+            LpMethod::Simplex,
+            0,
+        );
+        assert_eq!(res.status, LpStatus::Optimal);
+        res.x[ctx.model.n]
+    }
+
+    /// The interior-point crash converges on random sets above `IPM_MIN`, its certified
+    /// bracket contains the λ2 of the single-source simplex (an independent route), and
+    /// the dual simplex started from its basis reaches that same vertex in a handful of
+    /// basis changes.
+    #[test]
+    fn ipm_crash_reaches_the_simplex_vertex() {
+        let n = 300;
+        for seed in [2024u64, 1, 7] {
+            let ctx = Ctx::new(&random_system(n, seed, &shear()));
+            let exact = single_source_lambda2(&ctx);
+            let (run, its, bracket) = ctx.ipm_simplex(0);
+            let run = run.unwrap_or_else(|| panic!("seed {seed}: no interior-point crash"));
+            assert_eq!(run.status, LpStatus::Optimal, "seed {seed}");
+            assert!(
+                (1..ipm::IPM_MAX_ITER).contains(&its),
+                "seed {seed}: {its} iterations"
+            );
+            // Both are vertex-exact (residuals ≤ CERT_TOL) and the optimum is generically
+            // unique: the two agree to rounding.
+            let lambda = run.x[n];
+            assert!(
+                (lambda - exact).abs() <= 1e-12 * exact,
+                "seed {seed}: {lambda} vs {exact}"
+            );
+            // The bracket is certified independently of both simplex runs (a safe slip,
+            // weak duality); 1e-13 relative allows for the rounding of its sums.
+            let [lo, hi] = bracket.unwrap();
+            assert!(
+                lo <= exact * (1.0 + 1e-13) && exact <= hi * (1.0 + 1e-13),
+                "seed {seed}: [{lo}, {hi}] vs {exact}"
+            );
+            assert!(hi - lo <= ipm::TRY_GAP * hi, "seed {seed}: bracket [{lo}, {hi}]");
+            // The point of the crash: its basis is (nearly) the optimal one.
+            assert!(
+                run.pivots + run.flips <= 20,
+                "seed {seed}: {} pivots + {} flips",
+                run.pivots,
+                run.flips
+            );
+        }
+    }
+
+    /// With no amplitude the λ2 LP is unbounded: the interior point declines (no crash,
+    /// no number) and the simplex reports `Unbounded`.
+    #[test]
+    fn ipm_crash_declines_an_unbounded_lp() {
+        let sys = random_system(IPM_MIN, 3, &crate::loading::Stress::new(0.0, 0.0, 0.0));
+        let ctx = Ctx::new(&sys);
+        let (run, _, bracket) = ctx.ipm_simplex(0);
+        assert!(run.is_none() && bracket.is_none());
+        let b = ctx.lambda2(LpMethod::Simplex, 0);
+        assert_eq!(b.status, ShakedownStatus::Unbounded);
+        assert!(b.lambda2.is_none());
+    }
+
     /// The multi-source crash (a reduced LP of the weakest nodes) and today's
     /// single-source crash reach the same λ2 vertex on random crack sets above
     /// `MULTI_SOURCE_MIN`; at least one seed must actually take the multi-source path.
     #[test]
     fn multi_source_crash_matches_single_source() {
-        use crate::geometry::{Crack, CrackSet, segment_distance};
-        use crate::loading::Stress;
-        use crate::material::Material;
-        use crate::system::Coupling;
         let n = 400;
-        let a = (0.025 / n as f64).sqrt();
         let mut taken = 0;
         for seed in [2024u64, 1, 3] {
-            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-            let mut v: Vec<Crack> = Vec::new();
-            while v.len() < n {
-                let c = Crack::new(
-                    rng.random_range(0.0..1.0),
-                    rng.random_range(0.0..1.0),
-                    a * rng.random_range(0.5..1.5),
-                    rng.random_range(0.0..std::f64::consts::PI),
-                );
-                if v.iter().all(|o| segment_distance(o, &c) > 0.2 * (o.a + c.a)) {
-                    v.push(c);
-                }
-            }
-            let sys = FrictionSystem::from_cracks(
-                &CrackSet::new(v).unwrap(),
-                &Material::default(),
-                0.6,
-                &Stress::new(-1.0, 0.0, -1.0),
-                &Stress::new(0.0, 1.0, 0.0),
-                1.0,
-                Coupling::Full,
-            )
-            .unwrap();
-            let ctx = Ctx::new(&sys);
-            let spec = LpSpec {
-                goal: 1.0,
-                free: vec![],
-            };
-            let single = solve_lp(
-                &ctx.model,
-                &ctx.data,
-                ctx.ops.as_ref(),
-                &spec,
-                &ctx.sources(),
-                LpMethod::Simplex,
-                0,
-            );
-            assert_eq!(single.status, LpStatus::Optimal);
+            let ctx = Ctx::new(&random_system(n, seed, &shear()));
+            let l1 = single_source_lambda2(&ctx);
             let Some(multi) = ctx.multi_source_simplex(0) else {
                 continue;
             };
             taken += 1;
             assert_eq!(multi.status, LpStatus::Optimal, "seed {seed}");
-            let (l1, l2) = (single.x[n], multi.x[n]);
+            let l2 = multi.x[n];
             // Both are vertex-exact (residuals ≤ CERT_TOL); the optimum is generically
             // unique, so the two values agree to rounding.
             assert!((l1 - l2).abs() <= 1e-12 * l1.abs(), "seed {seed}: {l1} vs {l2}");
