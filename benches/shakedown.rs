@@ -9,18 +9,17 @@
 //! comparison. Criterion reports medians; each size also prints the LP work once
 //! (pivots, long-step flips, λ1 search counts, λ values) on stderr.
 //!
+//! Group `lambda2_random_sets`: λ2 at N = 1000 on six random sets (seeds 1, 2, 3, 5, 6,
+//! 2024), so that the figure is not one lucky realisation: before the interior-point crash
+//! the dual simplex needed 0.49 s on seed 2024 but 3.4–6.0 s CPU on the others (a crash
+//! 2.4–3.7 k basis changes from the optimum).
+//!
 //! Measured when this bench was added (2-core AMD EPYC VM shared with other jobs, load
 //! 3–6, before the multi-source crash, the batched flip solves and the faer LU): medians
 //! `lambda2` 38 ms / 0.52 s / 9.1 s and `bounds` 0.31 s / 2.8 s / 23.6 s at N = 250 /
 //! 500 / 1000; `lambda2_interior_point` 0.59 s at N = 250 (15× the simplex). λ1 at
 //! N = 1000 = 0.51184 (node 315): 448 of 1000 nodes excluded a priori, 392 by the dual
-//! bound, 3 node LPs.
-//!
-//! Now (scratch driver around `lambda2_bound` on these systems, CPU s, each step checked
-//! bit-identical in λ2, pivots and flips): N = 1000 seed 2024 6.9 → 0.7–0.8 (multi-source
-//! crash) → 0.67 (batched flips) → 0.49 (faer LU); seeds 1, 2, 3, 5, 6 (not benchmarked
-//! here; crash not dual feasible): 3.9, 6.0, 3.4, 4.8, 3.6; N = 500 (seeds 2024, 1, 2)
-//! 0.15, 0.30, 0.47. Where the time goes and what did not help: src/shakedown.rs, *Cost*.
+//! bound, 3 node LPs. Current figures: README, "Speed".
 
 use crackdamp::geometry::{Crack, CrackSet, segment_distance};
 use crackdamp::loading::Stress;
@@ -50,9 +49,9 @@ fn crack_set(n: usize, seed: u64) -> CrackSet {
     CrackSet::new(v).expect("valid crack set")
 }
 
-fn system(n: usize) -> FrictionSystem {
+fn system(n: usize, seed: u64) -> FrictionSystem {
     FrictionSystem::from_cracks(
-        &crack_set(n, 2024),
+        &crack_set(n, seed),
         &Material::default(),
         0.6,
         &Stress::new(-1.0, 0.0, -1.0),
@@ -65,20 +64,21 @@ fn system(n: usize) -> FrictionSystem {
 
 fn bench(c: &mut Criterion) {
     let sizes = [250usize, 500, 1000];
-    let systems: Vec<(usize, FrictionSystem)> = sizes.iter().map(|&n| (n, system(n))).collect();
+    let systems: Vec<(usize, FrictionSystem)> = sizes.iter().map(|&n| (n, system(n, 2024))).collect();
     for (n, sys) in &systems {
         let b = shakedown_bounds(sys, &ShakedownOptions::default());
         let d1 = b.lambda1_detail.as_ref().expect("lambda1 computed");
         let c2 = &b.lambda2_detail.certificate;
         eprintln!(
             "N = {n}: lambda1 = {:?} (node {:?}), lambda2 = {:?}, lambda_uncoupled = {:?}; \
-             lambda2: {} pivots + {} flips, residuals {:.1e}/{:.1e}, {} critical nodes, \
+             lambda2: {} interior-point iterations, {} pivots + {} flips, residuals {:.1e}/{:.1e}, {} critical nodes, \
              {:.3} s; lambda1: {} frictional nodes, {} excluded a priori, {} by the dual \
              bound, {} LPs, {:.3} s",
             b.lambda1,
             b.lambda1_node,
             b.lambda2,
             b.lambda_uncoupled,
+            c2.ipm_iterations,
             c2.pivots,
             c2.flips,
             c2.primal_residual,
@@ -96,6 +96,25 @@ fn bench(c: &mut Criterion) {
     g.sample_size(10).warm_up_time(Duration::from_millis(500));
     for (n, sys) in &systems {
         g.bench_with_input(BenchmarkId::from_parameter(n), sys, |bch, s| {
+            bch.iter(|| black_box(lambda2_bound(s, LpMethod::Simplex)))
+        });
+    }
+    g.finish();
+    let mut g = c.benchmark_group("lambda2_random_sets");
+    g.sample_size(10).warm_up_time(Duration::from_millis(500));
+    for seed in [1u64, 2, 3, 5, 6, 2024] {
+        let sys = system(1000, seed);
+        let b = lambda2_bound(&sys, LpMethod::Simplex);
+        eprintln!(
+            "N = 1000, seed {seed}: lambda2 = {:?}, {} critical nodes, {} interior-point iterations, \
+             {} pivots + {} flips",
+            b.lambda2,
+            b.critical_nodes.len(),
+            b.certificate.ipm_iterations,
+            b.certificate.pivots,
+            b.certificate.flips
+        );
+        g.bench_with_input(BenchmarkId::new("n1000_seed", seed), &sys, |bch, s| {
             bch.iter(|| black_box(lambda2_bound(s, LpMethod::Simplex)))
         });
     }
