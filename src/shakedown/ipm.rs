@@ -37,8 +37,11 @@
 //!
 //! - lower: `min_r (h_r − W_r z)/c_r`, the largest λ at which the iterate's `z` is safe;
 //! - upper: weak duality. `t = y⁺ + y⁻` is raised to `t ≥ |G t|` (a contraction) so that
-//!   `y⁺ = (t + u)/2, y⁻ = (t − u)/2 ≥ 0` with `u = G t` are exactly stationary
-//!   (`Wᵀ_z y = 0`), then `λ2 ≤ hᵀy / cᵀy`.
+//!   `y⁺ = (t + u)/2, y⁻ = (t − u)/2 ≥ 0` with `u = G t` are stationary (`Wᵀ_z y = 0`)
+//!   up to the rounding of `G t`, then `λ2 ≤ hᵀy / cᵀy`.
+//!
+//! Both ends hold up to the rounding of `G = A⁻¹ Dᵀ F` (~1e-15 relative); the test
+//! `ipm_crash_reaches_the_simplex_vertex` checks that they contain the simplex vertex.
 //!
 //! Once the bracket is narrower than [`TRY_GAP`] relative, the `N + 1` rows with the
 //! largest `y_r / s_r` are offered to the caller as a basis; at that width they are the
@@ -267,8 +270,8 @@ impl Normal {
     }
 }
 
-/// One Newton direction `(Δx, Δs, Δy)` for complementarity target `rc` with the primal
-/// and dual residuals `rp`, `rd` (pass zeros for a pure corrector).
+/// One Newton direction `(Δx, Δs, Δy)`: for a complementarity target `rc` together with
+/// the primal and dual residuals `rp`, `rd`, or (a centrality corrector) for `rc` alone.
 struct Step {
     dx: Vec<f64>,
     ds: Vec<f64>,
@@ -284,8 +287,9 @@ fn max_step(v: &[f64], dv: &[f64]) -> f64 {
         .fold(1.0, f64::min)
 }
 
-/// The interior point on `model` with `G = A⁻¹ Dᵀ F` given; `None` if it cannot vouch
-/// for its partition (see the module doc).
+/// The interior point on `model` with `G = A⁻¹ Dᵀ F` and `Gᵀ` given. Each offered basis
+/// goes to `accept`; returns what `accept` made of the first basis it took (`None` if it
+/// took none, or if no basis could be offered: see the module doc) and the iterations.
 pub(super) fn lambda2_crash<T>(
     model: &Model,
     g: &Mat<f64>,
