@@ -127,12 +127,12 @@ impl Rows<'_> {
         (z, y.iter().zip(&self.c).map(|(a, b)| a * b).sum())
     }
 
-    /// Largest λ at which `z` is safe (lower end of the bracket; `−∞` if none).
-    fn lower(&self, z: &[f64]) -> f64 {
-        let w = self.apply(z, 0.0);
+    /// Largest λ at which `z` is safe, given `w = W_z z + λ c` at any `λ` (lower end of
+    /// the bracket; `−∞` if none).
+    fn lower(&self, w: &[f64], lambda: f64) -> f64 {
         let mut lo = f64::INFINITY;
-        for ((&h, &c), &wr) in self.h.iter().zip(&self.c).zip(&w) {
-            let slack = h - wr;
+        for ((&h, &c), &wr) in self.h.iter().zip(&self.c).zip(w) {
+            let slack = h - (wr - lambda * c);
             if c > 0.0 {
                 lo = lo.min(slack / c);
             } else if slack < 0.0 {
@@ -315,7 +315,7 @@ pub(super) fn lambda2_crash<T>(
         return (None, 0);
     }
     // Start: primal feasible (if z = 0 is safe at λ = 0) and centred, s∘y = ξ.
-    let lo0 = rows.lower(&vec![0.0; n]);
+    let lo0 = rows.lower(&vec![0.0; m], 0.0);
     let mut lambda = if lo0.is_finite() { 0.5 * lo0.max(0.0) } else { 0.0 };
     let mut z = vec![0.0; n];
     let mut s: Vec<f64> = (0..m).map(|r| (h[r] - lambda * c[r]).max(1e-3 * hmax)).collect();
@@ -335,7 +335,7 @@ pub(super) fn lambda2_crash<T>(
         // The certified bracket (two to a few matrix–vector products) only once the
         // duality-gap estimate m μ is small; it is the stopping test.
         if m as f64 * mu <= CERTIFY_FROM * lambda.abs() {
-            best_lo = best_lo.max(rows.lower(&z));
+            best_lo = best_lo.max(rows.lower(&w, lambda));
             best_hi = best_hi.min(rows.upper(&y));
         }
         if best_hi.is_finite() && best_hi - best_lo <= gap * best_hi.abs() {
