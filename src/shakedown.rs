@@ -1978,6 +1978,9 @@ struct CouplingOps {
     llt: faer::linalg::solvers::Llt<f64>,
     /// `G = A⁻¹ Dᵀ F` formed explicitly (one O(N³) solve) when many applications follow.
     g: Option<faer::Mat<f64>>,
+    /// The explicit `G` once formed ([`Self::explicit_g`]): λ2's interior point and the
+    /// λ1 search share one solve.
+    g_formed: std::sync::OnceLock<faer::Mat<f64>>,
 }
 
 impl CouplingOps {
@@ -1986,25 +1989,26 @@ impl CouplingOps {
         Some(CouplingOps {
             llt: a.llt(faer::Side::Lower).ok()?,
             g: None,
+            g_formed: std::sync::OnceLock::new(),
         })
     }
 
-    /// `G = A⁻¹ Dᵀ F` explicitly (column-major).
-    fn explicit_g(&self, model: &Model) -> faer::Mat<f64> {
+    /// `G = A⁻¹ Dᵀ F` explicitly (column-major), formed on first use.
+    fn explicit_g(&self, model: &Model) -> &faer::Mat<f64> {
         use faer::linalg::solvers::Solve;
-        if let Some(g) = &self.g {
-            return g.clone();
-        }
-        let mut g = faer::Mat::<f64>::from_fn(model.n, model.n, |i, j| model.dt[(i, j)] * model.f[j]);
-        self.llt.solve_in_place(g.as_mut());
-        g
+        self.g_formed.get_or_init(|| {
+            let mut g = faer::Mat::<f64>::from_fn(model.n, model.n, |i, j| model.dt[(i, j)] * model.f[j]);
+            self.llt.solve_in_place(g.as_mut());
+            g
+        })
     }
 
     /// Form `G` explicitly: worth it before hundreds of fixed points (the λ1 search).
     fn with_explicit_g(&self, model: &Model) -> CouplingOps {
         CouplingOps {
             llt: self.llt.clone(),
-            g: Some(self.explicit_g(model)),
+            g: Some(self.explicit_g(model).clone()),
+            g_formed: std::sync::OnceLock::new(),
         }
     }
 
@@ -2622,7 +2626,7 @@ impl Ctx {
         let maxp = pivot_cap(n + 1, max_pivots);
         // The simplex accepts the interior point's basis if it is dual feasible (after at
         // most eight sign repairs); it then only certifies the vertex.
-        let (out, iterations) = ipm::lambda2_crash(model, &g, &gt, |crash| {
+        let (out, iterations) = ipm::lambda2_crash(model, g, &gt, |crash| {
             let run = dual_simplex(&lp, crash.basis, maxp, 8);
             (!matches!(run.status, LpStatus::NotDualFeasible | LpStatus::Singular))
                 .then_some((run, [crash.lower, crash.upper]))
