@@ -68,4 +68,6 @@ pub mod sparse;
 pub mod spatial;
 pub mod study;
 pub mod system;
+#[cfg(test)]
+mod test_support;
 pub mod uncoupled;

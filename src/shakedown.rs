@@ -3120,38 +3120,10 @@ mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
 
-    /// A random set of `n` cracks (uniform centres in the unit square, density 0.025,
-    /// half-lengths ×(0.5…1.5), no two closer than 0.2 (a + a′)) under hydrostatic
-    /// compression with a shear amplitude: the sampler of benches/shakedown.rs.
+    /// The bench's random set of `n` cracks under the standard load case with amplitude `s1`.
     fn random_system(n: usize, seed: u64, s1: &crate::loading::Stress) -> FrictionSystem {
-        use crate::geometry::{Crack, CrackSet, segment_distance};
-        use crate::loading::Stress;
-        use crate::material::Material;
-        use crate::system::Coupling;
-        let a = (0.025 / n as f64).sqrt();
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-        let mut v: Vec<Crack> = Vec::new();
-        while v.len() < n {
-            let c = Crack::new(
-                rng.random_range(0.0..1.0),
-                rng.random_range(0.0..1.0),
-                a * rng.random_range(0.5..1.5),
-                rng.random_range(0.0..std::f64::consts::PI),
-            );
-            if v.iter().all(|o| segment_distance(o, &c) > 0.2 * (o.a + c.a)) {
-                v.push(c);
-            }
-        }
-        FrictionSystem::from_cracks(
-            &CrackSet::new(v).unwrap(),
-            &Material::default(),
-            0.6,
-            &Stress::new(-1.0, 0.0, -1.0),
-            s1,
-            1.0,
-            Coupling::Full,
-        )
-        .unwrap()
+        use crate::test_support::{rejection_set, standard_system};
+        standard_system(&rejection_set(n, seed), s1)
     }
 
     fn shear() -> crate::loading::Stress {

@@ -1096,7 +1096,6 @@ mod tests {
     use crate::loading::Stress;
     use crate::population::{PopulationSpec, generate};
     use crate::shakedown::{LpMethod, lambda2_bound};
-    use crate::system::Coupling;
     use rand::{Rng, SeedableRng};
 
     fn system(n: usize, seed: u64) -> FrictionSystem {
@@ -1106,16 +1105,7 @@ mod tests {
             ..Default::default()
         };
         let set = generate(&spec, seed).unwrap().set;
-        FrictionSystem::from_cracks(
-            &set,
-            &Material::default(),
-            0.6,
-            &Stress::new(-1.0, 0.0, -1.0),
-            &Stress::new(0.0, 1.0, 0.0),
-            1.0,
-            Coupling::Full,
-        )
-        .unwrap()
+        crate::test_support::standard_system(&set, &Stress::new(0.0, 1.0, 0.0))
     }
 
     /// Weak duality holds for *any* multipliers once made stationary: random `z ≥ 0`

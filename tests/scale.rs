@@ -36,6 +36,11 @@ fn population(n: usize, seed: u64) -> CrackSet {
     generate(&spec, seed).unwrap().set
 }
 
+/// The coupled dense system of `set` under this file's load case (F, S0, S1, p0 = 1).
+fn coupled(set: &CrackSet, mat: &Material) -> FrictionSystem {
+    FrictionSystem::from_cracks(set, mat, F, &s0(), &s1(), 1.0, Coupling::Full).unwrap()
+}
+
 fn exact_w(sys: &FrictionSystem) -> f64 {
     let r = run_cycles(
         sys,
@@ -67,7 +72,7 @@ fn sparse_system(set: &CrackSet, mat: &Material, eps: f64) -> FrictionSystem {
 fn sparse_w_error_vanishes_as_eps_tightens() {
     let set = population(150, 3);
     let mat = Material::default();
-    let dense = FrictionSystem::from_cracks(&set, &mat, F, &s0(), &s1(), 1.0, Coupling::Full).unwrap();
+    let dense = coupled(&set, &mat);
     let w_dense = exact_w(&dense);
     let errs: Vec<f64> = [0.5, 0.2, 0.05, 0.01]
         .iter()
@@ -95,7 +100,7 @@ fn sparse_w_error_vanishes_as_eps_tightens() {
 fn large_n_converges_to_exact_solver_with_steps() {
     let set = population(120, 5);
     let mat = Material::default();
-    let sys = FrictionSystem::from_cracks(&set, &mat, F, &s0(), &s1(), 1.0, Coupling::Full).unwrap();
+    let sys = coupled(&set, &mat);
     let w_exact = exact_w(&sys);
     let prob = LargeProblem::from_system(&sys).unwrap();
     let mut errs = Vec::new();
@@ -144,7 +149,7 @@ fn large_n_converges_to_exact_solver_with_steps() {
 fn run_large_matches_dense_exact_end_to_end() {
     let set = population(200, 7);
     let mat = Material::default();
-    let sys = FrictionSystem::from_cracks(&set, &mat, F, &s0(), &s1(), 1.0, Coupling::Full).unwrap();
+    let sys = coupled(&set, &mat);
     let exact = run_cycles(
         &sys,
         &LoadProgram::proportional(&sys, LAMBDA),
@@ -357,7 +362,7 @@ fn lambda2_sparse_matches_dense_lp() {
         r0.lambda2
     );
 
-    let sys = FrictionSystem::from_cracks(&set, &mat, F, &s0(), &s1(), 1.0, Coupling::Full).unwrap();
+    let sys = coupled(&set, &mat);
     let rd = lambda2_dense(&sys).unwrap();
     let ld = rd.lambda2.unwrap();
     // The optimal v is admissible at λ2 (direct evaluation), and coupling matters.
@@ -440,7 +445,7 @@ fn lambda2_sparse_converges_to_dense_simplex_as_eps_tightens() {
     use crackdamp::shakedown_sparse::{Lambda2Options, lambda2_sparse};
     let set = population(150, 3);
     let mat = Material::default();
-    let sys = FrictionSystem::from_cracks(&set, &mat, F, &s0(), &s1(), 1.0, Coupling::Full).unwrap();
+    let sys = coupled(&set, &mat);
     let dense = lambda2_bound(&sys, LpMethod::Simplex).lambda2.unwrap();
     let mut errs = Vec::new();
     for eps in [0.3, 0.1, 0.01] {
@@ -534,7 +539,7 @@ fn lambda2_sparse_bracket_contains_the_dense_lp_value() {
     use crackdamp::shakedown_sparse::{Lambda2Options, Lambda2Status, lambda2_sparse};
     let set = population(150, 3);
     let mat = Material::default();
-    let sys = FrictionSystem::from_cracks(&set, &mat, F, &s0(), &s1(), 1.0, Coupling::Full).unwrap();
+    let sys = coupled(&set, &mat);
     let dense = lambda2_bound(&sys, LpMethod::Simplex).lambda2.unwrap();
     // The dual certificate uses Kᵀ = K: the model's direct evaluation is symmetric to
     // round-off (x·Ky = y·Kx; near blocks symmetrised, Eq. 39 pairs symmetric bit for bit).
