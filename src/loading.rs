@@ -116,6 +116,60 @@ pub fn check_friction_and_scale(f: f64, p0: f64) -> Result<(), InputError> {
     Ok(())
 }
 
+/// The load case of a crack set: the friction coefficient and the far-field stress
+/// `S(t) = p0 (S0 + λ S1 g(t))` (Eq. 41) without the load factor λ, which every caller
+/// passes on its own (it is what studies sweep and shakedown bounds solve for).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct LoadCase {
+    /// Coulomb friction coefficient `f`, the same at every crack; finite and ≥ 0.
+    pub friction: f64,
+    /// Mean stress `S0` in units of `p0`.
+    pub s0: Stress,
+    /// Oscillating stress `S1` at λ = 1 in units of `p0`.
+    pub s1: Stress,
+    /// Stress scale `p0`; finite and > 0 (default 1).
+    pub p0: f64,
+}
+
+impl LoadCase {
+    /// A load case with `p0 = 1`.
+    pub fn new(friction: f64, s0: Stress, s1: Stress) -> Self {
+        LoadCase {
+            friction,
+            s0,
+            s1,
+            p0: 1.0,
+        }
+    }
+
+    /// The same load case with stress scale `p0`.
+    pub fn with_p0(self, p0: f64) -> Self {
+        LoadCase { p0, ..self }
+    }
+
+    /// The mean stress `p0 S0`.
+    pub fn mean_stress(&self) -> Stress {
+        self.s0.scaled(self.p0)
+    }
+
+    /// The oscillating stress at λ = 1, `p0 S1`.
+    pub fn amplitude_stress(&self) -> Stress {
+        self.s1.scaled(self.p0)
+    }
+
+    /// Check `friction ≥ 0`, `p0 > 0` and that every stress component is finite; errors
+    /// name the field (`friction`, `p0`, `s0`, `s1`).
+    pub fn validate(&self) -> Result<(), InputError> {
+        check_friction_and_scale(self.friction, self.p0)?;
+        for (name, s) in [("s0", &self.s0), ("s1", &self.s1)] {
+            if ![s.sxx, s.sxy, s.syy].iter().all(|x| x.is_finite()) {
+                return Err(InputError::invalid(name, "every component must be finite"));
+            }
+        }
+        Ok(())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

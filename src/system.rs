@@ -172,6 +172,18 @@ impl FrictionSystem {
         })
     }
 
+    /// The system of a crack set under a [`LoadCase`](crate::loading::LoadCase): the same
+    /// as [`FrictionSystem::from_cracks`] with the case's friction, `S0`, `S1` and `p0`.
+    pub fn from_load_case(
+        set: &CrackSet,
+        mat: &Material,
+        case: &crate::loading::LoadCase,
+        coupling: Coupling,
+    ) -> Result<Self, InputError> {
+        case.validate()?;
+        Self::from_cracks(set, mat, case.friction, &case.s0, &case.s1, case.p0, coupling)
+    }
+
     /// Parse the JSON form
     /// `{"stiffness": [[..]], "friction": f | [..], "mean_load": [..], "amplitude": [..]}`.
     pub fn from_json(text: &str, path: &Path) -> Result<Self, InputError> {

@@ -251,70 +251,7 @@ impl LargeOptions {
     }
 }
 
-/// Which method [`choose_method`] picked.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Method {
-    /// Dense stiffness and the exact event-driven solver.
-    DenseExact,
-    /// Sparse operator and the incremental projected Gauss–Seidel method of this module.
-    LargeN,
-}
-
-/// The outcome of [`choose_method`].
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct MethodChoice {
-    /// The method.
-    pub method: Method,
-    /// Estimated peak memory of the dense exact path, bytes ([`dense_bytes`]).
-    pub dense_bytes: u64,
-    /// Why (one sentence, for the output).
-    pub reason: String,
-}
-
-/// Largest N for which [`choose_method`] picks the dense exact solver (its cost grows
-/// as O(N³) per cycle: about 0.1 s at N = 100, 4 s at N = 400 and 170 s CPU at
-/// N = 1000 at λ = 5 on the reference machine).
-pub const DENSE_MAX_N: usize = 500;
-
-/// Estimated peak memory of the dense exact path: the raw `K`, `Ks` and the solver's
-/// equality-set inverse, `3 (2N)² × 8` bytes, plus 16 MB.
-pub fn dense_bytes(n: usize) -> u64 {
-    let m = 2 * n as u64;
-    3 * m * m * 8 + (16 << 20)
-}
-
-/// Choose between the dense exact solver and the large-N method: dense exact iff
-/// `N ≤ DENSE_MAX_N` and [`dense_bytes`]`(N) ≤ available_bytes / 2`; otherwise large-N.
-pub fn choose_method(n: usize, available_bytes: u64) -> MethodChoice {
-    let dense = dense_bytes(n);
-    if n <= DENSE_MAX_N && dense <= available_bytes / 2 {
-        MethodChoice {
-            method: Method::DenseExact,
-            dense_bytes: dense,
-            reason: format!(
-                "N = {n} ≤ {DENSE_MAX_N} and the dense path needs about {} MB of {} MB available",
-                dense >> 20,
-                available_bytes >> 20
-            ),
-        }
-    } else {
-        let why = if n > DENSE_MAX_N {
-            format!("N = {n} > {DENSE_MAX_N} (the exact solver costs O(N³) per cycle)")
-        } else {
-            format!(
-                "the dense path needs about {} MB, more than half of the {} MB available",
-                dense >> 20,
-                available_bytes >> 20
-            )
-        };
-        MethodChoice {
-            method: Method::LargeN,
-            dense_bytes: dense,
-            reason: why,
-        }
-    }
-}
+pub use super::auto::{DENSE_MAX_N, Method, MethodChoice, choose_method, dense_bytes};
 
 /// Result of [`run_large`]: the protocol's [`CycleResult`] (identical in meaning to the
 /// exact solver's; `events` counts steps) plus the method's details.

@@ -14,6 +14,7 @@
 //! stepper [`incremental`]); each straight segment returns a [`SegmentReport`] or a
 //! [`SegmentFailure`] (a status, never a guess).
 
+pub mod auto;
 pub mod cycle;
 pub mod exact;
 pub mod incremental;
