@@ -306,6 +306,8 @@ fn invalid_input_is_an_error_naming_the_file() {
         "{e}"
     );
     assert!(e.to_string().contains("bad_fig"), "{e}");
+    // The message names the field, as a path into the figure description.
+    assert!(e.to_string().contains("series[0].y"), "{e}");
 
     let band = Figure {
         bands: vec![Band {
@@ -316,7 +318,9 @@ fn invalid_input_is_an_error_naming_the_file() {
         }],
         ..Figure::default()
     };
-    assert!(matches!(band.save(&stem), Err(PlotError::Length { .. })));
+    let e = band.save(&stem).unwrap_err();
+    assert!(matches!(e, PlotError::Length { .. }), "{e}");
+    assert!(e.to_string().contains("bands[0]."), "{e}");
 
     let range = Figure {
         y_range: Some((1.0, 1.0)),
@@ -330,10 +334,9 @@ fn invalid_input_is_an_error_naming_the_file() {
         x_range: Some((0.0, f64::NAN)),
         ..Figure::default()
     };
-    assert!(matches!(
-        range.save(&stem),
-        Err(PlotError::Range { axis: "x", .. })
-    ));
+    let e = range.save(&stem).unwrap_err();
+    assert!(matches!(e, PlotError::Range { axis: "x", .. }), "{e}");
+    assert!(e.to_string().contains("x_range"), "{e}");
 
     let glyph = Figure::new("", "", "𝓘 (mathematical script I)");
     let e = glyph.save(&stem).unwrap_err();
@@ -353,10 +356,9 @@ fn invalid_input_is_an_error_naming_the_file() {
         save_panels(&[], 2, &stem),
         Err(PlotError::Invalid { .. })
     ));
-    assert!(matches!(
-        save_panels(&[Figure::default()], 0, &stem),
-        Err(PlotError::Invalid { .. })
-    ));
+    let e = save_panels(&[Figure::default()], 0, &stem).unwrap_err();
+    assert!(matches!(e, PlotError::Invalid { .. }), "{e}");
+    assert!(e.to_string().contains("cols"), "{e}");
 
     let cracks = grid_cracks(3);
     let e = crack_map(&cracks, CrackColour::State(vec![NodeState::Stick; 8]), "", &stem).unwrap_err();
@@ -371,6 +373,7 @@ fn invalid_input_is_an_error_naming_the_file() {
         ),
         "{e}"
     );
+    assert!(e.to_string().contains("colour states"), "{e}");
     let e = crack_map(
         &cracks,
         CrackColour::Value {
