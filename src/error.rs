@@ -44,10 +44,60 @@ pub enum InputError {
     /// An invalid option or parameter value.
     #[error("invalid {name}: {message}")]
     Invalid {
-        /// Parameter name as the user knows it (e.g. `--friction`).
+        /// The struct field or function parameter, snake_case as in the code
+        /// (`friction`, `max_cycles`, `tol`); the command-line tool shows it as its
+        /// option (`--max-cycles`).
         name: String,
         /// What is wrong, including the valid range.
         message: String,
+    },
+    /// Two settings that cannot be combined (one of them would be silently ignored).
+    #[error("{name} cannot be used with {other}: {reason}")]
+    Conflict {
+        /// The setting that does not apply (field name, as in [`InputError::Invalid`]).
+        name: String,
+        /// The setting that makes it inapplicable.
+        other: String,
+        /// Why.
+        reason: String,
+    },
+    /// A value so large or small that the computation would overflow or underflow
+    /// the floating-point range (a silent 0, ∞ or NaN otherwise).
+    #[error("invalid {name}: {value:e} is outside the floating-point range this computation needs")]
+    Overflow {
+        /// The field or parameter, as in [`InputError::Invalid`].
+        name: String,
+        /// The offending value.
+        value: f64,
+    },
+    /// A dense allocation refused before it is attempted: it would not fit in memory.
+    #[error(
+        "{what} needs {} but only {} of memory is available",
+        human_bytes(*bytes),
+        human_bytes(*available)
+    )]
+    TooLarge {
+        /// What would be allocated (e.g. "the dense 2N×2N stiffness for N = 100000").
+        what: String,
+        /// Bytes it needs.
+        bytes: u64,
+        /// Bytes available (MemAvailable).
+        available: u64,
+    },
+    /// A symmetric matrix that must be positive definite is not (its Cholesky
+    /// factorisation fails).
+    #[error(
+        "{name} is not positive definite: smallest eigenvalue {min_eigenvalue:.6e} (max |entry| {scale:.6e}); \
+         the elastic energy ½ xᵀKx must be positive for every x ≠ 0"
+    )]
+    NotPositiveDefinite {
+        /// The matrix (field name, e.g. `stiffness`).
+        name: String,
+        /// Its smallest eigenvalue, in the matrix's units (NaN if the eigenvalue
+        /// solver did not converge).
+        min_eigenvalue: f64,
+        /// `max|K_ij|`, the scale the test is relative to.
+        scale: f64,
     },
     /// I/O failure.
     #[error("{path}: {source}")]
@@ -67,6 +117,17 @@ impl InputError {
             name: name.into(),
             message: message.into(),
         }
+    }
+}
+
+/// `bytes` as `12.3 GB` (decimal units), for messages.
+pub fn human_bytes(bytes: u64) -> String {
+    let b = bytes as f64;
+    match b {
+        b if b >= 1e9 => format!("{:.1} GB", b / 1e9),
+        b if b >= 1e6 => format!("{:.1} MB", b / 1e6),
+        b if b >= 1e3 => format!("{:.1} kB", b / 1e3),
+        _ => format!("{bytes} bytes"),
     }
 }
 

@@ -2,9 +2,11 @@
 //!
 //! Conventions for every command: `--json` prints exactly one JSON object on stdout;
 //! logs and progress go to stderr; input errors exit with status 2 and a message;
-//! solver results that cannot be guaranteed exit with status 3 (and still print).
+//! solver results that cannot be guaranteed exit with status 3 (and still print); results
+//! that cannot be written (stdout or an output file; not a closed pipe) exit with status 1.
+//! Benchmarks are not part of the tool: `cargo run --release --example bench -- --help`.
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 use std::process::ExitCode;
 
 mod commands;
@@ -42,22 +44,45 @@ enum Command {
     Study(commands::study::Args),
     /// Merge the shards of a study into the outputs of a single run.
     Merge(commands::merge::Args),
-    /// Large-N benchmarks: time, peak memory, method, W and W_uncoupled (issue 6).
-    Bench(commands::bench::Args),
 }
 
 fn main() -> ExitCode {
-    // `crackdamp ... | head` closes stdout early: end quietly like other Unix tools
-    // instead of reporting the failed `println!` as a crash.
+    // `println!` panics when stdout fails. A closed pipe (`crackdamp ... | head`) ends
+    // quietly like other Unix tools; any other failure (`> /dev/full`) is reported with
+    // status 1 instead of a crash or a silent success.
     let default_hook = std::panic::take_hook();
     std::panic::set_hook(Box::new(move |info| {
-        let msg = info.to_string();
-        if msg.contains("Broken pipe") || msg.contains("failed printing to stdout") {
-            std::process::exit(0);
+        let payload = info
+            .payload()
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| info.payload().downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        if let Some(e) = payload.strip_prefix("failed printing to stdout: ") {
+            commands::stdout_failed(e);
+        }
+        if payload.starts_with("failed printing to stderr") {
+            std::process::exit(i32::from(commands::EXIT_OUTPUT));
         }
         default_hook(info);
     }));
-    let cli = Cli::parse();
+    let mut cmd = commands::command_rules(Cli::command());
+    let matches = cmd.get_matches_mut();
+    let cli = Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
+    if let Some((name, sub)) = matches.subcommand() {
+        if let Some(sc) = cmd.find_subcommand(name) {
+            commands::set_known_flags(
+                sc.get_arguments()
+                    .filter_map(|a| a.get_long())
+                    .map(String::from)
+                    .collect(),
+            );
+        }
+        if let Err(e) = commands::check_bare_system(sub) {
+            eprintln!("error: {}", e.message);
+            return ExitCode::from(e.code);
+        }
+    }
     let result = match &cli.command {
         Command::Stiffness(a) => commands::stiffness::run(a),
         Command::Elastic(a) => commands::elastic::run(a),
@@ -69,8 +94,9 @@ fn main() -> ExitCode {
         Command::Reproduce(a) => commands::reproduce::run(a),
         Command::Study(a) => commands::study::run(a),
         Command::Merge(a) => commands::merge::run(a),
-        Command::Bench(a) => commands::bench::run(a),
     };
+    // Results printed before an error still reach the reader, or the failure is reported.
+    commands::finish_stdout();
     match result {
         Ok(code) => code,
         Err(e) => {

@@ -21,7 +21,10 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// Whether crack interaction is kept.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+///
+/// Spelled `full` / `none` in JSON, TOML and on the command line ([`FromStr`](std::str::FromStr),
+/// [`Display`](std::fmt::Display)).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Coupling {
     /// The full first-order stiffness Ks. Default.
@@ -29,6 +32,37 @@ pub enum Coupling {
     Full,
     /// Only the diagonal (each crack alone: the "uncoupled" model of Appendix A).
     None,
+}
+
+impl Coupling {
+    /// Every value, in the order of the documentation.
+    pub const ALL: [Coupling; 2] = [Coupling::Full, Coupling::None];
+
+    /// The lowercase name (`full`, `none`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Coupling::Full => "full",
+            Coupling::None => "none",
+        }
+    }
+}
+
+impl std::fmt::Display for Coupling {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Coupling {
+    type Err = InputError;
+
+    /// Parse `full` or `none` (case-insensitive); the error names the field `coupling`.
+    fn from_str(s: &str) -> Result<Self, InputError> {
+        Coupling::ALL
+            .into_iter()
+            .find(|c| c.name().eq_ignore_ascii_case(s.trim()))
+            .ok_or_else(|| InputError::invalid("coupling", format!("expected `full` or `none`, got `{s}`")))
+    }
 }
 
 /// Relative asymmetry `max|K - Kᵀ| / max|K|` accepted for a user-given stiffness.
@@ -65,7 +99,11 @@ enum FrictionJson {
 
 impl FrictionSystem {
     /// Validate and build: square 2N×2N, finite, symmetric to [`SYMMETRY_TOL`]
-    /// (then symmetrised exactly), positive diagonal, `f ≥ 0`, lengths agree.
+    /// (then symmetrised exactly), positive diagonal, positive definite
+    /// ([`check_positive_definite`]), `f ≥ 0`, lengths agree.
+    ///
+    /// Every test is relative to the matrix's own scale `max|K|`, so a stiffness in any
+    /// units (`c K` for any `c > 0`) is accepted or refused alike.
     pub fn new(
         stiffness: DMatrix<f64>,
         friction: Vec<f64>,
@@ -138,6 +176,7 @@ impl FrictionSystem {
             }
         }
         let stiffness = symmetric_part(&stiffness);
+        check_positive_definite(&stiffness)?;
         Ok(FrictionSystem {
             stiffness,
             friction,
@@ -260,6 +299,41 @@ impl FrictionSystem {
         let s = self.mean_load.amax().max(lambda.abs() * self.amplitude.amax());
         if s > 0.0 { s } else { 1.0 }
     }
+}
+
+/// Check that a symmetric stiffness is positive definite: the Cholesky factorisation
+/// `K / max|K| = L Lᵀ` exists (every pivot positive in floating point).
+///
+/// Dividing by `max|K|` first makes the test independent of the units of `K` and keeps
+/// the factorisation far from overflow or underflow. The elastic energy `½ xᵀ K x` of
+/// Sections 2.2 and 4.1 is positive only for such a `K`; for an indefinite one the
+/// frictional laws have no unique response and the shakedown bounds mean nothing. On
+/// failure the error is [`InputError::NotPositiveDefinite`] with the smallest eigenvalue
+/// (in the units of `K`). Cost: one dense Cholesky, `m³/3` flops for `m = 2N`, plus a
+/// symmetric eigenvalue solve only when the factorisation fails.
+pub fn check_positive_definite(k: &DMatrix<f64>) -> Result<(), InputError> {
+    let m = k.nrows();
+    let scale = k.amax();
+    if m == 0 || !(scale.is_finite() && scale > 0.0) {
+        return Err(InputError::invalid(
+            "stiffness",
+            format!("must be a non-zero finite {m}×{m} matrix"),
+        ));
+    }
+    let a = faer::Mat::<f64>::from_fn(m, m, |i, j| k[(i, j)] / scale);
+    if a.llt(faer::Side::Lower).is_ok() {
+        return Ok(());
+    }
+    let min_eigenvalue = a
+        .self_adjoint_eigenvalues(faer::Side::Lower)
+        .ok()
+        .and_then(|e| e.first().copied())
+        .map_or(f64::NAN, |e| e * scale);
+    Err(InputError::NotPositiveDefinite {
+        name: "stiffness".into(),
+        min_eigenvalue,
+        scale,
+    })
 }
 
 #[cfg(test)]

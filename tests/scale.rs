@@ -407,32 +407,6 @@ fn lambda2_sparse_matches_dense_lp() {
     assert!(lambda2_sparse(&set, &mat, F, &s0(), &s1(), 1.0, &bad).is_err());
 }
 
-/// The bench command: one JSON object with the method used and the measurements; the
-/// automatic choice picks dense exact for a small population and large-N when forced;
-/// bad input exits with status 2 and a message.
-#[test]
-fn bench_command_reports_method_and_memory() {
-    let exe = env!("CARGO_BIN_EXE_crackdamp");
-    let run = |args: &[&str]| std::process::Command::new(exe).args(args).output().unwrap();
-    let out = run(&["bench", "scale", "--n", "60", "--json"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert_eq!(v["method"], "dense-exact");
-    assert!(v["W"].as_f64().unwrap() > 0.0 && v["W_uncoupled"].as_f64().unwrap() > 0.0);
-    assert!(v["peak_rss_bytes"].as_u64().unwrap() > 0);
-    let out = run(&["bench", "scale", "--n", "60", "--method", "large-n", "--json"]);
-    let w: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert_eq!(w["method"], "large-n");
-    let (a, b) = (v["W"].as_f64().unwrap(), w["W"].as_f64().unwrap());
-    assert!((a / b - 1.0).abs() < 1e-3, "{a} vs {b}");
-    let out = run(&["bench", "scale", "--n", "0"]);
-    assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("--n"));
-    let out = run(&["bench", "scale", "--n", "60", "--eps", "2"]);
-    assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("eps"));
-}
-
 /// λ2 of the sparse model against the vertex-exact dense simplex
 /// (`shakedown::lambda2_bound`, the dense model): the error falls as eps tightens and is
 /// far inside the per-coefficient bound eps·c_ij (a coupling-weighted sum of coefficient

@@ -63,7 +63,7 @@ pub struct Args {
     #[arg(long)]
     pub eps: Option<f64>,
     /// Crack interaction: full (Ks) or none (diagonal only).
-    #[arg(long, value_enum, default_value_t = Coupling::Full)]
+    #[arg(long, default_value_t = Coupling::Full)]
     pub coupling: Coupling,
     /// Write every event (long format: event,g,node,state,v,w,Q,P,dissipation) to this CSV.
     #[arg(long)]

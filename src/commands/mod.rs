@@ -1,12 +1,19 @@
-//! One module per subcommand; shared argument groups and helpers here.
+//! One module per subcommand; the shared argument groups, the exit statuses, the mapping
+//! of library errors to messages that name options, and the one path to stdout.
+//!
+//! Exit statuses: 0 success; [`EXIT_OUTPUT`] = 1 when results could not be written
+//! (stdout or an output file); [`EXIT_INPUT`] = 2 for bad input; [`EXIT_SOLVER`] = 3 when
+//! a result is printed but the solver cannot guarantee it.
 
+use clap::parser::ValueSource;
+use clap::{ArgMatches, Command};
 use crackdamp::error::InputError;
 use crackdamp::geometry::CrackSet;
-use crackdamp::loading::Stress;
+use crackdamp::loading::{LoadCase, Stress};
 use crackdamp::material::{Material, Plane};
 use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
 
-pub mod bench;
 pub mod cycle;
 pub mod elastic;
 pub mod generate;
@@ -18,6 +25,9 @@ pub mod stiffness;
 pub mod study;
 pub mod uncoupled;
 
+/// Exit status when results could not be written (a full disk, a failed output file);
+/// a closed pipe (`| head`) is not an error.
+pub const EXIT_OUTPUT: u8 = 1;
 /// Exit status for input errors.
 pub const EXIT_INPUT: u8 = 2;
 /// Exit status for a solver result that is not guaranteed (non-convergence, ill-posed).
@@ -31,24 +41,165 @@ pub struct CliError {
 }
 
 impl From<InputError> for CliError {
+    /// Library errors name struct fields (`max_cycles`); the message names the option
+    /// (`--max-cycles`) through [`flag_for`].
     fn from(e: InputError) -> Self {
+        let message = match e {
+            InputError::Invalid { name, message } => format!("invalid {}: {message}", flag_for(&name)),
+            InputError::Conflict { name, other, reason } => {
+                format!(
+                    "{} cannot be used with {}: {reason}",
+                    flag_for(&name),
+                    flag_for(&other)
+                )
+            }
+            InputError::Overflow { name, value } => InputError::Overflow {
+                name: flag_for(&name),
+                value,
+            }
+            .to_string(),
+            e => e.to_string(),
+        };
         CliError {
             code: EXIT_INPUT,
-            message: e.to_string(),
+            message,
         }
     }
 }
 
 impl CliError {
+    /// An input error (exit status [`EXIT_INPUT`]).
     pub fn input(message: impl Into<String>) -> Self {
         CliError {
             code: EXIT_INPUT,
             message: message.into(),
         }
     }
+
+    /// A failed write of an output file (exit status [`EXIT_OUTPUT`]), naming the file.
+    #[allow(dead_code)] // for the subcommands' output files
+    pub fn output(path: &Path, e: &std::io::Error) -> Self {
+        CliError {
+            code: EXIT_OUTPUT,
+            message: format!("cannot write {}: {e}", path.display()),
+        }
+    }
 }
 
 pub type CmdResult = Result<std::process::ExitCode, CliError>;
+
+// ---------------------------------------------------------------------------------------
+// Library field names → command-line options
+// ---------------------------------------------------------------------------------------
+
+/// The long options of the subcommand being run (set once by `main`).
+static FLAGS: OnceLock<Vec<String>> = OnceLock::new();
+
+/// Field names whose option is not `--` + the name with `_` → `-`.
+const FIELD_FLAGS: &[(&str, &str)] = &[("f", "--friction"), ("steps_per_segment", "--steps")];
+
+/// Record the long options (without `--`) of the subcommand being run, so that
+/// [`flag_for`] names only options that exist.
+pub fn set_known_flags(flags: Vec<String>) {
+    // Set once per process; a second call (never made) would keep the first list.
+    let _ = FLAGS.set(flags);
+}
+
+/// The option that sets library field `name`: the explicit table [`FIELD_FLAGS`] first,
+/// then the rule `--` + `name` with `_` → `-` when the subcommand has that option (or
+/// when the options are not known). Names that are not a snake_case identifier (already
+/// an option like `--init random`, or a phrase) and fields of input files that no option
+/// sets (`stiffness`, `cracks`) are returned unchanged.
+pub fn flag_for(name: &str) -> String {
+    if let Some((_, flag)) = FIELD_FLAGS.iter().find(|(f, _)| *f == name) {
+        return (*flag).to_string();
+    }
+    let identifier = name.starts_with(|c: char| c.is_ascii_lowercase())
+        && name
+            .chars()
+            .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_');
+    if !identifier {
+        return name.to_string();
+    }
+    let long = name.replace('_', "-");
+    match FLAGS.get() {
+        Some(flags) if !flags.iter().any(|f| *f == long) => name.to_string(),
+        _ => format!("--{long}"),
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Rules for every subcommand
+// ---------------------------------------------------------------------------------------
+
+/// The parsing rules shared by every subcommand (applied to the whole tree by `main`):
+/// a numeric option takes any value starting with `-` (`--tol -1`, `--lambda -1e-3`, so
+/// that the value is validated and refused with its range instead of being taken for an
+/// unknown option), and every other option taking a value accepts a negative number.
+pub fn command_rules(cmd: Command) -> Command {
+    cmd.mut_args(arg_rules).mut_subcommands(command_rules)
+}
+
+fn arg_rules(a: clap::Arg) -> clap::Arg {
+    use std::any::TypeId;
+    if !a.get_action().takes_values() {
+        return a;
+    }
+    let t = a.get_value_parser().type_id();
+    let numeric = [
+        TypeId::of::<f64>(),
+        TypeId::of::<f32>(),
+        TypeId::of::<i64>(),
+        TypeId::of::<i32>(),
+        TypeId::of::<u64>(),
+        TypeId::of::<u32>(),
+        TypeId::of::<usize>(),
+        TypeId::of::<u16>(),
+        TypeId::of::<u8>(),
+    ]
+    .into_iter()
+    .any(|id| t == id);
+    if numeric {
+        a.allow_hyphen_values(true)
+    } else {
+        a.allow_negative_numbers(true)
+    }
+}
+
+/// Options that a bare `--system` does not use, with the reason (the JSON holds them).
+const NOT_WITH_SYSTEM: &[(&str, &str)] = &[
+    ("mu", "a bare system's stiffness already holds the material"),
+    ("nu", "a bare system's stiffness already holds the material"),
+    ("plane", "a bare system's stiffness already holds the material"),
+    ("coupling", "a bare system's stiffness is used as given"),
+    ("p0", "the system JSON holds the loads in its own units"),
+    ("friction", "the system JSON holds the friction coefficients"),
+    ("s0", "the system JSON holds the mean load"),
+    ("s1", "the system JSON holds the load amplitude"),
+];
+
+/// Refuse options that a bare `--system` would silently ignore (material, coupling,
+/// loads): exit status 2 naming both options. Called by `main` on the matches of every
+/// subcommand, so `cycle` and `shakedown` (the commands with `--system`) need not.
+pub fn check_bare_system(m: &ArgMatches) -> Result<(), CliError> {
+    let given = |id: &str| {
+        m.try_contains_id(id).unwrap_or(false) && m.value_source(id) == Some(ValueSource::CommandLine)
+    };
+    if !given("system") {
+        return Ok(());
+    }
+    match NOT_WITH_SYSTEM.iter().find(|(id, _)| given(id)) {
+        Some((id, why)) => Err(CliError::input(format!(
+            "--{} cannot be used with --system: {why}",
+            id.replace('_', "-")
+        ))),
+        None => Ok(()),
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Argument groups
+// ---------------------------------------------------------------------------------------
 
 /// The system of `cycle` and `shakedown`: a crack CSV with `--friction`, `--s0`, `--s1`,
 /// `--p0`, or a bare `--system` JSON.
@@ -57,7 +208,9 @@ pub struct SystemArgs {
     /// Crack CSV file (header x,y,a,phi); omit when using --system.
     #[arg(required_unless_present = "system", conflicts_with = "system")]
     pub cracks: Option<PathBuf>,
-    /// A bare discrete system as JSON {"stiffness","friction","mean_load","amplitude"}.
+    /// A bare discrete system as JSON {"stiffness","friction","mean_load","amplitude"}
+    /// (symmetric positive definite stiffness); takes no --mu/--nu/--plane/--coupling/
+    /// --p0/--friction/--s0/--s1.
     #[arg(long)]
     pub system: Option<PathBuf>,
     /// Friction coefficient f ≥ 0 (crack sets).
@@ -72,6 +225,19 @@ pub struct SystemArgs {
     /// Stress scale p0 > 0.
     #[arg(long, allow_hyphen_values = true, default_value_t = 1.0)]
     pub p0: f64,
+}
+
+impl SystemArgs {
+    /// The load case of a crack set (`--friction`, `--s0`, `--s1` required, `--p0`),
+    /// validated by [`LoadCase::validate`].
+    #[allow(dead_code)] // for `cycle` and `shakedown`
+    pub fn load_case(&self) -> Result<LoadCase, CliError> {
+        let (friction, s0, s1) = friction_and_loads(self.friction, self.s0.as_deref(), self.s1.as_deref())?;
+        let p0 = check_scalar("--p0", self.p0, true)?;
+        let case = LoadCase::new(friction, s0, s1).with_p0(p0);
+        case.validate()?;
+        Ok(case)
+    }
 }
 
 /// `--mu`, `--nu`, `--plane`.
@@ -105,6 +271,10 @@ impl MaterialArgs {
     }
 }
 
+// ---------------------------------------------------------------------------------------
+// Input helpers
+// ---------------------------------------------------------------------------------------
+
 /// Read and validate a crack CSV.
 pub fn read_cracks(path: &Path) -> Result<CrackSet, CliError> {
     Ok(CrackSet::read_csv(path)?)
@@ -113,17 +283,6 @@ pub fn read_cracks(path: &Path) -> Result<CrackSet, CliError> {
 /// Parse a `SXX,SXY,SYY` option.
 pub fn stress(s: &str, option: &str) -> Result<Stress, CliError> {
     Ok(Stress::parse(s, option)?)
-}
-
-/// Print one JSON object on stdout. A closed pipe (e.g. `| head`) ends the program
-/// quietly instead of panicking.
-pub fn print_json(v: &serde_json::Value) {
-    use std::io::Write;
-    let text = serde_json::to_string(v).expect("JSON values always serialise");
-    let mut out = std::io::stdout().lock();
-    if writeln!(out, "{text}").and_then(|_| out.flush()).is_err() {
-        std::process::exit(0);
-    }
 }
 
 /// A finite, optionally positive, scalar option.
@@ -148,4 +307,76 @@ pub fn friction_and_loads(
     let s0 = stress(s0.ok_or_else(|| CliError::input("--s0 is required"))?, "--s0")?;
     let s1 = stress(s1.ok_or_else(|| CliError::input("--s1 is required"))?, "--s1")?;
     Ok((f, s0, s1))
+}
+
+// ---------------------------------------------------------------------------------------
+// Output: the one path to stdout
+// ---------------------------------------------------------------------------------------
+
+/// Print one JSON object on stdout, through [`write_stdout`].
+pub fn print_json(v: &serde_json::Value) {
+    let text = serde_json::to_string(v).expect("JSON values always serialise");
+    write_stdout(&format!("{text}\n"));
+}
+
+/// Write `text` to stdout and flush. A closed pipe (`| head`) ends the program quietly
+/// with status 0, like other Unix tools; any other failure (a full disk, `> /dev/full`)
+/// ends it with a message and status [`EXIT_OUTPUT`] (see [`stdout_failed`]).
+pub fn write_stdout(text: &str) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    if let Err(e) = out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
+        stdout_failed(&e.to_string());
+    }
+}
+
+/// Flush stdout at the end of a command (`println!` leaves a last line without a newline
+/// in the buffer, and the runtime's own flush at exit ignores errors).
+pub fn finish_stdout() {
+    use std::io::Write;
+    if let Err(e) = std::io::stdout().flush() {
+        stdout_failed(&e.to_string());
+    }
+}
+
+/// End the program after a failed write to stdout, described by `error` (an
+/// `std::io::Error` as text, e.g. from `println!`'s panic message): quietly with status 0
+/// for a closed pipe, otherwise with `error: cannot write to stdout: …` and status
+/// [`EXIT_OUTPUT`].
+pub fn stdout_failed(error: &str) -> ! {
+    let broken_pipe = std::io::Error::from(std::io::ErrorKind::BrokenPipe).to_string();
+    if error.contains("Broken pipe") || error.contains("os error 32") || error.contains(&broken_pipe) {
+        std::process::exit(0);
+    }
+    eprintln!("error: cannot write to stdout: {error}");
+    std::process::exit(i32::from(EXIT_OUTPUT));
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fields_become_options() {
+        // No option list set in unit tests: the generic rule applies.
+        assert_eq!(flag_for("max_cycles"), "--max-cycles");
+        assert_eq!(flag_for("friction"), "--friction");
+        assert_eq!(flag_for("f"), "--friction");
+        assert_eq!(flag_for("steps_per_segment"), "--steps");
+        assert_eq!(flag_for("--init random"), "--init random");
+        assert_eq!(flag_for("max attempts"), "max attempts");
+        let e: CliError = InputError::invalid("max_cycles", "must be ≥ 1, got 0").into();
+        assert_eq!(e.message, "invalid --max-cycles: must be ≥ 1, got 0");
+        assert_eq!(e.code, EXIT_INPUT);
+        let e: CliError = InputError::Conflict {
+            name: "steps".into(),
+            other: "method".into(),
+            reason: "the exact solver has no steps".into(),
+        }
+        .into();
+        assert_eq!(
+            e.message,
+            "--steps cannot be used with --method: the exact solver has no steps"
+        );
+    }
 }

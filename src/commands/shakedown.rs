@@ -24,7 +24,7 @@ pub struct Args {
     #[command(flatten)]
     pub input: SystemArgs,
     /// Crack interaction: full or none.
-    #[arg(long, value_enum, default_value_t = Coupling::Full)]
+    #[arg(long, default_value_t = Coupling::Full)]
     pub coupling: Coupling,
     /// Empirical check: run the evolution from K random admissible initial slips at λ just
     /// below and above λ1, between λ1 and λ2, and just above λ2; report the fraction that

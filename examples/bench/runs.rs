@@ -1,343 +1,31 @@
-//! `crackdamp bench`: reproducible timings of the large-N path (issue 6), with wall and
-//! CPU time, peak memory (VmHWM) and the machine, on seeded populations.
-//!
-//! * `scale`: steady-state W at λ of one population (dense exact or large-N, chosen
-//!   automatically or forced), with W_uncoupled (Eq. 44) and W/W_uncoupled.
-//! * `compare`: the large-N method against the dense exact solver on the same population,
-//!   over lists of `eps` and steps.
-//! * `uncoupled`: Eq. (44) summed over 10⁷ cracks generated on the fly, or streamed from
-//!   a crack CSV.
-//! * `population`: generating N non-intersecting cracks and computing I (Eq. 42).
-//! * `study`: the realisation spread of W/W_uncoupled at λ for several N (Section 5.1).
-//! * `lambda2`: λ2 (complete-contact shakedown LP) with the sparse model, optionally
-//!   against the dense LP.
+//! The benchmarks: each runs one measurement and prints one JSON object (`--json`) or
+//! its text summary.
 
-use super::{CliError, CmdResult, EXIT_SOLVER, MaterialArgs, print_json, read_cracks, stress};
+use crate::args::{
+    Args, CompareArgs, Lambda2Args, Load, MethodArg, PopulationArgs, ScaleArgs, StudyArgs, UncoupledArgs,
+    Which,
+};
+use crate::machine::{Clock, machine, peak_rss_bytes};
+use crate::{BenchError, BenchResult, EXIT_SOLVER, emit, print_json};
 use crackdamp::geometry::CrackSet;
-use crackdamp::loading::Stress;
+use crackdamp::loading::{LoadCase, Stress};
 use crackdamp::material::Material;
 use crackdamp::population::{PopulationSpec, generate, interaction_coefficient};
 use crackdamp::solver::NoTrace;
+use crackdamp::solver::auto;
 use crackdamp::solver::cycle::{CycleOptions, CycleResult, LoadProgram, run_cycles};
 use crackdamp::solver::largen::{LargeOptions, LargeResult, Method, choose_method, run_large};
 use crackdamp::system::{Coupling, FrictionSystem};
 use crackdamp::uncoupled;
 use serde_json::{Value, json};
-use std::path::PathBuf;
 use std::process::ExitCode;
-use std::time::Instant;
 
-#[derive(clap::Args, Debug)]
-pub struct Args {
-    #[command(subcommand)]
-    pub which: Which,
-}
-
-#[derive(clap::Subcommand, Debug)]
-pub enum Which {
-    /// Steady-state W of one population at λ (time, peak memory, method, W, W_uncoupled).
-    Scale(ScaleArgs),
-    /// Large-N against the dense exact solver on one population (lists of eps and steps).
-    Compare(CompareArgs),
-    /// Eq. (44) over many cracks, generated on the fly or streamed from a CSV.
-    Uncoupled(UncoupledArgs),
-    /// Generate N non-intersecting cracks and compute I (Eq. 42).
-    Population(PopulationArgs),
-    /// Realisation spread of W/W_uncoupled for several N (Section 5.1, Fig. 5 type).
-    Study(StudyArgs),
-    /// λ2 (complete-contact shakedown LP) with the sparse model, optionally against the dense LP.
-    Lambda2(Lambda2Args),
-}
-
-#[derive(clap::Args, Debug)]
-pub struct Lambda2Args {
-    /// Number of cracks of the generated population.
-    #[arg(long, default_value_t = 10_000)]
-    pub n: usize,
-    /// Sparse-operator accuracy eps.
-    #[arg(long, allow_hyphen_values = true)]
-    pub eps: Option<f64>,
-    /// Also solve the dense LP (O(N²) memory; N up to about 10³) and report the error.
-    #[arg(long)]
-    pub dense: bool,
-    /// Stop when the certified bracket of λ2 is narrower than this (relative); 0 = iterate
-    /// the working-set LP to convergence.
-    #[arg(long, default_value_t = 0.0)]
-    pub gap: f64,
-    /// Maximum LP solves of the working-set iteration.
-    #[arg(long, default_value_t = 60)]
-    pub max_iter: usize,
-    #[command(flatten)]
-    pub load: Load,
-    /// Print one JSON object.
-    #[arg(long)]
-    pub json: bool,
-}
-
-/// Method selection on the CLI.
-#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
-pub enum MethodArg {
-    /// `choose_method(N, MemAvailable)`.
-    Auto,
-    /// The sparse operator and the incremental Gauss–Seidel method.
-    LargeN,
-    /// The dense stiffness and the exact event-driven solver.
-    DenseExact,
-}
-
-/// The loading and population options shared by the subcommands.
-#[derive(clap::Args, Debug, Clone)]
-pub struct Load {
-    /// Friction coefficient f ≥ 0.
-    #[arg(long, default_value_t = 0.6, allow_hyphen_values = true)]
-    pub friction: f64,
-    /// Mean stress S0 (times p0).
-    #[arg(long, default_value = "-1,0,-1", allow_hyphen_values = true)]
-    pub s0: String,
-    /// Cyclic stress S1 (times p0 λ g).
-    #[arg(long, default_value = "0,1,0", allow_hyphen_values = true)]
-    pub s1: String,
-    /// Load factor λ ≥ 0.
-    #[arg(long, default_value_t = 5.0, allow_hyphen_values = true)]
-    pub lambda: f64,
-    /// Stress scale p0 > 0.
-    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
-    pub p0: f64,
-    /// Mean semi-length ā of generated populations (default 0.1/√N in the unit square,
-    /// I ≈ 0.27–0.31); sizes uniform on [ā/2, 3ā/2].
-    #[arg(long, allow_hyphen_values = true)]
-    pub mean_a: Option<f64>,
-    /// Seed of the generated population.
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
-    #[command(flatten)]
-    pub material: MaterialArgs,
-}
-
-/// Large-N settings on the CLI (defaults of `LargeOptions`).
-#[derive(clap::Args, Debug, Clone)]
-pub struct LargeArgs {
-    /// Sparse-operator accuracy eps (per-coefficient relative error bound).
-    #[arg(long, allow_hyphen_values = true)]
-    pub eps: Option<f64>,
-    /// Steps per half cycle.
-    #[arg(long)]
-    pub steps: Option<usize>,
-    /// Steps per far-field (FMM) block.
-    #[arg(long)]
-    pub far_every: Option<usize>,
-    /// Steady-state tolerance relative to (force scale)/k.
-    #[arg(long, allow_hyphen_values = true)]
-    pub ss_tol: Option<f64>,
-}
-
-impl LargeArgs {
-    fn options(&self) -> Result<LargeOptions, CliError> {
-        let mut o = LargeOptions::default();
-        if let Some(e) = self.eps {
-            o.eps = e;
-        }
-        if let Some(s) = self.steps {
-            o.steps = s;
-        }
-        if let Some(m) = self.far_every {
-            o.far_every = m;
-        }
-        if let Some(t) = self.ss_tol {
-            o.ss_tol = t;
-            o.far_tol = o.far_tol.min(t);
-            o.tol = o.tol.min(o.far_tol);
-        }
-        o.validate()?;
-        Ok(o)
-    }
-}
-
-#[derive(clap::Args, Debug)]
-pub struct ScaleArgs {
-    /// Number of cracks of the generated population.
-    #[arg(long, default_value_t = 10_000)]
-    pub n: usize,
-    /// Use this crack CSV instead of generating a population.
-    #[arg(long, conflicts_with = "n")]
-    pub cracks: Option<PathBuf>,
-    /// Method.
-    #[arg(long, value_enum, default_value_t = MethodArg::Auto)]
-    pub method: MethodArg,
-    #[command(flatten)]
-    pub load: Load,
-    #[command(flatten)]
-    pub large: LargeArgs,
-    /// Print one JSON object.
-    #[arg(long)]
-    pub json: bool,
-}
-
-#[derive(clap::Args, Debug)]
-pub struct CompareArgs {
-    /// Number of cracks of the generated population.
-    #[arg(long, default_value_t = 1000)]
-    pub n: usize,
-    /// eps values to run (comma-separated; default steps).
-    #[arg(long, default_value = "0.3,0.1,0.03,0.01", allow_hyphen_values = true)]
-    pub eps_list: String,
-    /// Steps per half cycle to run (comma-separated; default eps).
-    #[arg(long, default_value = "4,8,16,32,64")]
-    pub steps_list: String,
-    #[command(flatten)]
-    pub load: Load,
-    /// Print one JSON object.
-    #[arg(long)]
-    pub json: bool,
-}
-
-#[derive(clap::Args, Debug)]
-pub struct UncoupledArgs {
-    /// Number of cracks generated on the fly (sizes uniform on [ā/2, 3ā/2], φ uniform).
-    #[arg(long, default_value_t = 10_000_000)]
-    pub n: usize,
-    /// Stream (a, φ) from this crack CSV instead (line by line).
-    #[arg(long)]
-    pub csv: Option<PathBuf>,
-    /// Write the generated cracks to this CSV (x = y = 0; for testing --csv), then exit.
-    #[arg(long)]
-    pub write_csv: Option<PathBuf>,
-    #[command(flatten)]
-    pub load: Load,
-    /// Repetitions of the sum (the median time is reported).
-    #[arg(long, default_value_t = 5)]
-    pub repeat: usize,
-    /// Print one JSON object.
-    #[arg(long)]
-    pub json: bool,
-}
-
-#[derive(clap::Args, Debug)]
-pub struct PopulationArgs {
-    /// Number of cracks.
-    #[arg(long, default_value_t = 1_000_000)]
-    pub n: usize,
-    /// Mean semi-length (default 0.1/√N).
-    #[arg(long, allow_hyphen_values = true)]
-    pub mean_a: Option<f64>,
-    /// Seed.
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
-    /// Print one JSON object.
-    #[arg(long)]
-    pub json: bool,
-}
-
-#[derive(clap::Args, Debug)]
-pub struct StudyArgs {
-    /// Population sizes (comma-separated).
-    #[arg(long, default_value = "100,1000,10000")]
-    pub n_list: String,
-    /// Realisations per size (seeds 1..=R).
-    #[arg(long, default_value_t = 20)]
-    pub realisations: usize,
-    /// Method.
-    #[arg(long, value_enum, default_value_t = MethodArg::Auto)]
-    pub method: MethodArg,
-    #[command(flatten)]
-    pub load: Load,
-    #[command(flatten)]
-    pub large: LargeArgs,
-    /// Print one JSON object.
-    #[arg(long)]
-    pub json: bool,
-}
-
-// ---------------------------------------------------------------------------------------
-// Machine and process measurements
-// ---------------------------------------------------------------------------------------
-
-fn proc_field(file: &str, key: &str) -> Option<u64> {
-    let text = std::fs::read_to_string(file).ok()?;
-    let line = text.lines().find(|l| l.starts_with(key))?;
-    line.split_whitespace().nth(1)?.parse().ok()
-}
-
-/// Peak resident set size (VmHWM), bytes.
-pub fn peak_rss_bytes() -> Option<u64> {
-    proc_field("/proc/self/status", "VmHWM:").map(|kb| kb * 1024)
-}
-
-/// Available memory (MemAvailable), bytes.
-pub fn available_bytes() -> Option<u64> {
-    proc_field("/proc/meminfo", "MemAvailable:").map(|kb| kb * 1024)
-}
-
-/// User + system CPU time of this process, seconds (from /proc/self/stat, 100 ticks/s).
-pub fn cpu_seconds() -> Option<f64> {
-    let text = std::fs::read_to_string("/proc/self/stat").ok()?;
-    let rest = &text[text.rfind(')')? + 2..];
-    let f: Vec<&str> = rest.split_whitespace().collect();
-    let ut: f64 = f.get(11)?.parse().ok()?;
-    let st: f64 = f.get(12)?.parse().ok()?;
-    Some((ut + st) / 100.0)
-}
-
-/// Print a benchmark's result (one JSON object with `--json`, pretty JSON otherwise).
-fn emit(out: &Value, json: bool) -> CmdResult {
-    if json {
-        print_json(out);
-    } else {
-        println!("{}", serde_json::to_string_pretty(out).expect("JSON"));
-    }
-    Ok(ExitCode::SUCCESS)
-}
-
-fn machine() -> Value {
-    let cpu = std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|t| {
-            t.lines()
-                .find(|l| l.starts_with("model name"))
-                .and_then(|l| l.split(':').nth(1))
-                .map(|s| s.trim().to_string())
-        })
-        .unwrap_or_else(|| "unknown".into());
-    let load = std::fs::read_to_string("/proc/loadavg")
-        .ok()
-        .map(|s| s.split_whitespace().take(3).collect::<Vec<_>>().join(" "))
-        .unwrap_or_default();
-    json!({
-        "cpu": cpu,
-        "cores": std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1),
-        "rayon_threads": rayon::current_num_threads(),
-        "load_average": load,
-        "mem_available_bytes": available_bytes(),
-    })
-}
-
-/// A timer of wall and CPU time.
-struct Clock {
-    wall: Instant,
-    cpu: f64,
-}
-
-impl Clock {
-    fn start() -> Self {
-        Clock {
-            wall: Instant::now(),
-            cpu: cpu_seconds().unwrap_or(0.0),
-        }
-    }
-    fn read(&self) -> (f64, f64) {
-        (
-            self.wall.elapsed().as_secs_f64(),
-            cpu_seconds().unwrap_or(0.0) - self.cpu,
-        )
-    }
-}
-
-fn parse_list<T: std::str::FromStr>(s: &str, name: &str) -> Result<Vec<T>, CliError> {
+fn parse_list<T: std::str::FromStr>(s: &str, name: &str) -> Result<Vec<T>, BenchError> {
     s.split(',')
         .map(|p| {
             p.trim()
                 .parse::<T>()
-                .map_err(|_| CliError::input(format!("invalid {name}: `{p}` in `{s}`")))
+                .map_err(|_| BenchError::input(format!("invalid {name}: `{p}` in `{s}`")))
         })
         .collect()
 }
@@ -346,38 +34,35 @@ fn parse_list<T: std::str::FromStr>(s: &str, name: &str) -> Result<Vec<T>, CliEr
 // Running one population
 // ---------------------------------------------------------------------------------------
 
+/// The material, the load case and the load factor of a benchmark.
 struct Loads {
     mat: Material,
-    f: f64,
-    s0: Stress,
-    s1: Stress,
+    case: LoadCase,
     lambda: f64,
-    p0: f64,
 }
 
-fn loads(l: &Load) -> Result<Loads, CliError> {
+fn loads(l: &Load) -> Result<Loads, BenchError> {
     let mat = l.material.material()?;
-    let s0 = stress(&l.s0, "--s0")?;
-    let s1 = stress(&l.s1, "--s1")?;
-    super::check_scalar("--friction", l.friction, false)?;
-    super::check_scalar("--lambda", l.lambda, false)?;
-    super::check_scalar("--p0", l.p0, true)?;
-    if l.friction < 0.0 || l.lambda < 0.0 {
-        return Err(CliError::input("--friction and --lambda must be ≥ 0"));
+    let s0 = Stress::parse(&l.s0, "s0")?;
+    let s1 = Stress::parse(&l.s1, "s1")?;
+    if !(l.lambda.is_finite() && l.lambda >= 0.0) {
+        return Err(BenchError::input(format!(
+            "invalid --lambda: must be finite and ≥ 0, got {}",
+            l.lambda
+        )));
     }
+    let case = LoadCase::new(l.friction, s0, s1).with_p0(l.p0);
+    case.validate()?;
     Ok(Loads {
         mat,
-        f: l.friction,
-        s0,
-        s1,
+        case,
         lambda: l.lambda,
-        p0: l.p0,
     })
 }
 
-fn population(n: usize, mean_a: Option<f64>, seed: u64) -> Result<(CrackSet, f64), CliError> {
+fn population(n: usize, mean_a: Option<f64>, seed: u64) -> Result<(CrackSet, f64), BenchError> {
     if n == 0 {
-        return Err(CliError::input("--n must be ≥ 1"));
+        return Err(BenchError::input("--n must be ≥ 1"));
     }
     let spec = PopulationSpec {
         n,
@@ -394,10 +79,10 @@ struct Run {
     details: Value,
 }
 
-fn run_one(set: &CrackSet, ld: &Loads, method: Method, opts: &LargeOptions) -> Result<Run, CliError> {
+fn run_one(set: &CrackSet, ld: &Loads, method: Method, opts: &LargeOptions) -> Result<Run, BenchError> {
     match method {
         Method::DenseExact => {
-            let sys = FrictionSystem::from_cracks(set, &ld.mat, ld.f, &ld.s0, &ld.s1, ld.p0, Coupling::Full)?;
+            let sys = FrictionSystem::from_load_case(set, &ld.mat, &ld.case, Coupling::Full)?;
             let prog = LoadProgram::proportional(&sys, ld.lambda);
             let r = run_cycles(&sys, &prog, None, &CycleOptions::default(), &mut NoTrace);
             Ok(Run {
@@ -406,7 +91,16 @@ fn run_one(set: &CrackSet, ld: &Loads, method: Method, opts: &LargeOptions) -> R
             })
         }
         Method::LargeN => {
-            let r: LargeResult = run_large(set, &ld.mat, ld.f, &ld.s0, &ld.s1, ld.p0, ld.lambda, opts);
+            let r: LargeResult = run_large(
+                set,
+                &ld.mat,
+                ld.case.friction,
+                &ld.case.s0,
+                &ld.case.s1,
+                ld.case.p0,
+                ld.lambda,
+                opts,
+            );
             Ok(Run {
                 details: json!({
                     "options": r.options,
@@ -435,7 +129,7 @@ fn pick(method: MethodArg, n: usize) -> (Method, String) {
         MethodArg::LargeN => (Method::LargeN, "forced by --method large-n".into()),
         MethodArg::DenseExact => (Method::DenseExact, "forced by --method dense-exact".into()),
         MethodArg::Auto => {
-            let c = choose_method(n, available_bytes().unwrap_or(u64::MAX));
+            let c = choose_method(n, auto::available_bytes().unwrap_or(u64::MAX));
             (c.method, c.reason)
         }
     }
@@ -448,16 +142,25 @@ fn method_name(m: Method) -> &'static str {
     }
 }
 
-fn w_uncoupled(set: &CrackSet, ld: &Loads) -> Result<f64, CliError> {
+fn w_uncoupled(set: &CrackSet, ld: &Loads) -> Result<f64, BenchError> {
     let pairs: Vec<(f64, f64)> = set.cracks().iter().map(|c| (c.a, c.phi)).collect();
-    Ok(uncoupled::dissipation_sum(&pairs, &ld.mat, ld.f, &ld.s0, &ld.s1, ld.lambda, ld.p0)?.w_total)
+    Ok(uncoupled_sum(&pairs, ld)?.w_total)
+}
+
+/// Eq. (44) summed over `(a, φ)` pairs.
+fn uncoupled_sum(pairs: &[(f64, f64)], ld: &Loads) -> Result<uncoupled::UncoupledSum, BenchError> {
+    let c = &ld.case;
+    Ok(uncoupled::dissipation_sum(
+        pairs, &ld.mat, c.friction, &c.s0, &c.s1, ld.lambda, c.p0,
+    )?)
 }
 
 // ---------------------------------------------------------------------------------------
 // Subcommands
 // ---------------------------------------------------------------------------------------
 
-pub fn run(a: &Args) -> CmdResult {
+/// Run the chosen benchmark.
+pub fn run(a: &Args) -> BenchResult {
     match &a.which {
         Which::Scale(s) => scale(s),
         Which::Compare(c) => compare(c),
@@ -468,7 +171,7 @@ pub fn run(a: &Args) -> CmdResult {
     }
 }
 
-fn lambda2_bench(a: &Lambda2Args) -> CmdResult {
+fn lambda2_bench(a: &Lambda2Args) -> BenchResult {
     use crackdamp::shakedown_sparse::{Lambda2Options, Lambda2Status, lambda2_dense, lambda2_sparse};
     let ld = loads(&a.load)?;
     let (set, interaction) = population(a.n, a.load.mean_a, a.load.seed)?;
@@ -479,9 +182,25 @@ fn lambda2_bench(a: &Lambda2Args) -> CmdResult {
     opts.gap = a.gap;
     opts.max_iter = a.max_iter;
     let clock = Clock::start();
-    let r = lambda2_sparse(&set, &ld.mat, ld.f, &ld.s0, &ld.s1, ld.p0, &opts)?;
+    let r = lambda2_sparse(
+        &set,
+        &ld.mat,
+        ld.case.friction,
+        &ld.case.s0,
+        &ld.case.s1,
+        ld.case.p0,
+        &opts,
+    )?;
     let (w, c) = clock.read();
-    let unc = uncoupled::dissipation(&set, &ld.mat, ld.f, &ld.s0, &ld.s1, ld.lambda, ld.p0)?;
+    let unc = uncoupled::dissipation(
+        &set,
+        &ld.mat,
+        ld.case.friction,
+        &ld.case.s0,
+        &ld.case.s1,
+        ld.lambda,
+        ld.case.p0,
+    )?;
     let mut out = json!({
         "n": set.len(), "interaction": interaction, "eps": opts.eps,
         "status": r.status, "lambda2": r.lambda2, "lambda_certified": r.lambda_certified, "lambda_upper": r.lambda_upper, "dual_residual": r.dual_residual,
@@ -493,7 +212,7 @@ fn lambda2_bench(a: &Lambda2Args) -> CmdResult {
         "lp_seconds": r.lp_seconds, "wall_seconds": w, "cpu_seconds": c,
     });
     if a.dense {
-        let sys = FrictionSystem::from_cracks(&set, &ld.mat, ld.f, &ld.s0, &ld.s1, ld.p0, Coupling::Full)?;
+        let sys = FrictionSystem::from_load_case(&set, &ld.mat, &ld.case, Coupling::Full)?;
         let clock = Clock::start();
         let rd = lambda2_dense(&sys)?;
         let (dw, dc) = clock.read();
@@ -519,13 +238,13 @@ fn lambda2_bench(a: &Lambda2Args) -> CmdResult {
     Ok(ExitCode::SUCCESS)
 }
 
-fn scale(a: &ScaleArgs) -> CmdResult {
+fn scale(a: &ScaleArgs) -> BenchResult {
     let ld = loads(&a.load)?;
     let opts = a.large.options()?;
     let clock = Clock::start();
     let (set, interaction) = match &a.cracks {
         Some(p) => {
-            let s = read_cracks(p)?;
+            let s = CrackSet::read_csv(p)?;
             let i = interaction_coefficient(&s);
             (s, i)
         }
@@ -543,13 +262,13 @@ fn scale(a: &ScaleArgs) -> CmdResult {
     let (wall, cpu) = clock.read();
     let wu = w_uncoupled(&set, &ld)?;
     let w = run.cycle.w;
-    let w_star = w.map(|w| ld.mat.w_star(w, ld.p0, set.mean_a()));
+    let w_star = w.map(|w| ld.mat.w_star(w, ld.case.p0, set.mean_a()));
     let out = json!({
         "n": n,
         "mean_a": set.mean_a(),
         "interaction": interaction,
         "lambda": ld.lambda,
-        "friction": ld.f,
+        "friction": ld.case.friction,
         "method": method_name(method),
         "method_reason": reason,
         "status": run.cycle.status,
@@ -600,7 +319,7 @@ fn scale(a: &ScaleArgs) -> CmdResult {
     Ok(ExitCode::SUCCESS)
 }
 
-fn compare(a: &CompareArgs) -> CmdResult {
+fn compare(a: &CompareArgs) -> BenchResult {
     let ld = loads(&a.load)?;
     let eps_list: Vec<f64> = parse_list(&a.eps_list, "--eps-list")?;
     let steps_list: Vec<usize> = parse_list(&a.steps_list, "--steps-list")?;
@@ -610,7 +329,7 @@ fn compare(a: &CompareArgs) -> CmdResult {
     let clock = Clock::start();
     let exact = run_one(&set, &ld, Method::DenseExact, &LargeOptions::default())?;
     let (ew, ec) = clock.read();
-    let we = exact.cycle.w.ok_or_else(|| CliError {
+    let we = exact.cycle.w.ok_or_else(|| BenchError {
         code: EXIT_SOLVER,
         message: format!(
             "the dense exact solver did not converge: {:?}",
@@ -619,7 +338,7 @@ fn compare(a: &CompareArgs) -> CmdResult {
     })?;
     eprintln!("dense exact: W = {we:.12e} ({ew:.1} s wall, {ec:.1} s CPU)");
     let mut rows = Vec::new();
-    let mut one = |label: &str, o: LargeOptions| -> Result<(), CliError> {
+    let mut one = |label: &str, o: LargeOptions| -> Result<(), BenchError> {
         let clock = Clock::start();
         let r = run_one(&set, &ld, Method::LargeN, &o)?;
         let (w, c) = clock.read();
@@ -662,13 +381,18 @@ fn compare(a: &CompareArgs) -> CmdResult {
     emit(&out, a.json)
 }
 
-fn uncoupled_bench(a: &UncoupledArgs) -> CmdResult {
+fn uncoupled_bench(a: &UncoupledArgs) -> BenchResult {
+    if a.repeat == 0 {
+        return Err(BenchError::input("invalid --repeat: must be ≥ 1, got 0"));
+    }
     let ld = loads(&a.load)?;
+    let ld_ref = &ld;
     let mut out = json!({"lambda": ld.lambda, "machine": machine()});
     if let Some(path) = &a.csv {
         let clock = Clock::start();
         let stream = uncoupled::csv_stream(path)?;
-        let r = uncoupled::dissipation_streaming(stream, &ld.mat, ld.f, &ld.s0, &ld.s1, ld.lambda, ld.p0)?;
+        let c = &ld.case;
+        let r = uncoupled::dissipation_streaming(stream, &ld.mat, c.friction, &c.s0, &c.s1, ld.lambda, c.p0)?;
         let (w, c) = clock.read();
         out["source"] = json!(path.display().to_string());
         out["n"] = json!(r.n);
@@ -684,7 +408,7 @@ fn uncoupled_bench(a: &UncoupledArgs) -> CmdResult {
         let (gw, gc) = clock.read();
         if let Some(p) = &a.write_csv {
             use std::io::Write;
-            let io = |e: std::io::Error| CliError::input(format!("{}: {e}", p.display()));
+            let io = |e: std::io::Error| BenchError::output(p, &e);
             let mut f = std::io::BufWriter::new(std::fs::File::create(p).map_err(io)?);
             writeln!(f, "x,y,a,phi").map_err(io)?;
             for (a, phi) in &pairs {
@@ -696,11 +420,9 @@ fn uncoupled_bench(a: &UncoupledArgs) -> CmdResult {
         }
         let mut times = Vec::new();
         let mut r = None;
-        for _ in 0..a.repeat.max(1) {
+        for _ in 0..a.repeat {
             let clock = Clock::start();
-            r = Some(uncoupled::dissipation_sum(
-                &pairs, &ld.mat, ld.f, &ld.s0, &ld.s1, ld.lambda, ld.p0,
-            )?);
+            r = Some(uncoupled_sum(&pairs, ld_ref)?);
             times.push(clock.read());
         }
         let r = r.expect("at least one repetition");
@@ -723,7 +445,7 @@ fn uncoupled_bench(a: &UncoupledArgs) -> CmdResult {
     emit(&out, a.json)
 }
 
-fn population_bench(a: &PopulationArgs) -> CmdResult {
+fn population_bench(a: &PopulationArgs) -> BenchResult {
     let clock = Clock::start();
     let spec = PopulationSpec {
         n: a.n,
@@ -744,12 +466,12 @@ fn population_bench(a: &PopulationArgs) -> CmdResult {
     emit(&out, a.json)
 }
 
-fn study(a: &StudyArgs) -> CmdResult {
+fn study(a: &StudyArgs) -> BenchResult {
     let ld = loads(&a.load)?;
     let opts = a.large.options()?;
     let ns: Vec<usize> = parse_list(&a.n_list, "--n-list")?;
     if a.realisations == 0 {
-        return Err(CliError::input("--realisations must be ≥ 1"));
+        return Err(BenchError::input("--realisations must be ≥ 1"));
     }
     let mut rows = Vec::new();
     let total = Clock::start();
