@@ -366,4 +366,61 @@ mod tests {
         let bad = r#"{"stiffness": [[2, 0.3],[0.3, 2]], "friction": 0.5, "mean_load": [0,1,3], "amplitude": [1,0]}"#;
         assert!(FrictionSystem::from_json(bad, Path::new("s.json")).is_err());
     }
+
+    /// Positive definiteness is decided relative to max|K|: the same matrices in units
+    /// scaled by 1e-9 … 1e12 are accepted or refused alike, and the reported smallest
+    /// eigenvalue scales with them (relative 1e-12: a 4×4 symmetric eigenvalue solve is
+    /// accurate to a few ε of max|K|, and this eigenvalue is of the order of max|K|).
+    #[test]
+    fn positive_definite_in_any_units() {
+        let spd = [
+            2.0, 0.1, 0.0, 0.05, 0.1, 2.0, 0.05, 0.0, 0.0, 0.05, 2.0, 0.2, 0.05, 0.0, 0.2, 2.0,
+        ];
+        // The block [[2, 2.5], [2.5, 2]] of nodes 0 and 3 has eigenvalue −0.5; the whole
+        // matrix's smallest eigenvalue is computed below by nalgebra as the reference.
+        let mut indefinite = spd;
+        indefinite[3] = 2.5;
+        indefinite[12] = 2.5;
+        let reference = DMatrix::from_row_slice(4, 4, &indefinite)
+            .symmetric_eigenvalues()
+            .min();
+        assert!(reference < -0.4);
+        for c in [1e-9, 1e-6, 1e-3, 1.0, 1e3, 1e6, 1e9, 1e12] {
+            let scaled = |m: &[f64; 16]| DMatrix::from_row_slice(4, 4, m) * c;
+            let sys = FrictionSystem::new(
+                scaled(&spd),
+                vec![0.5, 0.5],
+                DVector::from_vec(vec![0.0, 0.0, c, c]),
+                DVector::from_vec(vec![c, 0.0, 0.0, 0.0]),
+            );
+            assert!(sys.is_ok(), "scale {c}: {:?}", sys.err());
+            match check_positive_definite(&scaled(&indefinite)) {
+                Err(InputError::NotPositiveDefinite {
+                    min_eigenvalue,
+                    scale,
+                    ..
+                }) => {
+                    assert!(
+                        (min_eigenvalue / (reference * c) - 1.0).abs() < 1e-12,
+                        "scale {c}: {min_eigenvalue}"
+                    );
+                    assert!((scale / (2.5 * c) - 1.0).abs() < 1e-15);
+                }
+                other => panic!("scale {c}: expected NotPositiveDefinite, got {other:?}"),
+            }
+        }
+        // Positive semi-definite but singular (x = [1, -1] has zero energy): refused.
+        let singular = DMatrix::from_row_slice(2, 2, &[1.0, 1.0, 1.0, 1.0]);
+        assert!(check_positive_definite(&singular).is_err());
+    }
+
+    #[test]
+    fn coupling_parses_its_names() {
+        for c in Coupling::ALL {
+            assert_eq!(c.to_string().parse::<Coupling>().unwrap(), c);
+        }
+        assert_eq!("NONE".parse::<Coupling>().unwrap(), Coupling::None);
+        let e = "partial".parse::<Coupling>().unwrap_err().to_string();
+        assert!(e.contains("coupling") && e.contains("partial"), "{e}");
+    }
 }
