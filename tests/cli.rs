@@ -525,7 +525,8 @@ fn negative_values_reach_validation() {
         "0,1,0",
     ];
     // (command and options, option under test, its value, more options, text of the message)
-    let cases: Vec<(&[&str], &str, &str, &[&str], &str)> = vec![
+    type Case<'a> = (&'a [&'a str], &'a str, &'a str, &'a [&'a str], &'a str);
+    let cases: Vec<Case> = vec![
         (&cycle, "--tol", "-1", &[], "--tol"),
         (&cycle, "--tol", "-1e-3", &[], "--tol"),
         (&cycle, "--max-cycles", "-1", &[], "--max-cycles"),

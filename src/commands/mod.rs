@@ -123,7 +123,7 @@ pub fn flag_for(name: &str) -> String {
     }
     let long = name.replace('_', "-");
     match FLAGS.get() {
-        Some(flags) if !flags.iter().any(|f| *f == long) => name.to_string(),
+        Some(flags) if !flags.contains(&long) => name.to_string(),
         _ => format!("--{long}"),
     }
 }
