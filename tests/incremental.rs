@@ -462,14 +462,14 @@ fn unsolvable_step_is_reported_as_no_rate_solution() {
     // s (1 − f b) = Qt − f Pt > 0, impossible with f b = 1.2; forward slip needs
     // s (1 + f b) = −(Qt + f Pt) < 0; opening needs w = (b Qt − Pt)/(1 − b²) = −5/3 < 0.
     // The step LCP has no solution, so Lemke must end on a ray.
-    let ks = DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 1.0]);
-    let sys = FrictionSystem::new(
-        ks,
-        vec![0.6],
-        DVector::from_vec(vec![0.0, 1.0]),
-        DVector::from_vec(vec![1.0, 0.0]),
-    )
-    .unwrap();
+    // Built field by field: `FrictionSystem::new` refuses an indefinite stiffness, and this
+    // test is about what the solver reports when it is given one anyway.
+    let sys = FrictionSystem {
+        stiffness: DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 1.0]),
+        friction: vec![0.6],
+        mean_load: DVector::from_vec(vec![0.0, 1.0]),
+        amplitude: DVector::from_vec(vec![1.0, 0.0]),
+    };
     let mut ev = Incremental::new(&sys, 1);
     let mut x = DVector::zeros(2);
     let fa = DVector::from_vec(vec![0.0, 1.0]);

@@ -58,13 +58,18 @@ fn system(
     f0: Vec<f64>,
     f1: Vec<f64>,
 ) -> FrictionSystem {
+    FrictionSystem::new(blocks(a, d, c), f, DVector::from_vec(f0), DVector::from_vec(f1)).unwrap()
+}
+
+/// The stiffness `[[A, Dᵀ], [D, C]]`.
+fn blocks(a: &DMatrix<f64>, d: &DMatrix<f64>, c: &DMatrix<f64>) -> DMatrix<f64> {
     let n = a.nrows();
     let mut ks = DMatrix::zeros(2 * n, 2 * n);
     ks.view_mut((0, 0), (n, n)).copy_from(a);
     ks.view_mut((n, 0), (n, n)).copy_from(d);
     ks.view_mut((0, n), (n, n)).copy_from(&d.transpose());
     ks.view_mut((n, n), (n, n)).copy_from(c);
-    FrictionSystem::new(ks, f, DVector::from_vec(f0), DVector::from_vec(f1)).unwrap()
+    ks
 }
 
 fn opts(method: LpMethod) -> ShakedownOptions {
@@ -602,14 +607,14 @@ fn box_fallback_agrees_with_interior_point() {
     let a = DMatrix::from_row_slice(2, 2, &[1.0, 1.5, 1.5, 1.0]);
     let d = DMatrix::from_row_slice(2, 2, &[0.0, 0.1, -0.2, 0.0]);
     let c = DMatrix::identity(2, 2) * 3.0;
-    let sys = system(
-        &a,
-        &d,
-        &c,
-        vec![0.6, 0.4],
-        vec![0.1, -0.2, 1.0, 0.8],
-        vec![0.7, -0.4, 0.2, 0.1],
-    );
+    // A = [[1, 1.5], [1.5, 1]] is indefinite, which `FrictionSystem::new` refuses; the
+    // system is built field by field because this test is about the LP on such a system.
+    let sys = FrictionSystem {
+        stiffness: blocks(&a, &d, &c),
+        friction: vec![0.6, 0.4],
+        mean_load: DVector::from_vec(vec![0.1, -0.2, 1.0, 0.8]),
+        amplitude: DVector::from_vec(vec![0.7, -0.4, 0.2, 0.1]),
+    };
     let s = shakedown_bounds(&sys, &ShakedownOptions::default());
     assert!(s.lambda2_detail.certificate.fallback);
     let i = shakedown_bounds(&sys, &opts(LpMethod::InteriorPoint));
