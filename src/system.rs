@@ -21,7 +21,10 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// Whether crack interaction is kept.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+///
+/// Spelled `full` / `none` in JSON, TOML and on the command line ([`FromStr`](std::str::FromStr),
+/// [`Display`](std::fmt::Display)).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Coupling {
     /// The full first-order stiffness Ks. Default.
@@ -29,6 +32,37 @@ pub enum Coupling {
     Full,
     /// Only the diagonal (each crack alone: the "uncoupled" model of Appendix A).
     None,
+}
+
+impl Coupling {
+    /// Every value, in the order of the documentation.
+    pub const ALL: [Coupling; 2] = [Coupling::Full, Coupling::None];
+
+    /// The lowercase name (`full`, `none`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Coupling::Full => "full",
+            Coupling::None => "none",
+        }
+    }
+}
+
+impl std::fmt::Display for Coupling {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Coupling {
+    type Err = InputError;
+
+    /// Parse `full` or `none` (case-insensitive); the error names the field `coupling`.
+    fn from_str(s: &str) -> Result<Self, InputError> {
+        Coupling::ALL
+            .into_iter()
+            .find(|c| c.name().eq_ignore_ascii_case(s.trim()))
+            .ok_or_else(|| InputError::invalid("coupling", format!("expected `full` or `none`, got `{s}`")))
+    }
 }
 
 /// Relative asymmetry `max|K - Kᵀ| / max|K|` accepted for a user-given stiffness.
@@ -65,7 +99,11 @@ enum FrictionJson {
 
 impl FrictionSystem {
     /// Validate and build: square 2N×2N, finite, symmetric to [`SYMMETRY_TOL`]
-    /// (then symmetrised exactly), positive diagonal, `f ≥ 0`, lengths agree.
+    /// (then symmetrised exactly), positive diagonal, positive definite
+    /// ([`check_positive_definite`]), `f ≥ 0`, lengths agree.
+    ///
+    /// Every test is relative to the matrix's own scale `max|K|`, so a stiffness in any
+    /// units (`c K` for any `c > 0`) is accepted or refused alike.
     pub fn new(
         stiffness: DMatrix<f64>,
         friction: Vec<f64>,
@@ -138,6 +176,7 @@ impl FrictionSystem {
             }
         }
         let stiffness = symmetric_part(&stiffness);
+        check_positive_definite(&stiffness)?;
         Ok(FrictionSystem {
             stiffness,
             friction,
@@ -262,6 +301,41 @@ impl FrictionSystem {
     }
 }
 
+/// Check that a symmetric stiffness is positive definite: the Cholesky factorisation
+/// `K / max|K| = L Lᵀ` exists (every pivot positive in floating point).
+///
+/// Dividing by `max|K|` first makes the test independent of the units of `K` and keeps
+/// the factorisation far from overflow or underflow. The elastic energy `½ xᵀ K x` of
+/// Sections 2.2 and 4.1 is positive only for such a `K`; for an indefinite one the
+/// frictional laws have no unique response and the shakedown bounds mean nothing. On
+/// failure the error is [`InputError::NotPositiveDefinite`] with the smallest eigenvalue
+/// (in the units of `K`). Cost: one dense Cholesky, `m³/3` flops for `m = 2N`, plus a
+/// symmetric eigenvalue solve only when the factorisation fails.
+pub fn check_positive_definite(k: &DMatrix<f64>) -> Result<(), InputError> {
+    let m = k.nrows();
+    let scale = k.amax();
+    if m == 0 || !(scale.is_finite() && scale > 0.0) {
+        return Err(InputError::invalid(
+            "stiffness",
+            format!("must be a non-zero finite {m}×{m} matrix"),
+        ));
+    }
+    let a = faer::Mat::<f64>::from_fn(m, m, |i, j| k[(i, j)] / scale);
+    if a.llt(faer::Side::Lower).is_ok() {
+        return Ok(());
+    }
+    let min_eigenvalue = a
+        .self_adjoint_eigenvalues(faer::Side::Lower)
+        .ok()
+        .and_then(|e| e.first().copied())
+        .map_or(f64::NAN, |e| e * scale);
+    Err(InputError::NotPositiveDefinite {
+        name: "stiffness".into(),
+        min_eigenvalue,
+        scale,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -291,5 +365,62 @@ mod tests {
         assert!(FrictionSystem::from_json(bad, Path::new("s.json")).is_err());
         let bad = r#"{"stiffness": [[2, 0.3],[0.3, 2]], "friction": 0.5, "mean_load": [0,1,3], "amplitude": [1,0]}"#;
         assert!(FrictionSystem::from_json(bad, Path::new("s.json")).is_err());
+    }
+
+    /// Positive definiteness is decided relative to max|K|: the same matrices in units
+    /// scaled by 1e-9 … 1e12 are accepted or refused alike, and the reported smallest
+    /// eigenvalue scales with them (relative 1e-12: a 4×4 symmetric eigenvalue solve is
+    /// accurate to a few ε of max|K|, and this eigenvalue is of the order of max|K|).
+    #[test]
+    fn positive_definite_in_any_units() {
+        let spd = [
+            2.0, 0.1, 0.0, 0.05, 0.1, 2.0, 0.05, 0.0, 0.0, 0.05, 2.0, 0.2, 0.05, 0.0, 0.2, 2.0,
+        ];
+        // The block [[2, 2.5], [2.5, 2]] of nodes 0 and 3 has eigenvalue −0.5; the whole
+        // matrix's smallest eigenvalue is computed below by nalgebra as the reference.
+        let mut indefinite = spd;
+        indefinite[3] = 2.5;
+        indefinite[12] = 2.5;
+        let reference = DMatrix::from_row_slice(4, 4, &indefinite)
+            .symmetric_eigenvalues()
+            .min();
+        assert!(reference < -0.4);
+        for c in [1e-9, 1e-6, 1e-3, 1.0, 1e3, 1e6, 1e9, 1e12] {
+            let scaled = |m: &[f64; 16]| DMatrix::from_row_slice(4, 4, m) * c;
+            let sys = FrictionSystem::new(
+                scaled(&spd),
+                vec![0.5, 0.5],
+                DVector::from_vec(vec![0.0, 0.0, c, c]),
+                DVector::from_vec(vec![c, 0.0, 0.0, 0.0]),
+            );
+            assert!(sys.is_ok(), "scale {c}: {:?}", sys.err());
+            match check_positive_definite(&scaled(&indefinite)) {
+                Err(InputError::NotPositiveDefinite {
+                    min_eigenvalue,
+                    scale,
+                    ..
+                }) => {
+                    assert!(
+                        (min_eigenvalue / (reference * c) - 1.0).abs() < 1e-12,
+                        "scale {c}: {min_eigenvalue}"
+                    );
+                    assert!((scale / (2.5 * c) - 1.0).abs() < 1e-15);
+                }
+                other => panic!("scale {c}: expected NotPositiveDefinite, got {other:?}"),
+            }
+        }
+        // Positive semi-definite but singular (x = [1, -1] has zero energy): refused.
+        let singular = DMatrix::from_row_slice(2, 2, &[1.0, 1.0, 1.0, 1.0]);
+        assert!(check_positive_definite(&singular).is_err());
+    }
+
+    #[test]
+    fn coupling_parses_its_names() {
+        for c in Coupling::ALL {
+            assert_eq!(c.to_string().parse::<Coupling>().unwrap(), c);
+        }
+        assert_eq!("NONE".parse::<Coupling>().unwrap(), Coupling::None);
+        let e = "partial".parse::<Coupling>().unwrap_err().to_string();
+        assert!(e.contains("coupling") && e.contains("partial"), "{e}");
     }
 }
