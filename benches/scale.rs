@@ -9,7 +9,7 @@
 //! which also report CPU time, peak memory (VmHWM) and the machine.
 
 use crackdamp::geometry::CrackSet;
-use crackdamp::loading::Stress;
+use crackdamp::loading::{LoadCase, Stress};
 use crackdamp::material::Material;
 use crackdamp::population::{PopulationSpec, generate};
 use crackdamp::solver::largen::{LargeOptions, run_large};
@@ -83,7 +83,7 @@ fn bench_uncoupled(c: &mut Criterion) {
     let n = 1_000_000;
     let pairs = random_sizes_angles(n, 1e-4, 0.5, 1).unwrap();
     g.bench_function(BenchmarkId::from_parameter(n), |b| {
-        b.iter(|| dissipation_sum(black_box(&pairs), &mat, 0.6, &s0, &s1, 5.0, 1.0).unwrap())
+        b.iter(|| dissipation_sum(black_box(&pairs), &mat, &LoadCase::new(0.6, s0, s1), 5.0).unwrap())
     });
     g.finish();
 }

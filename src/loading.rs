@@ -99,17 +99,17 @@ pub fn nodal_forces(set: &CrackSet, s: &Stress) -> DVector<f64> {
 }
 
 /// Validate a friction coefficient `f ≥ 0` and a stress scale `p0 > 0` (both finite),
-/// naming the CLI options `--friction` and `--p0` in the error.
+/// naming the fields `friction` and `p0` in the error.
 pub fn check_friction_and_scale(f: f64, p0: f64) -> Result<(), InputError> {
     if !(f.is_finite() && f >= 0.0) {
         return Err(InputError::invalid(
-            "--friction",
+            "friction",
             format!("must be finite and ≥ 0, got {f}"),
         ));
     }
     if !(p0.is_finite() && p0 > 0.0) {
         return Err(InputError::invalid(
-            "--p0",
+            "p0",
             format!("must be finite and > 0, got {p0}"),
         ));
     }

@@ -41,13 +41,13 @@ impl Material {
     pub fn new(mu: f64, nu: f64, plane: Plane) -> Result<Self, InputError> {
         if !(mu.is_finite() && mu > 0.0) {
             return Err(InputError::invalid(
-                "--mu",
+                "mu",
                 format!("shear modulus must satisfy 0 < mu < inf, got {mu}"),
             ));
         }
         if !(nu.is_finite() && nu > -1.0 && nu < 0.5) {
             return Err(InputError::invalid(
-                "--nu",
+                "nu",
                 format!("Poisson's ratio must satisfy -1 < nu < 0.5, got {nu}"),
             ));
         }

@@ -4,7 +4,7 @@
 //! p0 = 1, f = 0.6, λ = 5 (all cracks active, unique steady state).
 
 use crackdamp::geometry::{Crack, CrackSet};
-use crackdamp::loading::Stress;
+use crackdamp::loading::{LoadCase, Stress};
 use crackdamp::material::Material;
 use crackdamp::population::{PopulationSpec, generate};
 use crackdamp::solver::NoTrace;
@@ -122,7 +122,7 @@ fn large_n_converges_to_exact_solver_with_steps() {
     assert!(errs[3] < 0.25 * errs[0], "{errs:?}");
 
     // Uncoupled: exact (Eq. 44 sum) at 2 and 8 steps per half cycle.
-    let unc = crackdamp::uncoupled::dissipation(&set, &mat, F, &s0(), &s1(), LAMBDA, 1.0).unwrap();
+    let unc = crackdamp::uncoupled::dissipation(&set, &mat, &LoadCase::new(F, s0(), s1()), LAMBDA).unwrap();
     let sys0 = FrictionSystem::from_cracks(&set, &mat, F, &s0(), &s1(), 1.0, Coupling::None).unwrap();
     let prob0 = LargeProblem::from_system(&sys0).unwrap();
     for steps in [2, 8] {
@@ -275,9 +275,9 @@ fn uncoupled_sums_at_scale_agree() {
     };
     let mat = Material::default();
     let set = population(3000, 4);
-    let reference = dissipation(&set, &mat, F, &s0(), &s1(), LAMBDA, 1.0).unwrap();
+    let reference = dissipation(&set, &mat, &LoadCase::new(F, s0(), s1()), LAMBDA).unwrap();
     let pairs: Vec<(f64, f64)> = set.cracks().iter().map(|c| (c.a, c.phi)).collect();
-    let s = dissipation_sum(&pairs, &mat, F, &s0(), &s1(), LAMBDA, 1.0).unwrap();
+    let s = dissipation_sum(&pairs, &mat, &LoadCase::new(F, s0(), s1()), LAMBDA).unwrap();
     // Per-crack values differ by the few-ulp sin_cos_fast difference only.
     assert!((s.w_total / reference.w_total - 1.0).abs() < 1e-13);
     assert!((s.w_star / reference.w_star - 1.0).abs() < 1e-12);
@@ -290,10 +290,16 @@ fn uncoupled_sums_at_scale_agree() {
     // More than one batch and a partial chunk; thread-count independence.
     let big = random_sizes_angles(64 * SUM_CHUNK + 12_345, 1e-3, 0.5, 9).unwrap();
     let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
-    let s1t = one.install(|| dissipation_sum(&big, &mat, F, &s0(), &s1(), LAMBDA, 1.0).unwrap());
-    let s2t = dissipation_sum(&big, &mat, F, &s0(), &s1(), LAMBDA, 1.0).unwrap();
+    let s1t = one.install(|| dissipation_sum(&big, &mat, &LoadCase::new(F, s0(), s1()), LAMBDA).unwrap());
+    let s2t = dissipation_sum(&big, &mat, &LoadCase::new(F, s0(), s1()), LAMBDA).unwrap();
     assert_eq!(s1t.w_total.to_bits(), s2t.w_total.to_bits());
-    let st = dissipation_streaming(big.iter().map(|&p| Ok(p)), &mat, F, &s0(), &s1(), LAMBDA, 1.0).unwrap();
+    let st = dissipation_streaming(
+        big.iter().map(|&p| Ok(p)),
+        &mat,
+        &LoadCase::new(F, s0(), s1()),
+        LAMBDA,
+    )
+    .unwrap();
     assert_eq!(st.w_total.to_bits(), s2t.w_total.to_bits());
     assert_eq!(st.n, big.len() as u64);
     let again = random_sizes_angles(64 * SUM_CHUNK + 12_345, 1e-3, 0.5, 9).unwrap();
@@ -311,21 +317,32 @@ fn uncoupled_sums_at_scale_agree() {
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("pop.csv");
     set.write_csv(&path, &["test population".into()]).unwrap();
-    let sc = dissipation_streaming(csv_stream(&path).unwrap(), &mat, F, &s0(), &s1(), LAMBDA, 1.0).unwrap();
+    let sc = dissipation_streaming(
+        csv_stream(&path).unwrap(),
+        &mat,
+        &LoadCase::new(F, s0(), s1()),
+        LAMBDA,
+    )
+    .unwrap();
     assert_eq!(sc.w_total.to_bits(), s.w_total.to_bits());
     std::fs::write(&path, "# c\nphi,a\n0.3,0.1\n\n0.2,-1\n").unwrap();
-    let e = dissipation_streaming(csv_stream(&path).unwrap(), &mat, F, &s0(), &s1(), LAMBDA, 1.0)
-        .unwrap_err()
-        .to_string();
+    let e = dissipation_streaming(
+        csv_stream(&path).unwrap(),
+        &mat,
+        &LoadCase::new(F, s0(), s1()),
+        LAMBDA,
+    )
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("line 5") && e.contains("`a`"), "{e}");
     std::fs::write(&path, "x,y\n1,2\n").unwrap();
     assert!(csv_stream(&path).is_err());
     std::fs::remove_dir_all(&dir).ok();
 
     // Bad input: statuses of Result, never panics.
-    assert!(dissipation_sum(&[], &mat, F, &s0(), &s1(), LAMBDA, 1.0).is_err());
-    assert!(dissipation_sum(&[(f64::NAN, 0.0)], &mat, F, &s0(), &s1(), LAMBDA, 1.0).is_err());
-    assert!(dissipation_sum(&pairs, &mat, -1.0, &s0(), &s1(), LAMBDA, 1.0).is_err());
+    assert!(dissipation_sum(&[], &mat, &LoadCase::new(F, s0(), s1()), LAMBDA).is_err());
+    assert!(dissipation_sum(&[(f64::NAN, 0.0)], &mat, &LoadCase::new(F, s0(), s1()), LAMBDA).is_err());
+    assert!(dissipation_sum(&pairs, &mat, &LoadCase::new(-1.0, s0(), s1()), LAMBDA).is_err());
 
     // sin_cos_fast within 2 ulp (absolute, |sin|, |cos| ≤ 1) of the library, and the
     // fallback for huge arguments.
@@ -351,7 +368,7 @@ fn lambda2_sparse_matches_dense_lp() {
     use crackdamp::shakedown_sparse::{Lambda2Options, Lambda2Status, lambda2_dense, lambda2_sparse};
     let set = population(120, 5);
     let mat = Material::default();
-    let unc = crackdamp::uncoupled::dissipation(&set, &mat, F, &s0(), &s1(), LAMBDA, 1.0).unwrap();
+    let unc = crackdamp::uncoupled::dissipation(&set, &mat, &LoadCase::new(F, s0(), s1()), LAMBDA).unwrap();
     let sys0 = FrictionSystem::from_cracks(&set, &mat, F, &s0(), &s1(), 1.0, Coupling::None).unwrap();
     let r0 = lambda2_dense(&sys0).unwrap();
     assert_eq!(r0.status, Lambda2Status::Converged);

@@ -13,7 +13,7 @@
 
 use approx::assert_relative_eq;
 use crackdamp::geometry::{Crack, CrackSet};
-use crackdamp::loading::Stress;
+use crackdamp::loading::{LoadCase, Stress};
 use crackdamp::material::{Material, Plane};
 use crackdamp::solver::NodeState;
 use crackdamp::uncoupled::*;
@@ -578,7 +578,18 @@ fn w_star_invariance_and_sum() {
         Material::new(7.3, 0.1, Plane::Stress).unwrap(),
         Material::new(0.02, 0.45, Plane::Strain).unwrap(),
     ];
-    let reference = dissipation(&set, &mats[0], 0.6, &s0, &s1, 0.8, 1.0).unwrap();
+    let reference = dissipation(
+        &set,
+        &mats[0],
+        &LoadCase {
+            friction: 0.6,
+            s0,
+            s1,
+            p0: 1.0,
+        },
+        0.8,
+    )
+    .unwrap();
     assert!(reference.w_total > 0.0);
     let slipping = reference.branches.iter().filter(|b| b.slips()).count();
     assert!(
@@ -587,7 +598,18 @@ fn w_star_invariance_and_sum() {
     );
     for m in &mats {
         for p0 in [1.0, 3.7, 0.01] {
-            let r = dissipation(&set, m, 0.6, &s0, &s1, 0.8, p0).unwrap();
+            let r = dissipation(
+                &set,
+                m,
+                &LoadCase {
+                    friction: 0.6,
+                    s0,
+                    s1,
+                    p0,
+                },
+                0.8,
+            )
+            .unwrap();
             assert_relative_eq!(r.w_star, reference.w_star, max_relative = 1e-13);
             let expect =
                 reference.w_total * p0 * p0 * (m.kappa() + 1.0) / m.mu / (mats[0].kappa() + 1.0) * mats[0].mu;
@@ -630,11 +652,22 @@ fn single_crack_closed_form_thresholds() {
         let set = CrackSet::new(vec![Crack::new(0.3, -0.2, a, phi)]).unwrap();
         let s0 = Stress::new(-1.0, 0.0, -1.0);
         let s1 = Stress::new(0.0, 1.0, 0.0);
-        let r = dissipation(&set, &mat, f, &s0, &s1, 1.0, 1.0).unwrap();
+        let r = dissipation(
+            &set,
+            &mat,
+            &LoadCase {
+                friction: f,
+                s0,
+                s1,
+                p0: 1.0,
+            },
+            1.0,
+        )
+        .unwrap();
         let (s2, c2) = (2.0 * phi).sin_cos();
         let lu = f / (f * s2.abs()).max(c2.abs());
         assert_relative_eq!(r.lambda_uncoupled.unwrap(), lu, max_relative = 1e-13);
-        let l = crack_loads(&set, &s0, &s1, 1.0)[0];
+        let l = crack_loads(&set, &LoadCase::new(f, s0, s1))[0];
         assert_relative_eq!(l.p0, 2.0 * a, max_relative = 1e-14);
         assert_relative_eq!(l.p1, 2.0 * a * s2, epsilon = 1e-14 * a);
         assert_relative_eq!(l.q1, -2.0 * a * c2, epsilon = 1e-14 * a);
@@ -675,7 +708,20 @@ fn thresholds_bracket_zero_dissipation() {
             Stress::new(-c + d, rng.random_range(-0.2..0.2) * c, -c - d)
         };
         let s1 = random_stress(&mut rng);
-        let w_at = |l: f64| dissipation(&set, &mat, f, &s0, &s1, l, 1.0).unwrap();
+        let w_at = |l: f64| {
+            dissipation(
+                &set,
+                &mat,
+                &LoadCase {
+                    friction: f,
+                    s0,
+                    s1,
+                    p0: 1.0,
+                },
+                l,
+            )
+            .unwrap()
+        };
         let r = w_at(1.0);
         let lu = r.lambda_uncoupled.expect("S1 ≠ 0 loads some crack");
         match r.lambda_zero_dissipation {
@@ -726,7 +772,18 @@ fn null_thresholds_have_notes() {
     let mat = Material::default();
     let s0 = Stress::new(-1.0, 0.0, -1.0);
     // No amplitude: both infinite.
-    let r = dissipation(&set, &mat, 0.5, &s0, &Stress::default(), 2.0, 1.0).unwrap();
+    let r = dissipation(
+        &set,
+        &mat,
+        &LoadCase {
+            friction: 0.5,
+            s0,
+            s1: Stress::default(),
+            p0: 1.0,
+        },
+        2.0,
+    )
+    .unwrap();
     assert!(r.w_total == 0.0 && r.lambda_uncoupled.is_none() && r.lambda_zero_dissipation.is_none());
     assert!(r.notes.iter().any(|n| n.contains("lambda_uncoupled is infinite")));
     assert!(
@@ -736,23 +793,105 @@ fn null_thresholds_have_notes() {
     );
     // f = 0: no dissipation, λ_u = 0 (any shear slips), λ_zd infinite.
     let s1 = Stress::new(0.0, 1.0, 0.0);
-    let r = dissipation(&set, &mat, 0.0, &s0, &s1, 2.0, 1.0).unwrap();
+    let r = dissipation(
+        &set,
+        &mat,
+        &LoadCase {
+            friction: 0.0,
+            s0,
+            s1,
+            p0: 1.0,
+        },
+        2.0,
+    )
+    .unwrap();
     assert!(r.w_total == 0.0);
     assert_eq!(r.lambda_uncoupled, Some(0.0));
     assert!(r.lambda_zero_dissipation.is_none());
     assert!(r.notes.iter().any(|n| n.contains("f = 0")));
     assert!(r.notes.iter().any(|n| n.contains("lambda_uncoupled = 0: f = 0")));
     // Tensile mean load: P0 < 0 on every crack → λ_u = 0 with a note.
-    let r = dissipation(&set, &mat, 0.5, &Stress::new(1.0, 0.0, 1.0), &s1, 0.1, 1.0).unwrap();
+    let r = dissipation(
+        &set,
+        &mat,
+        &LoadCase::new(0.5, Stress::new(1.0, 0.0, 1.0), s1),
+        0.1,
+    )
+    .unwrap();
     assert_eq!(r.lambda_uncoupled, Some(0.0));
     assert!(r.notes.iter().any(|n| n.contains("P0 <= 0")));
     assert!(r.w_total == 0.0, "λ = 0.1 < −P0/|P1|: still always open");
     // Invalid inputs.
-    assert!(dissipation(&set, &mat, -0.1, &s0, &s1, 1.0, 1.0).is_err());
-    assert!(dissipation(&set, &mat, f64::NAN, &s0, &s1, 1.0, 1.0).is_err());
-    assert!(dissipation(&set, &mat, 0.5, &s0, &s1, -1.0, 1.0).is_err());
-    assert!(dissipation(&set, &mat, 0.5, &s0, &s1, f64::INFINITY, 1.0).is_err());
-    assert!(dissipation(&set, &mat, 0.5, &s0, &s1, 1.0, 0.0).is_err());
+    assert!(
+        dissipation(
+            &set,
+            &mat,
+            &LoadCase {
+                friction: -0.1,
+                s0,
+                s1,
+                p0: 1.0
+            },
+            1.0
+        )
+        .is_err()
+    );
+    assert!(
+        dissipation(
+            &set,
+            &mat,
+            &LoadCase {
+                friction: f64::NAN,
+                s0,
+                s1,
+                p0: 1.0
+            },
+            1.0
+        )
+        .is_err()
+    );
+    assert!(
+        dissipation(
+            &set,
+            &mat,
+            &LoadCase {
+                friction: 0.5,
+                s0,
+                s1,
+                p0: 1.0
+            },
+            -1.0
+        )
+        .is_err()
+    );
+    assert!(
+        dissipation(
+            &set,
+            &mat,
+            &LoadCase {
+                friction: 0.5,
+                s0,
+                s1,
+                p0: 1.0
+            },
+            f64::INFINITY
+        )
+        .is_err()
+    );
+    assert!(
+        dissipation(
+            &set,
+            &mat,
+            &LoadCase {
+                friction: 0.5,
+                s0,
+                s1,
+                p0: 0.0
+            },
+            1.0
+        )
+        .is_err()
+    );
 }
 
 /// Per-node thresholds against the definition, node by node, including P0 ≤ 0.
@@ -798,7 +937,20 @@ fn thread_count_does_not_change_results() {
             .num_threads(threads)
             .build()
             .unwrap()
-            .install(|| dissipation(&set, &mat, 0.5, &s0, &s1, 0.9, 1.0).unwrap())
+            .install(|| {
+                dissipation(
+                    &set,
+                    &mat,
+                    &LoadCase {
+                        friction: 0.5,
+                        s0,
+                        s1,
+                        p0: 1.0,
+                    },
+                    0.9,
+                )
+                .unwrap()
+            })
     };
     let r1 = run(1);
     assert!(r1.w_total > 0.0);
@@ -865,16 +1017,8 @@ fn cli_json_shape_and_values() {
     let j: serde_json::Value = serde_json::from_str(&stdout).unwrap();
     let set = CrackSet::parse_csv("x,y,a,phi\n0,0,1,0.3\n5,0,0.5,1.2\n", std::path::Path::new("x")).unwrap();
     let mat = Material::new(3.0, 0.3, Plane::Stress).unwrap();
-    let r = dissipation(
-        &set,
-        &mat,
-        0.5,
-        &Stress::new(-1.0, 0.0, -1.0),
-        &Stress::new(0.0, 1.0, 0.0),
-        1.5,
-        2.0,
-    )
-    .unwrap();
+    let case = LoadCase::new(0.5, Stress::new(-1.0, 0.0, -1.0), Stress::new(0.0, 1.0, 0.0)).with_p0(2.0);
+    let r = dissipation(&set, &mat, &case, 1.5).unwrap();
     assert!(r.w_total > 0.0);
     assert_relative_eq!(j["W"].as_f64().unwrap(), r.w_total, max_relative = 1e-15);
     assert_relative_eq!(j["W_star"].as_f64().unwrap(), r.w_star, max_relative = 1e-15);

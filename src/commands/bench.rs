@@ -355,6 +355,17 @@ struct Loads {
     p0: f64,
 }
 
+impl Loads {
+    fn case(&self) -> crackdamp::loading::LoadCase {
+        crackdamp::loading::LoadCase {
+            friction: self.f,
+            s0: self.s0,
+            s1: self.s1,
+            p0: self.p0,
+        }
+    }
+}
+
 fn loads(l: &Load) -> Result<Loads, CliError> {
     let mat = l.material.material()?;
     let s0 = stress(&l.s0, "--s0")?;
@@ -450,7 +461,7 @@ fn method_name(m: Method) -> &'static str {
 
 fn w_uncoupled(set: &CrackSet, ld: &Loads) -> Result<f64, CliError> {
     let pairs: Vec<(f64, f64)> = set.cracks().iter().map(|c| (c.a, c.phi)).collect();
-    Ok(uncoupled::dissipation_sum(&pairs, &ld.mat, ld.f, &ld.s0, &ld.s1, ld.lambda, ld.p0)?.w_total)
+    Ok(uncoupled::dissipation_sum(&pairs, &ld.mat, &ld.case(), ld.lambda)?.w_total)
 }
 
 // ---------------------------------------------------------------------------------------
@@ -481,7 +492,7 @@ fn lambda2_bench(a: &Lambda2Args) -> CmdResult {
     let clock = Clock::start();
     let r = lambda2_sparse(&set, &ld.mat, ld.f, &ld.s0, &ld.s1, ld.p0, &opts)?;
     let (w, c) = clock.read();
-    let unc = uncoupled::dissipation(&set, &ld.mat, ld.f, &ld.s0, &ld.s1, ld.lambda, ld.p0)?;
+    let unc = uncoupled::dissipation(&set, &ld.mat, &ld.case(), ld.lambda)?;
     let mut out = json!({
         "n": set.len(), "interaction": interaction, "eps": opts.eps,
         "status": r.status, "lambda2": r.lambda2, "lambda_certified": r.lambda_certified, "lambda_upper": r.lambda_upper, "dual_residual": r.dual_residual,
@@ -668,7 +679,7 @@ fn uncoupled_bench(a: &UncoupledArgs) -> CmdResult {
     if let Some(path) = &a.csv {
         let clock = Clock::start();
         let stream = uncoupled::csv_stream(path)?;
-        let r = uncoupled::dissipation_streaming(stream, &ld.mat, ld.f, &ld.s0, &ld.s1, ld.lambda, ld.p0)?;
+        let r = uncoupled::dissipation_streaming(stream, &ld.mat, &ld.case(), ld.lambda)?;
         let (w, c) = clock.read();
         out["source"] = json!(path.display().to_string());
         out["n"] = json!(r.n);
@@ -699,7 +710,10 @@ fn uncoupled_bench(a: &UncoupledArgs) -> CmdResult {
         for _ in 0..a.repeat.max(1) {
             let clock = Clock::start();
             r = Some(uncoupled::dissipation_sum(
-                &pairs, &ld.mat, ld.f, &ld.s0, &ld.s1, ld.lambda, ld.p0,
+                &pairs,
+                &ld.mat,
+                &ld.case(),
+                ld.lambda,
             )?);
             times.push(clock.read());
         }

@@ -39,6 +39,22 @@ impl From<InputError> for CliError {
     }
 }
 
+/// An [`InputError`] whose `Invalid { name }` is a library field (`max_cycles`, `p0`),
+/// reported with the command-line flag spelling (`--max-cycles`, `--p0`).
+pub fn flag_error(e: InputError) -> CliError {
+    match e {
+        InputError::Invalid { name, message }
+            if !name.is_empty()
+                && name
+                    .chars()
+                    .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_') =>
+        {
+            CliError::input(format!("invalid --{}: {message}", name.replace('_', "-")))
+        }
+        e => CliError::from(e),
+    }
+}
+
 impl CliError {
     pub fn input(message: impl Into<String>) -> Self {
         CliError {
@@ -101,7 +117,7 @@ impl MaterialArgs {
             PlaneArg::Strain => Plane::Strain,
             PlaneArg::Stress => Plane::Stress,
         };
-        Ok(Material::new(self.mu, self.nu, plane)?)
+        Material::new(self.mu, self.nu, plane).map_err(flag_error)
     }
 }
 

@@ -229,11 +229,17 @@ fn run_large(a: &Args, set: CrackSet, why: String) -> CmdResult {
         }
         opts.gap = g;
     }
-    let unc = crackdamp::uncoupled::dissipation(&set, &mat, f, &s0, &s1, 1.0, p0)?;
+    let case = crackdamp::loading::LoadCase {
+        friction: f,
+        s0,
+        s1,
+        p0,
+    };
+    let unc = crackdamp::uncoupled::dissipation(&set, &mat, &case, 1.0)?;
     let unc_status = match unc.lambda_uncoupled_crack {
         None => ShakedownStatus::Unbounded,
         Some(j) => {
-            let l = crackdamp::uncoupled::crack_loads(&set, &s0, &s1, p0);
+            let l = crackdamp::uncoupled::crack_loads(&set, &case);
             match melan_node_bound(l[j].p0, l[j].q1, l[j].p1, f)? {
                 NodeBound::NoSafeState => ShakedownStatus::NoSafeState,
                 NodeBound::Bounded { separation: true, .. } => ShakedownStatus::SeparationLimited,

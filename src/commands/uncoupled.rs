@@ -1,7 +1,8 @@
 //! `crackdamp uncoupled`: dissipation per cycle with crack interaction ignored
 //! (Appendix A, Eq. 44), and the load factors below which it vanishes.
 
-use super::{CliError, CmdResult, MaterialArgs, print_json, read_cracks, stress};
+use super::{CmdResult, MaterialArgs, print_json, read_cracks, stress};
+use crackdamp::loading::LoadCase;
 use crackdamp::uncoupled::dissipation;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -36,9 +37,13 @@ pub struct Args {
 pub fn run(a: &Args) -> CmdResult {
     let set = read_cracks(&a.cracks)?;
     let mat = a.material.material()?;
-    let s0 = stress(&a.s0, "--s0")?;
-    let s1 = stress(&a.s1, "--s1")?;
-    let r = dissipation(&set, &mat, a.friction, &s0, &s1, a.lambda, a.p0).map_err(CliError::from)?;
+    let case = LoadCase {
+        friction: a.friction,
+        s0: stress(&a.s0, "--s0")?,
+        s1: stress(&a.s1, "--s1")?,
+        p0: a.p0,
+    };
+    let r = dissipation(&set, &mat, &case, a.lambda).map_err(super::flag_error)?;
     if a.json {
         let mut out = serde_json::json!({
             "W": r.w_total,

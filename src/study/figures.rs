@@ -455,16 +455,26 @@ impl Drawer<'_> {
                 .lambda
                 .iter()
                 .map(|&l| {
-                    uncoupled::dissipation(set, &plan.material, g0.friction, &load.mean(), &s1, l, load.p0)
-                        .map(|u| {
-                            let active = u
-                                .branches
-                                .iter()
-                                .filter(|b| **b != Branch::ShakedownClosed)
-                                .count();
-                            active as f64 / set.len() as f64
-                        })
-                        .unwrap_or(f64::NAN)
+                    uncoupled::dissipation(
+                        set,
+                        &plan.material,
+                        &crate::loading::LoadCase {
+                            friction: g0.friction,
+                            s0: load.mean(),
+                            s1,
+                            p0: load.p0,
+                        },
+                        l,
+                    )
+                    .map(|u| {
+                        let active = u
+                            .branches
+                            .iter()
+                            .filter(|b| **b != Branch::ShakedownClosed)
+                            .count();
+                        active as f64 / set.len() as f64
+                    })
+                    .unwrap_or(f64::NAN)
                 })
                 .collect();
             fig.series.push(
@@ -783,11 +793,13 @@ impl Drawer<'_> {
             uncoupled::dissipation(
                 &set,
                 &plan.material,
-                g.friction,
-                &load.mean(),
-                &s1,
+                &crate::loading::LoadCase {
+                    friction: g.friction,
+                    s0: load.mean(),
+                    s1,
+                    p0: load.p0,
+                },
                 lambda,
-                load.p0,
             )
             .ok()
         });

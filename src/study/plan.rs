@@ -296,16 +296,13 @@ fn group(
             }));
     let (bounds, lu, lz) = match (&real.cracks, proportional) {
         (Ok(set), true) => {
-            let u = uncoupled::dissipation(
-                set,
-                mat,
-                f,
-                &load.mean(),
-                &load.amplitude().expect("proportional"),
-                1.0,
-                load.p0,
-            )
-            .ok();
+            let case = crate::loading::LoadCase {
+                friction: f,
+                s0: load.mean(),
+                s1: load.amplitude().expect("proportional"),
+                p0: load.p0,
+            };
+            let u = uncoupled::dissipation(set, mat, &case, 1.0).ok();
             let b = if want_bounds {
                 match build_system(set, mat, load, f) {
                     Ok(sys) => bounds::shakedown_bounds(&sys),

@@ -271,11 +271,13 @@ fn uncoupled_w(
         return uncoupled::dissipation(
             set,
             &plan.material,
-            g.friction,
-            &load.mean(),
-            &s1,
+            &crate::loading::LoadCase {
+                friction: g.friction,
+                s0: load.mean(),
+                s1,
+                p0: load.p0,
+            },
             lambda,
-            load.p0,
         )
         .ok()
         .map(|u| u.w_total);

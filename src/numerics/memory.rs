@@ -1,0 +1,62 @@
+//! The memory check before a dense allocation.
+//!
+//! A dense `2N × 2N` stiffness takes `32 N²` bytes; at `N = 10⁶` that is 32 TB and the
+//! allocator aborts the process. [`check_dense`] compares the bytes a dense path needs
+//! with [`crate::solver::auto::available_bytes`] before allocating and refuses with an
+//! [`InputError`] naming the size. Cost: one read of `/proc/meminfo`.
+
+use crate::error::InputError;
+
+/// Bytes of `count` dense `rows × cols` f64 matrices, saturating at `u64::MAX`.
+pub fn dense_matrix_bytes(rows: usize, cols: usize, count: usize) -> u64 {
+    (rows as u64)
+        .saturating_mul(cols as u64)
+        .saturating_mul(8)
+        .saturating_mul(count as u64)
+}
+
+/// Refuse a dense allocation of `bytes` (described by `what`, e.g. "the 2N×2N stiffness
+/// for N = 1000000") when it exceeds the available memory `available` (bytes; `None` =
+/// unknown, then only sizes beyond the address space are refused). The error names the
+/// size, the available memory and suggests the large-N method (`method = large-n`).
+pub fn check_dense_with(what: &str, bytes: u64, available: Option<u64>) -> Result<(), InputError> {
+    let limit = available.unwrap_or(isize::MAX as u64);
+    if bytes <= limit {
+        return Ok(());
+    }
+    let avail = match available {
+        Some(a) => format!("{:.3} GB available", a as f64 / 1e9),
+        None => "more than the address space".to_string(),
+    };
+    Err(InputError::invalid(
+        "method",
+        format!(
+            "{what} needs {:.3} GB of dense storage, {avail}; use the sparse large-N method \
+             (method large-n, `--method large-n` on the command line) or fewer cracks",
+            bytes as f64 / 1e9
+        ),
+    ))
+}
+
+/// [`check_dense_with`] against [`crate::solver::auto::available_bytes`].
+pub fn check_dense(what: &str, bytes: u64) -> Result<(), InputError> {
+    check_dense_with(what, bytes, crate::solver::auto::available_bytes())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn refuses_beyond_the_available_memory() {
+        let b = dense_matrix_bytes(2_000_000, 2_000_000, 1);
+        assert_eq!(b, 32_000_000_000_000);
+        let e = check_dense_with("the stiffness", b, Some(8 << 30))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("32000.000 GB") && e.contains("large-n"), "{e}");
+        assert!(check_dense_with("x", 1 << 20, Some(8 << 30)).is_ok());
+        assert!(check_dense_with("x", u64::MAX, None).is_err());
+        assert_eq!(dense_matrix_bytes(usize::MAX, usize::MAX, 3), u64::MAX);
+    }
+}
