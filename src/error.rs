@@ -31,7 +31,7 @@ pub enum InputError {
     },
     /// Two cracks intersect or touch: the Kachanov model is invalid there.
     #[error(
-        "{context}cracks {i} and {j} (0-based) intersect or touch; the first-order model is invalid for intersecting cracks"
+        "{context}cracks {i} and {j} (0-based) intersect or touch (their segments are at most 1e-9 (a_i + a_j) apart); the first-order model is invalid for intersecting cracks"
     )]
     Intersecting {
         /// Prefix naming the source (e.g. a file path), may be empty.

@@ -4,9 +4,17 @@
 //! `phi` (radians, counter-clockwise from the global x axis). Its local axes are `x_i`
 //! along the crack and `y_i` normal to it; the tips are `z ± a e^{i phi}` (Eq. 29).
 //!
-//! File format: CSV with a header naming at least the columns `x,y,a,phi` (any order,
-//! extra columns ignored), `#` comment lines allowed anywhere. Writing uses Rust's
-//! shortest round-trip float formatting, so read ∘ write is the identity bit for bit.
+//! File format: UTF-8 CSV with a header naming at least the columns `x,y,a,phi` (any
+//! order, extra columns ignored, no column named twice), `#` comment lines allowed
+//! anywhere; a data row may not have more fields than the header. Every error names the
+//! file and the 1-based line. Writing uses Rust's shortest round-trip float formatting, so
+//! read ∘ write is the identity bit for bit.
+//!
+//! Touching rule (one rule everywhere, [`too_close`]): two cracks intersect or touch when
+//! the distance between their segments is at most `TOUCH_TOL (a_i + a_j)` (or an optional
+//! absolute gap, when larger). It is relative to the crack lengths, so it does not depend
+//! on the units or on the position of the pair; the distance itself is computed in
+//! coordinates scaled by `1/(a_i + a_j)` about one crack's centre.
 
 use crate::error::InputError;
 use crate::spatial::Grid;
@@ -48,16 +56,39 @@ impl Crack {
 }
 
 /// Smallest distance between the segments of two cracks (0 if they cross or touch).
+///
+/// Computed in coordinates relative to `p`'s centre and scaled by `L = a_p + a_q`, then
+/// multiplied by `L`, so squares of lengths never overflow or underflow (any
+/// `a ≤ 1e300` works) and the result is relative to the crack sizes.
 pub fn segment_distance(p: &Crack, q: &Crack) -> f64 {
-    let (p1, p2) = p.tips();
-    let (q1, q2) = q.tips();
+    let l = p.a + q.a;
+    let inv = 1.0 / l;
+    let tips = |c: &Crack, dx: f64, dy: f64| {
+        let (s, co) = c.phi.sin_cos();
+        let (ex, ey) = (c.a * inv * co, c.a * inv * s);
+        ((dx + ex, dy + ey), (dx - ex, dy - ey))
+    };
+    let (p1, p2) = tips(p, 0.0, 0.0);
+    let (q1, q2) = tips(q, (q.x - p.x) * inv, (q.y - p.y) * inv);
     if segments_cross(p1, p2, q1, q2) {
         return 0.0;
     }
-    point_segment(p1, q1, q2)
+    let d = point_segment(p1, q1, q2)
         .min(point_segment(p2, q1, q2))
         .min(point_segment(q1, p1, p2))
-        .min(point_segment(q2, p1, p2))
+        .min(point_segment(q2, p1, p2));
+    d * l
+}
+
+/// The touching rule: true if the segments of `p` and `q` are within
+/// `max(gap, TOUCH_TOL (a_p + a_q))` of each other (module doc).
+pub fn too_close(p: &Crack, q: &Crack, gap: f64) -> bool {
+    segment_distance(p, q) <= touch_distance(p, q, gap)
+}
+
+/// The distance below which [`too_close`] holds: `max(gap, TOUCH_TOL (a_p + a_q))`.
+pub fn touch_distance(p: &Crack, q: &Crack, gap: f64) -> f64 {
+    gap.max(TOUCH_TOL * (p.a + q.a))
 }
 
 fn orient(a: (f64, f64), b: (f64, f64), c: (f64, f64)) -> f64 {
@@ -89,9 +120,9 @@ pub struct CrackSet {
     cracks: Vec<Crack>,
 }
 
-/// Relative tolerance under which two segments count as touching: a gap smaller
-/// than `TOUCH_TOL * (a_i + a_j)` is treated as an intersection (the influence
-/// coefficients are singular there).
+/// Relative tolerance under which two segments count as touching: a gap of at most
+/// `TOUCH_TOL * (a_i + a_j)` is treated as an intersection (the influence coefficients
+/// are singular there); see [`too_close`].
 pub const TOUCH_TOL: f64 = 1e-9;
 
 impl CrackSet {
@@ -153,9 +184,16 @@ impl CrackSet {
         self.cracks.is_empty()
     }
 
-    /// Mean semi-length ā (Eq. 43).
+    /// Mean semi-length ā (Eq. 43): `Σ a / N`, or `Σ (a / N)` where the plain sum would
+    /// overflow (semi-lengths near `f64::MAX`).
     pub fn mean_a(&self) -> f64 {
-        self.cracks.iter().map(|c| c.a).sum::<f64>() / self.len() as f64
+        let n = self.len() as f64;
+        let s = self.cracks.iter().map(|c| c.a).sum::<f64>();
+        if s.is_finite() {
+            s / n
+        } else {
+            self.cracks.iter().map(|c| c.a / n).sum::<f64>()
+        }
     }
 
     /// Bounding box of the centres `(xmin, ymin, xmax, ymax)`.
@@ -180,10 +218,7 @@ impl CrackSet {
 
     /// Read a crack CSV file (see the module doc for the format).
     pub fn read_csv(path: &Path) -> Result<Self, InputError> {
-        let text = std::fs::read_to_string(path).map_err(|source| InputError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text = read_utf8(path)?;
         Self::parse_csv(&text, path)
     }
 
@@ -245,25 +280,26 @@ impl CrackSet {
     }
 }
 
-/// First pair (i < j) whose segments are closer than `gap` (touching counts), or `None`.
-/// Expected O(N) with a grid keyed on centres (cell size 2 a_max + gap).
+/// First pair (i < j) that is [`too_close`] for `gap` (touching counts), or `None`.
+/// Expected O(N) with a grid keyed on centres (cell size `2 a_max + max(gap, 2 TOUCH_TOL a_max)`).
 pub fn first_close_pair(cracks: &[Crack], gap: f64) -> Option<(usize, usize)> {
     let amax = cracks.iter().map(|c| c.a).fold(0.0, f64::max);
     let pts: Vec<(f64, f64)> = cracks.iter().map(Crack::centre).collect();
-    let grid = Grid::new(&pts, 2.0 * amax + gap);
+    let radius = 2.0 * amax + gap.max(2.0 * TOUCH_TOL * amax);
+    let grid = Grid::new(&pts, radius);
     let mut best: Option<(usize, usize)> = None;
     for (i, c) in cracks.iter().enumerate() {
-        grid.for_each_near(c.x, c.y, 2.0 * amax + gap, |j| {
+        grid.for_each_near(c.x, c.y, radius, |j| {
             if j <= i {
                 return;
             }
             let d = cracks[j];
-            let reach = c.a + d.a + gap;
+            // Centres farther apart than a_i + a_j + the touch distance cannot touch.
+            let reach = c.a + d.a + touch_distance(c, &d, gap);
             if (d.x - c.x).abs() > reach || (d.y - c.y).abs() > reach {
                 return;
             }
-            let dist = segment_distance(c, &d);
-            if dist <= gap.max(TOUCH_TOL * (c.a + d.a)) && best.is_none_or(|b| (i, j) < b) {
+            if too_close(c, &d, gap) && best.is_none_or(|b| (i, j) < b) {
                 best = Some((i, j));
             }
         });
@@ -274,8 +310,30 @@ pub fn first_close_pair(cracks: &[Crack], gap: f64) -> Option<(usize, usize)> {
     best
 }
 
+/// Read a whole text file; bytes that are not UTF-8 are an error naming the 1-based line
+/// (and byte column) of the first invalid byte.
+pub fn read_utf8(path: &Path) -> Result<String, InputError> {
+    let bytes = std::fs::read(path).map_err(|source| InputError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    String::from_utf8(bytes).map_err(|e| {
+        let good = &e.as_bytes()[..e.utf8_error().valid_up_to()];
+        let line = 1 + good.iter().filter(|&&b| b == b'\n').count();
+        let col = 1 + good.iter().rev().take_while(|&&b| b != b'\n').count();
+        InputError::Field {
+            path: path.to_path_buf(),
+            line,
+            field: "(text)".into(),
+            message: format!("byte {col} of the line is not valid UTF-8; the file must be UTF-8 text"),
+        }
+    })
+}
+
 /// Parse a CSV of numeric columns selected by name. Returns `(line, values)` rows.
 /// Shared by the crack, initial-slip and load-path readers. `#` lines are comments.
+/// Errors (each naming the line): a column named twice in the header, a row with more
+/// fields than the header, a missing, non-numeric or non-finite value.
 pub fn parse_numeric_csv(
     text: &str,
     path: &Path,
@@ -305,6 +363,17 @@ pub fn parse_numeric_csv(
             message: format!("cannot read the header: {e}"),
         })?
         .clone();
+    let header_line = line_of.first().copied().unwrap_or(1);
+    for (k, h) in headers.iter().enumerate() {
+        if headers.iter().take(k).any(|o| o == h) {
+            return Err(InputError::Field {
+                path: path.to_path_buf(),
+                line: header_line,
+                field: h.into(),
+                message: format!("column `{h}` appears twice in the header"),
+            });
+        }
+    }
     let mut idx = Vec::with_capacity(columns.len());
     for &name in columns {
         match headers.iter().position(|h| h == name) {
@@ -323,14 +392,39 @@ pub fn parse_numeric_csv(
     }
     let mut rows = Vec::new();
     for rec in rdr.records() {
-        let rec = rec.map_err(|e| InputError::File {
-            path: path.to_path_buf(),
-            message: format!("malformed CSV: {e}"),
+        let rec = rec.map_err(|e| {
+            let line = e
+                .position()
+                .and_then(|p| line_of.get((p.line() as usize).saturating_sub(1)).copied());
+            match line {
+                Some(line) => InputError::Field {
+                    path: path.to_path_buf(),
+                    line,
+                    field: "(row)".into(),
+                    message: format!("malformed CSV: {e}"),
+                },
+                None => InputError::File {
+                    path: path.to_path_buf(),
+                    message: format!("malformed CSV: {e}"),
+                },
+            }
         })?;
         let line = rec
             .position()
             .and_then(|p| line_of.get(p.line() as usize - 1).copied())
             .unwrap_or(0);
+        if rec.len() > headers.len() {
+            return Err(InputError::Field {
+                path: path.to_path_buf(),
+                line,
+                field: "(row)".into(),
+                message: format!(
+                    "{} fields but the header has {} columns",
+                    rec.len(),
+                    headers.len()
+                ),
+            });
+        }
         let mut vals = Vec::with_capacity(columns.len());
         for (&k, &name) in idx.iter().zip(columns) {
             let field = rec.get(k).ok_or_else(|| InputError::Field {

@@ -418,7 +418,11 @@ fn impossible_density_is_an_error_in_bounded_time() {
             e.contains("density") && e.contains("too high") && e.contains("placed") && e.contains("attempts"),
             "{e}"
         );
-        assert!(e.contains("--mean-a") && e.contains("--box"), "{e}");
+        // Library errors name fields (mean_a, width, height), never CLI flags.
+        assert!(
+            e.contains("mean_a") && e.contains("width") && !e.contains("--"),
+            "{e}"
+        );
         assert!(dt < 5.0, "took {dt} s");
     }
 }
@@ -436,13 +440,13 @@ fn invalid_specs_are_rejected_with_their_range() {
             },
             "> 0",
         ),
-        (PopulationSpec { width: -1.0, ..base }, "box width"),
+        (PopulationSpec { width: -1.0, ..base }, "invalid width"),
         (
             PopulationSpec {
                 height: f64::INFINITY,
                 ..base
             },
-            "box height",
+            "invalid height",
         ),
         (
             PopulationSpec {
@@ -904,8 +908,8 @@ fn cli_bad_options_exit_2_with_a_message() {
     let f = tmp("bad.csv");
     let cases: Vec<(Vec<&str>, &str)> = vec![
         (vec!["--n", "0", "--mean-a", "0.01"], "1 ≤ n"),
-        (vec!["--n", "10", "--mean-a", "-1"], "mean semi-length"),
-        (vec!["--n", "10", "--mean-a", "nan"], "mean semi-length"),
+        (vec!["--n", "10", "--mean-a", "-1"], "--mean-a"),
+        (vec!["--n", "10", "--mean-a", "nan"], "--mean-a"),
         (vec!["--n", "10", "--mean-a", "0.01", "--box", "1"], "--box"),
         (vec!["--n", "10", "--mean-a", "0.01", "--box", "0,1"], "--box"),
         (vec!["--n", "10", "--mean-a", "0.01", "--target-i", "0"], "target"),

@@ -130,6 +130,32 @@ fn only_for(opt: &str, v: Option<f64>, law: SizeLawArg, needed: SizeLawArg) -> R
     Ok(())
 }
 
+/// A [`PopulationSpec`] field named in a library error, as this command's flag.
+fn field_to_flag(e: crackdamp::error::InputError) -> CliError {
+    use crackdamp::error::InputError;
+    let flag = |name: &str| match name {
+        "width" | "height" => Some("--box"),
+        "spread" => Some("--size-spread"),
+        "cv" => Some("--size-cv"),
+        "alpha" => Some("--power-alpha"),
+        "ratio" => Some("--power-ratio"),
+        "parents" => Some("--clusters"),
+        "radius" => Some("--cluster-radius"),
+        "target_interaction" => Some("--target-i"),
+        _ => None,
+    };
+    match e {
+        InputError::Invalid { name, message } => {
+            let msg = match flag(&name) {
+                Some(f) => format!("invalid {f} ({name}): {message}"),
+                None => format!("invalid --{}: {message}", name.replace('_', "-")),
+            };
+            CliError::input(msg)
+        }
+        e => CliError::from(e),
+    }
+}
+
 /// The library spec from the options (cross-option consistency checked here; ranges by
 /// `PopulationSpec::validate`).
 pub fn spec(a: &Args) -> Result<PopulationSpec, CliError> {
@@ -183,7 +209,7 @@ pub fn spec(a: &Args) -> Result<PopulationSpec, CliError> {
         max_attempts: a.max_attempts,
         target_interaction: a.target_i,
     };
-    s.validate()?;
+    s.validate().map_err(field_to_flag)?;
     Ok(s)
 }
 
@@ -227,7 +253,7 @@ fn canonical_options(s: &PopulationSpec, seed: u64) -> String {
 
 pub fn run(a: &Args) -> CmdResult {
     let s = spec(a)?;
-    let pop = generate(&s, a.seed)?;
+    let pop = generate(&s, a.seed).map_err(field_to_flag)?;
     let options = format!("options: crackdamp generate {}", canonical_options(&s, a.seed));
     std::fs::write(&a.output, pop.to_csv(&[options]))
         .map_err(|e| CliError::input(format!("cannot write {}: {e}", a.output.display())))?;

@@ -31,9 +31,40 @@ pub fn to_units(name: &str, field: &str, x_nd: f64, factors: &[f64]) -> Result<f
     Ok(x)
 }
 
+/// The power of two `2^e` with `2^e ≤ x < 2^(e+1)` for finite `x > 0`, clamped to
+/// `[2^-1022, 2^1023]`; 1 for any other `x`. Dividing lengths by it is exact (no rounding
+/// unless a result leaves the normal range), so a computation done on the scaled data
+/// gives the same bits as on the original wherever the original does not overflow.
+pub fn pow2_scale(x: f64) -> f64 {
+    if !(x.is_finite() && x > 0.0) {
+        return 1.0;
+    }
+    let e = (((x.to_bits() >> 52) & 0x7ff) as i64).max(1);
+    f64::from_bits((e as u64) << 52)
+}
+
+/// The largest of `|x|`, `|y|` and `a` over a set of cracks, as [`pow2_scale`]: the
+/// length unit in which every coordinate is at most 2 in magnitude.
+pub fn length_scale(cracks: &[crate::geometry::Crack]) -> f64 {
+    let m = cracks
+        .iter()
+        .fold(0.0f64, |m, c| m.max(c.x.abs()).max(c.y.abs()).max(c.a));
+    pow2_scale(m)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn pow2_scale_brackets() {
+        assert_eq!(pow2_scale(3.0), 2.0);
+        assert_eq!(pow2_scale(1.0), 1.0);
+        assert_eq!(pow2_scale(0.3), 0.25);
+        assert_eq!(pow2_scale(1e300) * 2.0 > 1e300, true);
+        assert_eq!(pow2_scale(0.0), 1.0);
+        assert_eq!(pow2_scale(f64::INFINITY), 1.0);
+    }
 
     #[test]
     fn overflow_and_underflow_are_errors() {
