@@ -10,16 +10,26 @@
 //! with `t_i = (cos φ_i, sin φ_i)`, `n_i = (-sin φ_i, cos φ_i)`; column `k` is the
 //! response to the unit stress in that slot. It is exact for open cracks in the
 //! first-order model (the mean jump is all that the average strain needs).
+//!
+//! Method and cost: K is assembled in a power-of-two length unit (exact, so the same bits,
+//! and no overflow for any length unit; the right-hand side is scaled the same way), its size checked against the
+//! available memory first ([`crate::numerics::check_dense`]); the symmetric `Ks` is
+//! factorised by faer's blocked Cholesky, the raw K (or an indefinite `Ks`) by faer's
+//! blocked partial-pivoting LU, `O((2N)³/3)` flops, then each stress costs one `O((2N)²)`
+//! solve. Memory about `3 (2N)² × 8` bytes.
 
+use crate::error::InputError;
 use crate::geometry::CrackSet;
-use crate::influence::{stiffness_raw, symmetric_part};
+use crate::influence::{Progress, stiffness_raw_with, symmetric_part};
 use crate::loading::{Stress, nodal_forces};
 use crate::material::Material;
-use nalgebra::{DMatrix, DVector};
+use crate::numerics::{check_dense, dense_matrix_bytes, length_scale};
+use faer::linalg::solvers::Solve;
+use nalgebra::DVector;
 use serde::{Deserialize, Serialize};
 
 /// Which stiffness matrix to use.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum MatrixKind {
     /// The raw, slightly unsymmetric K of Eqs. (24)–(34).
@@ -27,6 +37,22 @@ pub enum MatrixKind {
     /// Its symmetric part Ks (what the frictional system uses). Default.
     #[default]
     Symmetric,
+}
+
+impl std::str::FromStr for MatrixKind {
+    type Err = InputError;
+
+    /// `raw` or `symmetric`.
+    fn from_str(s: &str) -> Result<Self, InputError> {
+        match s {
+            "raw" => Ok(MatrixKind::Raw),
+            "symmetric" => Ok(MatrixKind::Symmetric),
+            _ => Err(InputError::invalid(
+                "matrix",
+                format!("expected `raw` or `symmetric`, got `{s}`"),
+            )),
+        }
+    }
 }
 
 /// Open-crack response to one remote stress.
@@ -47,65 +73,120 @@ pub struct ElasticResponse {
 #[error("the stiffness matrix is singular to working precision (cracks too close for the first-order model)")]
 pub struct SingularStiffness;
 
+/// Why [`OpenCracks::try_new`] refused.
+#[derive(Debug, thiserror::Error)]
+pub enum OpenCracksError {
+    /// The dense K does not fit in memory (the message names the size).
+    #[error(transparent)]
+    Input(#[from] InputError),
+    /// K is singular to working precision.
+    #[error(transparent)]
+    Singular(#[from] SingularStiffness),
+}
+
 /// Solver for open-crack problems: factorises K once, solves for many stresses.
 pub struct OpenCracks<'a> {
     set: &'a CrackSet,
     k: f64,
+    /// The power-of-two length unit of the factorised K (module doc).
+    unit: f64,
     factor: Factor,
 }
 
-/// Cholesky for a positive definite Ks (half the work of LU), LU otherwise.
+/// Cholesky for a positive definite Ks (half the work of LU), LU otherwise (faer, blocked).
 enum Factor {
-    Cholesky(nalgebra::Cholesky<f64, nalgebra::Dyn>),
-    Lu(nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>),
+    Cholesky(faer::linalg::solvers::Llt<f64>),
+    Lu(faer::linalg::solvers::PartialPivLu<f64>),
+}
+
+/// Bytes of the dense open-crack path: raw K, Ks and the factor, `3 (2N)² × 8`.
+pub fn open_cracks_bytes(n: usize) -> u64 {
+    dense_matrix_bytes(2 * n, 2 * n, 3)
 }
 
 impl<'a> OpenCracks<'a> {
-    /// Assemble and factorise the chosen K.
+    /// Assemble and factorise the chosen K (see [`OpenCracks::try_new`] for the memory
+    /// check and progress).
     pub fn new(set: &'a CrackSet, mat: &Material, kind: MatrixKind) -> Result<Self, SingularStiffness> {
-        let raw = stiffness_raw(set, mat);
-        let m: DMatrix<f64> = match kind {
+        Self::factorise(set, mat, kind, None)
+    }
+
+    /// Check the dense memory ([`open_cracks_bytes`] against the available memory), then
+    /// assemble (reporting assembled columns to `progress`) and factorise.
+    pub fn try_new(
+        set: &'a CrackSet,
+        mat: &Material,
+        kind: MatrixKind,
+        progress: Option<&Progress>,
+    ) -> Result<Self, OpenCracksError> {
+        let n = set.len();
+        check_dense(
+            &format!("the open-crack solve (2N×2N stiffness, N = {n})"),
+            open_cracks_bytes(n),
+        )?;
+        Ok(Self::factorise(set, mat, kind, progress)?)
+    }
+
+    fn factorise(
+        set: &'a CrackSet,
+        mat: &Material,
+        kind: MatrixKind,
+        progress: Option<&Progress>,
+    ) -> Result<Self, SingularStiffness> {
+        let unit = length_scale(set.cracks());
+        let raw = stiffness_raw_with(set, mat, progress);
+        let m = match kind {
             MatrixKind::Raw => raw,
             MatrixKind::Symmetric => symmetric_part(&raw),
         };
+        let dim = m.nrows();
+        let fm = faer::Mat::<f64>::from_fn(dim, dim, |i, j| m[(i, j)]);
+        drop(m);
+        let k = mat.k();
         if kind == MatrixKind::Symmetric
-            && let Some(ch) = m.clone().cholesky()
+            && let Ok(ch) = fm.llt(faer::Side::Lower)
         {
             // Positive definite; reject only if numerically singular (pivot² below 1e-12 k²).
-            let l = ch.l_dirty().diagonal();
-            let dmax = l.abs().max();
-            if l.iter().all(|d| d.abs() > 1e-6 * dmax) {
+            let l = ch.L().diagonal();
+            let dmax = l.column_vector().iter().fold(0.0f64, |m, d| m.max(d.abs()));
+            if l.column_vector().iter().all(|d| d.abs() > 1e-6 * dmax) {
                 return Ok(OpenCracks {
                     set,
-                    k: mat.k(),
+                    k,
+                    unit,
                     factor: Factor::Cholesky(ch),
                 });
             }
         }
-        let lu = m.lu();
+        let lu = fm.partial_piv_lu();
         // Reject numerically singular K (pivot below 1e-12 of the largest).
-        let u = lu.u();
-        let dmax = u.diagonal().abs().max();
-        if u.diagonal().iter().any(|d| d.abs() <= 1e-12 * dmax) {
+        let u = lu.U().diagonal();
+        let dmax = u.column_vector().iter().fold(0.0f64, |m, d| m.max(d.abs()));
+        if u.column_vector().iter().any(|d| !(d.abs() > 1e-12 * dmax)) {
             return Err(SingularStiffness);
         }
         Ok(OpenCracks {
             set,
-            k: mat.k(),
+            k,
+            unit,
             factor: Factor::Lu(lu),
         })
     }
 
-    /// Solve `K x = -F^w(S)`.
+    /// Solve `K x = -F^w(S)`. Values outside the `f64` range come back as ±∞ here; use
+    /// [`OpenCracks::try_solve`] for an error instead.
     pub fn solve(&self, s: &Stress) -> ElasticResponse {
         let n = self.set.len();
+        // Solve in the length unit of the factor: F^w and x scale with length exactly.
+        let inv = 1.0 / self.unit;
         let f = nodal_forces(self.set, s);
-        let x = match &self.factor {
-            Factor::Cholesky(ch) => ch.solve(&(-f)),
-            Factor::Lu(lu) => lu.solve(&(-f)).expect("non-singular by construction"),
-        };
-        let v: Vec<f64> = x.rows(0, n).iter().copied().collect();
-        let w: Vec<f64> = x.rows(n, n).iter().copied().collect();
+        let mut rhs = faer::Mat::<f64>::from_fn(2 * n, 1, |i, _| -f[i] * inv);
+        match &self.factor {
+            Factor::Cholesky(ch) => ch.solve_in_place(rhs.as_mut()),
+            Factor::Lu(lu) => lu.solve_in_place(rhs.as_mut()),
+        }
+        let x: Vec<f64> = (0..2 * n).map(|i| rhs[(i, 0)] * self.unit).collect();
+        let (v, w) = (x[..n].to_vec(), x[n..].to_vec());
         let cr = self.set.cracks();
         ElasticResponse {
             shear_traction: v.iter().zip(cr).map(|(v, c)| self.k * v / (2.0 * c.a)).collect(),
@@ -113,6 +194,30 @@ impl<'a> OpenCracks<'a> {
             v,
             w,
         }
+    }
+
+    /// [`OpenCracks::solve`], with a slip, opening or traction outside the `f64` range
+    /// reported as an error naming the crack and the stress (`stress`).
+    pub fn try_solve(&self, s: &Stress) -> Result<ElasticResponse, InputError> {
+        let r = self.solve(s);
+        let cols = [
+            ("v", &r.v),
+            ("w", &r.w),
+            ("shear_traction", &r.shear_traction),
+            ("normal_traction", &r.normal_traction),
+        ];
+        for (name, col) in cols {
+            if let Some(j) = col.iter().position(|x| !x.is_finite()) {
+                return Err(InputError::invalid(
+                    "stress",
+                    format!(
+                        "the output {name} of crack {j} is outside the range of f64 for this stress, \
+                         material and length unit; express the input in other units"
+                    ),
+                ));
+            }
+        }
+        Ok(r)
     }
 
     /// Cracks' contribution to the effective compliance of a region of area `area`

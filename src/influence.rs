@@ -212,15 +212,51 @@ pub fn pair(ci: &Crack, cj: &Crack, k: f64) -> Pair {
     }
 }
 
+/// A progress callback: `(done, total)` units of work, called from worker threads.
+pub type Progress = dyn Fn(usize, usize) + Sync;
+
 /// The raw 2N×2N stiffness `K = [[A, B], [D, C]]` (rows `[Q; P]`, columns `[v; w]`).
 /// Columns are assembled in parallel (rayon); the result does not depend on the
-/// thread count.
+/// thread count. Cost `O(N²)` pair evaluations, memory `32 N²` bytes (see
+/// [`stiffness_raw_checked`] for the memory check).
 pub fn stiffness_raw(set: &CrackSet, mat: &Material) -> DMatrix<f64> {
+    stiffness_raw_with(set, mat, None)
+}
+
+/// [`stiffness_raw`] after checking its `32 N²` bytes against the available memory
+/// ([`crate::numerics::check_dense`]; the error names the size and suggests the large-N
+/// method), reporting assembled source cracks to `progress` as `(done, N)`.
+pub fn stiffness_raw_checked(
+    set: &CrackSet,
+    mat: &Material,
+    progress: Option<&Progress>,
+) -> Result<DMatrix<f64>, crate::error::InputError> {
+    let n = set.len();
+    crate::numerics::check_dense(
+        &format!("the 2N×2N stiffness (N = {n})"),
+        crate::numerics::dense_matrix_bytes(2 * n, 2 * n, 1),
+    )?;
+    Ok(stiffness_raw_with(set, mat, progress))
+}
+
+/// [`stiffness_raw`], reporting assembled source cracks to `progress` as `(done, N)`
+/// (about every 1 % of the columns). No memory check.
+pub fn stiffness_raw_with(set: &CrackSet, mat: &Material, progress: Option<&Progress>) -> DMatrix<f64> {
     let n = set.len();
     let k = mat.k();
-    let cracks = set.cracks();
+    // The coefficients are k times functions of ratios of lengths: dividing every length
+    // by a power of two is exact, gives the same bits, and keeps squares of distances
+    // finite for any length unit (a = 1e300 works).
+    let inv = 1.0 / crate::numerics::length_scale(set.cracks());
+    let cracks: Vec<Crack> = set
+        .cracks()
+        .iter()
+        .map(|c| Crack::new(c.x * inv, c.y * inv, c.a * inv, c.phi))
+        .collect();
     let frames: Vec<Frame> = cracks.iter().map(Frame::new).collect();
     let mut m = DMatrix::<f64>::zeros(2 * n, 2 * n);
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let step = (n / 100).max(1);
     let (left, right) = m.as_mut_slice().split_at_mut(2 * n * n);
     left.par_chunks_mut(2 * n)
         .zip(right.par_chunks_mut(2 * n))
@@ -242,6 +278,12 @@ pub fn stiffness_raw(set: &CrackSet, mat: &Material) -> DMatrix<f64> {
                 col_v[n + j] = p.d;
                 col_w[j] = p.b;
                 col_w[n + j] = p.c;
+            }
+            if let Some(report) = progress {
+                let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+                if d % step == 0 || d == n {
+                    report(d, n);
+                }
             }
         });
     m

@@ -507,7 +507,7 @@ fn invalid_specs_are_rejected_with_their_range() {
                 },
                 ..base
             },
-            "cluster radius",
+            "invalid radius",
         ),
         (PopulationSpec { gap: -1e-3, ..base }, "≥ 0"),
         (

@@ -1,9 +1,27 @@
 //! `crackdamp elastic`: open-crack response to a remote stress.
 
-use super::{CliError, CmdResult, MaterialArgs, check_scalar, print_json, read_cracks, stress};
-use crackdamp::elastic::{MatrixKind, OpenCracks};
+use super::{CliError, CmdResult, MaterialArgs, check_scalar, flag_error, print_json, read_cracks, stress};
+use crackdamp::elastic::{MatrixKind, OpenCracks, OpenCracksError};
 use std::path::PathBuf;
 use std::process::ExitCode;
+
+/// CLI spelling of [`MatrixKind`].
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+pub enum MatrixArg {
+    /// The raw, slightly unsymmetric K of Eqs. (24)–(34).
+    Raw,
+    /// Its symmetric part Ks (what the frictional system uses).
+    Symmetric,
+}
+
+impl From<MatrixArg> for MatrixKind {
+    fn from(m: MatrixArg) -> Self {
+        match m {
+            MatrixArg::Raw => MatrixKind::Raw,
+            MatrixArg::Symmetric => MatrixKind::Symmetric,
+        }
+    }
+}
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -13,8 +31,8 @@ pub struct Args {
     #[arg(long, allow_hyphen_values = true)]
     pub stress: String,
     /// Which stiffness to solve with.
-    #[arg(long, value_enum, default_value_t = MatrixKind::Symmetric)]
-    pub matrix: MatrixKind,
+    #[arg(long, value_enum, default_value_t = MatrixArg::Symmetric)]
+    pub matrix: MatrixArg,
     /// Region area A: also print the cracks' compliance contribution (Voigt εxx, εyy, 2εxy vs Sxx, Syy, Sxy).
     #[arg(long, allow_hyphen_values = true)]
     pub area: Option<f64>,
@@ -30,8 +48,17 @@ pub fn run(a: &Args) -> CmdResult {
     let mat = a.material.material()?;
     let s = stress(&a.stress, "--stress")?;
     let area = a.area.map(|x| check_scalar("--area", x, true)).transpose()?;
-    let solver = OpenCracks::new(&set, &mat, a.matrix).map_err(|e| CliError::input(e.to_string()))?;
-    let r = solver.solve(&s);
+    let bar = super::progress::assembly_bar(set.len(), "assembling K");
+    let report = bar.as_ref().map(super::progress::callback);
+    let solver =
+        OpenCracks::try_new(&set, &mat, a.matrix.into(), report.as_deref()).map_err(|e| match e {
+            OpenCracksError::Input(e) => flag_error(e),
+            e => CliError::input(e.to_string()),
+        })?;
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    let r = solver.try_solve(&s).map_err(flag_error)?;
     let mut out = serde_json::to_value(&r).expect("serialisable");
     if let Some(area) = area {
         out["compliance"] = serde_json::json!(solver.compliance(area));

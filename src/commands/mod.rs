@@ -12,6 +12,7 @@ pub mod elastic;
 pub mod generate;
 pub mod info;
 pub mod merge;
+pub mod progress;
 pub mod reproduce;
 pub mod shakedown;
 pub mod stiffness;

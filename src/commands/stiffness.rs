@@ -1,7 +1,7 @@
 //! `crackdamp stiffness`: the raw and symmetric stiffness of a crack set.
 
-use super::{CmdResult, MaterialArgs, print_json, read_cracks};
-use crackdamp::influence::{skew_ratio, stiffness_raw, symmetric_part};
+use super::{CmdResult, MaterialArgs, flag_error, print_json, read_cracks};
+use crackdamp::influence::{skew_ratio, stiffness_raw_checked, symmetric_part};
 use nalgebra::DMatrix;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -26,7 +26,19 @@ fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
 pub fn run(a: &Args) -> CmdResult {
     let set = read_cracks(&a.cracks)?;
     let mat = a.material.material()?;
-    let raw = stiffness_raw(&set, &mat);
+    // K and Ks: two dense 2N×2N matrices.
+    let n = set.len();
+    crackdamp::numerics::check_dense(
+        &format!("the raw and symmetric 2N×2N stiffness (N = {n})"),
+        crackdamp::numerics::dense_matrix_bytes(2 * n, 2 * n, 2),
+    )
+    .map_err(flag_error)?;
+    let bar = super::progress::assembly_bar(n, "assembling K");
+    let report = bar.as_ref().map(super::progress::callback);
+    let raw = stiffness_raw_checked(&set, &mat, report.as_deref()).map_err(flag_error)?;
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
     let sym = symmetric_part(&raw);
     let skew = skew_ratio(&raw);
     if a.json {
