@@ -505,4 +505,53 @@ mod tests {
         let c = vec![Crack::new(0.0, 0.0, 1.0, 0.0), Crack::new(2.5, 0.0, 1.0, 0.0)];
         assert!(CrackSet::new(c).is_ok());
     }
+
+    /// Duplicate columns, rows with more fields than the header and non-UTF-8 bytes are
+    /// errors naming the line.
+    #[test]
+    fn malformed_csv_names_the_line() {
+        let e = CrackSet::parse_csv("# c\nx,y,a,phi,a\n0,0,1,0,2\n", Path::new("f.csv"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("line 2") && e.contains("twice"), "{e}");
+        let e = CrackSet::parse_csv("x,y,a,phi\n0,0,1,0\n5,5,1,0,7\n", Path::new("f.csv"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("line 3") && e.contains("5 fields"), "{e}");
+        let dir = std::env::temp_dir().join(format!("crackdamp-geom-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("bad.csv");
+        std::fs::write(&path, b"x,y,a,phi\n0,0,1,0\n5,\xff,1,0\n").unwrap();
+        let e = CrackSet::read_csv(&path).unwrap_err().to_string();
+        assert!(e.contains("line 3") && e.contains("UTF-8"), "{e}");
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    /// One relative rule: a gap of 1e-12 (≤ 1e-9 (a + a′)) is touching whether the pair
+    /// is stacked or collinear, and at any scale of the pair; 1e-6 (a + a′) is apart.
+    #[test]
+    fn touching_rule_is_relative_and_orientation_free() {
+        for s in [1e-200, 1e-6, 1.0, 1e8, 1e290] {
+            let gap = 1e-12 * s;
+            let stacked = vec![Crack::new(0.0, 0.0, s, 0.0), Crack::new(0.0, gap, s, 0.0)];
+            let collinear = vec![
+                Crack::new(0.0, 0.0, s, 0.0),
+                Crack::new(2.0 * s + gap, 0.0, s, 0.0),
+            ];
+            assert!(CrackSet::new(stacked).is_err(), "{s}");
+            assert!(CrackSet::new(collinear).is_err(), "{s}");
+            let apart = vec![
+                Crack::new(0.0, 0.0, s, 0.0),
+                Crack::new(2.0 * s * (1.0 + 1e-6), 0.0, s, 0.0),
+            ];
+            assert!(CrackSet::new(apart).is_ok(), "{s}");
+        }
+        let e = CrackSet::new(vec![
+            Crack::new(0.0, 0.0, 1.0, 0.0),
+            Crack::new(2.0 + 1e-15, 0.0, 1.0, 0.0),
+        ])
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("1e-9 (a_i + a_j)"), "{e}");
+    }
 }

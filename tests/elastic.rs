@@ -282,3 +282,87 @@ fn mean_strain_hand_case() {
     let e = mean_strain(&set, &[0.2], &[0.0], 3.0);
     assert!(e[0].abs() < 1e-15 && e[1].abs() < 1e-15 && (e[2] + 2.0 * 1.5 * 0.2 / 3.0).abs() < 1e-15);
 }
+
+/// faer's blocked Cholesky/LU gives the nalgebra LU answer to round-off: both solve the
+/// same K x = −F with backward-stable partial pivoting, so the difference is bounded by
+/// cond(K) ε ‖x‖; K is well conditioned for gaps ≥ 0.2 (a + a′) (cond < 10), so 1e-11
+/// relative leaves three orders of margin.
+#[test]
+fn faer_solve_matches_nalgebra_lu() {
+    use crackdamp::influence::{stiffness_raw, symmetric_part};
+    use crackdamp::loading::nodal_forces;
+    let set = crackdamp::samples::rejection_set(60, 0.03, 5);
+    let m = Material::default();
+    let s = Stress::new(0.3, -1.0, 0.7);
+    for kind in [MatrixKind::Raw, MatrixKind::Symmetric] {
+        let raw = stiffness_raw(&set, &m);
+        let k = if kind == MatrixKind::Raw {
+            raw
+        } else {
+            symmetric_part(&raw)
+        };
+        let x_ref = k.lu().solve(&(-nodal_forces(&set, &s))).unwrap();
+        let x = response_vector(&OpenCracks::new(&set, &m, kind).unwrap().solve(&s));
+        let err = (&x - &x_ref).amax() / x_ref.amax();
+        assert!(err < 1e-11, "{kind:?}: {err:e}");
+    }
+}
+
+/// 10⁶ cracks: the dense 2N×2N path would need 96 TB; it is refused before allocating,
+/// with the size and the large-N method in the message (it aborted with SIGABRT before).
+#[test]
+fn dense_open_crack_solve_checks_memory_first() {
+    let n_side = 1000;
+    let cracks: Vec<Crack> = (0..n_side * n_side)
+        .map(|k| Crack::new(3.0 * (k % n_side) as f64, 3.0 * (k / n_side) as f64, 1.0, 0.3))
+        .collect();
+    let set = CrackSet::new(cracks).unwrap();
+    let m = Material::default();
+    let e = OpenCracks::try_new(&set, &m, MatrixKind::Symmetric, None)
+        .err()
+        .expect("refused")
+        .to_string();
+    assert!(e.contains("GB") && e.contains("large-n"), "{e}");
+    let e = crackdamp::influence::stiffness_raw_checked(&set, &m, None)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("GB") && e.contains("large-n"), "{e}");
+}
+
+/// Normalised open-crack slips `k v / (2 a S)` do not depend on the units: lengths scaled
+/// by 1e-9 … 1e250, μ and the stress independently. K is assembled in a power-of-two unit,
+/// so only the rounding of the scaled inputs differs (1e-12 relative, conditioning < 10).
+#[test]
+fn elastic_is_unit_free() {
+    let set = crackdamp::samples::rejection_set(20, 0.05, 3);
+    let s = Stress::new(0.3, -1.0, 0.7);
+    let norm = |set: &CrackSet, mu: f64, p: f64| -> Vec<f64> {
+        let m = Material::new(mu, 0.25, Plane::Strain).unwrap();
+        let r = OpenCracks::new(set, &m, MatrixKind::Symmetric)
+            .unwrap()
+            .try_solve(&s.scaled(p))
+            .unwrap();
+        r.shear_traction
+            .iter()
+            .chain(&r.normal_traction)
+            .map(|t| t / p)
+            .collect()
+    };
+    let base = norm(&set, 1.0, 1.0);
+    for (l, mu, p) in [(1e-9, 3e10, 1e8), (1e12, 1e-6, 1e-9), (1e250, 1e5, 1e3)] {
+        let scaled = CrackSet::new(
+            set.cracks()
+                .iter()
+                .map(|c| Crack::new(c.x * l, c.y * l, c.a * l, c.phi))
+                .collect(),
+        )
+        .unwrap();
+        let got = norm(&scaled, mu, p);
+        for (a, b) in base.iter().zip(&got) {
+            assert!(
+                (a - b).abs() <= 1e-12 * base.iter().fold(0.0f64, |m, x| m.max(x.abs())),
+                "{l} {mu} {p}: {a} {b}"
+            );
+        }
+    }
+}

@@ -987,3 +987,28 @@ fn cli_bad_options_exit_2_with_a_message() {
     assert_eq!(out.status.code(), Some(2));
     assert!(err.contains("intersect"), "{err}");
 }
+
+/// `info` in any length unit: two cracks with a = 1e300 at centre distance 3e300 have
+/// I = (1/2)(1/3 + 1/3) = 1/3 and r_min = 3e300 (they reported I = 0 and a null distance
+/// before: squares of 1e300 overflow). The grid works in a power-of-two unit, which is
+/// exact, so the answer is the same as at a = 1 to the last bits of 3e300/1e300 (1e-15).
+#[test]
+fn cli_info_in_huge_and_tiny_units() {
+    for (scale, name) in [(1e300, "huge.csv"), (1e-300, "tiny.csv"), (1.0, "unit.csv")] {
+        let f = tmp(name);
+        std::fs::write(
+            &f,
+            format!(
+                "x,y,a,phi\n0,0,{s},0\n{t},0,{s},0.5\n",
+                s = scale,
+                t = 3.0 * scale
+            ),
+        )
+        .unwrap();
+        let i = json_of(&bin().arg("info").arg(&f).arg("--json").output().unwrap());
+        let ic = i["interaction_coefficient"].as_f64().unwrap();
+        assert!((ic - 1.0 / 3.0).abs() < 1e-15, "{scale}: I = {ic}");
+        let d = i["min_centre_distance"].as_f64().expect("a distance, not null");
+        assert!((d / (3.0 * scale) - 1.0).abs() < 1e-15, "{scale}: {d}");
+    }
+}

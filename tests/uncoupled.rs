@@ -1141,3 +1141,34 @@ fn cli_bad_inputs_exit_2() {
     // Missing required option (clap) also exits 2.
     assert_eq!(cli(&["uncoupled", p, "--friction", "0.5"]).status.code(), Some(2));
 }
+
+/// Units far outside 1e±75: p0 = 1e200 with μ = 1e250 has a representable W ≈ 1e150
+/// although every force squared (1e400) overflows; W* must equal the μ = p0 = 1 value
+/// (the sum is non-dimensional, so only the rounding of k and the scaled lengths differ:
+/// 1e-12 relative). Before, W was inf and W* NaN. A W that is itself outside the f64 range
+/// is an input error naming p0, never inf or 0.
+#[test]
+fn extreme_units_give_the_same_w_star_or_an_error() {
+    let set = grid_set(4, 3);
+    let case = LoadCase::new(0.4, Stress::new(-1.0, 0.2, -0.6), Stress::new(0.1, 1.0, 0.0));
+    let base = dissipation(&set, &Material::default(), &case, 1.3).unwrap();
+    assert!(base.w_star > 0.0);
+    let big = Material::new(1e250, 0.25, Plane::Strain).unwrap();
+    let r = dissipation(&set, &big, &case.with_p0(1e200), 1.3).unwrap();
+    assert!(
+        (r.w_star / base.w_star - 1.0).abs() < 1e-12,
+        "{} {}",
+        r.w_star,
+        base.w_star
+    );
+    assert!(r.w_total.is_finite() && r.w_total > 1e140, "{}", r.w_total);
+    assert_eq!(r.branches, base.branches);
+    let e = dissipation(&set, &Material::default(), &case.with_p0(1e200), 1.3)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("p0") && e.contains("outside the range"), "{e}");
+    let e = dissipation(&set, &big, &case.with_p0(1e-200), 1.3)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("p0"), "{e}");
+}
