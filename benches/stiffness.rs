@@ -1,43 +1,22 @@
 //! Assembly cost of the Kachanov stiffness: `stiffness_raw` at N = 100 and N = 1000 random
 //! non-intersecting cracks, and `symmetric_part` at N = 1000.
 //!
-//! Cracks: semi-lengths uniform in [0.5, 1], angles uniform, centres uniform in a square
-//! sized for a crack density `N ā² / L² = 0.1`, accepted by rejection when the segment gap
-//! to every accepted crack exceeds 0.05 (seeded ChaCha8, so every run times the same set).
-//! At these sizes every pair is within the exact range (the far-field switch needs
-//! r ≳ 2000 a), so this times the exact Eqs. (24)–(33) throughout.
+//! Cracks: [`crackdamp::samples::rejection_set`] at the shakedown benches' density
+//! (`N ā² = 0.025` in the unit square, seeded, so every run times the same set). At these
+//! sizes every pair is within the exact range (the far-field switch needs r ≳ 2000 a), so
+//! this times the exact Eqs. (24)–(33) throughout. Timings: docs/perf/uncoupled.md.
 //!
 //! Run: `cargo bench --bench stiffness -- --warm-up-time 1 --measurement-time 3`.
-//! Recorded once (2 vCPU AMD EPYC, family 23 model 1, KVM; load average ≈ 8 from other
-//! builds, so wall times are inflated ~2–4×): medians stiffness_raw/100 3.3 ms,
-//! stiffness_raw/1000 330 ms, symmetric_part/1000 31 ms. CPU time of one N = 1000 assembly
-//! is ≈ 150 ms (≈ 150 ns per pair), i.e. ≈ 75 ms wall on two idle cores. Before the
-//! shared-root / algebraic-sqrt rewrite the same set cost ≈ 5× more (stiffness_raw/100
-//! 18 ms under the same load).
 
-use crackdamp::geometry::{Crack, CrackSet, segment_distance};
+use crackdamp::geometry::CrackSet;
 use crackdamp::influence::{stiffness_raw, symmetric_part};
 use crackdamp::material::Material;
+use crackdamp::samples;
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
-use rand::{Rng, SeedableRng};
 use std::hint::black_box;
 
 fn random_set(n: usize, seed: u64) -> CrackSet {
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    let half = 0.5 * (n as f64 * 0.75f64.powi(2) / 0.1).sqrt();
-    let mut cracks: Vec<Crack> = Vec::with_capacity(n);
-    while cracks.len() < n {
-        let c = Crack::new(
-            rng.random_range(-half..half),
-            rng.random_range(-half..half),
-            rng.random_range(0.5..1.0),
-            rng.random_range(0.0..std::f64::consts::PI),
-        );
-        if cracks.iter().all(|d| segment_distance(&c, d) > 0.05) {
-            cracks.push(c);
-        }
-    }
-    CrackSet::new(cracks).expect("rejection sampling keeps the set valid")
+    samples::rejection_set(n, samples::bench_mean_a(n), seed)
 }
 
 fn bench_stiffness(c: &mut Criterion) {

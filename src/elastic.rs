@@ -162,7 +162,10 @@ impl<'a> OpenCracks<'a> {
         // Reject numerically singular K (pivot below 1e-12 of the largest).
         let u = lu.U().diagonal();
         let dmax = u.column_vector().iter().fold(0.0f64, |m, d| m.max(d.abs()));
-        if u.column_vector().iter().any(|d| !(d.abs() > 1e-12 * dmax)) {
+        if u.column_vector()
+            .iter()
+            .any(|d| d.abs() <= 1e-12 * dmax || d.is_nan())
+        {
             return Err(SingularStiffness);
         }
         Ok(OpenCracks {

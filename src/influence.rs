@@ -281,7 +281,7 @@ pub fn stiffness_raw_with(set: &CrackSet, mat: &Material, progress: Option<&Prog
             }
             if let Some(report) = progress {
                 let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-                if d % step == 0 || d == n {
+                if d.is_multiple_of(step) || d == n {
                     report(d, n);
                 }
             }

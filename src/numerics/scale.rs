@@ -58,18 +58,25 @@ mod tests {
 
     #[test]
     fn pow2_scale_brackets() {
-        assert_eq!(pow2_scale(3.0), 2.0);
-        assert_eq!(pow2_scale(1.0), 1.0);
-        assert_eq!(pow2_scale(0.3), 0.25);
-        assert_eq!(pow2_scale(1e300) * 2.0 > 1e300, true);
-        assert_eq!(pow2_scale(0.0), 1.0);
-        assert_eq!(pow2_scale(f64::INFINITY), 1.0);
+        let bits = |x: f64| x.to_bits();
+        assert_eq!(bits(pow2_scale(3.0)), bits(2.0));
+        assert_eq!(bits(pow2_scale(1.0)), bits(1.0));
+        assert_eq!(bits(pow2_scale(0.3)), bits(0.25));
+        assert!(pow2_scale(1e300) <= 1e300 && pow2_scale(1e300) * 2.0 > 1e300);
+        assert_eq!(bits(pow2_scale(0.0)), bits(1.0));
+        assert_eq!(bits(pow2_scale(f64::INFINITY)), bits(1.0));
     }
 
     #[test]
     fn overflow_and_underflow_are_errors() {
-        assert_eq!(to_units("W", "p0", 2.0, &[3.0, 4.0]).unwrap(), 24.0);
-        assert_eq!(to_units("W", "p0", 0.0, &[1e300, 1e300]).unwrap(), 0.0);
+        assert_eq!(
+            to_units("W", "p0", 2.0, &[3.0, 4.0]).unwrap().to_bits(),
+            24f64.to_bits()
+        );
+        assert_eq!(
+            to_units("W", "p0", 0.0, &[1e300, 1e300]).unwrap().to_bits(),
+            0f64.to_bits()
+        );
         let e = to_units("W", "p0", 1.0, &[1e200, 1e200]).unwrap_err().to_string();
         assert!(e.contains("p0") && e.contains("W ="), "{e}");
         assert!(to_units("W", "p0", 1.0, &[1e-200, 1e-200]).is_err());

@@ -55,13 +55,13 @@ mod tests {
     /// compensation keeps it exactly.
     #[test]
     fn exact_on_cancellation() {
-        assert_eq!(neumaier_sum(&[1e16, 1.0, -1e16]), 1.0);
+        assert_eq!(neumaier_sum(&[1e16, 1.0, -1e16]).to_bits(), 1f64.to_bits());
         let mut a = Neumaier::default();
         a.add(1e16);
         let mut b = Neumaier::default();
         b.add(1.0);
         b.add(-1e16);
         a.merge(&b);
-        assert_eq!(a.value(), 1.0);
+        assert_eq!(a.value().to_bits(), 1f64.to_bits());
     }
 }

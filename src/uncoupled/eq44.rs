@@ -264,7 +264,7 @@ mod tests {
             p1: 0.5,
             v0: 0.0,
         };
-        assert_eq!(node.eq44().unwrap().w, w);
+        assert_eq!(node.eq44().unwrap().w.to_bits(), w.to_bits());
         assert_eq!(node.branch(), Branch::SlipClosed);
     }
 
