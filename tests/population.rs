@@ -418,7 +418,11 @@ fn impossible_density_is_an_error_in_bounded_time() {
             e.contains("density") && e.contains("too high") && e.contains("placed") && e.contains("attempts"),
             "{e}"
         );
-        assert!(e.contains("--mean-a") && e.contains("--box"), "{e}");
+        // Library errors name fields (mean_a, width, height), never CLI flags.
+        assert!(
+            e.contains("mean_a") && e.contains("width") && !e.contains("--"),
+            "{e}"
+        );
         assert!(dt < 5.0, "took {dt} s");
     }
 }
@@ -436,13 +440,13 @@ fn invalid_specs_are_rejected_with_their_range() {
             },
             "> 0",
         ),
-        (PopulationSpec { width: -1.0, ..base }, "box width"),
+        (PopulationSpec { width: -1.0, ..base }, "invalid width"),
         (
             PopulationSpec {
                 height: f64::INFINITY,
                 ..base
             },
-            "box height",
+            "invalid height",
         ),
         (
             PopulationSpec {
@@ -503,7 +507,7 @@ fn invalid_specs_are_rejected_with_their_range() {
                 },
                 ..base
             },
-            "cluster radius",
+            "invalid radius",
         ),
         (PopulationSpec { gap: -1e-3, ..base }, "≥ 0"),
         (
@@ -904,8 +908,8 @@ fn cli_bad_options_exit_2_with_a_message() {
     let f = tmp("bad.csv");
     let cases: Vec<(Vec<&str>, &str)> = vec![
         (vec!["--n", "0", "--mean-a", "0.01"], "1 ≤ n"),
-        (vec!["--n", "10", "--mean-a", "-1"], "mean semi-length"),
-        (vec!["--n", "10", "--mean-a", "nan"], "mean semi-length"),
+        (vec!["--n", "10", "--mean-a", "-1"], "--mean-a"),
+        (vec!["--n", "10", "--mean-a", "nan"], "--mean-a"),
         (vec!["--n", "10", "--mean-a", "0.01", "--box", "1"], "--box"),
         (vec!["--n", "10", "--mean-a", "0.01", "--box", "0,1"], "--box"),
         (vec!["--n", "10", "--mean-a", "0.01", "--target-i", "0"], "target"),
@@ -982,4 +986,29 @@ fn cli_bad_options_exit_2_with_a_message() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2));
     assert!(err.contains("intersect"), "{err}");
+}
+
+/// `info` in any length unit: two cracks with a = 1e300 at centre distance 3e300 have
+/// I = (1/2)(1/3 + 1/3) = 1/3 and r_min = 3e300 (they reported I = 0 and a null distance
+/// before: squares of 1e300 overflow). The grid works in a power-of-two unit, which is
+/// exact, so the answer is the same as at a = 1 to the last bits of 3e300/1e300 (1e-15).
+#[test]
+fn cli_info_in_huge_and_tiny_units() {
+    for (scale, name) in [(1e300, "huge.csv"), (1e-300, "tiny.csv"), (1.0, "unit.csv")] {
+        let f = tmp(name);
+        std::fs::write(
+            &f,
+            format!(
+                "x,y,a,phi\n0,0,{s},0\n{t},0,{s},0.5\n",
+                s = scale,
+                t = 3.0 * scale
+            ),
+        )
+        .unwrap();
+        let i = json_of(&bin().arg("info").arg(&f).arg("--json").output().unwrap());
+        let ic = i["interaction_coefficient"].as_f64().unwrap();
+        assert!((ic - 1.0 / 3.0).abs() < 1e-15, "{scale}: I = {ic}");
+        let d = i["min_centre_distance"].as_f64().expect("a distance, not null");
+        assert!((d / (3.0 * scale) - 1.0).abs() < 1e-15, "{scale}: {d}");
+    }
 }

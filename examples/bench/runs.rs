@@ -149,10 +149,7 @@ fn w_uncoupled(set: &CrackSet, ld: &Loads) -> Result<f64, BenchError> {
 
 /// Eq. (44) summed over `(a, φ)` pairs.
 fn uncoupled_sum(pairs: &[(f64, f64)], ld: &Loads) -> Result<uncoupled::UncoupledSum, BenchError> {
-    let c = &ld.case;
-    Ok(uncoupled::dissipation_sum(
-        pairs, &ld.mat, c.friction, &c.s0, &c.s1, ld.lambda, c.p0,
-    )?)
+    Ok(uncoupled::dissipation_sum(pairs, &ld.mat, &ld.case, ld.lambda)?)
 }
 
 // ---------------------------------------------------------------------------------------
@@ -192,15 +189,7 @@ fn lambda2_bench(a: &Lambda2Args) -> BenchResult {
         &opts,
     )?;
     let (w, c) = clock.read();
-    let unc = uncoupled::dissipation(
-        &set,
-        &ld.mat,
-        ld.case.friction,
-        &ld.case.s0,
-        &ld.case.s1,
-        ld.lambda,
-        ld.case.p0,
-    )?;
+    let unc = uncoupled::dissipation(&set, &ld.mat, &ld.case, ld.lambda)?;
     let mut out = json!({
         "n": set.len(), "interaction": interaction, "eps": opts.eps,
         "status": r.status, "lambda2": r.lambda2, "lambda_certified": r.lambda_certified, "lambda_upper": r.lambda_upper, "dual_residual": r.dual_residual,
@@ -391,8 +380,7 @@ fn uncoupled_bench(a: &UncoupledArgs) -> BenchResult {
     if let Some(path) = &a.csv {
         let clock = Clock::start();
         let stream = uncoupled::csv_stream(path)?;
-        let c = &ld.case;
-        let r = uncoupled::dissipation_streaming(stream, &ld.mat, c.friction, &c.s0, &c.s1, ld.lambda, c.p0)?;
+        let r = uncoupled::dissipation_streaming(stream, &ld.mat, &ld.case, ld.lambda)?;
         let (w, c) = clock.read();
         out["source"] = json!(path.display().to_string());
         out["n"] = json!(r.n);

@@ -19,6 +19,7 @@ pub mod elastic;
 pub mod generate;
 pub mod info;
 pub mod merge;
+pub mod progress;
 pub mod reproduce;
 pub mod shakedown;
 pub mod stiffness;
@@ -64,6 +65,22 @@ impl From<InputError> for CliError {
             code: EXIT_INPUT,
             message,
         }
+    }
+}
+
+/// An [`InputError`] whose `Invalid { name }` is a library field (`max_cycles`, `p0`),
+/// reported with the command-line flag spelling (`--max-cycles`, `--p0`).
+pub fn flag_error(e: InputError) -> CliError {
+    match e {
+        InputError::Invalid { name, message }
+            if !name.is_empty()
+                && name
+                    .chars()
+                    .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_') =>
+        {
+            CliError::input(format!("invalid --{}: {message}", name.replace('_', "-")))
+        }
+        e => CliError::from(e),
     }
 }
 
@@ -267,7 +284,7 @@ impl MaterialArgs {
             PlaneArg::Strain => Plane::Strain,
             PlaneArg::Stress => Plane::Stress,
         };
-        Ok(Material::new(self.mu, self.nu, plane)?)
+        Material::new(self.mu, self.nu, plane).map_err(flag_error)
     }
 }
 
