@@ -19,7 +19,7 @@
 
 use super::config::{FigureKind, Leg};
 use super::hysteresis::{SteadyCycle, loop_integral, loop_points, steady_cycle};
-use super::output::{num, representative_w};
+use super::tables::{num, ratio_curves, representative_w};
 use super::plan::{Group, Plan};
 use super::point::{PointRecord, cycle_options};
 use super::summary::{
@@ -583,7 +583,7 @@ impl Drawer<'_> {
         if plan.config.sweep.interaction.len() < 2 {
             return Err("needs at least two target I".into());
         }
-        let curves = super::output::ratio_curves(plan, self.records);
+        let curves = ratio_curves(plan, self.records);
         // The first family (population, load, friction, ensemble, λ) only.
         let Some(fam) = curves.keys().next().map(|k| (k.0, k.2, k.3, k.4, k.5)) else {
             return Err("no ratio values (uncoupled W zero everywhere?)".into());

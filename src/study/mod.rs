@@ -10,7 +10,7 @@
 //! - **Algorithm**: [`point::compute_point`] runs every start of a point through the
 //!   cyclic protocol of [`crate::solver::cycle`]; [`run::execute`] runs the points in
 //!   parallel, writes each as it completes, resumes and shards.
-//! - **Output**: [`output::finalize`] writes the tables, figures ([`figures`]) and
+//! - **Output**: [`output::finalize`] writes the tables ([`tables`]), figures ([`figures`]) and
 //!   `provenance.json`; [`summary`] derives min/max over starts, the W = 0 rule, the
 //!   empirical shakedown range and the I² fit; [`damping`] the loss factor;
 //!   [`hysteresis`] the traced steady cycle (loops, crack states, per-crack dissipation).
@@ -32,6 +32,7 @@ pub mod reproduce;
 pub mod run;
 pub mod seeds;
 pub mod summary;
+pub mod tables;
 
 pub use config::StudyConfig;
 pub use output::{Outcome, finalize};
