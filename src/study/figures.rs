@@ -13,24 +13,28 @@
 //! | `dissipation_map` | `crack_dissipation` | each crack's W per cycle |
 //! | `loops` | `loop_lambda_<λ>` | (a) F₁·x against λg (area W), (b) S₁:Δε (the cracks' strain ε_c) against λ g p₀ (area W/A) |
 //!
-//! The traced-cycle figures use the first system of the study (population 0, realisation
-//! 0, first target I, load 0, first f) from the zero start. A figure that cannot be
-//! drawn is reported as a note; the tables are complete regardless.
+//! Figures draw from the plan and the records only, never running a solver: the λ
+//! curves from the point records, the traced-cycle figures from the trace records of
+//! [`super::trace`] (the first system of the study — population 0, realisation 0, first
+//! target I, load 0, first f — from the zero start). A figure that cannot be drawn is
+//! reported as a note; the tables are complete regardless. A file that cannot be
+//! written is an error ([`Drawn::write_failures`]).
 
-use super::config::{FigureKind, Leg};
-use super::hysteresis::{SteadyCycle, loop_integral, loop_points, steady_cycle};
-use super::tables::{num, ratio_curves, representative_w};
+use super::config::FigureKind;
+use super::hysteresis::loop_integral;
 use super::plan::{Group, Plan};
-use super::point::{PointRecord, cycle_options};
+use super::point::PointRecord;
 use super::summary::{
     PointSummary, curve_label, distinct_labels, empirical_bounds, fit_i2, group_label, lambda_series,
     mean_std, ratio,
 };
+use super::tables::{num, ratio_curves, representative_w};
+use super::trace::{TraceRecord, dissipation_lambda, leg_name};
+use crate::plot::PlotError;
 use crate::plot::{
     Band, CrackColour, Figure, LegendPos, Marker, OKABE_ITO, Series, Style, VLine, crack_map, save_panels,
 };
 use crate::solver::NodeState;
-use crate::uncoupled::{self, Branch};
 use std::path::{Path, PathBuf};
 
 /// Most curves drawn in one figure (the palette has 8 colours; more would not read).
@@ -39,15 +43,28 @@ const MAX_CURVES: usize = 8;
 /// W* axis label.
 const W_STAR: &str = "W* = Wμ / ((κ+1) p₀² ā²)";
 
-/// Draw every configured figure into `out`. Returns the files written and notes on what
-/// could not be drawn.
-pub fn draw(plan: &Plan, records: &[PointRecord], out: &Path) -> (Vec<PathBuf>, Vec<String>) {
+/// What [`draw`] did.
+#[derive(Debug, Clone, Default)]
+pub struct Drawn {
+    /// Files written.
+    pub files: Vec<PathBuf>,
+    /// Figures that could not be drawn, and why.
+    pub notes: Vec<String>,
+    /// Files that could not be written (each also a note): the study fails on these.
+    pub write_failures: Vec<String>,
+}
+
+/// Draw every configured figure into `out` from the point records and the trace
+/// records (by index, [`super::trace`]).
+pub fn draw(plan: &Plan, records: &[PointRecord], traces: &[TraceRecord], out: &Path) -> Drawn {
     let mut d = Drawer {
         plan,
         records,
+        traces,
         out,
         files: Vec::new(),
         notes: Vec::new(),
+        write_failures: Vec::new(),
         panels: Vec::new(),
     };
     for kind in plan.config.figures() {
@@ -78,22 +95,31 @@ pub fn draw(plan: &Plan, records: &[PointRecord], out: &Path) -> (Vec<PathBuf>, 
             let cols = if figs.len() <= 3 { 1 } else { 2 };
             match save_panels(&figs, cols, &stem) {
                 Ok(()) => d.push_files(&stem),
-                Err(e) => d.notes.push(format!("panels: {e}")),
+                Err(e) => {
+                    let e = d.plot_error(e);
+                    d.notes.push(format!("panels: {e}"));
+                }
             }
         } else {
             d.notes
                 .push("panels: some panel figures could not be drawn".into());
         }
     }
-    (d.files, d.notes)
+    Drawn {
+        files: d.files,
+        notes: d.notes,
+        write_failures: d.write_failures,
+    }
 }
 
 struct Drawer<'a> {
     plan: &'a Plan,
     records: &'a [PointRecord],
+    traces: &'a [TraceRecord],
     out: &'a Path,
     files: Vec<PathBuf>,
     notes: Vec<String>,
+    write_failures: Vec<String>,
     /// Single figures available for the composite.
     panels: Vec<(FigureKind, Figure)>,
 }
@@ -107,6 +133,7 @@ struct Curve {
     w_min: Vec<f64>,
     w_max: Vec<f64>,
     w_unc: Vec<f64>,
+    beta_unc: Vec<f64>,
     beta_min: Vec<f64>,
     beta_max: Vec<f64>,
     starts: usize,
@@ -117,24 +144,76 @@ fn nan(x: Option<f64>) -> f64 {
     x.unwrap_or(f64::NAN)
 }
 
-impl Drawer<'_> {
+impl<'a> Drawer<'a> {
     fn push_files(&mut self, stem: &Path) {
         self.files.push(stem.with_extension("png"));
         self.files.push(stem.with_extension("svg"));
     }
 
+    /// The text of a plot error; a failed write is also kept as a write failure.
+    fn plot_error(&mut self, e: PlotError) -> String {
+        let text = e.to_string();
+        if matches!(e, PlotError::Io { .. }) {
+            self.write_failures.push(text.clone());
+        }
+        text
+    }
+
     fn save(&mut self, fig: &Figure, name: &str) -> Result<(), String> {
         let stem = self.out.join(name);
-        fig.save(&stem).map_err(|e| e.to_string())?;
+        fig.save(&stem).map_err(|e| self.plot_error(e))?;
+        self.push_files(&stem);
+        Ok(())
+    }
+
+    fn save_stack(&mut self, figs: &[Figure], cols: usize, name: &str) -> Result<(), String> {
+        let stem = self.out.join(name);
+        save_panels(figs, cols, &stem).map_err(|e| self.plot_error(e))?;
+        self.push_files(&stem);
+        Ok(())
+    }
+
+    fn save_map(
+        &mut self,
+        set: &crate::geometry::CrackSet,
+        colour: CrackColour,
+        title: &str,
+        name: &str,
+    ) -> Result<(), String> {
+        let stem = self.out.join(name);
+        crack_map(set.cracks(), colour, title, &stem).map_err(|e| self.plot_error(e))?;
         self.push_files(&stem);
         Ok(())
     }
 
     fn write_csv(&mut self, name: &str, text: &str) -> Result<(), String> {
         let p = self.out.join(name);
-        std::fs::write(&p, text).map_err(|e| format!("{}: {e}", p.display()))?;
+        if let Err(e) = std::fs::write(&p, text) {
+            let text = format!("{}: {e}", p.display());
+            self.write_failures.push(text.clone());
+            return Err(text);
+        }
         self.files.push(p);
         Ok(())
+    }
+
+    /// The trace record at λ (the steady cycle of the first system), or why there is none.
+    fn traced(&self, lambda: f64) -> Result<&'a TraceRecord, String> {
+        let t = self
+            .plan
+            .traces
+            .iter()
+            .find(|t| t.lambda.to_bits() == lambda.to_bits())
+            .ok_or_else(|| format!("λ = {lambda}: no traced cycle in the plan"))?;
+        let traces = self.traces;
+        let rec = traces
+            .iter()
+            .find(|r| r.index == t.index)
+            .ok_or_else(|| format!("λ = {lambda}: traced cycle missing from the results"))?;
+        match &rec.error {
+            Some(e) => Err(e.clone()),
+            None => Ok(rec),
+        }
     }
 
     fn proportional(&self, g: &Group) -> bool {
@@ -185,6 +264,7 @@ impl Drawer<'_> {
                     w_min: series.iter().map(|(_, s)| ws(s.w_min)).collect(),
                     w_max: series.iter().map(|(_, s)| ws(s.w_max)).collect(),
                     w_unc: series.iter().map(|(r, _)| ws(r.w_uncoupled)).collect(),
+                    beta_unc: series.iter().map(|(r, _)| nan(r.beta_uncoupled)).collect(),
                     beta_min: series.iter().map(|(_, s)| nan(s.beta_min)).collect(),
                     beta_max: series.iter().map(|(_, s)| nan(s.beta_max)).collect(),
                     starts: plan.config.initial[e].starts,
@@ -450,26 +530,14 @@ impl Drawer<'_> {
         }
         // Uncoupled: fraction of cracks in an active branch of Eq. (44) (slip or opening).
         let load = &plan.config.load[g0.load];
-        if let (false, Ok(set), Some(s1)) = (many, &plan.realisation_of(g0).cracks, load.amplitude()) {
-            let beta_u: Vec<f64> = first
-                .lambda
-                .iter()
-                .map(|&l| {
-                    uncoupled::dissipation(set, &plan.material, g0.friction, &load.mean(), &s1, l, load.p0)
-                        .map(|u| {
-                            let active = u
-                                .branches
-                                .iter()
-                                .filter(|b| **b != Branch::ShakedownClosed)
-                                .count();
-                            active as f64 / set.len() as f64
-                        })
-                        .unwrap_or(f64::NAN)
-                })
-                .collect();
+        if let (false, Ok(_), Some(_)) = (many, &plan.realisation_of(g0).cracks, load.amplitude()) {
             fig.series.push(
-                Series::line("uncoupled (Eq. 44 branches)", first.lambda.clone(), beta_u)
-                    .with_colour((0, 0, 0)),
+                Series::line(
+                    "uncoupled (Eq. 44 branches)",
+                    first.lambda.clone(),
+                    first.beta_unc.clone(),
+                )
+                .with_colour((0, 0, 0)),
             );
         }
         // Headroom above β = 1 for the λ₁, λ₂ labels, which are drawn at the top.
@@ -571,9 +639,7 @@ impl Drawer<'_> {
         main: Figure,
         companion: Figure,
     ) -> Result<(), String> {
-        let stem = self.out.join(name);
-        save_panels(&[main.clone(), companion], 1, &stem).map_err(|e| e.to_string())?;
-        self.push_files(&stem);
+        self.save_stack(&[main.clone(), companion], 1, name)?;
         self.panels.push((kind, main));
         Ok(())
     }
@@ -715,37 +781,22 @@ impl Drawer<'_> {
                 real.interaction,
                 real.seed.map_or(String::new(), |s| format!(", seed {s}"))
             );
-            let stem = self.out.join(format!("crack_map_p{p}"));
-            crack_map(set.cracks(), CrackColour::Plain, &title, &stem).map_err(|e| e.to_string())?;
-            self.push_files(&stem);
+            self.save_map(set, CrackColour::Plain, &title, &format!("crack_map_p{p}"))?;
         }
         Ok(())
-    }
-
-    /// The steady cycle of the first system at λ (zero start).
-    fn traced(&self, lambda: f64) -> Result<SteadyCycle, String> {
-        let g = &self.plan.groups[0];
-        let sys = self.plan.system(g)?;
-        steady_cycle(&sys, lambda, None, &cycle_options(self.plan))
     }
 
     fn state_maps(&mut self) -> Result<(), String> {
         let plan = self.plan;
         let g = &plan.groups[0];
-        let set = plan
-            .realisation_of(g)
-            .cracks
-            .as_ref()
-            .map_err(Clone::clone)?
-            .clone();
+        let set = plan.realisation_of(g).cracks.as_ref().map_err(Clone::clone)?;
         let mut csv = String::from("map,lambda,g,leg,crack,state\n");
         for (k, m) in plan.config.output.state_maps.iter().enumerate() {
-            let cyc = self.traced(m.lambda)?;
-            let states = cyc.states_at(m.g, m.leg);
-            let leg = match m.leg {
-                Leg::Down => "unloading",
-                Leg::Up => "reloading",
-            };
+            let states = self
+                .traced(m.lambda)?
+                .states_of(k)
+                .ok_or_else(|| format!("state map {k}: not in the traced cycle's record"))?;
+            let leg = leg_name(m.leg);
             for (j, s) in states.iter().enumerate() {
                 csv.push_str(&format!(
                     "{k},{},{},{leg},{j},{}\n",
@@ -755,9 +806,12 @@ impl Drawer<'_> {
                 ));
             }
             let title = format!("Crack states at λ = {}, g = {} ({leg})", num(m.lambda), num(m.g));
-            let stem = self.out.join(format!("crack_states_{k}"));
-            crack_map(set.cracks(), CrackColour::State(states), &title, &stem).map_err(|e| e.to_string())?;
-            self.push_files(&stem);
+            self.save_map(
+                set,
+                CrackColour::State(states),
+                &title,
+                &format!("crack_states_{k}"),
+            )?;
         }
         self.write_csv("crack_states.csv", &csv)
     }
@@ -765,32 +819,10 @@ impl Drawer<'_> {
     fn dissipation_map(&mut self) -> Result<(), String> {
         let plan = self.plan;
         let g = &plan.groups[0];
-        let lambda = plan
-            .config
-            .output
-            .dissipation_lambda
-            .or_else(|| g.lambdas.last().copied())
-            .ok_or("no λ")?;
-        let set = plan
-            .realisation_of(g)
-            .cracks
-            .as_ref()
-            .map_err(Clone::clone)?
-            .clone();
+        let lambda = dissipation_lambda(plan).ok_or("no λ")?;
+        let set = plan.realisation_of(g).cracks.as_ref().map_err(Clone::clone)?;
         let cyc = self.traced(lambda)?;
-        let load = &plan.config.load[g.load];
-        let unc = load.amplitude().and_then(|s1| {
-            uncoupled::dissipation(
-                &set,
-                &plan.material,
-                g.friction,
-                &load.mean(),
-                &s1,
-                lambda,
-                load.p0,
-            )
-            .ok()
-        });
+        let unc = cyc.per_crack_uncoupled.as_ref();
         let mut csv = String::from("crack,x,y,a,phi,W,W_uncoupled\n");
         for (j, c) in set.cracks().iter().enumerate() {
             csv.push_str(&format!(
@@ -800,47 +832,45 @@ impl Drawer<'_> {
                 num(c.a),
                 num(c.phi),
                 num(cyc.per_crack[j]),
-                unc.as_ref().map_or(String::new(), |u| num(u.per_crack[j]))
+                unc.map_or(String::new(), |u| num(u[j]))
             ));
         }
         self.write_csv("crack_dissipation.csv", &csv)?;
         let title = format!(
             "Dissipation per cycle of each crack, λ = {} (W = {:.4e})",
             num(lambda),
-            cyc.w()
+            cyc.w
         );
-        let stem = self.out.join("crack_dissipation");
-        crack_map(
-            set.cracks(),
-            CrackColour::Value {
-                values: cyc.per_crack.clone(),
-                label: "W per cycle".into(),
-            },
-            &title,
-            &stem,
-        )
-        .map_err(|e| e.to_string())?;
-        self.push_files(&stem);
-        Ok(())
+        let colour = CrackColour::Value {
+            values: cyc.per_crack.clone(),
+            label: "W per cycle".into(),
+        };
+        self.save_map(set, colour, &title, "crack_dissipation")
     }
 
     fn loops(&mut self) -> Result<(), String> {
         let plan = self.plan;
         let g = &plan.groups[0];
         let real = plan.realisation_of(g);
-        let set = real.cracks.as_ref().map_err(Clone::clone)?.clone();
-        let sys = plan.system(g)?;
+        real.cracks.as_ref().map_err(Clone::clone)?;
+        if let Some(e) = self
+            .records
+            .iter()
+            .find(|r| r.group == 0)
+            .and_then(|r| r.setup_error.clone())
+        {
+            return Err(e);
+        }
         let load = &plan.config.load[g.load];
-        let s1 = load.amplitude().ok_or("loops need a proportional load")?;
+        load.amplitude().ok_or("loops need a proportional load")?;
         let area = real.area.unwrap_or(1.0);
         for &lambda in &plan.config.output.loops {
-            let cyc = self.traced(lambda)?;
-            let pts = loop_points(&set, &sys, &cyc, &s1, load.p0, area);
+            let pts = &self.traced(lambda)?.loop_points;
             let xs: Vec<f64> = pts.iter().map(|p| p.lambda_g).collect();
             let ys: Vec<f64> = pts.iter().map(|p| p.f1x).collect();
             let w_loop = loop_integral(&xs, &ys);
             let mut csv = String::from("g,lambda_g,F1_x,stress,strain,dissipation\n");
-            for p in &pts {
+            for p in pts {
                 csv.push_str(&format!(
                     "{},{},{},{},{},{}\n",
                     num(p.g),
@@ -879,9 +909,7 @@ impl Drawer<'_> {
                 pts.iter().map(|p| p.strain).collect(),
             ));
             b.legend = LegendPos::Hidden;
-            let stem = self.out.join(&name);
-            save_panels(&[a, b], 2, &stem).map_err(|e| e.to_string())?;
-            self.push_files(&stem);
+            self.save_stack(&[a, b], 2, &name)?;
         }
         Ok(())
     }

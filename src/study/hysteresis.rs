@@ -126,7 +126,7 @@ impl SteadyCycle {
 }
 
 /// One vertex of a hysteresis loop.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LoopPoint {
     /// Cycle coordinate g.
     pub g: f64,

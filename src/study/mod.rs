@@ -21,24 +21,30 @@
 //! `beta` β (Fig. 3b), `lambda1`/`lambda2` λ1, λ2 (Section 4.2), `eta` η the loss factor.
 
 pub mod bounds;
+pub mod budget;
 pub mod config;
 pub mod damping;
 pub mod figures;
 pub mod hysteresis;
+pub mod inputs;
 pub mod output;
 pub mod plan;
 pub mod point;
 pub mod reproduce;
 pub mod run;
 pub mod seeds;
+pub mod store;
 pub mod summary;
 pub mod tables;
+pub mod trace;
 
 pub use config::StudyConfig;
 pub use output::{Outcome, finalize};
 pub use plan::Plan;
 pub use point::PointRecord;
 pub use run::{NoProgress, Progress, RunInfo, RunOptions, Shard};
+pub use store::Records;
+pub use trace::TraceRecord;
 
 use std::path::{Path, PathBuf};
 
@@ -71,6 +77,14 @@ pub enum StudyError {
         #[source]
         source: std::io::Error,
     },
+    /// An output file could not be written (a figure; other files are [`StudyError::Io`]).
+    #[error("could not write {path}: {message}")]
+    Write {
+        /// The file.
+        path: PathBuf,
+        /// What went wrong.
+        message: String,
+    },
     /// Stored results that cannot be used (resume or merge).
     #[error("{path}: {message}")]
     Results {
@@ -98,6 +112,8 @@ pub struct StudyRun {
     pub plan: Plan,
     /// Records of the points this run owns, sorted by index.
     pub records: Vec<PointRecord>,
+    /// Records of the traced cycles this run owns ([`trace`]), sorted by index.
+    pub traces: Vec<TraceRecord>,
     /// Timing and counts.
     pub info: RunInfo,
     /// Tables and figures (`None` for a shard: merge the shards to get them).
@@ -128,54 +144,65 @@ pub fn run_study(
     };
     Ok(StudyRun {
         plan,
-        records,
+        records: records.points,
+        traces: records.traces,
         info,
         outcome,
     })
 }
 
 /// Merge shard directories of one study into `out`: the union of their results, then the
-/// same tables, figures and provenance a single run would write.
+/// same tables, figures and provenance a single run would write. `out` must be new,
+/// empty, or an output directory of the same study (same configuration); it must not be
+/// one of `dirs`.
 pub fn merge(
     dirs: &[PathBuf],
     out: &Path,
     command: &[String],
-) -> Result<(Plan, Vec<PointRecord>, Outcome), StudyError> {
+) -> Result<(Plan, Records, Outcome), StudyError> {
     let (plan, records, infos) = run::gather(dirs)?;
     if let Ok(o) = out.canonicalize()
         && dirs.iter().any(|d| d.canonicalize().is_ok_and(|d| d == o))
     {
         return Err(StudyError::Results {
             path: out.to_path_buf(),
-            message: "--out must not be one of the merged directories".into(),
+            message: "the output directory must not be one of the merged directories".into(),
         });
     }
+    store::check_out_dir(out)?;
     std::fs::create_dir_all(out).map_err(|source| StudyError::Io {
         path: out.to_path_buf(),
         source,
     })?;
-    let _lock = run::lock_dir(out)?;
-    if out.join(run::CONFIG_JSON).exists() {
-        let stored = run::read_stored_config(out)?;
+    let _lock = store::lock_dir(out)?;
+    if out.join(store::CONFIG_JSON).exists() {
+        let stored = store::read_stored_config(out)?;
         if stored != plan.config {
             return Err(StudyError::Results {
                 path: out.to_path_buf(),
-                message: "already holds a different study; choose another --out".into(),
+                message: "already holds a different study; choose another output directory".into(),
             });
         }
     }
-    run::write_file(
+    store::write_file(
         out,
-        run::CONFIG_JSON,
+        store::CONFIG_JSON,
         &serde_json::to_string_pretty(&plan.config).expect("configs serialise"),
     )?;
-    run::write_file(out, run::CONFIG_TOML, &plan.config.to_toml())?;
-    let mut text = String::new();
-    for r in &records {
-        text.push_str(&serde_json::to_string(r).expect("records serialise"));
-        text.push('\n');
-    }
-    run::write_file(out, run::RESULTS, &text)?;
+    store::write_file(out, store::CONFIG_TOML, &plan.config.to_toml())?;
+    store::write_file(
+        out,
+        store::INPUTS_JSON,
+        &serde_json::to_string_pretty(&plan.inputs).expect("inputs serialise"),
+    )?;
+    let lines: Vec<store::Record> = records
+        .points
+        .iter()
+        .cloned()
+        .map(store::Record::Point)
+        .chain(records.traces.iter().cloned().map(store::Record::Trace))
+        .collect();
+    store::write_file(out, store::RESULTS, &store::results_text(&lines))?;
     let outcome = finalize(&plan, &records, &infos, out, command)?;
     Ok((plan, records, outcome))
 }

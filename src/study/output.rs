@@ -7,17 +7,17 @@ use super::StudyError;
 use super::plan::Plan;
 use super::point::PointRecord;
 use super::run::{RunInfo, write_file};
+use super::store::Records;
 use super::summary::{PointSummary, empirical_bounds, fit_i2, lambda_series, mean_std, ratio};
 use super::tables::{
-    interaction_fits, points_table, ratio_curves, realisations_table, representative_w, starts_table, systems_table,
+    interaction_fits, points_table, ratio_curves, realisations_table, representative_w, starts_table,
+    systems_table,
 };
 use crate::solver::cycle::PROTOCOL;
 use serde::Serialize;
 use serde_json::json;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-
-/// Shortest round-trip text of a float (module doc); empty for non-finite values.
 
 /// Counts over the whole study.
 #[derive(Debug, Clone, Default, Serialize)]
@@ -66,12 +66,13 @@ pub struct Outcome {
 /// infos to record; `command` the command line.
 pub fn finalize(
     plan: &Plan,
-    records: &[PointRecord],
+    all: &Records,
     runs: &[RunInfo],
     out: &Path,
     command: &[String],
 ) -> Result<Outcome, StudyError> {
     let t0 = std::time::Instant::now();
+    let records = &all.points[..];
     assert_eq!(records.len(), plan.points.len(), "finalize needs every point");
     let mut files = Vec::new();
     let summaries: Vec<PointSummary> = records.iter().map(|r| PointSummary::of(plan, r)).collect();
@@ -110,10 +111,20 @@ pub fn finalize(
     }
 
     let highlights = highlights(plan, records);
-    let (fig_files, figure_notes) = super::figures::draw(plan, records, out);
-    files.extend(fig_files);
+    let drawn = super::figures::draw(plan, records, &all.traces, out);
+    if let Some(first) = drawn.write_failures.first() {
+        return Err(StudyError::Write {
+            path: out.to_path_buf(),
+            message: format!(
+                "{first} ({} figure file(s) not written)",
+                drawn.write_failures.len()
+            ),
+        });
+    }
+    files.extend(drawn.files);
+    let figure_notes = drawn.notes;
 
-    let provenance = json!({
+    let mut provenance = json!({
         "crackdamp_version": env!("CARGO_PKG_VERSION"),
         "study": plan.config.name,
         "command": command,
@@ -161,6 +172,9 @@ pub fn finalize(
         "files": files.iter().map(|f| f.file_name().map(|n| n.to_string_lossy().into_owned())).collect::<Vec<_>>(),
         "figure_notes": figure_notes,
     });
+    if !plan.inputs.is_empty() {
+        provenance["inputs"] = json!(plan.inputs);
+    }
     write_file(
         out,
         "provenance.json",
@@ -178,7 +192,6 @@ pub fn finalize(
 fn finite(x: f64) -> Option<f64> {
     x.is_finite().then_some(x)
 }
-
 
 /// Headline numbers: per system the bounds and grid range; per family the I² fit.
 fn highlights(plan: &Plan, records: &[PointRecord]) -> serde_json::Value {

@@ -12,6 +12,8 @@
 //! - **Groups** (systems): realisation × load × friction. Each has its sorted λ list and,
 //!   if asked, the shakedown bounds and Eq. (44) thresholds.
 //! - **Points**: group × ensemble × λ, numbered in that nesting order (λ innermost).
+//! - **Traces**: the traced steady cycles the figures need ([`super::trace`]), numbered
+//!   after the points; points and traces are the run's work items.
 
 use super::StudyError;
 use super::bounds::{self, Bounds};
@@ -108,6 +110,12 @@ pub struct Plan {
     pub groups: Vec<Group>,
     /// Points, by index.
     pub points: Vec<Point>,
+    /// Traced-cycle work items of the figures, numbered after the points
+    /// ([`super::trace`]).
+    pub traces: Vec<super::trace::TracePoint>,
+    /// The input files the configuration names, with their content hashes as read when
+    /// the plan was made ([`super::inputs`]).
+    pub inputs: Vec<super::inputs::InputFile>,
 }
 
 impl Plan {
@@ -137,13 +145,22 @@ impl Plan {
                 }
             }
         }
-        Ok(Plan {
+        let mut plan = Plan {
             config: config.clone(),
             material,
             realisations,
             groups,
             points,
-        })
+            traces: Vec::new(),
+            inputs: super::inputs::input_files(config),
+        };
+        plan.traces = super::trace::trace_points(&plan, plan.points.len());
+        Ok(plan)
+    }
+
+    /// Number of work items: the points, then the traced cycles.
+    pub fn work_items(&self) -> usize {
+        self.points.len() + self.traces.len()
     }
 
     /// The realisation of a group.

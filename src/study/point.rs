@@ -14,7 +14,7 @@ use crate::solver::NoTrace;
 use crate::solver::cycle::{CycleOptions, LoadProgram, Method, RunStatus, run_cycles};
 use crate::solver::init::SlipSampler;
 use crate::system::FrictionSystem;
-use crate::uncoupled;
+use crate::uncoupled::{self, Branch, UncoupledResult};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -100,6 +100,10 @@ pub struct PointRecord {
     /// Uncoupled dissipation per cycle (Eq. 44 for proportional loads; the diagonal
     /// system through the exact solver for a path).
     pub w_uncoupled: Option<f64>,
+    /// Uncoupled fraction of active cracks: the cracks in a slipping or opening branch of
+    /// Eq. (44), over N (proportional loads only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub beta_uncoupled: Option<f64>,
     /// Force scale `max |F|∞` over the load program.
     pub force_scale: f64,
     /// Mean self-stiffness k.
@@ -212,6 +216,7 @@ pub fn compute_point(plan: &Plan, p: &Point) -> PointRecord {
         init_error: None,
         starts: Vec::new(),
         w_uncoupled: None,
+        beta_uncoupled: None,
         force_scale: f64::NAN,
         k: f64::NAN,
         seconds: 0.0,
@@ -250,35 +255,55 @@ pub fn compute_point(plan: &Plan, p: &Point) -> PointRecord {
                 .map(|f| serde_json::to_string(f).expect("failures serialise")),
         });
     }
-    rec.w_uncoupled = uncoupled_w(plan, g, &sys, &prog, p.lambda, &opts);
+    let unc = uncoupled_result(plan, g, p.lambda);
+    rec.beta_uncoupled = unc.as_ref().map(|u| {
+        let active = u
+            .branches
+            .iter()
+            .filter(|b| **b != Branch::ShakedownClosed)
+            .count();
+        active as f64 / u.branches.len() as f64
+    });
+    rec.w_uncoupled = match unc {
+        Some(u) => Some(u.w_total),
+        None => uncoupled_path_w(plan, g, &sys, &prog, &opts),
+    };
     rec.seconds = t0.elapsed().as_secs_f64();
     rec
 }
 
-/// Uncoupled dissipation: Eq. (44) summed over cracks (proportional), or the diagonal
-/// system run through the same protocol from the zero start (path).
-fn uncoupled_w(
+/// Eq. (44) for every crack of a group's realisation at load factor λ: `None` for a
+/// path load, a realisation without cracks, or parameters Eq. (44) rejects.
+pub fn uncoupled_result(plan: &Plan, g: &Group, lambda: f64) -> Option<UncoupledResult> {
+    let load = &plan.config.load[g.load];
+    let set = plan.realisation_of(g).cracks.as_ref().ok()?;
+    let s1 = load.amplitude()?;
+    uncoupled::dissipation(
+        set,
+        &plan.material,
+        g.friction,
+        &load.mean(),
+        &s1,
+        lambda,
+        load.p0,
+    )
+    .ok()
+}
+
+/// Uncoupled dissipation of a path load: the diagonal system run through the same
+/// protocol from the zero start (each crack alone, Appendix A). `None` for a
+/// proportional load (see [`uncoupled_result`]) or when the run did not converge.
+fn uncoupled_path_w(
     plan: &Plan,
     g: &Group,
     sys: &FrictionSystem,
     prog: &LoadProgram,
-    lambda: f64,
     opts: &CycleOptions,
 ) -> Option<f64> {
     let load = &plan.config.load[g.load];
-    let set = plan.realisation_of(g).cracks.as_ref().ok()?;
-    if let Some(s1) = load.amplitude() {
-        return uncoupled::dissipation(
-            set,
-            &plan.material,
-            g.friction,
-            &load.mean(),
-            &s1,
-            lambda,
-            load.p0,
-        )
-        .ok()
-        .map(|u| u.w_total);
+    plan.realisation_of(g).cracks.as_ref().ok()?;
+    if load.amplitude().is_some() {
+        return None;
     }
     // The diagonal of Ks is k for every crack: each crack alone (Appendix A).
     let diag = FrictionSystem {

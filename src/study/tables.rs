@@ -27,6 +27,7 @@ use super::point::PointRecord;
 use super::summary::{PointSummary, empirical_bounds, fit_i2, lambda_series, mean_std, ratio};
 use std::collections::BTreeMap;
 
+/// Shortest round-trip text of a float (module doc); empty for non-finite values.
 pub fn num(x: f64) -> String {
     if !x.is_finite() {
         return String::new();
