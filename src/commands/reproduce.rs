@@ -1,7 +1,7 @@
 //! `crackdamp reproduce fig3|fig5|fig6`: the paper's studies in one command each, on
 //! crackdamp's own random realisations (see `crackdamp::study::reproduce`).
 
-use super::study::{Bar, RunArgs, command_line, report};
+use super::study::{Bar, RunArgs, command_line, emit, report};
 use super::{CmdResult, check_scalar};
 use crackdamp::study::reproduce::{DEFAULT_FRICTION, PaperFigure, preset};
 use crackdamp::study::{self};
@@ -33,7 +33,7 @@ pub struct Args {
     #[arg(long, allow_hyphen_values = true)]
     pub friction: Option<f64>,
     /// Print the study configuration (TOML) and exit, e.g. to run it with `crackdamp study`.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "json")]
     pub print_config: bool,
     #[command(flatten)]
     pub run: RunArgs,
@@ -56,7 +56,7 @@ pub fn run(a: &Args) -> CmdResult {
     let config = a.run.apply(preset(fig, a.quick, a.seed, a.friction));
     config.validate()?;
     if a.print_config {
-        print!("{}", config.to_toml());
+        emit(&config.to_toml())?;
         return Ok(ExitCode::SUCCESS);
     }
     let opts = a.run.options()?;
@@ -66,13 +66,7 @@ pub fn run(a: &Args) -> CmdResult {
             "crackdamp: reproducing {} (f = {}{}) into {}",
             fig.name(),
             a.friction.unwrap_or(DEFAULT_FRICTION),
-            if a.run.quiet {
-                ""
-            } else if a.quick {
-                ", quick"
-            } else {
-                ""
-            },
+            if a.quick { ", quick" } else { "" },
             out.display()
         );
     }

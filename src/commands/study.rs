@@ -1,7 +1,8 @@
 //! `crackdamp study CONFIG.toml`: a sweep from a configuration file (tables, provenance,
 //! figures; parallel, resumable, shardable). Shared pieces of `reproduce` and `merge`.
 
-use super::{CliError, CmdResult, EXIT_INPUT, EXIT_SOLVER, print_json};
+use super::{CliError, CmdResult, EXIT_INPUT, EXIT_SOLVER};
+use std::fmt::Write as _;
 use crackdamp::study::{self, Outcome, Progress, RunOptions, Shard, StudyConfig, StudyError, StudyRun};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
@@ -10,11 +11,35 @@ use std::process::ExitCode;
 
 impl From<StudyError> for CliError {
     fn from(e: StudyError) -> Self {
+        // Run options are named by their field in the library; say the flag here.
+        let message = match &e {
+            StudyError::Config { field, message } if matches!(field.as_str(), "shard" | "threads" | "out") => {
+                format!("invalid --{field}: {message}")
+            }
+            _ => e.to_string(),
+        };
         CliError {
             code: EXIT_INPUT,
-            message: e.to_string(),
+            message,
         }
     }
+}
+
+/// Write `text` to stdout and flush: a failed write (a full disk, a closed file) is an
+/// error naming stdout, never a silent exit 0. A closed pipe (`… | head`) ends quietly.
+pub fn emit(text: &str) -> Result<(), CliError> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => std::process::exit(0),
+        Err(e) => Err(CliError::input(format!("could not write to stdout: {e}"))),
+    }
+}
+
+/// [`emit`] one JSON value as a line.
+pub fn emit_json(v: &serde_json::Value) -> Result<(), CliError> {
+    emit(&format!("{}\n", serde_json::to_string(v).expect("JSON values always serialise")))
 }
 
 /// Options shared by `study` and `reproduce`.
@@ -59,8 +84,16 @@ impl RunArgs {
         if self.threads == Some(0) {
             return Err(CliError::input("invalid --threads: must be ≥ 1, got 0"));
         }
+        let cap = study::run::max_threads();
+        let threads = match self.threads {
+            Some(t) if t > cap => {
+                eprintln!("crackdamp: note: --threads {t} lowered to {cap} (4 × the available cores)");
+                Some(cap)
+            }
+            t => t,
+        };
         Ok(RunOptions {
-            threads: self.threads,
+            threads,
             shard: self.shard.as_deref().map(Shard::parse).transpose()?,
             resume: self.resume,
         })
@@ -119,6 +152,13 @@ pub fn command_line() -> Vec<String> {
     std::env::args().collect()
 }
 
+/// `writeln!` into a `String` (which cannot fail).
+macro_rules! outln {
+    ($t:ident, $($a:tt)*) => {
+        let _ = writeln!($t, $($a)*);
+    };
+}
+
 /// Print the outcome of a run (human or JSON) and choose the exit status: 3 if a start
 /// did not converge or a point could not be set up, else 0.
 pub fn report(run: &StudyRun, out: &Path, json: bool) -> CmdResult {
@@ -138,14 +178,15 @@ pub fn report(run: &StudyRun, out: &Path, json: bool) -> CmdResult {
                 })
                 .count();
             if json {
-                print_json(&serde_json::json!({
+                emit_json(&serde_json::json!({
                     "shard": format!("{}/{}", s.k, s.n),
                     "out": out,
                     "run": info,
                     "points_with_problems": bad,
-                }));
+                }))?;
             } else {
-                println!(
+                let mut text = String::new();
+                outln!(text,
                     "shard {}/{}: {} of {} points in {} ({} computed, {} resumed, {:.1} s on {} threads); \
                      combine the shards with `crackdamp merge`",
                     s.k,
@@ -158,6 +199,7 @@ pub fn report(run: &StudyRun, out: &Path, json: bool) -> CmdResult {
                     info.wall_seconds,
                     info.threads
                 );
+                emit(&text)?;
             }
             Ok(if bad > 0 {
                 ExitCode::from(EXIT_SOLVER)
@@ -172,17 +214,18 @@ pub fn report(run: &StudyRun, out: &Path, json: bool) -> CmdResult {
 pub fn report_outcome(o: &Outcome, out: &Path, json: bool, info: Option<&study::RunInfo>) -> CmdResult {
     let st = &o.statuses;
     if json {
-        print_json(&serde_json::json!({
+        emit_json(&serde_json::json!({
             "out": out,
             "run": info,
             "statuses": st,
             "highlights": o.highlights,
             "files": o.files,
             "figure_notes": o.figure_notes,
-        }));
+        }))?;
     } else {
+        let mut text = String::new();
         if let Some(i) = info {
-            println!(
+            outln!(text, 
                 "{} points ({} computed, {} resumed) in {:.1} s on {} threads; sum of point times {:.1} s",
                 i.points_total,
                 i.points_computed,
@@ -192,7 +235,7 @@ pub fn report_outcome(o: &Outcome, out: &Path, json: bool, info: Option<&study::
                 i.point_seconds
             );
         }
-        println!(
+        outln!(text, 
             "starts: {} converged of {} requested ({} max_cycles, {} failed); {} setup errors, {} unverified events",
             st.converged, st.requested, st.max_cycles, st.failed, st.setup_errors, st.unverified_events
         );
@@ -205,7 +248,7 @@ pub fn report_outcome(o: &Outcome, out: &Path, json: bool, info: Option<&study::
                 .collect();
             for s in swept.iter().take(8) {
                 let label = s["label"].as_str().unwrap_or("");
-                println!(
+                outln!(text, 
                     "  {}I = {}: λ1 = {}, λ2 = {} ({}); on the grid: all starts shake down up to λ = {}, none from λ = {}, \
                      unique W from λ = {}; W/W_uncoupled at λ = {}: {}",
                     if label.is_empty() {
@@ -225,12 +268,12 @@ pub fn report_outcome(o: &Outcome, out: &Path, json: bool, info: Option<&study::
                 );
             }
             if swept.len() > 8 {
-                println!("  … {} more systems in systems.csv", swept.len() - 8);
+                outln!(text, "  … {} more systems in systems.csv", swept.len() - 8);
             }
         }
         if let Some(fits) = o.highlights["interaction_fits"].as_array() {
             for f in fits {
-                println!(
+                outln!(text, 
                     "  fit W/W_uncoupled − 1 = c I² at λ = {}: c = {} ± {} (mean ± std over {} realisations)",
                     opt(&f["lambda"]),
                     opt(&f["c_mean"]),
@@ -242,7 +285,8 @@ pub fn report_outcome(o: &Outcome, out: &Path, json: bool, info: Option<&study::
         for n in &o.figure_notes {
             eprintln!("crackdamp: figure: {n}");
         }
-        println!("wrote {} files to {}", o.files.len(), out.display());
+        outln!(text, "wrote {} files to {}", o.files.len(), out.display());
+        emit(&text)?;
     }
     if !st.all_converged() {
         eprintln!(

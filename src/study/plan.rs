@@ -184,8 +184,7 @@ pub fn build_system(
     load: &super::config::LoadConfig,
     f: f64,
 ) -> Result<FrictionSystem, crate::error::InputError> {
-    let s1 = load.amplitude().unwrap_or_default();
-    FrictionSystem::from_cracks(set, mat, f, &load.mean(), &s1, load.p0, Coupling::Full)
+    FrictionSystem::from_load_case(set, mat, &load.case(f), Coupling::Full)
 }
 
 /// A crack set with its generation box (`None` for a file).
