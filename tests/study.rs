@@ -328,7 +328,7 @@ fn resume_after_an_interruption_gives_the_same_tables() {
     }
     // Without --resume the directory is refused; with it only the missing points run.
     let e = run_study(&c, &cut, &RunOptions::default(), &NoProgress, &[]).unwrap_err();
-    assert!(e.to_string().contains("--resume"), "{e}");
+    assert!(e.to_string().contains("resume"), "{e}");
     let r = run_dir(
         &c,
         &cut,

@@ -2,9 +2,9 @@
 //! figures; parallel, resumable, shardable). Shared pieces of `reproduce` and `merge`.
 
 use super::{CliError, CmdResult, EXIT_INPUT, EXIT_SOLVER};
-use std::fmt::Write as _;
 use crackdamp::study::{self, Outcome, Progress, RunOptions, Shard, StudyConfig, StudyError, StudyRun};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::fmt::Write as _;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -13,7 +13,9 @@ impl From<StudyError> for CliError {
     fn from(e: StudyError) -> Self {
         // Run options are named by their field in the library; say the flag here.
         let message = match &e {
-            StudyError::Config { field, message } if matches!(field.as_str(), "shard" | "threads" | "out") => {
+            StudyError::Config { field, message }
+                if matches!(field.as_str(), "shard" | "threads" | "out") =>
+            {
                 format!("invalid --{field}: {message}")
             }
             _ => e.to_string(),
@@ -39,7 +41,10 @@ pub fn emit(text: &str) -> Result<(), CliError> {
 
 /// [`emit`] one JSON value as a line.
 pub fn emit_json(v: &serde_json::Value) -> Result<(), CliError> {
-    emit(&format!("{}\n", serde_json::to_string(v).expect("JSON values always serialise")))
+    emit(&format!(
+        "{}\n",
+        serde_json::to_string(v).expect("JSON values always serialise")
+    ))
 }
 
 /// Options shared by `study` and `reproduce`.
@@ -186,7 +191,8 @@ pub fn report(run: &StudyRun, out: &Path, json: bool) -> CmdResult {
                 }))?;
             } else {
                 let mut text = String::new();
-                outln!(text,
+                outln!(
+                    text,
                     "shard {}/{}: {} of {} points in {} ({} computed, {} resumed, {:.1} s on {} threads); \
                      combine the shards with `crackdamp merge`",
                     s.k,
@@ -225,7 +231,8 @@ pub fn report_outcome(o: &Outcome, out: &Path, json: bool, info: Option<&study::
     } else {
         let mut text = String::new();
         if let Some(i) = info {
-            outln!(text, 
+            outln!(
+                text,
                 "{} points ({} computed, {} resumed) in {:.1} s on {} threads; sum of point times {:.1} s",
                 i.points_total,
                 i.points_computed,
@@ -235,9 +242,15 @@ pub fn report_outcome(o: &Outcome, out: &Path, json: bool, info: Option<&study::
                 i.point_seconds
             );
         }
-        outln!(text, 
+        outln!(
+            text,
             "starts: {} converged of {} requested ({} max_cycles, {} failed); {} setup errors, {} unverified events",
-            st.converged, st.requested, st.max_cycles, st.failed, st.setup_errors, st.unverified_events
+            st.converged,
+            st.requested,
+            st.max_cycles,
+            st.failed,
+            st.setup_errors,
+            st.unverified_events
         );
         let opt = |v: &serde_json::Value| v.as_f64().map_or("—".to_string(), |x| format!("{x:.4}"));
         if let Some(systems) = o.highlights["systems"].as_array() {
@@ -248,7 +261,8 @@ pub fn report_outcome(o: &Outcome, out: &Path, json: bool, info: Option<&study::
                 .collect();
             for s in swept.iter().take(8) {
                 let label = s["label"].as_str().unwrap_or("");
-                outln!(text, 
+                outln!(
+                    text,
                     "  {}I = {}: λ1 = {}, λ2 = {} ({}); on the grid: all starts shake down up to λ = {}, none from λ = {}, \
                      unique W from λ = {}; W/W_uncoupled at λ = {}: {}",
                     if label.is_empty() {
@@ -273,7 +287,8 @@ pub fn report_outcome(o: &Outcome, out: &Path, json: bool, info: Option<&study::
         }
         if let Some(fits) = o.highlights["interaction_fits"].as_array() {
             for f in fits {
-                outln!(text, 
+                outln!(
+                    text,
                     "  fit W/W_uncoupled − 1 = c I² at λ = {}: c = {} ± {} (mean ± std over {} realisations)",
                     opt(&f["lambda"]),
                     opt(&f["c_mean"]),

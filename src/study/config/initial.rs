@@ -107,7 +107,6 @@ impl Default for SolverConfig {
     }
 }
 
-
 /// Check the ensembles against their documented ranges (the error names the field).
 pub(super) fn validate_initial(initial: &[InitialConfig]) -> Result<(), StudyError> {
     if initial.is_empty() {

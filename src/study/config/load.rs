@@ -1,9 +1,9 @@
 //! `[[load]]`: a proportional load case or a closed load path.
 
 use super::*;
+use crate::loading::{LoadCase, Stress};
 use crate::study::StudyError;
 use serde::{Deserialize, Serialize};
-use crate::loading::{LoadCase, Stress};
 
 /// `[[load]]`: `S(t) = p0 (s0 + λ g(t) s1)` with g cycling 0 → 1 → −1 → 1 … (proportional,
 /// Eq. 41), or `S = p0 (s0 + λ d_k)` visiting the vertices `d_k` of `path` in turn
@@ -87,4 +87,3 @@ impl LoadConfig {
         positive(&at("p0"), self.p0)
     }
 }
-

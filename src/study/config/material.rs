@@ -1,8 +1,8 @@
 //! `[material]`: the elastic constants and the plane model.
 
+use crate::material::{Material, Plane};
 use crate::study::StudyError;
 use serde::{Deserialize, Serialize};
-use crate::material::{Material, Plane};
 
 /// Plane model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -57,4 +57,3 @@ impl MaterialConfig {
         Material::new(self.mu, self.nu, plane).map_err(|e| StudyError::config("material", e.to_string()))
     }
 }
-

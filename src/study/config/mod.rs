@@ -77,7 +77,6 @@ fn default_initial() -> Vec<InitialConfig> {
     vec![InitialConfig::default()]
 }
 
-
 pub(crate) fn positive(field: &str, x: f64) -> Result<(), StudyError> {
     if x.is_finite() && x > 0.0 {
         Ok(())
@@ -109,7 +108,6 @@ pub(crate) fn finite3(field: &str, s: &[f64; 3]) -> Result<(), StudyError> {
     }
     Ok(())
 }
-
 
 impl StudyConfig {
     /// Parse TOML text (no validation; see [`Self::validate`]). `origin` names the file in
@@ -204,7 +202,13 @@ impl StudyConfig {
         let per_population: f64 = self
             .population
             .iter()
-            .map(|p| if p.file.is_some() { 1.0 } else { s.realisations as f64 })
+            .map(|p| {
+                if p.file.is_some() {
+                    1.0
+                } else {
+                    s.realisations as f64
+                }
+            })
             .sum();
         let systems = per_population
             * (s.interaction.len().max(1) as f64)
@@ -255,4 +259,3 @@ impl StudyConfig {
         f
     }
 }
-

@@ -105,7 +105,6 @@ pub struct OutputConfig {
     pub ratio_lambda_max: Option<f64>,
 }
 
-
 impl OutputConfig {
     /// Check the outputs against their documented ranges (the error names the field);
     /// `figures` are the figures to draw, `proportional` whether load 0 is proportional.

@@ -1,9 +1,9 @@
 //! `[[population]]`: a random crack population law or a crack file.
 
 use super::*;
+use crate::population::{Centres, DEFAULT_MAX_ATTEMPTS, Orientation, PopulationSpec, SizeLaw};
 use crate::study::StudyError;
 use serde::{Deserialize, Serialize};
-use crate::population::{Centres, DEFAULT_MAX_ATTEMPTS, Orientation, PopulationSpec, SizeLaw};
 use std::path::PathBuf;
 
 /// Orientation law of a generated population.
@@ -273,4 +273,3 @@ fn size_kind_name(k: SizeKind) -> &'static str {
         SizeKind::PowerLaw => "power_law",
     }
 }
-

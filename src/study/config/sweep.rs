@@ -87,7 +87,6 @@ pub(super) fn one_usize() -> usize {
     1
 }
 
-
 impl SweepConfig {
     /// Check the axes against their documented ranges (the error names the field).
     pub(super) fn validate(&self) -> Result<(), StudyError> {
