@@ -4,16 +4,20 @@
 //! provenance and figures; the paper's Figs. 2–6 as presets.
 //!
 //! Roles:
-//! - **Problem / settings**: [`StudyConfig`] ([`config`]; TOML, validated field by field).
+//! - **Problem / settings**: [`StudyConfig`] ([`config`]; TOML, validated field by field,
+//!   sweep size bounded by [`budget`]).
 //! - **Plan**: [`Plan`] ([`plan`]) resolves the config into crack sets, systems and
-//!   numbered points, deterministically.
+//!   numbered work items — the λ points and the traced cycles of the figures
+//!   ([`trace`]) — deterministically, and hashes the input files ([`inputs`]).
 //! - **Algorithm**: [`point::compute_point`] runs every start of a point through the
-//!   cyclic protocol of [`crate::solver::cycle`]; [`run::execute`] runs the points in
-//!   parallel, writes each as it completes, resumes and shards.
-//! - **Output**: [`output::finalize`] writes the tables ([`tables`]), figures ([`figures`]) and
-//!   `provenance.json`; [`summary`] derives min/max over starts, the W = 0 rule, the
-//!   empirical shakedown range and the I² fit; [`damping`] the loss factor;
-//!   [`hysteresis`] the traced steady cycle (loops, crack states, per-crack dissipation).
+//!   cyclic protocol of [`crate::solver::cycle`]; [`trace::compute_trace`] traces one
+//!   steady cycle; [`run::execute`] runs the work items in parallel, writes each as it
+//!   completes, resumes and shards; [`store`] holds the output directory's files.
+//! - **Output**: [`output::finalize`] writes the tables ([`tables`]), figures
+//!   ([`figures`], drawn from records only) and `provenance.json`; [`summary`] derives
+//!   min/max over starts, the W = 0 rule, the empirical shakedown range and the I² fit;
+//!   [`damping`] the loss factor; [`hysteresis`] the traced steady cycle (loops, crack
+//!   states, per-crack dissipation).
 //! - **Presets**: [`reproduce`] (the paper's Figs. 3, 5, 6).
 //!
 //! Symbols: `lambda` λ (load factor, Eq. 41), `friction`/`f` the Coulomb coefficient,
