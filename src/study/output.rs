@@ -62,8 +62,10 @@ pub struct Outcome {
     pub figure_notes: Vec<String>,
 }
 
-/// `records` must hold every point of the plan (sorted by index); `runs` are the run
-/// infos to record; `command` the command line.
+/// Write the tables, figures and `provenance.json` of a complete study into `out`.
+/// `all` must hold every work item of the plan (sorted by index); `runs` are the run
+/// infos to record; `command` the command line. A file that cannot be written is an
+/// error.
 pub fn finalize(
     plan: &Plan,
     all: &Records,

@@ -68,8 +68,6 @@ pub fn representative_w(rec: &PointRecord) -> Option<f64> {
         .and_then(|s| s.w)
 }
 
-/// Write the tables, figures and `provenance.json` of a complete study into `out`.
-
 /// `points.csv`: one row per point (`sums` are the records' summaries, in order).
 pub fn points_table(plan: &Plan, records: &[PointRecord], sums: &[PointSummary]) -> String {
     let header = [
