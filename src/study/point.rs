@@ -277,7 +277,7 @@ pub fn compute_point(plan: &Plan, p: &Point) -> PointRecord {
 pub fn uncoupled_result(plan: &Plan, g: &Group, lambda: f64) -> Option<UncoupledResult> {
     let load = &plan.config.load[g.load];
     let set = plan.realisation_of(g).cracks.as_ref().ok()?;
-    let s1 = load.amplitude()?;
+    load.amplitude()?;
     uncoupled::dissipation(set, &plan.material, &load.case(g.friction), lambda).ok()
 }
 
