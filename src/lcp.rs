@@ -428,6 +428,37 @@ pub fn lemke(m: &DMatrix<f64>, q: &DVector<f64>, opts: &LemkeOptions) -> LcpSolu
     if q.iter().all(|&x| x >= 0.0) {
         return finish(m, q, LcpStatus::Solved, DVector::zeros(n), 0);
     }
+    // The tableau mixes w (units of q) and z (units of q / M) in one basis, and its ratio
+    // and tie tests compare them: work on the equilibrated `LCP(R q / b, R M C)` (row and
+    // column scalings R, C and b powers of two, so exact; z = b C z', same solutions), so
+    // that the pivots depend neither on the units nor on badly scaled rows or columns.
+    let r = DVector::from_fn(n, |i, _| 1.0 / pow2_near(m.row(i).amax()));
+    let c = DVector::from_fn(n, |j, _| {
+        1.0 / pow2_near((0..n).map(|i| (r[i] * m[(i, j)]).abs()).fold(0.0, f64::max))
+    });
+    let qr = q.component_mul(&r);
+    let b = pow2_near(qr.amax());
+    if r.iter().chain(c.iter()).all(|&v| v == 1.0) && b == 1.0 {
+        return lemke_scaled(m, q, opts);
+    }
+    let ms = DMatrix::from_fn(n, n, |i, j| r[i] * m[(i, j)] * c[j]);
+    let sol = lemke_scaled(&ms, &(qr / b), opts);
+    finish(m, q, sol.status, sol.z.component_mul(&c) * b, sol.pivots)
+}
+
+/// The power of two nearest to `x > 0` (1 for zero or non-finite `x`), within the normal
+/// range of f64.
+fn pow2_near(x: f64) -> f64 {
+    if !(x.is_finite() && x > 0.0) {
+        return 1.0;
+    }
+    let e = x.log2().round().clamp(-1000.0, 1000.0) as i32;
+    2f64.powi(e)
+}
+
+/// [`lemke`] on data already scaled to O(1) (no validation, `q` not all ≥ 0).
+fn lemke_scaled(m: &DMatrix<f64>, q: &DVector<f64>, opts: &LemkeOptions) -> LcpSolution {
+    let n = q.len();
     let tol = opts.tol;
     let cap = opts.pivot_cap(n);
     let mut t = Tableau::new(m, q);

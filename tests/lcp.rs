@@ -384,7 +384,7 @@ fn badly_scaled_rows_and_columns() {
     assert_eq!(ss.status, LcpStatus::Solved);
     // Same support (complementary basis) ...
     for i in 0..n {
-        assert_eq!(s.z[i] > 0.0, ss.z[i] > 0.0, "support differs at {i}");
+        assert_eq!(s.z[i] > 0.0, ss.z[i] > 0.0, "support differs at {i}: {} {} {}", s.z, ss.z, s.w);
     }
     // ... and the same z after unscaling, to the accuracy of the unscaled solve.
     let back = DVector::from_fn(n, |i, _| ss.z[i] * d2[i]);

@@ -275,6 +275,7 @@ impl Evolver for Incremental<'_> {
             dissipation: 0.0,
             events: 0,
             active: vec![false; n],
+            ..Default::default()
         };
         for s in 1..=steps {
             let (t, g) = if s == steps {

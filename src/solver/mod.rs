@@ -75,6 +75,12 @@ pub struct SegmentReport {
     pub events: usize,
     /// Per node: did it slip or was it open at some point on the segment.
     pub active: Vec<bool>,
+    /// Per node: frictional dissipation `W_j = −∫ Q_j dv_j` on the segment (length N).
+    pub node_dissipation: Vec<f64>,
+    /// Per node: total variation `∫ |dv_j|` of the slip on the segment (length N).
+    pub slip_variation: Vec<f64>,
+    /// Per node: largest opening `w_j` on the segment (length N).
+    pub max_opening: Vec<f64>,
 }
 
 /// Why a segment could not be completed with a guaranteed answer.

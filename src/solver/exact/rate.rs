@@ -1,0 +1,404 @@
+//! The rate problem at an event.
+//!
+//! At an event the *critical* nodes (on a boundary of their law) are taken out of the
+//! equality set and their rates are found from a linear complementarity problem, with the
+//! slip/open nodes of the equality set condensed out (`ẋ_U = u0 + Σ_e u_e z_e`):
+//!
+//! - a node on the slip boundary in direction `s` (closed, `P > 0`, `sQ + fP = 0`) has
+//!   `z = s v̇ ≥ 0 ⊥ (s Q̇ + f Ṗ)/φ ≥ 0`;
+//! - a node at the apex (`P = w = 0`) has `(ẇ, v̇⁺, v̇⁻) ≥ 0 ⊥ (Ṗ, (Q̇ + fṖ)/φ, (fṖ − Q̇)/φ) ≥ 0`;
+//! - a frictionless node at the apex keeps `Q̇ = 0` as an equality and has `ẇ ≥ 0 ⊥ Ṗ ≥ 0`,
+//!
+//! with `φ = max(1, f)` (rows at force scale for any `f`). The LCP `y = q + M z` is
+//! solved by Lemke ([`crate::lcp::lemke`]), the uniqueness of the resulting rates is
+//! proven by [`super::unique`], the node states are read off `z`, and every other node is
+//! checked against its laws with the new rates; violators join the critical set and the
+//! problem is solved again. Cost: O(|C| |U|²) to condense |C| critical nodes, plus the
+//! LCP (O(|C|³) per Lemke pivot sequence in practice).
+
+use super::eqset::{Pair, Row};
+use super::{Exact, Tols};
+use crate::lcp::{LcpStatus, LemkeOptions, lemke};
+use crate::solver::{NodeState, SegmentFailure};
+use nalgebra::{DMatrix, DVector};
+
+/// Critical-node kinds in a rate problem.
+#[derive(Debug, Clone, Copy)]
+pub(super) enum Kind {
+    /// Closed, at the slip boundary in direction `s`: `z = s v̇ ⊥ (s Q̇ + f Ṗ)/φ`.
+    SlipBoundary(f64),
+    /// At the apex with friction: `(ẇ, v̇⁺, v̇⁻) ⊥ (Ṗ, (Q̇ + fṖ)/φ, (fṖ − Q̇)/φ)`.
+    Apex,
+    /// At the apex, frictionless (shear stays in the equality set): `ẇ ⊥ Ṗ`.
+    ApexNormal,
+}
+
+/// One LCP column / row pair: unknown `sign · ẋ[dof]`, complementary `row · Ṙ`.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Comp {
+    pub(super) node: usize,
+    pub(super) dof: usize,
+    pub(super) sign: f64,
+    pub(super) row: Row,
+}
+
+/// The critical set sorted by what each node is.
+#[derive(Default)]
+struct Critical {
+    /// LCP pairs, grouped by node.
+    comps: Vec<Comp>,
+    /// `(node, kind, first comp)` of every node in the LCP.
+    kinds: Vec<(usize, Kind, usize)>,
+    /// Temporary equalities (frictionless shear) while the LCP is solved.
+    extra_eq: Vec<Pair>,
+    /// Critical nodes whose state follows from the forces alone.
+    fixed: Vec<(usize, NodeState)>,
+}
+
+/// Rate tolerances: force rates `1e-9 ‖ΔF‖∞`, displacement rates that over `k`.
+#[derive(Debug, Clone, Copy)]
+struct RateTols {
+    scale: f64,
+    rate: f64,
+    vrate: f64,
+}
+
+impl Exact<'_> {
+    /// Sort the critical nodes from the current forces.
+    fn critical(&self, crit: &[usize], x: &DVector<f64>, r: &DVector<f64>, tol: Tols) -> Critical {
+        let n = self.n();
+        let mut c = Critical::default();
+        for &j in crit {
+            let f = self.sys.friction[j];
+            let (p, w) = (r[n + j], x[n + j]);
+            if w > tol.x {
+                c.fixed.push((j, NodeState::Open));
+                continue;
+            }
+            if f == 0.0 {
+                // Frictionless: the shear is always an equality (Q = 0).
+                c.extra_eq.push(self.pairs_of(j, NodeState::SlipPos)[0]);
+                if p <= tol.f {
+                    c.kinds.push((j, Kind::ApexNormal, c.comps.len()));
+                    c.comps.push(Comp {
+                        node: j,
+                        dof: n + j,
+                        sign: 1.0,
+                        row: Row::single(n + j),
+                    });
+                } else {
+                    c.fixed.push((j, NodeState::SlipPos));
+                }
+                continue;
+            }
+            let (gp, gm) = self.friction_gaps(j, r);
+            if p <= tol.f {
+                c.kinds.push((j, Kind::Apex, c.comps.len()));
+                c.comps.push(Comp {
+                    node: j,
+                    dof: n + j,
+                    sign: 1.0,
+                    row: Row::single(n + j),
+                });
+                for s in [1.0, -1.0] {
+                    c.comps.push(Comp {
+                        node: j,
+                        dof: j,
+                        sign: s,
+                        row: Row::friction(j, n, s, f),
+                    });
+                }
+            } else if gp <= tol.f || gm <= tol.f {
+                let s = if gp <= gm { 1.0 } else { -1.0 };
+                c.kinds.push((j, Kind::SlipBoundary(s), c.comps.len()));
+                c.comps.push(Comp {
+                    node: j,
+                    dof: j,
+                    sign: s,
+                    row: Row::friction(j, n, s, f),
+                });
+            } else {
+                c.fixed.push((j, NodeState::Stick));
+            }
+        }
+        c
+    }
+
+    /// Solve the rate problem for `crit` (plus any node found inconsistent), update the
+    /// states and the equality set, and return `(ẋ, Ṙ)`.
+    pub(super) fn resolve(
+        &mut self,
+        mut crit: Vec<usize>,
+        df: &DVector<f64>,
+        x: &DVector<f64>,
+        r: &DVector<f64>,
+        tol: Tols,
+        g: f64,
+    ) -> Result<(DVector<f64>, DVector<f64>), SegmentFailure> {
+        let n = self.n();
+        let ks = &self.sys.stiffness;
+        let scale = df.amax().max(f64::MIN_POSITIVE);
+        let rt = RateTols {
+            scale,
+            rate: 1e-9 * scale,
+            vrate: 1e-9 * scale / self.k,
+        };
+        let every = self.opts.refresh_every;
+        let mut in_crit = vec![false; n];
+        loop {
+            crit.sort_unstable();
+            crit.dedup();
+            for &j in &crit {
+                in_crit[j] = true;
+                if self.eq.remove_node(ks, j, every).is_err() {
+                    return Err(self.singular(g, vec![j]));
+                }
+            }
+            let mut c = self.critical(&crit, x, r, tol);
+            if self.eq.add(ks, &c.extra_eq, every).is_err() {
+                return Err(self.singular(g, crit.clone()));
+            }
+            let z = if c.comps.is_empty() {
+                DVector::zeros(0)
+            } else {
+                self.solve_rate_lcp(&c.comps, df, g)?
+            };
+            // Remove the temporary frictionless shear pairs, then install the new states.
+            for p in &c.extra_eq {
+                if self.eq.remove_node(ks, p.node, every).is_err() {
+                    return Err(self.singular(g, vec![p.node]));
+                }
+            }
+            let ztol = 1e-9 * scale / self.k;
+            for &(j, kind, c0) in &c.kinds {
+                c.fixed.push((j, state_from(kind, &z, c0, ztol)));
+            }
+            let mut new_pairs = Vec::new();
+            for &(j, st) in &c.fixed {
+                // Frictionless closed nodes carry their shear equality in the SlipPos pair.
+                let st_eff = if self.sys.friction[j] == 0.0 && st == NodeState::Stick {
+                    NodeState::SlipPos
+                } else {
+                    st
+                };
+                self.states[j] = st_eff;
+                new_pairs.extend(self.pairs_of(j, st_eff));
+            }
+            if self.eq.add(ks, &new_pairs, every).is_err() {
+                return Err(self.singular(g, crit.clone()));
+            }
+            let (xdot, rdot) = self.checked_rates(df, rt, g, &crit)?;
+            let violators = self.violators(&in_crit, x, r, (&xdot, &rdot), tol, rt);
+            if violators.is_empty() {
+                let mut xdot = xdot;
+                // Clean round-off: stuck nodes have exactly zero rates.
+                for j in 0..n {
+                    if self.states[j] == NodeState::Stick {
+                        xdot[j] = 0.0;
+                        xdot[n + j] = 0.0;
+                    }
+                }
+                return Ok((xdot, rdot));
+            }
+            crit.extend(violators);
+        }
+    }
+
+    /// Rates `ẋ` from the equality set (stuck nodes fixed).
+    fn rates(&self, df: &DVector<f64>) -> DVector<f64> {
+        let u = self.eq.solve_neg(|r| r.dot(df));
+        let mut xdot = DVector::zeros(2 * self.n());
+        for (p, val) in self.eq.pairs.iter().zip(u.iter()) {
+            xdot[p.col] = *val;
+        }
+        xdot
+    }
+
+    /// `Ṙ = df + Ks ẋ` using the sparsity of `ẋ`.
+    fn force_rates(&self, df: &DVector<f64>, xdot: &DVector<f64>) -> DVector<f64> {
+        let mut r = df.clone();
+        for (c, &xd) in xdot.iter().enumerate() {
+            if xd != 0.0 {
+                r.axpy(xd, &self.sys.stiffness.column(c), 1.0);
+            }
+        }
+        r
+    }
+
+    /// Rates of the new equality set. The inverse is updated, not refactorised: check the
+    /// equalities it solves and rebuild it from scratch if round-off has drifted (rarely
+    /// needed); frictionless nodes get their slip direction as a label.
+    fn checked_rates(
+        &mut self,
+        df: &DVector<f64>,
+        rt: RateTols,
+        g: f64,
+        crit: &[usize],
+    ) -> Result<(DVector<f64>, DVector<f64>), SegmentFailure> {
+        let n = self.n();
+        let mut xdot = self.rates(df);
+        let mut rdot = self.force_rates(df, &xdot);
+        let eq_res = self
+            .eq
+            .pairs
+            .iter()
+            .map(|p| p.row.dot(&rdot).abs())
+            .fold(0.0, f64::max);
+        if !(eq_res <= 1e-10 * rt.scale) {
+            if self.eq.rebuild(&self.sys.stiffness).is_err() {
+                return Err(self.singular(g, crit.to_vec()));
+            }
+            self.rebuilds += 1;
+            xdot = self.rates(df);
+            rdot = self.force_rates(df, &xdot);
+        }
+        for j in 0..n {
+            if self.sys.friction[j] == 0.0 && self.states[j] != NodeState::Open {
+                self.states[j] = if xdot[j] < 0.0 {
+                    NodeState::SlipNeg
+                } else {
+                    NodeState::SlipPos
+                };
+            }
+        }
+        Ok((xdot, rdot))
+    }
+
+    /// Nodes outside the critical set whose laws the new rates violate: a stuck node on a
+    /// slip boundary moving outwards, a slipping node whose slip would reverse or that is
+    /// at `P = 0` with `Ṗ < 0`, an open node at `w = 0` closing.
+    fn violators(
+        &self,
+        in_crit: &[bool],
+        x: &DVector<f64>,
+        r: &DVector<f64>,
+        rates: (&DVector<f64>, &DVector<f64>),
+        tol: Tols,
+        rt: RateTols,
+    ) -> Vec<usize> {
+        let n = self.n();
+        let (xdot, rdot) = rates;
+        let mut out = Vec::new();
+        for j in 0..n {
+            if in_crit[j] {
+                continue;
+            }
+            let f = self.sys.friction[j];
+            let (p, w) = (r[n + j], x[n + j]);
+            let (pd, vd, wd) = (rdot[n + j], xdot[j], xdot[n + j]);
+            let bad = match self.states[j] {
+                NodeState::Stick => {
+                    let (gp, gm) = self.friction_gaps(j, r);
+                    let (dp, dm) = self.friction_gaps(j, rdot);
+                    (gp <= tol.f && dp < -rt.rate) || (gm <= tol.f && dm < -rt.rate)
+                }
+                NodeState::SlipPos | NodeState::SlipNeg if f == 0.0 => p <= tol.f && pd < -rt.rate,
+                NodeState::SlipPos => vd < -rt.vrate || (p <= tol.f && pd < -rt.rate),
+                NodeState::SlipNeg => vd > rt.vrate || (p <= tol.f && pd < -rt.rate),
+                NodeState::Open => w <= tol.x && wd < -rt.vrate,
+            };
+            if bad {
+                out.push(j);
+            }
+        }
+        out
+    }
+
+    /// Build and solve the condensed rate LCP for `comps`; prove uniqueness of the
+    /// resulting rates ([`Exact::prove_unique`]).
+    fn solve_rate_lcp(
+        &mut self,
+        comps: &[Comp],
+        df: &DVector<f64>,
+        g: f64,
+    ) -> Result<DVector<f64>, SegmentFailure> {
+        let ks = &self.sys.stiffness;
+        let m = comps.len();
+        let u0 = self.eq.solve_neg(|r| r.dot(df));
+        let ue: Vec<DVector<f64>> = comps
+            .iter()
+            .map(|c| self.eq.solve_neg(|r| c.sign * r.dot_col(ks, c.dof)))
+            .collect();
+        // lk[l][p] = row_l · Ks[:, col_p] for the equality pairs p.
+        let lk: Vec<Vec<f64>> = comps
+            .iter()
+            .map(|l| self.eq.pairs.iter().map(|p| l.row.dot_col(ks, p.col)).collect())
+            .collect();
+        let dotv = |a: &[f64], b: &DVector<f64>| a.iter().zip(b.iter()).map(|(x, y)| x * y).sum::<f64>();
+        let q = DVector::from_fn(m, |l, _| comps[l].row.dot(df) + dotv(&lk[l], &u0));
+        let mm = DMatrix::from_fn(m, m, |l, e| {
+            dotv(&lk[l], &ue[e]) + comps[e].sign * comps[l].row.dot_col(ks, comps[e].dof)
+        });
+        self.lcp_solves += 1;
+        self.max_lcp = self.max_lcp.max(m);
+        let nodes = || {
+            let mut v: Vec<usize> = comps.iter().map(|c| c.node).collect();
+            v.dedup();
+            v
+        };
+        let sol = lemke(&mm, &q, &LemkeOptions::default());
+        match sol.status {
+            LcpStatus::Solved => {}
+            LcpStatus::RayTermination => return Err(SegmentFailure::NoRateSolution { g, nodes: nodes() }),
+            other => {
+                return Err(SegmentFailure::LcpFailed {
+                    g,
+                    message: format!("Lemke on the rate problem of nodes {:?}: {other:?}", nodes()),
+                });
+            }
+        }
+        // Net rate map: z ↦ ẋ on U and on the critical dofs.
+        let n_eq = self.eq.pairs.len();
+        let net = |z: &DVector<f64>| -> Vec<f64> {
+            let mut out: Vec<f64> = (0..n_eq).map(|p| (0..m).map(|e| ue[e][p] * z[e]).sum()).collect();
+            let mut crit_dofs: Vec<(usize, f64)> = Vec::new();
+            for (e, c) in comps.iter().enumerate() {
+                match crit_dofs.iter_mut().find(|(d, _)| *d == c.dof) {
+                    Some((_, v)) => *v += c.sign * z[e],
+                    None => crit_dofs.push((c.dof, c.sign * z[e])),
+                }
+            }
+            out.extend(crit_dofs.into_iter().map(|(_, v)| v));
+            out
+        };
+        let rate_tol = 1e-7 * (df.amax() / self.k).max(f64::MIN_POSITIVE);
+        self.prove_unique(&mm, &q, comps, &sol.z, &net, rate_tol, g)?;
+        Ok(sol.z)
+    }
+}
+
+/// State of a critical node read off its LCP unknowns (`ztol` in rate units).
+fn state_from(kind: Kind, z: &DVector<f64>, c0: usize, ztol: f64) -> NodeState {
+    match kind {
+        Kind::SlipBoundary(s) => {
+            if z[c0] > ztol {
+                if s > 0.0 {
+                    NodeState::SlipPos
+                } else {
+                    NodeState::SlipNeg
+                }
+            } else {
+                NodeState::Stick
+            }
+        }
+        Kind::Apex => {
+            let net = z[c0 + 1] - z[c0 + 2];
+            if z[c0] > ztol {
+                NodeState::Open
+            } else if net > ztol {
+                NodeState::SlipPos
+            } else if net < -ztol {
+                NodeState::SlipNeg
+            } else {
+                NodeState::Stick
+            }
+        }
+        Kind::ApexNormal => {
+            if z[c0] > ztol {
+                NodeState::Open
+            } else {
+                NodeState::SlipPos
+            }
+        }
+    }
+}
