@@ -111,6 +111,9 @@ pub struct UnverifiedEvent {
     pub nodes: Vec<usize>,
 }
 
+/// Crossings later than `1 − END_WINDOW` in a segment's parameter are at its end.
+const END_WINDOW: f64 = 1e-12;
+
 /// Tolerances of one segment, all relative to its own scales.
 #[derive(Debug, Clone, Copy)]
 struct Tols {
@@ -294,7 +297,9 @@ impl<'a> Exact<'a> {
             for (phi, dphi) in gaps {
                 if dphi < 0.0 {
                     let tc = t + phi.max(0.0) / -dphi;
-                    if tc < 1.0 {
+                    // A crossing within round-off of the segment's end is left to the
+                    // next segment's classification (its sign depends on rounding).
+                    if tc < 1.0 - END_WINDOW {
                         hits.push((tc, j));
                     }
                 }
@@ -431,3 +436,6 @@ fn overflow(g: f64) -> SegmentFailure {
         message: "forces, displacements or dissipation overflow f64: rescale the problem (units)".into(),
     }
 }
+
+#[cfg(test)]
+mod tests;
