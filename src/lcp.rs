@@ -438,7 +438,10 @@ pub fn lemke(m: &DMatrix<f64>, q: &DVector<f64>, opts: &LemkeOptions) -> LcpSolu
     });
     let qr = q.component_mul(&r);
     let b = pow2_near(qr.amax());
-    if r.iter().chain(c.iter()).all(|&v| v == 1.0) && b == 1.0 {
+    // Scalings are exact powers of two, so "all are one" is an exact test.
+    #[allow(clippy::float_cmp)]
+    let unscaled = r.iter().chain(c.iter()).all(|&v| v == 1.0) && b == 1.0;
+    if unscaled {
         return lemke_scaled(m, q, opts);
     }
     let ms = DMatrix::from_fn(n, n, |i, j| r[i] * m[(i, j)] * c[j]);

@@ -384,7 +384,14 @@ fn badly_scaled_rows_and_columns() {
     assert_eq!(ss.status, LcpStatus::Solved);
     // Same support (complementary basis) ...
     for i in 0..n {
-        assert_eq!(s.z[i] > 0.0, ss.z[i] > 0.0, "support differs at {i}: {} {} {}", s.z, ss.z, s.w);
+        assert_eq!(
+            s.z[i] > 0.0,
+            ss.z[i] > 0.0,
+            "support differs at {i}: {} {} {}",
+            s.z,
+            ss.z,
+            s.w
+        );
     }
     // ... and the same z after unscaling, to the accuracy of the unscaled solve.
     let back = DVector::from_fn(n, |i, _| ss.z[i] * d2[i]);
@@ -414,4 +421,30 @@ fn solve_basis_accepts_only_verified_guesses() {
     let m = DMatrix::from_row_slice(2, 2, &[1.0, -1.0, -1.0, 1.0]);
     assert!(solve_basis(&m, &DVector::from_vec(vec![0.0, 0.0]), &[true, true], 1e-10).is_none());
     assert!(solve_basis(&m, &DVector::zeros(2), &[true], 1e-10).is_none());
+}
+
+#[test]
+fn units_do_not_change_the_pivots() {
+    // LCP(c_q q, c_M M) has the solution z c_q / c_M. Lemke works on a power-of-two
+    // equilibrated copy, so its pivot sequence must not depend on c_q, c_M over 21 decades
+    // (before, its ratio tests compared w- and z-entries of the basis directly); z agrees
+    // to the accuracy of the unscaled solve.
+    let mut rng = ChaCha8Rng::seed_from_u64(12);
+    let n = 12;
+    for kind in [Kind::Spd, Kind::PdSkew, Kind::Triangular] {
+        let m = p_matrix(&mut rng, n, kind);
+        let q = randv(&mut rng, n);
+        let base = lemke(&m, &q, &LemkeOptions::default());
+        assert_eq!(base.status, LcpStatus::Solved);
+        for (cq, cm) in [(1e-9, 3e10), (1e8, 1e12), (3e-7, 1e-9), (1e12, 7.0)] {
+            let s = lemke(&(&m * cm), &(&q * cq), &LemkeOptions::default());
+            assert_eq!(s.status, LcpStatus::Solved, "{kind:?} {cq} {cm}");
+            assert_eq!(s.pivots, base.pivots, "{kind:?} {cq} {cm}");
+            let back = &s.z * (cm / cq);
+            assert!(
+                (&back - &base.z).amax() <= p_tol(&m, &base.z),
+                "{kind:?} {cq} {cm}"
+            );
+        }
+    }
 }

@@ -244,7 +244,7 @@ impl Exact<'_> {
             .iter()
             .map(|p| p.row.dot(&rdot).abs())
             .fold(0.0, f64::max);
-        if !(eq_res <= 1e-10 * rt.scale) {
+        if eq_res > 1e-10 * rt.scale || eq_res.is_nan() {
             if self.eq.rebuild(&self.sys.stiffness).is_err() {
                 return Err(self.singular(g, crit.to_vec()));
             }
