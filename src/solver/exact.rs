@@ -799,10 +799,8 @@ impl Evolver for Exact<'_> {
         let n = self.n();
         let ks = &self.sys.stiffness;
         let df = fb - fa;
-        let mut report = SegmentReport {
-            active: vec![false; n],
-            ..Default::default()
-        };
+        let mut report = SegmentReport::zeros(n);
+        report.note_opening(x.as_slice());
         let fscale = fa.amax().max(fb.amax()).max(f64::MIN_POSITIVE);
         let tol_f = self.opts.gap_tol * fscale;
         let tol_x = tol_f / self.k;
@@ -856,7 +854,10 @@ impl Evolver for Exact<'_> {
             let mut d = 0.0;
             for j in 0..n {
                 if xdot[j] != 0.0 {
-                    d -= xdot[j] * (r[j] + 0.5 * rdot[j] * dt) * dt;
+                    let dj = -xdot[j] * (r[j] + 0.5 * rdot[j] * dt) * dt;
+                    d += dj;
+                    report.node_dissipation[j] += dj;
+                    report.slip_variation[j] += (xdot[j] * dt).abs();
                 }
                 if self.states[j] == NodeState::Open || (xdot[j] * dt).abs() > tol_x {
                     report.active[j] = true;
@@ -866,6 +867,7 @@ impl Evolver for Exact<'_> {
             self.total_dissipation += d;
             x.axpy(dt, &xdot, 1.0);
             r.axpy(dt, &rdot, 1.0);
+            report.note_opening(x.as_slice());
             t = t_e;
             trace.record(TraceRow {
                 g: ga + t * (gb - ga),

@@ -271,11 +271,8 @@ impl Evolver for Incremental<'_> {
         let xtol = self.state_tol * fscale / k;
 
         let steps = self.steps_per_segment;
-        let mut report = SegmentReport {
-            dissipation: 0.0,
-            events: 0,
-            active: vec![false; n],
-        };
+        let mut report = SegmentReport::zeros(n);
+        report.note_opening(x.as_slice());
         for s in 1..=steps {
             let (t, g) = if s == steps {
                 (1.0, gb)
@@ -352,7 +349,10 @@ impl Evolver for Incremental<'_> {
             let forces = &f + &self.sys.stiffness * &*x;
             for j in 0..n {
                 let dv = z[n + j] - z[2 * n + j];
-                step_w += self.sys.friction[j] * forces[n + j].max(0.0) * dv.abs();
+                let wj = self.sys.friction[j] * forces[n + j].max(0.0) * dv.abs();
+                step_w += wj;
+                report.node_dissipation[j] += wj;
+                report.slip_variation[j] += dv.abs();
                 let state = if z[j] > xtol {
                     NodeState::Open
                 } else if dv > xtol {
@@ -367,6 +367,7 @@ impl Evolver for Incremental<'_> {
                 }
                 states.push(state);
             }
+            report.note_opening(x.as_slice());
             report.dissipation += step_w;
             report.events += 1;
             self.dissipated += step_w;

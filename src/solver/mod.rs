@@ -73,8 +73,41 @@ pub struct SegmentReport {
     pub dissipation: f64,
     /// Events (exact) or steps (incremental) on the segment.
     pub events: usize,
-    /// Per node: did it slip or was it open at some point on the segment.
+    /// Per node: did it slip or was it open at some point on the segment, at the
+    /// evolver's own state tolerance (diagnostic; the protocol's β uses
+    /// [`SegmentReport::slip_variation`] and [`SegmentReport::max_opening`] instead).
     pub active: Vec<bool>,
+    /// Per node `j` (length N): the frictional dissipation `W_j = −∫ Q_j dv_j` on the
+    /// segment (Eq. 12 restricted to one node); sums to [`SegmentReport::dissipation`].
+    pub node_dissipation: Vec<f64>,
+    /// Per node `j` (length N): the total variation of the slip on the segment,
+    /// `∫ |dv_j|` (the sum of `|Δv_j|` over the pieces or steps of the segment).
+    pub slip_variation: Vec<f64>,
+    /// Per node `j` (length N): the largest opening `w_j` on the segment, its start and
+    /// end states included (`0` for a node that stays closed).
+    pub max_opening: Vec<f64>,
+}
+
+impl SegmentReport {
+    /// An empty report for `n` nodes: nothing dissipated, no events, all per-node values 0.
+    pub fn zeros(n: usize) -> Self {
+        SegmentReport {
+            dissipation: 0.0,
+            events: 0,
+            active: vec![false; n],
+            node_dissipation: vec![0.0; n],
+            slip_variation: vec![0.0; n],
+            max_opening: vec![0.0; n],
+        }
+    }
+
+    /// Raise [`SegmentReport::max_opening`] to the openings `w = x[N..2N]` of state `x`.
+    pub fn note_opening(&mut self, x: &[f64]) {
+        let n = self.max_opening.len();
+        for (m, w) in self.max_opening.iter_mut().zip(&x[n..]) {
+            *m = m.max(*w);
+        }
+    }
 }
 
 /// Why a segment could not be completed with a guaranteed answer.
