@@ -1,4 +1,4 @@
-//! Large-N benchmarks (issue 6): the sparse operator (build, one FMM far-field
+//! Large-N benchmarks: the sparse operator (build, one FMM far-field
 //! evaluation, near part), the large-N steady cycle, the uncoupled sum and the certified
 //! λ2 bracket at N = 10⁴ (`cargo bench --bench scale -- lambda2` alone).
 //!
@@ -9,11 +9,10 @@
 //! which also report CPU time, peak memory (VmHWM) and the machine.
 
 use crackdamp::geometry::CrackSet;
-use crackdamp::loading::Stress;
+use crackdamp::large_n::{LargeOptions, SparseOptions, SparseStiffness, run_large};
+use crackdamp::loading::{LoadCase, Stress};
 use crackdamp::material::Material;
 use crackdamp::population::{PopulationSpec, generate};
-use crackdamp::solver::largen::{LargeOptions, run_large};
-use crackdamp::sparse::{SparseOptions, SparseStiffness};
 use crackdamp::uncoupled::{dissipation_sum, random_sizes_angles};
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
@@ -58,7 +57,7 @@ fn bench_operator(c: &mut Criterion) {
 
 fn bench_cycle(c: &mut Criterion) {
     let mat = Material::default();
-    let (s0, s1) = (Stress::new(-1.0, 0.0, -1.0), Stress::new(0.0, 1.0, 0.0));
+    let case = LoadCase::new(0.6, Stress::new(-1.0, 0.0, -1.0), Stress::new(0.0, 1.0, 0.0));
     let mut g = c.benchmark_group("large_n_steady_cycle");
     g.sample_size(10).measurement_time(Duration::from_secs(10));
     for n in [1_000usize, 10_000] {
@@ -66,7 +65,7 @@ fn bench_cycle(c: &mut Criterion) {
         let opts = LargeOptions::default();
         g.bench_with_input(BenchmarkId::from_parameter(n), &set, |b, s| {
             b.iter(|| {
-                let r = run_large(black_box(s), &mat, 0.6, &s0, &s1, 1.0, 5.0, &opts);
+                let r = run_large(black_box(s), &mat, &case, 5.0, &opts);
                 assert!(r.cycle.converged);
                 r.cycle.w
             })

@@ -56,6 +56,7 @@ pub mod ensemble;
 pub mod error;
 pub mod geometry;
 pub mod influence;
+pub mod large_n;
 pub mod lcp;
 pub mod loading;
 pub mod material;

@@ -8,7 +8,7 @@ mod common;
 use crackdamp::geometry::CrackSet;
 use crackdamp::loading::Stress;
 use crackdamp::material::Material;
-use crackdamp::solver::cycle::{CycleOptions, LoadProgram, RunStatus, run_cycles};
+use crackdamp::solver::cycle::{CycleOptions, LoadProgram, RunStatus, StressPath, run_cycles};
 use crackdamp::solver::{NoTrace, NodeState, SegmentFailure, TraceRow};
 use crackdamp::system::{Coupling, FrictionSystem};
 use crackdamp::uncoupled::eq44;
@@ -597,14 +597,14 @@ fn stress_paths_are_rate_independent() {
     let opts = CycleOptions::default();
     let coarse = run_cycles(
         &sys,
-        &LoadProgram::stress_path(&set, &verts, 1.0).unwrap(),
+        &LoadProgram::stress_path(&set, &StressPath { vertices: verts.clone(), p0: 1.0 }, 1.0).unwrap(),
         None,
         &opts,
         &mut NoTrace,
     );
     let finer = run_cycles(
         &sys,
-        &LoadProgram::stress_path(&set, &fine, 1.0).unwrap(),
+        &LoadProgram::stress_path(&set, &StressPath { vertices: fine, p0: 1.0 }, 1.0).unwrap(),
         None,
         &opts,
         &mut NoTrace,

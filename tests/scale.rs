@@ -1,18 +1,18 @@
-//! Large-N path (issue 6): the sparse operator and the large-N method against the dense
+//! Large-N path: the sparse operator and the large-N method against the dense
 //! model and the exact event-driven solver, on populations small enough for the dense
 //! reference (N = 120–200). Loading of Section 5.1: S0 = {−1, 0, −1}, S1 = {0, 1, 0},
 //! p0 = 1, f = 0.6, λ = 5 (all cracks active, unique steady state).
 
 use crackdamp::geometry::{Crack, CrackSet};
-use crackdamp::loading::Stress;
+use crackdamp::loading::{LoadCase, Stress};
 use crackdamp::material::Material;
 use crackdamp::population::{PopulationSpec, generate};
 use crackdamp::solver::NoTrace;
 use crackdamp::solver::cycle::{CycleOptions, LoadProgram, run_cycles};
-use crackdamp::solver::largen::{
-    LargeOptions, LargeProblem, Method, choose_method, dense_bytes, run_large, run_large_problem,
+use crackdamp::large_n::{
+    LargeOptions, LargeProblem, Method, SparseOptions, SparseStiffness, choose_method, dense_bytes, run_large,
+    run_large_problem,
 };
-use crackdamp::sparse::{SparseOptions, SparseStiffness};
 use crackdamp::system::{Coupling, FrictionSystem};
 use nalgebra::DVector;
 
@@ -24,6 +24,10 @@ fn s0() -> Stress {
 }
 fn s1() -> Stress {
     Stress::new(0.0, 1.0, 0.0)
+}
+/// This file's load case (F, S0, S1, p0 = 1).
+fn case() -> LoadCase {
+    LoadCase::new(F, s0(), s1())
 }
 
 /// N cracks in the unit square, uniform sizes, ā = 0.1/√N (I ≈ 0.3).
@@ -87,7 +91,7 @@ fn sparse_w_error_vanishes_as_eps_tightens() {
         assert!(w[1] < 1.5 * w[0], "{errs:?}");
     }
     // Default eps: far inside the acceptance figure of 1e-3.
-    let w_def = exact_w(&sparse_system(&set, &mat, crackdamp::sparse::DEFAULT_EPS));
+    let w_def = exact_w(&sparse_system(&set, &mat, crackdamp::large_n::DEFAULT_EPS));
     assert!((w_def / w_dense - 1.0).abs() < 1e-4);
 }
 
@@ -158,7 +162,7 @@ fn run_large_matches_dense_exact_end_to_end() {
         &mut NoTrace,
     );
     let opts = LargeOptions::default();
-    let r = run_large(&set, &mat, F, &s0(), &s1(), 1.0, LAMBDA, &opts);
+    let r = run_large(&set, &mat, &case(), LAMBDA, &opts);
     assert!(r.cycle.converged, "{:?}", r.cycle.failure);
     let (we, wl) = (exact.w.unwrap(), r.cycle.w.unwrap());
     eprintln!("N=200: exact {we}, large-N {wl}, rel {:e}", wl / we - 1.0);
@@ -178,7 +182,7 @@ fn run_large_matches_dense_exact_end_to_end() {
 
     let rev: Vec<Crack> = set.cracks().iter().rev().copied().collect();
     let rset = CrackSet::new(rev).unwrap();
-    let rr = run_large(&rset, &mat, F, &s0(), &s1(), 1.0, LAMBDA, &opts);
+    let rr = run_large(&rset, &mat, &case(), LAMBDA, &opts);
     assert!((rr.cycle.w.unwrap() / wl - 1.0).abs() < 1e-9);
     let n = set.len();
     for j in 0..n {
@@ -194,7 +198,7 @@ fn run_large_matches_dense_exact_end_to_end() {
 fn initial_slips_follow_the_protocol() {
     let set = population(60, 11);
     let mat = Material::default();
-    let prob = LargeProblem::new(&set, &mat, F, &s0(), &s1(), 1.0, 0.1, 8).unwrap();
+    let prob = LargeProblem::new(&set, &mat, &case(), &SparseOptions { eps: 0.1, leaf_target: 8 }).unwrap();
     let opts = LargeOptions::default();
     let r = run_large_problem(&prob, LAMBDA, Some(&vec![0.0; 60]), &opts);
     assert!(!r.cycle.initial_ramp_used);
@@ -214,7 +218,13 @@ fn initial_slips_follow_the_protocol() {
         ..Default::default()
     };
     assert!(bad_opts.validate().is_err());
-    assert!(LargeProblem::new(&set, &mat, -1.0, &s0(), &s1(), 1.0, 0.1, 8).is_err());
+    assert!(LargeProblem::new(
+        &set,
+        &mat,
+        &LoadCase::new(-1.0, s0(), s1()),
+        &SparseOptions { eps: 0.1, leaf_target: 8 }
+    )
+    .is_err());
 }
 
 /// The automatic choice: dense exact for small N with memory to spare, large-N above

@@ -406,7 +406,8 @@ fn run_one(set: &CrackSet, ld: &Loads, method: Method, opts: &LargeOptions) -> R
             })
         }
         Method::LargeN => {
-            let r: LargeResult = run_large(set, &ld.mat, ld.f, &ld.s0, &ld.s1, ld.p0, ld.lambda, opts);
+            let case = crackdamp::loading::LoadCase::new(ld.f, ld.s0, ld.s1).with_p0(ld.p0);
+            let r: LargeResult = run_large(set, &ld.mat, &case, ld.lambda, opts);
             Ok(Run {
                 details: json!({
                     "options": r.options,

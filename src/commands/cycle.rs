@@ -1,16 +1,21 @@
 //! `crackdamp cycle`: steady-cycle dissipation of a crack set or a bare discrete system.
+//! Parses the options, asks the library for the method ([`resolve_cycle_method`]), runs
+//! the one protocol driver through it and prints the result.
 
 use super::{
-    CliError, CmdResult, EXIT_SOLVER, MaterialArgs, SystemArgs, check_scalar, friction_and_loads, print_json,
-    read_cracks, stress,
+    CliError, CmdResult, EXIT_SOLVER, MaterialArgs, SystemArgs, check_scalar, print_json, read_cracks, stress,
 };
-use crackdamp::loading::Stress;
-use crackdamp::solver::cycle::{CycleOptions, CycleResult, LoadProgram, Method, PROTOCOL, run_cycles};
+use crackdamp::error::InputError;
+use crackdamp::geometry::CrackSet;
+use crackdamp::large_n::{LargeOptions, LargeProblem, SparseOptions, run_large_program};
+use crackdamp::loading::{LoadCase, Stress};
+use crackdamp::material::Material;
+use crackdamp::solver::auto::{CycleInput, CycleMethod, available_bytes, resolve_cycle_method};
+use crackdamp::solver::cycle::{
+    CycleOptions, CycleResult, LoadProgram, Method, PROTOCOL, Scales, StressPath, run_cycles,
+};
 use crackdamp::solver::init::{SlipSampler, read_initial_slips};
-use crackdamp::solver::largen::{
-    LargeOptions, LargeProblem, Method as LargeMethod, choose_method, run_large_problem,
-};
-use crackdamp::solver::{NoTrace, TraceRow};
+use crackdamp::solver::{NoTrace, Operator, TraceRow};
 use crackdamp::system::{Coupling, FrictionSystem};
 use rand::SeedableRng;
 use std::io::Write;
@@ -20,51 +25,84 @@ use std::process::ExitCode;
 /// Default seed for `--init random`.
 pub const DEFAULT_SEED: u64 = 20110101;
 
+/// `--method`.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum MethodArg {
     /// Dense exact below N = 500 (and while the dense matrix fits in half the available
     /// memory), large-N otherwise; the output says which was used and why.
     Auto,
+    /// Dense stiffness, exact event-driven solver.
     Exact,
+    /// Dense stiffness, incremental LCP steps (`--steps`).
     Incremental,
     /// Sparse/FMM operator with implicit Gauss–Seidel steps (approximate; `--eps`, `--steps`).
     LargeN,
+}
+
+impl From<MethodArg> for CycleMethod {
+    fn from(m: MethodArg) -> Self {
+        match m {
+            MethodArg::Auto => CycleMethod::Auto,
+            MethodArg::Exact => CycleMethod::Exact,
+            MethodArg::Incremental => CycleMethod::Incremental,
+            MethodArg::LargeN => CycleMethod::LargeN,
+        }
+    }
+}
+
+/// `--coupling`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CouplingArg {
+    /// The full first-order stiffness Ks.
+    Full,
+    /// Only the diagonal (each crack alone).
+    None,
+}
+
+impl From<CouplingArg> for Coupling {
+    fn from(c: CouplingArg) -> Self {
+        match c {
+            CouplingArg::Full => Coupling::Full,
+            CouplingArg::None => Coupling::None,
+        }
+    }
 }
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
     #[command(flatten)]
     pub input: SystemArgs,
-    /// A closed load path instead of S0/S1: CSV with columns sxx,sxy,syy (vertices, repeated cyclically, times p0).
+    /// A closed load path instead of S0/S1: CSV with columns sxx,sxy,syy (vertices, repeated
+    /// cyclically, times p0), scaled by --lambda about the mean of its vertices.
     #[arg(long, conflicts_with_all = ["s0", "s1", "system"])]
     pub path: Option<PathBuf>,
-    /// Load factor λ ≥ 0.
+    /// Load factor λ ≥ 0 (with --path: S̄ + λ (S_k − S̄), S̄ the mean vertex).
     #[arg(long, allow_hyphen_values = true, default_value_t = 1.0)]
     pub lambda: f64,
     /// Initial slips: `zero`, `random` (hit-and-run over the admissible set, with --seed), or a CSV file with column v0.
     #[arg(long, default_value = "zero")]
     pub init: String,
-    /// Seed for --init random.
-    #[arg(long, default_value_t = DEFAULT_SEED)]
-    pub seed: u64,
+    /// Seed for --init random (default 20110101).
+    #[arg(long)]
+    pub seed: Option<u64>,
     /// Maximum number of cycles.
-    #[arg(long, default_value_t = 200)]
+    #[arg(long, default_value_t = 200, allow_hyphen_values = true)]
     pub max_cycles: usize,
-    /// Steady-state tolerance relative to (force scale)/k.
-    #[arg(long, default_value_t = 1e-9)]
-    pub tol: f64,
+    /// Steady-state tolerance relative to (force scale)/k (default 1e-9; 1e-5 for large-n).
+    #[arg(long, allow_hyphen_values = true)]
+    pub tol: Option<f64>,
     /// Algorithm.
     #[arg(long, value_enum, default_value_t = MethodArg::Auto)]
     pub method: MethodArg,
-    /// Steps per half cycle for --method incremental (default 1000) or large-n (default 16).
-    #[arg(long)]
+    /// Steps per segment for --method incremental (default 1000) or large-n (default 16).
+    #[arg(long, allow_hyphen_values = true)]
     pub steps: Option<usize>,
     /// Accuracy of the sparse operator for --method large-n (default 0.1; 1e-6 ≤ eps ≤ 0.5).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub eps: Option<f64>,
     /// Crack interaction: full (Ks) or none (diagonal only).
-    #[arg(long, value_enum, default_value_t = Coupling::Full)]
-    pub coupling: Coupling,
+    #[arg(long, value_enum, default_value_t = CouplingArg::Full)]
+    pub coupling: CouplingArg,
     /// Write every event (long format: event,g,node,state,v,w,Q,P,dissipation) to this CSV.
     #[arg(long)]
     pub trace: Option<PathBuf>,
@@ -75,7 +113,25 @@ pub struct Args {
     pub json: bool,
 }
 
-fn read_path(path: &Path) -> Result<Vec<Stress>, CliError> {
+/// A library error with its field name replaced by the option that sets it.
+fn flag_error(e: InputError) -> CliError {
+    match e {
+        InputError::Invalid { name, message } => {
+            let flag = match name.as_str() {
+                "ss_tol" => "--tol".to_string(),
+                "v0" => "--init".to_string(),
+                "stiffness" => "--mu".to_string(),
+                "max_cycles" | "tol" | "steps" | "eps" | "p0" | "lambda" | "method" | "path" | "friction"
+                | "s0" | "s1" | "seed" => format!("--{}", name.replace('_', "-")),
+                _ => name,
+            };
+            CliError::input(format!("invalid {flag}: {message}"))
+        }
+        other => other.into(),
+    }
+}
+
+fn read_path(path: &Path, p0: f64) -> Result<StressPath, CliError> {
     let text =
         std::fs::read_to_string(path).map_err(|e| CliError::input(format!("{}: {e}", path.display())))?;
     let rows = crackdamp::geometry::parse_numeric_csv(&text, path, &["sxx", "sxy", "syy"])?;
@@ -85,28 +141,90 @@ fn read_path(path: &Path) -> Result<Vec<Stress>, CliError> {
             path.display()
         )));
     }
-    Ok(rows
-        .into_iter()
-        .map(|(_, v)| Stress::new(v[0], v[1], v[2]))
-        .collect())
+    Ok(StressPath {
+        vertices: rows
+            .into_iter()
+            .map(|(_, v)| Stress::new(v[0], v[1], v[2]))
+            .collect(),
+        p0,
+    })
 }
 
-/// Everything a run needs, from either input form.
+/// Reject options that do not apply to the method that will run (naming both options).
+fn check_applicable(a: &Args, method: CycleMethod, reason: Option<&str>) -> Result<(), CliError> {
+    let how = match reason {
+        Some(r) => format!("--method auto chose exact: {r}"),
+        None => "--method exact".to_string(),
+    };
+    if method == CycleMethod::Exact {
+        for (given, name) in [(a.steps.is_some(), "--steps"), (a.eps.is_some(), "--eps")] {
+            if given {
+                return Err(CliError::input(format!(
+                    "{name} does not apply to the exact solver ({how}); use --method incremental or large-n"
+                )));
+            }
+        }
+    }
+    if method == CycleMethod::Incremental && a.eps.is_some() {
+        return Err(CliError::input(
+            "--eps does not apply to --method incremental (it sets the sparse operator of --method large-n)",
+        ));
+    }
+    if a.seed.is_some() && a.init != "random" {
+        return Err(CliError::input(format!(
+            "--seed does not apply to --init {} (it seeds --init random)",
+            a.init
+        )));
+    }
+    Ok(())
+}
+
+/// The crack-set inputs: set, material, load case, and the stress path if any.
+struct CrackInput {
+    set: CrackSet,
+    mat: Material,
+    case: LoadCase,
+    path: Option<StressPath>,
+}
+
+fn crack_input(a: &Args, set: CrackSet) -> Result<CrackInput, CliError> {
+    let mat = a.material.material()?;
+    let p0 = check_scalar("--p0", a.input.p0, true)?;
+    let f = a
+        .input
+        .friction
+        .ok_or_else(|| CliError::input("--friction is required with a crack set"))?;
+    let f = check_scalar("--friction", f, false)?;
+    let (case, path) = if let Some(pp) = &a.path {
+        let path = read_path(pp, p0)?;
+        path.validate(a.lambda).map_err(flag_error)?;
+        // The dense system's mean load is the (scaled) start vertex.
+        let unit = StressPath { p0: 1.0, ..path.clone() };
+        let start = unit.scaled_vertices(a.lambda)[0];
+        (LoadCase::new(f, start, Stress::default()).with_p0(p0), Some(path))
+    } else {
+        let need = |s: &Option<String>, name: &str| {
+            s.as_deref()
+                .ok_or_else(|| CliError::input(format!("{name} is required (or --path)")))
+                .and_then(|s| stress(s, name))
+        };
+        let case = LoadCase::new(f, need(&a.input.s0, "--s0")?, need(&a.input.s1, "--s1")?).with_p0(p0);
+        (case, None)
+    };
+    case.validate().map_err(flag_error)?;
+    Ok(CrackInput { set, mat, case, path })
+}
+
+/// Everything a dense run needs, from either input form.
 pub struct Problem {
     pub sys: FrictionSystem,
     pub program: LoadProgram,
     pub w_star_factor: Option<f64>,
 }
 
-pub fn build(a: &Args) -> Result<Problem, CliError> {
-    let lambda = check_scalar("--lambda", a.lambda, false)?;
-    if lambda < 0.0 {
-        return Err(CliError::input(format!(
-            "invalid --lambda: must be ≥ 0, got {lambda}"
-        )));
-    }
-    let p0 = check_scalar("--p0", a.input.p0, true)?;
-    if let Some(sys_path) = &a.input.system {
+fn build_dense(a: &Args, cracks: Option<CrackSet>) -> Result<Problem, CliError> {
+    let Some(set) = cracks else {
+        let sys_path = a.input.system.as_ref().expect("clap requires cracks or --system");
         for (set, name) in [
             (a.input.friction.is_some(), "--friction"),
             (a.input.s0.is_some(), "--s0"),
@@ -119,72 +237,31 @@ pub fn build(a: &Args) -> Result<Problem, CliError> {
             }
         }
         let sys = FrictionSystem::read_json(sys_path)?;
-        let program = LoadProgram::proportional(&sys, lambda);
+        let program = LoadProgram::proportional(&sys, a.lambda);
         return Ok(Problem {
             sys,
             program,
             w_star_factor: None,
         });
-    }
-    let path = a.input.cracks.as_ref().expect("clap requires cracks or --system");
-    let set = read_cracks(path)?;
-    let mat = a.material.material()?;
-    let f = a
-        .input
-        .friction
-        .ok_or_else(|| CliError::input("--friction is required with a crack set"))?;
-    let f = check_scalar("--friction", f, false)?;
-    let (sys, program) = if let Some(pp) = &a.path {
-        let verts = read_path(pp)?;
-        let sys = FrictionSystem::from_cracks(&set, &mat, f, &verts[0], &Stress::default(), p0, a.coupling)?;
-        let program = LoadProgram::stress_path(&set, &verts, p0)?;
-        (sys, program)
-    } else {
-        let s0 = stress(
-            a.input
-                .s0
-                .as_deref()
-                .ok_or_else(|| CliError::input("--s0 is required (or --path)"))?,
-            "--s0",
-        )?;
-        let s1 = stress(
-            a.input
-                .s1
-                .as_deref()
-                .ok_or_else(|| CliError::input("--s1 is required (or --path)"))?,
-            "--s1",
-        )?;
-        let sys = FrictionSystem::from_cracks(&set, &mat, f, &s0, &s1, p0, a.coupling)?;
-        let program = LoadProgram::proportional(&sys, lambda);
-        (sys, program)
     };
-    let factor = mat.w_star(1.0, p0, set.mean_a());
+    let ci = crack_input(a, set)?;
+    let sys = FrictionSystem::from_load_case(&ci.set, &ci.mat, &ci.case, a.coupling.into()).map_err(flag_error)?;
+    let program = match &ci.path {
+        Some(path) => LoadProgram::stress_path(&ci.set, path, a.lambda).map_err(flag_error)?,
+        None => LoadProgram::proportional(&sys, a.lambda),
+    };
     Ok(Problem {
         sys,
         program,
-        w_star_factor: Some(factor),
+        w_star_factor: Some(ci.mat.w_star(1.0, ci.case.p0, ci.set.mean_a())),
     })
 }
 
-pub fn options(a: &Args) -> Result<CycleOptions, CliError> {
-    let opts = CycleOptions {
-        max_cycles: a.max_cycles,
-        tol: a.tol,
-        method: match a.method {
-            MethodArg::Incremental => Method::Incremental(a.steps.unwrap_or(1000)),
-            _ => Method::Exact,
-        },
-        ..Default::default()
-    };
-    opts.validate()?;
-    Ok(opts)
-}
-
-pub fn initial_slips(a: &Args, sys: &FrictionSystem) -> Result<Option<Vec<f64>>, CliError> {
+fn initial_slips(a: &Args, sys: &FrictionSystem) -> Result<Option<Vec<f64>>, CliError> {
     match a.init.as_str() {
         "zero" => Ok(None),
         "random" => {
-            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(a.seed);
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(a.seed.unwrap_or(DEFAULT_SEED));
             let mut s = SlipSampler::new(sys, None, None, &mut rng)?;
             Ok(Some(s.sample(&mut rng)))
         }
@@ -215,12 +292,10 @@ fn write_trace(path: &Path, rows: &[TraceRow], n: usize) -> Result<(), CliError>
     out.flush().map_err(io)
 }
 
-pub fn result_json(
-    res: &CycleResult,
-    n: usize,
-    w_star_factor: Option<f64>,
-    method: &str,
-) -> serde_json::Value {
+/// The JSON object of a run: W, W*, β, statuses, and per crack (0-based) the last cycle's
+/// `W_j`, slip total variation, largest opening and activity, with the activity margin.
+pub fn result_json(res: &CycleResult, n: usize, w_star_factor: Option<f64>, method: &str) -> serde_json::Value {
+    let split = n.min(res.state_at_g1.len());
     serde_json::json!({
         "status": res.status,
         "W": res.w,
@@ -231,7 +306,14 @@ pub fn result_json(
         "initial_ramp_used": res.initial_ramp_used,
         "W_per_cycle": res.w_per_cycle,
         "W_initial": res.w_initial,
-        "state_at_g1": {"v": &res.state_at_g1[..n.min(res.state_at_g1.len())], "w": &res.state_at_g1[n.min(res.state_at_g1.len())..]},
+        "state_at_g1": {"v": &res.state_at_g1[..split], "w": &res.state_at_g1[split..]},
+        "per_crack": {
+            "W": res.node_dissipation,
+            "slip_variation": res.slip_variation,
+            "max_opening": res.max_opening,
+            "active": res.active_last_cycle,
+        },
+        "active_margin": res.active_margin,
         "events": res.events,
         "unverified_events": res.unverified_events,
         "failure": res.failure,
@@ -240,115 +322,24 @@ pub fn result_json(
     })
 }
 
-/// Resolve `--method auto` for a crack set of `n` cracks.
-fn resolve_method(a: &Args, n: usize) -> (MethodArg, Option<String>) {
-    match a.method {
-        MethodArg::Auto => {
-            if a.input.system.is_some()
-                || a.path.is_some()
-                || a.coupling == Coupling::None
-                || a.init == "random"
-            {
-                return (
-                    MethodArg::Exact,
-                    Some("dense exact: the input needs the dense system".into()),
-                );
-            }
-            let avail = available_bytes().unwrap_or(u64::MAX);
-            let c = choose_method(n, avail);
-            let m = if c.method == LargeMethod::LargeN {
-                MethodArg::LargeN
-            } else {
-                MethodArg::Exact
-            };
-            (m, Some(c.reason))
-        }
-        m => (m, None),
-    }
+/// Check the problem's scales before running (an input error, exit 2, names the value).
+fn check_scales(op: &dyn Operator, program: &LoadProgram) -> Result<(), CliError> {
+    Scales::new(op, program).map(|_| ()).map_err(flag_error)
 }
 
-fn available_bytes() -> Option<u64> {
-    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
-    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
-    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kb * 1024)
-}
-
-fn run_large_n(a: &Args, reason: Option<String>) -> CmdResult {
-    if a.input.system.is_some()
-        || a.path.is_some()
-        || a.coupling == Coupling::None
-        || a.init == "random"
-        || a.trace.is_some()
-    {
-        return Err(CliError::input(
-            "--method large-n supports crack sets with --s0/--s1, full coupling, --init zero or FILE, and no --trace",
-        ));
-    }
-    let lambda = check_scalar("--lambda", a.lambda, false)?;
-    let p0 = check_scalar("--p0", a.input.p0, true)?;
-    let set = read_cracks(a.input.cracks.as_ref().expect("clap requires cracks or --system"))?;
-    let mat = a.material.material()?;
-    let (f, s0, s1) = friction_and_loads(a.input.friction, a.input.s0.as_deref(), a.input.s1.as_deref())?;
-    let mut opts = LargeOptions {
+fn run_dense(a: &Args, cracks: Option<CrackSet>, method: CycleMethod, reason: Option<String>) -> CmdResult {
+    let prob = build_dense(a, cracks)?;
+    check_scales(&prob.sys, &prob.program)?;
+    let opts = CycleOptions {
         max_cycles: a.max_cycles,
+        tol: a.tol.unwrap_or(1e-9),
+        method: match method {
+            CycleMethod::Incremental => Method::Incremental(a.steps.unwrap_or(1000)),
+            _ => Method::Exact,
+        },
         ..Default::default()
     };
-    if let Some(st) = a.steps {
-        opts.steps = st;
-    }
-    if let Some(e) = a.eps {
-        opts.eps = e;
-    }
-    opts.validate()?;
-    let v0 = match a.init.as_str() {
-        "zero" => None,
-        file => Some(read_initial_slips(Path::new(file), set.len())?),
-    };
-    let prob = LargeProblem::new(&set, &mat, f, &s0, &s1, p0, opts.eps, opts.leaf_target)?;
-    let res = run_large_problem(&prob, lambda, v0.as_deref(), &opts);
-    let method = format!(
-        "large-n (eps = {}, {} steps per half cycle)",
-        opts.eps, opts.steps
-    );
-    let mut out = result_json(
-        &res.cycle,
-        set.len(),
-        Some(mat.w_star(1.0, p0, set.mean_a())),
-        &method,
-    );
-    out["method_reason"] = serde_json::json!(reason);
-    out["large_n"] = serde_json::to_value(&res).expect("serialisable")["options"].clone();
-    if a.json {
-        print_json(&out);
-    } else {
-        println!("status: {:?} ({method})", res.cycle.status);
-        if let Some(w) = res.cycle.w {
-            println!("W per cycle (last) = {w:.9e}");
-        }
-        println!("beta = {}, cycles = {}", res.cycle.beta, res.cycle.cycles);
-    }
-    if !res.cycle.converged {
-        eprintln!(
-            "crackdamp: the run did not reach a steady state ({:?})",
-            res.cycle.status
-        );
-        return Ok(ExitCode::from(EXIT_SOLVER));
-    }
-    Ok(ExitCode::SUCCESS)
-}
-
-pub fn run(a: &Args) -> CmdResult {
-    let n_hint = match &a.input.cracks {
-        Some(p) if a.method == MethodArg::Auto => read_cracks(p)?.len(),
-        _ => 0,
-    };
-    let (method, reason) = resolve_method(a, n_hint);
-    if method == MethodArg::LargeN {
-        return run_large_n(a, reason);
-    }
-    let prob = build(a)?;
-    let opts = options(a)?;
+    opts.validate().map_err(flag_error)?;
     let v0 = initial_slips(a, &prob.sys)?;
     let n = prob.sys.n();
     let mut rows: Vec<TraceRow> = Vec::new();
@@ -360,28 +351,74 @@ pub fn run(a: &Args) -> CmdResult {
     if let Some(t) = &a.trace {
         write_trace(t, &rows, n)?;
     }
-    let method = match opts.method {
+    let label = match opts.method {
         Method::Exact => "exact".to_string(),
         Method::Incremental(s) => format!("incremental ({s} steps per segment)"),
     };
-    let mut out = result_json(&res, n, prob.w_star_factor, &method);
+    let mut out = result_json(&res, n, prob.w_star_factor, &label);
     if let Some(r) = reason {
         out["method_reason"] = serde_json::json!(r);
     }
+    report(a, &res, &out, &label)
+}
+
+fn run_large_n(a: &Args, set: CrackSet, reason: Option<String>) -> CmdResult {
+    let ci = crack_input(a, set)?;
+    let mut opts = LargeOptions {
+        max_cycles: a.max_cycles,
+        ..Default::default()
+    };
+    if let Some(st) = a.steps {
+        opts.steps = st;
+    }
+    if let Some(e) = a.eps {
+        opts.eps = e;
+    }
+    if let Some(t) = a.tol {
+        opts.ss_tol = t;
+    }
+    opts.validate().map_err(flag_error)?;
+    let v0 = match a.init.as_str() {
+        "zero" => None,
+        file => Some(read_initial_slips(Path::new(file), ci.set.len())?),
+    };
+    let sparse = SparseOptions {
+        eps: opts.eps,
+        leaf_target: opts.leaf_target,
+    };
+    let prob = LargeProblem::new(&ci.set, &ci.mat, &ci.case, &sparse).map_err(flag_error)?;
+    let program = match &ci.path {
+        Some(path) => prob.stress_path(path, a.lambda),
+        None => prob.proportional(a.lambda),
+    }
+    .map_err(flag_error)?;
+    check_scales(&prob, &program)?;
+    let res = run_large_program(&prob, &program, v0.as_deref(), &opts);
+    let label = format!("large-n (eps = {}, {} steps per cycle segment)", opts.eps, opts.steps);
+    let factor = ci.mat.w_star(1.0, ci.case.p0, ci.set.mean_a());
+    let mut out = result_json(&res.cycle, ci.set.len(), Some(factor), &label);
+    out["method_reason"] = serde_json::json!(reason);
+    out["large_n"] = serde_json::to_value(res.options).expect("serialisable");
+    report(a, &res.cycle, &out, &label)
+}
+
+/// Print the result and choose the exit status: 2 for input the driver refused, 3 for a
+/// run without a guaranteed steady state or with unproven rate problems.
+fn report(a: &Args, res: &CycleResult, out: &serde_json::Value, label: &str) -> CmdResult {
+    if let Some(msg) = res.input_error() {
+        return Err(CliError::input(msg.to_string()));
+    }
     if a.json {
-        print_json(&out);
+        print_json(out);
     } else {
-        println!("status: {:?}", res.status);
+        println!("status: {:?} ({label})", res.status);
         if let Some(w) = res.w {
             println!("W per cycle (last) = {w:.9e}");
         }
         if let Some(ws) = out["W_star"].as_f64() {
             println!("W* = {ws:.9e}");
         }
-        println!(
-            "beta = {}, cycles = {}, events = {}",
-            res.beta, res.cycles, res.events
-        );
+        println!("beta = {}, cycles = {}, events = {}", res.beta, res.cycles, res.events);
         if let Some(f) = &res.failure {
             println!("failure: {f:?}");
         }
@@ -401,4 +438,31 @@ pub fn run(a: &Args) -> CmdResult {
         return Ok(ExitCode::from(EXIT_SOLVER));
     }
     Ok(ExitCode::SUCCESS)
+}
+
+pub fn run(a: &Args) -> CmdResult {
+    check_scalar("--lambda", a.lambda, false)?;
+    if a.lambda < 0.0 {
+        return Err(CliError::input(format!(
+            "invalid --lambda: must be ≥ 0, got {}",
+            a.lambda
+        )));
+    }
+    let cracks = match &a.input.cracks {
+        Some(p) if a.input.system.is_none() => Some(read_cracks(p)?),
+        _ => None,
+    };
+    let input = CycleInput {
+        n: cracks.as_ref().map_or(0, CrackSet::len),
+        bare_system: cracks.is_none(),
+        uncoupled: a.coupling == CouplingArg::None,
+        random_init: a.init == "random",
+        trace: a.trace.is_some(),
+    };
+    let choice = resolve_cycle_method(a.method.into(), &input, available_bytes()).map_err(flag_error)?;
+    check_applicable(a, choice.method, choice.reason.as_deref())?;
+    match (choice.method, cracks) {
+        (CycleMethod::LargeN, Some(set)) => run_large_n(a, set, choice.reason),
+        (method, cracks) => run_dense(a, cracks, method, choice.reason),
+    }
 }

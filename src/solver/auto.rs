@@ -9,10 +9,17 @@
 //!   [`BOUNDS_DENSE_MAX_N`] cracks, and the sparse operator's λ2 above
 //!   ([`choose_bounds_model`]).
 //!
+//! A cyclic run's requested method (`auto` included) is resolved by
+//! [`resolve_cycle_method`]: inputs only the dense system can take (a bare system, no
+//! coupling, random initial slips, an event trace) use the dense exact solver; otherwise
+//! [`choose_method`] decides.
+//!
 //! The available memory is read from the operating system ([`available_bytes`]); where it
 //! cannot be read the memory condition is taken as met.
 
+use crate::error::InputError;
 use serde::Serialize;
+use std::str::FromStr;
 
 /// Which method [`choose_method`] picked.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -125,6 +132,120 @@ pub fn available_bytes() -> Option<u64> {
     Some(kb * 1024)
 }
 
+/// The method a user asks for in a cyclic run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CycleMethod {
+    /// Let [`resolve_cycle_method`] choose.
+    Auto,
+    /// Dense stiffness, exact event-driven solver.
+    Exact,
+    /// Dense stiffness, incremental LCP stepping.
+    Incremental,
+    /// Sparse operator, the large-N method.
+    LargeN,
+}
+
+impl FromStr for CycleMethod {
+    type Err = InputError;
+    /// `auto`, `exact`, `incremental` or `large-n`.
+    fn from_str(s: &str) -> Result<Self, InputError> {
+        match s {
+            "auto" => Ok(CycleMethod::Auto),
+            "exact" => Ok(CycleMethod::Exact),
+            "incremental" => Ok(CycleMethod::Incremental),
+            "large-n" => Ok(CycleMethod::LargeN),
+            _ => Err(InputError::invalid(
+                "method",
+                format!("expected auto, exact, incremental or large-n, got `{s}`"),
+            )),
+        }
+    }
+}
+
+/// The features of a cyclic run's input that decide which methods can run it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct CycleInput {
+    /// Number of nodes N.
+    pub n: usize,
+    /// The input is a bare discrete system (no cracks: no sparse operator).
+    pub bare_system: bool,
+    /// Crack interaction switched off (`Coupling::None`, a diagonal dense system).
+    pub uncoupled: bool,
+    /// Initial slips drawn from the admissible set (needs the dense slip polytope).
+    pub random_init: bool,
+    /// An event trace is requested (only the dense methods record one).
+    pub trace: bool,
+}
+
+impl CycleInput {
+    /// Why the input needs the dense system, if it does.
+    pub fn needs_dense(&self) -> Option<&'static str> {
+        if self.bare_system {
+            Some("a bare system (system JSON)")
+        } else if self.uncoupled {
+            Some("coupling none")
+        } else if self.random_init {
+            Some("random initial slips (init = random)")
+        } else if self.trace {
+            Some("an event trace")
+        } else {
+            None
+        }
+    }
+}
+
+/// The method [`resolve_cycle_method`] settled on (never `Auto`) and why.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct CycleMethodChoice {
+    /// The method to run.
+    pub method: CycleMethod,
+    /// Why, when it was chosen automatically.
+    pub reason: Option<String>,
+}
+
+/// Resolve a requested method for an input: `Auto` gives the dense exact solver when the
+/// input needs the dense system ([`CycleInput::needs_dense`]) and otherwise
+/// [`choose_method`] with `available` bytes (`None`: unknown, taken as enough). An
+/// explicit `LargeN` for an input that needs the dense system is an error naming
+/// `method`; other explicit methods are returned as they are.
+pub fn resolve_cycle_method(
+    requested: CycleMethod,
+    input: &CycleInput,
+    available: Option<u64>,
+) -> Result<CycleMethodChoice, InputError> {
+    match requested {
+        CycleMethod::Auto => {
+            if let Some(why) = input.needs_dense() {
+                return Ok(CycleMethodChoice {
+                    method: CycleMethod::Exact,
+                    reason: Some(format!("dense exact: the input needs the dense system ({why})")),
+                });
+            }
+            let c = choose_method(input.n, available.unwrap_or(u64::MAX));
+            let method = match c.method {
+                Method::DenseExact => CycleMethod::Exact,
+                Method::LargeN => CycleMethod::LargeN,
+            };
+            Ok(CycleMethodChoice {
+                method,
+                reason: Some(c.reason),
+            })
+        }
+        CycleMethod::LargeN => match input.needs_dense() {
+            Some(why) => Err(InputError::invalid(
+                "method",
+                format!("large-n cannot run {why}; use exact or incremental"),
+            )),
+            None => Ok(CycleMethodChoice {
+                method: CycleMethod::LargeN,
+                reason: None,
+            }),
+        },
+        m => Ok(CycleMethodChoice { method: m, reason: None }),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -139,5 +260,31 @@ mod tests {
             choose_bounds_model(BOUNDS_DENSE_MAX_N + 1).model,
             BoundsModel::LargeN
         );
+    }
+
+    /// Auto picks dense exact for inputs only the dense system can run, the size rule
+    /// otherwise; an explicit large-n on such an input is an error naming `method`.
+    #[test]
+    fn cycle_method_resolution() {
+        let gb = Some(8u64 << 30);
+        let big = CycleInput {
+            n: DENSE_MAX_N + 1,
+            ..Default::default()
+        };
+        let r = resolve_cycle_method(CycleMethod::Auto, &big, gb).unwrap();
+        assert_eq!(r.method, CycleMethod::LargeN);
+        let traced = CycleInput { trace: true, ..big };
+        let r = resolve_cycle_method(CycleMethod::Auto, &traced, gb).unwrap();
+        assert_eq!(r.method, CycleMethod::Exact);
+        assert!(r.reason.unwrap().contains("trace"));
+        let e = resolve_cycle_method(CycleMethod::LargeN, &traced, gb).unwrap_err();
+        assert!(e.to_string().contains("method"), "{e}");
+        let small = CycleInput { n: 10, ..Default::default() };
+        assert_eq!(
+            resolve_cycle_method(CycleMethod::Auto, &small, None).unwrap().method,
+            CycleMethod::Exact
+        );
+        assert_eq!("large-n".parse::<CycleMethod>().unwrap(), CycleMethod::LargeN);
+        assert!("fast".parse::<CycleMethod>().is_err());
     }
 }

@@ -9,10 +9,13 @@
 //! along straight segments of a load path. Friction dissipates `Ẇ = −Σ Q_j v̇_j ≥ 0`
 //! (Eq. 12).
 //!
-//! Roles: the *problem* is a `FrictionSystem` plus a [`LoadProgram`](cycle::LoadProgram); the *algorithm* is
-//! an [`Evolver`] (the exact event-driven [`exact`] solver, or the incremental LCP
-//! stepper [`incremental`]); each straight segment returns a [`SegmentReport`] or a
-//! [`SegmentFailure`] (a status, never a guess).
+//! Roles: the *problem* is an [`Operator`] (the dense [`FrictionSystem`] or the sparse
+//! operator of [`crate::large_n`]) plus a [`LoadProgram`](cycle::LoadProgram); the
+//! *algorithm* is an [`Evolver`] (the exact event-driven [`exact`] solver, the
+//! incremental LCP stepper [`incremental`], or the large-N Gauss–Seidel stepper of
+//! [`crate::large_n`]); each straight segment returns a [`SegmentReport`] or a
+//! [`SegmentFailure`] (a status, never a guess). One driver,
+//! [`cycle::run_protocol`], runs the loading protocol over any pair of them.
 
 pub mod auto;
 pub mod cycle;
@@ -21,6 +24,7 @@ pub mod incremental;
 pub mod init;
 pub mod largen;
 
+use crate::system::FrictionSystem;
 use nalgebra::DVector;
 use serde::Serialize;
 
@@ -101,6 +105,26 @@ impl SegmentReport {
         }
     }
 
+    /// Add `other` (a later part of the same segment or cycle): sums of dissipation,
+    /// events, per-node dissipation and slip variation; maxima of the openings; union of
+    /// the activity flags.
+    pub fn absorb(&mut self, other: &SegmentReport) {
+        self.dissipation += other.dissipation;
+        self.events += other.events;
+        for (a, b) in self.active.iter_mut().zip(&other.active) {
+            *a |= *b;
+        }
+        for (a, b) in self.node_dissipation.iter_mut().zip(&other.node_dissipation) {
+            *a += b;
+        }
+        for (a, b) in self.slip_variation.iter_mut().zip(&other.slip_variation) {
+            *a += b;
+        }
+        for (a, b) in self.max_opening.iter_mut().zip(&other.max_opening) {
+            *a = a.max(*b);
+        }
+    }
+
     /// Raise [`SegmentReport::max_opening`] to the openings `w = x[N..2N]` of state `x`.
     pub fn note_opening(&mut self, x: &[f64]) {
         let n = self.max_opening.len();
@@ -142,6 +166,12 @@ pub enum SegmentFailure {
         /// The cap.
         limit: usize,
     },
+    /// The problem cannot be run as given (wrong lengths, non-finite data, or scales
+    /// outside the representable range of [`cycle::Scales`]); nothing was computed.
+    InvalidInput {
+        /// What is wrong, naming the parameter.
+        message: String,
+    },
 }
 
 /// Sink for trace rows (the exact solver records every event).
@@ -163,8 +193,53 @@ impl TraceSink for Vec<TraceRow> {
     }
 }
 
+/// Which part of the protocol a segment belongs to ([`Evolver::begin_leg`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Leg {
+    /// The quasi-static ramp from the unloaded state to the start point.
+    Ramp,
+    /// From the start point to the first vertex of the cycle.
+    FirstLeg,
+    /// An edge of the closed cycle.
+    Cycle,
+}
+
+/// The discrete system as the protocol driver sees it: `[Q; P] = F + Ks x` with `N`
+/// nodes, friction coefficients and a stiffness scale for tolerances.
+pub trait Operator {
+    /// Number of nodes `N`.
+    fn n(&self) -> usize;
+    /// Stiffness scale `k`: the mean of the diagonal of `Ks` (every diagonal entry is `k`
+    /// for a crack set, Eq. 34). Displacement tolerances are `tol × (force scale) / k`.
+    fn k(&self) -> f64;
+    /// Friction coefficient of every node (length N).
+    fn friction(&self) -> &[f64];
+    /// `Ks x` for `x = [v; w]` (length 2N).
+    fn apply(&self, x: &[f64]) -> Vec<f64>;
+}
+
+impl Operator for FrictionSystem {
+    fn n(&self) -> usize {
+        FrictionSystem::n(self)
+    }
+    fn k(&self) -> f64 {
+        self.k_scale()
+    }
+    fn friction(&self) -> &[f64] {
+        &self.friction
+    }
+    fn apply(&self, x: &[f64]) -> Vec<f64> {
+        (&self.stiffness * DVector::from_column_slice(x)).as_slice().to_vec()
+    }
+}
+
 /// An algorithm that advances the state along a straight load segment.
 pub trait Evolver {
+    /// Called by the protocol driver before each segment with the part of the protocol
+    /// it belongs to (methods whose step count depends on it, like the large-N one, use
+    /// it; the default ignores it).
+    fn begin_leg(&mut self, _leg: Leg) {}
+
     /// Move the external forces from `fa` (at coordinate `ga`) to `fb` (at `gb`) along a
     /// straight line, updating `x` in place, and report dissipation and activity.
     #[allow(clippy::too_many_arguments)]
