@@ -4,15 +4,15 @@
 //! p0 = 1, f = 0.6, λ = 5 (all cracks active, unique steady state).
 
 use crackdamp::geometry::{Crack, CrackSet};
+use crackdamp::large_n::{
+    LargeOptions, LargeProblem, Method, SparseOptions, SparseStiffness, choose_method, dense_bytes,
+    run_large, run_large_problem,
+};
 use crackdamp::loading::{LoadCase, Stress};
 use crackdamp::material::Material;
 use crackdamp::population::{PopulationSpec, generate};
 use crackdamp::solver::NoTrace;
 use crackdamp::solver::cycle::{CycleOptions, LoadProgram, run_cycles};
-use crackdamp::large_n::{
-    LargeOptions, LargeProblem, Method, SparseOptions, SparseStiffness, choose_method, dense_bytes, run_large,
-    run_large_problem,
-};
 use crackdamp::system::{Coupling, FrictionSystem};
 use nalgebra::DVector;
 
@@ -198,7 +198,16 @@ fn run_large_matches_dense_exact_end_to_end() {
 fn initial_slips_follow_the_protocol() {
     let set = population(60, 11);
     let mat = Material::default();
-    let prob = LargeProblem::new(&set, &mat, &case(), &SparseOptions { eps: 0.1, leaf_target: 8 }).unwrap();
+    let prob = LargeProblem::new(
+        &set,
+        &mat,
+        &case(),
+        &SparseOptions {
+            eps: 0.1,
+            leaf_target: 8,
+        },
+    )
+    .unwrap();
     let opts = LargeOptions::default();
     let r = run_large_problem(&prob, LAMBDA, Some(&vec![0.0; 60]), &opts);
     assert!(!r.cycle.initial_ramp_used);
@@ -218,13 +227,18 @@ fn initial_slips_follow_the_protocol() {
         ..Default::default()
     };
     assert!(bad_opts.validate().is_err());
-    assert!(LargeProblem::new(
-        &set,
-        &mat,
-        &LoadCase::new(-1.0, s0(), s1()),
-        &SparseOptions { eps: 0.1, leaf_target: 8 }
-    )
-    .is_err());
+    assert!(
+        LargeProblem::new(
+            &set,
+            &mat,
+            &LoadCase::new(-1.0, s0(), s1()),
+            &SparseOptions {
+                eps: 0.1,
+                leaf_target: 8
+            }
+        )
+        .is_err()
+    );
 }
 
 /// The automatic choice: dense exact for small N with memory to spare, large-N above

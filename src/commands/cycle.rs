@@ -199,7 +199,10 @@ fn crack_input(a: &Args, set: CrackSet) -> Result<CrackInput, CliError> {
         let path = read_path(pp, p0)?;
         path.validate(a.lambda).map_err(flag_error)?;
         // The dense system's mean load is the (scaled) start vertex.
-        let unit = StressPath { p0: 1.0, ..path.clone() };
+        let unit = StressPath {
+            p0: 1.0,
+            ..path.clone()
+        };
         let start = unit.scaled_vertices(a.lambda)[0];
         (LoadCase::new(f, start, Stress::default()).with_p0(p0), Some(path))
     } else {
@@ -245,7 +248,8 @@ fn build_dense(a: &Args, cracks: Option<CrackSet>) -> Result<Problem, CliError> 
         });
     };
     let ci = crack_input(a, set)?;
-    let sys = FrictionSystem::from_load_case(&ci.set, &ci.mat, &ci.case, a.coupling.into()).map_err(flag_error)?;
+    let sys =
+        FrictionSystem::from_load_case(&ci.set, &ci.mat, &ci.case, a.coupling.into()).map_err(flag_error)?;
     let program = match &ci.path {
         Some(path) => LoadProgram::stress_path(&ci.set, path, a.lambda).map_err(flag_error)?,
         None => LoadProgram::proportional(&sys, a.lambda),
@@ -294,7 +298,12 @@ fn write_trace(path: &Path, rows: &[TraceRow], n: usize) -> Result<(), CliError>
 
 /// The JSON object of a run: W, W*, β, statuses, and per crack (0-based) the last cycle's
 /// `W_j`, slip total variation, largest opening and activity, with the activity margin.
-pub fn result_json(res: &CycleResult, n: usize, w_star_factor: Option<f64>, method: &str) -> serde_json::Value {
+pub fn result_json(
+    res: &CycleResult,
+    n: usize,
+    w_star_factor: Option<f64>,
+    method: &str,
+) -> serde_json::Value {
     let split = n.min(res.state_at_g1.len());
     serde_json::json!({
         "status": res.status,
@@ -394,7 +403,10 @@ fn run_large_n(a: &Args, set: CrackSet, reason: Option<String>) -> CmdResult {
     .map_err(flag_error)?;
     check_scales(&prob, &program)?;
     let res = run_large_program(&prob, &program, v0.as_deref(), &opts);
-    let label = format!("large-n (eps = {}, {} steps per cycle segment)", opts.eps, opts.steps);
+    let label = format!(
+        "large-n (eps = {}, {} steps per cycle segment)",
+        opts.eps, opts.steps
+    );
     let factor = ci.mat.w_star(1.0, ci.case.p0, ci.set.mean_a());
     let mut out = result_json(&res.cycle, ci.set.len(), Some(factor), &label);
     out["method_reason"] = serde_json::json!(reason);
@@ -418,7 +430,10 @@ fn report(a: &Args, res: &CycleResult, out: &serde_json::Value, label: &str) -> 
         if let Some(ws) = out["W_star"].as_f64() {
             println!("W* = {ws:.9e}");
         }
-        println!("beta = {}, cycles = {}, events = {}", res.beta, res.cycles, res.events);
+        println!(
+            "beta = {}, cycles = {}, events = {}",
+            res.beta, res.cycles, res.events
+        );
         if let Some(f) = &res.failure {
             println!("failure: {f:?}");
         }

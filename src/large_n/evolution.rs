@@ -311,7 +311,9 @@ impl<'a> Evolution<'a> {
                     q: [self.env[j], qb],
                     p: [self.env[n + j], pb],
                 };
-                let NodeStep { v: v_new, w: w_new, .. } = node_step(law, v_start[j], env);
+                let NodeStep {
+                    v: v_new, w: w_new, ..
+                } = node_step(law, v_start[j], env);
                 let (dv, dw) = (v_new - v, w_new - w);
                 if dv == 0.0 && dw == 0.0 {
                     continue;
@@ -471,7 +473,6 @@ impl<'a> Evolution<'a> {
     }
 }
 
-
 /// The large-N method as an [`Evolver`]: `steps` implicit steps per cycle segment, half
 /// as many on the initial ramp and the first leg ([`LargeOptions::steps`]). Tolerances
 /// are relative to the program's force scale `fscale`, given at construction. Records no
@@ -546,11 +547,21 @@ impl Evolver for LargeEvolver<'_> {
                 }
                 e
             }
-            None => self
-                .evo
-                .insert(Evolution::new(self.op, self.friction, self.opts, x.as_slice().to_vec())),
+            None => self.evo.insert(Evolution::new(
+                self.op,
+                self.friction,
+                self.opts,
+                x.as_slice().to_vec(),
+            )),
         };
-        let result = evo.segment(fa.as_slice(), fb.as_slice(), steps, (ga, gb), self.fscale, &mut rep);
+        let result = evo.segment(
+            fa.as_slice(),
+            fb.as_slice(),
+            steps,
+            (ga, gb),
+            self.fscale,
+            &mut rep,
+        );
         x.copy_from_slice(&evo.x);
         result.map(|_| rep)
     }
@@ -615,7 +626,10 @@ mod tests {
             let (qm, pm) = (0.5 * (qa + qb), 0.5 * (pa + pb));
             let (vh, _, dh, tvh) = step(va, [qa, qm], [pa, pm]);
             let (v2, w2, d2, tv2) = step(vh, [qm, qb], [pm, pb]);
-            assert!((tv1 - (tvh + tv2)).abs() < 1e-12, "case {case}: slip variation not additive");
+            assert!(
+                (tv1 - (tvh + tv2)).abs() < 1e-12,
+                "case {case}: slip variation not additive"
+            );
             assert!(tv1 >= (v1 - va).abs() - 1e-15);
             assert!((v1 - v2).abs() < 1e-12, "case {case}: {v1} vs {v2}");
             assert!(

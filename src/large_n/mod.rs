@@ -64,7 +64,9 @@ pub mod fmm;
 pub mod operator;
 
 pub use evolution::{FIRST_BLOCK, LargeEvolver, NodeEnv, NodeLaw, NodeStep, node_step};
-pub use fmm::error_bound::{KERNEL_ERROR_SAFETY, MAX_ORDER, fmm_order, kernel_error_bound, kernel_error_sampled};
+pub use fmm::error_bound::{
+    KERNEL_ERROR_SAFETY, MAX_ORDER, fmm_order, kernel_error_bound, kernel_error_sampled,
+};
 pub use operator::*;
 
 use crate::error::InputError;
@@ -214,7 +216,6 @@ pub struct LargeResult {
     pub solve_seconds: f64,
 }
 
-
 /// The problem of a crack set for the large-N method: the operator, loads and friction.
 pub struct LargeProblem {
     /// The sparse operator.
@@ -284,7 +285,9 @@ impl LargeProblem {
         Ok(LargeProblem {
             op,
             mean_load: nodal_forces(&sorted, &load.mean_stress()).as_slice().to_vec(),
-            amplitude: nodal_forces(&sorted, &load.amplitude_stress()).as_slice().to_vec(),
+            amplitude: nodal_forces(&sorted, &load.amplitude_stress())
+                .as_slice()
+                .to_vec(),
             friction: vec![load.friction; set.len()],
             build_seconds: t.elapsed().as_secs_f64(),
             perm: Some(perm),
@@ -359,7 +362,9 @@ pub fn run_large(
         eps: opts.eps,
         leaf_target: opts.leaf_target,
     };
-    let built = opts.validate().and_then(|_| LargeProblem::new(set, mat, load, &sparse));
+    let built = opts
+        .validate()
+        .and_then(|_| LargeProblem::new(set, mat, load, &sparse));
     match built {
         Ok(prob) => run_large_problem(&prob, lambda, None, opts),
         Err(e) => failed_result(set.len(), opts, e.to_string()),
@@ -426,7 +431,14 @@ pub fn run_large_program(
         tol: opts.ss_tol,
     };
     let mut ev = LargeEvolver::new(op, &prob.friction, *opts, program.force_scale());
-    let mut cycle = run_protocol(prob, program, v0_internal.as_deref(), &protocol, &mut ev, &mut NoTrace);
+    let mut cycle = run_protocol(
+        prob,
+        program,
+        v0_internal.as_deref(),
+        &protocol,
+        &mut ev,
+        &mut NoTrace,
+    );
     if let Some(p) = &prob.perm {
         cycle.unpermute(p);
     }

@@ -242,7 +242,10 @@ pub fn resolve_cycle_method(
                 reason: None,
             }),
         },
-        m => Ok(CycleMethodChoice { method: m, reason: None }),
+        m => Ok(CycleMethodChoice {
+            method: m,
+            reason: None,
+        }),
     }
 }
 
@@ -279,9 +282,14 @@ mod tests {
         assert!(r.reason.unwrap().contains("trace"));
         let e = resolve_cycle_method(CycleMethod::LargeN, &traced, gb).unwrap_err();
         assert!(e.to_string().contains("method"), "{e}");
-        let small = CycleInput { n: 10, ..Default::default() };
+        let small = CycleInput {
+            n: 10,
+            ..Default::default()
+        };
         assert_eq!(
-            resolve_cycle_method(CycleMethod::Auto, &small, None).unwrap().method,
+            resolve_cycle_method(CycleMethod::Auto, &small, None)
+                .unwrap()
+                .method,
             CycleMethod::Exact
         );
         assert_eq!("large-n".parse::<CycleMethod>().unwrap(), CycleMethod::LargeN);

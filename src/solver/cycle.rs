@@ -92,7 +92,10 @@ impl StressPath {
         let mean = sum.scaled(1.0 / m);
         self.vertices
             .iter()
-            .map(|s| mean.plus(&s.plus(&mean.scaled(-1.0)).scaled(lambda)).scaled(self.p0))
+            .map(|s| {
+                mean.plus(&s.plus(&mean.scaled(-1.0)).scaled(lambda))
+                    .scaled(self.p0)
+            })
             .collect()
     }
 
@@ -110,7 +113,10 @@ impl StressPath {
             return Err(InputError::invalid("path", format!("vertex {k} is not finite")));
         }
         if !(self.p0.is_finite() && self.p0 > 0.0) {
-            return Err(InputError::invalid("p0", format!("must be finite and > 0, got {}", self.p0)));
+            return Err(InputError::invalid(
+                "p0",
+                format!("must be finite and > 0, got {}", self.p0),
+            ));
         }
         check_lambda(lambda)
     }
@@ -472,7 +478,12 @@ pub fn run_cycles(
     trace: &mut dyn TraceSink,
 ) -> CycleResult {
     if let Err(e) = opts.validate() {
-        return CycleResult::failed(sys.n(), Some(SegmentFailure::InvalidInput { message: e.to_string() }));
+        return CycleResult::failed(
+            sys.n(),
+            Some(SegmentFailure::InvalidInput {
+                message: e.to_string(),
+            }),
+        );
     }
     match opts.method {
         Method::Exact => {
@@ -530,7 +541,12 @@ pub fn run_protocol(
 ) -> CycleResult {
     let n = op.n();
     let invalid = |e: InputError| {
-        CycleResult::failed(n, Some(SegmentFailure::InvalidInput { message: e.to_string() }))
+        CycleResult::failed(
+            n,
+            Some(SegmentFailure::InvalidInput {
+                message: e.to_string(),
+            }),
+        )
     };
     if let Err(e) = protocol.validate().and_then(|_| check_input(n, program, v0)) {
         return invalid(e);

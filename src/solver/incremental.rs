@@ -31,7 +31,9 @@
 //!     [ F C − B  F Bᵀ − A −(F Bᵀ − A)]       [ F Pt − Qt ]
 //! ```
 //!
-//! `M` is constant; only `q` changes from step to step. The LCP is solved by
+//! `M` is constant; only `q` changes from step to step. The LCP is solved with `M / u`
+//! for `u z`, `u` the power of two nearest the stiffness scale `k` (an exact rescaling
+//! that makes the data O(1) in any units of stiffness). The LCP is solved by
 //! [`crate::lcp::lemke`] (a stick step, `q ≥ 0`, costs no pivot), after a verified warm
 //! start from the previous step's active set ([`Incremental::with_warm_start`]).
 //!
@@ -81,6 +83,17 @@ pub struct LcpStats {
     pub warm: usize,
 }
 
+/// The power of two nearest `k` (1 if `k` is not a positive finite number): the LCPs are
+/// solved with `M / unit` for `unit · z`, so that their data are O(1) in any units of
+/// stiffness, and the scaling is exact in floating point.
+fn stiffness_unit(k: f64) -> f64 {
+    if k.is_finite() && k > 0.0 {
+        2f64.powi(k.log2().round() as i32)
+    } else {
+        1.0
+    }
+}
+
 /// The incremental (one LCP per step) evolver.
 #[derive(Debug, Clone)]
 pub struct Incremental<'a> {
@@ -89,6 +102,10 @@ pub struct Incremental<'a> {
     lemke: LemkeOptions,
     state_tol: f64,
     m: DMatrix<f64>,
+    /// `M / unit`, the matrix the LCPs are solved with (`unit` a power of two near `k`).
+    m_unit: DMatrix<f64>,
+    /// The power of two nearest the stiffness scale `k`.
+    unit: f64,
     warm_start: bool,
     /// Support of the previous step's `z` (the guessed complementary basis).
     support: Option<Vec<bool>>,
@@ -124,11 +141,14 @@ impl<'a> Incremental<'a> {
         m.view_mut((2 * n, 0), (n, n)).copy_from(&(&fc - b));
         m.view_mut((2 * n, n), (n, n)).copy_from(&(&fbt - a));
         m.view_mut((2 * n, 2 * n), (n, n)).copy_from(&(-(&fbt - a)));
+        let unit = stiffness_unit(sys.k_scale());
         Incremental {
             sys,
             steps_per_segment: steps_per_segment.max(1),
             lemke: LemkeOptions::default(),
             state_tol: STATE_TOL,
+            m_unit: &m / unit,
+            unit,
             m,
             warm_start: true,
             support: None,
@@ -287,7 +307,7 @@ impl Evolver for Incremental<'_> {
                 self.support
                     .as_ref()
                     .filter(|s| s.iter().any(|&b| b))
-                    .and_then(|s| solve_basis(&self.m, &q, s, self.lemke.tol))
+                    .and_then(|s| solve_basis(&self.m_unit, &q, s, self.lemke.tol))
             } else {
                 None
             };
@@ -297,7 +317,7 @@ impl Evolver for Incremental<'_> {
                     sol
                 }
                 None => {
-                    let sol = lemke(&self.m, &q, &self.lemke);
+                    let sol = lemke(&self.m_unit, &q, &self.lemke);
                     if sol.pivots == 0 {
                         self.stats.trivial += 1;
                     }
@@ -326,7 +346,8 @@ impl Evolver for Incremental<'_> {
                     });
                 }
             }
-            let z = &sol.z;
+            // The LCP was solved for `unit · z` (matrix `M / unit`); exact (power of two).
+            let z = &(&sol.z / self.unit);
             // Guessed basis for the next step: the support of z, with at most one of
             // Δv⁺_j, Δv⁻_j (both positive only at open nodes; keep the net direction, as
             // both together make the basis singular).
@@ -349,7 +370,13 @@ impl Evolver for Incremental<'_> {
             let forces = &f + &self.sys.stiffness * &*x;
             for j in 0..n {
                 let dv = z[n + j] - z[2 * n + j];
-                let wj = self.sys.friction[j] * forces[n + j].max(0.0) * dv.abs();
+                // An open node (w > 0) has P = 0 by complementarity: no dissipation,
+                // whatever the round-off in P and however large f.
+                let wj = if z[j] > 0.0 {
+                    0.0
+                } else {
+                    self.sys.friction[j] * forces[n + j].max(0.0) * dv.abs()
+                };
                 step_w += wj;
                 report.node_dissipation[j] += wj;
                 report.slip_variation[j] += dv.abs();

@@ -229,7 +229,9 @@ impl Operator for FrictionSystem {
         &self.friction
     }
     fn apply(&self, x: &[f64]) -> Vec<f64> {
-        (&self.stiffness * DVector::from_column_slice(x)).as_slice().to_vec()
+        (&self.stiffness * DVector::from_column_slice(x))
+            .as_slice()
+            .to_vec()
     }
 }
 

@@ -111,7 +111,6 @@ pub fn fmm_order(eps: f64) -> Result<usize, InputError> {
         })
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -165,4 +164,3 @@ mod tests {
         assert!(SparseOptions::with_eps(f64::NAN).validate().is_err());
     }
 }
-

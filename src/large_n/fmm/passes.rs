@@ -47,27 +47,27 @@ impl Fmm {
         let bm = CH * npm;
         let nside = 1usize << lv;
         let wl = self.side / nside as f64;
-    mult[lv].par_chunks_mut(bm).enumerate().for_each(|(c, m)| {
-        let (s, e) = (self.leaf_start[c] as usize, self.leaf_start[c + 1] as usize);
-        if s == e {
-            return;
-        }
-        let cc = self.centre(lv, c % nside, c / nside);
-        for t in s..e {
-            let d = self.z[t] - cc;
-            let dl = d / wl;
-            let q0 = sg[t].conj();
-            let q1 = C64::new(tg[t], 0.0);
-            let q2 = q0 * d.conj();
-            let mut pw = C64::new(1.0, 0.0);
-            for k in 0..npm {
-                m[k] += q0 * pw;
-                m[npm + k] += q1 * pw;
-                m[2 * npm + k] += q2 * pw;
-                pw *= dl;
+        mult[lv].par_chunks_mut(bm).enumerate().for_each(|(c, m)| {
+            let (s, e) = (self.leaf_start[c] as usize, self.leaf_start[c + 1] as usize);
+            if s == e {
+                return;
             }
-        }
-    });
+            let cc = self.centre(lv, c % nside, c / nside);
+            for t in s..e {
+                let d = self.z[t] - cc;
+                let dl = d / wl;
+                let q0 = sg[t].conj();
+                let q1 = C64::new(tg[t], 0.0);
+                let q2 = q0 * d.conj();
+                let mut pw = C64::new(1.0, 0.0);
+                for k in 0..npm {
+                    m[k] += q0 * pw;
+                    m[npm + k] += q1 * pw;
+                    m[2 * npm + k] += q2 * pw;
+                    pw *= dl;
+                }
+            }
+        });
     }
 
     /// M2M: parent multipoles from their children (channel 2 re-centred:
@@ -77,41 +77,41 @@ impl Fmm {
         let (npm, _) = self.lengths();
         let bm = CH * npm;
         let zero = C64::new(0.0, 0.0);
-    for l in (2..lv).rev() {
-        let (lower, upper) = mult.split_at_mut(l + 1);
-        let parent = &mut lower[l];
-        let child = &upper[0];
-        let s = 1usize << l;
-        let wc = self.side / (2 * s) as f64;
-        parent.par_chunks_mut(bm).enumerate().for_each(|(c, m)| {
-            if !self.nonempty[l][c] {
-                return;
-            }
-            let (ix, iy) = (c % s, c / s);
-            for pos in 0..4 {
-                let (cx, cy) = (pos % 2, pos / 2);
-                let ci = (2 * iy + cy) * 2 * s + 2 * ix + cx;
-                if !self.nonempty[l + 1][ci] {
-                    continue;
+        for l in (2..lv).rev() {
+            let (lower, upper) = mult.split_at_mut(l + 1);
+            let parent = &mut lower[l];
+            let child = &upper[0];
+            let s = 1usize << l;
+            let wc = self.side / (2 * s) as f64;
+            parent.par_chunks_mut(bm).enumerate().for_each(|(c, m)| {
+                if !self.nonempty[l][c] {
+                    return;
                 }
-                let src = &child[ci * bm..(ci + 1) * bm];
-                let mat = &self.m2m[pos];
-                let dconj = C64::new((cx as f64 - 0.5) * wc, -(cy as f64 - 0.5) * wc);
-                for k in 0..npm {
-                    let (mut a0, mut a1, mut a2) = (zero, zero, zero);
-                    for j in 0..=k {
-                        let t = mat[k * npm + j];
-                        a0 += t * src[j];
-                        a1 += t * src[npm + j];
-                        a2 += t * src[2 * npm + j];
+                let (ix, iy) = (c % s, c / s);
+                for pos in 0..4 {
+                    let (cx, cy) = (pos % 2, pos / 2);
+                    let ci = (2 * iy + cy) * 2 * s + 2 * ix + cx;
+                    if !self.nonempty[l + 1][ci] {
+                        continue;
                     }
-                    m[k] += a0;
-                    m[npm + k] += a1;
-                    m[2 * npm + k] += a2 + dconj * a0;
+                    let src = &child[ci * bm..(ci + 1) * bm];
+                    let mat = &self.m2m[pos];
+                    let dconj = C64::new((cx as f64 - 0.5) * wc, -(cy as f64 - 0.5) * wc);
+                    for k in 0..npm {
+                        let (mut a0, mut a1, mut a2) = (zero, zero, zero);
+                        for j in 0..=k {
+                            let t = mat[k * npm + j];
+                            a0 += t * src[j];
+                            a1 += t * src[npm + j];
+                            a2 += t * src[2 * npm + j];
+                        }
+                        m[k] += a0;
+                        m[npm + k] += a1;
+                        m[2 * npm + k] += a2 + dconj * a0;
+                    }
                 }
-            }
-        });
-    }
+            });
+        }
     }
 
     /// M2L: local expansions of every cell from the multipoles of its interaction list
@@ -122,77 +122,77 @@ impl Fmm {
         let (npm, npl) = self.lengths();
         let (bm, bl) = (CH * npm, CH * npl);
         let zero = C64::new(0.0, 0.0);
-    for l in 2..=lv {
-        let s = 1usize << l;
-        let w = self.side / s as f64;
-        let inv_w = 1.0 / w;
-        let ml = &mult[l];
-        local[l].par_chunks_mut(bl).enumerate().for_each(|(c, out)| {
-            if !self.nonempty[l][c] {
-                return;
-            }
-            let (ix, iy) = (c % s, c / s);
-            let (px, py) = (ix / 2, iy / 2);
-            let ps = s / 2;
-            let mut acc = vec![zero; bl];
-            let mut z = vec![0.0; 6 * npl];
-            for qy in py.saturating_sub(1)..=(py + 1).min(ps - 1) {
-                for qx in px.saturating_sub(1)..=(px + 1).min(ps - 1) {
-                    for pos in 0..4 {
-                        let (jx, jy) = (2 * qx + pos % 2, 2 * qy + pos / 2);
-                        let tx = ix as i32 - jx as i32;
-                        let ty = iy as i32 - jy as i32;
-                        if tx.abs().max(ty.abs()) < 2 {
-                            continue;
-                        }
-                        let sc = jy * s + jx;
-                        if !self.nonempty[l][sc] {
-                            continue;
-                        }
-                        let src = &ml[sc * bm..(sc + 1) * bm];
-                        let o = ((tx + 3) * 7 + ty + 3) as usize;
-                        let (pre, post) = (&self.m2l_pre[o], &self.m2l_post[o]);
-                        // conj(c_S − c_T) = −w (tx − i ty).
-                        let dconj = C64::new(-(tx as f64) * w, ty as f64 * w);
-                        // y = t^{−k} M_k per channel, z = C y (real matrix, as axpys
-                        // over l on split real/imaginary parts), then
-                        // L_l += (−1)^l t^{−(l+1)} z_l.
-                        z.iter_mut().for_each(|v| *v = 0.0);
-                        let (z0r, rest) = z.split_at_mut(npl);
-                        let (z0i, rest) = rest.split_at_mut(npl);
-                        let (z1r, rest) = rest.split_at_mut(npl);
-                        let (z1i, rest) = rest.split_at_mut(npl);
-                        let (z2r, z2i) = rest.split_at_mut(npl);
-                        for k in 0..npm {
-                            let y0 = pre[k] * src[k];
-                            let y1 = pre[k] * src[npm + k];
-                            let y2 = pre[k] * src[2 * npm + k];
-                            let col = &self.m2l_binom[k * npl..(k + 1) * npl];
-                            for li in 0..npl {
-                                let bk = col[li];
-                                z0r[li] += bk * y0.re;
-                                z0i[li] += bk * y0.im;
-                                z1r[li] += bk * y1.re;
-                                z1i[li] += bk * y1.im;
-                                z2r[li] += bk * y2.re;
-                                z2i[li] += bk * y2.im;
+        for l in 2..=lv {
+            let s = 1usize << l;
+            let w = self.side / s as f64;
+            let inv_w = 1.0 / w;
+            let ml = &mult[l];
+            local[l].par_chunks_mut(bl).enumerate().for_each(|(c, out)| {
+                if !self.nonempty[l][c] {
+                    return;
+                }
+                let (ix, iy) = (c % s, c / s);
+                let (px, py) = (ix / 2, iy / 2);
+                let ps = s / 2;
+                let mut acc = vec![zero; bl];
+                let mut z = vec![0.0; 6 * npl];
+                for qy in py.saturating_sub(1)..=(py + 1).min(ps - 1) {
+                    for qx in px.saturating_sub(1)..=(px + 1).min(ps - 1) {
+                        for pos in 0..4 {
+                            let (jx, jy) = (2 * qx + pos % 2, 2 * qy + pos / 2);
+                            let tx = ix as i32 - jx as i32;
+                            let ty = iy as i32 - jy as i32;
+                            if tx.abs().max(ty.abs()) < 2 {
+                                continue;
                             }
-                        }
-                        for li in 0..npl {
-                            let sc = post[li];
-                            let a0 = C64::new(z0r[li], z0i[li]);
-                            acc[li] += sc * a0;
-                            acc[npl + li] += sc * C64::new(z1r[li], z1i[li]);
-                            acc[2 * npl + li] += sc * (C64::new(z2r[li], z2i[li]) + dconj * a0);
+                            let sc = jy * s + jx;
+                            if !self.nonempty[l][sc] {
+                                continue;
+                            }
+                            let src = &ml[sc * bm..(sc + 1) * bm];
+                            let o = ((tx + 3) * 7 + ty + 3) as usize;
+                            let (pre, post) = (&self.m2l_pre[o], &self.m2l_post[o]);
+                            // conj(c_S − c_T) = −w (tx − i ty).
+                            let dconj = C64::new(-(tx as f64) * w, ty as f64 * w);
+                            // y = t^{−k} M_k per channel, z = C y (real matrix, as axpys
+                            // over l on split real/imaginary parts), then
+                            // L_l += (−1)^l t^{−(l+1)} z_l.
+                            z.iter_mut().for_each(|v| *v = 0.0);
+                            let (z0r, rest) = z.split_at_mut(npl);
+                            let (z0i, rest) = rest.split_at_mut(npl);
+                            let (z1r, rest) = rest.split_at_mut(npl);
+                            let (z1i, rest) = rest.split_at_mut(npl);
+                            let (z2r, z2i) = rest.split_at_mut(npl);
+                            for k in 0..npm {
+                                let y0 = pre[k] * src[k];
+                                let y1 = pre[k] * src[npm + k];
+                                let y2 = pre[k] * src[2 * npm + k];
+                                let col = &self.m2l_binom[k * npl..(k + 1) * npl];
+                                for li in 0..npl {
+                                    let bk = col[li];
+                                    z0r[li] += bk * y0.re;
+                                    z0i[li] += bk * y0.im;
+                                    z1r[li] += bk * y1.re;
+                                    z1i[li] += bk * y1.im;
+                                    z2r[li] += bk * y2.re;
+                                    z2i[li] += bk * y2.im;
+                                }
+                            }
+                            for li in 0..npl {
+                                let sc = post[li];
+                                let a0 = C64::new(z0r[li], z0i[li]);
+                                acc[li] += sc * a0;
+                                acc[npl + li] += sc * C64::new(z1r[li], z1i[li]);
+                                acc[2 * npl + li] += sc * (C64::new(z2r[li], z2i[li]) + dconj * a0);
+                            }
                         }
                     }
                 }
-            }
-            for (o, a) in out.iter_mut().zip(&acc) {
-                *o += a * inv_w;
-            }
-        });
-    }
+                for (o, a) in out.iter_mut().zip(&acc) {
+                    *o += a * inv_w;
+                }
+            });
+        }
     }
 
     /// L2L: child local expansions from their parents (channel 2 re-centred:
@@ -202,40 +202,40 @@ impl Fmm {
         let (_, npl) = self.lengths();
         let bl = CH * npl;
         let zero = C64::new(0.0, 0.0);
-    for l in 2..lv {
-        let (upper, lower) = local.split_at_mut(l + 1);
-        let parent = &upper[l];
-        let child = &mut lower[0];
-        let s = 2usize << l; // child side
-        let wp = self.side / (1usize << l) as f64;
-        child.par_chunks_mut(bl).enumerate().for_each(|(c, out)| {
-            if !self.nonempty[l + 1][c] {
-                return;
-            }
-            let (ix, iy) = (c % s, c / s);
-            let pc = (iy / 2) * (s / 2) + ix / 2;
-            let pos = (ix % 2) + 2 * (iy % 2);
-            let src = &parent[pc * bl..(pc + 1) * bl];
-            let mat = &self.l2l[pos];
-            // c_C − c_P = wp ((cx−½) + i(cy−½))/2; conj(c_P − c_C) = −conj(c_C − c_P).
-            let dconj = C64::new(
-                -((ix % 2) as f64 - 0.5) * wp / 2.0,
-                ((iy % 2) as f64 - 0.5) * wp / 2.0,
-            );
-            for mi in 0..npl {
-                let (mut a0, mut a1, mut a2) = (zero, zero, zero);
-                for li in mi..npl {
-                    let t = mat[mi * npl + li];
-                    a0 += t * src[li];
-                    a1 += t * src[npl + li];
-                    a2 += t * src[2 * npl + li];
+        for l in 2..lv {
+            let (upper, lower) = local.split_at_mut(l + 1);
+            let parent = &upper[l];
+            let child = &mut lower[0];
+            let s = 2usize << l; // child side
+            let wp = self.side / (1usize << l) as f64;
+            child.par_chunks_mut(bl).enumerate().for_each(|(c, out)| {
+                if !self.nonempty[l + 1][c] {
+                    return;
                 }
-                out[mi] += a0;
-                out[npl + mi] += a1;
-                out[2 * npl + mi] += a2 + dconj * a0;
-            }
-        });
-    }
+                let (ix, iy) = (c % s, c / s);
+                let pc = (iy / 2) * (s / 2) + ix / 2;
+                let pos = (ix % 2) + 2 * (iy % 2);
+                let src = &parent[pc * bl..(pc + 1) * bl];
+                let mat = &self.l2l[pos];
+                // c_C − c_P = wp ((cx−½) + i(cy−½))/2; conj(c_P − c_C) = −conj(c_C − c_P).
+                let dconj = C64::new(
+                    -((ix % 2) as f64 - 0.5) * wp / 2.0,
+                    ((iy % 2) as f64 - 0.5) * wp / 2.0,
+                );
+                for mi in 0..npl {
+                    let (mut a0, mut a1, mut a2) = (zero, zero, zero);
+                    for li in mi..npl {
+                        let t = mat[mi * npl + li];
+                        a0 += t * src[li];
+                        a1 += t * src[npl + li];
+                        a2 += t * src[2 * npl + li];
+                    }
+                    out[mi] += a0;
+                    out[npl + mi] += a1;
+                    out[2 * npl + mi] += a2 + dconj * a0;
+                }
+            });
+        }
     }
 
     /// Per leaf: L2P (the leaf's local expansion `ll` differentiated at its targets) plus
@@ -248,94 +248,102 @@ impl Fmm {
         let zero = C64::new(0.0, 0.0);
         let nside = 1usize << lv;
         let wl = self.side / nside as f64;
-    let xs: Vec<f64> = self.z.iter().map(|z| z.re).collect();
-    let ys: Vec<f64> = self.z.iter().map(|z| z.im).collect();
-    let (sr, si): (Vec<f64>, Vec<f64>) = sg.iter().map(|z| (z.re, z.im)).unzip();
-    let per_leaf: Vec<Vec<Fields>> = (0..nside * nside)
-        .into_par_iter()
-        .map(|c| {
-            let (s, e) = (self.leaf_start[c] as usize, self.leaf_start[c + 1] as usize);
-            if s == e {
-                return Vec::new();
-            }
-            let (ix, iy) = (c % nside, c / nside);
-            let cc = self.centre(lv, ix, iy);
-            let coef = &ll[c * bl..(c + 1) * bl];
-            let iw = 1.0 / wl;
-            let iw2 = iw * iw;
-            let nt = e - s;
-            let (tx, ty) = (&xs[s..e], &ys[s..e]);
-            let mut acc = vec![0.0; 6 * nt];
-            {
-                let (p2r, rest) = acc.split_at_mut(nt);
-                let (p2i, rest) = rest.split_at_mut(nt);
-                let (psr, rest) = rest.split_at_mut(nt);
-                let (psi, rest) = rest.split_at_mut(nt);
-                let (p4r, p4i) = rest.split_at_mut(nt);
-                for jy in iy.saturating_sub(1)..=(iy + 1).min(nside - 1) {
-                    // The three leaves of a row are contiguous in sorted order.
-                    let ss = self.leaf_start[jy * nside + ix.saturating_sub(1)] as usize;
-                    let se = self.leaf_start[jy * nside + (ix + 1).min(nside - 1) + 1] as usize;
-                    for q in ss..se {
-                        let (qx, qy, qr, qi, qt) = (xs[q], ys[q], sr[q], si[q], tg[q]);
-                        for i in 0..nt {
-                            let ux = tx[i] - qx;
-                            let uy = ty[i] - qy;
-                            let r2 = ux * ux + uy * uy;
-                            // r2 = 0 only for the target itself (distinct cracks
-                            // never share a centre): no contribution.
-                            let ir2 = if r2 > 0.0 { 1.0 / r2 } else { 0.0 };
-                            let i2 = ir2 * ir2;
-                            let (er, ei) = (ux * ux - uy * uy, 2.0 * ux * uy); // u²
-                            let (vr, vi) = (er * i2, ei * i2); // 1/ū² = u²/|u|⁴
-                            p2r[i] += qr * vr - qi * vi;
-                            p2i[i] += qr * vi + qi * vr;
-                            psr[i] += qt * vr;
-                            psi[i] += qt * vi;
-                            // u/ū³ = u⁴/|u|⁶ = (1/ū²) u² / |u|²
-                            let wr = (er * vr - ei * vi) * ir2;
-                            let wi = (er * vi + ei * vr) * ir2;
-                            p4r[i] += qr * wr - qi * wi;
-                            p4i[i] += qr * wi + qi * wr;
+        let xs: Vec<f64> = self.z.iter().map(|z| z.re).collect();
+        let ys: Vec<f64> = self.z.iter().map(|z| z.im).collect();
+        let (sr, si): (Vec<f64>, Vec<f64>) = sg.iter().map(|z| (z.re, z.im)).unzip();
+        let per_leaf: Vec<Vec<Fields>> = (0..nside * nside)
+            .into_par_iter()
+            .map(|c| {
+                let (s, e) = (self.leaf_start[c] as usize, self.leaf_start[c + 1] as usize);
+                if s == e {
+                    return Vec::new();
+                }
+                let (ix, iy) = (c % nside, c / nside);
+                let cc = self.centre(lv, ix, iy);
+                let coef = &ll[c * bl..(c + 1) * bl];
+                let iw = 1.0 / wl;
+                let iw2 = iw * iw;
+                let nt = e - s;
+                let (tx, ty) = (&xs[s..e], &ys[s..e]);
+                let mut acc = vec![0.0; 6 * nt];
+                {
+                    let (p2r, rest) = acc.split_at_mut(nt);
+                    let (p2i, rest) = rest.split_at_mut(nt);
+                    let (psr, rest) = rest.split_at_mut(nt);
+                    let (psi, rest) = rest.split_at_mut(nt);
+                    let (p4r, p4i) = rest.split_at_mut(nt);
+                    for jy in iy.saturating_sub(1)..=(iy + 1).min(nside - 1) {
+                        // The three leaves of a row are contiguous in sorted order.
+                        let ss = self.leaf_start[jy * nside + ix.saturating_sub(1)] as usize;
+                        let se = self.leaf_start[jy * nside + (ix + 1).min(nside - 1) + 1] as usize;
+                        for q in ss..se {
+                            let (qx, qy, qr, qi, qt) = (xs[q], ys[q], sr[q], si[q], tg[q]);
+                            for i in 0..nt {
+                                let ux = tx[i] - qx;
+                                let uy = ty[i] - qy;
+                                let r2 = ux * ux + uy * uy;
+                                // r2 = 0 only for the target itself (distinct cracks
+                                // never share a centre): no contribution.
+                                let ir2 = if r2 > 0.0 { 1.0 / r2 } else { 0.0 };
+                                let i2 = ir2 * ir2;
+                                let (er, ei) = (ux * ux - uy * uy, 2.0 * ux * uy); // u²
+                                let (vr, vi) = (er * i2, ei * i2); // 1/ū² = u²/|u|⁴
+                                p2r[i] += qr * vr - qi * vi;
+                                p2i[i] += qr * vi + qi * vr;
+                                psr[i] += qt * vr;
+                                psi[i] += qt * vi;
+                                // u/ū³ = u⁴/|u|⁶ = (1/ū²) u² / |u|²
+                                let wr = (er * vr - ei * vi) * ir2;
+                                let wi = (er * vi + ei * vr) * ir2;
+                                p4r[i] += qr * wr - qi * wi;
+                                p4i[i] += qr * wi + qi * wr;
+                            }
                         }
                     }
                 }
-            }
-            let mut out = Vec::with_capacity(nt);
-            for i in 0..nt {
-                let d = self.z[s + i] - cc;
-                let om = d * iw;
-                // φ' = (1/w) Σ l L_l ω^{l−1};  φ''/2 = (1/w²) Σ l(l−1)/2 L_l ω^{l−2}.
-                let (mut d1_0, mut d1_1, mut d2_0, mut d2_2) = (zero, zero, zero, zero);
-                for li in (1..npl).rev() {
-                    let f1 = li as f64;
-                    d1_0 = d1_0 * om + coef[li] * f1;
-                    d1_1 = d1_1 * om + coef[npl + li] * f1;
+                let mut out = Vec::with_capacity(nt);
+                for i in 0..nt {
+                    let d = self.z[s + i] - cc;
+                    let om = d * iw;
+                    // φ' = (1/w) Σ l L_l ω^{l−1};  φ''/2 = (1/w²) Σ l(l−1)/2 L_l ω^{l−2}.
+                    let (mut d1_0, mut d1_1, mut d2_0, mut d2_2) = (zero, zero, zero, zero);
+                    for li in (1..npl).rev() {
+                        let f1 = li as f64;
+                        d1_0 = d1_0 * om + coef[li] * f1;
+                        d1_1 = d1_1 * om + coef[npl + li] * f1;
+                    }
+                    for li in (2..npl).rev() {
+                        let f2 = (li * (li - 1) / 2) as f64;
+                        d2_0 = d2_0 * om + coef[li] * f2;
+                        d2_2 = d2_2 * om + coef[2 * npl + li] * f2;
+                    }
+                    let c_phi2 = -d1_0 * iw;
+                    let c_psi = -d1_1 * iw;
+                    let c_phi4 = (d.conj() * d2_0 - d2_2) * iw2;
+                    out.push(Fields {
+                        phi2: c_phi2.conj() + C64::new(acc[i], acc[nt + i]),
+                        psi: c_psi.conj() + C64::new(acc[2 * nt + i], acc[3 * nt + i]),
+                        phi4: c_phi4.conj() + C64::new(acc[4 * nt + i], acc[5 * nt + i]),
+                    });
                 }
-                for li in (2..npl).rev() {
-                    let f2 = (li * (li - 1) / 2) as f64;
-                    d2_0 = d2_0 * om + coef[li] * f2;
-                    d2_2 = d2_2 * om + coef[2 * npl + li] * f2;
-                }
-                let c_phi2 = -d1_0 * iw;
-                let c_psi = -d1_1 * iw;
-                let c_phi4 = (d.conj() * d2_0 - d2_2) * iw2;
-                out.push(Fields {
-                    phi2: c_phi2.conj() + C64::new(acc[i], acc[nt + i]),
-                    psi: c_psi.conj() + C64::new(acc[2 * nt + i], acc[3 * nt + i]),
-                    phi4: c_phi4.conj() + C64::new(acc[4 * nt + i], acc[5 * nt + i]),
-                });
-            }
-            out
-        })
-        .collect();
+                out
+            })
+            .collect();
         per_leaf.into_iter().flatten().collect()
     }
 }
 
 /// Direct Eq. (39) fields at `zt` (sorted index `t`, skipped) from sources `range`.
 #[inline]
-pub(super) fn p2p(zt: C64, t: usize, range: std::ops::Range<usize>, z: &[C64], sg: &[C64], tg: &[f64], f: &mut Fields) {
+pub(super) fn p2p(
+    zt: C64,
+    t: usize,
+    range: std::ops::Range<usize>,
+    z: &[C64],
+    sg: &[C64],
+    tg: &[f64],
+    f: &mut Fields,
+) {
     for s in range {
         if s == t {
             continue;
@@ -348,4 +356,3 @@ pub(super) fn p2p(zt: C64, t: usize, range: std::ops::Range<usize>, z: &[C64], s
         f.phi4 += sg[s] * u * inv2 * inv;
     }
 }
-
