@@ -154,8 +154,6 @@ pub fn node_step(law: NodeLaw, va: f64, env: NodeEnv) -> NodeStep {
     }
 }
 
-/// Length (steps) of the first far-field block of a segment (at most `far_every`).
-
 /// Work counters of a run.
 #[derive(Debug, Default, Clone)]
 pub(crate) struct Counters {

@@ -442,8 +442,6 @@ impl SparseStiffness {
     }
 }
 
-/// The three Eq. (39) fields at one target (module doc).
-
 #[cfg(test)]
 mod tests {
     use super::*;

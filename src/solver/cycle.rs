@@ -84,6 +84,8 @@ impl StressPath {
     /// path as given; λ scales the oscillating part and keeps the mean, as for
     /// proportional loading (whose vertices `S0 ± λ S1` have mean `S0`).
     pub fn scaled_vertices(&self, lambda: f64) -> Vec<Stress> {
+        // λ = 1 is the path exactly as given (no round-off from the mean).
+        #[allow(clippy::float_cmp)]
         if lambda == 1.0 {
             return self.vertices.iter().map(|s| s.scaled(self.p0)).collect();
         }

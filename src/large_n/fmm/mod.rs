@@ -12,6 +12,7 @@ use rayon::prelude::*;
 
 pub(crate) type C64 = Complex<f64>;
 
+/// The three Eq. (39) fields at one target (module doc of [`crate::large_n::operator`]).
 #[derive(Debug, Clone, Copy, Default)]
 pub(crate) struct Fields {
     pub(crate) phi2: C64,
