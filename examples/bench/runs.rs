@@ -91,16 +91,7 @@ fn run_one(set: &CrackSet, ld: &Loads, method: Method, opts: &LargeOptions) -> R
             })
         }
         Method::LargeN => {
-            let r: LargeResult = run_large(
-                set,
-                &ld.mat,
-                ld.case.friction,
-                &ld.case.s0,
-                &ld.case.s1,
-                ld.case.p0,
-                ld.lambda,
-                opts,
-            );
+            let r: LargeResult = run_large(set, &ld.mat, &ld.case, ld.lambda, opts);
             Ok(Run {
                 details: json!({
                     "options": r.options,
