@@ -10,16 +10,8 @@
 //! (pivots, long-step flips, λ1 search counts, λ values) on stderr.
 //!
 //! Group `lambda2_random_sets`: λ2 at N = 1000 on six random sets (seeds 1, 2, 3, 5, 6,
-//! 2024), so that the figure is not one lucky realisation: before the interior-point crash
-//! the dual simplex needed 0.49 s on seed 2024 but 3.4–6.0 s CPU on the others (a crash
-//! 2.4–3.7 k basis changes from the optimum).
-//!
-//! Measured when this bench was added (2-core AMD EPYC VM shared with other jobs, load
-//! 3–6, before the multi-source crash, the batched flip solves and the faer LU): medians
-//! `lambda2` 38 ms / 0.52 s / 9.1 s and `bounds` 0.31 s / 2.8 s / 23.6 s at N = 250 /
-//! 500 / 1000; `lambda2_interior_point` 0.59 s at N = 250 (15× the simplex). λ1 at
-//! N = 1000 = 0.51184 (node 315): 448 of 1000 nodes excluded a priori, 392 by the dual
-//! bound, 3 node LPs. Current figures: README, "Speed".
+//! 2024), so that the figure is not one lucky realisation. Measurements and their
+//! history: `docs/perf/shakedown.md`; current figures: README, "Speed".
 
 use crackdamp::geometry::{Crack, CrackSet, segment_distance};
 use crackdamp::loading::Stress;

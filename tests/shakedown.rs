@@ -113,7 +113,9 @@ fn one_node_lp_reproduces_melan_formula() {
         };
         let sys = one(q0, k);
         let expect = f * p0 / q1.abs().max(f * p1.abs());
-        let NodeBound::Bounded { lambda, separation } = melan_node_bound(p0, q1, p1, f).unwrap() else {
+        let NodeBound::Bounded { lambda, separation } =
+            melan_node_bound(&NodeLoad { p0, p1, q1 }, f).unwrap()
+        else {
             panic!("bounded expected");
         };
         assert_relative_eq!(lambda, expect, max_relative = 1e-15);
@@ -174,7 +176,9 @@ fn uncoupled_bound_is_the_onset_of_eq44_dissipation() {
             rng.random_range(-2.0..2.0),
         );
         let f = rng.random_range(0.1..1.0);
-        let NodeBound::Bounded { lambda, separation } = melan_node_bound(p0, q1, p1, f).unwrap() else {
+        let NodeBound::Bounded { lambda, separation } =
+            melan_node_bound(&NodeLoad { p0, p1, q1 }, f).unwrap()
+        else {
             panic!()
         };
         if ((f * p1).abs() - q1.abs()).abs() < 1e-3 {
@@ -591,8 +595,28 @@ fn invalid_input() {
     assert!(admissible_slip_polytope(&sys, 0.1, &[]).is_err());
     assert!(admissible_slip_polytope(&sys, 0.1, &[f64::INFINITY]).is_err());
     assert!(node_lambda1(&sys, 3, LpMethod::Simplex).is_err());
-    assert!(melan_node_bound(1.0, f64::NAN, 0.0, 0.5).is_err());
-    assert!(melan_node_bound(1.0, 1.0, 0.0, -0.5).is_err());
+    assert!(
+        melan_node_bound(
+            &NodeLoad {
+                p0: 1.0,
+                p1: 0.0,
+                q1: f64::NAN
+            },
+            0.5
+        )
+        .is_err()
+    );
+    assert!(
+        melan_node_bound(
+            &NodeLoad {
+                p0: 1.0,
+                p1: 0.0,
+                q1: 1.0
+            },
+            -0.5
+        )
+        .is_err()
+    );
 }
 
 /// If the fixed-point crash is unavailable (here `A` is not positive definite, so no
@@ -640,4 +664,401 @@ fn large_lambda1_search_matches_brute_force() {
     assert_relative_eq!(b.lambda1.unwrap(), l1, max_relative = 1e-12);
     assert_eq!(b.lambda1_node, Some(node));
     assert!(l1 <= b.lambda2.unwrap());
+}
+
+/// The cracks of `set` with every length (positions and half-lengths) times `len`.
+fn scaled_set(set: &CrackSet, len: f64) -> CrackSet {
+    CrackSet::new(
+        set.cracks()
+            .iter()
+            .map(|c| Crack::new(c.x * len, c.y * len, c.a * len, c.phi))
+            .collect(),
+    )
+    .unwrap()
+}
+
+/// (μ, p0, length) factors of the unit tests: each scaled independently from 1e-9 to
+/// 1e12, plus SI inputs (μ = 30 GPa, p0 = 100 MPa, lengths in metres for cracks given in
+/// millimetres).
+const UNIT_SCALINGS: [(f64, f64, f64); 7] = [
+    (1e-9, 1e12, 1e-9),
+    (1e12, 1e-9, 1e12),
+    (1e12, 1e12, 1e12),
+    (1e-9, 1e-9, 1e-9),
+    (1e12, 1.0, 1e-9),
+    (7.3e-4, 2.9e5, 1.7e3),
+    (3e10, 1e8, 1e-3),
+];
+
+/// `a` and `b` equal to `rel` relative (both zero counts as equal).
+fn same(a: Option<f64>, b: Option<f64>, rel: f64) -> bool {
+    match (a, b) {
+        (Some(x), Some(y)) => x == y || (x - y).abs() <= rel * x.abs().max(y.abs()),
+        (None, None) => true,
+        _ => false,
+    }
+}
+
+/// Units: λ1, λ2, λ_u (dimensionless), their statuses, nodes and critical nodes do not
+/// depend on the units of μ, p0 and the lengths. Every tolerance of the LPs is relative
+/// to the problem's own scales (slip by F/k, forces by F), so the scaled problems differ
+/// only by the rounding of their inputs: 1e-9 relative on λ is far above that (the
+/// vertex is exact to ~1e-14) and far below any physical difference. The load cases
+/// include a separation-limited one whose λ1 is exactly 0 (old main printed round-off
+/// such as 4.4e-33 there, and a value of that size is not invariant).
+#[test]
+fn dense_bounds_are_invariant_under_units() {
+    let cases = [
+        (Stress::new(-1.0, 0.0, -1.0), Stress::new(0.0, 1.0, 0.0)),
+        (Stress::new(0.0, 0.0, -1.0), Stress::new(1.0, 0.0, 1.0)),
+        (Stress::new(-1.0, 0.6, -1.0), Stress::new(1.0, 0.0, 0.0)),
+    ];
+    for seed in [21u64, 22] {
+        let base = random_cracks(12, 0.08, seed);
+        for (s0, s1) in cases {
+            let case = crackdamp::loading::LoadCase::new(0.6, s0, s1);
+            let at = |mu: f64, p0: f64, len: f64| {
+                let set = scaled_set(&base, len);
+                let mat = Material::new(mu, 0.25, crackdamp::material::Plane::Strain).unwrap();
+                let sys =
+                    FrictionSystem::from_load_case(&set, &mat, &case.with_p0(p0), Coupling::Full).unwrap();
+                shakedown_bounds(&sys, &ShakedownOptions::default())
+            };
+            let r = at(1.0, 1.0, 1.0);
+            for (mu, p0, len) in UNIT_SCALINGS {
+                let b = at(mu, p0, len);
+                let ctx = format!("seed {seed}, {s0:?}/{s1:?}, mu {mu}, p0 {p0}, len {len}");
+                assert!(
+                    same(b.lambda1, r.lambda1, 1e-9),
+                    "{ctx}: λ1 {:?} vs {:?}",
+                    b.lambda1,
+                    r.lambda1
+                );
+                assert!(
+                    same(b.lambda2, r.lambda2, 1e-9),
+                    "{ctx}: λ2 {:?} vs {:?}",
+                    b.lambda2,
+                    r.lambda2
+                );
+                assert!(same(b.lambda_uncoupled, r.lambda_uncoupled, 1e-9), "{ctx}");
+                assert_eq!(
+                    (
+                        b.lambda1_status,
+                        b.lambda2_status,
+                        b.lambda_uncoupled_status,
+                        b.status
+                    ),
+                    (
+                        r.lambda1_status,
+                        r.lambda2_status,
+                        r.lambda_uncoupled_status,
+                        r.status
+                    ),
+                    "{ctx}"
+                );
+                assert_eq!(b.lambda1_node, r.lambda1_node, "{ctx}");
+                assert_eq!(b.lambda_uncoupled_node, r.lambda_uncoupled_node, "{ctx}");
+                assert_eq!(b.lambda2_critical_nodes, r.lambda2_critical_nodes, "{ctx}");
+                assert_eq!(b.separation_node, r.separation_node, "{ctx}");
+            }
+        }
+    }
+}
+
+/// Units for the large-N λ2: the same invariance for the sparse model's λ2, its certified
+/// bracket and its status (the working-set LP is solved in non-dimensional form; its
+/// tolerances are relative to the force scale and to the stiffness of the model).
+#[test]
+fn large_n_lambda2_is_invariant_under_units() {
+    use crackdamp::shakedown::large_n::{Lambda2Options, lambda2_large_n};
+    let base = random_cracks(40, 0.04, 31);
+    let case = crackdamp::loading::LoadCase::new(0.6, S0, S1);
+    let opts = Lambda2Options {
+        gap: 1e-4,
+        ..Default::default()
+    };
+    let at = |mu: f64, p0: f64, len: f64| {
+        let mat = Material::new(mu, 0.25, crackdamp::material::Plane::Strain).unwrap();
+        lambda2_large_n(&scaled_set(&base, len), &mat, &case.with_p0(p0), &opts).unwrap()
+    };
+    let r = at(1.0, 1.0, 1.0);
+    for (mu, p0, len) in [UNIT_SCALINGS[0], UNIT_SCALINGS[1], UNIT_SCALINGS[6]] {
+        let b = at(mu, p0, len);
+        let ctx = format!("mu {mu}, p0 {p0}, len {len}");
+        assert_eq!(b.status, r.status, "{ctx}");
+        assert_eq!(b.bound_status(), r.bound_status(), "{ctx}");
+        assert_eq!(b.lambda_history.len(), r.lambda_history.len(), "{ctx}");
+        assert!(
+            same(b.lambda2, r.lambda2, 1e-9),
+            "{ctx}: {:?} vs {:?}",
+            b.lambda2,
+            r.lambda2
+        );
+        assert!(same(b.lambda_certified, r.lambda_certified, 1e-9), "{ctx}");
+        assert!(same(b.lambda_upper, r.lambda_upper, 1e-9), "{ctx}");
+        assert_eq!(b.separation_node, r.separation_node, "{ctx}");
+    }
+}
+
+/// The one Melan node bound against Appendix A, Eq. (44) of the library
+/// (`uncoupled::eq44`, an independent closed form of the single-node cycle): for a node in
+/// complete contact at the mean load (P0 > 0), W = 0 for every λ ≤ λ_u (sampled up to
+/// λ_u (1 − 1e-9)), and just above (λ_u (1 + 1e-6)) W > 0 exactly when the bound is
+/// slip-limited. At the edge of contact: P0 = 0 gives λ_u = 0, separation-limited; P0 < 0
+/// (open at the mean load) has no safe state in complete contact, whatever Eq. (44) says
+/// about the open crack.
+#[test]
+fn melan_node_bound_is_the_onset_of_eq44() {
+    use crackdamp::uncoupled::eq44;
+    let mut rng = ChaCha8Rng::seed_from_u64(41);
+    let k = 0.7;
+    for _ in 0..1000 {
+        let load = NodeLoad {
+            p0: rng.random_range(0.01..3.0),
+            p1: rng.random_range(-2.0..2.0),
+            q1: rng.random_range(-2.0..2.0),
+        };
+        let f = rng.random_range(0.05..1.2);
+        let w = |l: f64| eq44(f, k, load.p0, l * load.p1, l * load.q1);
+        let NodeBound::Bounded { lambda, separation } = melan_node_bound(&load, f).unwrap() else {
+            panic!("bounded expected for {load:?}");
+        };
+        // Away from the switch |Q1| = f|P1| between the two limits (there a relative
+        // perturbation of 1e-6 does not decide the branch).
+        if ((f * load.p1).abs() / load.q1.abs() - 1.0).abs() < 1e-3 {
+            continue;
+        }
+        for t in [0.0, 0.3, 0.9, 1.0 - 1e-9] {
+            assert!(
+                w(t * lambda) == 0.0,
+                "{load:?} f {f}: W({t} λ_u) = {}",
+                w(t * lambda)
+            );
+        }
+        let above = w(lambda * (1.0 + 1e-6));
+        assert_eq!(above > 0.0, !separation, "{load:?} f {f}: W above = {above}");
+    }
+    let zero = NodeLoad {
+        p0: 0.0,
+        p1: 0.3,
+        q1: 0.5,
+    };
+    assert_eq!(
+        melan_node_bound(&zero, 0.6).unwrap(),
+        NodeBound::Bounded {
+            lambda: 0.0,
+            separation: true
+        }
+    );
+    let open = NodeLoad {
+        p0: -0.1,
+        p1: 0.3,
+        q1: 0.5,
+    };
+    assert_eq!(melan_node_bound(&open, 0.6).unwrap(), NodeBound::NoSafeState);
+    // The λ2 LP of that node alone agrees: no safe state.
+    let one = FrictionSystem::new(
+        DMatrix::from_diagonal_element(2, 2, k),
+        vec![0.6],
+        DVector::from_vec(vec![0.0, open.p0]),
+        DVector::from_vec(vec![open.q1, open.p1]),
+    )
+    .unwrap();
+    assert_eq!(
+        lambda2_bound(&one, LpMethod::Simplex).status,
+        ShakedownStatus::NoSafeState
+    );
+}
+
+/// A λ that is zero up to round-off is 0 (old main returned 4.4e-33 for λ1 of this case),
+/// a separation-limited λ2 is the complete-contact number with the crack named (never
+/// `None`), and with f = 0 everywhere λ1 is `not_computed` (nothing dissipates), not a
+/// solver failure.
+#[test]
+fn zero_bounds_separation_and_frictionless_statuses() {
+    let set = random_cracks(10, 0.1, 3);
+    let sys = FrictionSystem::from_cracks(
+        &set,
+        &Material::default(),
+        0.6,
+        &Stress::new(0.0, 0.0, -1.0),
+        &Stress::new(1.0, 0.0, 1.0),
+        1.0,
+        Coupling::Full,
+    )
+    .unwrap();
+    let b = shakedown_bounds(&sys, &ShakedownOptions::default());
+    if let Some(l1) = b.lambda1 {
+        assert!(l1 == 0.0 || l1 > 1e-6, "λ1 = {l1}: round-off must read 0");
+    }
+    assert_eq!(b.lambda2_status, ShakedownStatus::SeparationLimited);
+    assert!(b.lambda2.is_some_and(|l| l > 0.0) && b.lambda2_detail.separation_node.is_some());
+    assert_eq!(b.separation_node, b.lambda2_detail.separation_node);
+
+    let frictionless = FrictionSystem::from_cracks(
+        &set,
+        &Material::default(),
+        0.0,
+        &Stress::new(-1.0, 0.0, -1.0),
+        &Stress::new(0.0, 1.0, 0.0),
+        1.0,
+        Coupling::Full,
+    )
+    .unwrap();
+    let b = shakedown_bounds(&frictionless, &ShakedownOptions::default());
+    assert_eq!(b.lambda1_status, ShakedownStatus::NotComputed);
+    assert_ne!(b.status, ShakedownStatus::SolverFailed);
+    assert_eq!(
+        b.lambda2,
+        Some(0.0),
+        "any oscillating shear slips a frictionless crack"
+    );
+}
+
+/// One entry point for both models: `bounds` picks the model by the library policy, the
+/// large-N result has the dense result's type, λ1 not computed, and the same uncoupled
+/// bound bit for bit; a dense model that cannot fit in memory is refused before anything
+/// is allocated, naming the size (old main aborted on the allocation).
+#[test]
+fn bounds_entry_point_for_both_models() {
+    let set = random_cracks(30, 0.05, 17);
+    let case = crackdamp::loading::LoadCase::new(0.6, S0, S1);
+    let mat = Material::default();
+    let problem = BoundsProblem::Cracks {
+        set: &set,
+        material: &mat,
+        case: &case,
+        coupling: Coupling::Full,
+    };
+    let dense = bounds(problem, &BoundsOptions::default()).unwrap();
+    assert_eq!(dense.method, crackdamp::solver::auto::BoundsModel::Dense);
+    let large = bounds(
+        problem,
+        &BoundsOptions {
+            model: ModelChoice::LargeN,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(large.method, crackdamp::solver::auto::BoundsModel::LargeN);
+    assert_eq!(large.lambda1_status, ShakedownStatus::NotComputed);
+    assert!(large.lambda1.is_none());
+    assert_eq!(large.lambda_uncoupled, dense.lambda_uncoupled);
+    assert_eq!(large.lambda_uncoupled_node, dense.lambda_uncoupled_node);
+    assert_eq!(large.lambda2_status, dense.lambda2_status);
+    // The sparse model is within 1e-4 of the dense one at the default eps (tests/scale.rs).
+    let (a, b) = (large.lambda2.unwrap(), dense.lambda2.unwrap());
+    assert!((a / b - 1.0).abs() < 1e-4, "{a} vs {b}");
+    let json = serde_json::to_value(&large).unwrap();
+    assert_eq!(json["method"], "large-n");
+    assert_eq!(json["lambda1_status"], "not_computed");
+    // Library errors name the field, not a command-line flag.
+    let none = BoundsProblem::Cracks {
+        set: &set,
+        material: &mat,
+        case: &case,
+        coupling: Coupling::None,
+    };
+    let e = bounds(
+        none,
+        &BoundsOptions {
+            model: ModelChoice::LargeN,
+            ..Default::default()
+        },
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("invalid coupling"), "{e}");
+    // 10⁶ cracks on a grid: the dense model needs ~144 TB and is refused up front.
+    if crackdamp::solver::auto::available_bytes().is_some() {
+        let n = 1000;
+        let grid: Vec<Crack> = (0..n * n)
+            .map(|k| Crack::new((k % n) as f64, (k / n) as f64, 0.1, 0.3))
+            .collect();
+        let big = CrackSet::new(grid).unwrap();
+        let e = bounds(
+            BoundsProblem::Cracks {
+                set: &big,
+                material: &mat,
+                case: &case,
+                coupling: Coupling::Full,
+            },
+            &BoundsOptions {
+                model: ModelChoice::Dense,
+                ..Default::default()
+            },
+        )
+        .unwrap_err();
+        let msg = e.to_string();
+        assert!(
+            msg.contains("invalid model") && msg.contains("N = 1000000") && msg.contains("TB"),
+            "{msg}"
+        );
+    }
+}
+
+/// `crackdamp shakedown` as a user sees it: the text output has plain words and numbers
+/// (old main printed `node Some(7)`, `status = Ok`), a bound that is zero reads `0`;
+/// f = 0 is a well-posed run (exit 0, old main exited 3 saying an LP "failed its
+/// certificate"); `--verify` with an absurd count is refused with the size before
+/// anything is allocated (old main aborted, exit 134).
+#[test]
+fn shakedown_command_text_and_refusals() {
+    let dir = std::env::temp_dir().join(format!("crackdamp-shakedown-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("c10.csv");
+    random_cracks(10, 0.1, 3).write_csv(&csv, &[]).unwrap();
+    let exe = env!("CARGO_BIN_EXE_crackdamp");
+    let run = |args: &[&str]| {
+        let mut all = vec!["shakedown", csv.to_str().unwrap()];
+        all.extend_from_slice(args);
+        std::process::Command::new(exe).args(&all).output().unwrap()
+    };
+    let plain = |o: &std::process::Output| {
+        let text = String::from_utf8_lossy(&o.stdout).to_string();
+        for debug in [
+            "Some(",
+            "None",
+            "Ok",
+            "SeparationLimited",
+            "SolverFailed",
+            "NotComputed",
+        ] {
+            assert!(!text.contains(debug), "debug text `{debug}` in:\n{text}");
+        }
+        text
+    };
+    let o = run(&["--friction", "0.6", "--s0=-1,0,-1", "--s1=0,1,0"]);
+    assert_eq!(o.status.code(), Some(0));
+    let text = plain(&o);
+    assert!(text.contains("status           = ok"), "{text}");
+    assert!(
+        text.lines()
+            .any(|l| l.starts_with("lambda1") && l.contains("(node ")),
+        "{text}"
+    );
+
+    let o = run(&["--friction", "0.6", "--s0=0,0,-1", "--s1=1,0,1"]);
+    assert_eq!(o.status.code(), Some(0));
+    let text = plain(&o);
+    assert!(text.contains("separation_limited"), "{text}");
+    assert!(!text.contains("e-3"), "round-off printed as a bound:\n{text}");
+
+    let o = run(&["--friction", "0", "--s0=-1,0,-1", "--s1=0,1,0"]);
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    assert!(!err.contains("certificate"), "{err}");
+    let text = plain(&o);
+    assert!(text.contains("lambda1          = not computed"), "{text}");
+
+    let o = run(&[
+        "--friction",
+        "0.6",
+        "--s0=-1,0,-1",
+        "--s1=0,1,0",
+        "--verify",
+        "100000000000",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("--verify") && err.contains("GB"), "{err}");
 }

@@ -1,20 +1,20 @@
 //! `crackdamp shakedown`: λ1, λ2 and the uncoupled bound, with an optional empirical check.
 //!
-//! Two models: the dense stiffness (default up to [`DENSE_MAX_N`] cracks: λ1, λ2 and the
-//! uncoupled bound, vertex-exact) and, for larger crack sets, the sparse operator of issue
-//! 6 ([`crackdamp::shakedown_sparse`]: λ2 and its certified bracket, the uncoupled
-//! bound; λ1 is not computed there).
+//! Parses the options, calls [`crackdamp::shakedown::bounds`] (which chooses the dense or
+//! the large-N model and returns one result type) and prints the result.
 
 use super::{
     CliError, CmdResult, EXIT_SOLVER, MaterialArgs, SystemArgs, check_scalar, friction_and_loads, print_json,
     read_cracks,
 };
 use crackdamp::ensemble::{initial_slips, run_ensemble, summarise};
-use crackdamp::geometry::CrackSet;
+use crackdamp::error::InputError;
+use crackdamp::loading::LoadCase;
 use crackdamp::shakedown::{
-    NodeBound, ShakedownOptions, ShakedownStatus, melan_node_bound, shakedown_bounds,
+    BoundsOptions, BoundsProblem, ModelChoice, ShakedownBounds, ShakedownStatus, bounds, check_dense_memory,
+    choose_model,
 };
-use crackdamp::shakedown_sparse::{Lambda2Options, Lambda2Status, lambda2_sparse};
+use crackdamp::solver::auto::BoundsModel;
 use crackdamp::solver::cycle::CycleOptions;
 use crackdamp::system::{Coupling, FrictionSystem};
 use std::process::ExitCode;
@@ -24,8 +24,8 @@ pub struct Args {
     #[command(flatten)]
     pub input: SystemArgs,
     /// Crack interaction: full or none.
-    #[arg(long, value_enum, default_value_t = Coupling::Full)]
-    pub coupling: Coupling,
+    #[arg(long, value_enum, default_value_t = CouplingArg::Full)]
+    pub coupling: CouplingArg,
     /// Empirical check: run the evolution from K random admissible initial slips at λ just
     /// below and above λ1, between λ1 and λ2, and just above λ2; report the fraction that
     /// ends in cyclic slip (W above 1e-12 (force scale)²/k).
@@ -53,17 +53,10 @@ pub struct Args {
     pub json: bool,
 }
 
-/// Largest crack count for which `--method auto` uses the dense model (the dense simplex
-/// costs O(N²) per pivot with O(N) pivots, and λ1 one LP per candidate node).
-pub const DENSE_MAX_N: usize = 2000;
-
-/// Default `--gap` of the large-n λ2: the certified bracket is narrower than this (relative).
-pub const DEFAULT_GAP: f64 = 1e-4;
-
-/// Stiffness model of the bounds.
+/// Stiffness model of the bounds (the CLI form of [`ModelChoice`]).
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Method {
-    /// Dense up to [`DENSE_MAX_N`] cracks (and for `--system`), large-n above.
+    /// Dense up to 2000 cracks (and for `--system`), large-n above.
     Auto,
     /// The dense symmetric stiffness: λ1, λ2 and the uncoupled bound.
     Dense,
@@ -71,25 +64,54 @@ pub enum Method {
     LargeN,
 }
 
-fn system(a: &Args, set: Option<CrackSet>) -> Result<FrictionSystem, CliError> {
-    let p0 = check_scalar("--p0", a.input.p0, true)?;
-    if let Some(p) = &a.input.system {
-        if a.input.friction.is_some() || a.input.s0.is_some() || a.input.s1.is_some() {
-            return Err(CliError::input(
-                "--friction/--s0/--s1 cannot be used with --system (the JSON holds them)",
-            ));
+impl From<Method> for ModelChoice {
+    fn from(m: Method) -> Self {
+        match m {
+            Method::Auto => ModelChoice::Auto,
+            Method::Dense => ModelChoice::Dense,
+            Method::LargeN => ModelChoice::LargeN,
         }
-        return Ok(FrictionSystem::read_json(p)?);
     }
-    let set = match set {
-        Some(s) => s,
-        None => read_cracks(a.input.cracks.as_ref().expect("clap requires cracks or --system"))?,
-    };
-    let mat = a.material.material()?;
-    let (f, s0, s1) = friction_and_loads(a.input.friction, a.input.s0.as_deref(), a.input.s1.as_deref())?;
-    Ok(FrictionSystem::from_cracks(
-        &set, &mat, f, &s0, &s1, p0, a.coupling,
-    )?)
+}
+
+/// Crack interaction (the CLI form of [`Coupling`]).
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CouplingArg {
+    /// The full first-order stiffness Ks.
+    Full,
+    /// Only the diagonal (each crack alone).
+    None,
+}
+
+impl From<CouplingArg> for Coupling {
+    fn from(c: CouplingArg) -> Self {
+        match c {
+            CouplingArg::Full => Coupling::Full,
+            CouplingArg::None => Coupling::None,
+        }
+    }
+}
+
+/// A library error with its field named as the option the user typed (`model` →
+/// `--method`, `max_iter` → `--max-iter`).
+fn cli_error(e: InputError) -> CliError {
+    match e {
+        InputError::Invalid { name, message } => {
+            let flag = match name.as_str() {
+                "model" => "--method".to_string(),
+                n if n
+                    .chars()
+                    .all(|c| c.is_ascii_lowercase() || c == '_' || c.is_ascii_digit()) =>
+                {
+                    format!("--{}", n.replace('_', "-"))
+                }
+                n => n.to_string(),
+            };
+            let message = message.replace("use the large-N model", "use `--method large-n`");
+            CliError::input(format!("invalid {flag}: {message}"))
+        }
+        other => other.into(),
+    }
 }
 
 /// The λ values of the empirical check.
@@ -111,63 +133,116 @@ pub fn verify_lambdas(l1: Option<f64>, l2: Option<f64>) -> Vec<f64> {
     out
 }
 
+/// Refuse a `--verify` count whose initial slips alone (K × N doubles, held once more by
+/// the ensemble's results) would not fit in the available memory.
+fn check_verify_size(k: usize, n: usize) -> Result<(), CliError> {
+    let need = (k as u128) * (n.max(1) as u128) * 8 * 2;
+    let avail = crackdamp::solver::auto::available_bytes().map_or(1u128 << 36, u128::from);
+    if need > avail / 2 {
+        return Err(CliError::input(format!(
+            "invalid --verify: {k} starts of N = {n} slips need about {} GB (2 × K × N × 8 bytes), more than \
+             half of the {} GB available",
+            need / 1_000_000_000,
+            avail / 1_000_000_000
+        )));
+    }
+    Ok(())
+}
+
+fn load_case(a: &Args) -> Result<LoadCase, CliError> {
+    let p0 = check_scalar("--p0", a.input.p0, true)?;
+    let (f, s0, s1) = friction_and_loads(a.input.friction, a.input.s0.as_deref(), a.input.s1.as_deref())?;
+    Ok(LoadCase::new(f, s0, s1).with_p0(p0))
+}
+
+fn options(a: &Args, model: BoundsModel) -> Result<BoundsOptions, CliError> {
+    let mut opts = BoundsOptions {
+        model: a.method.into(),
+        ..Default::default()
+    };
+    if model == BoundsModel::Dense {
+        if a.eps.is_some() || a.gap.is_some() {
+            return Err(CliError::input(
+                "--eps and --gap belong to the sparse operator's lambda2; they apply only with --method large-n \
+                 (or auto above 2000 cracks)",
+            ));
+        }
+        return Ok(opts);
+    }
+    if let Some(e) = a.eps {
+        opts.large_n.eps = check_scalar("--eps", e, true)?;
+    }
+    if let Some(g) = a.gap {
+        opts.large_n.gap = g;
+    }
+    opts.large_n.validate().map_err(cli_error)?;
+    Ok(opts)
+}
+
 pub fn run(a: &Args) -> CmdResult {
-    let cracks = || read_cracks(a.input.cracks.as_ref().expect("clap requires cracks or --system"));
-    let mut set = None;
-    match (a.method, &a.input.system) {
-        (Method::LargeN, Some(_)) => {
+    let (b, sys) = if let Some(p) = &a.input.system {
+        if a.input.friction.is_some() || a.input.s0.is_some() || a.input.s1.is_some() {
+            return Err(CliError::input(
+                "--friction/--s0/--s1 cannot be used with --system (the JSON holds them)",
+            ));
+        }
+        if a.method == Method::LargeN {
             return Err(CliError::input(
                 "--method large-n needs a crack CSV (the sparse operator is built from the cracks), not --system",
             ));
         }
-        (Method::LargeN, None) => return run_large(a, cracks()?, "--method large-n".into()),
-        (Method::Auto, None) => {
-            let s = cracks()?;
-            if s.len() > DENSE_MAX_N {
-                let why = format!("auto: N = {} > {DENSE_MAX_N}", s.len());
-                return run_large(a, s, why);
+        let sys = FrictionSystem::read_json(p)?;
+        let opts = options(a, BoundsModel::Dense)?;
+        (
+            bounds(BoundsProblem::System(&sys), &opts).map_err(cli_error)?,
+            Some(sys),
+        )
+    } else {
+        let set = read_cracks(a.input.cracks.as_ref().expect("clap requires cracks or --system"))?;
+        let case = load_case(a)?;
+        let material = a.material.material()?;
+        let choice = choose_model(set.len(), a.method.into());
+        let opts = options(a, choice.model)?;
+        if a.verify > 0 {
+            if choice.model == BoundsModel::LargeN {
+                return Err(CliError::input(format!(
+                    "--verify runs the dense evolution and is available with the dense model only (N ≤ 2000 or \
+                     --method dense); this run uses the sparse operator ({})",
+                    choice.reason
+                )));
             }
-            set = Some(s);
+            // The evolution needs the system: build it once for the bounds and the check.
+            check_dense_memory(set.len()).map_err(cli_error)?;
+            let sys = FrictionSystem::from_load_case(&set, &material, &case, a.coupling.into())?;
+            let mut b = bounds(BoundsProblem::System(&sys), &opts).map_err(cli_error)?;
+            b.method_reason = choice.reason;
+            (b, Some(sys))
+        } else {
+            let problem = BoundsProblem::Cracks {
+                set: &set,
+                material: &material,
+                case: &case,
+                coupling: a.coupling.into(),
+            };
+            (bounds(problem, &opts).map_err(cli_error)?, None)
         }
-        _ => {}
-    }
-    if a.eps.is_some() || a.gap.is_some() {
-        return Err(CliError::input(
-            "--eps and --gap belong to the sparse operator's lambda2; they apply only with --method large-n (or auto \
-             above 2000 cracks)",
-        ));
-    }
-    let sys = system(a, set)?;
-    let bounds = shakedown_bounds(&sys, &ShakedownOptions::default());
-    let mut out = serde_json::to_value(&bounds).expect("serialisable");
+    };
     let mut verify = Vec::new();
-    if a.verify > 0 {
-        let starts = initial_slips(&sys, a.verify, a.seed)?;
+    if let Some(sys) = sys.as_ref().filter(|_| a.verify > 0) {
+        check_verify_size(a.verify, sys.n())?;
+        let starts = initial_slips(sys, a.verify, a.seed)?;
         let opts = CycleOptions::default();
-        for lambda in verify_lambdas(bounds.lambda1, bounds.lambda2) {
-            let runs = run_ensemble(&sys, lambda, &starts, &opts);
+        for lambda in verify_lambdas(b.lambda1, b.lambda2) {
+            let runs = run_ensemble(sys, lambda, &starts, &opts);
             verify.push(summarise(lambda, &runs));
         }
     }
-    out["verify"] = serde_json::to_value(&verify).expect("serialisable");
     if a.json {
+        let mut out = serde_json::to_value(&b).expect("serialisable");
+        out["verify"] = serde_json::to_value(&verify).expect("serialisable");
         print_json(&out);
     } else {
-        let show = |x: Option<f64>| x.map_or("none (unbounded)".to_string(), |v| format!("{v:.10}"));
-        println!(
-            "lambda1          = {}  (node {:?})",
-            show(bounds.lambda1),
-            bounds.lambda1_node
-        );
-        println!("lambda2          = {}", show(bounds.lambda2));
-        println!("lambda_uncoupled = {}", show(bounds.lambda_uncoupled));
-        println!("status           = {:?}", bounds.status);
-        println!(
-            "(λ1 is the extremal-constraint criterion of Ahn, Bertocchi & Barber (2008), a criterion, not a theorem)"
-        );
-        for n in &bounds.notes {
-            println!("note: {n}");
-        }
+        print!("{}", text(&b));
         for v in &verify {
             println!(
                 "verify λ = {:.6}: cyclic fraction {:.3} ({} of {} runs converged)",
@@ -175,8 +250,8 @@ pub fn run(a: &Args) -> CmdResult {
             );
         }
     }
-    if bounds.status == ShakedownStatus::SolverFailed {
-        eprintln!("crackdamp: an LP of the shakedown bounds failed its certificate (see `notes`)");
+    if b.status == ShakedownStatus::SolverFailed {
+        eprintln!("crackdamp: {}", failure_message(&b));
         return Ok(ExitCode::from(EXIT_SOLVER));
     }
     if verify.iter().any(|v| v.not_converged > 0) {
@@ -186,149 +261,95 @@ pub fn run(a: &Args) -> CmdResult {
     Ok(ExitCode::SUCCESS)
 }
 
-/// Map the sparse λ2 status to the shakedown status (and whether `lambda2` is a number).
-fn large_status(r: &crackdamp::shakedown_sparse::Lambda2Result) -> ShakedownStatus {
-    match r.status {
-        Lambda2Status::Converged | Lambda2Status::Bracketed if r.separation_node.is_some() => {
-            ShakedownStatus::SeparationLimited
-        }
-        Lambda2Status::Converged | Lambda2Status::Bracketed => ShakedownStatus::Ok,
-        Lambda2Status::Unbounded => ShakedownStatus::Unbounded,
-        Lambda2Status::Infeasible => ShakedownStatus::NoSafeState,
-        Lambda2Status::MaxIterations | Lambda2Status::LpFailed => ShakedownStatus::SolverFailed,
+/// A bound as plain text: its number, or why there is none.
+fn value(x: Option<f64>, status: ShakedownStatus) -> String {
+    match x {
+        Some(v) if v == 0.0 => "0".into(),
+        Some(v) if (1e-4..1e6).contains(&v.abs()) => format!("{v:.10}"),
+        Some(v) => format!("{v:.6e}"),
+        None => match status {
+            ShakedownStatus::Unbounded => "none (unbounded: a safe state exists for every lambda)".into(),
+            ShakedownStatus::NoSafeState => "none (no safe state even at lambda = 0)".into(),
+            ShakedownStatus::SolverFailed => "none (not certified; see the notes)".into(),
+            _ => "not computed".into(),
+        },
     }
 }
 
-/// λ2 with the sparse operator and the uncoupled bound (no λ1, no --verify).
-fn run_large(a: &Args, set: CrackSet, why: String) -> CmdResult {
-    if a.verify > 0 {
-        return Err(CliError::input(format!(
-            "--verify runs the dense evolution and is available with the dense model only (N ≤ {DENSE_MAX_N} \
-             or --method dense); this run uses the sparse operator ({why})"
-        )));
-    }
-    if a.coupling != Coupling::Full {
-        return Err(CliError::input(
-            "--coupling none with the sparse model: without interaction the bounds are the crack-by-crack Melan \
-             bound, lambda_uncoupled of `crackdamp uncoupled`",
-        ));
-    }
-    let p0 = check_scalar("--p0", a.input.p0, true)?;
-    let mat = a.material.material()?;
-    let (f, s0, s1) = friction_and_loads(a.input.friction, a.input.s0.as_deref(), a.input.s1.as_deref())?;
-    let mut opts = Lambda2Options::default();
-    if let Some(e) = a.eps {
-        opts.eps = check_scalar("--eps", e, true)?;
-    }
-    opts.gap = DEFAULT_GAP;
-    if let Some(g) = a.gap {
-        if !(0.0..1.0).contains(&g) {
-            return Err(CliError::input(format!(
-                "invalid --gap: need 0 ≤ gap < 1, got {g}"
-            )));
-        }
-        opts.gap = g;
-    }
-    let unc = crackdamp::uncoupled::dissipation(&set, &mat, f, &s0, &s1, 1.0, p0)?;
-    let unc_status = match unc.lambda_uncoupled_crack {
-        None => ShakedownStatus::Unbounded,
-        Some(j) => {
-            let l = crackdamp::uncoupled::crack_loads(&set, &s0, &s1, p0);
-            match melan_node_bound(l[j].p0, l[j].q1, l[j].p1, f)? {
-                NodeBound::NoSafeState => ShakedownStatus::NoSafeState,
-                NodeBound::Bounded { separation: true, .. } => ShakedownStatus::SeparationLimited,
-                NodeBound::Bounded { .. } => ShakedownStatus::Ok,
-                NodeBound::Unbounded => ShakedownStatus::Unbounded,
-            }
-        }
-    };
-    let r = lambda2_sparse(&set, &mat, f, &s0, &s1, p0, &opts)?;
-    let status = large_status(&r);
-    let lambda2 = match status {
-        ShakedownStatus::SolverFailed | ShakedownStatus::Unbounded => None,
-        _ => r.lambda2,
-    };
-    let mut notes = vec![
-        format!(
-            "method large-n ({why}): sparse operator with eps = {}; lambda1 is not computed (it needs one dense LP per node)",
-            opts.eps
-        ),
-        "lambda2 is the LP optimum of the sparse model (the bracket's lower end when stopped on --gap); lambda2_certified_lower is the largest lambda at which \
-         the returned safe slip is admissible for that model (direct evaluation), lambda2_certified_upper a \
-         weak-duality bound from the LP multipliers made exactly stationary: lambda2 of the sparse model lies \
-         between them"
-            .to_string(),
-    ];
-    if set.len() > crackdamp::shakedown_sparse::DIRECT_MAX {
-        notes.push(format!(
-            "N > {}: the bracket is evaluated with the FMM (not direct sums), so it holds to the FMM's accuracy \
-             (about 1e-5 relative), not to round-off",
-            crackdamp::shakedown_sparse::DIRECT_MAX
-        ));
-    }
-    if r.status == Lambda2Status::Bracketed {
-        notes.push(format!(
-            "stopped when the certified bracket was narrower than --gap {}: lambda2 is its lower end (a safe \
-             state exists there)",
-            opts.gap
-        ));
-    }
-    if !r.note.is_empty() {
-        notes.push(r.note.clone());
-    }
-    if let Some(j) = r.separation_node {
-        notes.push(format!(
-            "crack {j} reaches P = 0 at lambda2: the value is the complete-contact number"
-        ));
-    }
-    let out = serde_json::json!({
-        "method": "large-n",
-        "eps": opts.eps,
-        "lambda1": null,
-        "lambda1_node": null,
-        "lambda1_status": ShakedownStatus::NotComputed,
-        "lambda2": lambda2,
-        "lambda2_certified_lower": r.lambda_certified,
-        "lambda2_certified_upper": r.lambda_upper,
-        "lambda2_gap": r.gap(),
-        "lambda2_status": status,
-        "lambda2_critical_nodes": r.critical,
-        "safe_slip_at_lambda2": if lambda2.is_some() { r.v.clone() } else { Vec::new() },
-        "lambda_uncoupled": unc.lambda_uncoupled,
-        "lambda_uncoupled_node": unc.lambda_uncoupled_crack,
-        "lambda_uncoupled_status": unc_status,
-        "status": status.worse(unc_status),
-        "separation_node": r.separation_node,
-        "notes": notes,
-        "verify": [],
-        "lambda2_detail": r,
-    });
-    if a.json {
-        print_json(&out);
+/// `  (node 7)` or nothing.
+fn node(j: Option<usize>, word: &str) -> String {
+    j.map_or(String::new(), |j| format!("  ({word} {j})"))
+}
+
+/// The text form of the bounds (no Rust debug formatting).
+fn text(b: &ShakedownBounds) -> String {
+    let mut s = String::new();
+    let word = if b.method == BoundsModel::LargeN {
+        "crack"
     } else {
-        let show = |x: Option<f64>| x.map_or("none".to_string(), |v| format!("{v:.10}"));
-        println!(
-            "lambda2          = {}  (sparse model, eps = {})",
-            show(lambda2),
-            opts.eps
+        "node"
+    };
+    let model = match b.method {
+        BoundsModel::Dense => "dense".to_string(),
+        BoundsModel::LargeN => format!("large-n, eps = {}", b.eps.unwrap_or_default()),
+    };
+    s += &format!("model            = {model}  ({})\n", b.method_reason);
+    s += &format!(
+        "lambda1          = {}{}\n",
+        value(b.lambda1, b.lambda1_status),
+        node(b.lambda1_node, word)
+    );
+    s += &format!("lambda2          = {}\n", value(b.lambda2, b.lambda2_status));
+    if let (Some(lo), Some(up)) = (b.lambda2_certified_lower, b.lambda2_certified_upper) {
+        s += &format!(
+            "lambda2 in       [{}, {}]  (certified for the sparse model)\n",
+            value(Some(lo), ShakedownStatus::Ok),
+            value(Some(up), ShakedownStatus::Ok)
         );
-        println!(
-            "lambda2 in       [{}, {}]  (certified for the sparse model)",
-            show(r.lambda_certified),
-            show(r.lambda_upper)
-        );
-        println!("lambda_uncoupled = {}", show(unc.lambda_uncoupled));
-        println!("status           = {status:?}");
-        for n in &notes {
-            println!("note: {n}");
+    }
+    s += &format!(
+        "lambda_uncoupled = {}{}\n",
+        value(b.lambda_uncoupled, b.lambda_uncoupled_status),
+        node(b.lambda_uncoupled_node, word)
+    );
+    s += &format!("status           = {}", b.status);
+    if let Some(j) = b
+        .separation_node
+        .filter(|_| b.status == ShakedownStatus::SeparationLimited)
+    {
+        s += &format!("  ({word} {j} reaches P = 0 at the bound)");
+    }
+    s += "\n";
+    if b.lambda1_status != ShakedownStatus::NotComputed || b.lambda1.is_some() {
+        s += "(λ1 is the extremal-constraint criterion of Ahn, Bertocchi & Barber (2008), a criterion, not a \
+              theorem)\n";
+    }
+    for n in &b.notes {
+        s += &format!("note: {n}\n");
+    }
+    s
+}
+
+/// Which bound could not be certified, and why.
+fn failure_message(b: &ShakedownBounds) -> String {
+    let mut parts = Vec::new();
+    for (name, status, reason) in [
+        ("lambda2", b.lambda2_status, b.lambda2_detail.reason.as_deref()),
+        (
+            "lambda1",
+            b.lambda1_status,
+            b.lambda1_detail.as_ref().and_then(|d| d.reason.as_deref()),
+        ),
+    ] {
+        if status == ShakedownStatus::SolverFailed {
+            parts.push(format!(
+                "{name}: {}",
+                reason.unwrap_or("the solver did not certify it")
+            ));
         }
     }
-    if status == ShakedownStatus::SolverFailed {
-        eprintln!(
-            "crackdamp: the large-N lambda2 iteration did not converge ({:?}); see notes",
-            r.status
-        );
-        return Ok(ExitCode::from(EXIT_SOLVER));
-    }
-    Ok(ExitCode::SUCCESS)
+    format!(
+        "a shakedown bound is not certified (exit 3): {}",
+        parts.join("; ")
+    )
 }

@@ -1,7 +1,9 @@
 //! The shakedown bounds λ1 ≤ λ2 of a system (Section 4.2; Ahn, Bertocchi & Barber 2008):
-//! below λ1 every initial condition shakes down, above λ2 none does. This is the only
-//! place the study uses them, so that the study follows the `shakedown` module's API in
-//! one function.
+//! λ1 by the extremal-constraint criterion, λ2 the largest λ with a safe state in
+//! complete contact (above it no start shakes down in contact; see
+//! [`crate::shakedown`] for what each does and does not prove). This is the only place
+//! the study uses them, so that the study follows the `shakedown` module's API in one
+//! function.
 
 use crate::system::FrictionSystem;
 use serde::{Deserialize, Serialize};

@@ -1,0 +1,421 @@
+//! λ1 by the extremal-constraint criterion: one LP per node (both rows of the node tight,
+//! minimise λ), with a-priori and weak-duality pruning so that only a few node LPs are
+//! solved; the search runs on all rayon threads and is exact (a node is skipped only if a
+//! rigorous lower bound exceeds the best value found).
+
+use super::*;
+
+/// `λ1^(j)` of one node.
+#[derive(Debug, Clone, Serialize)]
+pub struct NodeLambda1 {
+    /// The node (0-based).
+    pub node: usize,
+    /// `λ1^(j)`, or `None` if the node cannot reach both limits in any `S(λ)` (or failure).
+    pub lambda1: Option<f64>,
+    /// Status.
+    pub status: ShakedownStatus,
+    /// The minimising slip (empty without a value).
+    pub slip: Vec<f64>,
+    /// Node at `P = 0` at the optimum, if any.
+    pub separation_node: Option<usize>,
+    /// Reason when there is no value.
+    pub reason: Option<String>,
+    /// Certificate.
+    pub certificate: LpCertificate,
+}
+
+/// λ1 over all nodes with search statistics.
+#[derive(Debug, Clone, Serialize)]
+pub struct Lambda1Bound {
+    /// λ1, or `None`.
+    pub lambda1: Option<f64>,
+    /// The minimising node (0-based).
+    pub node: Option<usize>,
+    /// Status.
+    pub status: ShakedownStatus,
+    /// Node at `P = 0` at the minimiser, if any.
+    pub separation_node: Option<usize>,
+    /// Minimising slip (empty without a value).
+    pub slip: Vec<f64>,
+    /// Reason when there is no value.
+    pub reason: Option<String>,
+    /// Frictional nodes considered.
+    pub frictional_nodes: usize,
+    /// Nodes excluded by the a-priori enclosure bound.
+    pub pruned_a_priori: usize,
+    /// Nodes excluded by the fixed-point dual bound.
+    pub pruned_dual: usize,
+    /// Node LPs solved.
+    pub lps_solved: usize,
+    /// Of those, infeasible (node cannot reach both limits).
+    pub infeasible: usize,
+    /// Nodes whose LP failed and could not be excluded by a bound.
+    pub failed_nodes: Vec<usize>,
+    /// Certificate of the minimiser's LP.
+    pub certificate: LpCertificate,
+}
+
+/// `λ1^(j)` of one node (its own LP, no pruning).
+pub fn node_lambda1(sys: &FrictionSystem, node: usize, method: LpMethod) -> Result<NodeLambda1, InputError> {
+    if node >= sys.n() {
+        return Err(InputError::invalid(
+            "node",
+            format!("must be < N = {}, got {node}", sys.n()),
+        ));
+    }
+    let ctx = Ctx::new(sys);
+    Ok(ctx.node_lambda1(node, method, 0))
+}
+/// Work counters of the λ1 search.
+#[derive(Default)]
+pub(crate) struct SearchCounts {
+    pub(crate) visited: usize,
+    pub(crate) pruned_dual: usize,
+    pub(crate) lps: usize,
+    pub(crate) infeasible: usize,
+    pub(crate) pivots: usize,
+    pub(crate) flips: usize,
+    pub(crate) ipm_iterations: usize,
+    /// Failed node LPs with their lower bound.
+    pub(crate) failed: Vec<(usize, f64)>,
+}
+
+impl Ctx {
+    pub(crate) fn node_spec(&self, j: usize) -> LpSpec {
+        LpSpec {
+            goal: -1.0,
+            free: vec![j, self.model.n + j],
+        }
+    }
+
+    pub(crate) fn node_lambda1(&self, j: usize, method: LpMethod, max_pivots: usize) -> NodeLambda1 {
+        if self.model.f[j] == 0.0 {
+            return self.node_result(
+                j,
+                LpResult {
+                    status: LpStatus::Failed,
+                    x: vec![],
+                    exact: false,
+                    certificate: LpCertificate::default(),
+                },
+            );
+        }
+        let spec = self.node_spec(j);
+        let res = solve_lp(
+            &self.model,
+            &self.data,
+            self.ops.as_ref(),
+            &spec,
+            &[j],
+            method,
+            max_pivots,
+        );
+        self.node_result(j, res)
+    }
+
+    pub(crate) fn node_result(&self, j: usize, res: LpResult) -> NodeLambda1 {
+        let mut out = NodeLambda1 {
+            node: j,
+            lambda1: None,
+            status: ShakedownStatus::SolverFailed,
+            slip: vec![],
+            separation_node: None,
+            reason: None,
+            certificate: res.certificate.clone(),
+        };
+        if self.model.f[j] == 0.0 {
+            out.status = ShakedownStatus::NotComputed;
+            out.reason = Some("frictionless node (cannot dissipate)".into());
+            return out;
+        }
+        match res.status {
+            LpStatus::Optimal => {
+                let lambda = self.lambda_of(&res.x);
+                let v = self.model.unscale_v(&res.x);
+                let tol = if res.exact { TIGHT_TOL } else { TIGHT_TOL_IPM };
+                out.separation_node = self.model.separation_node(&v, lambda, tol);
+                out.status = if out.separation_node.is_some() {
+                    ShakedownStatus::SeparationLimited
+                } else {
+                    ShakedownStatus::Ok
+                };
+                out.lambda1 = Some(lambda);
+                out.slip = v;
+            }
+            LpStatus::Infeasible => {
+                out.status = ShakedownStatus::Ok;
+                out.reason = Some("the node cannot reach both slip limits in any S(lambda)".into());
+            }
+            LpStatus::Unbounded => {
+                out.status = ShakedownStatus::Unbounded;
+                out.reason = Some("unbounded".into());
+            }
+            other => out.reason = Some(format!("LP solver: {other:?}")),
+        }
+        out
+    }
+
+    pub(crate) fn lambda1_search(
+        &self,
+        opts: &ShakedownOptions,
+        l2: &Lambda2Bound,
+        stats: &mut ShakedownStats,
+    ) -> Lambda1Bound {
+        let model = &self.model;
+        let n = model.n;
+        let frictional: Vec<usize> = (0..n).filter(|&j| model.f[j] > 0.0).collect();
+        let mut out = Lambda1Bound {
+            lambda1: None,
+            node: None,
+            status: ShakedownStatus::SolverFailed,
+            separation_node: None,
+            slip: vec![],
+            reason: None,
+            frictional_nodes: frictional.len(),
+            pruned_a_priori: 0,
+            pruned_dual: 0,
+            lps_solved: 0,
+            infeasible: 0,
+            failed_nodes: vec![],
+            certificate: LpCertificate::default(),
+        };
+        if l2.status == ShakedownStatus::NoSafeState {
+            out.status = ShakedownStatus::NoSafeState;
+            out.reason = Some("no safe state at lambda = 0".into());
+            return out;
+        }
+        if frictional.is_empty() {
+            // f = 0 everywhere: Q ≡ 0, nothing slips against friction, nothing dissipates.
+            out.status = ShakedownStatus::NotComputed;
+            out.reason = Some(
+                "every node is frictionless (f = 0): no node dissipates, so lambda1 is not defined".into(),
+            );
+            return out;
+        }
+        let threshold = l2.lambda2.unwrap_or(f64::INFINITY);
+        let v_ref = if l2.safe_slip.is_empty() {
+            vec![0.0; n]
+        } else {
+            l2.safe_slip.clone()
+        };
+        let lb0: Vec<f64> = match enclosure_bounds(model, &v_ref) {
+            Some(b) => b.lambda1_lower,
+            None => vec![0.0; n],
+        };
+        // Pruning margin: relative, plus the round-off floor of a zero λ (`lambda_of`), so
+        // that nodes tying at λ = 0 are all visited whatever the units.
+        let floor = ZERO_LAMBDA_REL * self.lambda_scale;
+        let slack = |x: f64| x + 1e-9 * x.abs() + floor;
+        let mut cand: Vec<usize> = frictional
+            .iter()
+            .copied()
+            .filter(|&j| lb0[j] <= slack(threshold))
+            .collect();
+        out.pruned_a_priori = frictional.len() - cand.len();
+        let rank: Vec<usize> = {
+            let mut r = vec![0; n];
+            for (k, &j) in self.order.iter().enumerate() {
+                r[j] = k;
+            }
+            r
+        };
+        cand.sort_by(|&a, &b| lb0[a].total_cmp(&lb0[b]).then(rank[a].cmp(&rank[b])));
+        // (value, node, result) of the best node so far.
+        let best: Mutex<Option<(f64, usize, NodeLambda1)>> = Mutex::new(None);
+        let level =
+            |b: &Option<(f64, usize, NodeLambda1)>| b.as_ref().map_or(threshold, |x| x.0.min(threshold));
+        let next = AtomicUsize::new(0);
+        let counters = Mutex::new(SearchCounts::default());
+        let workers = rayon::current_num_threads().clamp(1, cand.len().max(1));
+        let method = opts.method;
+        let maxp = opts.max_pivots;
+        // Many fixed points follow: one O(N³) solve for G makes each application a matvec.
+        let explicit = if method == LpMethod::Simplex && cand.len() > 64 {
+            self.ops.as_ref().map(|o| o.with_explicit_g(model))
+        } else {
+            None
+        };
+        let ops_fp = explicit.as_ref().or(self.ops.as_ref());
+        rayon::scope(|sc| {
+            for _ in 0..workers {
+                sc.spawn(|_| {
+                    loop {
+                        let k = next.fetch_add(1, Ordering::SeqCst);
+                        if k >= cand.len() {
+                            break;
+                        }
+                        let j = cand[k];
+                        let lev = level(&best.lock().expect("lock"));
+                        if lb0[j] > slack(lev) {
+                            break; // candidates are sorted by lb0: the rest are excluded too
+                        }
+                        counters.lock().expect("lock").visited += 1;
+                        let spec = self.node_spec(j);
+                        let mut lower = lb0[j];
+                        let res = if method == LpMethod::Simplex {
+                            let mut crash = None;
+                            if let Some(ops) = ops_fp {
+                                let lev = slack(level(&best.lock().expect("lock")));
+                                if let Some((lb, t)) = node_dual_bound(model, ops, j, lev) {
+                                    lower = lower.max(lb);
+                                    crash = Some(t);
+                                }
+                            }
+                            let lev = level(&best.lock().expect("lock"));
+                            if lower > slack(lev) {
+                                counters.lock().expect("lock").pruned_dual += 1;
+                                continue;
+                            }
+                            // The crash needs the converged sign pattern.
+                            let crash = crash.and_then(|t| {
+                                ops_fp
+                                    .and_then(|ops| ops.fixed_point(model, j, -1.0, 1e-14, Some(t)))
+                                    .map(|(_, u)| u)
+                            });
+                            self.solve_node(&spec, j, crash.as_deref(), maxp)
+                        } else {
+                            solve_lp(model, &self.data, None, &spec, &[j], method, maxp)
+                        };
+                        {
+                            let mut c = counters.lock().expect("lock");
+                            c.lps += 1;
+                            c.pivots += res.certificate.pivots;
+                            c.flips += res.certificate.flips;
+                            c.ipm_iterations += res.certificate.ipm_iterations;
+                            match res.status {
+                                LpStatus::Infeasible => c.infeasible += 1,
+                                LpStatus::Optimal => {}
+                                _ => c.failed.push((j, lower)),
+                            }
+                        }
+                        if res.status == LpStatus::Optimal {
+                            let val = self.lambda_of(&res.x);
+                            let mut b = best.lock().expect("lock");
+                            let better = b.as_ref().is_none_or(|(bv, bj, _)| match val.total_cmp(bv) {
+                                std::cmp::Ordering::Less => true,
+                                std::cmp::Ordering::Equal => j < *bj,
+                                std::cmp::Ordering::Greater => false,
+                            });
+                            if better {
+                                let r = self.node_result(j, res);
+                                *b = Some((val, j, r));
+                            }
+                        }
+                    }
+                });
+            }
+        });
+        let c = counters.into_inner().expect("lock");
+        out.pruned_a_priori += cand.len() - c.visited;
+        out.pruned_dual = c.pruned_dual;
+        out.lps_solved = c.lps;
+        out.infeasible = c.infeasible;
+        stats.lp_solves += c.lps;
+        stats.simplex_pivots += c.pivots;
+        stats.simplex_flips += c.flips;
+        stats.ipm_iterations += c.ipm_iterations;
+        let failed = c.failed;
+        let best = best.into_inner().expect("lock");
+        let final_level = best.as_ref().map_or(threshold, |b| b.0);
+        // A failed node matters only if its lower bound does not exclude it.
+        out.failed_nodes = failed
+            .iter()
+            .filter(|(_, lb)| *lb <= slack(final_level))
+            .map(|x| x.0)
+            .collect();
+        match best {
+            Some((val, j, r)) => {
+                out.lambda1 = Some(val);
+                out.node = Some(j);
+                out.separation_node = r.separation_node;
+                out.slip = r.slip;
+                out.certificate = r.certificate;
+                out.status = if !out.failed_nodes.is_empty() {
+                    out.reason = Some("some node LPs failed; lambda1 is not certified".into());
+                    out.lambda1 = None;
+                    out.node = None;
+                    ShakedownStatus::SolverFailed
+                } else {
+                    r.status
+                };
+            }
+            None => {
+                if !out.failed_nodes.is_empty() {
+                    out.status = ShakedownStatus::SolverFailed;
+                    out.reason = Some("node LPs failed".into());
+                } else if threshold.is_finite() && model.prow.is_empty() {
+                    // Without frictionless nodes some node has both rows tight at the λ2
+                    // vertex (module docs), so this contradicts λ1 ≤ λ2: not certified.
+                    out.status = ShakedownStatus::SolverFailed;
+                    out.reason = Some(
+                        "no node LP reached both slip limits for lambda <= lambda2, although the lambda2 vertex \
+                         has such a node: not certified"
+                            .into(),
+                    );
+                } else if threshold.is_finite() {
+                    // Frictionless nodes (contact rows) can make λ2 without any frictional
+                    // node at both limits: the criterion then gives no λ1 below λ2.
+                    out.status = ShakedownStatus::NotComputed;
+                    out.reason = Some(
+                        "no frictional node reaches both slip limits for lambda <= lambda2 (the bound is set by \
+                         frictionless nodes): lambda1 is not below lambda2"
+                            .into(),
+                    );
+                } else {
+                    out.status = ShakedownStatus::Unbounded;
+                    out.reason = Some("no node can reach both slip limits at any lambda".into());
+                }
+            }
+        }
+        out
+    }
+
+    /// Simplex on one node LP with its crash (if any), else the box fallback.
+    pub(crate) fn solve_node(
+        &self,
+        spec: &LpSpec,
+        j: usize,
+        crash: Option<&[f64]>,
+        max_pivots: usize,
+    ) -> LpResult {
+        if let Some(u) = crash {
+            let maxp = if max_pivots == 0 {
+                20 * self.data.nc + 1000
+            } else {
+                max_pivots
+            };
+            let lp = Lp {
+                data: &self.data,
+                spec,
+                boxed: false,
+            };
+            let run = dual_simplex(&lp, crash_basis(self.model.n, j, u), maxp, 0);
+            if !matches!(run.status, LpStatus::NotDualFeasible | LpStatus::Singular) {
+                let exact = run.status == LpStatus::Optimal;
+                return LpResult {
+                    status: run.status,
+                    certificate: LpCertificate {
+                        method: Some(LpMethod::Simplex),
+                        exact_vertex: exact,
+                        primal_residual: run.primal_residual,
+                        dual_residual: run.dual_residual,
+                        pivots: run.pivots,
+                        flips: run.flips,
+                        ..Default::default()
+                    },
+                    x: run.x,
+                    exact,
+                };
+            }
+        }
+        solve_lp(
+            &self.model,
+            &self.data,
+            None,
+            spec,
+            &[],
+            LpMethod::Simplex,
+            max_pivots,
+        )
+    }
+}

@@ -1,0 +1,239 @@
+//! The working-set LP of the large-N λ2: exact rows for the working set, near rows with
+//! lagged far forces for the others, solved by clarabel in non-dimensional form.
+
+use super::*;
+
+/// Exact far coefficients `(i, A39_ji, D39_ji)` of one node.
+pub(crate) type FarRow = Vec<(usize, f64, f64)>;
+
+/// The LP data of one system.
+pub(crate) struct LpData<'a> {
+    pub(crate) n: usize,
+    pub(crate) k: f64,
+    pub(crate) f: Vec<f64>,
+    pub(crate) f0: Vec<f64>,
+    pub(crate) f1: Vec<f64>,
+    /// Per node j: `(i, A_ji, D_ji)` of the near (or all) coefficients, diagonal included.
+    pub(crate) rows: Vec<Vec<(usize, f64, f64)>>,
+    /// The cracks, for the exact Eq. (39) far rows of the working set (`None`: dense).
+    pub(crate) cracks: Option<&'a CrackSet>,
+}
+
+/// `(coefficient of Q, coefficient of P)` of constraint type `t`: 0 `fP − Q`, 1
+/// `fP + Q`, 2 `P`, each at its more restrictive extreme `g = −sgn(c_Q Q1 + c_P P1)` (row
+/// `3 j + t`; for λ ≥ 0 the pair of `g = ±1` rows collapses exactly to it).
+pub(crate) fn coefficients(f: f64, t: usize) -> (f64, f64) {
+    match t {
+        0 => (-1.0, f),
+        1 => (1.0, f),
+        _ => (0.0, 1.0),
+    }
+}
+
+/// One LP solution.
+pub(crate) struct LpSolution {
+    pub(crate) lambda: f64,
+    /// `[v; 0]` (length 2N), physical units.
+    pub(crate) x: Vec<f64>,
+    /// Multipliers and slacks of the 3N node rows.
+    pub(crate) z: Vec<f64>,
+    pub(crate) s: Vec<f64>,
+    pub(crate) iterations: u32,
+    pub(crate) seconds: f64,
+}
+
+pub(crate) enum LpOutcome {
+    Solved(LpSolution),
+    Infeasible,
+    Failed(String),
+}
+
+impl LpData<'_> {
+    pub(crate) fn fscale(&self) -> f64 {
+        self.f0
+            .iter()
+            .chain(&self.f1)
+            .fold(0.0f64, |m, x| m.max(x.abs()))
+            .max(f64::MIN_POSITIVE)
+    }
+
+    /// Exact far coefficients `(i, A39_ji, D39_ji)` of node `j` (all pairs not in its row).
+    pub(crate) fn far_row(&self, j: usize) -> FarRow {
+        let set = self.cracks.expect("far rows need the cracks");
+        let c = set.cracks();
+        let mut near: Vec<usize> = self.rows[j].iter().map(|e| e.0).collect();
+        near.sort_unstable();
+        (0..self.n)
+            .filter(|i| near.binary_search(i).is_err())
+            .map(|i| {
+                let p = pair_far_field(&c[i], &c[j], self.k);
+                (i, p.a, p.d)
+            })
+            .collect()
+    }
+
+    /// Solve the LP with exact rows for `work` (with their far rows `far_rows`) and the
+    /// far forces `far` (`[Q; P]`) as data for the other nodes. Variables (scaled):
+    /// `ṽ = v k / fs` (N), λ, then `F̃_Q, F̃_P` (force / fs) per working node.
+    pub(crate) fn solve(&self, work: &[usize], far_rows: &[FarRow], far: &[f64], qv: &[f64]) -> LpOutcome {
+        let n = self.n;
+        let fs = self.fscale();
+        let nw = work.len();
+        let nv = n + 1 + 2 * nw;
+        let meq = 2 * nw;
+        // Node rows, then λ ≥ 0 (the collapsed rows assume it), then λ ≤ LAMBDA_CAP.
+        let m = meq + 3 * n + 2;
+        let mut pos = vec![usize::MAX; n];
+        for (w, &j) in work.iter().enumerate() {
+            pos[j] = w;
+        }
+        let mut cols: Vec<Vec<(usize, f64)>> = vec![Vec::new(); nv];
+        // Equalities: F̃_Q,w − Σ_i (A39_ji / k) ṽ_i = 0 and likewise for P.
+        for (w, fr) in far_rows.iter().enumerate() {
+            for &(i, a, d) in fr {
+                if a != 0.0 {
+                    cols[i].push((2 * w, -a / self.k));
+                }
+                if d != 0.0 {
+                    cols[i].push((2 * w + 1, -d / self.k));
+                }
+            }
+            cols[n + 1 + 2 * w].push((2 * w, 1.0));
+            cols[n + 2 + 2 * w].push((2 * w + 1, 1.0));
+        }
+        let mut b = vec![0.0; m];
+        for j in 0..n {
+            for t in 0..3 {
+                let r = meq + 3 * j + t;
+                let (cq, cp) = coefficients(self.f[j], t);
+                for &(i, a, d) in &self.rows[j] {
+                    let val = (cq * a + cp * d) / self.k;
+                    if val != 0.0 {
+                        cols[i].push((r, -val));
+                    }
+                }
+                // Worst extreme: the λ term is −λ |c_Q Q1 + c_P P1|.
+                let gc = -(cq * self.f1[j] + cp * self.f1[n + j]).abs() / fs;
+                if gc != 0.0 {
+                    cols[n].push((r, -gc));
+                }
+                let mut h = cq * self.f0[j] + cp * self.f0[n + j];
+                if pos[j] == usize::MAX {
+                    h += cq * far[j] + cp * far[n + j];
+                } else {
+                    let w = pos[j];
+                    if cq != 0.0 {
+                        cols[n + 1 + 2 * w].push((r, -cq));
+                    }
+                    cols[n + 2 + 2 * w].push((r, -cp));
+                }
+                b[r] = h / fs;
+            }
+        }
+        cols[n].push((m - 2, -1.0)); // λ ≥ 0
+        cols[n].push((m - 1, 1.0)); // λ ≤ LAMBDA_CAP
+        b[m - 1] = LAMBDA_CAP;
+        let mut colptr = vec![0usize];
+        let (mut rowval, mut nzval) = (Vec::new(), Vec::new());
+        for c in cols.iter_mut() {
+            c.sort_by_key(|e| e.0);
+            for &(r, v) in c.iter() {
+                rowval.push(r);
+                nzval.push(v);
+            }
+            colptr.push(rowval.len());
+        }
+        let a = CscMatrix::new(m, nv, colptr, rowval, nzval);
+        let p = CscMatrix::<f64>::zeros((nv, nv));
+        let mut q = vec![0.0; nv];
+        q[..n].copy_from_slice(qv);
+        q[n] = -1.0;
+        let settings = match DefaultSettingsBuilder::default()
+            .verbose(false)
+            .tol_gap_abs(1e-10)
+            .tol_gap_rel(1e-10)
+            .tol_feas(1e-10)
+            .max_iter(200)
+            .build()
+        {
+            Ok(s) => s,
+            Err(e) => return LpOutcome::Failed(format!("clarabel settings: {e:?}")),
+        };
+        let cones = if meq > 0 {
+            vec![ZeroConeT(meq), NonnegativeConeT(3 * n + 2)]
+        } else {
+            vec![NonnegativeConeT(3 * n + 2)]
+        };
+        let t = Instant::now();
+        let mut solver = match DefaultSolver::new(&p, &q, &a, &b, &cones, settings) {
+            Ok(s) => s,
+            Err(e) => return LpOutcome::Failed(format!("clarabel: {e:?}")),
+        };
+        solver.solve();
+        let sol = &solver.solution;
+        match sol.status {
+            SolverStatus::Solved | SolverStatus::AlmostSolved => {}
+            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
+                return LpOutcome::Infeasible;
+            }
+            other => return LpOutcome::Failed(format!("clarabel: {other:?}")),
+        }
+        let mut x = vec![0.0; 2 * n];
+        for (xi, si) in x.iter_mut().zip(&sol.x[..n]) {
+            *xi = si * fs / self.k;
+        }
+        LpOutcome::Solved(LpSolution {
+            lambda: sol.x[n],
+            x,
+            z: sol.z[meq..meq + 3 * n].to_vec(),
+            s: sol.s[meq..meq + 3 * n].to_vec(),
+            iterations: sol.iterations,
+            seconds: t.elapsed().as_secs_f64(),
+        })
+    }
+
+    /// The self-stiffness `k_jj` of node `j` (its own slip moves its `Q` by `k_jj v_j`).
+    pub(crate) fn diag(&self, j: usize) -> f64 {
+        self.rows[j].iter().find(|e| e.0 == j).map_or(self.k, |e| e.1)
+    }
+
+    /// Row `(j, t)` as `(h, g)`: its value `h − λ g` at the worst extreme, with
+    /// `h = c_Q (Q0 + kv_Q) + c_P (P0 + kv_P)` and `g = |c_Q Q1 + c_P P1|`; `kv` the forces
+    /// of the slips (`None`: no slip).
+    pub(crate) fn row(&self, j: usize, t: usize, kv: Option<&[f64]>) -> (f64, f64) {
+        let n = self.n;
+        let (cq, cp) = coefficients(self.f[j], t);
+        let (kq, kp) = kv.map_or((0.0, 0.0), |k| (k[j], k[n + j]));
+        (
+            cq * (self.f0[j] + kq) + cp * (self.f0[n + j] + kp),
+            (cq * self.f1[j] + cp * self.f1[n + j]).abs(),
+        )
+    }
+
+    /// `u = Σ_t y_jt (c_Q,t, c_P,t)` per node `j` of `nodes` (zero elsewhere), `[u_Q; u_P]`
+    /// for multipliers `y` of the 3N node rows: `(Kᵀ u)_v` is their stationarity residual.
+    pub(crate) fn dual_forces(&self, y: &[f64], nodes: impl Iterator<Item = usize>) -> Vec<f64> {
+        let n = self.n;
+        let mut u = vec![0.0; 2 * n];
+        for j in nodes {
+            for t in 0..3 {
+                let (cq, cp) = coefficients(self.f[j], t);
+                u[j] += cq * y[3 * j + t];
+                u[n + j] += cp * y[3 * j + t];
+            }
+        }
+        u
+    }
+
+    /// True slacks (relative to the force scale) of every row at `λ`, `x = [v; 0]`, with
+    /// the full forces `kv = K x`.
+    pub(crate) fn slacks(&self, lambda: f64, kv: &[f64]) -> Vec<f64> {
+        let fs = self.fscale();
+        (0..3 * self.n)
+            .map(|r| {
+                let (h, g) = self.row(r / 3, r % 3, Some(kv));
+                (h - lambda * g) / fs
+            })
+            .collect()
+    }
+}

@@ -1,0 +1,205 @@
+//! One LP by either method, and the per-system context (model, rows, coupling operators)
+//! shared by λ1 and λ2.
+
+use super::*;
+
+pub(crate) struct LpResult {
+    pub(crate) status: LpStatus,
+    pub(crate) x: Vec<f64>,
+    pub(crate) exact: bool,
+    pub(crate) certificate: LpCertificate,
+}
+
+impl LpResult {
+    /// The result of a simplex run, its work added to `cert`.
+    pub(crate) fn from_run(run: LpRun, mut cert: LpCertificate) -> LpResult {
+        cert.pivots += run.pivots;
+        cert.flips += run.flips;
+        cert.exact_vertex = run.status == LpStatus::Optimal;
+        cert.primal_residual = run.primal_residual;
+        cert.dual_residual = run.dual_residual;
+        LpResult {
+            status: run.status,
+            x: run.x,
+            exact: cert.exact_vertex,
+            certificate: cert,
+        }
+    }
+}
+
+/// The pivot cap of an LP with `nc` columns: `max_pivots`, or `20 nc + 1000` for `0`.
+pub(crate) fn pivot_cap(nc: usize, max_pivots: usize) -> usize {
+    if max_pivots == 0 {
+        20 * nc + 1000
+    } else {
+        max_pivots
+    }
+}
+
+pub(crate) fn solve_lp(
+    model: &Model,
+    data: &LpData,
+    ops: Option<&CouplingOps>,
+    spec: &LpSpec,
+    sources: &[usize],
+    method: LpMethod,
+    max_pivots: usize,
+) -> LpResult {
+    let maxp = pivot_cap(data.nc, max_pivots);
+    let lp = Lp {
+        data,
+        spec,
+        boxed: false,
+    };
+    let mut cert = LpCertificate {
+        method: Some(method),
+        ..Default::default()
+    };
+    let from_run = LpResult::from_run;
+    if method == LpMethod::InteriorPoint {
+        // clarabel stalls on some infeasible problems with the node's two rows as
+        // equalities; the equivalent form keeps them as inequalities and adds the
+        // reversed width row `width_j ≤ 0` (both rows tight ⇔ width 0).
+        let aug;
+        let plain = LpSpec {
+            goal: spec.goal,
+            free: vec![],
+        };
+        let ipm = if let Some(&j) = spec.free.first() {
+            aug = data.with_row(width_row(model, j % model.n));
+            run_clarabel(&Lp {
+                data: &aug,
+                spec: &plain,
+                boxed: false,
+            })
+        } else {
+            run_clarabel(&lp)
+        };
+        cert.ipm_iterations = ipm.iterations;
+        if ipm.status != LpStatus::Optimal {
+            return LpResult {
+                status: ipm.status,
+                x: vec![],
+                exact: false,
+                certificate: cert,
+            };
+        }
+        // Polish: the N+1 rows with the largest duals (free rows first) as a basis.
+        let mut idx: Vec<usize> = (0..data.m).filter(|r| !lp.is_free(*r)).collect();
+        idx.sort_by(|&a, &b| ipm.z[b].total_cmp(&ipm.z[a]).then(a.cmp(&b)));
+        let mut basis = spec.free.clone();
+        basis.extend(idx.into_iter().take(data.nc - spec.free.len()));
+        let run = dual_simplex(&lp, basis, 4 * data.nc + 100, 0);
+        if run.status == LpStatus::Optimal {
+            return from_run(run, cert);
+        }
+        if ipm.almost {
+            // Reduced accuracy and not certified by a vertex: no number.
+            return LpResult {
+                status: LpStatus::Failed,
+                x: vec![],
+                exact: false,
+                certificate: cert,
+            };
+        }
+        let mut s = vec![0.0; data.m];
+        lp.slacks(&ipm.x, &mut s);
+        cert.primal_residual = s
+            .iter()
+            .enumerate()
+            .map(|(r, v)| if lp.is_free(r) { v.abs() } else { (-v).max(0.0) })
+            .fold(0.0_f64, f64::max);
+        cert.dual_residual = ipm.r_dual;
+        let _ = ipm.r_prim;
+        return LpResult {
+            status: LpStatus::Optimal,
+            x: ipm.x,
+            exact: false,
+            certificate: cert,
+        };
+    }
+    if let Some(ops) = ops
+        && let Some(run) = single_source_simplex(model, &lp, ops, sources, maxp, &mut cert.pivots)
+    {
+        return from_run(run, cert);
+    }
+    // Fallback: artificial box; any basis of box rows matching sgn(goal) is dual feasible.
+    cert.fallback = true;
+    let lpb = Lp {
+        data,
+        spec,
+        boxed: true,
+    };
+    let nc = data.nc;
+    let basis: Vec<usize> = (0..nc)
+        .map(|c| {
+            if c == nc - 1 && spec.goal < 0.0 {
+                data.m + 2 * c + 1
+            } else {
+                data.m + 2 * c
+            }
+        })
+        .collect();
+    let run = dual_simplex(&lpb, basis, maxp.max(40 * nc + 1000), 0);
+    from_run(run, cert)
+}
+
+pub(crate) struct Ctx {
+    pub(crate) model: Model,
+    pub(crate) data: LpData,
+    pub(crate) ops: Option<CouplingOps>,
+    /// Nodes ordered by their uncoupled bound (crash sources for λ2).
+    pub(crate) order: Vec<usize>,
+    /// The problem's own λ scale `max_r |h_r| / max_r c_r` over the (normalised,
+    /// non-dimensional) rows: a λ below `ZERO_LAMBDA_REL` times it is round-off.
+    pub(crate) lambda_scale: f64,
+}
+
+impl Ctx {
+    pub(crate) fn new(sys: &FrictionSystem) -> Ctx {
+        Ctx::from_model(Model::new(sys))
+    }
+
+    pub(crate) fn from_model(model: Model) -> Ctx {
+        let data = LpData::build(&model, Column::Amplitude);
+        let ops = CouplingOps::new(&model);
+        let mut keyed: Vec<(f64, usize)> = (0..model.n)
+            .map(|j| {
+                let load = NodeLoad {
+                    p0: model.p0[j],
+                    p1: model.p1[j],
+                    q1: model.q1[j],
+                };
+                let l = match node_bound(&load, model.f[j]) {
+                    NodeBound::NoSafeState => -1.0,
+                    NodeBound::Bounded { lambda, .. } => lambda,
+                    NodeBound::Unbounded => f64::INFINITY,
+                };
+                (l, j)
+            })
+            .collect();
+        keyed.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let rows = data.m - 1;
+        let hmax = data.h[..rows].iter().fold(0.0_f64, |m, h| m.max(h.abs()));
+        let cmax = (0..rows).fold(0.0_f64, |m, r| m.max(data.w[r * data.nc + data.nc - 1]));
+        let lambda_scale = if cmax > 0.0 { hmax / cmax } else { 0.0 };
+        Ctx {
+            model,
+            data,
+            ops,
+            order: keyed.into_iter().map(|k| k.1).collect(),
+            lambda_scale,
+        }
+    }
+
+    /// The λ of an LP solution `x = (v̂, λ)`, clamped at 0 and set to 0 when it is zero to
+    /// round-off: below `ZERO_LAMBDA_REL` times the problem's λ scale.
+    pub(crate) fn lambda_of(&self, x: &[f64]) -> f64 {
+        let l = x[self.model.n].max(0.0);
+        if l <= ZERO_LAMBDA_REL * self.lambda_scale {
+            0.0
+        } else {
+            l
+        }
+    }
+}
