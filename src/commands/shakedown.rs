@@ -264,7 +264,7 @@ pub fn run(a: &Args) -> CmdResult {
 /// A bound as plain text: its number, or why there is none.
 fn value(x: Option<f64>, status: ShakedownStatus) -> String {
     match x {
-        Some(v) if v == 0.0 => "0".into(),
+        Some(0.0) => "0".into(),
         Some(v) if (1e-4..1e6).contains(&v.abs()) => format!("{v:.10}"),
         Some(v) => format!("{v:.6e}"),
         None => match status {

@@ -290,6 +290,10 @@ fn max_step(v: &[f64], dv: &[f64]) -> f64 {
 /// The interior point on `model` with `G = A⁻¹ Dᵀ F` and `Gᵀ` given. Each offered basis
 /// goes to `accept`; returns what `accept` made of the first basis it took (`None` if it
 /// took none, or if no basis could be offered: see the module doc) and the iterations.
+///
+/// One algorithm, kept whole (about 160 lines): one Mehrotra–Gondzio iteration per pass
+/// of the loop (residuals, bracket, normal matrix, predictor, corrector, centrality
+/// correctors, step), each part sharing the iterate.
 pub(super) fn lambda2_crash<T>(
     model: &Model,
     g: &Mat<f64>,

@@ -228,7 +228,6 @@ impl Ctx {
         let counters = Mutex::new(SearchCounts::default());
         let workers = rayon::current_num_threads().clamp(1, cand.len().max(1));
         let method = opts.method;
-        let maxp = opts.max_pivots;
         // Many fixed points follow: one O(N³) solve for G makes each application a matvec.
         let explicit = if method == LpMethod::Simplex && cand.len() > 64 {
             self.ops.as_ref().map(|o| o.with_explicit_g(model))
@@ -250,31 +249,10 @@ impl Ctx {
                             break; // candidates are sorted by lb0: the rest are excluded too
                         }
                         counters.lock().expect("lock").visited += 1;
-                        let spec = self.node_spec(j);
-                        let mut lower = lb0[j];
-                        let res = if method == LpMethod::Simplex {
-                            let mut crash = None;
-                            if let Some(ops) = ops_fp {
-                                let lev = slack(level(&best.lock().expect("lock")));
-                                if let Some((lb, t)) = node_dual_bound(model, ops, j, lev) {
-                                    lower = lower.max(lb);
-                                    crash = Some(t);
-                                }
-                            }
-                            let lev = level(&best.lock().expect("lock"));
-                            if lower > slack(lev) {
-                                counters.lock().expect("lock").pruned_dual += 1;
-                                continue;
-                            }
-                            // The crash needs the converged sign pattern.
-                            let crash = crash.and_then(|t| {
-                                ops_fp
-                                    .and_then(|ops| ops.fixed_point(model, j, -1.0, 1e-14, Some(t)))
-                                    .map(|(_, u)| u)
-                            });
-                            self.solve_node(&spec, j, crash.as_deref(), maxp)
-                        } else {
-                            solve_lp(model, &self.data, None, &spec, &[j], method, maxp)
+                        let current = || slack(level(&best.lock().expect("lock")));
+                        let Some((res, lower)) = self.search_node(j, lb0[j], opts, ops_fp, &current) else {
+                            counters.lock().expect("lock").pruned_dual += 1;
+                            continue;
                         };
                         {
                             let mut c = counters.lock().expect("lock");
@@ -323,6 +301,19 @@ impl Ctx {
             .filter(|(_, lb)| *lb <= slack(final_level))
             .map(|x| x.0)
             .collect();
+        self.conclude_search(&mut out, best, threshold);
+        out
+    }
+
+    /// The λ1 of the search from its best node (`(value, node, result)`), or the reason
+    /// there is none, given the failed node LPs already in `out.failed_nodes`.
+    fn conclude_search(
+        &self,
+        out: &mut Lambda1Bound,
+        best: Option<(f64, usize, NodeLambda1)>,
+        threshold: f64,
+    ) {
+        let model = &self.model;
         match best {
             Some((val, j, r)) => {
                 out.lambda1 = Some(val);
@@ -348,26 +339,65 @@ impl Ctx {
                     // vertex (module docs), so this contradicts λ1 ≤ λ2: not certified.
                     out.status = ShakedownStatus::SolverFailed;
                     out.reason = Some(
-                        "no node LP reached both slip limits for lambda <= lambda2, although the lambda2 vertex \
-                         has such a node: not certified"
-                            .into(),
-                    );
+                    "no node LP reached both slip limits for lambda <= lambda2, although the lambda2 vertex \
+                     has such a node: not certified"
+                        .into(),
+                );
                 } else if threshold.is_finite() {
                     // Frictionless nodes (contact rows) can make λ2 without any frictional
                     // node at both limits: the criterion then gives no λ1 below λ2.
                     out.status = ShakedownStatus::NotComputed;
                     out.reason = Some(
-                        "no frictional node reaches both slip limits for lambda <= lambda2 (the bound is set by \
-                         frictionless nodes): lambda1 is not below lambda2"
-                            .into(),
-                    );
+                    "no frictional node reaches both slip limits for lambda <= lambda2 (the bound is set by \
+                     frictionless nodes): lambda1 is not below lambda2"
+                        .into(),
+                );
                 } else {
                     out.status = ShakedownStatus::Unbounded;
                     out.reason = Some("no node can reach both slip limits at any lambda".into());
                 }
             }
         }
-        out
+    }
+
+    /// The LP of candidate node `j` of the λ1 search with a-priori lower bound `lower`:
+    /// with the simplex, first the node's fixed-point dual bound (`None` if it exceeds the
+    /// current level, `level()`, slack included), then the LP from the fixed-point crash.
+    /// Returns the result and the node's best lower bound.
+    fn search_node(
+        &self,
+        j: usize,
+        mut lower: f64,
+        opts: &ShakedownOptions,
+        ops_fp: Option<&CouplingOps>,
+        level: &dyn Fn() -> f64,
+    ) -> Option<(LpResult, f64)> {
+        let model = &self.model;
+        let spec = self.node_spec(j);
+        if opts.method != LpMethod::Simplex {
+            let res = solve_lp(model, &self.data, None, &spec, &[j], opts.method, opts.max_pivots);
+            return Some((res, lower));
+        }
+        let mut crash = None;
+        if let Some(ops) = ops_fp
+            && let Some((lb, t)) = node_dual_bound(model, ops, j, level())
+        {
+            lower = lower.max(lb);
+            crash = Some(t);
+        }
+        if lower > level() {
+            return None;
+        }
+        // The crash needs the converged sign pattern.
+        let crash = crash.and_then(|t| {
+            ops_fp
+                .and_then(|ops| ops.fixed_point(model, j, -1.0, 1e-14, Some(t)))
+                .map(|(_, u)| u)
+        });
+        Some((
+            self.solve_node(&spec, j, crash.as_deref(), opts.max_pivots),
+            lower,
+        ))
     }
 
     /// Simplex on one node LP with its crash (if any), else the box fallback.

@@ -149,7 +149,8 @@ impl Model {
             let (_, p) = self.forces(v, lambda, g);
             for (j, &pj) in p.iter().enumerate() {
                 let pj = if pj <= ZERO_FORCE_REL * self.fs { 0.0 } else { pj };
-                if pj <= tol * self.fs && best.is_none_or(|(b, bj)| pj < b || (pj == b && j < bj)) {
+                if pj <= tol * self.fs && best.is_none_or(|(b, bj)| pj.total_cmp(&b).then(j.cmp(&bj)).is_lt())
+                {
                     best = Some((pj, j));
                 }
             }

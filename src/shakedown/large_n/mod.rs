@@ -329,6 +329,9 @@ fn empty_result(status: Lambda2Status, n: usize, note: String) -> Lambda2Result 
 }
 
 /// The working-set iteration of the module doc (`op = None`: dense, one LP).
+///
+/// One algorithm, kept whole (about 170 lines): each pass is one LP, the far-field update,
+/// the bracket, and the working-set rule (join, settle, grow on stall, stop).
 fn run(d: &LpData, op: Option<&SparseStiffness>, ops: &Ops, opts: &Lambda2Options) -> Lambda2Result {
     let apply = ops.apply;
     let t0 = Instant::now();

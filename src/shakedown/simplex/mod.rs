@@ -170,15 +170,25 @@ impl LpRun {
 /// up to `repairs` rounds move every one-tight node with a negative multiplier to its
 /// opposite row before the first pivot (a node with both rows and a negative multiplier
 /// still fails).
-pub(crate) fn dual_simplex(lp: &Lp, mut basis: Vec<usize>, max_pivots: usize, mut repairs: usize) -> LpRun {
+///
+/// One algorithm, kept whole (about 190 lines): the iteration reads as pricing, ratio
+/// test, dual and primal updates, Devex weights and refactorisation in order; its parts
+/// with their own state are [`sign_repair`], [`price`] and [`long_step_ratio_test`].
+pub(crate) fn dual_simplex(lp: &Lp, basis: Vec<usize>, max_pivots: usize, mut repairs: usize) -> LpRun {
     let n = lp.data.nc;
     let rows = lp.rows();
     let mut in_basis = vec![false; rows];
     for &r in &basis {
         in_basis[r] = true;
     }
-    let Some(mut fac) = Factor::new(lp, &basis) else {
+    let Some(fac) = Factor::new(lp, &basis) else {
         return LpRun::fail(LpStatus::Singular, 0);
+    };
+    let mut st = BasisState {
+        basis,
+        in_basis,
+        fac,
+        cache: FlipCache::default(),
     };
     let mut g = vec![0.0; n];
     g[n - 1] = lp.spec.goal;
@@ -193,25 +203,25 @@ pub(crate) fn dual_simplex(lp: &Lp, mut basis: Vec<usize>, max_pivots: usize, mu
     let mut flips = 0usize;
     let mut degenerate_run = 0usize;
     let mut fresh = true;
-    let mut cache = FlipCache::default();
     // Basis changes since x, y, s were last derived from the factorisation directly.
     let mut since_fresh = 0usize;
     loop {
         if fresh {
             since_fresh = 0;
-            for (i, &r) in basis.iter().enumerate() {
+            for (i, &r) in st.basis.iter().enumerate() {
                 x[i] = lp.rhs(r);
             }
-            fac.solve(&mut x);
+            st.fac.solve(&mut x);
             y.copy_from_slice(&g);
-            fac.solve_t(&mut y);
+            st.fac.solve_t(&mut y);
             lp.slacks(&x, &mut s);
             fresh = false;
         }
         let ymax = y.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
         let dtol = DUAL_TOL * ymax.max(f64::MIN_POSITIVE);
         if pivots == 0
-            && basis
+            && st
+                .basis
                 .iter()
                 .zip(&y)
                 .any(|(&r, &yi)| !lp.is_free(r) && yi < -1e3 * dtol)
@@ -219,196 +229,66 @@ pub(crate) fn dual_simplex(lp: &Lp, mut basis: Vec<usize>, max_pivots: usize, mu
             if repairs == 0 {
                 return LpRun::fail(LpStatus::NotDualFeasible, 0);
             }
-            // Sign repair: a one-tight node with a negative multiplier moves to its
-            // opposite face (its u has the other sign), then y is re-derived.
             repairs -= 1;
-            let neg: Vec<usize> = (0..n)
-                .filter(|&i| !lp.is_free(basis[i]) && y[i] < -1e3 * dtol)
-                .collect();
-            for i in neg {
-                let Some(b) = lp.opposite(basis[i]).filter(|&b| !in_basis[b]) else {
-                    return LpRun::fail(LpStatus::NotDualFeasible, 0);
-                };
-                lp.row(b, &mut rowbuf);
-                let mut alpha_b = rowbuf.clone();
-                fac.solve_t(&mut alpha_b);
-                let amax = alpha_b.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
-                if alpha_b[i].abs() <= PIVOT_TOL * amax.max(1.0) {
-                    return LpRun::fail(LpStatus::NotDualFeasible, 0);
-                }
-                in_basis[basis[i]] = false;
-                in_basis[b] = true;
-                basis[i] = b;
-                fac.etas.push((i, alpha_b));
-                flips += 1;
-            }
-            if fac.etas.len() >= REFACTOR_EVERY {
-                match Factor::new(lp, &basis) {
-                    Some(f) => fac = f,
+            let Some(k) = sign_repair(lp, &mut st, &y, dtol, &mut rowbuf) else {
+                return LpRun::fail(LpStatus::NotDualFeasible, 0);
+            };
+            flips += k;
+            if st.fac.etas.len() >= REFACTOR_EVERY {
+                match Factor::new(lp, &st.basis) {
+                    Some(f) => st.fac = f,
                     None => return LpRun::fail(LpStatus::Singular, 0),
                 }
-                cache.entries.clear();
+                st.cache.entries.clear();
             }
             fresh = true;
             continue;
         }
         // Pricing: a violated free row first, else max s_r²/w_r (Bland: first violated).
         let bland = degenerate_run > 50;
-        let mut enter = lp
-            .spec
-            .free
-            .iter()
-            .copied()
-            .find(|&r| !in_basis[r] && s[r].abs() > PRIMAL_TOL);
-        if enter.is_none() {
-            let mut best = 0.0;
-            for r in 0..rows {
-                if in_basis[r] || lp.is_free(r) || -s[r] <= PRIMAL_TOL {
-                    continue;
-                }
-                if bland {
-                    enter = Some(r);
-                    break;
-                }
-                let score = s[r] * s[r] / weight[r];
-                if score > best {
-                    best = score;
-                    enter = Some(r);
-                }
-            }
-        }
+        let enter = price(lp, &st.in_basis, &s, &weight, bland);
         let Some(r) = enter else {
             if since_fresh > 0 {
                 // Confirm optimality with x, y, s re-derived (no accumulated drift).
                 fresh = true;
                 continue;
             }
-            let mut run = finish(lp, basis, pivots, fac);
+            let mut run = finish(lp, st.basis, pivots, st.fac);
             run.flips = flips;
             return run;
         };
         let o = if lp.is_free(r) && s[r] > 0.0 { -1.0 } else { 1.0 };
         lp.row(r, &mut rowbuf);
         let mut alpha: Vec<f64> = rowbuf.iter().map(|v| o * v).collect();
-        fac.solve_t(&mut alpha);
+        st.fac.solve_t(&mut alpha);
         // Oriented violation of the entering row at the current vertex (< 0).
-        let mut viol = o * s[r];
-        let mut entering_mult = 0.0;
-        let mut flipped = false;
-        // Primal displacement of the flips so far, Δx = B⁻¹ z in the current basis.
-        let mut z = vec![0.0; n];
-        // Long-step ratio test: at the breakpoint of a one-node whose opposite row
-        // represents with α_b[p] < 0, replacing the row by its opposite keeps the dual
-        // path feasible (the node's u crosses zero) and raises the slope by
-        // s_b α_p / |α_b[p]|; flip while the entering row stays violated.
-        let p = loop {
-            let amax = alpha.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
-            let ptol = PIVOT_TOL * amax.max(1.0);
-            let mut theta_max = f64::INFINITY;
-            for i in 0..n {
-                if !lp.is_free(basis[i]) && alpha[i] > ptol {
-                    theta_max = theta_max.min((y[i].max(0.0) + dtol) / alpha[i]);
-                }
-            }
-            if !theta_max.is_finite() {
-                if since_fresh > 0 && !flipped {
-                    break usize::MAX; // re-derive x, y, s and price again
-                }
-                // Dual ray: o W_r − Σ α_i W_{B_i} = 0 with α ≤ 0 and o s_r < 0 (Farkas).
-                return LpRun::fail(LpStatus::Infeasible, pivots);
-            }
-            let mut p = usize::MAX;
-            if bland {
-                let tmin = (0..n)
-                    .filter(|&i| !lp.is_free(basis[i]) && alpha[i] > ptol)
-                    .map(|i| y[i].max(0.0) / alpha[i])
-                    .fold(f64::INFINITY, f64::min);
-                let mut best_row = usize::MAX;
-                for i in 0..n {
-                    if !lp.is_free(basis[i])
-                        && alpha[i] > ptol
-                        && y[i].max(0.0) / alpha[i] <= tmin + dtol / alpha[i]
-                        && basis[i] < best_row
-                    {
-                        best_row = basis[i];
-                        p = i;
-                    }
-                }
-            } else {
-                let mut best_a = 0.0;
-                for i in 0..n {
-                    if !lp.is_free(basis[i])
-                        && alpha[i] > ptol
-                        && y[i].max(0.0) / alpha[i] <= theta_max
-                        && alpha[i] > best_a
-                    {
-                        best_a = alpha[i];
-                        p = i;
-                    }
-                }
-            }
-            if p == usize::MAX {
-                return LpRun::fail(LpStatus::Failed, pivots);
-            }
-            let a_row = basis[p];
-            let Some(b_row) = lp.opposite(a_row).filter(|&b| !in_basis[b] && !lp.is_free(b)) else {
-                break p;
-            };
-            if bland || lp.is_free(a_row) {
-                break p;
-            }
-            // Further candidates: the next breakpoints' opposite rows.
-            let mut next: Vec<(f64, usize)> = (0..n)
-                .filter(|&i| i != p && !lp.is_free(basis[i]) && alpha[i] > ptol)
-                .filter_map(|i| {
-                    let b = lp
-                        .opposite(basis[i])
-                        .filter(|&b| !in_basis[b] && !lp.is_free(b))?;
-                    Some((y[i].max(0.0) / alpha[i], b))
-                })
-                .collect();
-            let k = next.len().min(LANES);
-            if k > 0 && k < next.len() {
-                next.select_nth_unstable_by(k, |a, b| a.0.total_cmp(&b.0));
-            }
-            next[..k].sort_by(|a, b| a.0.total_cmp(&b.0));
-            let alpha_b = cache.get(lp, &fac, b_row, next[..k].iter().map(|c| c.1));
-            // s_b at the current vertex x + B⁻¹ z: W_b B⁻¹ z = α_b · z.
-            let sb = s[b_row] - dot(&alpha_b, &z);
-            if !(alpha_b[p] < -ptol && sb >= 0.0) {
-                break p;
-            }
-            let after = viol + sb * alpha[p] / (-alpha_b[p]);
-            if after >= -PRIMAL_TOL {
-                break p;
-            }
-            // Flip: advance the dual to the breakpoint, replace row a by its opposite.
-            let th = y[p].max(0.0) / alpha[p];
-            for i in 0..n {
-                y[i] -= th * alpha[i];
-            }
-            y[p] = 0.0;
-            entering_mult += th;
-            // Primal: Δx += τ B⁻¹ e_p with τ = s_b/α_b[p]; then z ← E z for the new basis.
-            z[p] += sb / alpha_b[p];
-            let ez = dot(&alpha_b, &z);
-            z[p] = ez;
-            let ap = alpha[p] / alpha_b[p];
-            for i in 0..n {
-                if i != p {
-                    alpha[i] -= alpha_b[i] * ap;
-                }
-            }
-            alpha[p] = ap;
-            in_basis[a_row] = false;
-            in_basis[b_row] = true;
-            basis[p] = b_row;
-            weight[a_row] = 1.0;
-            fac.etas.push((p, alpha_b));
-            flips += 1;
-            flipped = true;
-            viol = after;
+        let mut e = Entering {
+            alpha,
+            z: vec![0.0; n],
+            viol: o * s[r],
+            mult: 0.0,
+            flipped: false,
         };
+        let ctl = RatioControl {
+            dtol,
+            bland,
+            may_refresh: since_fresh > 0,
+        };
+        let p = match long_step_ratio_test(lp, &mut st, &mut e, &mut y, &s, &mut weight, ctl) {
+            (Ratio::Leave(p), k) => {
+                flips += k;
+                p
+            }
+            (Ratio::Refresh, _) => usize::MAX,
+            (Ratio::Fail(status), _) => return LpRun::fail(status, pivots),
+        };
+        let Entering {
+            mut alpha,
+            mut z,
+            viol,
+            mult: entering_mult,
+            flipped,
+        } = e;
         if p == usize::MAX {
             fresh = true;
             continue;
@@ -435,7 +315,7 @@ pub(crate) fn dual_simplex(lp: &Lp, mut basis: Vec<usize>, max_pivots: usize, mu
         let mut d = vec![0.0; n];
         d[p] = 1.0;
         if flipped {
-            rayon::join(|| fac.solve(&mut d), || fac.solve(&mut z));
+            rayon::join(|| st.fac.solve(&mut d), || st.fac.solve(&mut z));
             lp.products2(&d, &z, &mut wd, &mut wz);
             for (xi, (di, zi)) in x.iter_mut().zip(d.iter().zip(&z)) {
                 *xi += tau * di + zi;
@@ -444,7 +324,7 @@ pub(crate) fn dual_simplex(lp: &Lp, mut basis: Vec<usize>, max_pivots: usize, mu
                 *si -= tau * wi + zi;
             }
         } else {
-            fac.solve(&mut d);
+            st.fac.solve(&mut d);
             lp.products(&d, &mut wd);
             for (xi, di) in x.iter_mut().zip(&d) {
                 *xi += tau * di;
@@ -456,29 +336,29 @@ pub(crate) fn dual_simplex(lp: &Lp, mut basis: Vec<usize>, max_pivots: usize, mu
         // Devex reference weights (pivot-row entries W d).
         let wq = weight[r];
         for j in 0..rows {
-            if !in_basis[j] {
+            if !st.in_basis[j] {
                 let ratio = wd[j] / apq;
                 weight[j] = weight[j].max(ratio * ratio * wq);
             }
         }
-        let leaving = basis[p];
+        let leaving = st.basis[p];
         weight[leaving] = (wq / (apq * apq)).max(1.0);
-        in_basis[leaving] = false;
-        basis[p] = r;
-        in_basis[r] = true;
+        st.in_basis[leaving] = false;
+        st.basis[p] = r;
+        st.in_basis[r] = true;
         s[r] = 0.0;
-        fac.etas.push((p, alpha));
+        st.fac.etas.push((p, alpha));
         pivots += 1;
         since_fresh += 1;
         if pivots + flips >= max_pivots {
             return LpRun::fail(LpStatus::IterationLimit, pivots);
         }
-        if fac.etas.len() >= REFACTOR_EVERY {
-            match Factor::new(lp, &basis) {
-                Some(f) => fac = f,
+        if st.fac.etas.len() >= REFACTOR_EVERY {
+            match Factor::new(lp, &st.basis) {
+                Some(f) => st.fac = f,
                 None => return LpRun::fail(LpStatus::Singular, pivots),
             }
-            cache.entries.clear();
+            st.cache.entries.clear();
             fresh = true;
         }
     }
@@ -576,5 +456,230 @@ pub(crate) fn finish(lp: &Lp, basis: Vec<usize>, pivots: usize, fac: Factor) -> 
         flips: 0,
         primal_residual: primal,
         dual_residual: dual,
+    }
+}
+
+/// The basis of a dual-simplex run: its rows, membership, factorisation and the flip
+/// cache of the long-step ratio test.
+pub(crate) struct BasisState {
+    pub(crate) basis: Vec<usize>,
+    pub(crate) in_basis: Vec<bool>,
+    pub(crate) fac: Factor,
+    pub(crate) cache: FlipCache,
+}
+
+/// The entering row during the long-step ratio test: `alpha = B⁻ᵀ (o W_r)`, the flips'
+/// primal displacement `z` (`Δx = B⁻¹ z`), the oriented violation of the row, the dual
+/// step taken by the flips and whether any flip happened.
+pub(crate) struct Entering {
+    pub(crate) alpha: Vec<f64>,
+    pub(crate) z: Vec<f64>,
+    pub(crate) viol: f64,
+    pub(crate) mult: f64,
+    pub(crate) flipped: bool,
+}
+
+/// Tolerances and mode of one ratio test.
+#[derive(Clone, Copy)]
+pub(crate) struct RatioControl {
+    /// Dual feasibility tolerance (relative to the largest multiplier).
+    pub(crate) dtol: f64,
+    /// Bland's rule (after a long degenerate run).
+    pub(crate) bland: bool,
+    /// Whether x, y, s may be re-derived instead of declaring a dual ray.
+    pub(crate) may_refresh: bool,
+}
+
+/// Outcome of [`long_step_ratio_test`].
+pub(crate) enum Ratio {
+    /// The basis position that leaves.
+    Leave(usize),
+    /// No blocking row after updates: re-derive x, y, s and price again.
+    Refresh,
+    /// A dual ray (infeasible) or no admissible leaving row.
+    Fail(LpStatus),
+}
+
+/// Sign repair of a start that is not dual feasible: every one-tight node with a
+/// negative multiplier moves to its opposite face (its `u` has the other sign); `y` is
+/// re-derived by the caller. Returns the flips, `None` if a node cannot be repaired.
+fn sign_repair(lp: &Lp, st: &mut BasisState, y: &[f64], dtol: f64, rowbuf: &mut [f64]) -> Option<usize> {
+    let n = lp.data.nc;
+    let mut flips = 0;
+    let neg: Vec<usize> = (0..n)
+        .filter(|&i| !lp.is_free(st.basis[i]) && y[i] < -1e3 * dtol)
+        .collect();
+    for i in neg {
+        let b = lp.opposite(st.basis[i]).filter(|&b| !st.in_basis[b])?;
+        lp.row(b, rowbuf);
+        let mut alpha_b = rowbuf.to_vec();
+        st.fac.solve_t(&mut alpha_b);
+        let amax = alpha_b.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+        if alpha_b[i].abs() <= PIVOT_TOL * amax.max(1.0) {
+            return None;
+        }
+        st.in_basis[st.basis[i]] = false;
+        st.in_basis[b] = true;
+        st.basis[i] = b;
+        st.fac.etas.push((i, alpha_b));
+        flips += 1;
+    }
+    Some(flips)
+}
+
+/// Pricing: a violated free row first, else the largest `s_r² / w_r` (Devex weights);
+/// with Bland's rule the first violated row.
+fn price(lp: &Lp, in_basis: &[bool], s: &[f64], weight: &[f64], bland: bool) -> Option<usize> {
+    let mut enter = lp
+        .spec
+        .free
+        .iter()
+        .copied()
+        .find(|&r| !in_basis[r] && s[r].abs() > PRIMAL_TOL);
+    if enter.is_none() {
+        let mut best = 0.0;
+        for r in 0..lp.rows() {
+            if in_basis[r] || lp.is_free(r) || -s[r] <= PRIMAL_TOL {
+                continue;
+            }
+            if bland {
+                enter = Some(r);
+                break;
+            }
+            let score = s[r] * s[r] / weight[r];
+            if score > best {
+                best = score;
+                enter = Some(r);
+            }
+        }
+    }
+    enter
+}
+
+/// The long-step ratio test of one iteration; returns the outcome and the flips made.
+/// At the breakpoint of a one-tight node whose opposite row represents with
+/// `α_b[p] < 0`, replacing the row by its opposite keeps the dual path feasible (the
+/// node's `u` crosses zero) and raises the slope by `s_b α_p / |α_b[p]|`; the node is
+/// flipped while the entering row stays violated (the analogue of bound flipping). `y`,
+/// `e.alpha`, `e.z` and the basis follow each flip.
+fn long_step_ratio_test(
+    lp: &Lp,
+    st: &mut BasisState,
+    e: &mut Entering,
+    y: &mut [f64],
+    s: &[f64],
+    weight: &mut [f64],
+    ctl: RatioControl,
+) -> (Ratio, usize) {
+    let n = lp.data.nc;
+    let (y, alpha, z) = (y, &mut e.alpha, &mut e.z);
+    let mut flips = 0usize;
+    loop {
+        let amax = alpha.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+        let ptol = PIVOT_TOL * amax.max(1.0);
+        let mut theta_max = f64::INFINITY;
+        for i in 0..n {
+            if !lp.is_free(st.basis[i]) && alpha[i] > ptol {
+                theta_max = theta_max.min((y[i].max(0.0) + ctl.dtol) / alpha[i]);
+            }
+        }
+        if !theta_max.is_finite() {
+            if ctl.may_refresh && !e.flipped {
+                return (Ratio::Refresh, flips); // re-derive x, y, s and price again
+            }
+            // Dual ray: o W_r − Σ α_i W_{B_i} = 0 with α ≤ 0 and o s_r < 0 (Farkas).
+            return (Ratio::Fail(LpStatus::Infeasible), flips);
+        }
+        let mut p = usize::MAX;
+        if ctl.bland {
+            let tmin = (0..n)
+                .filter(|&i| !lp.is_free(st.basis[i]) && alpha[i] > ptol)
+                .map(|i| y[i].max(0.0) / alpha[i])
+                .fold(f64::INFINITY, f64::min);
+            let mut best_row = usize::MAX;
+            for i in 0..n {
+                if !lp.is_free(st.basis[i])
+                    && alpha[i] > ptol
+                    && y[i].max(0.0) / alpha[i] <= tmin + ctl.dtol / alpha[i]
+                    && st.basis[i] < best_row
+                {
+                    best_row = st.basis[i];
+                    p = i;
+                }
+            }
+        } else {
+            let mut best_a = 0.0;
+            for i in 0..n {
+                if !lp.is_free(st.basis[i])
+                    && alpha[i] > ptol
+                    && y[i].max(0.0) / alpha[i] <= theta_max
+                    && alpha[i] > best_a
+                {
+                    best_a = alpha[i];
+                    p = i;
+                }
+            }
+        }
+        if p == usize::MAX {
+            return (Ratio::Fail(LpStatus::Failed), flips);
+        }
+        let a_row = st.basis[p];
+        let Some(b_row) = lp.opposite(a_row).filter(|&b| !st.in_basis[b] && !lp.is_free(b)) else {
+            return (Ratio::Leave(p), flips);
+        };
+        if ctl.bland || lp.is_free(a_row) {
+            return (Ratio::Leave(p), flips);
+        }
+        // Further candidates: the next breakpoints' opposite rows.
+        let mut next: Vec<(f64, usize)> = (0..n)
+            .filter(|&i| i != p && !lp.is_free(st.basis[i]) && alpha[i] > ptol)
+            .filter_map(|i| {
+                let b = lp
+                    .opposite(st.basis[i])
+                    .filter(|&b| !st.in_basis[b] && !lp.is_free(b))?;
+                Some((y[i].max(0.0) / alpha[i], b))
+            })
+            .collect();
+        let k = next.len().min(LANES);
+        if k > 0 && k < next.len() {
+            next.select_nth_unstable_by(k, |a, b| a.0.total_cmp(&b.0));
+        }
+        next[..k].sort_by(|a, b| a.0.total_cmp(&b.0));
+        let alpha_b = st.cache.get(lp, &st.fac, b_row, next[..k].iter().map(|c| c.1));
+        // s_b at the current vertex x + B⁻¹ z: W_b B⁻¹ z = α_b · z.
+        let sb = s[b_row] - dot(&alpha_b, z);
+        if !(alpha_b[p] < -ptol && sb >= 0.0) {
+            return (Ratio::Leave(p), flips);
+        }
+        let after = e.viol + sb * alpha[p] / (-alpha_b[p]);
+        if after >= -PRIMAL_TOL {
+            return (Ratio::Leave(p), flips);
+        }
+        // Flip: advance the dual to the breakpoint, replace row a by its opposite.
+        let th = y[p].max(0.0) / alpha[p];
+        for i in 0..n {
+            y[i] -= th * alpha[i];
+        }
+        y[p] = 0.0;
+        e.mult += th;
+        // Primal: Δx += τ B⁻¹ e_p with τ = s_b/α_b[p]; then z ← E z for the new basis.
+        z[p] += sb / alpha_b[p];
+        let ez = dot(&alpha_b, z);
+        z[p] = ez;
+        let ap = alpha[p] / alpha_b[p];
+        for i in 0..n {
+            if i != p {
+                alpha[i] -= alpha_b[i] * ap;
+            }
+        }
+        alpha[p] = ap;
+        st.in_basis[a_row] = false;
+        st.in_basis[b_row] = true;
+        st.basis[p] = b_row;
+        weight[a_row] = 1.0;
+        st.fac.etas.push((p, alpha_b));
+        flips += 1;
+        e.flipped = true;
+        e.viol = after;
     }
 }
