@@ -158,11 +158,9 @@ fn incremental_is_unit_invariant() {
     dense_unit_invariance(Method::Incremental(64));
 }
 
-/// The same through the exact event-driven solver: needs its internal tolerances relative
-/// to the problem's scales (today it reports `ambiguous_rate` at lengths × 1e-9 or
-/// μ × 1e12); run with `--ignored` until then.
+/// The same through the exact event-driven solver (its rate-problem and Lemke tolerances
+/// are relative to the problem's scales).
 #[test]
-#[ignore]
 fn exact_is_unit_invariant() {
     dense_unit_invariance(Method::Exact);
 }
