@@ -36,13 +36,15 @@ fn bench(c: &mut Criterion) {
     g.sample_size(20);
     for (n, abar, lambda) in [(10usize, 0.1, 1.0), (10, 0.1, 3.0), (100, 0.01, 5.0)] {
         let set = random_set(n, abar, 1);
-        let sys = FrictionSystem::from_cracks(
+        let sys = FrictionSystem::from_load_case(
             &set,
             &Material::default(),
-            0.6,
-            &Stress::new(-1.0, 0.0, -1.0),
-            &Stress::new(0.0, 1.0, 0.0),
-            1.0,
+            &crackdamp::loading::LoadCase {
+                friction: 0.6,
+                s0: Stress::new(-1.0, 0.0, -1.0),
+                s1: Stress::new(0.0, 1.0, 0.0),
+                p0: 1.0,
+            },
             Coupling::Full,
         )
         .unwrap();

@@ -92,7 +92,7 @@ fn bench_uncoupled(c: &mut Criterion) {
 /// CPU time and peak memory). About 40 s per sample: ten samples take several minutes.
 /// Measured (2-core machine, otherwise idle): median 32.5 s [31.0, 33.7].
 fn bench_lambda2(c: &mut Criterion) {
-    use crackdamp::shakedown_sparse::{Lambda2Options, Lambda2Status, lambda2_sparse};
+    use crackdamp::shakedown::large_n::{Lambda2Options, Lambda2Status, lambda2_sparse};
     let mat = Material::default();
     let (s0, s1) = (Stress::new(-1.0, 0.0, -1.0), Stress::new(0.0, 1.0, 0.0));
     let mut g = c.benchmark_group("lambda2_bracket");

@@ -42,13 +42,15 @@ fn crack_set(n: usize, seed: u64) -> CrackSet {
 }
 
 fn system(n: usize, seed: u64) -> FrictionSystem {
-    FrictionSystem::from_cracks(
+    FrictionSystem::from_load_case(
         &crack_set(n, seed),
         &Material::default(),
-        0.6,
-        &Stress::new(-1.0, 0.0, -1.0),
-        &Stress::new(0.0, 1.0, 0.0),
-        1.0,
+        &crackdamp::loading::LoadCase {
+            friction: 0.6,
+            s0: Stress::new(-1.0, 0.0, -1.0),
+            s1: Stress::new(0.0, 1.0, 0.0),
+            p0: 1.0,
+        },
         Coupling::Full,
     )
     .expect("valid system")

@@ -34,7 +34,7 @@
 //!
 //! ```
 //! use crackdamp::geometry::{Crack, CrackSet};
-//! use crackdamp::loading::Stress;
+//! use crackdamp::loading::{LoadCase, Stress};
 //! use crackdamp::material::Material;
 //! use crackdamp::solver::{NoTrace, cycle::{run_cycles, CycleOptions, LoadProgram}};
 //! use crackdamp::system::{Coupling, FrictionSystem};
@@ -42,7 +42,7 @@
 //! // Two cracks under hydrostatic compression p0 = 1 with an oscillating shear λ p0.
 //! let set = CrackSet::new(vec![Crack::new(0.0, 0.0, 0.1, 0.4), Crack::new(0.3, 0.05, 0.1, 1.1)])?;
 //! let (s0, s1) = (Stress::new(-1.0, 0.0, -1.0), Stress::new(0.0, 1.0, 0.0));
-//! let sys = FrictionSystem::from_cracks(&set, &Material::default(), 0.6, &s0, &s1, 1.0, Coupling::Full)?;
+//! let sys = FrictionSystem::from_load_case(&set, &Material::default(), &LoadCase::new(0.6, s0, s1), Coupling::Full)?;
 //! let res = run_cycles(&sys, &LoadProgram::proportional(&sys, 2.0), None, &CycleOptions::default(), &mut NoTrace);
 //! assert!(res.converged && res.w.unwrap() > 0.0);
 //! # Ok::<(), crackdamp::error::InputError>(())
@@ -65,9 +65,7 @@ pub mod plot;
 pub mod population;
 pub mod samples;
 pub mod shakedown;
-pub mod shakedown_sparse;
 pub mod solver;
-pub mod sparse;
 pub mod spatial;
 pub mod study;
 pub mod system;

@@ -14,7 +14,7 @@
 use crate::error::InputError;
 use crate::geometry::CrackSet;
 use crate::influence::{stiffness_raw, symmetric_part};
-use crate::loading::{Stress, nodal_forces};
+use crate::loading::nodal_forces;
 use crate::material::Material;
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
@@ -185,34 +185,9 @@ impl FrictionSystem {
         })
     }
 
-    /// The system of a crack set under `S(t) = p0 (S0 + λ S1 g(t))`:
-    /// `F0 = F^w(p0 S0)`, `F1 = F^w(p0 S1)` (Eq. 40), `Ks` from [`crate::influence`]
-    /// (or only its diagonal with [`Coupling::None`]).
-    pub fn from_cracks(
-        set: &CrackSet,
-        mat: &Material,
-        friction: f64,
-        s0: &Stress,
-        s1: &Stress,
-        p0: f64,
-        coupling: Coupling,
-    ) -> Result<Self, InputError> {
-        crate::loading::check_friction_and_scale(friction, p0)?;
-        let n = set.len();
-        let stiffness = match coupling {
-            Coupling::Full => symmetric_part(&stiffness_raw(set, mat)),
-            Coupling::None => DMatrix::from_diagonal_element(2 * n, 2 * n, mat.k()),
-        };
-        Ok(FrictionSystem {
-            stiffness,
-            friction: vec![friction; n],
-            mean_load: nodal_forces(set, &s0.scaled(p0)),
-            amplitude: nodal_forces(set, &s1.scaled(p0)),
-        })
-    }
-
-    /// The system of a crack set under a [`LoadCase`](crate::loading::LoadCase): the same
-    /// as [`FrictionSystem::from_cracks`] with the case's friction, `S0`, `S1` and `p0`.
+    /// The system of a crack set under a [`LoadCase`](crate::loading::LoadCase),
+    /// `S(t) = p0 (S0 + λ S1 g(t))`: `F0 = F^w(p0 S0)`, `F1 = F^w(p0 S1)` (Eq. 40), `Ks` from
+    /// [`crate::influence`] (or only its diagonal with [`Coupling::None`]).
     pub fn from_load_case(
         set: &CrackSet,
         mat: &Material,
@@ -220,7 +195,17 @@ impl FrictionSystem {
         coupling: Coupling,
     ) -> Result<Self, InputError> {
         case.validate()?;
-        Self::from_cracks(set, mat, case.friction, &case.s0, &case.s1, case.p0, coupling)
+        let n = set.len();
+        let stiffness = match coupling {
+            Coupling::Full => symmetric_part(&stiffness_raw(set, mat)),
+            Coupling::None => DMatrix::from_diagonal_element(2 * n, 2 * n, mat.k()),
+        };
+        Ok(FrictionSystem {
+            stiffness,
+            friction: vec![case.friction; n],
+            mean_load: nodal_forces(set, &case.mean_stress()),
+            amplitude: nodal_forces(set, &case.amplitude_stress()),
+        })
     }
 
     /// Parse the JSON form

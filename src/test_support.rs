@@ -10,13 +10,15 @@ use rand::{Rng, SeedableRng};
 /// f = 0.6, S0 = {−1, 0, −1} (hydrostatic compression), amplitude `s1`, p0 = 1, default
 /// material.
 pub(crate) fn standard_system(set: &CrackSet, s1: &Stress) -> FrictionSystem {
-    FrictionSystem::from_cracks(
+    FrictionSystem::from_load_case(
         set,
         &Material::default(),
-        0.6,
-        &Stress::new(-1.0, 0.0, -1.0),
-        s1,
-        1.0,
+        &crate::loading::LoadCase {
+            friction: 0.6,
+            s0: Stress::new(-1.0, 0.0, -1.0),
+            s1: *s1,
+            p0: 1.0,
+        },
         Coupling::Full,
     )
     .unwrap()

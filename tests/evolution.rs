@@ -17,13 +17,15 @@ use rand::Rng;
 
 /// The paper's loading (Section 5): S0 = p0{−1, 0, −1}, S1 = p0{0, 1, 0}, p0 = 1, full coupling.
 fn paper_system(set: &CrackSet, f: f64) -> FrictionSystem {
-    FrictionSystem::from_cracks(
+    FrictionSystem::from_load_case(
         set,
         &Material::default(),
-        f,
-        &Stress::new(-1.0, 0.0, -1.0),
-        &Stress::new(0.0, 1.0, 0.0),
-        1.0,
+        &crackdamp::loading::LoadCase {
+            friction: f,
+            s0: Stress::new(-1.0, 0.0, -1.0),
+            s1: Stress::new(0.0, 1.0, 0.0),
+            p0: 1.0,
+        },
         Coupling::Full,
     )
     .unwrap()
@@ -107,7 +109,18 @@ fn uncoupled_cracks_equal_eq44_with_separation_and_mean_shear() {
         (Stress::new(-1.0, 0.0, -1.0), Stress::new(0.0, 1.0, 0.0)),
         (Stress::new(-1.0, 0.3, -0.6), Stress::new(0.4, 1.0, -0.2)),
     ] {
-        let sys = FrictionSystem::from_cracks(&set, &mat, 0.5, &s0, &s1, 1.0, Coupling::None).unwrap();
+        let sys = FrictionSystem::from_load_case(
+            &set,
+            &mat,
+            &crackdamp::loading::LoadCase {
+                friction: 0.5,
+                s0: s0,
+                s1: s1,
+                p0: 1.0,
+            },
+            Coupling::None,
+        )
+        .unwrap();
         for lambda in [0.3, 1.0, 2.5, 6.0] {
             let res = run(&sys, lambda);
             let w = res.w.unwrap();
@@ -177,13 +190,15 @@ fn energy_balance_on_every_piece_and_loop_area() {
 #[test]
 fn laws_hold_at_every_event() {
     let set = common::random_set(12, 0.08, 11);
-    let sys = FrictionSystem::from_cracks(
+    let sys = FrictionSystem::from_load_case(
         &set,
         &Material::default(),
-        0.5,
-        &Stress::new(-1.0, 0.2, -0.8),
-        &Stress::new(0.3, 1.0, 0.0),
-        1.0,
+        &crackdamp::loading::LoadCase {
+            friction: 0.5,
+            s0: Stress::new(-1.0, 0.2, -0.8),
+            s1: Stress::new(0.3, 1.0, 0.0),
+            p0: 1.0,
+        },
         Coupling::Full,
     )
     .unwrap();
@@ -227,17 +242,30 @@ fn rigid_rotation_invariance() {
     let mat = Material::default();
     let (s0, s1) = (Stress::new(-1.0, 0.1, -0.7), Stress::new(0.2, 1.0, -0.1));
     for lambda in [0.9, 3.0] {
-        let base = FrictionSystem::from_cracks(&set, &mat, 0.6, &s0, &s1, 1.0, Coupling::Full).unwrap();
+        let base = FrictionSystem::from_load_case(
+            &set,
+            &mat,
+            &crackdamp::loading::LoadCase {
+                friction: 0.6,
+                s0: s0,
+                s1: s1,
+                p0: 1.0,
+            },
+            Coupling::Full,
+        )
+        .unwrap();
         let w0 = run(&base, lambda).w.unwrap();
         for theta in [0.3, 2.0, -1.1] {
             let rs = set.transformed(theta, 0.7, -0.4).unwrap();
-            let sys = FrictionSystem::from_cracks(
+            let sys = FrictionSystem::from_load_case(
                 &rs,
                 &mat,
-                0.6,
-                &s0.rotated(theta),
-                &s1.rotated(theta),
-                1.0,
+                &crackdamp::loading::LoadCase {
+                    friction: 0.6,
+                    s0: s0.rotated(theta),
+                    s1: s1.rotated(theta),
+                    p0: 1.0,
+                },
                 Coupling::Full,
             )
             .unwrap();
@@ -316,13 +344,15 @@ fn separation_frictionless_and_zero_amplitude() {
     // f = 0: no dissipation, and no failure, with and without separation.
     let set = common::random_set(6, 0.1, 2);
     for s1 in [Stress::new(0.0, 1.0, 0.0), Stress::new(0.0, 1.0, 2.0)] {
-        let sys = FrictionSystem::from_cracks(
+        let sys = FrictionSystem::from_load_case(
             &set,
             &Material::default(),
-            0.0,
-            &Stress::new(-1.0, 0.0, -1.0),
-            &s1,
-            1.0,
+            &crackdamp::loading::LoadCase {
+                friction: 0.0,
+                s0: Stress::new(-1.0, 0.0, -1.0),
+                s1: s1,
+                p0: 1.0,
+            },
             Coupling::Full,
         )
         .unwrap();
@@ -342,13 +372,15 @@ fn separation_frictionless_and_zero_amplitude() {
 fn initial_ramp_through_degenerate_start() {
     let set = common::random_set(8, 0.08, 4);
     // S0 opens some cracks: v0 = 0 is not admissible, so the ramp is used.
-    let sys = FrictionSystem::from_cracks(
+    let sys = FrictionSystem::from_load_case(
         &set,
         &Material::default(),
-        0.5,
-        &Stress::new(-1.0, 0.0, 0.3),
-        &Stress::new(0.0, 1.0, 0.0),
-        1.0,
+        &crackdamp::loading::LoadCase {
+            friction: 0.5,
+            s0: Stress::new(-1.0, 0.0, 0.3),
+            s1: Stress::new(0.0, 1.0, 0.0),
+            p0: 1.0,
+        },
         Coupling::Full,
     )
     .unwrap();
@@ -491,7 +523,18 @@ fn single_crack_equals_single_node_solver() {
         );
         let f = r.random_range(0.1..1.0);
         let lambda = r.random_range(0.0..3.0);
-        let sys = FrictionSystem::from_cracks(&set, &mat, f, &s0, &s1, 1.0, Coupling::Full).unwrap();
+        let sys = FrictionSystem::from_load_case(
+            &set,
+            &mat,
+            &crackdamp::loading::LoadCase {
+                friction: f,
+                s0: s0,
+                s1: s1,
+                p0: 1.0,
+            },
+            Coupling::Full,
+        )
+        .unwrap();
         let k = sys.stiffness[(0, 0)];
         let v0 = r.random_range(-1.0..1.0) * sys.mean_load[1].abs() * f / k;
         let res = run_cycles(
@@ -569,13 +612,15 @@ fn incremental_converges_to_exact() {
 fn stress_paths_are_rate_independent() {
     let set = common::random_set(8, 0.1, 31);
     let mat = Material::default();
-    let sys = FrictionSystem::from_cracks(
+    let sys = FrictionSystem::from_load_case(
         &set,
         &mat,
-        0.5,
-        &Stress::new(-1.0, 0.0, -1.0),
-        &Stress::default(),
-        1.0,
+        &crackdamp::loading::LoadCase {
+            friction: 0.5,
+            s0: Stress::new(-1.0, 0.0, -1.0),
+            s1: Stress::default(),
+            p0: 1.0,
+        },
         Coupling::Full,
     )
     .unwrap();

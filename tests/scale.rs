@@ -42,7 +42,18 @@ fn population(n: usize, seed: u64) -> CrackSet {
 
 /// The coupled dense system of `set` under this file's load case (F, S0, S1, p0 = 1).
 fn coupled(set: &CrackSet, mat: &Material) -> FrictionSystem {
-    FrictionSystem::from_cracks(set, mat, F, &s0(), &s1(), 1.0, Coupling::Full).unwrap()
+    FrictionSystem::from_load_case(
+        set,
+        mat,
+        &crackdamp::loading::LoadCase {
+            friction: F,
+            s0: s0(),
+            s1: s1(),
+            p0: 1.0,
+        },
+        Coupling::Full,
+    )
+    .unwrap()
 }
 
 fn exact_w(sys: &FrictionSystem) -> f64 {
@@ -64,7 +75,18 @@ fn sparse_system(set: &CrackSet, mat: &Material, eps: f64) -> FrictionSystem {
     assert!(op.levels() >= 2, "the FMM tree must be exercised");
     let m = op.to_dense();
     let ms = (&m + m.transpose()) * 0.5;
-    let dense = FrictionSystem::from_cracks(set, mat, F, &s0(), &s1(), 1.0, Coupling::Full).unwrap();
+    let dense = FrictionSystem::from_load_case(
+        set,
+        mat,
+        &crackdamp::loading::LoadCase {
+            friction: F,
+            s0: s0(),
+            s1: s1(),
+            p0: 1.0,
+        },
+        Coupling::Full,
+    )
+    .unwrap();
     FrictionSystem::new(ms, dense.friction, dense.mean_load, dense.amplitude).unwrap()
 }
 
@@ -127,7 +149,18 @@ fn large_n_converges_to_exact_solver_with_steps() {
 
     // Uncoupled: exact (Eq. 44 sum) at 2 and 8 steps per half cycle.
     let unc = crackdamp::uncoupled::dissipation(&set, &mat, &LoadCase::new(F, s0(), s1()), LAMBDA).unwrap();
-    let sys0 = FrictionSystem::from_cracks(&set, &mat, F, &s0(), &s1(), 1.0, Coupling::None).unwrap();
+    let sys0 = FrictionSystem::from_load_case(
+        &set,
+        &mat,
+        &crackdamp::loading::LoadCase {
+            friction: F,
+            s0: s0(),
+            s1: s1(),
+            p0: 1.0,
+        },
+        Coupling::None,
+    )
+    .unwrap();
     let prob0 = LargeProblem::from_system(&sys0).unwrap();
     for steps in [2, 8] {
         let opts = LargeOptions {
@@ -389,11 +422,22 @@ fn uncoupled_sums_at_scale_agree() {
 /// 0.606218 (relative error 3.7e-6 at the default eps), 20 LPs.
 #[test]
 fn lambda2_sparse_matches_dense_lp() {
-    use crackdamp::shakedown_sparse::{Lambda2Options, Lambda2Status, lambda2_dense, lambda2_sparse};
+    use crackdamp::shakedown::large_n::{Lambda2Options, Lambda2Status, lambda2_dense, lambda2_sparse};
     let set = population(120, 5);
     let mat = Material::default();
     let unc = crackdamp::uncoupled::dissipation(&set, &mat, &LoadCase::new(F, s0(), s1()), LAMBDA).unwrap();
-    let sys0 = FrictionSystem::from_cracks(&set, &mat, F, &s0(), &s1(), 1.0, Coupling::None).unwrap();
+    let sys0 = FrictionSystem::from_load_case(
+        &set,
+        &mat,
+        &crackdamp::loading::LoadCase {
+            friction: F,
+            s0: s0(),
+            s1: s1(),
+            p0: 1.0,
+        },
+        Coupling::None,
+    )
+    .unwrap();
     let r0 = lambda2_dense(&sys0).unwrap();
     assert_eq!(r0.status, Lambda2Status::Converged);
     let lu = unc.lambda_uncoupled.unwrap();
@@ -456,8 +500,8 @@ fn lambda2_sparse_matches_dense_lp() {
 /// not more.
 #[test]
 fn lambda2_sparse_converges_to_dense_simplex_as_eps_tightens() {
+    use crackdamp::shakedown::large_n::{Lambda2Options, lambda2_sparse};
     use crackdamp::shakedown::{LpMethod, lambda2_bound};
-    use crackdamp::shakedown_sparse::{Lambda2Options, lambda2_sparse};
     let set = population(150, 3);
     let mat = Material::default();
     let sys = coupled(&set, &mat);
@@ -550,8 +594,8 @@ fn shakedown_command_large_n() {
 /// the LP's own accuracy (measured 5.7e-9 at N = 1000).
 #[test]
 fn lambda2_sparse_bracket_contains_the_dense_lp_value() {
+    use crackdamp::shakedown::large_n::{Lambda2Options, Lambda2Status, lambda2_sparse};
     use crackdamp::shakedown::{LpMethod, lambda2_bound};
-    use crackdamp::shakedown_sparse::{Lambda2Options, Lambda2Status, lambda2_sparse};
     let set = population(150, 3);
     let mat = Material::default();
     let sys = coupled(&set, &mat);
@@ -608,7 +652,7 @@ fn lambda2_sparse_bracket_contains_the_dense_lp_value() {
 /// instead of printing a number; its certified lower bound stays admissible.
 #[test]
 fn lambda2_sparse_reports_unconverged_iteration() {
-    use crackdamp::shakedown_sparse::{Lambda2Options, Lambda2Status, lambda2_sparse};
+    use crackdamp::shakedown::large_n::{Lambda2Options, Lambda2Status, lambda2_sparse};
     let set = population(120, 5);
     let opts = Lambda2Options {
         max_iter: 1,
@@ -624,12 +668,23 @@ fn lambda2_sparse_reports_unconverged_iteration() {
 /// λ2 separation-limited, and the values agree (to the sparse model's error).
 #[test]
 fn lambda2_sparse_names_the_separating_crack() {
+    use crackdamp::shakedown::large_n::{Lambda2Options, Lambda2Status, lambda2_sparse};
     use crackdamp::shakedown::{LpMethod, ShakedownStatus, lambda2_bound};
-    use crackdamp::shakedown_sparse::{Lambda2Options, Lambda2Status, lambda2_sparse};
     let set = population(60, 2);
     let mat = Material::default();
     let (s0, s1) = (Stress::new(-1.0, 0.0, -1.0), Stress::new(1.0, 0.0, 1.0));
-    let sys = FrictionSystem::from_cracks(&set, &mat, F, &s0, &s1, 1.0, Coupling::Full).unwrap();
+    let sys = FrictionSystem::from_load_case(
+        &set,
+        &mat,
+        &crackdamp::loading::LoadCase {
+            friction: F,
+            s0: s0,
+            s1: s1,
+            p0: 1.0,
+        },
+        Coupling::Full,
+    )
+    .unwrap();
     let dense = lambda2_bound(&sys, LpMethod::Simplex);
     assert_eq!(dense.status, ShakedownStatus::SeparationLimited);
     let r = lambda2_sparse(&set, &mat, F, &s0, &s1, 1.0, &Lambda2Options::default()).unwrap();

@@ -42,7 +42,18 @@ fn random_cracks(n: usize, a_mean: f64, seed: u64) -> CrackSet {
 }
 
 fn crack_system(set: &CrackSet, f: f64, coupling: Coupling) -> FrictionSystem {
-    FrictionSystem::from_cracks(set, &Material::default(), f, &S0, &S1, 1.0, coupling).unwrap()
+    FrictionSystem::from_load_case(
+        set,
+        &Material::default(),
+        &crackdamp::loading::LoadCase {
+            friction: f,
+            s0: S0,
+            s1: S1,
+            p0: 1.0,
+        },
+        coupling,
+    )
+    .unwrap()
 }
 
 fn lambda_u(sys: &FrictionSystem) -> f64 {
@@ -882,13 +893,15 @@ fn melan_node_bound_is_the_onset_of_eq44() {
 #[test]
 fn zero_bounds_separation_and_frictionless_statuses() {
     let set = random_cracks(10, 0.1, 3);
-    let sys = FrictionSystem::from_cracks(
+    let sys = FrictionSystem::from_load_case(
         &set,
         &Material::default(),
-        0.6,
-        &Stress::new(0.0, 0.0, -1.0),
-        &Stress::new(1.0, 0.0, 1.0),
-        1.0,
+        &crackdamp::loading::LoadCase {
+            friction: 0.6,
+            s0: Stress::new(0.0, 0.0, -1.0),
+            s1: Stress::new(1.0, 0.0, 1.0),
+            p0: 1.0,
+        },
         Coupling::Full,
     )
     .unwrap();
@@ -900,13 +913,15 @@ fn zero_bounds_separation_and_frictionless_statuses() {
     assert!(b.lambda2.is_some_and(|l| l > 0.0) && b.lambda2_detail.separation_node.is_some());
     assert_eq!(b.separation_node, b.lambda2_detail.separation_node);
 
-    let frictionless = FrictionSystem::from_cracks(
+    let frictionless = FrictionSystem::from_load_case(
         &set,
         &Material::default(),
-        0.0,
-        &Stress::new(-1.0, 0.0, -1.0),
-        &Stress::new(0.0, 1.0, 0.0),
-        1.0,
+        &crackdamp::loading::LoadCase {
+            friction: 0.0,
+            s0: Stress::new(-1.0, 0.0, -1.0),
+            s1: Stress::new(0.0, 1.0, 0.0),
+            p0: 1.0,
+        },
         Coupling::Full,
     )
     .unwrap();

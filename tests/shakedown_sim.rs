@@ -18,13 +18,15 @@ fn bounds_agree_with_simulation() {
     let mut some_between = 0;
     for seed in [3u64, 5, 8] {
         let set = common::random_set(10, 0.1, seed);
-        let sys = FrictionSystem::from_cracks(
+        let sys = FrictionSystem::from_load_case(
             &set,
             &Material::default(),
-            0.6,
-            &Stress::new(-1.0, 0.0, -1.0),
-            &Stress::new(0.0, 1.0, 0.0),
-            1.0,
+            &crackdamp::loading::LoadCase {
+                friction: 0.6,
+                s0: Stress::new(-1.0, 0.0, -1.0),
+                s1: Stress::new(0.0, 1.0, 0.0),
+                p0: 1.0,
+            },
             Coupling::Full,
         )
         .unwrap();

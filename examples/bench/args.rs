@@ -1,8 +1,8 @@
 //! Command-line options of the benchmarks.
 
 use crate::BenchError;
+use crackdamp::large_n::LargeOptions;
 use crackdamp::material::{Material, Plane};
-use crackdamp::solver::largen::LargeOptions;
 use std::path::PathBuf;
 
 /// Benchmarks of crackdamp's large-N path.

@@ -8,13 +8,13 @@ use crate::args::{
 use crate::machine::{Clock, machine, peak_rss_bytes};
 use crate::{BenchError, BenchResult, EXIT_SOLVER, emit, print_json};
 use crackdamp::geometry::CrackSet;
+use crackdamp::large_n::{LargeOptions, LargeResult, Method, choose_method, run_large};
 use crackdamp::loading::{LoadCase, Stress};
 use crackdamp::material::Material;
 use crackdamp::population::{PopulationSpec, generate, interaction_coefficient};
 use crackdamp::solver::NoTrace;
 use crackdamp::solver::auto;
 use crackdamp::solver::cycle::{CycleOptions, CycleResult, LoadProgram, run_cycles};
-use crackdamp::solver::largen::{LargeOptions, LargeResult, Method, choose_method, run_large};
 use crackdamp::system::{Coupling, FrictionSystem};
 use crackdamp::uncoupled;
 use serde_json::{Value, json};
@@ -160,7 +160,7 @@ pub fn run(a: &Args) -> BenchResult {
 }
 
 fn lambda2_bench(a: &Lambda2Args) -> BenchResult {
-    use crackdamp::shakedown_sparse::{Lambda2Options, Lambda2Status, lambda2_dense, lambda2_sparse};
+    use crackdamp::shakedown::large_n::{Lambda2Options, Lambda2Status, lambda2_dense, lambda2_sparse};
     let ld = loads(&a.load)?;
     let (set, interaction) = population(a.n, a.load.mean_a, a.load.seed)?;
     let mut opts = Lambda2Options::default();

@@ -22,7 +22,6 @@ pub mod cycle;
 pub mod exact;
 pub mod incremental;
 pub mod init;
-pub mod largen;
 
 use crate::system::FrictionSystem;
 use nalgebra::DVector;

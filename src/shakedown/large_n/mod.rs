@@ -1,5 +1,5 @@
 //! λ2 for large populations: the complete-contact shakedown LP with the sparse operator
-//! of [`crate::sparse`].
+//! of [`crate::large_n`].
 //!
 //! # The LP
 //! Under `F = F0 + λ g F1` (g between ±1) a state with constant slips `v` and `w = 0`
@@ -92,10 +92,10 @@
 use crate::error::InputError;
 use crate::geometry::CrackSet;
 use crate::influence::pair_far_field;
+use crate::large_n::{SparseOptions, SparseStiffness};
 use crate::loading::{LoadCase, Stress, nodal_forces};
 use crate::material::Material;
 use crate::shakedown::{Lambda2Bound, LpCertificate, ShakedownStatus};
-use crate::sparse::{SparseOptions, SparseStiffness};
 use crate::system::FrictionSystem;
 use ::clarabel::algebra::CscMatrix;
 use ::clarabel::solver::{
@@ -131,7 +131,7 @@ pub const LAMBDA_CAP: f64 = 1e6;
 /// Settings of [`lambda2_sparse`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Lambda2Options {
-    /// Sparse-operator accuracy. Default [`crate::sparse::DEFAULT_EPS`]; valid as there.
+    /// Sparse-operator accuracy. Default [`crate::large_n::DEFAULT_EPS`]; valid as there.
     pub eps: f64,
     /// FMM leaf size (performance only). Default 32.
     pub leaf_target: usize,
@@ -154,7 +154,7 @@ pub struct Lambda2Options {
 impl Default for Lambda2Options {
     fn default() -> Self {
         Lambda2Options {
-            eps: crate::sparse::DEFAULT_EPS,
+            eps: crate::large_n::DEFAULT_EPS,
             leaf_target: 32,
             tol: 1e-9,
             bind_tol: 1e-7,
