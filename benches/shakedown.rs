@@ -11,7 +11,7 @@
 //!
 //! Group `lambda2_random_sets`: λ2 at N = 1000 on six random sets (seeds 1, 2, 3, 5, 6,
 //! 2024), so that the figure is not one lucky realisation. Measurements and their
-//! history: `docs/perf/shakedown.md`; current figures: README, "Speed".
+//! history: `docs/performance.md`; current figures: README, "Speed".
 
 use crackdamp::geometry::{Crack, CrackSet, segment_distance};
 use crackdamp::loading::Stress;

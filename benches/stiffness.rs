@@ -4,7 +4,7 @@
 //! Cracks: [`crackdamp::samples::rejection_set`] at the shakedown benches' density
 //! (`N ā² = 0.025` in the unit square, seeded, so every run times the same set). At these
 //! sizes every pair is within the exact range (the far-field switch needs r ≳ 2000 a), so
-//! this times the exact Eqs. (24)–(33) throughout. Timings: docs/perf/uncoupled.md.
+//! this times the exact Eqs. (24)–(33) throughout. Timings: docs/performance.md.
 //!
 //! Run: `cargo bench --bench stiffness -- --warm-up-time 1 --measurement-time 3`.
 

@@ -642,30 +642,14 @@ fn stress_paths_are_rate_independent() {
     let opts = CycleOptions::default();
     let coarse = run_cycles(
         &sys,
-        &LoadProgram::stress_path(
-            &set,
-            &StressPath {
-                vertices: verts.clone(),
-                p0: 1.0,
-            },
-            1.0,
-        )
-        .unwrap(),
+        &LoadProgram::stress_path(&set, &StressPath::about_first_vertex(verts.clone(), 1.0), 1.0).unwrap(),
         None,
         &opts,
         &mut NoTrace,
     );
     let finer = run_cycles(
         &sys,
-        &LoadProgram::stress_path(
-            &set,
-            &StressPath {
-                vertices: fine,
-                p0: 1.0,
-            },
-            1.0,
-        )
-        .unwrap(),
+        &LoadProgram::stress_path(&set, &StressPath::about_first_vertex(fine, 1.0), 1.0).unwrap(),
         None,
         &opts,
         &mut NoTrace,

@@ -236,10 +236,7 @@ fn large_n_takes_stress_paths() {
             Stress::new(-1.0 + 0.9 * t.cos(), 0.9 * t.sin(), -1.0 - 0.9 * t.cos())
         })
         .collect();
-    let path = StressPath {
-        vertices: verts.clone(),
-        p0: 1.0,
-    };
+    let path = StressPath::about_first_vertex(verts.clone(), 1.0);
     let case = LoadCase::new(0.5, verts[0], Stress::default());
     let sys = FrictionSystem::from_load_case(&set, &mat, &case, Coupling::Full).unwrap();
     let exact = run_cycles(
@@ -260,18 +257,16 @@ fn large_n_takes_stress_paths() {
     assert!(r.cycle.converged, "{:?}", r.cycle.failure);
     let (we, wl) = (exact.w.unwrap(), r.cycle.w.unwrap());
     assert!(we > 0.0 && (wl / we - 1.0).abs() < 1e-2, "{wl} vs {we}");
-    // λ about the mean: the path at λ = 0.5 is the path whose vertices are halfway to the mean.
-    let mean = verts
-        .iter()
-        .fold(Stress::default(), |a, s| a.plus(s))
-        .scaled(0.25);
-    let half = StressPath {
-        vertices: verts
+    // λ scales the path about its centre, here its first vertex: the path at λ = 0.5 is
+    // the path whose vertices are halfway to the first one.
+    let c = verts[0];
+    let half = StressPath::about_first_vertex(
+        verts
             .iter()
-            .map(|s| mean.plus(&s.plus(&mean.scaled(-1.0)).scaled(0.5)))
+            .map(|s| c.plus(&s.plus(&c.scaled(-1.0)).scaled(0.5)))
             .collect(),
-        p0: 1.0,
-    };
+        1.0,
+    );
     let a = run_cycles(
         &sys,
         &LoadProgram::stress_path(&set, &path, 0.5).unwrap(),
@@ -287,7 +282,7 @@ fn large_n_takes_stress_paths() {
         &mut NoTrace,
     );
     assert!((a.w.unwrap() - b.w.unwrap()).abs() <= 1e-9 * a.w.unwrap().abs().max(1e-300));
-    // λ = 0: the constant mean load, nothing dissipates.
+    // λ = 0: the constant load at the centre, nothing dissipates.
     let z = run_cycles(
         &sys,
         &LoadProgram::stress_path(&set, &path, 0.0).unwrap(),
@@ -465,4 +460,40 @@ fn cli_rejects_options_that_do_not_apply() {
     assert_eq!(c, 0, "{e}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert!(v["W"].as_f64().unwrap() > 0.0);
+}
+
+/// One meaning of λ on a path for the command line and studies: a study's path `s0 + d_k`
+/// ([`StressPath::about`]) and the same vertices read as a file centred on its first
+/// vertex agree when `s0` is that vertex, at every λ, and both start at the centre.
+#[test]
+fn path_scaling_is_one_rule_for_files_and_studies() {
+    let s0 = Stress::new(-1.0, 0.1, -0.8);
+    let d = [
+        Stress::default(),
+        Stress::new(0.3, 0.5, -0.2),
+        Stress::new(-0.4, 0.2, 0.1),
+    ];
+    let study = StressPath::about(s0, &d, 2.0);
+    let file = StressPath::about_first_vertex(study.vertices.clone(), 2.0);
+    assert_eq!(study.start(), s0.scaled(2.0));
+    assert_eq!(file.start(), study.start());
+    for lambda in [0.0, 0.5, 1.0, 3.0] {
+        for ((a, b), dk) in study
+            .scaled_vertices(lambda)
+            .iter()
+            .zip(file.scaled_vertices(lambda))
+            .zip(&d)
+        {
+            let want = s0.plus(&dk.scaled(lambda)).scaled(2.0);
+            // Two roundings of O(1) stresses: 4 ulp of the largest component.
+            for (x, y) in [
+                (a.sxx, want.sxx),
+                (a.sxy, want.sxy),
+                (a.syy, want.syy),
+                (b.sxx, want.sxx),
+            ] {
+                assert!((x - y).abs() <= 4.0 * f64::EPSILON * 8.0, "{x} vs {y}");
+            }
+        }
+    }
 }

@@ -302,8 +302,10 @@ fn a_study_in_si_units_gives_the_same_dimensionless_results() {
     let dir = scratch("units");
     std::fs::write(dir.join("unit.csv"), cracks_csv(1.0)).unwrap();
     std::fs::write(dir.join("si.csv"), cracks_csv(1e3)).unwrap();
-    let unit = file_study(&dir, "unit.csv", NO_FIGURES);
-    let mut si = file_study(&dir, "si.csv", NO_FIGURES);
+    // The W(λ) figure asks the plan for the shakedown bounds λ1, λ2.
+    const W_LAMBDA: &str = "[output]\nfigures = [\"w_lambda\"]\n";
+    let unit = file_study(&dir, "unit.csv", W_LAMBDA);
+    let mut si = file_study(&dir, "si.csv", W_LAMBDA);
     si.material.mu = 3e10;
     si.load[0].p0 = 1e8;
     si.population[0].area = Some(1.5e6);

@@ -141,13 +141,12 @@ fn read_path(path: &Path, p0: f64) -> Result<StressPath, CliError> {
             path.display()
         )));
     }
-    Ok(StressPath {
-        vertices: rows
-            .into_iter()
+    Ok(StressPath::about_first_vertex(
+        rows.into_iter()
             .map(|(_, v)| Stress::new(v[0], v[1], v[2]))
             .collect(),
         p0,
-    })
+    ))
 }
 
 /// Reject options that do not apply to the method that will run (naming both options).
@@ -198,13 +197,11 @@ fn crack_input(a: &Args, set: CrackSet) -> Result<CrackInput, CliError> {
     let (case, path) = if let Some(pp) = &a.path {
         let path = read_path(pp, p0)?;
         path.validate(a.lambda).map_err(flag_error)?;
-        // The dense system's mean load is the (scaled) start vertex.
-        let unit = StressPath {
-            p0: 1.0,
-            ..path.clone()
-        };
-        let start = unit.scaled_vertices(a.lambda)[0];
-        (LoadCase::new(f, start, Stress::default()).with_p0(p0), Some(path))
+        // The dense system's mean load is the path's start, its centre.
+        (
+            LoadCase::new(f, path.centre, Stress::default()).with_p0(p0),
+            Some(path),
+        )
     } else {
         let need = |s: &Option<String>, name: &str| {
             s.as_deref()

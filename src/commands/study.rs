@@ -20,10 +20,12 @@ impl From<StudyError> for CliError {
             }
             _ => e.to_string(),
         };
-        CliError {
-            code: EXIT_INPUT,
-            message,
-        }
+        // Results that could not be written are an output failure, not bad input.
+        let code = match e {
+            StudyError::Write { .. } => super::EXIT_OUTPUT,
+            _ => EXIT_INPUT,
+        };
+        CliError { code, message }
     }
 }
 
@@ -35,7 +37,10 @@ pub fn emit(text: &str) -> Result<(), CliError> {
     match out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
         Ok(()) => Ok(()),
         Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => std::process::exit(0),
-        Err(e) => Err(CliError::input(format!("could not write to stdout: {e}"))),
+        Err(e) => Err(CliError {
+            code: super::EXIT_OUTPUT,
+            message: format!("could not write to stdout: {e}"),
+        }),
     }
 }
 

@@ -149,7 +149,7 @@
 //! time about O(N³) for λ2 (G and the interior point) plus O(N²) per simplex pivot. For
 //! more cracks the sparse operator's λ2 ([`large_n`], no λ1) is used; `bounds` chooses by
 //! [`crate::solver::auto::choose_bounds_model`]. Measurements and the approaches tried are
-//! in `docs/perf/shakedown.md`.
+//! in `docs/performance.md` (shakedown section).
 //!
 //! # Files
 //!

@@ -68,37 +68,58 @@ pub const ACTIVE_TOL_FACTOR: f64 = 100.0;
 /// floating-point numbers.
 pub const SCALE_RANGE: (f64, f64) = (1e-150, 1e150);
 
-/// A closed path of far-field stress vertices `S_k` (in units of `p0`) and the stress
-/// scale `p0`.
+/// A closed path of far-field stress vertices `S_k` (in units of `p0`), its centre `S_c`
+/// and the stress scale `p0`.
+///
+/// The one meaning of the load factor for a path: λ scales the path about its centre,
+/// vertex k at λ being `p0 (S_c + λ (S_k − S_c))`, and a run starts at the centre `p0 S_c`
+/// (g = 0), as proportional loading `S0 ± λ S1` starts at `S0`. A path read from a file is
+/// centred on its first vertex ([`StressPath::about_first_vertex`]); a study's path is
+/// given as offsets `d_k` about its mean stress `s0` ([`StressPath::about`] with
+/// `S_k = s0 + d_k`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct StressPath {
     /// Vertices in units of `p0`, visited in order and closed back to the first (≥ 2).
     pub vertices: Vec<Stress>,
+    /// The centre `S_c` about which λ scales the path, in units of `p0`; the run starts here.
+    pub centre: Stress,
     /// Stress scale `p0`, finite and > 0.
     pub p0: f64,
 }
 
 impl StressPath {
-    /// The vertices at load factor `lambda`, in absolute stress: the path scaled by λ about
-    /// the arithmetic mean `S̄` of its vertices, `p0 (S̄ + λ (S_k − S̄))`. λ = 1 is the
-    /// path as given; λ scales the oscillating part and keeps the mean, as for
-    /// proportional loading (whose vertices `S0 ± λ S1` have mean `S0`).
+    /// The path through `vertices`, centred on its first vertex.
+    pub fn about_first_vertex(vertices: Vec<Stress>, p0: f64) -> Self {
+        let centre = vertices.first().copied().unwrap_or_default();
+        StressPath { vertices, centre, p0 }
+    }
+
+    /// The path `centre + offsets[k]`, centred on `centre` (a study's `s0` and `path`).
+    pub fn about(centre: Stress, offsets: &[Stress], p0: f64) -> Self {
+        StressPath {
+            vertices: offsets.iter().map(|d| centre.plus(d)).collect(),
+            centre,
+            p0,
+        }
+    }
+
+    /// The vertices at load factor `lambda`, in absolute stress:
+    /// `p0 (S_c + λ (S_k − S_c))`. λ = 1 is the path exactly as given.
     pub fn scaled_vertices(&self, lambda: f64) -> Vec<Stress> {
-        // λ = 1 is the path exactly as given (no round-off from the mean).
         #[allow(clippy::float_cmp)]
         if lambda == 1.0 {
             return self.vertices.iter().map(|s| s.scaled(self.p0)).collect();
         }
-        let m = self.vertices.len().max(1) as f64;
-        let sum = self.vertices.iter().fold(Stress::default(), |a, s| a.plus(s));
-        let mean = sum.scaled(1.0 / m);
+        let c = self.centre;
         self.vertices
             .iter()
-            .map(|s| {
-                mean.plus(&s.plus(&mean.scaled(-1.0)).scaled(lambda))
-                    .scaled(self.p0)
-            })
+            .map(|s| c.plus(&s.plus(&c.scaled(-1.0)).scaled(lambda)).scaled(self.p0))
             .collect()
+    }
+
+    /// The start of a run on this path, `p0 S_c`.
+    pub fn start(&self) -> Stress {
+        self.centre.scaled(self.p0)
     }
 
     /// Check: at least two vertices, finite components, `p0` finite and > 0, `lambda`
@@ -113,6 +134,10 @@ impl StressPath {
             .position(|s| ![s.sxx, s.sxy, s.syy].iter().all(|x| x.is_finite()))
         {
             return Err(InputError::invalid("path", format!("vertex {k} is not finite")));
+        }
+        let c = self.centre;
+        if ![c.sxx, c.sxy, c.syy].iter().all(|x| x.is_finite()) {
+            return Err(InputError::invalid("path", "the centre is not finite"));
         }
         if !(self.p0.is_finite() && self.p0 > 0.0) {
             return Err(InputError::invalid(
@@ -160,7 +185,8 @@ impl LoadProgram {
     }
 
     /// A closed path of far-field stress states (vertex k at coordinate g = k) at load
-    /// factor `lambda` ([`StressPath::scaled_vertices`]), starting at the first vertex.
+    /// factor `lambda` ([`StressPath::scaled_vertices`]), starting at its centre
+    /// ([`StressPath::start`]).
     /// Non-proportional loading (e.g. rotating principal axes) is a path with more than
     /// two distinct directions.
     pub fn stress_path(set: &CrackSet, path: &StressPath, lambda: f64) -> Result<Self, InputError> {
@@ -172,7 +198,7 @@ impl LoadProgram {
             .map(|(k, s)| (k as f64, nodal_forces(set, s)))
             .collect();
         Ok(LoadProgram {
-            start: vertices[0].1.clone(),
+            start: nodal_forces(set, &path.start()),
             vertices,
         })
     }

@@ -9,9 +9,8 @@
 //! merge) gives the same tables as the computed one.
 
 use super::plan::{Group, Plan, Point};
-use crate::loading::nodal_forces;
 use crate::solver::NoTrace;
-use crate::solver::cycle::{CycleOptions, LoadProgram, Method, RunStatus, run_cycles};
+use crate::solver::cycle::{CycleOptions, LoadProgram, Method, RunStatus, StressPath, run_cycles};
 use crate::solver::init::SlipSampler;
 use crate::system::FrictionSystem;
 use crate::uncoupled::{self, Branch, UncoupledResult};
@@ -123,29 +122,17 @@ impl PointRecord {
 }
 
 /// The load program of a group at load factor λ: `F0 + λ g F1` (proportional) or the
-/// path vertices `F(p0 (S0 + λ d_k))` at g = k, starting from `F(p0 S0)`.
+/// path vertices `F(p0 (S0 + λ d_k))` at g = k, starting from `F(p0 S0)`
+/// ([`StressPath::about`] with centre `S0`).
 pub fn program(plan: &Plan, g: &Group, sys: &FrictionSystem, lambda: f64) -> Result<LoadProgram, String> {
     let load = &plan.config.load[g.load];
     if load.s1.is_some() {
         return Ok(LoadProgram::proportional(sys, lambda));
     }
     let set = plan.realisation_of(g).cracks.as_ref().map_err(Clone::clone)?;
-    let mean = load.mean();
-    let vertices = load
-        .oscillation_vertices()
-        .iter()
-        .enumerate()
-        .map(|(k, d)| {
-            (
-                k as f64,
-                nodal_forces(set, &mean.plus(&d.scaled(lambda)).scaled(load.p0)),
-            )
-        })
-        .collect();
-    Ok(LoadProgram {
-        start: sys.mean_load.clone(),
-        vertices,
-    })
+    // The library's one meaning of λ on a path: scaled about its centre, here `s0`.
+    let path = StressPath::about(load.mean(), &load.oscillation_vertices(), load.p0);
+    LoadProgram::stress_path(set, &path, lambda).map_err(|e| e.to_string())
 }
 
 /// Force scale of a program: the largest |F|∞ of its start and vertices (positive).

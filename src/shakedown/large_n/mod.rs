@@ -87,7 +87,7 @@
 //! roughly O(|W|² N) per LP and is practical to N ≈ 10³; the certified bracket is not
 //! limited that way: its upper end is sharp after a few LPs and, stopped at
 //! `gap = 1e-4`, N = 10⁴ takes a few LPs and about 100 MB. Direct evaluation of the model
-//! is O(N²) time and O(N) memory. Measurements: `docs/perf/shakedown.md`.
+//! is O(N²) time and O(N) memory. Measurements: `docs/performance.md` (shakedown section).
 
 use crate::error::InputError;
 use crate::geometry::CrackSet;
