@@ -22,8 +22,32 @@
 //! - **Around them**: [`population`] (random crack sets, Eq. 42), [`solver::init`]
 //!   (admissible initial slips by hit-and-run), [`plot`] (figures).
 //!
-//! Data flows one way: cracks + material → stiffness; stresses → nodal loads;
-//! stiffness + loads + friction → evolution → dissipation.
+//! Data flows one way: cracks + material → stiffness ([`influence`], or the sparse
+//! operator of [`large_n`]) → nodal system ([`system`]); stresses → nodal loads
+//! ([`loading`]); system + loads + friction → evolution ([`solver`]) → dissipation →
+//! studies ([`study`]) → tables and figures ([`plot`]). Method choice for `auto` is one
+//! policy in [`solver::auto`].
+//!
+//! # Equations of the paper and where they are implemented
+//!
+//! | Eq. | what | function |
+//! |---|---|---|
+//! | 3–6, 9, 21 | single crack: displacement jump, self stiffness `k = 16μ/(π(κ+1))` | [`material::Material::k`], [`material::Material::kappa`] (plane stress κ = (3−ν)/(1+ν), errata) |
+//! | 7–8, 12 | mean slip/opening, nodal forces, dissipation rate `Ẇ = −Q v̇` | [`solver::SegmentReport`] (per-node `W_j`), [`solver::exact::Exact`] |
+//! | 15–20 | Coulomb laws (stick, slip, separation) | [`solver::exact::Exact`] (events and rate LCP, [`lcp::lemke`]), [`solver::incremental::Incremental`], [`large_n::node_step`] |
+//! | 22–23, 31–34 | influence coefficients `A, B, D, C` (errata: factor −i, rotation `e^{−i(φ_j−φ_i)}`) | [`influence::pair_exact`], [`influence::stiffness_raw`], [`influence::symmetric_part`] |
+//! | 24–28 | resultant force, `ψ`, `ψ_v`, `ψ_w` (errata: conjugate root, cancellation-free form) | [`influence::psi_v`], [`influence::psi_w`], [`influence::psi_vw`] |
+//! | 29–30 | crack tips in the other crack's frame | [`influence::pair_exact`] |
+//! | 35–37 | branch of `√(ζ² − a²)` (errata: principal argument) | [`influence::psi_vw`] |
+//! | 38–39 | far-field coefficients (errata: the missing `D_ji`) | [`influence::pair_far_field`], [`influence::far_field_ok`]; FMM form in [`large_n::fmm`] |
+//! | 40 | bilateral forces of a far-field stress | [`loading::crack_forces`], [`loading::nodal_forces`] |
+//! | 41 | periodic load `S0 + λ S1 g(t)` | [`loading::LoadCase`], [`solver::cycle::LoadProgram`], [`solver::cycle::StressPath`] |
+//! | 42 | interaction coefficient `I` | [`population::interaction_coefficient`] |
+//! | 43, W* | mean semi-length, `W* = Wμ/((κ+1)p0²ā²)` | [`geometry::CrackSet::mean_a`], [`material::Material::w_star`] |
+//! | §4.2 | shakedown bounds λ1 ≤ λ2, Melan (uncoupled) | [`shakedown::bounds`], [`shakedown::lambda2_bound`], [`shakedown::node_lambda1`], [`shakedown::melan_node_bound`] |
+//! | §4.2 | admissible initial slips | [`solver::init`] |
+//! | §5 | steady cycle, β | [`solver::cycle::run_protocol`], [`solver::cycle::run_cycles`] |
+//! | 44 (App. A) | uncoupled dissipation of one crack (errata: P0 ≤ 0 extension) | [`uncoupled::eq44_detail`], [`uncoupled::SingleNode::eq44`]; sums [`uncoupled::dissipation`], [`uncoupled::dissipation_streaming`] |
 //!
 //! Conventions (see `errata.md` of the paper): unknowns `[v_1..v_N, w_1..w_N]`, forces
 //! `[Q_1..Q_N, P_1..P_N]`, P compressive positive, stresses tension positive, all

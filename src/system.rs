@@ -7,7 +7,7 @@
 //!
 //! with `Ks` (2N×2N, symmetric) ordered like [`crate::influence`], friction coefficients
 //! `f_j ≥ 0`, the mean load `F0` (forces at g = 0) and the amplitude `F1` (change per
-//! unit g at λ = 1). The crack model produces one ([`FrictionSystem::from_cracks`]); a
+//! unit g at λ = 1). The crack model produces one ([`FrictionSystem::from_load_case`]); a
 //! user can also give one directly as JSON ([`FrictionSystem::from_json`]), e.g. from a
 //! finite-element model: the laws (15)–(20) are the same.
 

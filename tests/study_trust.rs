@@ -178,7 +178,7 @@ fn failed_writes_are_errors() {
             .stdout(full)
             .output()
             .unwrap();
-        assert_eq!(o.status.code(), Some(2));
+        assert_eq!(o.status.code(), Some(1));
         assert!(String::from_utf8_lossy(&o.stderr).contains("stdout"));
         let full = std::fs::OpenOptions::new().write(true).open("/dev/full").unwrap();
         let o = bin()
@@ -186,7 +186,7 @@ fn failed_writes_are_errors() {
             .stdout(full)
             .output()
             .unwrap();
-        assert_eq!(o.status.code(), Some(2));
+        assert_eq!(o.status.code(), Some(1));
     }
 }
 

@@ -39,7 +39,7 @@ pub fn emit(text: &str) -> Result<(), CliError> {
         Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => std::process::exit(0),
         Err(e) => Err(CliError {
             code: super::EXIT_OUTPUT,
-            message: format!("could not write to stdout: {e}"),
+            message: format!("cannot write to stdout: {e}"),
         }),
     }
 }

@@ -13,7 +13,7 @@
 //!   [`PopulationSpec::validate`].
 //! - **Algorithm**: [`generate`] draws a realisation by random sequential placement with
 //!   rejection of intersecting cracks, from a seeded portable generator.
-//! - **Result**: [`GeneratedPopulation`] (the validated [`CrackSet`] plus seed, spec and
+//! - **Result**: [`GeneratedPopulation`] (the validated [`CrackSet`](crate::geometry::CrackSet) plus seed, spec and
 //!   metadata, written as `#` provenance lines in the CSV).
 //! - **Rescaling** (Section 5.1): [`rescale_to_interaction`] scales the centre coordinates
 //!   by `c`, which maps `I` to `I/c` exactly (every `r^min` scales by `c`, `a` does not).
@@ -38,7 +38,7 @@
 //! polydisperse populations feasible; the output keeps the draw order, so file order is
 //! uncorrelated with size. A candidate is rejected if its segment comes within
 //! `max(gap, TOUCH_TOL (a_i + a_j))` of an accepted one (the same test as
-//! [`crate::geometry::first_close_pair`], so the result always passes [`CrackSet::new`]).
+//! [`crate::geometry::first_close_pair`], so the result always passes [`CrackSet::new`](crate::geometry::CrackSet::new)).
 //! Accepted segments are stored in a bucket grid by bounding box, so each test is O(1)
 //! expected and generation is near-linear in N. If one crack cannot be placed within
 //! [`PopulationSpec::max_attempts`] attempts, generation stops with an error saying that the

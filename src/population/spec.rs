@@ -44,7 +44,7 @@ pub enum SizeLaw {
         cv: f64,
     },
     /// "Quasi-fractal" power law `p(a) ∝ a^(−α)` on `[a_lo, a_hi]` with `a_hi = ratio · a_lo`
-    /// and `a_lo` chosen so that the mean is `ā` ([`power_law_bounds`]); `α = 1` (log-uniform)
+    /// and `a_lo` chosen so that the mean is `ā` ([`power_law_bounds`](super::power_law_bounds)); `α = 1` (log-uniform)
     /// included. Valid `−10 ≤ α ≤ 10`, `1 < ratio ≤ 1e12` (CLI defaults α = 2, ratio = 10).
     PowerLaw {
         /// Exponent α.
@@ -109,7 +109,7 @@ pub struct PopulationSpec {
     /// error. Default 10 000 ([`DEFAULT_MAX_ATTEMPTS`]); valid ≥ 1.
     pub max_attempts: u64,
     /// If set, rescale the centres (and the box) after generation so that the interaction
-    /// coefficient of Eq. (42) equals this value (Section 5.1, [`rescale_to_interaction`]).
+    /// coefficient of Eq. (42) equals this value (Section 5.1, [`rescale_to_interaction`](super::rescale_to_interaction)).
     /// Default `None`; valid finite and > 0.
     pub target_interaction: Option<f64>,
 }

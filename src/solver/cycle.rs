@@ -3,7 +3,7 @@
 //!
 //! Protocol (fixed; recorded in every output as [`PROTOCOL`]):
 //! 1. Start at the program's start point (g = 0, `S = p0 S0` for proportional loading,
-//!    the first vertex for a path) with the prescribed slips `v0` (default 0) and
+//!    the centre [`StressPath::start`] for a path) with the prescribed slips `v0` (default 0) and
 //!    `w = 0`, if that state is admissible (`P ≥ 0`, `|Q| ≤ fP` to a tolerance of
 //!    `1e-12 ×` force scale). Otherwise `v0` is discarded and the start point is reached
 //!    by a quasi-static proportional ramp `s F_start`, `s: 0 → 1`, from the unloaded

@@ -1,6 +1,6 @@
 //! A uniform-quadtree 2-D fast multipole method for the Cauchy sums of the Eq. (39)
 //! fields (module doc of [`crate::large_n::operator`]): tree and translation operators
-//! here, one function per pass in [`passes`] (P2M, M2M, M2L, L2L, L2P with the adjacent
+//! here, one function per pass in `passes` (P2M, M2M, M2L, L2L, L2P with the adjacent
 //! P2P), the truncation error bound in [`error_bound`]. Cost per evaluation
 //! O(N p + cells · 27 p²) plus the adjacent-leaf direct sums; memory O(N + cells · p).
 

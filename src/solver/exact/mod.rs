@@ -6,13 +6,13 @@
 //!
 //! 1. finds the rates `ẋ` of the current piece from the *equality set* `U` (slip and
 //!    open nodes; stuck nodes have `ẋ = 0`), whose inverse is kept up to date by
-//!    bordering / Schur-complement updates ([`eqset`]), so each event costs O(|U|²), not
+//!    bordering / Schur-complement updates (`eqset`), so each event costs O(|U|²), not
 //!    a fresh 2N×2N solve;
 //! 2. finds the next event exactly: a stuck node reaching `|Q| = fP`, a slipping node
 //!    reaching `P = 0`, an open node reaching `w = 0`;
 //! 3. at the event, solves the *rate problem* of the critical nodes as an LCP (Lemke),
 //!    with the other slip/open nodes condensed out, and proves that its rates are unique
-//!    ([`rate`], [`unique`]); a rate problem whose uniqueness cannot be decided is counted
+//!    (`rate`, `unique`); a rate problem whose uniqueness cannot be decided is counted
 //!    ([`Exact::unverified_events`], nodes in [`Exact::unverified_nodes`]); no solution,
 //!    or several with different rates, stops the run with a [`SegmentFailure`] naming
 //!    the nodes;
@@ -32,7 +32,7 @@
 //! Cost: O(|U|²) per event for the rates and the inverse update, O(|C| |U|²) for the
 //! condensed rate LCP of |C| critical nodes, plus, only for a rate problem that neither
 //! the symmetric-part test nor mode enumeration settles, one O((2N)³) Cholesky for the
-//! small-friction uniqueness test ([`unique`]).
+//! small-friction uniqueness test (`unique`).
 
 mod eqset;
 mod rate;

@@ -81,7 +81,7 @@ pub struct SolverConfig {
     pub max_cycles: usize,
     /// Steady-state tolerance relative to (force scale)/k. Default 1e-12 (tighter than
     /// the `cycle` command's 1e-9, so that min/max over starts are not blurred by the
-    /// steady-state test; see [`super::summary`] for W = 0); 0 < tol ≤ 1e-2.
+    /// steady-state test; see [`crate::study::summary`] for W = 0); 0 < tol ≤ 1e-2.
     #[serde(default = "tol_default")]
     pub tol: f64,
 }

@@ -37,7 +37,7 @@ impl RangeConfig {
 }
 
 /// Extra λ values around the shakedown bounds `[λ1, λ2]` of each system
-/// ([`super::bounds`]): `points` values evenly spaced on `[λ1 − m, λ2 + m]`,
+/// ([`crate::study::bounds`]): `points` values evenly spaced on `[λ1 − m, λ2 + m]`,
 /// `m = margin · max(λ2 − λ1, 0.02 λ2)`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
