@@ -114,8 +114,8 @@ fn uncoupled_cracks_equal_eq44_with_separation_and_mean_shear() {
             &mat,
             &crackdamp::loading::LoadCase {
                 friction: 0.5,
-                s0: s0,
-                s1: s1,
+                s0,
+                s1,
                 p0: 1.0,
             },
             Coupling::None,
@@ -247,8 +247,8 @@ fn rigid_rotation_invariance() {
             &mat,
             &crackdamp::loading::LoadCase {
                 friction: 0.6,
-                s0: s0,
-                s1: s1,
+                s0,
+                s1,
                 p0: 1.0,
             },
             Coupling::Full,
@@ -350,7 +350,7 @@ fn separation_frictionless_and_zero_amplitude() {
             &crackdamp::loading::LoadCase {
                 friction: 0.0,
                 s0: Stress::new(-1.0, 0.0, -1.0),
-                s1: s1,
+                s1,
                 p0: 1.0,
             },
             Coupling::Full,
@@ -528,8 +528,8 @@ fn single_crack_equals_single_node_solver() {
             &mat,
             &crackdamp::loading::LoadCase {
                 friction: f,
-                s0: s0,
-                s1: s1,
+                s0,
+                s1,
                 p0: 1.0,
             },
             Coupling::Full,

@@ -678,8 +678,8 @@ fn lambda2_sparse_names_the_separating_crack() {
         &mat,
         &crackdamp::loading::LoadCase {
             friction: F,
-            s0: s0,
-            s1: s1,
+            s0,
+            s1,
             p0: 1.0,
         },
         Coupling::Full,
