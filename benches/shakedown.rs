@@ -13,32 +13,18 @@
 //! 2024), so that the figure is not one lucky realisation. Measurements and their
 //! history: `docs/performance.md`; current figures: README, "Speed".
 
-use crackdamp::geometry::{Crack, CrackSet, segment_distance};
+use crackdamp::samples;
+use crackdamp::geometry::CrackSet;
 use crackdamp::loading::Stress;
 use crackdamp::material::Material;
 use crackdamp::shakedown::{LpMethod, ShakedownOptions, lambda2_bound, shakedown_bounds};
 use crackdamp::system::{Coupling, FrictionSystem};
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
-use rand::{Rng, SeedableRng};
 use std::hint::black_box;
 use std::time::Duration;
 
 fn crack_set(n: usize, seed: u64) -> CrackSet {
-    let a = (0.025 / n as f64).sqrt();
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    let mut v: Vec<Crack> = Vec::with_capacity(n);
-    while v.len() < n {
-        let c = Crack::new(
-            rng.random_range(0.0..1.0),
-            rng.random_range(0.0..1.0),
-            a * rng.random_range(0.5..1.5),
-            rng.random_range(0.0..std::f64::consts::PI),
-        );
-        if v.iter().all(|o| segment_distance(o, &c) > 0.2 * (o.a + c.a)) {
-            v.push(c);
-        }
-    }
-    CrackSet::new(v).expect("valid crack set")
+    samples::rejection_set(n, samples::bench_mean_a(n), seed)
 }
 
 fn system(n: usize, seed: u64) -> FrictionSystem {

@@ -11,7 +11,7 @@
 //! polishing its λ is good to ~1e-10, so 1e-8 relative is used between methods.
 
 use approx::assert_relative_eq;
-use crackdamp::geometry::{Crack, CrackSet, segment_distance};
+use crackdamp::geometry::{Crack, CrackSet};
 use crackdamp::loading::Stress;
 use crackdamp::material::Material;
 use crackdamp::shakedown::*;
@@ -25,20 +25,7 @@ const S1: Stress = Stress::new(0.0, 1.0, 0.0);
 
 /// Seeded rejection sampling of non-overlapping cracks in the unit square.
 fn random_cracks(n: usize, a_mean: f64, seed: u64) -> CrackSet {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut v: Vec<Crack> = Vec::new();
-    while v.len() < n {
-        let c = Crack::new(
-            rng.random_range(0.0..1.0),
-            rng.random_range(0.0..1.0),
-            a_mean * rng.random_range(0.5..1.5),
-            rng.random_range(0.0..std::f64::consts::PI),
-        );
-        if v.iter().all(|o| segment_distance(o, &c) > 0.2 * (o.a + c.a)) {
-            v.push(c);
-        }
-    }
-    CrackSet::new(v).unwrap()
+    crackdamp::samples::rejection_set(n, a_mean, seed)
 }
 
 fn crack_system(set: &CrackSet, f: f64, coupling: Coupling) -> FrictionSystem {

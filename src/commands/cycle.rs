@@ -2,6 +2,7 @@
 //! Parses the options, asks the library for the method ([`resolve_cycle_method`]), runs
 //! the one protocol driver through it and prints the result.
 
+use super::CouplingArg;
 use super::{
     CliError, CmdResult, EXIT_SOLVER, MaterialArgs, SystemArgs, check_scalar, print_json, read_cracks, stress,
 };
@@ -16,7 +17,7 @@ use crackdamp::solver::cycle::{
 };
 use crackdamp::solver::init::{SlipSampler, read_initial_slips};
 use crackdamp::solver::{NoTrace, Operator, TraceRow};
-use crackdamp::system::{Coupling, FrictionSystem};
+use crackdamp::system::FrictionSystem;
 use rand::SeedableRng;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -46,24 +47,6 @@ impl From<MethodArg> for CycleMethod {
             MethodArg::Exact => CycleMethod::Exact,
             MethodArg::Incremental => CycleMethod::Incremental,
             MethodArg::LargeN => CycleMethod::LargeN,
-        }
-    }
-}
-
-/// `--coupling`.
-#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
-pub enum CouplingArg {
-    /// The full first-order stiffness Ks.
-    Full,
-    /// Only the diagonal (each crack alone).
-    None,
-}
-
-impl From<CouplingArg> for Coupling {
-    fn from(c: CouplingArg) -> Self {
-        match c {
-            CouplingArg::Full => Coupling::Full,
-            CouplingArg::None => Coupling::None,
         }
     }
 }

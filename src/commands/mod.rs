@@ -292,6 +292,24 @@ impl MaterialArgs {
 // Input helpers
 // ---------------------------------------------------------------------------------------
 
+/// Crack interaction (the CLI form of [`crackdamp::system::Coupling`]).
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CouplingArg {
+    /// The full first-order stiffness Ks.
+    Full,
+    /// Only the diagonal (each crack alone).
+    None,
+}
+
+impl From<CouplingArg> for crackdamp::system::Coupling {
+    fn from(c: CouplingArg) -> Self {
+        match c {
+            CouplingArg::Full => crackdamp::system::Coupling::Full,
+            CouplingArg::None => crackdamp::system::Coupling::None,
+        }
+    }
+}
+
 /// Read and validate a crack CSV.
 pub fn read_cracks(path: &Path) -> Result<CrackSet, CliError> {
     Ok(CrackSet::read_csv(path)?)

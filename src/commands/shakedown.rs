@@ -3,6 +3,7 @@
 //! Parses the options, calls [`crackdamp::shakedown::bounds`] (which chooses the dense or
 //! the large-N model and returns one result type) and prints the result.
 
+use super::CouplingArg;
 use super::{
     CliError, CmdResult, EXIT_SOLVER, MaterialArgs, SystemArgs, check_scalar, friction_and_loads, print_json,
     read_cracks,
@@ -16,7 +17,7 @@ use crackdamp::shakedown::{
 };
 use crackdamp::solver::auto::BoundsModel;
 use crackdamp::solver::cycle::CycleOptions;
-use crackdamp::system::{Coupling, FrictionSystem};
+use crackdamp::system::FrictionSystem;
 use std::process::ExitCode;
 
 #[derive(clap::Args, Debug)]
@@ -70,24 +71,6 @@ impl From<Method> for ModelChoice {
             Method::Auto => ModelChoice::Auto,
             Method::Dense => ModelChoice::Dense,
             Method::LargeN => ModelChoice::LargeN,
-        }
-    }
-}
-
-/// Crack interaction (the CLI form of [`Coupling`]).
-#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
-pub enum CouplingArg {
-    /// The full first-order stiffness Ks.
-    Full,
-    /// Only the diagonal (each crack alone).
-    None,
-}
-
-impl From<CouplingArg> for Coupling {
-    fn from(c: CouplingArg) -> Self {
-        match c {
-            CouplingArg::Full => Coupling::Full,
-            CouplingArg::None => Coupling::None,
         }
     }
 }
