@@ -250,6 +250,19 @@ impl<'a> Exact<'a> {
         (plus.dot(r), minus.dot(r))
     }
 
+    /// Apex gap `φ P` of node `j` slipping in direction `s` (`sQ + fP = 0`), for the forces
+    /// (or force rates) `r`, `φ = max(1, f)`: it vanishes when the slip reaches the apex
+    /// `P = Q = 0`. On the slip manifold `φ P = −sQ` for `f > 1`, and that is how it is
+    /// computed there: `P` itself is then `|Q|/f`, below the round-off of the sum that
+    /// forms it for a huge `f` (1e300), while `Q` is resolved at force scale.
+    fn apex_gap(&self, j: usize, s: f64, r: &DVector<f64>) -> f64 {
+        if self.sys.friction[j] > 1.0 {
+            -s * r[j]
+        } else {
+            r[self.n() + j]
+        }
+    }
+
     /// Classify each node from `x` and `R`: interior ones get their state, boundary ones
     /// are returned as critical.
     fn classify(&mut self, x: &DVector<f64>, r: &DVector<f64>, tol: Tols) -> Vec<usize> {
@@ -272,8 +285,12 @@ impl<'a> Exact<'a> {
         crit
     }
 
-    /// Smallest crossing time in `(t, 1)` of a gap function of the current piece, and the
-    /// nodes whose gaps cross within round-off of it (the next critical set).
+    /// Length `dt` of the current piece from `t`: the smallest crossing time of a gap
+    /// function in `(t, 1)` minus `t` (or `1 − t`), and the nodes whose gaps cross within
+    /// round-off of it (the next critical set). `dt` is each gap over its rate, not a
+    /// difference of times, so a piece shorter than the round-off of `t` keeps its exact
+    /// length: a huge `f` makes a node at `P ≈ 0` shed its shear at a rate ∝ f, in a load
+    /// step ∝ 1/f (1e-300) that `t + dt` cannot represent, with a finite slip `ẋ dt`.
     fn next_event(
         &self,
         t: f64,
@@ -291,24 +308,38 @@ impl<'a> Exact<'a> {
                     let (dp, dm) = self.friction_gaps(j, rdot);
                     [(gp, dp), (gm, dm)]
                 }
-                NodeState::SlipPos | NodeState::SlipNeg => [(r[n + j], rdot[n + j]), (1.0, 0.0)],
+                NodeState::SlipPos | NodeState::SlipNeg if self.sys.friction[j] == 0.0 => {
+                    [(r[n + j], rdot[n + j]), (1.0, 0.0)]
+                }
+                NodeState::SlipPos | NodeState::SlipNeg => {
+                    let s = if self.states[j] == NodeState::SlipPos {
+                        1.0
+                    } else {
+                        -1.0
+                    };
+                    [(self.apex_gap(j, s, r), self.apex_gap(j, s, rdot)), (1.0, 0.0)]
+                }
                 NodeState::Open => [(x[n + j], xdot[n + j]), (1.0, 0.0)],
             };
             for (phi, dphi) in gaps {
                 if dphi < 0.0 {
-                    let tc = t + phi.max(0.0) / -dphi;
+                    let dt = phi.max(0.0) / -dphi;
                     // A crossing within round-off of the segment's end is left to the
                     // next segment's classification (its sign depends on rounding).
-                    if tc < 1.0 - END_WINDOW {
-                        hits.push((tc, j));
+                    if t + dt < 1.0 - END_WINDOW {
+                        hits.push((dt, j));
                     }
                 }
             }
         }
-        let t_e = hits.iter().map(|h| h.0).fold(1.0, f64::min);
-        let window = 1e-12 * (1.0 + t_e.abs());
-        let crit = hits.iter().filter(|h| h.0 <= t_e + window).map(|h| h.1).collect();
-        (t_e, crit)
+        let dt_e = hits.iter().map(|h| h.0).fold(1.0 - t, f64::min);
+        let window = 1e-12 * (1.0 + (t + dt_e).abs());
+        let crit = hits
+            .iter()
+            .filter(|h| h.0 <= dt_e + window)
+            .map(|h| h.1)
+            .collect();
+        (dt_e, crit)
     }
 
     /// Account for one piece of length `dt` with rates `(ẋ, Ṙ)` from `(x, R)`: exact
@@ -392,8 +423,7 @@ impl Evolver for Exact<'_> {
         loop {
             let g_here = ga + t * (gb - ga);
             let (xdot, rdot) = self.resolve(crit, &df, x, &r, tol, g_here)?;
-            let (t_e, next_crit) = self.next_event(t, x, &r, &xdot, &rdot);
-            let dt = t_e - t;
+            let (dt, next_crit) = self.next_event(t, x, &r, &xdot, &rdot);
             let r_start = r.clone();
             x.axpy(dt, &xdot, 1.0);
             r.axpy(dt, &rdot, 1.0);
@@ -403,7 +433,7 @@ impl Evolver for Exact<'_> {
             }
             report.dissipation += d;
             self.total_dissipation += d;
-            t = t_e;
+            t = if dt == 1.0 - t { 1.0 } else { t + dt };
             trace.record(TraceRow {
                 g: ga + t * (gb - ga),
                 states: self.states.clone(),

@@ -17,6 +17,7 @@
 //! LCP (O(|C|³) per Lemke pivot sequence in practice).
 
 use super::eqset::{Pair, Row};
+use super::unique::{Shear, blocks, enumerate_modes};
 use super::{Exact, Tols};
 use crate::lcp::{LcpStatus, LemkeOptions, lemke};
 use crate::solver::{NodeState, SegmentFailure};
@@ -92,7 +93,11 @@ impl Exact<'_> {
                 continue;
             }
             let (gp, gm) = self.friction_gaps(j, r);
-            if p <= tol.f {
+            let q = r[j];
+            // The apex is the cone's vertex, `P = Q = 0`. A node at `P ≈ 0` that carries
+            // shear (possible only for f > 1: on the cone `|Q| ≤ fP`) cannot open before
+            // its shear is released: it is on the slip boundary `sQ + fP = 0`, s = −sign Q.
+            if p <= tol.f && q.abs() <= 2.0 * tol.f {
                 c.kinds.push((j, Kind::Apex, c.comps.len()));
                 c.comps.push(Comp {
                     node: j,
@@ -108,8 +113,17 @@ impl Exact<'_> {
                         row: Row::friction(j, n, s, f),
                     });
                 }
-            } else if gp <= tol.f || gm <= tol.f {
-                let s = if gp <= gm { 1.0 } else { -1.0 };
+            } else if gp <= tol.f || gm <= tol.f || p <= tol.f {
+                // On the slip boundary `sQ + fP = 0` with P ≥ 0, sQ ≤ 0: the sign of Q is
+                // the direction when Q is resolved (for a huge f the two gaps differ by
+                // 2Q/f, below their round-off).
+                let s = if q.abs() > tol.f {
+                    -q.signum()
+                } else if gp <= gm {
+                    1.0
+                } else {
+                    -1.0
+                };
                 c.kinds.push((j, Kind::SlipBoundary(s), c.comps.len()));
                 c.comps.push(Comp {
                     node: j,
@@ -145,6 +159,7 @@ impl Exact<'_> {
         };
         let every = self.opts.refresh_every;
         let mut in_crit = vec![false; n];
+        let mut widened = false;
         loop {
             crit.sort_unstable();
             crit.dedup();
@@ -159,9 +174,9 @@ impl Exact<'_> {
                 return Err(self.singular(g, crit.clone()));
             }
             let z = if c.comps.is_empty() {
-                DVector::zeros(0)
+                Ok(DVector::zeros(0))
             } else {
-                self.solve_rate_lcp(&c.comps, df, g)?
+                self.solve_rate_lcp(&c.comps, df, g)
             };
             // Remove the temporary frictionless shear pairs, then install the new states.
             for p in &c.extra_eq {
@@ -169,6 +184,28 @@ impl Exact<'_> {
                     return Err(self.singular(g, vec![p.node]));
                 }
             }
+            let z = match z {
+                Err(e @ SegmentFailure::NoRateSolution { .. }) if !widened => {
+                    // The slipping nodes were held in their slip equalities, which forbids
+                    // them to stop. Every one of them is on its slip boundary, so the rate
+                    // problem with them as boundary nodes (slip on, or stick) is the full
+                    // one: solve that before declaring that no rates exist.
+                    widened = true;
+                    let slipping: Vec<usize> = (0..n)
+                        .filter(|&j| {
+                            !in_crit[j]
+                                && self.sys.friction[j] > 0.0
+                                && matches!(self.states[j], NodeState::SlipPos | NodeState::SlipNeg)
+                        })
+                        .collect();
+                    if slipping.is_empty() {
+                        return Err(e);
+                    }
+                    crit.extend(slipping);
+                    continue;
+                }
+                other => other?,
+            };
             let ztol = 1e-9 * scale / self.k;
             for &(j, kind, c0) in &c.kinds {
                 c.fixed.push((j, state_from(kind, &z, c0, ztol)));
@@ -293,8 +330,15 @@ impl Exact<'_> {
                     (gp <= tol.f && dp < -rt.rate) || (gm <= tol.f && dm < -rt.rate)
                 }
                 NodeState::SlipPos | NodeState::SlipNeg if f == 0.0 => p <= tol.f && pd < -rt.rate,
-                NodeState::SlipPos => vd < -rt.vrate || (p <= tol.f && pd < -rt.rate),
-                NodeState::SlipNeg => vd > rt.vrate || (p <= tol.f && pd < -rt.rate),
+                NodeState::SlipPos | NodeState::SlipNeg => {
+                    let s = if self.states[j] == NodeState::SlipPos {
+                        1.0
+                    } else {
+                        -1.0
+                    };
+                    let (a, ad) = (self.apex_gap(j, s, r), self.apex_gap(j, s, rdot));
+                    s * vd < -rt.vrate || (a <= tol.f && ad < -rt.rate)
+                }
                 NodeState::Open => w <= tol.x && wd < -rt.vrate,
             };
             if bad {
@@ -329,6 +373,21 @@ impl Exact<'_> {
         let mm = DMatrix::from_fn(m, m, |l, e| {
             dotv(&lk[l], &ue[e]) + comps[e].sign * comps[l].row.dot_col(ks, comps[e].dof)
         });
+        // Shear-rate rows of the comps' nodes, for the apex modes of f > 1 (see [`Shear`]).
+        let shear = {
+            let rows: Vec<Row> = comps.iter().map(|c| Row::single(c.node)).collect();
+            let lq: Vec<Vec<f64>> = rows
+                .iter()
+                .map(|l| self.eq.pairs.iter().map(|p| l.dot_col(ks, p.col)).collect())
+                .collect();
+            Shear {
+                q: DVector::from_fn(m, |l, _| rows[l].dot(df) + dotv(&lq[l], &u0)),
+                m: DMatrix::from_fn(m, m, |l, e| {
+                    dotv(&lq[l], &ue[e]) + comps[e].sign * rows[l].dot_col(ks, comps[e].dof)
+                }),
+                huge: comps.iter().map(|c| self.sys.friction[c.node] > 1.0).collect(),
+            }
+        };
         self.lcp_solves += 1;
         self.max_lcp = self.max_lcp.max(m);
         let nodes = || {
@@ -337,16 +396,22 @@ impl Exact<'_> {
             v
         };
         let sol = lemke(&mm, &q, &LemkeOptions::default());
-        match sol.status {
-            LcpStatus::Solved => {}
-            LcpStatus::RayTermination => return Err(SegmentFailure::NoRateSolution { g, nodes: nodes() }),
+        let z = match sol.status {
+            LcpStatus::Solved => sol.z,
+            // Lemke is complete only for classes of M (P, copositive-plus, …) that a rate
+            // problem with an apex node need not belong to: its ray termination is no proof
+            // that no rates exist. Enumerate the blocks' modes when they are few enough.
+            LcpStatus::RayTermination => match self.solve_by_modes(&mm, &q, &shear, comps) {
+                Some(z) => z,
+                None => return Err(SegmentFailure::NoRateSolution { g, nodes: nodes() }),
+            },
             other => {
                 return Err(SegmentFailure::LcpFailed {
                     g,
                     message: format!("Lemke on the rate problem of nodes {:?}: {other:?}", nodes()),
                 });
             }
-        }
+        };
         // Net rate map: z ↦ ẋ on U and on the critical dofs.
         let n_eq = self.eq.pairs.len();
         let net = |z: &DVector<f64>| -> Vec<f64> {
@@ -362,8 +427,29 @@ impl Exact<'_> {
             out
         };
         let rate_tol = 1e-7 * (df.amax() / self.k).max(f64::MIN_POSITIVE);
-        self.prove_unique(&mm, &q, comps, &sol.z, &net, rate_tol, g)?;
-        Ok(sol.z)
+        self.prove_unique(&mm, &q, &shear, comps, &z, &net, rate_tol, g)?;
+        Ok(z)
+    }
+
+    /// A solution of the rate LCP `(M, q)` found by enumerating each independent block's
+    /// node modes ([`enumerate_modes`]), or `None` when a block has no solution (then none
+    /// exists) or more than `2^enumerate_max` modes (then the question stays open).
+    fn solve_by_modes(
+        &self,
+        mm: &DMatrix<f64>,
+        q: &DVector<f64>,
+        shear: &Shear,
+        comps: &[Comp],
+    ) -> Option<DVector<f64>> {
+        let mut z = DVector::zeros(comps.len());
+        for block in blocks(mm, comps) {
+            let sols = enumerate_modes(mm, q, shear, &block, self.opts.enumerate_max)?;
+            let zb = sols.into_iter().next()?;
+            for (&e, v) in block.iter().flatten().zip(zb.iter()) {
+                z[e] = *v;
+            }
+        }
+        Some(z)
     }
 }
 

@@ -78,15 +78,30 @@ pub(super) fn blocks(mm: &DMatrix<f64>, comps: &[Comp]) -> Vec<Vec<Vec<usize>>> 
     out
 }
 
+/// The shear-rate rows `Q̇_j = q_Q + M_Q z` of the rate LCP's nodes, one per comp (the
+/// row of that comp's node), and which comps belong to a node with `f > 1`.
+///
+/// At the apex the LCP rows are `Ṗ` and `(Q̇ ± fṖ)/φ`; for `f > 1` these are
+/// `Ṗ ± Q̇/f`, so `Q̇` is lost to round-off for a huge `f` (1e300). An opening apex node has
+/// `Ṗ = Q̇ = 0`: [`enumerate_modes`] solves those two rows for it instead, which is the same
+/// mode in exact arithmetic.
+pub(super) struct Shear {
+    pub(super) m: DMatrix<f64>,
+    pub(super) q: DVector<f64>,
+    pub(super) huge: Vec<bool>,
+}
+
 /// All solutions of one block of the rate LCP, by enumerating node modes: a slip-boundary
 /// node sticks or slips; a frictionless apex node closes or opens; an apex node opens,
 /// sticks, slips forward or slips backward. Each mode fixes which rates are free and which
 /// force rates vanish; the square system is solved and the signs checked. Returns `None`
 /// when there are more than `2^max_log2` combinations. Solutions are in the block's comp
-/// order (concatenated groups).
+/// order (concatenated groups); an opening apex node's net slip rate is in its `v̇⁺` slot
+/// when it is ≥ 0, else in its `v̇⁻` slot.
 pub(super) fn enumerate_modes(
     mm: &DMatrix<f64>,
     q: &DVector<f64>,
+    shear: &Shear,
     block: &[Vec<usize>],
     max_log2: usize,
 ) -> Option<Vec<DVector<f64>>> {
@@ -141,10 +156,29 @@ pub(super) fn enumerate_modes(
             }
         }
         let k = cols.len();
+        // Rows of an opening apex node with f > 1: Ṗ and Q̇ (see [`Shear`]).
+        let from_shear = |r: usize| {
+            block
+                .iter()
+                .zip(&choice)
+                .any(|(g, &kc)| g.len() == 3 && kc == 0 && shear.huge[g[1]] && rows[r] == g[1])
+        };
         let mut z = DVector::zeros(m);
         if k > 0 {
-            let a = DMatrix::from_fn(k, k, |r, cc| mm[(rows[r], cols[cc])]);
-            let b = DVector::from_fn(k, |r, _| -q[rows[r]]);
+            let a = DMatrix::from_fn(k, k, |r, cc| {
+                if from_shear(r) {
+                    shear.m[(rows[r], cols[cc])]
+                } else {
+                    mm[(rows[r], cols[cc])]
+                }
+            });
+            let b = DVector::from_fn(k, |r, _| {
+                if from_shear(r) {
+                    -shear.q[rows[r]]
+                } else {
+                    -q[rows[r]]
+                }
+            });
             let sc = a.amax();
             let lu = a.lu();
             if lu
@@ -158,6 +192,12 @@ pub(super) fn enumerate_modes(
             let Some(sol) = lu.solve(&b) else { continue };
             for (r, &e) in cols.iter().enumerate() {
                 z[pos(e)] = sol[r];
+            }
+            for (g, &kc) in block.iter().zip(&choice) {
+                if g.len() == 3 && kc == 0 && z[pos(g[1])] < 0.0 {
+                    z[pos(g[2])] = -z[pos(g[1])];
+                    z[pos(g[1])] = 0.0;
+                }
             }
         }
         // y = M z + q restricted to the block (other blocks do not couple).
@@ -200,6 +240,7 @@ impl Exact<'_> {
         &mut self,
         mm: &DMatrix<f64>,
         q: &DVector<f64>,
+        shear: &Shear,
         comps: &[Comp],
         z: &DVector<f64>,
         net: &dyn Fn(&DVector<f64>) -> Vec<f64>,
@@ -220,7 +261,7 @@ impl Exact<'_> {
             if ((&mb + mb.transpose()) * 0.5).cholesky().is_some() {
                 continue;
             }
-            match enumerate_modes(mm, q, &block, self.opts.enumerate_max) {
+            match enumerate_modes(mm, q, shear, &block, self.opts.enumerate_max) {
                 Some(sols) => {
                     for zb in sols {
                         let mut other = z.clone();
