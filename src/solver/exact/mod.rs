@@ -9,7 +9,9 @@
 //!    bordering / Schur-complement updates ([`eqset`]), so each event costs O(|U|²), not
 //!    a fresh 2N×2N solve;
 //! 2. finds the next event exactly: a stuck node reaching `|Q| = fP`, a slipping node
-//!    reaching `P = 0`, an open node reaching `w = 0`;
+//!    reaching the apex (`P = 0`, tracked as `−sQ = fP` for `f > 1`), an open node
+//!    reaching `w = 0`; a piece's length is its gap over its rate, so the load step ∝ 1/f
+//!    in which a node at `P ≈ 0` sheds its shear for a huge `f` keeps its finite slip;
 //! 3. at the event, solves the *rate problem* of the critical nodes as an LCP (Lemke),
 //!    with the other slip/open nodes condensed out, and proves that its rates are unique
 //!    ([`rate`], [`unique`]); a rate problem whose uniqueness cannot be decided is counted
@@ -433,7 +435,8 @@ impl Evolver for Exact<'_> {
             }
             report.dissipation += d;
             self.total_dissipation += d;
-            t = if dt == 1.0 - t { 1.0 } else { t + dt };
+            // No crossing before the segment's end: the piece runs to t = 1 exactly.
+            t = if next_crit.is_empty() { 1.0 } else { t + dt };
             trace.record(TraceRow {
                 g: ga + t * (gb - ga),
                 states: self.states.clone(),

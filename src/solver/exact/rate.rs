@@ -4,17 +4,24 @@
 //! equality set and their rates are found from a linear complementarity problem, with the
 //! slip/open nodes of the equality set condensed out (`ẋ_U = u0 + Σ_e u_e z_e`):
 //!
-//! - a node on the slip boundary in direction `s` (closed, `P > 0`, `sQ + fP = 0`) has
-//!   `z = s v̇ ≥ 0 ⊥ (s Q̇ + f Ṗ)/φ ≥ 0`;
-//! - a node at the apex (`P = w = 0`) has `(ẇ, v̇⁺, v̇⁻) ≥ 0 ⊥ (Ṗ, (Q̇ + fṖ)/φ, (fṖ − Q̇)/φ) ≥ 0`;
+//! - a node on the slip boundary in direction `s` (closed, `sQ + fP = 0`; also a node at
+//!   `P ≈ 0` that still carries shear, `s = −sign Q`, which cannot open before shedding
+//!   it) has `z = s v̇ ≥ 0 ⊥ (s Q̇ + f Ṗ)/φ ≥ 0`;
+//! - a node at the apex (`P = Q = w = 0`) has `(ẇ, v̇⁺, v̇⁻) ≥ 0 ⊥ (Ṗ, (Q̇ + fṖ)/φ, (fṖ − Q̇)/φ) ≥ 0`;
 //! - a frictionless node at the apex keeps `Q̇ = 0` as an equality and has `ẇ ≥ 0 ⊥ Ṗ ≥ 0`,
 //!
 //! with `φ = max(1, f)` (rows at force scale for any `f`). The LCP `y = q + M z` is
-//! solved by Lemke ([`crate::lcp::lemke`]), the uniqueness of the resulting rates is
-//! proven by [`super::unique`], the node states are read off `z`, and every other node is
-//! checked against its laws with the new rates; violators join the critical set and the
-//! problem is solved again. Cost: O(|C| |U|²) to condense |C| critical nodes, plus the
-//! LCP (O(|C|³) per Lemke pivot sequence in practice).
+//! solved by Lemke ([`crate::lcp::lemke`]); Lemke is complete only for some classes of
+//! `M`, so a ray termination is settled by enumerating the node modes of each independent
+//! block when they are few enough (a solution found, or a proof that none exists). If no
+//! solution exists with the slipping nodes held in their slip equalities, they join the
+//! rate problem as slip-boundary nodes (they may stop) and it is solved once more before
+//! [`SegmentFailure::NoRateSolution`] is declared. The uniqueness of the resulting rates
+//! is proven by [`super::unique`], the node states are read off `z`, and every other node
+//! is checked against its laws with the new rates; violators join the critical set and
+//! the problem is solved again. Cost: O(|C| |U|²) to condense |C| critical nodes, plus
+//! the LCP (O(|C|³) per Lemke pivot sequence in practice; the enumeration only after a
+//! ray termination, at most `2^enumerate_max` small solves per block).
 
 use super::eqset::{Pair, Row};
 use super::unique::{Shear, blocks, enumerate_modes};
