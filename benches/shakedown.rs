@@ -13,10 +13,10 @@
 //! 2024), so that the figure is not one lucky realisation. Measurements and their
 //! history: `docs/performance.md`; current figures: README, "Speed".
 
-use crackdamp::samples;
 use crackdamp::geometry::CrackSet;
 use crackdamp::loading::Stress;
 use crackdamp::material::Material;
+use crackdamp::samples;
 use crackdamp::shakedown::{LpMethod, ShakedownOptions, lambda2_bound, shakedown_bounds};
 use crackdamp::system::{Coupling, FrictionSystem};
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};

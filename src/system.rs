@@ -196,6 +196,13 @@ impl FrictionSystem {
     ) -> Result<Self, InputError> {
         case.validate()?;
         let n = set.len();
+        if coupling == Coupling::Full {
+            // The raw K and its symmetric part: two dense 2N×2N matrices.
+            crate::numerics::check_dense(
+                &format!("the dense 2N×2N stiffness for N = {n}"),
+                crate::numerics::dense_matrix_bytes(2 * n, 2 * n, 2),
+            )?;
+        }
         let stiffness = match coupling {
             Coupling::Full => symmetric_part(&stiffness_raw(set, mat)),
             Coupling::None => DMatrix::from_diagonal_element(2 * n, 2 * n, mat.k()),

@@ -717,3 +717,39 @@ fn bench_example_reports_method_and_memory() {
         assert!(err.contains(needle), "{args:?}: {err}");
     }
 }
+
+/// A dense run that cannot fit is refused before anything is allocated (exit 2, the size
+/// named, the large-N method suggested), instead of aborting on a failed allocation:
+/// 10⁵ cracks need two 2N×2N matrices of 640 GB in all for `cycle --method exact`.
+#[test]
+fn dense_cycle_that_cannot_fit_is_refused() {
+    let dir = std::env::temp_dir().join(format!("crackdamp-cli-big-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("big.csv");
+    let g = bin()
+        .args(["generate", "--n", "100000", "--mean-a", "0.0002", "-o"])
+        .arg(&csv)
+        .output()
+        .unwrap();
+    assert!(g.status.success(), "{}", String::from_utf8_lossy(&g.stderr));
+    let o = bin()
+        .arg("cycle")
+        .arg(&csv)
+        .args([
+            "--friction",
+            "0.6",
+            "--s0",
+            "-1,0,-1",
+            "--s1",
+            "0,1,0",
+            "--lambda",
+            "1",
+        ])
+        .args(["--method", "exact"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("large-n") && err.contains("GB"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -106,4 +106,46 @@ proptest! {
         let w = r.w_star * (mat2.kappa() + 1.0) * ps * ps * scaled_set.mean_a().powi(2) / ms;
         prop_assert!(close(w, r.w_total) || (w == 0.0 && r.w_total == 0.0));
     }
+
+    /// The coupled steady cycle (exact solver) of a random small system gives the same W*,
+    /// β, status, cycles and events when μ, p0 and all lengths are scaled independently by
+    /// 1e-9…1e12. Every tolerance of the protocol and the solver is relative to the
+    /// problem's scales, so only round-off of the scaled inputs (a few ulp, amplified by the
+    /// event sequence to ~1e-13) differs; 1e-9 relative is the brief's bar. A W* below
+    /// 1e-10 is round-off of a zero W (the shakedown threshold is 1e-12 Fs²/k).
+    #[test]
+    fn steady_cycle_w_star_and_beta_are_unit_free(
+        n in 2usize..6, seed in 0u64..1000,
+        el in -9.0f64..12.0, em in -9.0f64..12.0, ep in -9.0f64..12.0,
+        f in 0.1f64..1.0, lambda in 0.2f64..3.0,
+    ) {
+        use crackdamp::solver::{NoTrace, cycle::{CycleOptions, LoadProgram, run_cycles}};
+        use crackdamp::system::{Coupling, FrictionSystem};
+        let set = crackdamp::samples::rejection_set(n, 0.08, seed);
+        let (ls, ms, ps) = (10f64.powf(el), 10f64.powf(em), 10f64.powf(ep));
+        let case = LoadCase::new(f, Stress::new(-1.0, 0.3, -0.8), Stress::new(0.2, 1.0, -0.1));
+        let run = |set: &CrackSet, mat: &Material, case: &LoadCase| {
+            let sys = FrictionSystem::from_load_case(set, mat, case, Coupling::Full).unwrap();
+            let r = run_cycles(&sys, &LoadProgram::proportional(&sys, lambda), None, &CycleOptions::default(), &mut NoTrace);
+            let w_star = r.w.map(|w| mat.w_star(w, case.p0, set.mean_a()));
+            (r, w_star)
+        };
+        let mat = Material::new(1.0, 0.3, Plane::Strain).unwrap();
+        let (a, wa) = run(&set, &mat, &case);
+        let scaled_set = CrackSet::new(
+            set.cracks().iter().map(|c| Crack::new(c.x * ls, c.y * ls, c.a * ls, c.phi)).collect(),
+        ).unwrap();
+        let mat2 = Material::new(ms, 0.3, Plane::Strain).unwrap();
+        let (b, wb) = run(&scaled_set, &mat2, &case.with_p0(ps));
+        prop_assert_eq!(a.status, b.status);
+        prop_assert_eq!(a.cycles, b.cycles);
+        prop_assert_eq!(a.events, b.events);
+        prop_assert_eq!(a.beta, b.beta);
+        if let (Some(x), Some(y)) = (wa, wb) {
+            let zero = x.abs() < 1e-10 && y.abs() < 1e-10;
+            prop_assert!(zero || (x - y).abs() <= 1e-9 * x.abs().max(y.abs()), "W* {} vs {}", x, y);
+        } else {
+            prop_assert_eq!(wa.is_some(), wb.is_some());
+        }
+    }
 }
