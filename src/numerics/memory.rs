@@ -29,10 +29,11 @@ pub fn check_dense_with(what: &str, bytes: u64, available: Option<u64>) -> Resul
         None => "more than the address space".to_string(),
     };
     Err(InputError::invalid(
-        "method",
+        "memory",
         format!(
-            "{what} needs {:.3} GB of dense storage, {avail}; use the sparse large-N method \
-             (method large-n, `--method large-n` on the command line) or fewer cracks",
+            "{what} needs {:.3} GB of dense storage, {avail}; use fewer cracks or, for a \
+             steady cycle or λ2, the sparse large-N method (`method = large-n`; `--method \
+             large-n` of `cycle` and `shakedown`)",
             bytes as f64 / 1e9
         ),
     ))
