@@ -305,6 +305,7 @@ pub fn result_json(
         "active_margin": res.active_margin,
         "events": res.events,
         "unverified_events": res.unverified_events,
+        "unverified": res.unverified,
         "failure": res.failure,
         "method": method,
         "protocol": PROTOCOL,
@@ -426,9 +427,15 @@ fn report(a: &Args, res: &CycleResult, out: &serde_json::Value, label: &str) -> 
         return Ok(ExitCode::from(EXIT_SOLVER));
     }
     if res.unverified_events > 0 {
+        let nodes: Vec<String> = res
+            .unverified
+            .iter()
+            .map(|u| format!("g = {} at nodes {:?}", u.g, u.nodes))
+            .collect();
         eprintln!(
-            "crackdamp: {} rate problem(s) were solved but their uniqueness could not be proven (see `unverified_events`)",
-            res.unverified_events
+            "crackdamp: {} rate problem(s) were solved but their uniqueness could not be proven (see `unverified`): {}",
+            res.unverified_events,
+            nodes.join("; ")
         );
         return Ok(ExitCode::from(EXIT_SOLVER));
     }

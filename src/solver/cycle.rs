@@ -409,6 +409,8 @@ pub struct CycleResult {
     pub events: usize,
     /// Rate problems whose uniqueness was not proven (exact method).
     pub unverified_events: usize,
+    /// Each of those rate problems: its load coordinate and the nodes of the undecided block.
+    pub unverified: Vec<super::exact::UnverifiedEvent>,
     /// Converged with W of the last cycle below [`W_ZERO_REL`] `Fs²/k`.
     pub shakes_down: bool,
 }
@@ -435,6 +437,7 @@ impl CycleResult {
             state_at_g1: Vec::new(),
             events: 0,
             unverified_events: 0,
+            unverified: Vec::new(),
             shakes_down: false,
         }
     }
@@ -520,6 +523,7 @@ pub fn run_cycles(
             if res.input_error().is_none() {
                 res.events = ev.events();
                 res.unverified_events = ev.unverified_events();
+                res.unverified = ev.unverified_nodes().to_vec();
             }
             res
         }

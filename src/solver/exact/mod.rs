@@ -105,7 +105,7 @@ impl ExactOptions {
 }
 
 /// A rate problem whose uniqueness could not be decided.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct UnverifiedEvent {
     /// Load coordinate of the event.
     pub g: f64,
