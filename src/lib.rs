@@ -44,7 +44,7 @@
 //! | 41 | periodic load `S0 + λ S1 g(t)` | [`loading::LoadCase`], [`solver::cycle::LoadProgram`], [`solver::cycle::StressPath`] |
 //! | 42 | interaction coefficient `I` | [`population::interaction_coefficient`] |
 //! | 43, W* | mean semi-length, `W* = Wμ/((κ+1)p0²ā²)` | [`geometry::CrackSet::mean_a`], [`material::Material::w_star`] |
-//! | §4.2 | shakedown bounds λ1 ≤ λ2, Melan (uncoupled) | [`shakedown::bounds`], [`shakedown::lambda2_bound`], [`shakedown::node_lambda1`], [`shakedown::melan_node_bound`] |
+//! | §4.2 | shakedown bounds λ1 ≤ λ2, Melan (uncoupled) | [`shakedown::bounds`], [`shakedown::lambda2_bound`], [`shakedown::node_lambda1`], [`uncoupled::melan_node_bound`] (re-exported by `shakedown`) |
 //! | §4.2 | admissible initial slips | [`solver::init`] |
 //! | §5 | steady cycle, β | [`solver::cycle::run_protocol`], [`solver::cycle::run_cycles`] |
 //! | 44 (App. A) | uncoupled dissipation of one crack (errata: P0 ≤ 0 extension) | [`uncoupled::eq44_detail`], [`uncoupled::SingleNode::eq44`]; sums [`uncoupled::dissipation`], [`uncoupled::dissipation_streaming`] |

@@ -182,7 +182,7 @@ mod lambda1;
 mod lambda2;
 pub mod large_n;
 mod lp;
-pub(crate) mod melan;
+mod melan;
 mod model;
 mod options;
 mod polytope;

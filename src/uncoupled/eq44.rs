@@ -149,16 +149,16 @@ pub fn eq44(f: f64, k: f64, p0: f64, p1: f64, q1: f64) -> f64 {
 /// shakedown bounds): the largest load factor at which a node with mean normal force `p0` and unit-λ
 /// amplitudes `p1`, `q1` stays closed and stuck throughout the cycle after shakedown
 /// (Melan's theorem for one node, complete contact), delegating to
-/// [`crate::shakedown::melan_node_bound`]: `f P0 / max(|Q1|, f |P1|)` (= `min(f P0/|Q1|, P0/|P1|)`),
+/// [`super::melan_node_bound`]: `f P0 / max(|Q1|, f |P1|)` (= `min(f P0/|Q1|, P0/|P1|)`),
 /// a zero denominator giving `+∞`.
 ///
 /// A node with `P0 ≤ 0` (open, or at zero contact force, at the mean load) gets 0: it is
 /// not in complete contact even at λ = 0. With `f = 0` any shear amplitude gives 0.
 /// Returns `f64::INFINITY` when `P0 > 0` and `P1 = Q1 = 0`.
 pub fn node_lambda_uncoupled(f: f64, p0: f64, p1: f64, q1: f64) -> f64 {
-    use crate::shakedown::{NodeBound, NodeLoad};
+    use super::{NodeBound, NodeLoad};
     // The one Melan node bound; "no safe state" (P0 < 0) is 0 here, as documented above.
-    match crate::shakedown::melan::node_bound(&NodeLoad { p0, p1, q1 }, f) {
+    match super::node_bound(&NodeLoad { p0, p1, q1 }, f) {
         NodeBound::Bounded { lambda, .. } => lambda,
         NodeBound::Unbounded => f64::INFINITY,
         NodeBound::NoSafeState => 0.0,

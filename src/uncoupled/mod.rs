@@ -57,11 +57,13 @@
 //! [`LoadCase`]: crate::loading::LoadCase
 
 mod eq44;
+mod node_bound;
 mod set;
 mod single_node;
 mod stream;
 
 pub use eq44::*;
+pub use node_bound::*;
 pub use set::*;
 pub use single_node::*;
 pub use stream::*;
