@@ -99,6 +99,35 @@ impl<DB: DrawingBackend> Canvas<'_, DB> {
             .map_err(err)
     }
 
+    /// The outline of rectangle `r` (a closed polyline through its four corners).
+    pub(super) fn stroke_rect(&self, r: Rect, rgb: Rgb, width: f64) -> DrawResult {
+        self.polyline(
+            &[
+                (r.x0, r.y0),
+                (r.x1, r.y0),
+                (r.x1, r.y1),
+                (r.x0, r.y1),
+                (r.x0, r.y0),
+            ],
+            rgb,
+            width,
+        )
+    }
+
+    /// Paint the whole canvas white (the background of every figure).
+    pub(super) fn clear(&self) -> DrawResult {
+        self.fill_rect(
+            Rect {
+                x0: 0.0,
+                y0: 0.0,
+                x1: self.w,
+                y1: self.h,
+            },
+            (255, 255, 255),
+            1.0,
+        )
+    }
+
     /// A filled polygon (nothing for fewer than 3 vertices).
     pub(super) fn polygon(&self, pts: &[Pt], rgb: Rgb, alpha: f64) -> DrawResult {
         if pts.len() < 3 {

@@ -426,17 +426,7 @@ fn draw_colour_bar<DB: DrawingBackend>(
             1.0,
         )?;
     }
-    c.polyline(
-        &[
-            (bar.x0, bar.y0),
-            (bar.x1, bar.y0),
-            (bar.x1, bar.y1),
-            (bar.x0, bar.y1),
-            (bar.x0, bar.y0),
-        ],
-        FRAME,
-        1.2 * z.s,
-    )?;
+    c.stroke_rect(bar, FRAME, 1.2 * z.s)?;
     let f = z.tick();
     for (&t, l) in ca.ticks.iter().zip(&ca.labels) {
         let y = bar.y1 - (t - lo) / (hi - lo) * bar.h();
@@ -461,16 +451,7 @@ impl Scene for CrackScene<'_> {
 
     fn draw<DB: DrawingBackend>(&self, c: &Canvas<'_, DB>) -> DrawResult {
         let z = Sizes { s: SCALE };
-        c.fill_rect(
-            Rect {
-                x0: 0.0,
-                y0: 0.0,
-                x1: c.w,
-                y1: c.h,
-            },
-            (255, 255, 255),
-            1.0,
-        )?;
+        c.clear()?;
         let tips = self.tips();
         let win = window(&tips);
         let entries = self.entries();

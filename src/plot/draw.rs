@@ -4,7 +4,7 @@
 
 use plotters::prelude::DrawingBackend;
 
-use super::canvas::{Align, Canvas, DrawResult, Rect};
+use super::canvas::{Align, Canvas, DrawResult};
 use super::figure::{Figure, Style};
 use super::font::{ASC, CAP, DESC, text_width};
 use super::layout::{FRAME, GRID, Map, SCALE, Sizes, VLINE, figure_layout};
@@ -64,17 +64,7 @@ pub(super) fn draw_frame<DB: DrawingBackend>(
         c.polyline(&[(r.x0, y), (r.x0 + tick, y)], FRAME, tw)?;
         c.polyline(&[(r.x1, y), (r.x1 - tick, y)], FRAME, tw)?;
     }
-    c.polyline(
-        &[
-            (r.x0, r.y0),
-            (r.x1, r.y0),
-            (r.x1, r.y1),
-            (r.x0, r.y1),
-            (r.x0, r.y0),
-        ],
-        FRAME,
-        1.5 * z.s,
-    )?;
+    c.stroke_rect(r, FRAME, 1.5 * z.s)?;
     let f = z.tick();
     for (&t, l) in xa.ticks.iter().zip(&xa.labels) {
         let x = map.px(t);
@@ -130,16 +120,7 @@ pub(super) fn draw_figure<DB: DrawingBackend>(
     letter: Option<char>,
 ) -> DrawResult {
     let z = Sizes { s: SCALE };
-    c.fill_rect(
-        Rect {
-            x0: 0.0,
-            y0: 0.0,
-            x1: c.w,
-            y1: c.h,
-        },
-        (255, 255, 255),
-        1.0,
-    )?;
+    c.clear()?;
     let entries = legend_entries(fig);
     let (lay, geo) = figure_layout(fig, &z, c.w, c.h, &entries);
     let map = &lay.map;
@@ -258,16 +239,7 @@ impl Scene for PanelScene<'_> {
         (self.cell.0 * self.cols as u32, self.cell.1 * self.rows as u32)
     }
     fn draw<DB: DrawingBackend>(&self, c: &Canvas<'_, DB>) -> DrawResult {
-        c.fill_rect(
-            Rect {
-                x0: 0.0,
-                y0: 0.0,
-                x1: c.w,
-                y1: c.h,
-            },
-            (255, 255, 255),
-            1.0,
-        )?;
+        c.clear()?;
         let areas = c.area.split_evenly((self.rows, self.cols));
         for (i, (fig, area)) in self.figs.iter().zip(&areas).enumerate() {
             let sub = Canvas {

@@ -184,17 +184,7 @@ pub(super) fn draw_legend<DB: DrawingBackend>(
         y1: at.1 + h,
     };
     c.fill_rect(r, (255, 255, 255), 0.92)?;
-    c.polyline(
-        &[
-            (r.x0, r.y0),
-            (r.x1, r.y0),
-            (r.x1, r.y1),
-            (r.x0, r.y1),
-            (r.x0, r.y0),
-        ],
-        (160, 160, 160),
-        1.0 * z.s,
-    )?;
+    c.stroke_rect(r, (160, 160, 160), 1.0 * z.s)?;
     for (i, e) in entries.iter().enumerate() {
         let cy = r.y0 + 0.6 * g.pad + g.row * (i as f64 + 0.5);
         let (sx0, sx1) = (r.x0 + g.pad, r.x0 + g.pad + g.sample);
