@@ -1,7 +1,7 @@
 //! The protocol driver (`solver::cycle::run_protocol`) as a user sees it: β counts the
 //! nodes active in the steady cycle whatever the tolerance, the per-crack margins are
 //! reported, results do not depend on the units, unrepresentable scales and options that
-//! do not apply are input errors, `--lambda` scales a `--path` about its mean vertex, and
+//! do not apply are input errors, `--lambda` scales a `--path` about its centre, and
 //! a huge friction coefficient means "always stick".
 
 use crackdamp::geometry::{Crack, CrackSet};
@@ -140,6 +140,20 @@ fn assert_same(a: (f64, f64, RunStatus, usize, bool), b: (f64, f64, RunStatus, u
     assert_eq!((a.1, a.2, a.3, a.4), (b.1, b.2, b.3, b.4), "{what}");
 }
 
+/// `run(l, μ, p0)` converges at unit scales and gives the same invariants at every factor
+/// of [`FACTORS`].
+fn assert_unit_invariant(method: &str, run: impl Fn(f64, f64, f64) -> (f64, f64, RunStatus, usize, bool)) {
+    let base = run(1.0, 1.0, 1.0);
+    assert_eq!(base.2, RunStatus::Converged);
+    for (l, mu, p0) in FACTORS {
+        assert_same(
+            run(l, mu, p0),
+            base,
+            &format!("{method} at L×{l:e}, μ×{mu:e}, p0×{p0:e}"),
+        );
+    }
+}
+
 const FACTORS: [(f64, f64, f64); 6] = [
     (1e-9, 1.0, 1.0),
     (1e12, 1.0, 1.0),
@@ -183,15 +197,7 @@ fn dense_unit_invariance(method: Method) {
             );
             invariants(&r, &mat, p0, s.mean_a())
         };
-        let base = run(1.0, 1.0, 1.0);
-        assert_eq!(base.2, RunStatus::Converged);
-        for (l, mu, p0) in FACTORS {
-            assert_same(
-                run(l, mu, p0),
-                base,
-                &format!("{method:?} at L×{l:e}, μ×{mu:e}, p0×{p0:e}"),
-            );
-        }
+        assert_unit_invariant(&format!("{method:?}"), run);
     }
 }
 
@@ -212,20 +218,12 @@ fn large_n_is_unit_invariant() {
         let r = run_large_program(&prob, &prob.proportional(3.0).unwrap(), None, &opts);
         invariants(&r.cycle, &mat, p0, s.mean_a())
     };
-    let base = run(1.0, 1.0, 1.0);
-    assert_eq!(base.2, RunStatus::Converged);
-    for (l, mu, p0) in FACTORS {
-        assert_same(
-            run(l, mu, p0),
-            base,
-            &format!("large-N at L×{l:e}, μ×{mu:e}, p0×{p0:e}"),
-        );
-    }
+    assert_unit_invariant("large-N", run);
 }
 
 /// A stress path through the large-N method: the same steady W as the dense exact solver
 /// on the same path within the method's discretisation error (measured 2e-4 relative at
-/// 16 steps per edge; 1e-2 allowed), and λ scales it about its mean vertex.
+/// 16 steps per edge; 1e-2 allowed), and λ scales it about its centre (its first vertex).
 #[test]
 fn large_n_takes_stress_paths() {
     let set = population(30, 0.04, 9);

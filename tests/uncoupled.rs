@@ -821,77 +821,20 @@ fn null_thresholds_have_notes() {
     assert_eq!(r.lambda_uncoupled, Some(0.0));
     assert!(r.notes.iter().any(|n| n.contains("P0 <= 0")));
     assert!(r.w_total == 0.0, "λ = 0.1 < −P0/|P1|: still always open");
-    // Invalid inputs.
-    assert!(
-        dissipation(
-            &set,
-            &mat,
-            &LoadCase {
-                friction: -0.1,
-                s0,
-                s1,
-                p0: 1.0
-            },
-            1.0
-        )
-        .is_err()
-    );
-    assert!(
-        dissipation(
-            &set,
-            &mat,
-            &LoadCase {
-                friction: f64::NAN,
-                s0,
-                s1,
-                p0: 1.0
-            },
-            1.0
-        )
-        .is_err()
-    );
-    assert!(
-        dissipation(
-            &set,
-            &mat,
-            &LoadCase {
-                friction: 0.5,
-                s0,
-                s1,
-                p0: 1.0
-            },
-            -1.0
-        )
-        .is_err()
-    );
-    assert!(
-        dissipation(
-            &set,
-            &mat,
-            &LoadCase {
-                friction: 0.5,
-                s0,
-                s1,
-                p0: 1.0
-            },
-            f64::INFINITY
-        )
-        .is_err()
-    );
-    assert!(
-        dissipation(
-            &set,
-            &mat,
-            &LoadCase {
-                friction: 0.5,
-                s0,
-                s1,
-                p0: 0.0
-            },
-            1.0
-        )
-        .is_err()
-    );
+    // Invalid inputs: (friction, p0, λ) each out of range or not finite.
+    for (friction, p0, lambda) in [
+        (-0.1, 1.0, 1.0),
+        (f64::NAN, 1.0, 1.0),
+        (0.5, 1.0, -1.0),
+        (0.5, 1.0, f64::INFINITY),
+        (0.5, 0.0, 1.0),
+    ] {
+        let case = LoadCase { friction, s0, s1, p0 };
+        assert!(
+            dissipation(&set, &mat, &case, lambda).is_err(),
+            "f {friction}, p0 {p0}, λ {lambda}"
+        );
+    }
 }
 
 /// Per-node thresholds against the definition, node by node, including P0 ≤ 0.

@@ -56,7 +56,7 @@ pub struct Args {
     #[command(flatten)]
     pub input: SystemArgs,
     /// A closed load path instead of S0/S1: CSV with columns sxx,sxy,syy (vertices, repeated
-    /// cyclically, times p0), scaled by --lambda about the mean of its vertices.
+    /// cyclically, times p0), scaled by --lambda about its first vertex, where the run starts.
     #[arg(long, conflicts_with_all = ["s0", "s1", "system"])]
     pub path: Option<PathBuf>,
     /// Load factor λ ≥ 0 (with --path: S̄ + λ (S_k − S̄), S̄ the mean vertex).

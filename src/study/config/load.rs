@@ -23,8 +23,8 @@ pub struct LoadConfig {
     /// Vertices `d_k` of the oscillating part of a closed load path (≥ 2, times p0 λ).
     ///
     /// Meaning of λ for a path: the stress at vertex k is `p0 (s0 + λ d_k)`, i.e. the
-    /// path is scaled by λ **about `s0`** (not about its first vertex, nor about the mean
-    /// of its vertices, unless the `d_k` average to zero). The program starts at
+    /// path is scaled by λ about its centre `s0`, the library's one rule for paths
+    /// ([`crate::solver::cycle::StressPath::about`]). The program starts at
     /// `p0 s0` (the ramp's end), visits the vertices in order and closes back to the
     /// first; at λ = 0 it collapses to the constant stress `p0 s0`.
     #[serde(default, skip_serializing_if = "Option::is_none")]

@@ -140,6 +140,19 @@ struct Curve {
     summaries: Vec<PointSummary>,
 }
 
+impl Curve {
+    /// The empirical λ1, λ2 of the curve's points ([`empirical_bounds`] over `(λ, summary)`).
+    fn empirical_bounds(&self) -> super::summary::EmpiricalBounds {
+        let grid: Vec<(f64, PointSummary)> = self
+            .lambda
+            .iter()
+            .copied()
+            .zip(self.summaries.iter().cloned())
+            .collect();
+        empirical_bounds(&grid)
+    }
+}
+
 fn nan(x: Option<f64>) -> f64 {
     x.unwrap_or(f64::NAN)
 }
@@ -290,13 +303,7 @@ impl<'a> Drawer<'a> {
                 },
             ],
             _ => {
-                let grid: Vec<(f64, PointSummary)> = c
-                    .lambda
-                    .iter()
-                    .copied()
-                    .zip(c.summaries.iter().cloned())
-                    .collect();
-                let e = empirical_bounds(&grid);
+                let e = c.empirical_bounds();
                 let mut v = Vec::new();
                 if let Some(l) = e.lambda1 {
                     v.push(VLine {
@@ -342,13 +349,7 @@ impl<'a> Drawer<'a> {
             let interval = match (g0.bounds.lambda1, g0.bounds.lambda2) {
                 (Some(a), Some(b)) => Some((a, b)),
                 _ => {
-                    let grid: Vec<(f64, PointSummary)> = first
-                        .lambda
-                        .iter()
-                        .copied()
-                        .zip(first.summaries.iter().cloned())
-                        .collect();
-                    let e = empirical_bounds(&grid);
+                    let e = first.empirical_bounds();
                     e.lambda1.zip(e.lambda2)
                 }
             };
