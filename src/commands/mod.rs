@@ -71,17 +71,7 @@ impl From<InputError> for CliError {
 /// An [`InputError`] whose `Invalid { name }` is a library field (`max_cycles`, `p0`),
 /// reported with the command-line flag spelling (`--max-cycles`, `--p0`).
 pub fn flag_error(e: InputError) -> CliError {
-    match e {
-        InputError::Invalid { name, message }
-            if !name.is_empty()
-                && name
-                    .chars()
-                    .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_') =>
-        {
-            CliError::input(format!("invalid --{}: {message}", name.replace('_', "-")))
-        }
-        e => CliError::from(e),
-    }
+    CliError::from(e)
 }
 
 impl CliError {
@@ -113,7 +103,11 @@ pub type CmdResult = Result<std::process::ExitCode, CliError>;
 static FLAGS: OnceLock<Vec<String>> = OnceLock::new();
 
 /// Field names whose option is not `--` + the name with `_` → `-`.
-const FIELD_FLAGS: &[(&str, &str)] = &[("f", "--friction"), ("steps_per_segment", "--steps")];
+const FIELD_FLAGS: &[(&str, &str)] = &[
+    ("f", "--friction"),
+    ("steps_per_segment", "--steps"),
+    ("model", "--method"),
+];
 
 /// Record the long options (without `--`) of the subcommand being run, so that
 /// [`flag_for`] names only options that exist.

@@ -75,26 +75,14 @@ impl From<Method> for ModelChoice {
     }
 }
 
-/// A library error with its field named as the option the user typed (`model` →
-/// `--method`, `max_iter` → `--max-iter`).
+/// A library error with its field named as the option the user typed
+/// ([`super::flag_for`]: `model` → `--method`, `max_iter` → `--max-iter`).
 fn cli_error(e: InputError) -> CliError {
-    match e {
-        InputError::Invalid { name, message } => {
-            let flag = match name.as_str() {
-                "model" => "--method".to_string(),
-                n if n
-                    .chars()
-                    .all(|c| c.is_ascii_lowercase() || c == '_' || c.is_ascii_digit()) =>
-                {
-                    format!("--{}", n.replace('_', "-"))
-                }
-                n => n.to_string(),
-            };
-            let message = message.replace("use the large-N model", "use `--method large-n`");
-            CliError::input(format!("invalid {flag}: {message}"))
-        }
-        other => other.into(),
-    }
+    let mut c = CliError::from(e);
+    c.message = c
+        .message
+        .replace("use the large-N model", "use `--method large-n`");
+    c
 }
 
 /// The λ values of the empirical check.
