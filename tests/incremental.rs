@@ -75,7 +75,13 @@ fn run(sys: &FrictionSystem, steps: usize) -> Run {
             .segment(&mut x, &force(-1.0), &force(1.0), -1.0, 1.0, &mut NoTrace)
             .unwrap();
         let w = a.dissipation + b.dissipation;
-        let active = a.active.iter().zip(&b.active).map(|(p, q)| *p || *q).collect();
+        // Active: slipped or opened in the cycle, by more than 1e-9 of the largest node
+        // motion (round-off of a stuck node's slip is far below that).
+        let motion: Vec<f64> = (0..n)
+            .map(|j| (a.slip_variation[j] + b.slip_variation[j]).max(a.max_opening[j].max(b.max_opening[j])))
+            .collect();
+        let scale = motion.iter().fold(0.0f64, |m, x| m.max(*x));
+        let active = motion.iter().map(|m| *m > 1e-9 * scale).collect();
         cycles += 1;
         if (w - prev).abs() <= 1e-12 * w.abs().max(1e-300) || cycles == 30 {
             return Run {

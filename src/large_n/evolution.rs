@@ -258,15 +258,14 @@ impl<'a> Evolution<'a> {
     }
 
     /// Solve one implicit step at external forces `f` plus far field `far` (both 2N),
-    /// adding the step's dissipation, per-node dissipation, slip variation, openings and
-    /// activity flags to `rep`. `xtol` is the state tolerance for the activity flags.
+    /// adding the step's dissipation, per-node dissipation, slip variation and openings
+    /// to `rep`.
     #[allow(clippy::too_many_arguments)]
     fn step(
         &mut self,
         f: &[f64],
         far: &[f64],
         fscale: f64,
-        xtol: f64,
         rep: &mut SegmentReport,
         g: f64,
     ) -> Result<(), SegmentFailure> {
@@ -355,9 +354,6 @@ impl<'a> Evolution<'a> {
             rep.dissipation += s.dissipation;
             rep.node_dissipation[j] += s.dissipation;
             rep.slip_variation[j] += s.slip_variation;
-            if s.opened || (self.x[j] - v_start[j]).abs() > xtol || self.x[n + j] > xtol {
-                rep.active[j] = true;
-            }
             self.env[j] = qb;
             self.env[n + j] = pb;
         }
@@ -380,7 +376,6 @@ impl<'a> Evolution<'a> {
     ) -> Result<(), SegmentFailure> {
         let g_of = |t: f64| ga + (gb - ga) * t;
         let n2 = 2 * self.n;
-        let xtol = 1e-9 * fscale / self.k;
         let far_abs_tol = self.opts.far_tol * fscale;
         let m = self.opts.far_every;
         // Re-synchronise the incrementally updated near forces once per segment.
@@ -438,7 +433,7 @@ impl<'a> Evolution<'a> {
                             }
                         }
                     }
-                    self.step(&f, &far, fscale, xtol, &mut block, g_of(t))?;
+                    self.step(&f, &far, fscale, &mut block, g_of(t))?;
                 }
                 let exact_end = self.op.far_lagged(&self.x);
                 self.counters.fmm += 1;

@@ -389,9 +389,6 @@ impl Evolver for Incremental<'_> {
                 } else {
                     NodeState::Stick
                 };
-                if state != NodeState::Stick {
-                    report.active[j] = true;
-                }
                 states.push(state);
             }
             report.note_opening(x.as_slice());

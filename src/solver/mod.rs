@@ -76,10 +76,6 @@ pub struct SegmentReport {
     pub dissipation: f64,
     /// Events (exact) or steps (incremental) on the segment.
     pub events: usize,
-    /// Per node: did it slip or was it open at some point on the segment, at the
-    /// evolver's own state tolerance (diagnostic; the protocol's β uses
-    /// [`SegmentReport::slip_variation`] and [`SegmentReport::max_opening`] instead).
-    pub active: Vec<bool>,
     /// Per node `j` (length N): the frictional dissipation `W_j = −∫ Q_j dv_j` on the
     /// segment (Eq. 12 restricted to one node); sums to [`SegmentReport::dissipation`].
     pub node_dissipation: Vec<f64>,
@@ -97,7 +93,6 @@ impl SegmentReport {
         SegmentReport {
             dissipation: 0.0,
             events: 0,
-            active: vec![false; n],
             node_dissipation: vec![0.0; n],
             slip_variation: vec![0.0; n],
             max_opening: vec![0.0; n],
@@ -105,14 +100,10 @@ impl SegmentReport {
     }
 
     /// Add `other` (a later part of the same segment or cycle): sums of dissipation,
-    /// events, per-node dissipation and slip variation; maxima of the openings; union of
-    /// the activity flags.
+    /// events, per-node dissipation and slip variation; maxima of the openings.
     pub fn absorb(&mut self, other: &SegmentReport) {
         self.dissipation += other.dissipation;
         self.events += other.events;
-        for (a, b) in self.active.iter_mut().zip(&other.active) {
-            *a |= *b;
-        }
         for (a, b) in self.node_dissipation.iter_mut().zip(&other.node_dissipation) {
             *a += b;
         }
@@ -242,7 +233,7 @@ pub trait Evolver {
     fn begin_leg(&mut self, _leg: Leg) {}
 
     /// Move the external forces from `fa` (at coordinate `ga`) to `fb` (at `gb`) along a
-    /// straight line, updating `x` in place, and report dissipation and activity.
+    /// straight line, updating `x` in place, and report dissipation, per-node slip and openings.
     #[allow(clippy::too_many_arguments)]
     fn segment(
         &mut self,

@@ -345,7 +345,7 @@ impl<'a> Exact<'a> {
     }
 
     /// Account for one piece of length `dt` with rates `(ẋ, Ṙ)` from `(x, R)`: exact
-    /// dissipation `−v̇ (Q + Ṙ_Q dt/2) dt` per node, slip variation, activity, and the
+    /// dissipation `−v̇ (Q + Ṙ_Q dt/2) dt` per node, slip variation, and the
     /// opening at the piece's end (the largest opening on a piece is at one of its ends).
     fn account_piece(
         &self,
@@ -353,7 +353,6 @@ impl<'a> Exact<'a> {
         piece: (&DVector<f64>, &DVector<f64>, f64),
         r: &DVector<f64>,
         x_end: &DVector<f64>,
-        tol: Tols,
     ) -> f64 {
         let (xdot, rdot, dt) = piece;
         let n = self.n();
@@ -364,9 +363,6 @@ impl<'a> Exact<'a> {
                 d += dj;
                 report.node_dissipation[j] += dj;
                 report.slip_variation[j] += (xdot[j] * dt).abs();
-            }
-            if self.states[j] == NodeState::Open || (xdot[j] * dt).abs() > tol.x {
-                report.active[j] = true;
             }
             report.max_opening[j] = report.max_opening[j].max(x_end[n + j]);
         }
@@ -388,7 +384,6 @@ impl Evolver for Exact<'_> {
         let ks = &self.sys.stiffness;
         let df = fb - fa;
         let mut report = SegmentReport {
-            active: vec![false; n],
             node_dissipation: vec![0.0; n],
             slip_variation: vec![0.0; n],
             max_opening: (0..n).map(|j| x[n + j]).collect(),
@@ -429,7 +424,7 @@ impl Evolver for Exact<'_> {
             let r_start = r.clone();
             x.axpy(dt, &xdot, 1.0);
             r.axpy(dt, &rdot, 1.0);
-            let d = self.account_piece(&mut report, (&xdot, &rdot, dt), &r_start, x, tol);
+            let d = self.account_piece(&mut report, (&xdot, &rdot, dt), &r_start, x);
             if !(d.is_finite() && x.amax().is_finite()) {
                 return Err(overflow(g_here));
             }
