@@ -78,6 +78,7 @@
 pub mod elastic;
 pub mod ensemble;
 pub mod error;
+pub mod galerkin;
 pub mod geometry;
 pub mod influence;
 pub mod large_n;

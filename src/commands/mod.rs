@@ -409,3 +409,61 @@ mod tests {
         );
     }
 }
+
+/// `--model`, `--modes`, `--mode-tol`, `--compare-models`: the crack model of a crack command.
+#[derive(clap::Args, Debug, Clone)]
+pub struct ModelArgs {
+    /// Crack model: the paper's first-order model, or the converging higher-order
+    /// (Galerkin modes, friction at points) model.
+    #[arg(long, value_enum, default_value_t = ModelArg::FirstOrder)]
+    pub model: ModelArg,
+    /// Modes per crack for `--model galerkin`: a number M ≥ 1, or `auto` (per crack, from
+    /// its neighbours, converged to --mode-tol).
+    #[arg(long, default_value = "auto")]
+    pub modes: String,
+    /// Convergence target of `--modes auto`, relative to each crack's isolated response.
+    #[arg(long, default_value_t = crackdamp::galerkin::DEFAULT_MODE_TOL, allow_hyphen_values = true)]
+    pub mode_tol: f64,
+    /// Also compute the other model and report both values and their relative difference.
+    #[arg(long)]
+    pub compare_models: bool,
+}
+
+/// CLI spelling of [`crackdamp::galerkin::CrackModel`].
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ModelArg {
+    /// Kachanov's first-order model (the paper's).
+    FirstOrder,
+    /// Modes per crack, friction at points.
+    Galerkin,
+}
+
+impl ModelArgs {
+    /// The model these options select (validated).
+    #[allow(dead_code)] // for the crack commands
+    pub fn model(&self) -> Result<crackdamp::galerkin::CrackModel, CliError> {
+        use crackdamp::galerkin::{CrackModel, GalerkinOptions, ModeChoice};
+        let modes = if self.modes.trim().eq_ignore_ascii_case("auto") {
+            ModeChoice::Auto { tol: self.mode_tol }
+        } else {
+            let m: usize = self.modes.trim().parse().map_err(|_| {
+                CliError::input(format!(
+                    "--modes: expected a whole number ≥ 1 or `auto`, got `{}`",
+                    self.modes
+                ))
+            })?;
+            ModeChoice::Fixed(m)
+        };
+        match self.model {
+            ModelArg::FirstOrder => Ok(CrackModel::FirstOrder),
+            ModelArg::Galerkin => {
+                let opts = GalerkinOptions {
+                    modes,
+                    ..Default::default()
+                };
+                opts.validate()?;
+                Ok(CrackModel::Galerkin(opts))
+            }
+        }
+    }
+}

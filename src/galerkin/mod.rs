@@ -1,0 +1,18 @@
+//! A converging higher-order crack model (Galerkin modes per crack, friction at points).
+//!
+//! The first-order model ([`crate::influence`]) gives each crack one mean slip and one mean
+//! opening and lets cracks interact through their average tractions. Here crack `j` carries
+//! `M_j` slip and `M_j` opening amplitudes on the modes of [`basis`]
+//! (`(4/π) √(1 − t²) U_{n−1}(t)`, `t ∈ [−1, 1]` along the crack; mode 1 is the elliptic
+//! profile, normalised so that its amplitude is the mean jump, the first-order unknown).
+//! Mode–mode interactions are the Galerkin (work-conjugate) projections of the traction of
+//! one mode on the other, so the stiffness is symmetric by reciprocity.
+//!
+//! Friction acts at `M_j` points per crack, so the frictional problem is again a discrete
+//! elastic Coulomb system ([`crate::system::FrictionSystem`]) with `Σ M_j` nodes, on which
+//! every solver of [`crate::solver`] and [`crate::shakedown`] runs unchanged.
+
+pub mod basis;
+mod options;
+
+pub use options::*;
