@@ -13,6 +13,8 @@
 //! every solver of [`crate::solver`] and [`crate::shakedown`] runs unchanged.
 
 pub mod basis;
+mod layout;
 mod options;
 
+pub use layout::*;
 pub use options::*;
