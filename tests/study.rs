@@ -587,7 +587,7 @@ figures = []
         assert!((wp - wq).abs() <= 1e-10 * scale, "λ = {l}: {wp} vs {wq}");
         let (up, uq) = (p.w_uncoupled.unwrap(), q.w_uncoupled.unwrap());
         // Eq. (44) against the exact solver on the diagonal system (proven equal in
-        // tests/uncoupled.rs to ~1e-12; 1e-9 leaves room for the steady-state test).
+        // tests/uncoupled_node.rs to ~1e-12; 1e-9 leaves room for the steady-state test).
         assert!(
             (up - uq).abs() <= 1e-9 * up.abs().max(1e-12),
             "λ = {l}: Eq. 44 {up} vs diagonal {uq}"

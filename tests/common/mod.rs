@@ -1,6 +1,10 @@
 //! Shared helpers for integration tests: seeded random crack sets and systems.
 #![allow(dead_code)]
 
+pub mod population;
+pub mod shakedown;
+pub mod westergaard;
+
 use crackdamp::geometry::{Crack, CrackSet};
 use nalgebra::{DMatrix, DVector};
 use rand::{Rng, SeedableRng};
