@@ -13,8 +13,11 @@
 //! every solver of [`crate::solver`] and [`crate::shakedown`] runs unchanged.
 
 pub mod basis;
+pub mod kernel;
 mod layout;
 mod options;
+mod stiffness;
 
 pub use layout::*;
 pub use options::*;
+pub use stiffness::*;
