@@ -12,12 +12,16 @@
 //! elastic Coulomb system ([`crate::system::FrictionSystem`]) with `Σ M_j` nodes, on which
 //! every solver of [`crate::solver`] and [`crate::shakedown`] runs unchanged.
 
+mod auto;
 pub mod basis;
+mod elastic;
 pub mod kernel;
 mod layout;
 mod options;
 mod stiffness;
 
+pub use auto::*;
+pub use elastic::*;
 pub use layout::*;
 pub use options::*;
 pub use stiffness::*;
