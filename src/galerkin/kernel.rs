@@ -142,6 +142,11 @@ pub fn quadrature_points(m: usize, rho: f64) -> Option<(usize, usize)> {
         .map(|i| (sizes()[i], i))
 }
 
+/// The `idx`-th tabulated rule size, `None` beyond the table.
+pub fn table_size(idx: usize) -> Option<usize> {
+    sizes().get(idx).copied()
+}
+
 /// A quadrature rule on `[−1, 1]`: nodes and weights.
 #[derive(Debug, Clone)]
 pub struct Rule {

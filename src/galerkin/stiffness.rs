@@ -83,8 +83,30 @@ pub fn pair_block(
     k: f64,
     projection: Projection,
 ) -> Result<PairBlock, TooClose> {
+    pair_block_refined(ci, cj, mi, mj, k, projection, 0)
+}
+
+/// [`pair_block`] with a rule `refine` table sizes larger than the bound asks for (each two
+/// steps double the points; for convergence checks).
+pub fn pair_block_refined(
+    ci: &Crack,
+    cj: &Crack,
+    mi: usize,
+    mj: usize,
+    k: f64,
+    projection: Projection,
+    refine: usize,
+) -> Result<PairBlock, TooClose> {
     let inv = 1.0 / crate::numerics::length_scale(&[*ci, *cj]);
-    pair_frames(&Frame::new(ci, inv), &Frame::new(cj, inv), mi, mj, k, projection)
+    pair_frames(
+        &Frame::new(ci, inv),
+        &Frame::new(cj, inv),
+        mi,
+        mj,
+        k,
+        projection,
+        refine,
+    )
 }
 
 fn pair_frames(
@@ -94,6 +116,7 @@ fn pair_frames(
     mj: usize,
     k: f64,
     projection: Projection,
+    refine: usize,
 ) -> Result<PairBlock, TooClose> {
     // Receiver point t in the source's scaled frame: ζ(t) = centre + half t.
     let to_i = fi.e.conj() / fi.a;
@@ -104,7 +127,9 @@ fn pair_frames(
     let p = (fi.z + fi.e * fi.a - fj.z) * to_j;
     let q = (fi.z - fi.e * fi.a - fj.z) * to_j;
     let rho = bernstein_rho(p, q);
-    let (points, idx) = quadrature_points(mj, rho).ok_or(TooClose { rho })?;
+    let (_, idx) = quadrature_points(mj, rho).ok_or(TooClose { rho })?;
+    let idx = idx + refine;
+    let points = super::kernel::table_size(idx).ok_or(TooClose { rho })?;
     // Resultant = −i (k/2) e^{−i(φj − φi)} Ψ: real part shear, imaginary part normal.
     let rot = fi.e * fj.e.conj() * (0.5 * k);
     let f = c64::new(rot.im, -rot.re);
@@ -280,7 +305,7 @@ pub fn mode_stiffness(
                         }
                         continue;
                     }
-                    let blk = match pair_frames(&frames[i], fj, mi, mj, k, projection) {
+                    let blk = match pair_frames(&frames[i], fj, mi, mj, k, projection, 0) {
                         Ok(b) => b,
                         Err(_) => return Some((i, j)),
                     };
