@@ -18,7 +18,8 @@
 //! first 8 modes on `i`'s mean, [`super::pair_block`]) and continued geometrically with
 //! `ρ_ij^{−1}` per mode beyond. `M_j` is the smallest `M` for which every neighbour's and
 //! `j`'s own relative error (`e_i/a_i`, `B_ij(1) e_i/a_j`) summed over neighbours is below
-//! `tol/10` (a factor 10 for the neglected multiple reflections).
+//! `tol/100` (for the neglected multiple reflections, which amplify the error between close
+//! neighbours).
 //!
 //! Neighbours within `(a_j + a_max) max(3, tol^{−1/6})` of `j`'s centre (the dipole–quadrupole
 //! coupling of a pair at that distance is below `√tol`) are found with the bucket grid of
@@ -30,6 +31,11 @@ use crate::geometry::CrackSet;
 use crate::material::Material;
 use crate::spatial::Grid;
 use rayon::prelude::*;
+
+/// Fraction of `tol` the single-reflection estimate must meet: multiple reflections between
+/// close neighbours amplify the truncation error (by up to about 30 on the tested sets with
+/// I = 0.6 at `tol = 1e-4`).
+const SAFETY: f64 = 0.01;
 
 /// Source modes projected exactly per neighbour pair before geometric continuation.
 const PROBE_MODES: usize = 8;
@@ -111,7 +117,7 @@ pub fn choose_modes(set: &CrackSet, mat: &Material, choice: ModeChoice) -> Resul
             if let Some(e) = err {
                 return Err(e);
             }
-            Ok(modes_for(cj.a, &nbrs, 0.1 * tol))
+            Ok(modes_for(cj.a, &nbrs, SAFETY * tol))
         })
         .collect();
     match modes {
