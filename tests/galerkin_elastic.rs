@@ -223,12 +223,9 @@ fn random_set(n: usize, target: f64, seed: u64) -> CrackSet {
 
 fn asymmetry(c: &[[f64; 3]; 3]) -> f64 {
     let m = c.iter().flatten().fold(0.0f64, |a, x| a.max(x.abs()));
-    let mut w: f64 = 0.0;
-    for i in 0..3 {
-        for j in 0..3 {
-            w = w.max((c[i][j] - c[j][i]).abs());
-        }
-    }
+    let w = (0..9)
+        .map(|k| (c[k / 3][k % 3] - c[k % 3][k / 3]).abs())
+        .fold(0.0, f64::max);
     w / m
 }
 
@@ -310,6 +307,7 @@ fn rotation_and_scaling_invariance() {
 /// - collinear pair, gap 0.2 a between the inner tips, mean opening under σ_yy: +1.75 %;
 /// - stacked pair (parallel, one above the other at distance a), mean slip under σ_xy: −4.7 %;
 /// - collinear pair, gap 0.05 a, mean opening: +3.7 %.
+///
 /// Asserted to the quoted digits (rounding bands), on the symmetric first-order K (the one
 /// the frictional system uses; equal to the raw K for these symmetric pairs).
 #[test]

@@ -124,7 +124,10 @@ impl Factor {
         let lu = m.partial_piv_lu();
         let u = lu.U().diagonal();
         let dmax = u.column_vector().iter().fold(0.0f64, |a, d| a.max(d.abs()));
-        if u.column_vector().iter().any(|d| !(d.abs() > 1e-12 * dmax)) {
+        if u.column_vector()
+            .iter()
+            .any(|d| d.is_nan() || d.abs() <= 1e-12 * dmax)
+        {
             return None;
         }
         Some(Factor::Lu(lu))
