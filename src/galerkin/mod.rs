@@ -8,6 +8,13 @@
 //! Mode–mode interactions are the Galerkin (work-conjugate) projections of the traction of
 //! one mode on the other, so the stiffness is symmetric by reciprocity.
 //!
+//! Parts: [`basis`] (modes, closed-form self stiffness), [`kernel`] (resultant functions of
+//! mode n and the quadrature rules with their Bernstein-ellipse point counts), the mode
+//! stiffness [`mode_stiffness`] (`[Q; P] = F^w + K c`, [`mode_loads`]), the elastic solves
+//! with open or closed frictionless faces and the stress intensity factors
+//! ([`ModeElastic`], [`sif`], and [`FirstOrderElastic`] for the first-order model), and the
+//! per-crack mode counts of `--modes auto` ([`choose_modes`]).
+//!
 //! Friction acts at `M_j` points per crack, so the frictional problem is again a discrete
 //! elastic Coulomb system ([`crate::system::FrictionSystem`]) with `Σ M_j` nodes, on which
 //! every solver of [`crate::solver`] and [`crate::shakedown`] runs unchanged.

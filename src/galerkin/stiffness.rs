@@ -8,8 +8,8 @@
 //! quadrature points of the receiver (one pair of square roots per point, powers of `d` by
 //! recurrence) and projects them on the receiver's modes with a Chebyshev (Galerkin) or
 //! Legendre (moment) recurrence: `O(Q M_i M_j)` per pair with `Q` from the Bernstein bound
-//! of [`super::kernel::quadrature_points`] (distant pairs `Q ≈ M_j/2 + 1`, a gap of `0.05 a`
-//! about 70). Source cracks are assembled in parallel (rayon, one block of columns each; the
+//! of [`super::kernel::quadrature_points`] (distant pairs `Q ≥ M_j + 1`, a gap of `0.05 a`
+//! 96 points). Source cracks are assembled in parallel (rayon, one block of columns each; the
 //! result does not depend on the thread count). Memory `(2T)² × 8` bytes, checked first.
 //!
 //! The Galerkin matrix is symmetric by reciprocity (Betti) without symmetrisation, to the
