@@ -213,7 +213,8 @@ fn bounds_entry_point_for_both_models() {
     )
     .unwrap_err();
     assert!(e.to_string().contains("invalid coupling"), "{e}");
-    // 10⁶ cracks on a grid: the dense model needs ~144 TB and is refused up front.
+    // 10⁶ cracks on a grid: the dense model needs 144 N² bytes = 144000 GB and is refused up
+    // front, naming the field that chooses it and the size.
     if crackdamp::solver::auto::available_bytes().is_some() {
         let n = 1000;
         let grid: Vec<Crack> = (0..n * n)
@@ -235,7 +236,7 @@ fn bounds_entry_point_for_both_models() {
         .unwrap_err();
         let msg = e.to_string();
         assert!(
-            msg.contains("invalid model") && msg.contains("N = 1000000") && msg.contains("TB"),
+            msg.contains("invalid model") && msg.contains("N = 1000000") && msg.contains("144000.0 GB"),
             "{msg}"
         );
     }

@@ -5,7 +5,7 @@
 //! with [`crate::solver::auto::available_bytes`] before allocating and refuses with an
 //! [`InputError`] naming the size. Cost: one read of `/proc/meminfo`.
 
-use crate::error::InputError;
+use crate::error::{InputError, human_bytes};
 
 /// Bytes of `count` dense `rows × cols` f64 matrices, saturating at `u64::MAX`.
 pub fn dense_matrix_bytes(rows: usize, cols: usize, count: usize) -> u64 {
@@ -17,31 +17,39 @@ pub fn dense_matrix_bytes(rows: usize, cols: usize, count: usize) -> u64 {
 
 /// Refuse a dense allocation of `bytes` (described by `what`, e.g. "the 2N×2N stiffness
 /// for N = 1000000") when it exceeds the available memory `available` (bytes; `None` =
-/// unknown, then only sizes beyond the address space are refused). The error names the
-/// size, the available memory and suggests the large-N method (`method = large-n`).
-pub fn check_dense_with(what: &str, bytes: u64, available: Option<u64>) -> Result<(), InputError> {
+/// unknown, then only sizes beyond the address space are refused). The error names
+/// `field` (the setting that chooses the dense path, e.g. `method` or `model`; `memory`
+/// where there is none), the size and the available memory, and suggests the large-N
+/// method.
+pub fn check_dense_with(
+    field: &str,
+    what: &str,
+    bytes: u64,
+    available: Option<u64>,
+) -> Result<(), InputError> {
     let limit = available.unwrap_or(isize::MAX as u64);
     if bytes <= limit {
         return Ok(());
     }
     let avail = match available {
-        Some(a) => format!("{:.3} GB available", a as f64 / 1e9),
+        Some(a) => format!("{} available", human_bytes(a)),
         None => "more than the address space".to_string(),
     };
     Err(InputError::invalid(
-        "memory",
+        field,
         format!(
-            "{what} needs {:.3} GB of dense storage, {avail}; use fewer cracks or, for a \
-             steady cycle or λ2, the sparse large-N method (`method = large-n`; `--method \
-             large-n` of `cycle` and `shakedown`)",
-            bytes as f64 / 1e9
+            "{what} needs {} of dense storage, {avail}; use fewer cracks or, for a steady cycle or \
+             λ2, the sparse large-N method (`method = large-n` of the cycle, `model = large-n` of the \
+             shakedown bounds)",
+            human_bytes(bytes)
         ),
     ))
 }
 
-/// [`check_dense_with`] against [`crate::solver::auto::available_bytes`].
+/// [`check_dense_with`] against [`crate::solver::auto::available_bytes`], naming the field
+/// `memory`.
 pub fn check_dense(what: &str, bytes: u64) -> Result<(), InputError> {
-    check_dense_with(what, bytes, crate::solver::auto::available_bytes())
+    check_dense_with("memory", what, bytes, crate::solver::auto::available_bytes())
 }
 
 #[cfg(test)]
@@ -52,12 +60,16 @@ mod tests {
     fn refuses_beyond_the_available_memory() {
         let b = dense_matrix_bytes(2_000_000, 2_000_000, 1);
         assert_eq!(b, 32_000_000_000_000);
-        let e = check_dense_with("the stiffness", b, Some(8 << 30))
+        let e = check_dense_with("memory", "the stiffness", b, Some(8 << 30))
             .unwrap_err()
             .to_string();
-        assert!(e.contains("32000.000 GB") && e.contains("large-n"), "{e}");
-        assert!(check_dense_with("x", 1 << 20, Some(8 << 30)).is_ok());
-        assert!(check_dense_with("x", u64::MAX, None).is_err());
+        assert!(
+            e.contains("invalid memory") && e.contains("32000.0 GB") && e.contains("8.6 GB available"),
+            "{e}"
+        );
+        assert!(e.contains("large-n"), "{e}");
+        assert!(check_dense_with("memory", "x", 1 << 20, Some(8 << 30)).is_ok());
+        assert!(check_dense_with("memory", "x", u64::MAX, None).is_err());
         assert_eq!(dense_matrix_bytes(usize::MAX, usize::MAX, 3), u64::MAX);
     }
 }

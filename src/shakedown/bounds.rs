@@ -178,32 +178,15 @@ pub fn dense_bytes(n: usize) -> u64 {
 pub const DENSE_BYTES_PER_N2: u64 = 144;
 
 /// Refuse the dense model for `n` cracks before anything is allocated when its memory
-/// ([`dense_bytes`]) exceeds the memory available (where the operating system says);
-/// the error names the size and the field `model`.
+/// ([`dense_bytes`]) exceeds the memory available (where the operating system says), by
+/// [`crate::numerics::check_dense_with`]; the error names the size and the field `model`.
 pub fn check_dense_memory(n: usize) -> Result<(), InputError> {
-    let need = dense_bytes(n);
-    match crate::solver::auto::available_bytes() {
-        Some(avail) if need > avail => Err(InputError::invalid(
-            "model",
-            format!(
-                "the dense model needs about {} for N = {n} cracks ({DENSE_BYTES_PER_N2} N² bytes), more than \
-                 the {} available; use the large-N model",
-                human_bytes(need),
-                human_bytes(avail)
-            ),
-        )),
-        _ => Ok(()),
-    }
-}
-
-/// `1.5 GB`-style size.
-pub(crate) fn human_bytes(b: u64) -> String {
-    let b = b as f64;
-    match b {
-        b if b >= 1e12 => format!("{:.1} TB", b / 1e12),
-        b if b >= 1e9 => format!("{:.1} GB", b / 1e9),
-        b => format!("{:.0} MB", (b / 1e6).max(1.0)),
-    }
+    crate::numerics::check_dense_with(
+        "model",
+        &format!("the dense model for N = {n} cracks ({DENSE_BYTES_PER_N2} N² bytes)"),
+        dense_bytes(n),
+        crate::solver::auto::available_bytes(),
+    )
 }
 
 /// The model [`bounds`] uses for `n` cracks: `choice`, or for [`ModelChoice::Auto`] the
