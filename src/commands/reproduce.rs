@@ -1,8 +1,8 @@
 //! `crackdamp reproduce fig3|fig5|fig6`: the paper's studies in one command each, on
 //! crackdamp's own random realisations (see `crackdamp::study::reproduce`).
 
-use super::study::{Bar, RunArgs, command_line, emit, report};
-use super::{CmdResult, check_scalar};
+use super::study::{Bar, RunArgs, command_line, report};
+use super::{CmdResult, check_scalar, write_stdout};
 use crackdamp::study::reproduce::{DEFAULT_FRICTION, PaperFigure, preset};
 use crackdamp::study::{self};
 use std::path::PathBuf;
@@ -56,7 +56,7 @@ pub fn run(a: &Args) -> CmdResult {
     let config = a.run.apply(preset(fig, a.quick, a.seed, a.friction));
     config.validate()?;
     if a.print_config {
-        emit(&config.to_toml())?;
+        write_stdout(&config.to_toml());
         return Ok(ExitCode::SUCCESS);
     }
     let opts = a.run.options()?;

@@ -1,7 +1,7 @@
 //! `crackdamp study CONFIG.toml`: a sweep from a configuration file (tables, provenance,
 //! figures; parallel, resumable, shardable). Shared pieces of `reproduce` and `merge`.
 
-use super::{CliError, CmdResult, EXIT_INPUT, EXIT_SOLVER};
+use super::{CliError, CmdResult, EXIT_INPUT, EXIT_SOLVER, print_json, write_stdout};
 use crackdamp::study::{self, Outcome, Progress, RunOptions, Shard, StudyConfig, StudyError, StudyRun};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::fmt::Write as _;
@@ -27,29 +27,6 @@ impl From<StudyError> for CliError {
         };
         CliError { code, message }
     }
-}
-
-/// Write `text` to stdout and flush: a failed write (a full disk, a closed file) is an
-/// error naming stdout, never a silent exit 0. A closed pipe (`… | head`) ends quietly.
-pub fn emit(text: &str) -> Result<(), CliError> {
-    use std::io::Write;
-    let mut out = std::io::stdout().lock();
-    match out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
-        Ok(()) => Ok(()),
-        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => std::process::exit(0),
-        Err(e) => Err(CliError {
-            code: super::EXIT_OUTPUT,
-            message: format!("cannot write to stdout: {e}"),
-        }),
-    }
-}
-
-/// [`emit`] one JSON value as a line.
-pub fn emit_json(v: &serde_json::Value) -> Result<(), CliError> {
-    emit(&format!(
-        "{}\n",
-        serde_json::to_string(v).expect("JSON values always serialise")
-    ))
 }
 
 /// Options shared by `study` and `reproduce`.
@@ -188,12 +165,12 @@ pub fn report(run: &StudyRun, out: &Path, json: bool) -> CmdResult {
                 })
                 .count();
             if json {
-                emit_json(&serde_json::json!({
+                print_json(&serde_json::json!({
                     "shard": format!("{}/{}", s.k, s.n),
                     "out": out,
                     "run": info,
                     "points_with_problems": bad,
-                }))?;
+                }));
             } else {
                 let mut text = String::new();
                 outln!(
@@ -210,7 +187,7 @@ pub fn report(run: &StudyRun, out: &Path, json: bool) -> CmdResult {
                     info.wall_seconds,
                     info.threads
                 );
-                emit(&text)?;
+                write_stdout(&text);
             }
             Ok(if bad > 0 {
                 ExitCode::from(EXIT_SOLVER)
@@ -225,14 +202,14 @@ pub fn report(run: &StudyRun, out: &Path, json: bool) -> CmdResult {
 pub fn report_outcome(o: &Outcome, out: &Path, json: bool, info: Option<&study::RunInfo>) -> CmdResult {
     let st = &o.statuses;
     if json {
-        emit_json(&serde_json::json!({
+        print_json(&serde_json::json!({
             "out": out,
             "run": info,
             "statuses": st,
             "highlights": o.highlights,
             "files": o.files,
             "figure_notes": o.figure_notes,
-        }))?;
+        }));
     } else {
         let mut text = String::new();
         if let Some(i) = info {
@@ -306,7 +283,7 @@ pub fn report_outcome(o: &Outcome, out: &Path, json: bool, info: Option<&study::
             eprintln!("crackdamp: figure: {n}");
         }
         outln!(text, "wrote {} files to {}", o.files.len(), out.display());
-        emit(&text)?;
+        write_stdout(&text);
     }
     if !st.all_converged() {
         eprintln!(
