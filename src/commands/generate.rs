@@ -5,6 +5,7 @@ use super::{CliError, CmdResult, print_json};
 use crackdamp::population::{
     Centres, DEFAULT_MAX_ATTEMPTS, DEFAULT_SEED, Orientation, PopulationSpec, SizeLaw, generate,
 };
+use crackdamp::study::config::{CentresKind, OrientationKind, PopulationConfig, SizeKind};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -107,27 +108,17 @@ fn parse_box(s: &str) -> Result<(f64, f64), CliError> {
     Ok((w, h))
 }
 
-fn parse_orientation(s: &str) -> Result<Orientation, CliError> {
+/// `uniform` or a finite fixed angle (radians), as the config's orientation fields.
+fn parse_orientation(s: &str) -> Result<(OrientationKind, Option<f64>), CliError> {
     if s.trim().eq_ignore_ascii_case("uniform") {
-        return Ok(Orientation::Uniform);
+        return Ok((OrientationKind::Uniform, None));
     }
     match s.trim().parse::<f64>() {
-        Ok(p) if p.is_finite() => Ok(Orientation::Fixed(p)),
+        Ok(p) if p.is_finite() => Ok((OrientationKind::Fixed, Some(p))),
         _ => Err(CliError::input(format!(
             "invalid --orientation: expected `uniform` or a finite angle in radians, got `{s}`"
         ))),
     }
-}
-
-/// An option that only applies to one size law.
-fn only_for(opt: &str, v: Option<f64>, law: SizeLawArg, needed: SizeLawArg) -> Result<(), CliError> {
-    if v.is_some() && law != needed {
-        let name = format!("{needed:?}").to_lowercase();
-        return Err(CliError::input(format!(
-            "invalid {opt}: applies only to --size-law {name}"
-        )));
-    }
-    Ok(())
 }
 
 /// A [`PopulationSpec`] field named in a library error, as this command's flag.
@@ -135,12 +126,13 @@ fn field_to_flag(e: crackdamp::error::InputError) -> CliError {
     use crackdamp::error::InputError;
     let flag = |name: &str| match name {
         "width" | "height" => Some("--box"),
-        "spread" => Some("--size-spread"),
-        "cv" => Some("--size-cv"),
-        "alpha" => Some("--power-alpha"),
-        "ratio" => Some("--power-ratio"),
-        "parents" => Some("--clusters"),
-        "radius" => Some("--cluster-radius"),
+        "spread" | "size_spread" => Some("--size-spread"),
+        "cv" | "size_cv" => Some("--size-cv"),
+        "alpha" | "size_alpha" => Some("--power-alpha"),
+        "ratio" | "size_ratio" => Some("--power-ratio"),
+        "parents" | "cluster_parents" => Some("--clusters"),
+        "radius" | "cluster_radius" => Some("--cluster-radius"),
+        "angle" => Some("--orientation"),
         "target_interaction" => Some("--target-i"),
         _ => None,
     };
@@ -156,28 +148,14 @@ fn field_to_flag(e: crackdamp::error::InputError) -> CliError {
     }
 }
 
-/// The library spec from the options (cross-option consistency checked here; ranges by
-/// `PopulationSpec::validate`).
+/// The library spec from the options: this command maps its flags to the population
+/// options of the library ([`PopulationConfig`]), which fills the defaults and checks the
+/// options against each other ([`PopulationConfig::generator_spec`]) and their ranges
+/// ([`PopulationSpec::validate`]). Only the grouping of the cluster flags is this
+/// command's own rule.
 pub fn spec(a: &Args) -> Result<PopulationSpec, CliError> {
     let (width, height) = parse_box(&a.box_size)?;
-    use SizeLawArg as L;
-    only_for("--size-spread", a.size_spread, a.size_law, L::Uniform)?;
-    only_for("--size-cv", a.size_cv, a.size_law, L::Lognormal)?;
-    only_for("--power-alpha", a.power_alpha, a.size_law, L::Powerlaw)?;
-    only_for("--power-ratio", a.power_ratio, a.size_law, L::Powerlaw)?;
-    let size_law = match a.size_law {
-        L::Fixed => SizeLaw::Fixed,
-        L::Uniform => SizeLaw::Uniform {
-            spread: a.size_spread.unwrap_or(0.5),
-        },
-        L::Lognormal => SizeLaw::LogNormal {
-            cv: a.size_cv.unwrap_or(0.5),
-        },
-        L::Powerlaw => SizeLaw::PowerLaw {
-            alpha: a.power_alpha.unwrap_or(2.0),
-            ratio: a.power_ratio.unwrap_or(10.0),
-        },
-    };
+    let (orientation, angle) = parse_orientation(&a.orientation)?;
     let centres = match (a.clusters, a.cluster_radius) {
         (None, None) => {
             if a.cluster_kind.is_some() {
@@ -185,30 +163,44 @@ pub fn spec(a: &Args) -> Result<PopulationSpec, CliError> {
                     "invalid --cluster-kind: needs --clusters K and --cluster-radius R",
                 ));
             }
-            Centres::Uniform
+            None
         }
-        (Some(parents), Some(radius)) => match a.cluster_kind.unwrap_or(ClusterKind::Thomas) {
-            ClusterKind::Thomas => Centres::Thomas { parents, radius },
-            ClusterKind::Matern => Centres::Matern { parents, radius },
-        },
+        (Some(_), Some(_)) => Some(match a.cluster_kind.unwrap_or(ClusterKind::Thomas) {
+            ClusterKind::Thomas => CentresKind::Thomas,
+            ClusterKind::Matern => CentresKind::Matern,
+        }),
         _ => {
             return Err(CliError::input(
                 "invalid clustering: --clusters K and --cluster-radius R must be given together",
             ));
         }
     };
-    let s = PopulationSpec {
-        n: a.n,
-        mean_a: a.mean_a,
-        width,
-        height,
-        orientation: parse_orientation(&a.orientation)?,
-        size_law,
+    let options = PopulationConfig {
+        n: Some(a.n),
+        mean_a: Some(a.mean_a),
+        width: Some(width),
+        height: Some(height),
+        orientation: Some(orientation),
+        angle,
+        size_law: Some(match a.size_law {
+            SizeLawArg::Fixed => SizeKind::Fixed,
+            SizeLawArg::Uniform => SizeKind::Uniform,
+            SizeLawArg::Lognormal => SizeKind::Lognormal,
+            SizeLawArg::Powerlaw => SizeKind::PowerLaw,
+        }),
+        size_spread: a.size_spread,
+        size_cv: a.size_cv,
+        size_alpha: a.power_alpha,
+        size_ratio: a.power_ratio,
         centres,
-        gap: a.gap,
-        max_attempts: a.max_attempts,
-        target_interaction: a.target_i,
+        cluster_parents: a.clusters,
+        cluster_radius: a.cluster_radius,
+        gap: Some(a.gap),
+        max_attempts: Some(a.max_attempts),
+        ..PopulationConfig::default()
     };
+    let mut s = options.generator_spec().map_err(field_to_flag)?;
+    s.target_interaction = a.target_i;
     s.validate().map_err(field_to_flag)?;
     Ok(s)
 }

@@ -1,6 +1,7 @@
 //! `[[population]]`: a random crack population law or a crack file.
 
 use super::*;
+use crate::error::InputError;
 use crate::population::{Centres, DEFAULT_MAX_ATTEMPTS, Orientation, PopulationSpec, SizeLaw};
 use crate::study::StudyError;
 use serde::{Deserialize, Serialize};
@@ -129,6 +130,8 @@ impl PopulationConfig {
     }
 
     /// The generator spec (defaults filled in), not validated. `None` for a file.
+    ///
+    /// Use [`Self::generator_spec`] to also check the fields against each other.
     pub fn spec(&self) -> Option<PopulationSpec> {
         if self.file.is_some() {
             return None;
@@ -174,6 +177,47 @@ impl PopulationConfig {
         })
     }
 
+    /// The generator spec of a random law, the one place a population is built from its
+    /// options (`[[population]]` of a study and `crackdamp generate` alike): defaults
+    /// filled in as [`Self::spec`] and the options checked against each other (`angle`
+    /// needs `orientation = "fixed"`, each size option needs its `size_law`, the cluster
+    /// options need a cluster process). The ranges are left to
+    /// [`PopulationSpec::validate`]. Errors name the field (`size_cv`, `angle`,
+    /// `cluster_parents`, `file` for a file population).
+    pub fn generator_spec(&self) -> Result<PopulationSpec, InputError> {
+        let spec = self
+            .spec()
+            .ok_or_else(|| InputError::invalid("file", "a crack file population has no generator"))?;
+        let orientation = self.orientation.unwrap_or(OrientationKind::Uniform);
+        if self.angle.is_some() && orientation != OrientationKind::Fixed {
+            return Err(InputError::invalid("angle", "needs orientation = \"fixed\""));
+        }
+        let law = self.size_law.unwrap_or(SizeKind::Uniform);
+        for (name, set, needed) in [
+            ("size_spread", self.size_spread.is_some(), SizeKind::Uniform),
+            ("size_cv", self.size_cv.is_some(), SizeKind::Lognormal),
+            ("size_alpha", self.size_alpha.is_some(), SizeKind::PowerLaw),
+            ("size_ratio", self.size_ratio.is_some(), SizeKind::PowerLaw),
+        ] {
+            if set && law != needed {
+                return Err(InputError::invalid(
+                    name,
+                    format!("only applies to size_law = \"{}\"", size_kind_name(needed)),
+                ));
+            }
+        }
+        let centres = self.centres.unwrap_or(CentresKind::Uniform);
+        if centres == CentresKind::Uniform
+            && (self.cluster_parents.is_some() || self.cluster_radius.is_some())
+        {
+            return Err(InputError::invalid(
+                "cluster_parents",
+                "cluster options need centres = \"thomas\" or \"matern\"",
+            ));
+        }
+        Ok(spec)
+    }
+
     /// Minimum distance kept when rescaling to a target I.
     pub fn rescale_gap(&self) -> f64 {
         self.rescale_gap.unwrap_or(0.0)
@@ -208,36 +252,12 @@ impl PopulationConfig {
                 ));
             }
         } else {
-            let spec = self.spec().expect("not a file population");
+            let spec = self.generator_spec().map_err(|e| match e {
+                InputError::Invalid { name, message } => StudyError::config(at(&name), message),
+                e => StudyError::config(at("(generator)"), e.to_string()),
+            })?;
             spec.validate()
                 .map_err(|e| StudyError::config(at("(generator)"), e.to_string()))?;
-            let orientation = self.orientation.unwrap_or(OrientationKind::Uniform);
-            if self.angle.is_some() && orientation != OrientationKind::Fixed {
-                return Err(StudyError::config(at("angle"), "needs orientation = \"fixed\""));
-            }
-            let law = self.size_law.unwrap_or(SizeKind::Uniform);
-            for (name, set, needed) in [
-                ("size_spread", self.size_spread.is_some(), SizeKind::Uniform),
-                ("size_cv", self.size_cv.is_some(), SizeKind::Lognormal),
-                ("size_alpha", self.size_alpha.is_some(), SizeKind::PowerLaw),
-                ("size_ratio", self.size_ratio.is_some(), SizeKind::PowerLaw),
-            ] {
-                if set && law != needed {
-                    return Err(StudyError::config(
-                        at(name),
-                        format!("only applies to size_law = \"{}\"", size_kind_name(needed)),
-                    ));
-                }
-            }
-            let centres = self.centres.unwrap_or(CentresKind::Uniform);
-            if centres == CentresKind::Uniform
-                && (self.cluster_parents.is_some() || self.cluster_radius.is_some())
-            {
-                return Err(StudyError::config(
-                    at("cluster_parents"),
-                    "cluster options need centres = \"thomas\" or \"matern\"",
-                ));
-            }
             if let Some(s) = &self.seeds
                 && s.len() != realisations
             {
@@ -271,5 +291,76 @@ fn size_kind_name(k: SizeKind) -> &'static str {
         SizeKind::Uniform => "uniform",
         SizeKind::Lognormal => "lognormal",
         SizeKind::PowerLaw => "power_law",
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The options are checked against each other with the config field named, the
+    /// defaults are those of [`PopulationSpec`] and the documented ones, and a crack file
+    /// has no generator.
+    #[test]
+    fn generator_spec_fills_defaults_and_names_the_field() {
+        let d = PopulationConfig::default().generator_spec().unwrap();
+        assert_eq!(d, PopulationSpec::default());
+        let c = PopulationConfig {
+            size_law: Some(SizeKind::PowerLaw),
+            size_alpha: Some(1.5),
+            centres: Some(CentresKind::Matern),
+            cluster_parents: Some(4),
+            ..Default::default()
+        };
+        let s = c.generator_spec().unwrap();
+        assert_eq!(
+            s.size_law,
+            SizeLaw::PowerLaw {
+                alpha: 1.5,
+                ratio: 10.0
+            }
+        );
+        assert_eq!(
+            s.centres,
+            Centres::Matern {
+                parents: 4,
+                radius: 0.05
+            }
+        );
+        for (c, field) in [
+            (
+                PopulationConfig {
+                    size_cv: Some(0.3),
+                    ..Default::default()
+                },
+                "size_cv",
+            ),
+            (
+                PopulationConfig {
+                    angle: Some(0.3),
+                    ..Default::default()
+                },
+                "angle",
+            ),
+            (
+                PopulationConfig {
+                    cluster_radius: Some(0.1),
+                    ..Default::default()
+                },
+                "cluster_parents",
+            ),
+            (
+                PopulationConfig {
+                    file: Some("cracks.csv".into()),
+                    ..Default::default()
+                },
+                "file",
+            ),
+        ] {
+            match c.generator_spec() {
+                Err(InputError::Invalid { name, .. }) => assert_eq!(name, field),
+                other => panic!("{field}: {other:?}"),
+            }
+        }
     }
 }
