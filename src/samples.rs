@@ -1,7 +1,8 @@
 //! Canonical problems with their answers, shared by unit tests, integration tests and
 //! benches (as russell_ode's `samples`): the standard load case, a single crack with the
 //! closed forms of Eq. (44) and its thresholds, a collinear and a stacked pair, the seeded
-//! N = 10 set, and THE crack rejection sampler [`rejection_set`].
+//! N = 10 set, THE crack rejection sampler [`rejection_set`], and the box sampler with an
+//! absolute segment gap [`gap_set_in_box`] of the stiffness tests.
 //!
 //! Everything here is deterministic: the same arguments give the same cracks bit for bit.
 
@@ -56,6 +57,42 @@ pub fn rejection_set(n: usize, mean_a: f64, seed: u64) -> CrackSet {
         }
     }
     CrackSet::new(v).expect("rejection keeps every pair 0.2 (a + a') apart")
+}
+
+/// `n` random cracks by rejection in the box `[−side, side)²`, drawn from the caller's
+/// `rng` (so consecutive sets continue one stream): centre `x, y` uniform in the box,
+/// semi-length `U(0.3, 1)`, angle `U(−4, 4)` (beyond `[0, π)` on purpose: the stiffness is
+/// checked for any angle), in that order with `random_range`; a candidate is kept iff its
+/// segment is farther than the absolute distance `min_gap` from every kept crack.
+///
+/// The fixture of the stiffness and elastic-solve tests, whose tolerances are argued from
+/// `min_gap` (a coefficient's sensitivity to position is O(k / gap)). Cost O(N²) segment
+/// distances.
+///
+/// # Panics
+/// If the set cannot be completed within `1000 n + 10⁶` draws (box too small for `n`
+/// cracks at that gap).
+pub fn gap_set_in_box(rng: &mut impl Rng, n: usize, side: f64, min_gap: f64) -> CrackSet {
+    let mut v: Vec<Crack> = Vec::with_capacity(n);
+    let budget = 1000 * n as u64 + 1_000_000;
+    let mut draws = 0u64;
+    while v.len() < n {
+        draws += 1;
+        assert!(
+            draws <= budget,
+            "gap_set_in_box: {n} cracks do not fit in a box of half-side {side} at gap {min_gap}"
+        );
+        let c = Crack::new(
+            rng.random_range(-side..side),
+            rng.random_range(-side..side),
+            rng.random_range(0.3..1.0),
+            rng.random_range(-4.0..4.0),
+        );
+        if v.iter().all(|d| segment_distance(&c, d) > min_gap) {
+            v.push(c);
+        }
+    }
+    CrackSet::new(v).expect("rejection keeps every pair min_gap apart")
 }
 
 /// The seeded N = 10 set: [`rejection_set`]`(10, 0.1, 1)`.
@@ -145,6 +182,14 @@ mod tests {
             }
         }
         assert_eq!(seeded_set_10().len(), 10);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let b = gap_set_in_box(&mut rng, 12, 3.0, 0.05);
+        for (i, p) in b.cracks().iter().enumerate() {
+            assert!(p.x.abs() <= 3.0 && p.y.abs() <= 3.0);
+            for q in &b.cracks()[i + 1..] {
+                assert!(segment_distance(p, q) > 0.05);
+            }
+        }
         assert_eq!(collinear_pair(1.0, 3.0).len(), 2);
         assert_eq!(stacked_pair(1.0, 0.5).len(), 2);
     }

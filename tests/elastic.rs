@@ -1,10 +1,11 @@
 //! The open-crack response (`src/elastic.rs`) against closed forms and exact identities.
 
 use crackdamp::elastic::{MatrixKind, OpenCracks, elastic_response, mean_strain, response_vector};
-use crackdamp::geometry::{Crack, CrackSet, segment_distance};
+use crackdamp::geometry::{Crack, CrackSet};
 use crackdamp::influence::{stiffness_raw, symmetric_part};
 use crackdamp::loading::Stress;
 use crackdamp::material::{Material, Plane};
+use crackdamp::samples::gap_set_in_box;
 use nalgebra::Matrix3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -138,22 +139,6 @@ fn single_crack_compliance_closed_form() {
     assert!(s[0][0].abs() < 1e-15 && s[0][1].abs() < 1e-15);
 }
 
-fn random_set(rng: &mut ChaCha8Rng, n: usize, side: f64, min_gap: f64) -> CrackSet {
-    let mut cracks: Vec<Crack> = Vec::new();
-    while cracks.len() < n {
-        let c = Crack::new(
-            rng.random_range(-side..side),
-            rng.random_range(-side..side),
-            rng.random_range(0.3..1.0),
-            rng.random_range(-4.0..4.0),
-        );
-        if cracks.iter().all(|d| segment_distance(&c, d) > min_gap) {
-            cracks.push(c);
-        }
-    }
-    CrackSet::new(cracks).unwrap()
-}
-
 fn mat3(s: &[[f64; 3]; 3]) -> Matrix3<f64> {
     Matrix3::from_fn(|i, j| s[i][j])
 }
@@ -174,7 +159,7 @@ fn compliance_is_symmetric_with_ks() {
     let mut rng = ChaCha8Rng::seed_from_u64(3);
     let m = Material::default();
     for _ in 0..5 {
-        let set = random_set(&mut rng, 25, 3.5, 0.1);
+        let set = gap_set_in_box(&mut rng, 25, 3.5, 0.1);
         let ss = OpenCracks::new(&set, &m, MatrixKind::Symmetric)
             .unwrap()
             .compliance(49.0);
@@ -201,7 +186,7 @@ fn raw_and_symmetric_agree_for_sparse_sets() {
     let mut rng = ChaCha8Rng::seed_from_u64(4);
     let m = Material::new(1.0, 0.3, Plane::Stress).unwrap();
     for _ in 0..5 {
-        let set = random_set(&mut rng, 20, 20.0, 3.0);
+        let set = gap_set_in_box(&mut rng, 20, 20.0, 3.0);
         let k = stiffness_raw(&set, &m);
         let ks = symmetric_part(&k);
         let kinv_norm = 1.0 / k.clone().svd(false, false).singular_values.min();
@@ -256,7 +241,7 @@ fn dilute_compliance_is_sum_of_isolated() {
 fn response_is_objective() {
     let mut rng = ChaCha8Rng::seed_from_u64(5);
     let m = Material::default();
-    let set = random_set(&mut rng, 15, 3.0, 0.1);
+    let set = gap_set_in_box(&mut rng, 15, 3.0, 0.1);
     let s = random_stress(&mut rng);
     let x0 = response_vector(&elastic_response(&set, &m, &s, MatrixKind::Symmetric).unwrap());
     for (th, dx, dy) in [(0.9, 1.0, 2.0), (-2.0, -30.0, 4.0)] {

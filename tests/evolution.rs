@@ -8,6 +8,7 @@ mod common;
 use crackdamp::geometry::CrackSet;
 use crackdamp::loading::Stress;
 use crackdamp::material::Material;
+use crackdamp::samples::rejection_set;
 use crackdamp::solver::cycle::{CycleOptions, LoadProgram, RunStatus, StressPath, run_cycles};
 use crackdamp::solver::{NoTrace, NodeState, SegmentFailure, TraceRow};
 use crackdamp::system::{Coupling, FrictionSystem};
@@ -103,7 +104,7 @@ fn uncoupled_system_equals_eq44_sum() {
 /// cracks that open (tensile S1 component) and a mean shear in S0.
 #[test]
 fn uncoupled_cracks_equal_eq44_with_separation_and_mean_shear() {
-    let set = common::random_set(8, 0.05, 7);
+    let set = rejection_set(8, 0.05, 7);
     let mat = Material::default();
     for (s0, s1) in [
         (Stress::new(-1.0, 0.0, -1.0), Stress::new(0.0, 1.0, 0.0)),
@@ -158,7 +159,7 @@ fn energy(sys: &FrictionSystem, lambda: f64, g: f64, x: &DVector<f64>) -> f64 {
 /// exact). Checked to 1e-11 of (force scale)²/k per piece (round-off of the products).
 #[test]
 fn energy_balance_on_every_piece_and_loop_area() {
-    let set = common::random_set(10, 0.1, 3);
+    let set = rejection_set(10, 0.1, 3);
     let sys = paper_system(&set, 0.6);
     for lambda in [0.8, 2.0, 5.0] {
         let (rows, res) = trace_of(&sys, lambda, None);
@@ -189,7 +190,7 @@ fn energy_balance_on_every_piece_and_loop_area() {
 /// Tolerance 1e-9 of the force scale (the solver's own boundary tolerance is 1e-10).
 #[test]
 fn laws_hold_at_every_event() {
-    let set = common::random_set(12, 0.08, 11);
+    let set = rejection_set(12, 0.08, 11);
     let sys = FrictionSystem::from_load_case(
         &set,
         &Material::default(),
@@ -238,7 +239,7 @@ fn laws_hold_at_every_event() {
 /// agreement is to round-off amplified by the event sequence).
 #[test]
 fn rigid_rotation_invariance() {
-    let set = common::random_set(10, 0.1, 5);
+    let set = rejection_set(10, 0.1, 5);
     let mat = Material::default();
     let (s0, s1) = (Stress::new(-1.0, 0.1, -0.7), Stress::new(0.2, 1.0, -0.1));
     for lambda in [0.9, 3.0] {
@@ -278,7 +279,7 @@ fn rigid_rotation_invariance() {
 /// Two runs with the same inputs give bit-identical results.
 #[test]
 fn runs_are_bit_identical() {
-    let set = common::random_set(10, 0.1, 9);
+    let set = rejection_set(10, 0.1, 9);
     let sys = paper_system(&set, 0.6);
     let a = serde_json::to_string(&run(&sys, 2.0)).unwrap();
     let b = serde_json::to_string(&run(&sys, 2.0)).unwrap();
@@ -342,7 +343,7 @@ fn separation_frictionless_and_zero_amplitude() {
     assert!(expect > 0.0 && (res.w.unwrap() - expect).abs() <= 1e-12 * expect);
     assert!((res.beta - 1.0).abs() < 1e-15);
     // f = 0: no dissipation, and no failure, with and without separation.
-    let set = common::random_set(6, 0.1, 2);
+    let set = rejection_set(6, 0.1, 2);
     for s1 in [Stress::new(0.0, 1.0, 0.0), Stress::new(0.0, 1.0, 2.0)] {
         let sys = FrictionSystem::from_load_case(
             &set,
@@ -370,7 +371,7 @@ fn separation_frictionless_and_zero_amplitude() {
 /// at once: a maximally degenerate rate problem that Lemke must pivot through.
 #[test]
 fn initial_ramp_through_degenerate_start() {
-    let set = common::random_set(8, 0.08, 4);
+    let set = rejection_set(8, 0.08, 4);
     // S0 opens some cracks: v0 = 0 is not admissible, so the ramp is used.
     let sys = FrictionSystem::from_load_case(
         &set,
@@ -434,7 +435,7 @@ fn ill_posed_rate_problem_is_reported() {
 fn random_initial_slips_are_admissible() {
     use crackdamp::solver::cycle::admissible;
     use crackdamp::solver::init::SlipSampler;
-    let set = common::random_set(10, 0.1, 8);
+    let set = rejection_set(10, 0.1, 8);
     let sys = paper_system(&set, 0.6);
     let mut r = common::rng(1);
     let mut s = SlipSampler::new(&sys, None, None, &mut r).unwrap();
@@ -487,7 +488,7 @@ fn hit_and_run_is_uniform_on_an_interval() {
 /// Same crack set from a file or from memory: the CSV path of the CLI gives the same W.
 #[test]
 fn crack_set_round_trip_keeps_w() {
-    let set = common::random_set(5, 0.1, 12);
+    let set = rejection_set(5, 0.1, 12);
     let back = CrackSet::parse_csv(&set.to_csv(&[]), std::path::Path::new("mem.csv")).unwrap();
     let mk = |s: &CrackSet| paper_system(s, 0.6);
     assert_eq!(run(&mk(&set), 1.3).w, run(&mk(&back), 1.3).w);
@@ -574,7 +575,7 @@ fn single_crack_equals_single_node_solver() {
 #[test]
 fn incremental_converges_to_exact() {
     use crackdamp::solver::cycle::Method;
-    let set = common::random_set(8, 0.1, 21);
+    let set = rejection_set(8, 0.1, 21);
     let sys = paper_system(&set, 0.6);
     let lambda = 2.0;
     let exact = run(&sys, lambda).w.unwrap();
@@ -610,7 +611,7 @@ fn incremental_converges_to_exact() {
 /// equals `LoadProgram::proportional` started at its first vertex.
 #[test]
 fn stress_paths_are_rate_independent() {
-    let set = common::random_set(8, 0.1, 31);
+    let set = rejection_set(8, 0.1, 31);
     let mat = Material::default();
     let sys = FrictionSystem::from_load_case(
         &set,

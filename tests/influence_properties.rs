@@ -10,11 +10,12 @@
 mod common;
 
 use common::westergaard::*;
-use crackdamp::geometry::{Crack, CrackSet, segment_distance};
+use crackdamp::geometry::{Crack, CrackSet};
 use crackdamp::influence::{
     FAR_FIELD_C, far_field_ok, pair, pair_exact, skew_ratio, stiffness_raw, symmetric_part,
 };
 use crackdamp::material::{Material, Plane};
+use crackdamp::samples::gap_set_in_box;
 use nalgebra::DMatrix;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -79,23 +80,6 @@ fn collinear_amplify_stacked_shield() {
 // 4. Invariances.
 // ---------------------------------------------------------------------------------------
 
-/// A seeded random non-intersecting set in a box (rejection on the segment gap).
-fn random_set(rng: &mut ChaCha8Rng, n: usize, side: f64, min_gap: f64) -> CrackSet {
-    let mut cracks: Vec<Crack> = Vec::new();
-    while cracks.len() < n {
-        let c = Crack::new(
-            rng.random_range(-side..side),
-            rng.random_range(-side..side),
-            rng.random_range(0.3..1.0),
-            rng.random_range(-4.0..4.0),
-        );
-        if cracks.iter().all(|d| segment_distance(&c, d) > min_gap) {
-            cracks.push(c);
-        }
-    }
-    CrackSet::new(cracks).unwrap()
-}
-
 fn max_abs_diff(a: &DMatrix<f64>, b: &DMatrix<f64>) -> f64 {
     (a - b).abs().max()
 }
@@ -110,7 +94,7 @@ fn stiffness_invariant_under_rigid_motion() {
     let m = mat();
     let k = m.k();
     for _ in 0..5 {
-        let set = random_set(&mut rng, 12, 3.0, 0.05);
+        let set = gap_set_in_box(&mut rng, 12, 3.0, 0.05);
         let kk = stiffness_raw(&set, &m);
         for (th, dx, dy) in [
             (0.7, 3.0, -2.0),
@@ -138,7 +122,7 @@ fn stiffness_invariant_under_phi_plus_pi() {
     let mut rng = ChaCha8Rng::seed_from_u64(78);
     let m = mat();
     let k = m.k();
-    let set = random_set(&mut rng, 10, 2.5, 0.05);
+    let set = gap_set_in_box(&mut rng, 10, 2.5, 0.05);
     let kk = stiffness_raw(&set, &m);
     for flip in 0..=set.len() {
         let cracks: Vec<Crack> = set
@@ -167,7 +151,7 @@ fn stiffness_under_reflection() {
     let mut rng = ChaCha8Rng::seed_from_u64(79);
     let m = mat();
     let k = m.k();
-    let set = random_set(&mut rng, 10, 2.5, 0.05);
+    let set = gap_set_in_box(&mut rng, 10, 2.5, 0.05);
     let n = set.len();
     let kk = stiffness_raw(&set, &m);
     let mirrored = CrackSet::new(
@@ -193,7 +177,7 @@ fn stiffness_under_reflection() {
 #[test]
 fn stiffness_scales_with_k() {
     let mut rng = ChaCha8Rng::seed_from_u64(80);
-    let set = random_set(&mut rng, 8, 2.0, 0.05);
+    let set = gap_set_in_box(&mut rng, 8, 2.0, 0.05);
     let base = Material::new(1.0, 0.25, Plane::Strain).unwrap();
     let k0 = stiffness_raw(&set, &base) / base.k();
     for m in [
@@ -266,7 +250,7 @@ fn stiffness_symmetry() {
     let k = m.k();
     let mut rng = ChaCha8Rng::seed_from_u64(66);
     // (a) on a dense random set.
-    let set = random_set(&mut rng, 30, 4.0, 0.1);
+    let set = gap_set_in_box(&mut rng, 30, 4.0, 0.1);
     let n = set.len();
     let kk = stiffness_raw(&set, &m);
     let ks = symmetric_part(&kk);
@@ -365,7 +349,7 @@ fn assembly_matches_pair_and_is_thread_independent() {
     let m = mat();
     let k = m.k();
     let mut rng = ChaCha8Rng::seed_from_u64(90);
-    let mut cracks = random_set(&mut rng, 12, 2.0, 0.05).cracks().to_vec();
+    let mut cracks = gap_set_in_box(&mut rng, 12, 2.0, 0.05).cracks().to_vec();
     cracks.push(Crack::new(5e3, 0.0, 0.5, 0.3));
     cracks.push(Crack::new(-3e3, 4e3, 1.0, 2.0));
     cracks.push(Crack::new(1e5, 1e5, 0.7, -1.0));

@@ -6,8 +6,8 @@
 mod common;
 
 use crackdamp::ensemble::{initial_slips, run_ensemble, summarise};
-use crackdamp::loading::Stress;
 use crackdamp::material::Material;
+use crackdamp::samples::{rejection_set, standard_load};
 use crackdamp::shakedown::{ShakedownOptions, shakedown_bounds};
 use crackdamp::solver::NoTrace;
 use crackdamp::solver::cycle::{CycleOptions, LoadProgram, run_cycles};
@@ -17,19 +17,10 @@ use crackdamp::system::{Coupling, FrictionSystem};
 fn bounds_agree_with_simulation() {
     let mut some_between = 0;
     for seed in [3u64, 5, 8] {
-        let set = common::random_set(10, 0.1, seed);
-        let sys = FrictionSystem::from_load_case(
-            &set,
-            &Material::default(),
-            &crackdamp::loading::LoadCase {
-                friction: 0.6,
-                s0: Stress::new(-1.0, 0.0, -1.0),
-                s1: Stress::new(0.0, 1.0, 0.0),
-                p0: 1.0,
-            },
-            Coupling::Full,
-        )
-        .unwrap();
+        let set = rejection_set(10, 0.1, seed);
+        let sys =
+            FrictionSystem::from_load_case(&set, &Material::default(), &standard_load(), Coupling::Full)
+                .unwrap();
         let b = shakedown_bounds(&sys, &ShakedownOptions::default());
         let (l1, l2) = (b.lambda1.unwrap(), b.lambda2.unwrap());
         assert!(l1 <= l2 * (1.0 + 1e-9), "seed {seed}: λ1 {l1} > λ2 {l2}");

@@ -1,42 +1,17 @@
-//! Shared helpers for integration tests: seeded random crack sets and systems.
+//! Shared helpers for integration tests: seeded random systems, and per-area fixtures in
+//! submodules (crack sets come from `crackdamp::samples`).
 #![allow(dead_code)]
 
 pub mod population;
 pub mod shakedown;
 pub mod westergaard;
 
-use crackdamp::geometry::{Crack, CrackSet};
 use nalgebra::{DMatrix, DVector};
 use rand::{Rng, SeedableRng};
 
 /// Seeded RNG.
 pub fn rng(seed: u64) -> rand_chacha::ChaCha8Rng {
     rand_chacha::ChaCha8Rng::seed_from_u64(seed)
-}
-
-/// N random non-intersecting cracks in the unit square by simple rejection
-/// (centre gap ≥ 1.1 (a_i + a_j)), semi-lengths uniform on [0.5, 1.5] ā.
-pub fn random_set(n: usize, abar: f64, seed: u64) -> CrackSet {
-    let mut r = rng(seed);
-    let mut cracks: Vec<Crack> = Vec::new();
-    let mut tries = 0;
-    while cracks.len() < n {
-        tries += 1;
-        assert!(tries < 1_000_000, "could not place cracks");
-        let c = Crack::new(
-            r.random::<f64>(),
-            r.random::<f64>(),
-            abar * r.random_range(0.5..1.5),
-            r.random_range(0.0..std::f64::consts::PI),
-        );
-        if cracks
-            .iter()
-            .all(|d| ((d.x - c.x).powi(2) + (d.y - c.y).powi(2)).sqrt() > 1.1 * (d.a + c.a))
-        {
-            cracks.push(c);
-        }
-    }
-    CrackSet::new(cracks).unwrap()
 }
 
 /// A random symmetric positive definite stiffness 2N×2N with diagonal `k` and
