@@ -2,7 +2,6 @@
 
 use crate::BenchError;
 use crackdamp::large_n::LargeOptions;
-use crackdamp::material::{Material, Plane};
 use std::path::PathBuf;
 
 /// Benchmarks of crackdamp's large-N path.
@@ -95,42 +94,6 @@ pub struct Load {
     /// Seed of the generated population.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    #[command(flatten)]
-    pub material: MaterialArgs,
-}
-
-/// `--mu`, `--nu`, `--plane`.
-#[derive(clap::Args, Debug, Clone)]
-pub struct MaterialArgs {
-    /// Shear modulus μ (> 0).
-    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
-    pub mu: f64,
-    /// Poisson's ratio ν (-1 < ν < 0.5).
-    #[arg(long, default_value_t = 0.25, allow_hyphen_values = true)]
-    pub nu: f64,
-    /// Plane strain (κ = 3 − 4ν) or plane stress (κ = (3 − ν)/(1 + ν)).
-    #[arg(long, value_enum, default_value_t = PlaneArg::Strain)]
-    pub plane: PlaneArg,
-}
-
-/// The spelling of [`Plane`] on the command line.
-#[derive(clap::ValueEnum, Clone, Copy, Debug)]
-pub enum PlaneArg {
-    /// Plane strain.
-    Strain,
-    /// Plane stress.
-    Stress,
-}
-
-impl MaterialArgs {
-    /// The material.
-    pub fn material(&self) -> Result<Material, BenchError> {
-        let plane = match self.plane {
-            PlaneArg::Strain => Plane::Strain,
-            PlaneArg::Stress => Plane::Stress,
-        };
-        Ok(Material::new(self.mu, self.nu, plane)?)
-    }
 }
 
 /// Large-N settings on the CLI (defaults of `LargeOptions`).
@@ -173,15 +136,10 @@ impl LargeArgs {
     }
 }
 
-/// Options of `scale`.
+/// The options of a steady-state run shared by `scale` and `study`: the method, the
+/// loading, the large-N settings and the output form.
 #[derive(clap::Args, Debug)]
-pub struct ScaleArgs {
-    /// Number of cracks of the generated population.
-    #[arg(long, default_value_t = 10_000)]
-    pub n: usize,
-    /// Use this crack CSV instead of generating a population.
-    #[arg(long, conflicts_with = "n")]
-    pub cracks: Option<PathBuf>,
+pub struct Solve {
     /// Method.
     #[arg(long, value_enum, default_value_t = MethodArg::Auto)]
     pub method: MethodArg,
@@ -192,6 +150,19 @@ pub struct ScaleArgs {
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
+}
+
+/// Options of `scale`.
+#[derive(clap::Args, Debug)]
+pub struct ScaleArgs {
+    /// Number of cracks of the generated population.
+    #[arg(long, default_value_t = 10_000)]
+    pub n: usize,
+    /// Use this crack CSV instead of generating a population.
+    #[arg(long, conflicts_with = "n")]
+    pub cracks: Option<PathBuf>,
+    #[command(flatten)]
+    pub solve: Solve,
 }
 
 /// Options of `compare`.
@@ -261,14 +232,6 @@ pub struct StudyArgs {
     /// Realisations per size (seeds 1..=R).
     #[arg(long, default_value_t = 20)]
     pub realisations: usize,
-    /// Method.
-    #[arg(long, value_enum, default_value_t = MethodArg::Auto)]
-    pub method: MethodArg,
     #[command(flatten)]
-    pub load: Load,
-    #[command(flatten)]
-    pub large: LargeArgs,
-    /// Print one JSON object.
-    #[arg(long)]
-    pub json: bool,
+    pub solve: Solve,
 }

@@ -34,7 +34,9 @@ fn parse_list<T: std::str::FromStr>(s: &str, name: &str) -> Result<Vec<T>, Bench
 // Running one population
 // ---------------------------------------------------------------------------------------
 
-/// The material, the load case and the load factor of a benchmark.
+/// The material, the load case and the load factor of a benchmark. The material is
+/// [`Material::default`] (μ = 1, ν = 0.25, plane strain): the timings do not depend on it
+/// and W* does not depend on the units, so the benchmarks take no material options.
 struct Loads {
     mat: Material,
     case: LoadCase,
@@ -42,7 +44,7 @@ struct Loads {
 }
 
 fn loads(l: &Load) -> Result<Loads, BenchError> {
-    let mat = l.material.material()?;
+    let mat = Material::default();
     let s0 = Stress::parse(&l.s0, "s0")?;
     let s1 = Stress::parse(&l.s1, "s1")?;
     if !(l.lambda.is_finite() && l.lambda >= 0.0) {
@@ -219,8 +221,8 @@ fn lambda2_bench(a: &Lambda2Args) -> BenchResult {
 }
 
 fn scale(a: &ScaleArgs) -> BenchResult {
-    let ld = loads(&a.load)?;
-    let opts = a.large.options()?;
+    let ld = loads(&a.solve.load)?;
+    let opts = a.solve.large.options()?;
     let clock = Clock::start();
     let (set, interaction) = match &a.cracks {
         Some(p) => {
@@ -228,11 +230,11 @@ fn scale(a: &ScaleArgs) -> BenchResult {
             let i = interaction_coefficient(&s);
             (s, i)
         }
-        None => population(a.n, a.load.mean_a, a.load.seed)?,
+        None => population(a.n, a.solve.load.mean_a, a.solve.load.seed)?,
     };
     let (gen_wall, gen_cpu) = clock.read();
     let n = set.len();
-    let (method, reason) = pick(a.method, n);
+    let (method, reason) = pick(a.solve.method, n);
     eprintln!(
         "crackdamp bench scale: N = {n}, I = {interaction:.4}, method {} ({reason})",
         method_name(method)
@@ -269,7 +271,7 @@ fn scale(a: &ScaleArgs) -> BenchResult {
         "peak_rss_bytes": peak_rss_bytes(),
         "machine": machine(),
     });
-    if a.json {
+    if a.solve.json {
         print_json(&out);
     } else {
         println!(
@@ -446,8 +448,8 @@ fn population_bench(a: &PopulationArgs) -> BenchResult {
 }
 
 fn study(a: &StudyArgs) -> BenchResult {
-    let ld = loads(&a.load)?;
-    let opts = a.large.options()?;
+    let ld = loads(&a.solve.load)?;
+    let opts = a.solve.large.options()?;
     let ns: Vec<usize> = parse_list(&a.n_list, "--n-list")?;
     if a.realisations == 0 {
         return Err(BenchError::input("--realisations must be ≥ 1"));
@@ -455,12 +457,12 @@ fn study(a: &StudyArgs) -> BenchResult {
     let mut rows = Vec::new();
     let total = Clock::start();
     for &n in &ns {
-        let (method, reason) = pick(a.method, n);
+        let (method, reason) = pick(a.solve.method, n);
         let clock = Clock::start();
         let mut ratios = Vec::new();
         let mut per = Vec::new();
         for seed in 1..=a.realisations as u64 {
-            let (set, interaction) = population(n, a.load.mean_a, seed)?;
+            let (set, interaction) = population(n, a.solve.load.mean_a, seed)?;
             let run = run_one(&set, &ld, method, &opts)?;
             let wu = w_uncoupled(&set, &ld)?;
             let ratio = run.cycle.w.map(|w| w / wu);
@@ -494,7 +496,7 @@ fn study(a: &StudyArgs) -> BenchResult {
     let (tw, tc) = total.read();
     let out = json!({"lambda": ld.lambda, "sizes": rows, "wall_seconds": tw, "cpu_seconds": tc,
         "peak_rss_bytes": peak_rss_bytes(), "machine": machine()});
-    if a.json {
+    if a.solve.json {
         print_json(&out);
     } else {
         for r in out["sizes"].as_array().expect("array") {
