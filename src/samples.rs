@@ -37,26 +37,16 @@ pub fn bench_mean_a(n: usize) -> f64 {
 /// this is a fixture, not a user-facing generator ([`crate::population::generate`] is).
 pub fn rejection_set(n: usize, mean_a: f64, seed: u64) -> CrackSet {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    let mut v: Vec<Crack> = Vec::with_capacity(n);
-    let budget = 1000 * n as u64 + 1_000_000;
-    let mut draws = 0u64;
-    while v.len() < n {
-        draws += 1;
-        assert!(
-            draws <= budget,
-            "rejection_set: density too high for {n} cracks of mean_a {mean_a}"
-        );
-        let c = Crack::new(
+    let draw = || {
+        Crack::new(
             rng.random_range(0.0..1.0),
             rng.random_range(0.0..1.0),
             mean_a * rng.random_range(0.5..1.5),
             rng.random_range(0.0..std::f64::consts::PI),
-        );
-        if v.iter().all(|o| segment_distance(o, &c) > 0.2 * (o.a + c.a)) {
-            v.push(c);
-        }
-    }
-    CrackSet::new(v).expect("rejection keeps every pair 0.2 (a + a') apart")
+        )
+    };
+    reject(n, draw, |o, c| segment_distance(o, c) > 0.2 * (o.a + c.a))
+        .unwrap_or_else(|| panic!("rejection_set: density too high for {n} cracks of mean_a {mean_a}"))
 }
 
 /// `n` random cracks by rejection in the box `[−side, side)²`, drawn from the caller's
@@ -73,26 +63,39 @@ pub fn rejection_set(n: usize, mean_a: f64, seed: u64) -> CrackSet {
 /// If the set cannot be completed within `1000 n + 10⁶` draws (box too small for `n`
 /// cracks at that gap).
 pub fn gap_set_in_box(rng: &mut impl Rng, n: usize, side: f64, min_gap: f64) -> CrackSet {
-    let mut v: Vec<Crack> = Vec::with_capacity(n);
-    let budget = 1000 * n as u64 + 1_000_000;
-    let mut draws = 0u64;
-    while v.len() < n {
-        draws += 1;
-        assert!(
-            draws <= budget,
-            "gap_set_in_box: {n} cracks do not fit in a box of half-side {side} at gap {min_gap}"
-        );
-        let c = Crack::new(
+    let draw = || {
+        Crack::new(
             rng.random_range(-side..side),
             rng.random_range(-side..side),
             rng.random_range(0.3..1.0),
             rng.random_range(-4.0..4.0),
-        );
-        if v.iter().all(|d| segment_distance(&c, d) > min_gap) {
+        )
+    };
+    reject(n, draw, |o, c| segment_distance(c, o) > min_gap).unwrap_or_else(|| {
+        panic!("gap_set_in_box: {n} cracks do not fit in a box of half-side {side} at gap {min_gap}")
+    })
+}
+
+/// The rejection loop of the samplers: draw candidates until `n` are kept, a candidate `c`
+/// being kept iff `keep(o, c)` for every kept crack `o`; `None` after `1000 n + 10⁶`
+/// draws. Cost O(N²) `keep` calls.
+fn reject(
+    n: usize,
+    mut draw: impl FnMut() -> Crack,
+    keep: impl Fn(&Crack, &Crack) -> bool,
+) -> Option<CrackSet> {
+    let mut v: Vec<Crack> = Vec::with_capacity(n);
+    let budget = 1000 * n as u64 + 1_000_000;
+    for _ in 0..budget {
+        if v.len() == n {
+            break;
+        }
+        let c = draw();
+        if v.iter().all(|o| keep(o, &c)) {
             v.push(c);
         }
     }
-    CrackSet::new(v).expect("rejection keeps every pair min_gap apart")
+    (v.len() == n).then(|| CrackSet::new(v).expect("the acceptance rule keeps the cracks apart"))
 }
 
 /// The seeded N = 10 set: [`rejection_set`]`(10, 0.1, 1)`.

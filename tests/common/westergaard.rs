@@ -110,31 +110,34 @@ pub fn adaptive(
     [a[0] + b[0], a[1] + b[1], a[2] + b[2], a[3] + b[3]]
 }
 
-/// `(A_ji, B_ji, D_ji, C_ji)` of source `ci` on receiver `cj` by quadrature of the
-/// Westergaard field along crack j, with absolute quadrature tolerance `1e-13` on the
-/// unit-traction force integrals (they are O(1) for the geometries used).
-pub fn pair_quadrature(ci: &Crack, cj: &Crack, k: f64, rule: &[(f64, f64)]) -> Pair {
+/// The unit-traction forces on crack j at position `t` along it (`t ∈ [-a_j, a_j]`) from
+/// the Westergaard field of source `ci`, rotated into j's frame:
+/// `[shear/v, shear/w, normal/v, normal/w]` with the errata's signs (`-σ_x'y'`, `-σ_y'y'`).
+fn unit_forces<'a>(ci: &'a Crack, cj: &'a Crack) -> impl Fn(f64) -> Vec4 + 'a {
     let to_i = C64::from_polar(1.0, -ci.phi);
     let (zi, zj) = (C64::new(ci.x, ci.y), C64::new(cj.x, cj.y));
     let tj = C64::from_polar(1.0, cj.phi);
     let (sn, cs) = (cj.phi - ci.phi).sin_cos();
     // Rotate i-frame stress into j's frame: (σ_x'y', σ_y'y').
-    let rot = |s: [f64; 3]| {
+    let rot = move |s: [f64; 3]| {
         let [sxx, syy, sxy] = s;
         (
             cs * sn * (syy - sxx) + (cs * cs - sn * sn) * sxy,
             sn * sn * sxx - 2.0 * sn * cs * sxy + cs * cs * syy,
         )
     };
-    let f = |t: f64| -> Vec4 {
+    move |t: f64| -> Vec4 {
         let z = (zj + tj * t - zi) * to_i;
         let (q1, p1) = rot(westergaard(z, ci.a, 1));
         let (q2, p2) = rot(westergaard(z, ci.a, 2));
-        [-q2, -q1, -p2, -p1] // shear/v, shear/w, normal/v, normal/w (unit tractions)
-    };
-    let whole = panel(&f, -cj.a, cj.a, rule);
-    let r = adaptive(&f, -cj.a, cj.a, whole, 1e-13, rule, 0);
-    let scale = k / (2.0 * ci.a); // p̂ = k w_i / (2 a_i), q̂ = k v_i / (2 a_i)
+        [-q2, -q1, -p2, -p1]
+    }
+}
+
+/// The coefficients from the integrated unit-traction forces `r` of source `ci`: face
+/// pressure `p̂ = k w_i / (2 a_i)`, face shear `q̂ = k v_i / (2 a_i)` (Eq. 9).
+fn to_pair(r: Vec4, k: f64, ci: &Crack) -> Pair {
+    let scale = k / (2.0 * ci.a);
     Pair {
         a: scale * r[0],
         b: scale * r[1],
@@ -143,36 +146,25 @@ pub fn pair_quadrature(ci: &Crack, cj: &Crack, k: f64, rule: &[(f64, f64)]) -> P
     }
 }
 
+/// `(A_ji, B_ji, D_ji, C_ji)` of source `ci` on receiver `cj` by quadrature of the
+/// Westergaard field along crack j, with absolute quadrature tolerance `1e-13` on the
+/// unit-traction force integrals (they are O(1) for the geometries used).
+pub fn pair_quadrature(ci: &Crack, cj: &Crack, k: f64, rule: &[(f64, f64)]) -> Pair {
+    let f = unit_forces(ci, cj);
+    let whole = panel(&f, -cj.a, cj.a, rule);
+    to_pair(adaptive(&f, -cj.a, cj.a, whole, 1e-13, rule, 0), k, ci)
+}
+
 /// As [`pair_quadrature`] with the elliptic weight `(4/π) √(1 - s²/a_j²)` on crack j.
 pub fn pair_elliptic(ci: &Crack, cj: &Crack, k: f64, rule: &[(f64, f64)]) -> Pair {
-    let to_i = C64::from_polar(1.0, -ci.phi);
-    let (zi, zj) = (C64::new(ci.x, ci.y), C64::new(cj.x, cj.y));
-    let tj = C64::from_polar(1.0, cj.phi);
-    let (sn, cs) = (cj.phi - ci.phi).sin_cos();
-    let rot = |s: [f64; 3]| {
-        let [sxx, syy, sxy] = s;
-        (
-            cs * sn * (syy - sxx) + (cs * cs - sn * sn) * sxy,
-            sn * sn * sxx - 2.0 * sn * cs * sxy + cs * cs * syy,
-        )
-    };
+    let forces = unit_forces(ci, cj);
     // ∫ f(s) (4/π) √(1 - s²/a²) ds = ∫ f(a sin θ) (4/π) a cos² θ dθ over θ ∈ [-π/2, π/2].
     let f = |th: f64| -> Vec4 {
         let w = 4.0 / PI * cj.a * th.cos().powi(2);
-        let z = (zj + tj * (cj.a * th.sin()) - zi) * to_i;
-        let (q1, p1) = rot(westergaard(z, ci.a, 1));
-        let (q2, p2) = rot(westergaard(z, ci.a, 2));
-        [-q2 * w, -q1 * w, -p2 * w, -p1 * w]
+        forces(cj.a * th.sin()).map(|x| x * w)
     };
     let whole = panel(&f, -PI / 2.0, PI / 2.0, rule);
-    let r = adaptive(&f, -PI / 2.0, PI / 2.0, whole, 1e-13, rule, 0);
-    let scale = k / (2.0 * ci.a);
-    Pair {
-        a: scale * r[0],
-        b: scale * r[1],
-        d: scale * r[2],
-        c: scale * r[3],
-    }
+    to_pair(adaptive(&f, -PI / 2.0, PI / 2.0, whole, 1e-13, rule, 0), k, ci)
 }
 
 /// A random pair with centre distance `rel (a_i + a_j)` (> 1, so the discs of radius a
