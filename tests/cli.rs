@@ -18,8 +18,20 @@ fn tmp(name: &str, text: &str) -> PathBuf {
     p
 }
 
-fn run(args: &[&str]) -> Output {
+fn run<S: AsRef<std::ffi::OsStr>>(args: &[S]) -> Output {
     bin().args(args).output().unwrap()
+}
+
+/// `<cmd> <csv>` under this file's load case (`--friction 0.6 --s0=-1,0,-1 --s1 0,1,0`),
+/// followed by `extra`.
+fn with_load(cmd: &str, csv: &str, extra: &[&str]) -> Vec<String> {
+    let load = ["--friction", "0.6", "--s0=-1,0,-1", "--s1", "0,1,0"];
+    [cmd, csv]
+        .iter()
+        .chain(&load)
+        .chain(extra)
+        .map(|s| s.to_string())
+        .collect()
 }
 
 const GOOD: &str = "x,y,a,phi\n0,0,0.1,0.3\n0.5,0.1,0.1,1.2\n0.2,0.6,0.15,2.0\n";
@@ -54,18 +66,7 @@ fn json_shapes() {
     for k in ["v", "w", "shear_traction", "normal_traction", "compliance"] {
         assert!(e.get(k).is_some(), "elastic lacks {k}");
     }
-    let u = json(&run(&[
-        "uncoupled",
-        c,
-        "--friction",
-        "0.6",
-        "--s0=-1,0,-1",
-        "--s1",
-        "0,1,0",
-        "--lambda",
-        "2",
-        "--json",
-    ]));
+    let u = json(&run(&with_load("uncoupled", c, &["--lambda", "2", "--json"])));
     for k in [
         "W",
         "W_star",
@@ -75,19 +76,7 @@ fn json_shapes() {
     ] {
         assert!(u.get(k).is_some(), "uncoupled lacks {k}");
     }
-    let y = json(&run(&[
-        "cycle",
-        c,
-        "--friction",
-        "0.6",
-        "--s0",
-        "-1,0,-1",
-        "--s1",
-        "0,1,0",
-        "--lambda",
-        "2",
-        "--json",
-    ]));
+    let y = json(&run(&with_load("cycle", c, &["--lambda", "2", "--json"])));
     for k in [
         "status",
         "W",
@@ -104,21 +93,11 @@ fn json_shapes() {
     }
     assert_eq!(y["status"], "converged");
     // The uncoupled solver inside `cycle` equals Eq. (44) of `uncoupled`.
-    let yn = json(&run(&[
+    let yn = json(&run(&with_load(
         "cycle",
         c,
-        "--friction",
-        "0.6",
-        "--s0",
-        "-1,0,-1",
-        "--s1",
-        "0,1,0",
-        "--lambda",
-        "2",
-        "--coupling",
-        "none",
-        "--json",
-    ]));
+        &["--lambda", "2", "--coupling", "none", "--json"],
+    )));
     let (a, b) = (yn["W"].as_f64().unwrap(), u["W"].as_f64().unwrap());
     assert!((a - b).abs() <= 1e-10 * b, "{a} vs {b}");
 }
@@ -151,23 +130,11 @@ fn system_json_and_trace() {
 #[test]
 fn not_converged_exits_3_and_still_prints() {
     let c = tmp("good3.csv", GOOD);
-    let out = run(&[
+    let out = run(&with_load(
         "cycle",
         c.to_str().unwrap(),
-        "--friction",
-        "0.6",
-        "--s0",
-        "-1,0,-1",
-        "--s1",
-        "0,1,0",
-        "--lambda",
-        "0.6",
-        "--max-cycles",
-        "1",
-        "--tol",
-        "1e-12",
-        "--json",
-    ]);
+        &["--lambda", "0.6", "--max-cycles", "1", "--tol", "1e-12", "--json"],
+    ));
     // Either it converged in one cycle (exit 0) or it must say so with exit 3.
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     if v["converged"] == false {
@@ -349,19 +316,11 @@ fn bad_inputs_exit_2_with_a_message() {
 #[test]
 fn shakedown_json_and_verify() {
     let c = tmp("sd.csv", GOOD);
-    let v = json(&run(&[
+    let v = json(&run(&with_load(
         "shakedown",
         c.to_str().unwrap(),
-        "--friction",
-        "0.6",
-        "--s0",
-        "-1,0,-1",
-        "--s1",
-        "0,1,0",
-        "--verify",
-        "8",
-        "--json",
-    ]));
+        &["--verify", "8", "--json"],
+    )));
     for k in [
         "lambda1",
         "lambda1_node",
@@ -424,13 +383,7 @@ fn failed_stdout_write_exits_1_with_a_message() {
     }
     let c = tmp("full.csv", GOOD);
     let c = c.to_str().unwrap();
-    let load = ["--friction", "0.6", "--s0=-1,0,-1", "--s1", "0,1,0"];
-    let with_load = |cmd: &str, extra: &[&str]| -> Vec<String> {
-        let mut v = vec![cmd.to_string(), c.to_string()];
-        v.extend(load.iter().map(|s| s.to_string()));
-        v.extend(extra.iter().map(|s| s.to_string()));
-        v
-    };
+    let with_load = |cmd: &str, extra: &[&str]| with_load(cmd, c, extra);
     let cases: Vec<Vec<String>> = vec![
         vec!["info".into(), c.into()],
         vec!["info".into(), c.into(), "--json".into()],

@@ -21,12 +21,7 @@ fn paper_system(set: &CrackSet, f: f64) -> FrictionSystem {
     FrictionSystem::from_load_case(
         set,
         &Material::default(),
-        &crackdamp::loading::LoadCase {
-            friction: f,
-            s0: Stress::new(-1.0, 0.0, -1.0),
-            s1: Stress::new(0.0, 1.0, 0.0),
-            p0: 1.0,
-        },
+        &crackdamp::loading::LoadCase::new(f, Stress::new(-1.0, 0.0, -1.0), Stress::new(0.0, 1.0, 0.0)),
         Coupling::Full,
     )
     .unwrap()
@@ -113,12 +108,7 @@ fn uncoupled_cracks_equal_eq44_with_separation_and_mean_shear() {
         let sys = FrictionSystem::from_load_case(
             &set,
             &mat,
-            &crackdamp::loading::LoadCase {
-                friction: 0.5,
-                s0,
-                s1,
-                p0: 1.0,
-            },
+            &crackdamp::loading::LoadCase::new(0.5, s0, s1),
             Coupling::None,
         )
         .unwrap();
@@ -194,12 +184,7 @@ fn laws_hold_at_every_event() {
     let sys = FrictionSystem::from_load_case(
         &set,
         &Material::default(),
-        &crackdamp::loading::LoadCase {
-            friction: 0.5,
-            s0: Stress::new(-1.0, 0.2, -0.8),
-            s1: Stress::new(0.3, 1.0, 0.0),
-            p0: 1.0,
-        },
+        &crackdamp::loading::LoadCase::new(0.5, Stress::new(-1.0, 0.2, -0.8), Stress::new(0.3, 1.0, 0.0)),
         Coupling::Full,
     )
     .unwrap();
@@ -246,12 +231,7 @@ fn rigid_rotation_invariance() {
         let base = FrictionSystem::from_load_case(
             &set,
             &mat,
-            &crackdamp::loading::LoadCase {
-                friction: 0.6,
-                s0,
-                s1,
-                p0: 1.0,
-            },
+            &crackdamp::loading::LoadCase::new(0.6, s0, s1),
             Coupling::Full,
         )
         .unwrap();
@@ -261,12 +241,7 @@ fn rigid_rotation_invariance() {
             let sys = FrictionSystem::from_load_case(
                 &rs,
                 &mat,
-                &crackdamp::loading::LoadCase {
-                    friction: 0.6,
-                    s0: s0.rotated(theta),
-                    s1: s1.rotated(theta),
-                    p0: 1.0,
-                },
+                &crackdamp::loading::LoadCase::new(0.6, s0.rotated(theta), s1.rotated(theta)),
                 Coupling::Full,
             )
             .unwrap();
@@ -348,12 +323,7 @@ fn separation_frictionless_and_zero_amplitude() {
         let sys = FrictionSystem::from_load_case(
             &set,
             &Material::default(),
-            &crackdamp::loading::LoadCase {
-                friction: 0.0,
-                s0: Stress::new(-1.0, 0.0, -1.0),
-                s1,
-                p0: 1.0,
-            },
+            &crackdamp::loading::LoadCase::new(0.0, Stress::new(-1.0, 0.0, -1.0), s1),
             Coupling::Full,
         )
         .unwrap();
@@ -376,12 +346,7 @@ fn initial_ramp_through_degenerate_start() {
     let sys = FrictionSystem::from_load_case(
         &set,
         &Material::default(),
-        &crackdamp::loading::LoadCase {
-            friction: 0.5,
-            s0: Stress::new(-1.0, 0.0, 0.3),
-            s1: Stress::new(0.0, 1.0, 0.0),
-            p0: 1.0,
-        },
+        &crackdamp::loading::LoadCase::new(0.5, Stress::new(-1.0, 0.0, 0.3), Stress::new(0.0, 1.0, 0.0)),
         Coupling::Full,
     )
     .unwrap();
@@ -527,12 +492,7 @@ fn single_crack_equals_single_node_solver() {
         let sys = FrictionSystem::from_load_case(
             &set,
             &mat,
-            &crackdamp::loading::LoadCase {
-                friction: f,
-                s0,
-                s1,
-                p0: 1.0,
-            },
+            &crackdamp::loading::LoadCase::new(f, s0, s1),
             Coupling::Full,
         )
         .unwrap();
@@ -616,12 +576,7 @@ fn stress_paths_are_rate_independent() {
     let sys = FrictionSystem::from_load_case(
         &set,
         &mat,
-        &crackdamp::loading::LoadCase {
-            friction: 0.5,
-            s0: Stress::new(-1.0, 0.0, -1.0),
-            s1: Stress::default(),
-            p0: 1.0,
-        },
+        &crackdamp::loading::LoadCase::new(0.5, Stress::new(-1.0, 0.0, -1.0), Stress::default()),
         Coupling::Full,
     )
     .unwrap();

@@ -40,20 +40,14 @@ fn population(n: usize, seed: u64) -> CrackSet {
     generate(&spec, seed).unwrap().set
 }
 
+/// The dense system of `set` under this file's load case with `coupling`.
+fn system(set: &CrackSet, mat: &Material, coupling: Coupling) -> FrictionSystem {
+    FrictionSystem::from_load_case(set, mat, &case(), coupling).unwrap()
+}
+
 /// The coupled dense system of `set` under this file's load case (F, S0, S1, p0 = 1).
 fn coupled(set: &CrackSet, mat: &Material) -> FrictionSystem {
-    FrictionSystem::from_load_case(
-        set,
-        mat,
-        &crackdamp::loading::LoadCase {
-            friction: F,
-            s0: s0(),
-            s1: s1(),
-            p0: 1.0,
-        },
-        Coupling::Full,
-    )
-    .unwrap()
+    system(set, mat, Coupling::Full)
 }
 
 fn exact_w(sys: &FrictionSystem) -> f64 {
@@ -75,18 +69,7 @@ fn sparse_system(set: &CrackSet, mat: &Material, eps: f64) -> FrictionSystem {
     assert!(op.levels() >= 2, "the FMM tree must be exercised");
     let m = op.to_dense();
     let ms = (&m + m.transpose()) * 0.5;
-    let dense = FrictionSystem::from_load_case(
-        set,
-        mat,
-        &crackdamp::loading::LoadCase {
-            friction: F,
-            s0: s0(),
-            s1: s1(),
-            p0: 1.0,
-        },
-        Coupling::Full,
-    )
-    .unwrap();
+    let dense = coupled(set, mat);
     FrictionSystem::new(ms, dense.friction, dense.mean_load, dense.amplitude).unwrap()
 }
 
@@ -148,19 +131,8 @@ fn large_n_converges_to_exact_solver_with_steps() {
     assert!(errs[3] < 0.25 * errs[0], "{errs:?}");
 
     // Uncoupled: exact (Eq. 44 sum) at 2 and 8 steps per half cycle.
-    let unc = crackdamp::uncoupled::dissipation(&set, &mat, &LoadCase::new(F, s0(), s1()), LAMBDA).unwrap();
-    let sys0 = FrictionSystem::from_load_case(
-        &set,
-        &mat,
-        &crackdamp::loading::LoadCase {
-            friction: F,
-            s0: s0(),
-            s1: s1(),
-            p0: 1.0,
-        },
-        Coupling::None,
-    )
-    .unwrap();
+    let unc = crackdamp::uncoupled::dissipation(&set, &mat, &case(), LAMBDA).unwrap();
+    let sys0 = system(&set, &mat, Coupling::None);
     let prob0 = LargeProblem::from_system(&sys0).unwrap();
     for steps in [2, 8] {
         let opts = LargeOptions {
@@ -332,9 +304,9 @@ fn uncoupled_sums_at_scale_agree() {
     };
     let mat = Material::default();
     let set = population(3000, 4);
-    let reference = dissipation(&set, &mat, &LoadCase::new(F, s0(), s1()), LAMBDA).unwrap();
+    let reference = dissipation(&set, &mat, &case(), LAMBDA).unwrap();
     let pairs: Vec<(f64, f64)> = set.cracks().iter().map(|c| (c.a, c.phi)).collect();
-    let s = dissipation_sum(&pairs, &mat, &LoadCase::new(F, s0(), s1()), LAMBDA).unwrap();
+    let s = dissipation_sum(&pairs, &mat, &case(), LAMBDA).unwrap();
     // Per-crack values differ by the few-ulp sin_cos_fast difference only.
     assert!((s.w_total / reference.w_total - 1.0).abs() < 1e-13);
     assert!((s.w_star / reference.w_star - 1.0).abs() < 1e-12);
@@ -347,16 +319,10 @@ fn uncoupled_sums_at_scale_agree() {
     // More than one batch and a partial chunk; thread-count independence.
     let big = random_sizes_angles(64 * SUM_CHUNK + 12_345, 1e-3, 0.5, 9).unwrap();
     let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
-    let s1t = one.install(|| dissipation_sum(&big, &mat, &LoadCase::new(F, s0(), s1()), LAMBDA).unwrap());
-    let s2t = dissipation_sum(&big, &mat, &LoadCase::new(F, s0(), s1()), LAMBDA).unwrap();
+    let s1t = one.install(|| dissipation_sum(&big, &mat, &case(), LAMBDA).unwrap());
+    let s2t = dissipation_sum(&big, &mat, &case(), LAMBDA).unwrap();
     assert_eq!(s1t.w_total.to_bits(), s2t.w_total.to_bits());
-    let st = dissipation_streaming(
-        big.iter().map(|&p| Ok(p)),
-        &mat,
-        &LoadCase::new(F, s0(), s1()),
-        LAMBDA,
-    )
-    .unwrap();
+    let st = dissipation_streaming(big.iter().map(|&p| Ok(p)), &mat, &case(), LAMBDA).unwrap();
     assert_eq!(st.w_total.to_bits(), s2t.w_total.to_bits());
     assert_eq!(st.n, big.len() as u64);
     let again = random_sizes_angles(64 * SUM_CHUNK + 12_345, 1e-3, 0.5, 9).unwrap();
@@ -374,31 +340,20 @@ fn uncoupled_sums_at_scale_agree() {
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("pop.csv");
     set.write_csv(&path, &["test population".into()]).unwrap();
-    let sc = dissipation_streaming(
-        csv_stream(&path).unwrap(),
-        &mat,
-        &LoadCase::new(F, s0(), s1()),
-        LAMBDA,
-    )
-    .unwrap();
+    let sc = dissipation_streaming(csv_stream(&path).unwrap(), &mat, &case(), LAMBDA).unwrap();
     assert_eq!(sc.w_total.to_bits(), s.w_total.to_bits());
     std::fs::write(&path, "# c\nphi,a\n0.3,0.1\n\n0.2,-1\n").unwrap();
-    let e = dissipation_streaming(
-        csv_stream(&path).unwrap(),
-        &mat,
-        &LoadCase::new(F, s0(), s1()),
-        LAMBDA,
-    )
-    .unwrap_err()
-    .to_string();
+    let e = dissipation_streaming(csv_stream(&path).unwrap(), &mat, &case(), LAMBDA)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("line 5") && e.contains("`a`"), "{e}");
     std::fs::write(&path, "x,y\n1,2\n").unwrap();
     assert!(csv_stream(&path).is_err());
     std::fs::remove_dir_all(&dir).ok();
 
     // Bad input: statuses of Result, never panics.
-    assert!(dissipation_sum(&[], &mat, &LoadCase::new(F, s0(), s1()), LAMBDA).is_err());
-    assert!(dissipation_sum(&[(f64::NAN, 0.0)], &mat, &LoadCase::new(F, s0(), s1()), LAMBDA).is_err());
+    assert!(dissipation_sum(&[], &mat, &case(), LAMBDA).is_err());
+    assert!(dissipation_sum(&[(f64::NAN, 0.0)], &mat, &case(), LAMBDA).is_err());
     assert!(dissipation_sum(&pairs, &mat, &LoadCase::new(-1.0, s0(), s1()), LAMBDA).is_err());
 
     // sin_cos_fast within 2 ulp (absolute, |sin|, |cos| ≤ 1) of the library, and the
@@ -425,19 +380,8 @@ fn lambda2_sparse_matches_dense_lp() {
     use crackdamp::shakedown::large_n::{Lambda2Options, Lambda2Status, lambda2_dense, lambda2_sparse};
     let set = population(120, 5);
     let mat = Material::default();
-    let unc = crackdamp::uncoupled::dissipation(&set, &mat, &LoadCase::new(F, s0(), s1()), LAMBDA).unwrap();
-    let sys0 = FrictionSystem::from_load_case(
-        &set,
-        &mat,
-        &crackdamp::loading::LoadCase {
-            friction: F,
-            s0: s0(),
-            s1: s1(),
-            p0: 1.0,
-        },
-        Coupling::None,
-    )
-    .unwrap();
+    let unc = crackdamp::uncoupled::dissipation(&set, &mat, &case(), LAMBDA).unwrap();
+    let sys0 = system(&set, &mat, Coupling::None);
     let r0 = lambda2_dense(&sys0).unwrap();
     assert_eq!(r0.status, Lambda2Status::Converged);
     let lu = unc.lambda_uncoupled.unwrap();
@@ -492,6 +436,18 @@ fn lambda2_sparse_matches_dense_lp() {
     assert!(lambda2_sparse(&set, &mat, F, &s0(), &s1(), 1.0, &bad).is_err());
 }
 
+/// The N = 150 population of the sparse-λ2 accuracy tests, the default material, and the
+/// vertex-exact dense λ2 of its coupled system (`shakedown::lambda2_bound`, simplex).
+fn lambda2_fixture() -> (CrackSet, Material, f64) {
+    use crackdamp::shakedown::{LpMethod, lambda2_bound};
+    let set = population(150, 3);
+    let mat = Material::default();
+    let dense = lambda2_bound(&coupled(&set, &mat), LpMethod::Simplex)
+        .lambda2
+        .unwrap();
+    (set, mat, dense)
+}
+
 /// λ2 of the sparse model against the vertex-exact dense simplex
 /// (`shakedown::lambda2_bound`, the dense model): the error falls as eps tightens and is
 /// far inside the per-coefficient bound eps·c_ij (a coupling-weighted sum of coefficient
@@ -501,11 +457,7 @@ fn lambda2_sparse_matches_dense_lp() {
 #[test]
 fn lambda2_sparse_converges_to_dense_simplex_as_eps_tightens() {
     use crackdamp::shakedown::large_n::{Lambda2Options, lambda2_sparse};
-    use crackdamp::shakedown::{LpMethod, lambda2_bound};
-    let set = population(150, 3);
-    let mat = Material::default();
-    let sys = coupled(&set, &mat);
-    let dense = lambda2_bound(&sys, LpMethod::Simplex).lambda2.unwrap();
+    let (set, mat, dense) = lambda2_fixture();
     let mut errs = Vec::new();
     for eps in [0.3, 0.1, 0.01] {
         let opts = Lambda2Options {
@@ -595,11 +547,7 @@ fn shakedown_command_large_n() {
 #[test]
 fn lambda2_sparse_bracket_contains_the_dense_lp_value() {
     use crackdamp::shakedown::large_n::{Lambda2Options, Lambda2Status, lambda2_sparse};
-    use crackdamp::shakedown::{LpMethod, lambda2_bound};
-    let set = population(150, 3);
-    let mat = Material::default();
-    let sys = coupled(&set, &mat);
-    let dense = lambda2_bound(&sys, LpMethod::Simplex).lambda2.unwrap();
+    let (set, mat, dense) = lambda2_fixture();
     // The dual certificate uses Kᵀ = K: the model's direct evaluation is symmetric to
     // round-off (x·Ky = y·Kx; near blocks symmetrised, Eq. 39 pairs symmetric bit for bit).
     let op = SparseStiffness::new(&set, &mat, &SparseOptions::default()).unwrap();
@@ -676,12 +624,7 @@ fn lambda2_sparse_names_the_separating_crack() {
     let sys = FrictionSystem::from_load_case(
         &set,
         &mat,
-        &crackdamp::loading::LoadCase {
-            friction: F,
-            s0,
-            s1,
-            p0: 1.0,
-        },
+        &crackdamp::loading::LoadCase::new(F, s0, s1),
         Coupling::Full,
     )
     .unwrap();

@@ -121,12 +121,7 @@ fn zero_bounds_separation_and_frictionless_statuses() {
     let sys = FrictionSystem::from_load_case(
         &set,
         &Material::default(),
-        &crackdamp::loading::LoadCase {
-            friction: 0.6,
-            s0: Stress::new(0.0, 0.0, -1.0),
-            s1: Stress::new(1.0, 0.0, 1.0),
-            p0: 1.0,
-        },
+        &crackdamp::loading::LoadCase::new(0.6, Stress::new(0.0, 0.0, -1.0), Stress::new(1.0, 0.0, 1.0)),
         Coupling::Full,
     )
     .unwrap();
@@ -141,12 +136,7 @@ fn zero_bounds_separation_and_frictionless_statuses() {
     let frictionless = FrictionSystem::from_load_case(
         &set,
         &Material::default(),
-        &crackdamp::loading::LoadCase {
-            friction: 0.0,
-            s0: Stress::new(-1.0, 0.0, -1.0),
-            s1: Stress::new(0.0, 1.0, 0.0),
-            p0: 1.0,
-        },
+        &crackdamp::loading::LoadCase::new(0.0, Stress::new(-1.0, 0.0, -1.0), Stress::new(0.0, 1.0, 0.0)),
         Coupling::Full,
     )
     .unwrap();

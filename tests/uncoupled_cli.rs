@@ -19,38 +19,44 @@ fn temp_csv(name: &str, body: &str) -> std::path::PathBuf {
     p
 }
 
-fn cli(args: &[&str]) -> std::process::Output {
+/// Run `crackdamp` with `args`.
+fn cli<S: AsRef<std::ffi::OsStr>>(args: &[S]) -> std::process::Output {
     std::process::Command::new(env!("CARGO_BIN_EXE_crackdamp"))
         .args(args)
         .output()
         .unwrap()
 }
 
-#[test]
-fn cli_json_shape_and_values() {
-    let path = temp_csv("two.csv", "# two cracks\nx,y,a,phi\n0,0,1,0.3\n5,0,0.5,1.2\n");
-    let p = path.to_str().unwrap();
-    let out = cli(&[
+/// `crackdamp uncoupled <csv> --friction 0.5 --s0 -1,0,-1 --s1 <s1> --lambda <lambda>`
+/// followed by `extra`.
+fn uncoupled_args(csv: &str, s1: &str, lambda: &str, extra: &[&str]) -> Vec<String> {
+    let base = [
         "uncoupled",
-        p,
+        csv,
         "--friction",
         "0.5",
         "--s0",
         "-1,0,-1",
         "--s1",
-        "0,1,0",
+        s1,
         "--lambda",
+        lambda,
+    ];
+    base.iter().chain(extra).map(|s| s.to_string()).collect()
+}
+
+#[test]
+fn cli_json_shape_and_values() {
+    let path = temp_csv("two.csv", "# two cracks\nx,y,a,phi\n0,0,1,0.3\n5,0,0.5,1.2\n");
+    let p = path.to_str().unwrap();
+    let out = cli(&uncoupled_args(
+        p,
+        "0,1,0",
         "1.5",
-        "--p0",
-        "2",
-        "--mu",
-        "3",
-        "--nu",
-        "0.3",
-        "--plane",
-        "stress",
-        "--json",
-    ]);
+        &[
+            "--p0", "2", "--mu", "3", "--nu", "0.3", "--plane", "stress", "--json",
+        ],
+    ));
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let stdout = String::from_utf8(out.stdout).unwrap();
     assert_eq!(stdout.trim().lines().count(), 1, "exactly one JSON object");
@@ -80,37 +86,14 @@ fn cli_json_shape_and_values() {
     );
     assert!(j["lambda_zero_dissipation"].is_number() || j["lambda_zero_dissipation"].is_null());
     // Null thresholds come with notes.
-    let out = cli(&[
-        "uncoupled",
-        p,
-        "--friction",
-        "0.5",
-        "--s0",
-        "-1,0,-1",
-        "--s1",
-        "0,0,0",
-        "--lambda",
-        "1",
-        "--json",
-    ]);
+    let out = cli(&uncoupled_args(p, "0,0,0", "1", &["--json"]));
     assert!(out.status.success());
     let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(j["lambda_uncoupled"].is_null() && j["lambda_zero_dissipation"].is_null());
     assert!(j["notes"].as_array().unwrap().len() >= 2);
     assert!(j["W"].as_f64().unwrap() == 0.0);
     // Human-readable output works too.
-    let out = cli(&[
-        "uncoupled",
-        p,
-        "--friction",
-        "0.5",
-        "--s0",
-        "-1,0,-1",
-        "--s1",
-        "0,1,0",
-        "--lambda",
-        "1",
-    ]);
+    let out = cli(&uncoupled_args(p, "0,1,0", "1", &[]));
     assert!(out.status.success());
     assert!(String::from_utf8_lossy(&out.stdout).contains("lambda_uncoupled"));
     assert!(cli(&["uncoupled", "--help"]).status.success());
@@ -120,24 +103,19 @@ fn cli_json_shape_and_values() {
 fn cli_bad_inputs_exit_2() {
     let path = temp_csv("one.csv", "x,y,a,phi\n0,0,1,0.3\n");
     let p = path.to_str().unwrap();
-    let base = [
-        "uncoupled",
-        p,
-        "--friction",
-        "0.5",
-        "--s0",
-        "-1,0,-1",
-        "--s1",
-        "0,1,0",
-        "--lambda",
-        "1",
-        "--json",
-    ];
+    let base = uncoupled_args(p, "0,1,0", "1", &["--json"]);
+    // `base` with the value of `opt` replaced, or with `extra` appended.
     let with = |opt: &str, val: &str| -> Vec<String> {
-        let mut v: Vec<String> = base.iter().map(|s| s.to_string()).collect();
+        let mut v = base.clone();
         let i = v.iter().position(|s| s == opt).unwrap();
         v[i + 1] = val.to_string();
         v
+    };
+    let plus = |extra: &[&str]| -> Vec<String> {
+        base.iter()
+            .cloned()
+            .chain(extra.iter().map(|s| s.to_string()))
+            .collect()
     };
     let cases: Vec<(Vec<String>, &str)> = vec![
         (with("--friction", "-0.1"), "--friction"),
@@ -146,29 +124,12 @@ fn cli_bad_inputs_exit_2() {
         (with("--lambda", "inf"), "--lambda"),
         (with("--s0", "1,2"), "--s0"),
         (with("--s1", "1,x,2"), "--s1"),
-        (
-            [base.to_vec(), vec!["--p0", "0"]]
-                .concat()
-                .iter()
-                .map(|s| s.to_string())
-                .collect(),
-            "--p0",
-        ),
-        (
-            [base.to_vec(), vec!["--mu", "-1"]]
-                .concat()
-                .iter()
-                .map(|s| s.to_string())
-                .collect(),
-            "--mu",
-        ),
+        (plus(&["--p0", "0"]), "--p0"),
+        (plus(&["--mu", "-1"]), "--mu"),
         (with(p, "/nonexistent/cracks.csv"), "nonexistent"),
     ];
     for (args, needle) in cases {
-        let out = std::process::Command::new(env!("CARGO_BIN_EXE_crackdamp"))
-            .args(&args)
-            .output()
-            .unwrap();
+        let out = cli(&args);
         assert_eq!(out.status.code(), Some(2), "{args:?}");
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(

@@ -398,19 +398,16 @@ fn solver_agrees_with_fine_step_return_mapping() {
 #[test]
 fn trace_events_match_appendix_a() {
     let (f, k, p0, p1, q1) = (0.4, 2.0, 1.0, 0.5, 1.2);
-    let r = single_node(
-        &SingleNode {
-            k,
-            f,
-            q0: 0.3,
-            q1,
-            p0,
-            p1,
-            v0: 0.0,
-        },
-        &SingleNodeSettings::default(),
-    )
-    .unwrap();
+    let node = SingleNode {
+        k,
+        f,
+        q0: 0.3,
+        q1,
+        p0,
+        p1,
+        v0: 0.0,
+    };
+    let r = single_node(&node, &SingleNodeSettings::default()).unwrap();
     let last = r.trace.iter().filter(|e| e.phase == Phase::Cycle(r.cycles));
     // Our Q = Q0 + Q1 g + k v is the paper's with v → −v (its spring opposes slip), so its
     // "backward slip" from g = 1 downwards is our slip+ (Q = −fP) and starts at g1; the
@@ -435,19 +432,14 @@ fn trace_events_match_appendix_a() {
     assert_relative_eq!(neg[0], g2, epsilon = 1e-14);
     // Separation at g0 = −P0/P1.
     let (p0, p1, q1) = (0.5, 1.0, 1.0);
-    let r = single_node(
-        &SingleNode {
-            k,
-            f,
-            q0: 0.0,
-            q1,
-            p0,
-            p1,
-            v0: 0.0,
-        },
-        &SingleNodeSettings::default(),
-    )
-    .unwrap();
+    let separating = SingleNode {
+        q0: 0.0,
+        q1,
+        p0,
+        p1,
+        ..node
+    };
+    let r = single_node(&separating, &SingleNodeSettings::default()).unwrap();
     let opens: Vec<f64> = r
         .trace
         .iter()

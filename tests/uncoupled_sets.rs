@@ -54,18 +54,7 @@ fn w_star_invariance_and_sum() {
         Material::new(7.3, 0.1, Plane::Stress).unwrap(),
         Material::new(0.02, 0.45, Plane::Strain).unwrap(),
     ];
-    let reference = dissipation(
-        &set,
-        &mats[0],
-        &LoadCase {
-            friction: 0.6,
-            s0,
-            s1,
-            p0: 1.0,
-        },
-        0.8,
-    )
-    .unwrap();
+    let reference = dissipation(&set, &mats[0], &LoadCase::new(0.6, s0, s1), 0.8).unwrap();
     assert!(reference.w_total > 0.0);
     let slipping = reference.branches.iter().filter(|b| b.slips()).count();
     assert!(
@@ -128,18 +117,7 @@ fn single_crack_closed_form_thresholds() {
         let set = CrackSet::new(vec![Crack::new(0.3, -0.2, a, phi)]).unwrap();
         let s0 = Stress::new(-1.0, 0.0, -1.0);
         let s1 = Stress::new(0.0, 1.0, 0.0);
-        let r = dissipation(
-            &set,
-            &mat,
-            &LoadCase {
-                friction: f,
-                s0,
-                s1,
-                p0: 1.0,
-            },
-            1.0,
-        )
-        .unwrap();
+        let r = dissipation(&set, &mat, &LoadCase::new(f, s0, s1), 1.0).unwrap();
         let (s2, c2) = (2.0 * phi).sin_cos();
         let lu = f / (f * s2.abs()).max(c2.abs());
         assert_relative_eq!(r.lambda_uncoupled.unwrap(), lu, max_relative = 1e-13);
@@ -184,20 +162,7 @@ fn thresholds_bracket_zero_dissipation() {
             Stress::new(-c + d, rng.random_range(-0.2..0.2) * c, -c - d)
         };
         let s1 = random_stress(&mut rng);
-        let w_at = |l: f64| {
-            dissipation(
-                &set,
-                &mat,
-                &LoadCase {
-                    friction: f,
-                    s0,
-                    s1,
-                    p0: 1.0,
-                },
-                l,
-            )
-            .unwrap()
-        };
+        let w_at = |l: f64| dissipation(&set, &mat, &LoadCase::new(f, s0, s1), l).unwrap();
         let r = w_at(1.0);
         let lu = r.lambda_uncoupled.expect("S1 ≠ 0 loads some crack");
         match r.lambda_zero_dissipation {
@@ -248,18 +213,7 @@ fn null_thresholds_have_notes() {
     let mat = Material::default();
     let s0 = Stress::new(-1.0, 0.0, -1.0);
     // No amplitude: both infinite.
-    let r = dissipation(
-        &set,
-        &mat,
-        &LoadCase {
-            friction: 0.5,
-            s0,
-            s1: Stress::default(),
-            p0: 1.0,
-        },
-        2.0,
-    )
-    .unwrap();
+    let r = dissipation(&set, &mat, &LoadCase::new(0.5, s0, Stress::default()), 2.0).unwrap();
     assert!(r.w_total == 0.0 && r.lambda_uncoupled.is_none() && r.lambda_zero_dissipation.is_none());
     assert!(r.notes.iter().any(|n| n.contains("lambda_uncoupled is infinite")));
     assert!(
@@ -269,18 +223,7 @@ fn null_thresholds_have_notes() {
     );
     // f = 0: no dissipation, λ_u = 0 (any shear slips), λ_zd infinite.
     let s1 = Stress::new(0.0, 1.0, 0.0);
-    let r = dissipation(
-        &set,
-        &mat,
-        &LoadCase {
-            friction: 0.0,
-            s0,
-            s1,
-            p0: 1.0,
-        },
-        2.0,
-    )
-    .unwrap();
+    let r = dissipation(&set, &mat, &LoadCase::new(0.0, s0, s1), 2.0).unwrap();
     assert!(r.w_total == 0.0);
     assert_eq!(r.lambda_uncoupled, Some(0.0));
     assert!(r.lambda_zero_dissipation.is_none());
@@ -356,20 +299,7 @@ fn thread_count_does_not_change_results() {
             .num_threads(threads)
             .build()
             .unwrap()
-            .install(|| {
-                dissipation(
-                    &set,
-                    &mat,
-                    &LoadCase {
-                        friction: 0.5,
-                        s0,
-                        s1,
-                        p0: 1.0,
-                    },
-                    0.9,
-                )
-                .unwrap()
-            })
+            .install(|| dissipation(&set, &mat, &LoadCase::new(0.5, s0, s1), 0.9).unwrap())
     };
     let r1 = run(1);
     assert!(r1.w_total > 0.0);

@@ -21,12 +21,7 @@ pub fn crack_system(set: &CrackSet, f: f64, coupling: Coupling) -> FrictionSyste
     FrictionSystem::from_load_case(
         set,
         &Material::default(),
-        &crackdamp::loading::LoadCase {
-            friction: f,
-            s0: S0,
-            s1: S1,
-            p0: 1.0,
-        },
+        &crackdamp::loading::LoadCase::new(f, S0, S1),
         coupling,
     )
     .unwrap()
