@@ -165,6 +165,17 @@ fn bad_inputs_exit_2_with_a_message() {
     );
     let init = tmp("init.csv", "v0\n0.1\n");
     let path1 = tmp("path1.csv", "sxx,sxy,syy\n-1,0,-1\n");
+    // A well-formed `cycle` run on `good`, to which each case adds one bad option.
+    let cycle = [
+        "cycle",
+        good,
+        "--friction",
+        "0.5",
+        "--s0",
+        "-1,0,-1",
+        "--s1",
+        "0,1,0",
+    ];
     let cases: Vec<(Vec<&str>, &str)> = vec![
         (vec!["stiffness", nan.to_str().unwrap()], "line 3"),
         (vec!["stiffness", neg.to_str().unwrap()], "> 0"),
@@ -196,21 +207,7 @@ fn bad_inputs_exit_2_with_a_message() {
             ],
             "friction",
         ),
-        (
-            vec![
-                "cycle",
-                good,
-                "--friction",
-                "0.5",
-                "--s0",
-                "-1,0,-1",
-                "--s1",
-                "0,1,0",
-                "--lambda",
-                "nan",
-            ],
-            "--lambda",
-        ),
+        ([&cycle[..], &["--lambda", "nan"]].concat(), "--lambda"),
         (
             vec!["cycle", good, "--s0", "-1,0,-1", "--s1", "0,1,0", "--lambda", "1"],
             "--friction",
@@ -237,18 +234,7 @@ fn bad_inputs_exit_2_with_a_message() {
             "symmetric",
         ),
         (
-            vec![
-                "cycle",
-                good,
-                "--friction",
-                "0.5",
-                "--s0",
-                "-1,0,-1",
-                "--s1",
-                "0,1,0",
-                "--init",
-                init.to_str().unwrap(),
-            ],
+            [&cycle[..], &["--init", init.to_str().unwrap()]].concat(),
             "expected 3",
         ),
         (
@@ -262,36 +248,9 @@ fn bad_inputs_exit_2_with_a_message() {
             ],
             "two vertices",
         ),
+        ([&cycle[..], &["--max-cycles", "0"]].concat(), "max-cycles"),
         (
-            vec![
-                "cycle",
-                good,
-                "--friction",
-                "0.5",
-                "--s0",
-                "-1,0,-1",
-                "--s1",
-                "0,1,0",
-                "--max-cycles",
-                "0",
-            ],
-            "max-cycles",
-        ),
-        (
-            vec![
-                "cycle",
-                good,
-                "--friction",
-                "0.5",
-                "--s0",
-                "-1,0,-1",
-                "--s1",
-                "0,1,0",
-                "--method",
-                "incremental",
-                "--steps",
-                "0",
-            ],
+            [&cycle[..], &["--method", "incremental", "--steps", "0"]].concat(),
             "steps",
         ),
     ];
