@@ -140,61 +140,37 @@ fn cli_info_single_crack() {
 #[test]
 fn cli_bad_options_exit_2_with_a_message() {
     let f = tmp("bad.csv");
+    // Ten cracks of mean size 0.01, to which most cases add one bad option.
+    let small = ["--n", "10", "--mean-a", "0.01"];
     let cases: Vec<(Vec<&str>, &str)> = vec![
         (vec!["--n", "0", "--mean-a", "0.01"], "1 ≤ n"),
         (vec!["--n", "10", "--mean-a", "-1"], "--mean-a"),
         (vec!["--n", "10", "--mean-a", "nan"], "--mean-a"),
-        (vec!["--n", "10", "--mean-a", "0.01", "--box", "1"], "--box"),
-        (vec!["--n", "10", "--mean-a", "0.01", "--box", "0,1"], "--box"),
-        (vec!["--n", "10", "--mean-a", "0.01", "--target-i", "0"], "target"),
+        ([&small[..], &["--box", "1"]].concat(), "--box"),
+        ([&small[..], &["--box", "0,1"]].concat(), "--box"),
+        ([&small[..], &["--target-i", "0"]].concat(), "target"),
         (
             vec!["--n", "100", "--mean-a", "0.01", "--target-i", "100"],
             "intersect",
         ),
         (vec!["--n", "10000", "--mean-a", "0.1"], "too high"),
         (
-            vec![
-                "--n",
-                "10",
-                "--mean-a",
-                "0.01",
-                "--size-law",
-                "fixed",
-                "--size-spread",
-                "0.2",
-            ],
+            [&small[..], &["--size-law", "fixed", "--size-spread", "0.2"]].concat(),
             "--size-spread",
         ),
+        ([&small[..], &["--size-spread", "1.5"]].concat(), "0 ≤ spread < 1"),
+        // Options of another size law name the flag (checked by the library's
+        // population options, which name the field).
+        ([&small[..], &["--size-cv", "0.3"]].concat(), "--size-cv"),
+        ([&small[..], &["--power-alpha", "1"]].concat(), "--power-alpha"),
         (
-            vec!["--n", "10", "--mean-a", "0.01", "--size-spread", "1.5"],
-            "0 ≤ spread < 1",
-        ),
-        (
-            vec![
-                "--n",
-                "10",
-                "--mean-a",
-                "0.01",
-                "--size-law",
-                "powerlaw",
-                "--power-ratio",
-                "1",
-            ],
+            [&small[..], &["--size-law", "powerlaw", "--power-ratio", "1"]].concat(),
             "1 < ratio",
         ),
-        (
-            vec!["--n", "10", "--mean-a", "0.01", "--clusters", "5"],
-            "--cluster-radius",
-        ),
-        (
-            vec!["--n", "10", "--mean-a", "0.01", "--cluster-kind", "matern"],
-            "--clusters",
-        ),
-        (
-            vec!["--n", "10", "--mean-a", "0.01", "--orientation", "abc"],
-            "--orientation",
-        ),
-        (vec!["--n", "10", "--mean-a", "0.01", "--gap", "-1"], "gap"),
+        ([&small[..], &["--clusters", "5"]].concat(), "--cluster-radius"),
+        ([&small[..], &["--cluster-kind", "matern"]].concat(), "--clusters"),
+        ([&small[..], &["--orientation", "abc"]].concat(), "--orientation"),
+        ([&small[..], &["--gap", "-1"]].concat(), "gap"),
         (vec!["--n", "-3", "--mean-a", "0.01"], "--n"),
     ];
     for (args, needle) in cases {

@@ -138,6 +138,17 @@ fn field_to_flag(e: crackdamp::error::InputError) -> CliError {
     };
     match e {
         InputError::Invalid { name, message } => {
+            // The library names the size law as its field value; say it as the flag.
+            let message = [
+                ("fixed", "fixed"),
+                ("uniform", "uniform"),
+                ("lognormal", "lognormal"),
+                ("power_law", "powerlaw"),
+            ]
+            .iter()
+            .fold(message, |m, (field, flag)| {
+                m.replace(&format!("size_law = \"{field}\""), &format!("--size-law {flag}"))
+            });
             let msg = match flag(&name) {
                 Some(f) => format!("invalid {f} ({name}): {message}"),
                 None => format!("invalid --{}: {message}", name.replace('_', "-")),
