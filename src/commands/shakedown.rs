@@ -79,9 +79,10 @@ impl From<Method> for ModelChoice {
 /// ([`super::flag_for`]: `model` → `--method`, `max_iter` → `--max-iter`).
 fn cli_error(e: InputError) -> CliError {
     let mut c = CliError::from(e);
-    c.message = c
-        .message
-        .replace("use the large-N model", "use `--method large-n`");
+    c.message = c.message.replace(
+        "(`method = large-n` of the cycle, `model = large-n` of the shakedown bounds)",
+        "(`--method large-n`)",
+    );
     c
 }
 
