@@ -25,7 +25,7 @@ use crate::loading::{Stress, nodal_forces};
 use crate::material::Material;
 use crate::numerics::{check_dense, dense_matrix_bytes, length_scale};
 use faer::linalg::solvers::Solve;
-use nalgebra::DVector;
+use crate::dense::Col;
 use serde::{Deserialize, Serialize};
 
 /// Which stiffness matrix to use.
@@ -278,6 +278,6 @@ pub fn elastic_response(
 }
 
 /// `[v; w]` as one vector from a response.
-pub fn response_vector(r: &ElasticResponse) -> DVector<f64> {
-    DVector::from_iterator(r.v.len() * 2, r.v.iter().chain(&r.w).copied())
+pub fn response_vector(r: &ElasticResponse) -> Col<f64> {
+    crate::dense::col(&r.v.iter().chain(&r.w).copied().collect::<Vec<_>>())
 }

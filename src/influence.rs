@@ -35,10 +35,10 @@
 
 use crate::geometry::{Crack, CrackSet};
 use crate::material::Material;
-use nalgebra::{Complex, DMatrix};
+use crate::dense::Mat;
 use rayon::prelude::*;
 
-type C64 = Complex<f64>;
+type C64 = faer::c64;
 
 /// Principal square root (branch cut on the negative real axis, `Re >= 0`, and on the cut
 /// the sign of `Im` follows the sign of the zero imaginary part), computed algebraically:
@@ -219,7 +219,7 @@ pub type Progress = dyn Fn(usize, usize) + Sync;
 /// Columns are assembled in parallel (rayon); the result does not depend on the
 /// thread count. Cost `O(N²)` pair evaluations, memory `32 N²` bytes (see
 /// [`stiffness_raw_checked`] for the memory check).
-pub fn stiffness_raw(set: &CrackSet, mat: &Material) -> DMatrix<f64> {
+pub fn stiffness_raw(set: &CrackSet, mat: &Material) -> Mat<f64> {
     stiffness_raw_with(set, mat, None)
 }
 
@@ -230,7 +230,7 @@ pub fn stiffness_raw_checked(
     set: &CrackSet,
     mat: &Material,
     progress: Option<&Progress>,
-) -> Result<DMatrix<f64>, crate::error::InputError> {
+) -> Result<Mat<f64>, crate::error::InputError> {
     let n = set.len();
     crate::numerics::check_dense(
         &format!("the 2N×2N stiffness (N = {n})"),
@@ -241,7 +241,7 @@ pub fn stiffness_raw_checked(
 
 /// [`stiffness_raw`], reporting assembled source cracks to `progress` as `(done, N)`
 /// (about every 1 % of the columns). No memory check.
-pub fn stiffness_raw_with(set: &CrackSet, mat: &Material, progress: Option<&Progress>) -> DMatrix<f64> {
+pub fn stiffness_raw_with(set: &CrackSet, mat: &Material, progress: Option<&Progress>) -> Mat<f64> {
     let n = set.len();
     let k = mat.k();
     // The coefficients are k times functions of ratios of lengths: dividing every length
@@ -254,14 +254,16 @@ pub fn stiffness_raw_with(set: &CrackSet, mat: &Material, progress: Option<&Prog
         .map(|c| Crack::new(c.x * inv, c.y * inv, c.a * inv, c.phi))
         .collect();
     let frames: Vec<Frame> = cracks.iter().map(Frame::new).collect();
-    let mut m = DMatrix::<f64>::zeros(2 * n, 2 * n);
+    let mut m = Mat::<f64>::zeros(2 * n, 2 * n);
     let done = std::sync::atomic::AtomicUsize::new(0);
     let step = (n / 100).max(1);
-    let (left, right) = m.as_mut_slice().split_at_mut(2 * n * n);
-    left.par_chunks_mut(2 * n)
-        .zip(right.par_chunks_mut(2 * n))
+    let (left, right) = m.as_mut().split_at_col_mut(n);
+    left.par_col_iter_mut()
+        .zip(right.par_col_iter_mut())
         .enumerate()
         .for_each(|(i, (col_v, col_w))| {
+            let col_v = col_v.try_as_col_major_mut().expect("contiguous column").as_slice_mut();
+            let col_w = col_w.try_as_col_major_mut().expect("contiguous column").as_slice_mut();
             let (ci, fi) = (&cracks[i], &frames[i]);
             for (j, (cj, fj)) in cracks.iter().zip(&frames).enumerate() {
                 if i == j {
@@ -293,21 +295,19 @@ pub fn stiffness_raw_with(set: &CrackSet, mat: &Material, progress: Option<&Prog
 /// Exactly symmetric (each mirrored pair is written from one value) and equal to `K` on
 /// the diagonal. Square matrices only. Traversed in 32×32 tiles so that the transposed
 /// reads stay in cache.
-pub fn symmetric_part(k: &DMatrix<f64>) -> DMatrix<f64> {
+pub fn symmetric_part(k: &Mat<f64>) -> Mat<f64> {
     const TILE: usize = 32;
     let n = k.nrows();
     assert_eq!(n, k.ncols(), "symmetric_part needs a square matrix");
-    let src = k.as_slice();
     let mut s = k.clone();
-    let dst = s.as_mut_slice();
-    // Column-major: entry (i, j) is at i + j n.
     for jb in (0..n).step_by(TILE) {
         for ib in (jb..n).step_by(TILE) {
             for j in jb..(jb + TILE).min(n) {
+                let kj = k.col_as_slice(j);
                 for i in ib.max(j + 1)..(ib + TILE).min(n) {
-                    let m = 0.5 * (src[i + j * n] + src[j + i * n]);
-                    dst[i + j * n] = m;
-                    dst[j + i * n] = m;
+                    let m = 0.5 * (kj[i] + k.col_as_slice(i)[j]);
+                    s[(i, j)] = m;
+                    s[(j, i)] = m;
                 }
             }
         }
@@ -316,7 +316,7 @@ pub fn symmetric_part(k: &DMatrix<f64>) -> DMatrix<f64> {
 }
 
 /// Skew ratio `||K - Kᵀ||_F / ||K + Kᵀ||_F`.
-pub fn skew_ratio(k: &DMatrix<f64>) -> f64 {
+pub fn skew_ratio(k: &Mat<f64>) -> f64 {
     let n = k.nrows();
     let (mut num, mut den) = (0.0, 0.0);
     for j in 0..n {
@@ -330,9 +330,16 @@ pub fn skew_ratio(k: &DMatrix<f64>) -> f64 {
 
 /// Coupling norm `||D||_F / k` of the slip–normal block of `Ks` (Section 4.2: Melan's
 /// theorem holds iff this coupling vanishes).
-pub fn coupling_norm(ks: &DMatrix<f64>, k: f64) -> f64 {
+pub fn coupling_norm(ks: &Mat<f64>, k: f64) -> f64 {
     let n = ks.nrows() / 2;
-    ks.view((n, 0), (n, n)).norm() / k
+    let d = ks.submatrix(n, 0, n, n);
+    let sq: f64 = (0..n)
+        .map(|j| {
+            let c: Vec<f64> = d.col(j).iter().copied().collect();
+            crate::dense::dot(&c, &c)
+        })
+        .sum();
+    sq.sqrt() / k
 }
 
 #[cfg(test)]

@@ -50,7 +50,7 @@
 //!   the tableau), and the result must pass [`check`] with `tol`, or the status is
 //!   [`LcpStatus::CheckFailed`].
 
-use nalgebra::{DMatrix, DVector};
+use crate::dense::{Col, ColExt, Mat, amax, col_full, mat_amax, mat_iter, mat_vec};
 
 /// The basis inverse is recomputed from the original columns by LU every this many
 /// pivots (and at the end).
@@ -140,9 +140,9 @@ pub struct LcpSolution {
     /// `z` (length n). For [`LcpStatus::Solved`] a solution with `z ≥ 0` exactly; for
     /// the other statuses the last almost-complementary point without `z0` (not a
     /// solution).
-    pub z: DVector<f64>,
+    pub z: Col<f64>,
     /// `w = M z + q`, recomputed from the data.
-    pub w: DVector<f64>,
+    pub w: Col<f64>,
     /// Number of pivots performed (0 for the trivial solution `q ≥ 0`).
     pub pivots: usize,
     /// [`check`] of `z` (with floor 0).
@@ -151,8 +151,8 @@ pub struct LcpSolution {
 
 /// Validate the shapes and entries of an LCP: `M` square n×n, `q` of length n, all
 /// entries finite.
-pub fn validate(m: &DMatrix<f64>, q: &DVector<f64>) -> Result<(), crate::error::InputError> {
-    let n = q.len();
+pub fn validate(m: &Mat<f64>, q: &Col<f64>) -> Result<(), crate::error::InputError> {
+    let n = q.nrows();
     if m.nrows() != n || m.ncols() != n {
         return Err(crate::error::InputError::invalid(
             "LCP",
@@ -163,7 +163,7 @@ pub fn validate(m: &DMatrix<f64>, q: &DVector<f64>) -> Result<(), crate::error::
             ),
         ));
     }
-    if m.iter().chain(q.iter()).any(|x| !x.is_finite()) {
+    if mat_iter(m).chain(q.iter()).any(|x| !x.is_finite()) {
         return Err(crate::error::InputError::invalid("LCP", "M and q must be finite"));
     }
     Ok(())
@@ -187,20 +187,19 @@ pub fn validate(m: &DMatrix<f64>, q: &DVector<f64>) -> Result<(), crate::error::
 /// data are pure round-off from being judged relative to themselves). With `S = 0`
 /// (`q = 0`, `z = 0`) the residual is 0. Dimension mismatch or non-finite data give
 /// `f64::INFINITY`. If `‖M‖max = 0` the `z` scale is 1.
-pub fn check(m: &DMatrix<f64>, q: &DVector<f64>, z: &DVector<f64>, tol: f64) -> f64 {
-    let n = q.len();
-    if m.nrows() != n || m.ncols() != n || z.len() != n {
+pub fn check(m: &Mat<f64>, q: &Col<f64>, z: &Col<f64>, tol: f64) -> f64 {
+    let n = q.nrows();
+    if m.nrows() != n || m.ncols() != n || z.nrows() != n {
         return f64::INFINITY;
     }
-    if m.iter().chain(q.iter()).chain(z.iter()).any(|x| !x.is_finite()) {
+    if mat_iter(m).chain(q.iter()).chain(z.iter()).any(|x| !x.is_finite()) {
         return f64::INFINITY;
     }
-    let w = m * z + q;
-    let sm = if m.amax() > 0.0 { m.amax() } else { 1.0 };
-    let s = q
-        .amax()
-        .max(sm * z.amax())
-        .max(w.amax())
+    let w = m_z_plus_q(m, z, q);
+    let sm = if mat_amax(m) > 0.0 { mat_amax(m) } else { 1.0 };
+    let s = amax(q.as_slice())
+        .max(sm * amax(z.as_slice()))
+        .max(amax(w.as_slice()))
         .max(if tol.is_finite() { tol.max(0.0) } else { 0.0 });
     if s <= 0.0 {
         return 0.0;
@@ -222,23 +221,23 @@ pub fn check(m: &DMatrix<f64>, q: &DVector<f64>, z: &DVector<f64>, tol: f64) -> 
 /// Variables are numbered `0..n` for `w`, `n..2n` for `z`, `2n` for `z0`; their
 /// original columns in `I w − M z − d z0 = q` are `e_i`, `−M_{·,j}`, `−d`.
 struct Tableau<'a> {
-    m: &'a DMatrix<f64>,
-    q: &'a DVector<f64>,
+    m: &'a Mat<f64>,
+    q: &'a Col<f64>,
     n: usize,
     basis: Vec<usize>,
-    binv: DMatrix<f64>,
-    xb: DVector<f64>,
+    binv: Mat<f64>,
+    xb: Col<f64>,
 }
 
 impl<'a> Tableau<'a> {
-    fn new(m: &'a DMatrix<f64>, q: &'a DVector<f64>) -> Self {
-        let n = q.len();
+    fn new(m: &'a Mat<f64>, q: &'a Col<f64>) -> Self {
+        let n = q.nrows();
         Tableau {
             m,
             q,
             n,
             basis: (0..n).collect(),
-            binv: DMatrix::identity(n, n),
+            binv: Mat::identity(n, n),
             xb: q.clone(),
         }
     }
@@ -252,49 +251,66 @@ impl<'a> Tableau<'a> {
     }
 
     /// Original column of a variable.
-    fn column(&self, var: usize) -> DVector<f64> {
+    fn column(&self, var: usize) -> Col<f64> {
         let n = self.n;
         if var < n {
-            let mut e = DVector::zeros(n);
+            let mut e = Col::zeros(n);
             e[var] = 1.0;
             e
         } else if var < 2 * n {
-            -self.m.column(var - n)
+            let c = self.m.col_as_slice(var - n);
+            Col::from_fn(n, |i| -c[i])
         } else {
-            DVector::from_element(n, -1.0)
+            col_full(n, -1.0)
         }
     }
 
     /// `ā = B⁻¹ a_var`.
-    fn entering_column(&self, var: usize) -> DVector<f64> {
+    fn entering_column(&self, var: usize) -> Col<f64> {
         let n = self.n;
         if var < n {
-            self.binv.column(var).into_owned()
+            self.binv.col(var).to_owned()
         } else if var < 2 * n {
-            -(&self.binv * self.m.column(var - n))
+            let mut c = mat_vec(self.binv.as_ref(), self.m.col_as_slice(var - n));
+            c.as_mut_slice().iter_mut().for_each(|v| *v = -*v);
+            c
         } else {
-            -(self.binv.column_sum())
+            // Minus the sum of the columns, added in column order.
+            let mut s = vec![0.0; n];
+            for j in 0..n {
+                for (o, v) in s.iter_mut().zip(self.binv.col_as_slice(j)) {
+                    *o += v;
+                }
+            }
+            Col::from_fn(n, |i| -s[i])
         }
     }
 
     /// Gauss–Jordan pivot on row `r` with entering column `col = B⁻¹ a_var`:
     /// `B⁻¹ ← B⁻¹ − u B⁻¹_{r,·}`, `u = (col − e_r)/col_r` (and the same for `x̄`).
-    fn pivot(&mut self, r: usize, var: usize, col: &DVector<f64>) {
+    fn pivot(&mut self, r: usize, var: usize, col: &Col<f64>) {
         let p = col[r];
-        let mut u = col.clone();
+        let mut u: Vec<f64> = col.iter().copied().collect();
         u[r] -= 1.0;
-        u /= p;
-        let row: DVector<f64> = self.binv.row(r).transpose();
-        self.binv.ger(-1.0, &u, &row, 1.0);
+        u.iter_mut().for_each(|v| *v /= p);
+        let row: Vec<f64> = (0..self.n).map(|j| self.binv[(r, j)]).collect();
+        // Rank-1 update B⁻¹ ← B⁻¹ − u rowᵀ, column by column.
+        for (j, &rj) in row.iter().enumerate() {
+            for (b, &ui) in self.binv.col_as_slice_mut(j).iter_mut().zip(&u) {
+                *b += -rj * ui;
+            }
+        }
         let xr = self.xb[r];
-        self.xb.axpy(-xr, &u, 1.0);
+        for (x, &ui) in self.xb.as_mut_slice().iter_mut().zip(&u) {
+            *x += -xr * ui;
+        }
         self.basis[r] = var;
     }
 
-    fn basis_matrix(&self) -> DMatrix<f64> {
-        let mut b = DMatrix::zeros(self.n, self.n);
+    fn basis_matrix(&self) -> Mat<f64> {
+        let mut b = Mat::zeros(self.n, self.n);
         for (r, &var) in self.basis.iter().enumerate() {
-            b.set_column(r, &self.column(var));
+            b.col_as_slice_mut(r).copy_from_slice(self.column(var).as_slice());
         }
         b
     }
@@ -302,25 +318,27 @@ impl<'a> Tableau<'a> {
     /// Recompute `B⁻¹` and `x̄` from the original columns (LU with partial pivoting).
     /// Keeps the updated values if the basis matrix is numerically singular.
     fn refactor(&mut self) {
-        let lu = self.basis_matrix().lu();
-        if let (Some(inv), Some(x)) = (lu.try_inverse(), lu.solve(self.q))
-            && inv.iter().chain(x.iter()).all(|v| v.is_finite())
-        {
+        use faer::linalg::solvers::{DenseSolveCore, Solve};
+        let lu = self.basis_matrix().partial_piv_lu();
+        let (inv, x) = (lu.inverse(), lu.solve(self.q));
+        if mat_iter(&inv).chain(x.iter()).all(|v| v.is_finite()) {
             self.binv = inv;
             self.xb = x;
         }
     }
 
     /// `x_B` by solving the current basis system from the original data.
-    fn resolve(&self) -> Option<DVector<f64>> {
-        let x = self.basis_matrix().lu().solve(self.q)?;
-        x.iter().all(|v| v.is_finite()).then_some(x)
+    fn resolve(&self) -> Option<Col<f64>> {
+        use faer::linalg::solvers::Solve;
+        let x = self.basis_matrix().partial_piv_lu().solve(self.q);
+        let finite = x.iter().all(|v| v.is_finite());
+        finite.then_some(x)
     }
 
     /// `z` read from basic values `xb` (nonbasic z are 0; `z0` is dropped).
-    fn z_from(&self, xb: &DVector<f64>) -> DVector<f64> {
+    fn z_from(&self, xb: &Col<f64>) -> Col<f64> {
         let n = self.n;
-        let mut z = DVector::zeros(n);
+        let mut z = Col::zeros(n);
         for (r, &var) in self.basis.iter().enumerate() {
             if (n..2 * n).contains(&var) {
                 z[var - n] = xb[r];
@@ -333,14 +351,14 @@ impl<'a> Tableau<'a> {
     /// minimise `(x̄_i, B⁻¹_{i,·}) / den_i`. With `clamp`, `x̄_i` is replaced by
     /// `max(x̄_i, 0)` (basic values are nonnegative in exact arithmetic after the first
     /// pivot). Returns the chosen row; prefers `z0` among first-level ties.
-    fn lex_min(&self, rows: Vec<usize>, den: &DVector<f64>, clamp: bool, tol: f64) -> usize {
+    fn lex_min(&self, rows: Vec<usize>, den: &Col<f64>, clamp: bool, tol: f64) -> usize {
         let dmax = rows.iter().map(|&i| den[i]).fold(0.0, f64::max);
         let xval = |i: usize| if clamp { self.xb[i].max(0.0) } else { self.xb[i] };
         let theta = rows
             .iter()
             .map(|&i| xval(i) / den[i])
             .fold(f64::INFINITY, f64::min);
-        let thr = tol * (self.xb.amax() + theta.abs() * dmax);
+        let thr = tol * (amax(self.xb.as_slice()) + theta.abs() * dmax);
         let fallback = rows[0];
         let mut ties: Vec<usize> = rows
             .into_iter()
@@ -356,9 +374,9 @@ impl<'a> Tableau<'a> {
         }
         let mut k = 0;
         while ties.len() > 1 && k < self.n {
-            let c = self.binv.column(k);
+            let c = self.binv.col_as_slice(k);
             let mu = ties.iter().map(|&i| c[i] / den[i]).fold(f64::INFINITY, f64::min);
-            let thr = tol * (c.amax() + mu.abs() * dmax);
+            let thr = tol * (amax(c) + mu.abs() * dmax);
             let kept: Vec<usize> = ties
                 .iter()
                 .copied()
@@ -377,8 +395,8 @@ impl<'a> Tableau<'a> {
     }
 
     /// Ratio test for the entering column `col`; `None` means ray termination.
-    fn ratio_test(&self, col: &DVector<f64>, tol: f64) -> Option<usize> {
-        let amax = col.amax();
+    fn ratio_test(&self, col: &Col<f64>, tol: f64) -> Option<usize> {
+        let amax = amax(col.as_slice());
         if !(amax > 0.0 && amax.is_finite()) {
             return None;
         }
@@ -390,14 +408,14 @@ impl<'a> Tableau<'a> {
     }
 }
 
-fn finish(
-    m: &DMatrix<f64>,
-    q: &DVector<f64>,
-    status: LcpStatus,
-    z: DVector<f64>,
-    pivots: usize,
-) -> LcpSolution {
-    let w = m * &z + q;
+/// `M z + q` (the product in the fixed order of [`mat_vec`]).
+fn m_z_plus_q(m: &Mat<f64>, z: &Col<f64>, q: &Col<f64>) -> Col<f64> {
+    let mz = mat_vec(m.as_ref(), z.as_slice());
+    Col::from_fn(q.nrows(), |i| mz[i] + q[i])
+}
+
+fn finish(m: &Mat<f64>, q: &Col<f64>, status: LcpStatus, z: Col<f64>, pivots: usize) -> LcpSolution {
+    let w = m_z_plus_q(m, &z, q);
     let residual = check(m, q, &z, 0.0);
     LcpSolution {
         status,
@@ -414,39 +432,42 @@ fn finish(
 /// Returns the trivial solution `z = 0` with 0 pivots when `q ≥ 0`. Never panics and
 /// never loops: every exit is an [`LcpStatus`]. Invalid input (see [`validate`]) or
 /// invalid options give [`LcpStatus::CheckFailed`] with `residual = ∞`.
-pub fn lemke(m: &DMatrix<f64>, q: &DVector<f64>, opts: &LemkeOptions) -> LcpSolution {
-    let n = q.len();
+pub fn lemke(m: &Mat<f64>, q: &Col<f64>, opts: &LemkeOptions) -> LcpSolution {
+    let n = q.nrows();
     if validate(m, q).is_err() || opts.validate().is_err() {
         return LcpSolution {
             status: LcpStatus::CheckFailed,
-            z: DVector::zeros(n),
+            z: Col::zeros(n),
             w: q.clone(),
             pivots: 0,
             residual: f64::INFINITY,
         };
     }
     if q.iter().all(|&x| x >= 0.0) {
-        return finish(m, q, LcpStatus::Solved, DVector::zeros(n), 0);
+        return finish(m, q, LcpStatus::Solved, Col::zeros(n), 0);
     }
     // The tableau mixes w (units of q) and z (units of q / M) in one basis, and its ratio
     // and tie tests compare them: work on the equilibrated `LCP(R q / b, R M C)` (row and
     // column scalings R, C and b powers of two, so exact; z = b C z', same solutions), so
     // that the pivots depend neither on the units nor on badly scaled rows or columns.
-    let r = DVector::from_fn(n, |i, _| 1.0 / pow2_near(m.row(i).amax()));
-    let c = DVector::from_fn(n, |j, _| {
+    let r = Col::from_fn(n, |i| {
+        1.0 / pow2_near((0..n).fold(0.0, |a: f64, j| if m[(i, j)].abs() > a { m[(i, j)].abs() } else { a }))
+    });
+    let c = Col::from_fn(n, |j| {
         1.0 / pow2_near((0..n).map(|i| (r[i] * m[(i, j)]).abs()).fold(0.0, f64::max))
     });
-    let qr = q.component_mul(&r);
-    let b = pow2_near(qr.amax());
+    let qr = Col::from_fn(n, |i| q[i] * r[i]);
+    let b = pow2_near(amax(qr.as_slice()));
     // Scalings are exact powers of two, so "all are one" is an exact test.
     #[allow(clippy::float_cmp)]
     let unscaled = r.iter().chain(c.iter()).all(|&v| v == 1.0) && b == 1.0;
     if unscaled {
         return lemke_scaled(m, q, opts);
     }
-    let ms = DMatrix::from_fn(n, n, |i, j| r[i] * m[(i, j)] * c[j]);
-    let sol = lemke_scaled(&ms, &(qr / b), opts);
-    finish(m, q, sol.status, sol.z.component_mul(&c) * b, sol.pivots)
+    let ms = Mat::from_fn(n, n, |i, j| r[i] * m[(i, j)] * c[j]);
+    let sol = lemke_scaled(&ms, &Col::from_fn(n, |i| qr[i] / b), opts);
+    let z = Col::from_fn(n, |i| sol.z[i] * c[i] * b);
+    finish(m, q, sol.status, z, sol.pivots)
 }
 
 /// The power of two nearest to `x > 0` (1 for zero or non-finite `x`), within the normal
@@ -460,15 +481,15 @@ fn pow2_near(x: f64) -> f64 {
 }
 
 /// [`lemke`] on data already scaled to O(1) (no validation, `q` not all ≥ 0).
-fn lemke_scaled(m: &DMatrix<f64>, q: &DVector<f64>, opts: &LemkeOptions) -> LcpSolution {
-    let n = q.len();
+fn lemke_scaled(m: &Mat<f64>, q: &Col<f64>, opts: &LemkeOptions) -> LcpSolution {
+    let n = q.nrows();
     let tol = opts.tol;
     let cap = opts.pivot_cap(n);
     let mut t = Tableau::new(m, q);
     let z0 = t.z0();
 
     // First pivot: z0 enters at the lexicographically most negative row of (q, I).
-    let ones = DVector::from_element(n, 1.0);
+    let ones = col_full(n, 1.0);
     let r = t.lex_min((0..n).collect(), &ones, false, tol);
     let mut leaving = t.basis[r];
     let col = t.entering_column(z0);
@@ -499,7 +520,7 @@ fn lemke_scaled(m: &DMatrix<f64>, q: &DVector<f64>, opts: &LemkeOptions) -> LcpS
 
     // Clean-up: candidates from the re-solved basis and from the tableau, each raw and
     // clamped to z ≥ 0; keep the one with the smallest residual.
-    let mut best: Option<(f64, DVector<f64>)> = None;
+    let mut best: Option<(f64, Col<f64>)> = None;
     let mut sources = vec![t.z_from(&t.xb)];
     if let Some(x) = t.resolve() {
         sources.insert(0, t.z_from(&x));
@@ -530,28 +551,19 @@ fn lemke_scaled(m: &DMatrix<f64>, q: &DVector<f64>, opts: &LemkeOptions) -> LcpS
 /// if the guess is wrong (some `z_α` or `w` negative beyond `tol`), the block is
 /// (numerically) singular (same pivot test as [`enumerate`]), or the input is invalid. A returned solution is a verified solution; it
 /// equals Lemke's whenever the solution is unique.
-pub fn solve_basis(m: &DMatrix<f64>, q: &DVector<f64>, zbasic: &[bool], tol: f64) -> Option<LcpSolution> {
-    let n = q.len();
+pub fn solve_basis(m: &Mat<f64>, q: &Col<f64>, zbasic: &[bool], tol: f64) -> Option<LcpSolution> {
+    let n = q.nrows();
     if zbasic.len() != n || validate(m, q).is_err() {
         return None;
     }
     let alpha: Vec<usize> = (0..n).filter(|&i| zbasic[i]).collect();
     let k = alpha.len();
-    let mut z = DVector::zeros(n);
+    let mut z = Col::zeros(n);
     if k > 0 {
-        let sub = DMatrix::from_fn(k, k, |r, c| m[(alpha[r], alpha[c])]);
-        let rhs = DVector::from_fn(k, |r, _| -q[alpha[r]]);
-        let scale = sub.amax();
-        let lu = sub.lu();
-        if lu
-            .u()
-            .diagonal()
-            .iter()
-            .any(|u| u.abs() <= SINGULAR_PIVOT * k as f64 * scale)
-        {
-            return None;
-        }
-        let za = lu.solve(&rhs)?;
+        let sub = Mat::from_fn(k, k, |r, c| m[(alpha[r], alpha[c])]);
+        let rhs: Vec<f64> = alpha.iter().map(|&i| -q[i]).collect();
+        let scale = mat_amax(&sub);
+        let za = crate::dense::solve_checked(&sub, &rhs, SINGULAR_PIVOT * k as f64 * scale)?;
         for (r, &i) in alpha.iter().enumerate() {
             z[i] = za[r];
         }
@@ -579,33 +591,24 @@ pub fn solve_basis(m: &DMatrix<f64>, q: &DVector<f64>, zbasic: &[bool], tol: f64
 /// Returns an empty vector for `n >` [`ENUMERATE_MAX_N`] (too expensive, `2ⁿ` solves)
 /// and for invalid input (see [`validate`]); callers must check `n` themselves to tell
 /// that apart from "no solution".
-pub fn enumerate(m: &DMatrix<f64>, q: &DVector<f64>, tol: f64) -> Vec<DVector<f64>> {
-    let n = q.len();
+pub fn enumerate(m: &Mat<f64>, q: &Col<f64>, tol: f64) -> Vec<Col<f64>> {
+    let n = q.nrows();
     if n > ENUMERATE_MAX_N || validate(m, q).is_err() {
         return Vec::new();
     }
-    let sm = if m.amax() > 0.0 { m.amax() } else { 1.0 };
-    let mut out: Vec<DVector<f64>> = Vec::new();
+    let sm = if mat_amax(m) > 0.0 { mat_amax(m) } else { 1.0 };
+    let mut out: Vec<Col<f64>> = Vec::new();
     for mask in 0u32..(1u32 << n) {
         let alpha: Vec<usize> = (0..n).filter(|&i| mask & (1 << i) != 0).collect();
         let k = alpha.len();
-        let mut z = DVector::zeros(n);
+        let mut z = Col::zeros(n);
         if k > 0 {
-            let sub = DMatrix::from_fn(k, k, |r, c| m[(alpha[r], alpha[c])]);
-            let rhs = DVector::from_fn(k, |r, _| -q[alpha[r]]);
-            let scale = sub.amax();
-            let lu = sub.lu();
+            let sub = Mat::from_fn(k, k, |r, c| m[(alpha[r], alpha[c])]);
+            let rhs: Vec<f64> = alpha.iter().map(|&i| -q[i]).collect();
+            let scale = mat_amax(&sub);
             // Numerically singular principal block (e.g. two columns that are exact
             // negatives of each other): its "solution" is round-off, skip it.
-            if lu
-                .u()
-                .diagonal()
-                .iter()
-                .any(|u| u.abs() <= SINGULAR_PIVOT * k as f64 * scale)
-            {
-                continue;
-            }
-            let Some(za) = lu.solve(&rhs) else {
+            let Some(za) = crate::dense::solve_checked(&sub, &rhs, SINGULAR_PIVOT * k as f64 * scale) else {
                 continue;
             };
             for (r, &i) in alpha.iter().enumerate() {
@@ -616,9 +619,12 @@ pub fn enumerate(m: &DMatrix<f64>, q: &DVector<f64>, tol: f64) -> Vec<DVector<f6
             continue;
         }
         let z = z.map(|v| v.max(0.0));
-        let w = m * &z + q;
-        let scale = q.amax().max(sm * z.amax()).max(w.amax()) / sm;
-        if !out.iter().any(|o| (o - &z).amax() <= 100.0 * tol * scale) {
+        let w = m_z_plus_q(m, &z, q);
+        let scale = amax(q.as_slice()).max(sm * amax(z.as_slice())).max(amax(w.as_slice())) / sm;
+        if !out
+            .iter()
+            .any(|o| o.iter().zip(z.iter()).fold(0.0, |a: f64, (x, y)| a.max((x - y).abs())) <= 100.0 * tol * scale)
+        {
             out.push(z);
         }
     }
@@ -631,11 +637,11 @@ mod tests {
 
     #[test]
     fn trivial_and_one_dimensional() {
-        let m = DMatrix::from_element(1, 1, 2.0);
-        let s = lemke(&m, &DVector::from_element(1, 3.0), &LemkeOptions::default());
+        let m = Mat::from_fn(1, 1, |_, _| 2.0);
+        let s = lemke(&m, &col_full(1, 3.0), &LemkeOptions::default());
         assert_eq!(s.status, LcpStatus::Solved);
         assert_eq!(s.pivots, 0);
-        let s = lemke(&m, &DVector::from_element(1, -3.0), &LemkeOptions::default());
+        let s = lemke(&m, &col_full(1, -3.0), &LemkeOptions::default());
         assert_eq!(s.status, LcpStatus::Solved);
         approx::assert_relative_eq!(s.z[0], 1.5, max_relative = 1e-15);
         assert!(s.residual <= 1e-15);
@@ -643,7 +649,7 @@ mod tests {
 
     #[test]
     fn empty_problem() {
-        let (m, q) = (DMatrix::zeros(0, 0), DVector::zeros(0));
+        let (m, q) = (Mat::zeros(0, 0), Col::zeros(0));
         let s = lemke(&m, &q, &LemkeOptions::default());
         assert_eq!((s.status, s.pivots), (LcpStatus::Solved, 0));
         assert!(s.residual <= 0.0);
@@ -652,12 +658,12 @@ mod tests {
 
     #[test]
     fn invalid_input_is_a_status() {
-        let m = DMatrix::from_element(2, 1, 1.0);
-        let s = lemke(&m, &DVector::from_element(2, -1.0), &LemkeOptions::default());
+        let m = Mat::from_fn(2, 1, |_, _| 1.0);
+        let s = lemke(&m, &col_full(2, -1.0), &LemkeOptions::default());
         assert_eq!(s.status, LcpStatus::CheckFailed);
         assert!(s.residual.is_infinite());
-        let m = DMatrix::from_element(1, 1, f64::NAN);
-        assert!(validate(&m, &DVector::from_element(1, 1.0)).is_err());
-        assert!(check(&m, &DVector::from_element(1, 1.0), &DVector::zeros(1), 0.0).is_infinite());
+        let m = Mat::from_fn(1, 1, |_, _| f64::NAN);
+        assert!(validate(&m, &col_full(1, 1.0)).is_err());
+        assert!(check(&m, &col_full(1, 1.0), &Col::zeros(1), 0.0).is_infinite());
     }
 }

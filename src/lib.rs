@@ -75,6 +75,7 @@
 #![deny(missing_docs)]
 #![deny(clippy::float_cmp)]
 
+pub mod dense;
 pub mod elastic;
 pub mod ensemble;
 pub mod error;

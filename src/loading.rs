@@ -6,7 +6,7 @@
 
 use crate::error::InputError;
 use crate::geometry::{Crack, CrackSet};
-use nalgebra::DVector;
+use crate::dense::Col;
 use serde::{Deserialize, Serialize};
 
 /// A uniform in-plane stress state `{Sxx, Sxy, Syy}`, tension positive.
@@ -87,9 +87,9 @@ pub fn crack_forces(c: &Crack, s: &Stress) -> (f64, f64) {
 }
 
 /// The nodal force vector `[Q^w; P^w]` (length 2N) of Eq. (40) for stress `s`.
-pub fn nodal_forces(set: &CrackSet, s: &Stress) -> DVector<f64> {
+pub fn nodal_forces(set: &CrackSet, s: &Stress) -> Col<f64> {
     let n = set.len();
-    let mut f = DVector::zeros(2 * n);
+    let mut f = Col::zeros(2 * n);
     for (j, c) in set.cracks().iter().enumerate() {
         let (q, p) = crack_forces(c, s);
         f[j] = q;

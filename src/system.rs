@@ -16,7 +16,7 @@ use crate::geometry::CrackSet;
 use crate::influence::{stiffness_raw, symmetric_part};
 use crate::loading::nodal_forces;
 use crate::material::Material;
-use nalgebra::{DMatrix, DVector};
+use crate::dense::{Col, ColExt, Mat, amax, col, mat_amax, mat_iter, mat_vec};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -72,13 +72,13 @@ pub const SYMMETRY_TOL: f64 = 1e-9;
 #[derive(Debug, Clone, PartialEq)]
 pub struct FrictionSystem {
     /// Symmetric stiffness Ks, 2N×2N, rows `[Q; P]`, columns `[v; w]`.
-    pub stiffness: DMatrix<f64>,
+    pub stiffness: Mat<f64>,
     /// Friction coefficient of each node (length N, each ≥ 0).
     pub friction: Vec<f64>,
     /// Forces at g = 0: `[Q0; P0]` (length 2N).
-    pub mean_load: DVector<f64>,
+    pub mean_load: Col<f64>,
     /// Change of the forces per unit g at λ = 1: `[Q1; P1]` (length 2N).
-    pub amplitude: DVector<f64>,
+    pub amplitude: Col<f64>,
 }
 
 #[derive(Deserialize)]
@@ -105,10 +105,10 @@ impl FrictionSystem {
     /// Every test is relative to the matrix's own scale `max|K|`, so a stiffness in any
     /// units (`c K` for any `c > 0`) is accepted or refused alike.
     pub fn new(
-        stiffness: DMatrix<f64>,
+        stiffness: Mat<f64>,
         friction: Vec<f64>,
-        mean_load: DVector<f64>,
-        amplitude: DVector<f64>,
+        mean_load: Col<f64>,
+        amplitude: Col<f64>,
     ) -> Result<Self, InputError> {
         let m = stiffness.nrows();
         if m == 0 || m != stiffness.ncols() || !m.is_multiple_of(2) {
@@ -118,13 +118,13 @@ impl FrictionSystem {
             ));
         }
         let n = m / 2;
-        if let Some((idx, _)) = stiffness.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+        if let Some((idx, _)) = mat_iter(&stiffness).enumerate().find(|(_, x)| !x.is_finite()) {
             return Err(InputError::invalid(
                 "stiffness",
                 format!("entry [{}][{}] is not finite", idx % m, idx / m),
             ));
         }
-        let scale = stiffness.amax();
+        let scale = mat_amax(&stiffness);
         for j in 0..m {
             if stiffness[(j, j)] <= 0.0 {
                 return Err(InputError::invalid(
@@ -162,13 +162,13 @@ impl FrictionSystem {
             ));
         }
         for (name, v) in [("mean_load", &mean_load), ("amplitude", &amplitude)] {
-            if v.len() != m {
+            if v.nrows() != m {
                 return Err(InputError::invalid(
                     name,
-                    format!("expected {m} values [Q_1..Q_N, P_1..P_N], got {}", v.len()),
+                    format!("expected {m} values [Q_1..Q_N, P_1..P_N], got {}", v.nrows()),
                 ));
             }
-            if let Some((j, x)) = v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+            if let Some((j, x)) = v.as_slice().iter().enumerate().find(|(_, x)| !x.is_finite()) {
                 return Err(InputError::invalid(
                     name,
                     format!("entry {j} is not finite ({x})"),
@@ -205,7 +205,7 @@ impl FrictionSystem {
         }
         let stiffness = match coupling {
             Coupling::Full => symmetric_part(&stiffness_raw(set, mat)),
-            Coupling::None => DMatrix::from_diagonal_element(2 * n, 2 * n, mat.k()),
+            Coupling::None => crate::dense::mat_diagonal(&vec![mat.k(); 2 * n]),
         };
         Ok(FrictionSystem {
             stiffness,
@@ -234,7 +234,7 @@ impl FrictionSystem {
                 ),
             });
         }
-        let stiffness = DMatrix::from_fn(m, m, |r, c| j.stiffness[r][c]);
+        let stiffness = Mat::from_fn(m, m, |r, c| j.stiffness[r][c]);
         let friction = match j.friction {
             FrictionJson::One(f) => vec![f; m / 2],
             FrictionJson::Many(v) => v,
@@ -242,8 +242,8 @@ impl FrictionSystem {
         FrictionSystem::new(
             stiffness,
             friction,
-            DVector::from_vec(j.mean_load),
-            DVector::from_vec(j.amplitude),
+            col(&j.mean_load),
+            col(&j.amplitude),
         )
         .map_err(|e| InputError::File {
             path: path.to_path_buf(),
@@ -277,18 +277,23 @@ impl FrictionSystem {
     }
 
     /// Forces `F0 + λ g F1 + Ks x` at state `x = [v; w]`.
-    pub fn forces(&self, lambda: f64, g: f64, x: &DVector<f64>) -> DVector<f64> {
-        &self.mean_load + &self.amplitude * (lambda * g) + &self.stiffness * x
+    pub fn forces(&self, lambda: f64, g: f64, x: &Col<f64>) -> Col<f64> {
+        let kx = mat_vec(self.stiffness.as_ref(), x.as_slice());
+        let s = lambda * g;
+        Col::from_fn(self.mean_load.nrows(), |i| {
+            self.mean_load[i] + self.amplitude[i] * s + kx[i]
+        })
     }
 
     /// Mean diagonal stiffness (the `k` used to scale tolerances).
     pub fn k_scale(&self) -> f64 {
-        self.stiffness.diagonal().mean()
+        let m = self.stiffness.nrows();
+        (0..m).map(|i| self.stiffness[(i, i)]).sum::<f64>() / m as f64
     }
 
     /// Force scale `max(|F0|_∞, λ |F1|_∞)` (positive; 1 if both vanish).
     pub fn force_scale(&self, lambda: f64) -> f64 {
-        let s = self.mean_load.amax().max(lambda.abs() * self.amplitude.amax());
+        let s = amax(self.mean_load.as_slice()).max(lambda.abs() * amax(self.amplitude.as_slice()));
         if s > 0.0 { s } else { 1.0 }
     }
 }
@@ -303,9 +308,9 @@ impl FrictionSystem {
 /// failure the error is [`InputError::NotPositiveDefinite`] with the smallest eigenvalue
 /// (in the units of `K`). Cost: one dense Cholesky, `m³/3` flops for `m = 2N`, plus a
 /// symmetric eigenvalue solve only when the factorisation fails.
-pub fn check_positive_definite(k: &DMatrix<f64>) -> Result<(), InputError> {
+pub fn check_positive_definite(k: &Mat<f64>) -> Result<(), InputError> {
     let m = k.nrows();
-    let scale = k.amax();
+    let scale = mat_amax(k);
     if m == 0 || !(scale.is_finite() && scale > 0.0) {
         return Err(InputError::invalid(
             "stiffness",
@@ -335,10 +340,10 @@ mod tests {
     #[test]
     fn json_round_trip_and_validation() {
         let s = FrictionSystem::new(
-            DMatrix::from_row_slice(2, 2, &[2.0, 0.3, 0.3, 2.0]),
+            crate::dense::mat_from_rows(2, 2, &[2.0, 0.3, 0.3, 2.0]),
             vec![0.5],
-            DVector::from_vec(vec![0.1, 1.0]),
-            DVector::from_vec(vec![1.0, 0.2]),
+            col(&[0.1, 1.0]),
+            col(&[1.0, 0.2]),
         )
         .unwrap();
         let text = s.to_json().to_string();
@@ -369,21 +374,25 @@ mod tests {
             2.0, 0.1, 0.0, 0.05, 0.1, 2.0, 0.05, 0.0, 0.0, 0.05, 2.0, 0.2, 0.05, 0.0, 0.2, 2.0,
         ];
         // The block [[2, 2.5], [2.5, 2]] of nodes 0 and 3 has eigenvalue −0.5; the whole
-        // matrix's smallest eigenvalue is computed below by nalgebra as the reference.
+        // matrix's smallest eigenvalue is computed below as the reference by the general
+        // (unsymmetric, Hessenberg QR) eigenvalue solver, not the symmetric one under test.
         let mut indefinite = spd;
         indefinite[3] = 2.5;
         indefinite[12] = 2.5;
-        let reference = DMatrix::from_row_slice(4, 4, &indefinite)
-            .symmetric_eigenvalues()
-            .min();
+        let reference = crate::dense::mat_from_rows(4, 4, &indefinite)
+            .eigenvalues()
+            .unwrap()
+            .iter()
+            .map(|z| z.re)
+            .fold(f64::INFINITY, f64::min);
         assert!(reference < -0.4);
         for c in [1e-9, 1e-6, 1e-3, 1.0, 1e3, 1e6, 1e9, 1e12] {
-            let scaled = |m: &[f64; 16]| DMatrix::from_row_slice(4, 4, m) * c;
+            let scaled = |m: &[f64; 16]| crate::dense::mat_from_rows(4, 4, &m.map(|x| x * c));
             let sys = FrictionSystem::new(
                 scaled(&spd),
                 vec![0.5, 0.5],
-                DVector::from_vec(vec![0.0, 0.0, c, c]),
-                DVector::from_vec(vec![c, 0.0, 0.0, 0.0]),
+                col(&[0.0, 0.0, c, c]),
+                col(&[c, 0.0, 0.0, 0.0]),
             );
             assert!(sys.is_ok(), "scale {c}: {:?}", sys.err());
             match check_positive_definite(&scaled(&indefinite)) {
@@ -402,7 +411,7 @@ mod tests {
             }
         }
         // Positive semi-definite but singular (x = [1, -1] has zero energy): refused.
-        let singular = DMatrix::from_row_slice(2, 2, &[1.0, 1.0, 1.0, 1.0]);
+        let singular = crate::dense::mat_from_rows(2, 2, &[1.0, 1.0, 1.0, 1.0]);
         assert!(check_positive_definite(&singular).is_err());
     }
 

@@ -1,11 +1,11 @@
 //! The open-crack response (`src/elastic.rs`) against closed forms and exact identities.
 
 use crackdamp::elastic::{MatrixKind, OpenCracks, elastic_response, mean_strain, response_vector};
+use crackdamp::dense::ColExt;
 use crackdamp::geometry::{Crack, CrackSet, segment_distance};
 use crackdamp::influence::{stiffness_raw, symmetric_part};
 use crackdamp::loading::Stress;
 use crackdamp::material::{Material, Plane};
-use nalgebra::Matrix3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::f64::consts::PI;
@@ -154,14 +154,15 @@ fn random_set(rng: &mut ChaCha8Rng, n: usize, side: f64, min_gap: f64) -> CrackS
     CrackSet::new(cracks).unwrap()
 }
 
-fn mat3(s: &[[f64; 3]; 3]) -> Matrix3<f64> {
-    Matrix3::from_fn(|i, j| s[i][j])
+/// Largest `|a_ij|` of a 3×3 array.
+fn amax3(s: &[[f64; 3]; 3]) -> f64 {
+    s.iter().flatten().fold(0.0, |m: f64, v| m.max(v.abs()))
 }
 
 /// Largest `|S_ij - S_ji|` relative to the largest `|S_ij|`.
 fn asym(s: &[[f64; 3]; 3]) -> f64 {
-    let m = mat3(s);
-    (m - m.transpose()).amax() / m.amax()
+    let d: [[f64; 3]; 3] = std::array::from_fn(|i| std::array::from_fn(|j| s[i][j] - s[j][i]));
+    amax3(&d) / amax3(s)
 }
 
 /// Maxwell–Betti: with the symmetric `Ks` the compliance `S = Lᵀ Ks⁻¹ L / A` (L maps the
@@ -204,13 +205,13 @@ fn raw_and_symmetric_agree_for_sparse_sets() {
         let set = random_set(&mut rng, 20, 20.0, 3.0);
         let k = stiffness_raw(&set, &m);
         let ks = symmetric_part(&k);
-        let kinv_norm = 1.0 / k.clone().svd(false, false).singular_values.min();
-        let skew_norm = (&k - &ks).svd(false, false).singular_values.max();
+        let kinv_norm = 1.0 / k.singular_values().unwrap().into_iter().fold(f64::INFINITY, f64::min);
+        let skew_norm = (&k - &ks).singular_values().unwrap().into_iter().fold(0.0, f64::max);
         let bound = kinv_norm * skew_norm;
         let s = random_stress(&mut rng);
         let xr = response_vector(&elastic_response(&set, &m, &s, MatrixKind::Raw).unwrap());
         let xs = response_vector(&elastic_response(&set, &m, &s, MatrixKind::Symmetric).unwrap());
-        let rel = (&xr - &xs).norm() / xs.norm();
+        let rel = (&xr - &xs).norm_l2() / xs.norm_l2();
         eprintln!("sparse set: |x_raw - x_sym| / |x_sym| = {rel:.2e} (bound {bound:.2e})");
         assert!(rel <= bound * (1.0 + 1e-6) + 1e-14 && bound < 2e-3 && rel < 5e-4);
     }
@@ -236,16 +237,20 @@ fn dilute_compliance_is_sum_of_isolated() {
     let got = OpenCracks::new(&set, &m, MatrixKind::Symmetric)
         .unwrap()
         .compliance(area);
-    let mut want = Matrix3::zeros();
+    let mut want = [[0.0; 3]; 3];
     for c in &cracks {
         let one = CrackSet::new(vec![*c]).unwrap();
-        want += mat3(
-            &OpenCracks::new(&one, &m, MatrixKind::Symmetric)
-                .unwrap()
-                .compliance(area),
-        );
+        let s1 = OpenCracks::new(&one, &m, MatrixKind::Symmetric)
+            .unwrap()
+            .compliance(area);
+        for i in 0..3 {
+            for j in 0..3 {
+                want[i][j] += s1[i][j];
+            }
+        }
     }
-    assert!((mat3(&got) - want).amax() < 1e-4 * want.amax());
+    let d: [[f64; 3]; 3] = std::array::from_fn(|i| std::array::from_fn(|j| got[i][j] - want[i][j]));
+    assert!(amax3(&d) < 1e-4 * amax3(&want));
 }
 
 /// Objectivity: rotating and translating the whole set together with the stress leaves
@@ -264,9 +269,9 @@ fn response_is_objective() {
         let x1 =
             response_vector(&elastic_response(&moved, &m, &s.rotated(th), MatrixKind::Symmetric).unwrap());
         assert!(
-            (&x1 - &x0).norm() <= 1e-10 * x0.norm(),
+            (&x1 - &x0).norm_l2() <= 1e-10 * x0.norm_l2(),
             "{}",
-            (&x1 - &x0).norm() / x0.norm()
+            (&x1 - &x0).norm_l2() / x0.norm_l2()
         );
     }
 }
@@ -283,12 +288,13 @@ fn mean_strain_hand_case() {
     assert!(e[0].abs() < 1e-15 && e[1].abs() < 1e-15 && (e[2] + 2.0 * 1.5 * 0.2 / 3.0).abs() < 1e-15);
 }
 
-/// faer's blocked Cholesky/LU gives the nalgebra LU answer to round-off: both solve the
-/// same K x = −F with backward-stable partial pivoting, so the difference is bounded by
-/// cond(K) ε ‖x‖; K is well conditioned for gaps ≥ 0.2 (a + a′) (cond < 10), so 1e-11
-/// relative leaves three orders of margin.
+/// The open-crack solve (faer's blocked Cholesky/LU) gives the Householder-QR answer to
+/// round-off: both solve the same K x = −F by backward-stable factorisations, so the
+/// difference is bounded by cond(K) ε ‖x‖; K is well conditioned for gaps ≥ 0.2 (a + a′)
+/// (cond < 10), so 1e-11 relative leaves three orders of margin.
 #[test]
-fn faer_solve_matches_nalgebra_lu() {
+fn open_crack_solve_matches_qr_reference() {
+    use faer::linalg::solvers::Solve;
     use crackdamp::influence::{stiffness_raw, symmetric_part};
     use crackdamp::loading::nodal_forces;
     let set = crackdamp::samples::rejection_set(60, 0.03, 5);
@@ -301,7 +307,8 @@ fn faer_solve_matches_nalgebra_lu() {
         } else {
             symmetric_part(&raw)
         };
-        let x_ref = k.lu().solve(&(-nodal_forces(&set, &s))).unwrap();
+        let minus_f = nodal_forces(&set, &s) * -1.0;
+        let x_ref = k.qr().solve(&minus_f);
         let x = response_vector(&OpenCracks::new(&set, &m, kind).unwrap().solve(&s));
         let err = (&x - &x_ref).amax() / x_ref.amax();
         assert!(err < 1e-11, "{kind:?}: {err:e}");

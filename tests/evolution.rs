@@ -12,7 +12,7 @@ use crackdamp::solver::cycle::{CycleOptions, LoadProgram, RunStatus, StressPath,
 use crackdamp::solver::{NoTrace, NodeState, SegmentFailure, TraceRow};
 use crackdamp::system::{Coupling, FrictionSystem};
 use crackdamp::uncoupled::eq44;
-use nalgebra::{DMatrix, DVector};
+use crackdamp::dense::{Col, ColExt, Mat, MatExt};
 use rand::Rng;
 
 /// The paper's loading (Section 5): S0 = p0{−1, 0, −1}, S1 = p0{0, 1, 0}, p0 = 1, full coupling.
@@ -67,7 +67,7 @@ fn uncoupled_system_equals_eq44_sum() {
     for trial in 0..60 {
         let n = 6;
         let k = 1.0 + r.random::<f64>();
-        let stiff = DMatrix::from_diagonal_element(2 * n, 2 * n, k);
+        let stiff = crackdamp::dense::mat_diagonal(&vec![k; 2 * n]);
         let (f0, f1) = common::random_loads(n, 0.5, 0.2, 1.5, &mut r);
         let f: Vec<f64> = (0..n).map(|_| r.random_range(0.1..1.0)).collect();
         let sys = FrictionSystem::new(stiff, f, f0, f1).unwrap();
@@ -149,7 +149,7 @@ fn trace_of(
     (rows, res)
 }
 
-fn energy(sys: &FrictionSystem, lambda: f64, g: f64, x: &DVector<f64>) -> f64 {
+fn energy(sys: &FrictionSystem, lambda: f64, g: f64, x: &Col<f64>) -> f64 {
     0.5 * x.dot(&(&sys.stiffness * x)) + (&sys.mean_load + &sys.amplitude * (lambda * g)).dot(x)
 }
 
@@ -165,10 +165,10 @@ fn energy_balance_on_every_piece_and_loop_area() {
         assert!(res.converged);
         let scale = sys.force_scale(lambda).powi(2) / sys.k_scale();
         let mut prev_g = 0.0;
-        let mut prev_x = DVector::zeros(2 * sys.n());
+        let mut prev_x = Col::zeros(2 * sys.n());
         let mut prev_d = 0.0;
         for r in &rows {
-            let x = DVector::from_vec(r.x.clone());
+            let x = crackdamp::dense::col(&r.x.clone());
             let work = lambda * sys.amplitude.dot(&(&prev_x + &x)) * 0.5 * (r.g - prev_g);
             let du = energy(&sys, lambda, r.g, &x) - energy(&sys, lambda, prev_g, &prev_x);
             let d = r.dissipation - prev_d;
@@ -291,10 +291,10 @@ fn runs_are_bit_identical() {
 fn simultaneous_events() {
     let n = 4;
     let k = 1.5;
-    let f0 = DVector::from_fn(2 * n, |i, _| if i < n { 0.1 } else { 1.0 });
-    let f1 = DVector::from_fn(2 * n, |i, _| if i < n { 1.0 } else { 0.4 });
+    let f0 = Col::from_fn(2 * n, |i| if i < n { 0.1 } else { 1.0 });
+    let f1 = Col::from_fn(2 * n, |i| if i < n { 1.0 } else { 0.4 });
     let sys = FrictionSystem::new(
-        DMatrix::from_diagonal_element(2 * n, 2 * n, k),
+        crackdamp::dense::mat_diagonal(&vec![k; 2 * n]),
         vec![0.5; n],
         f0,
         f1,
@@ -307,7 +307,7 @@ fn simultaneous_events() {
         assert_eq!(res.unverified_events, 0);
     }
     // Coupled but symmetric under exchanging the two nodes: events still coincide.
-    let ks = DMatrix::from_row_slice(
+    let ks = crackdamp::dense::mat_from_rows(
         4,
         4,
         &[
@@ -317,8 +317,8 @@ fn simultaneous_events() {
     let sys = FrictionSystem::new(
         ks,
         vec![0.4; 2],
-        DVector::from_vec(vec![0.0, 0.0, 1.0, 1.0]),
-        DVector::from_vec(vec![1.0, 1.0, 0.2, 0.2]),
+        crackdamp::dense::col(&vec![0.0, 0.0, 1.0, 1.0]),
+        crackdamp::dense::col(&vec![1.0, 1.0, 0.2, 0.2]),
     )
     .unwrap();
     let res = run(&sys, 2.0);
@@ -331,10 +331,10 @@ fn separation_frictionless_and_zero_amplitude() {
     let k = 2.0;
     // Opens and recloses: Eq. (44) separation branch.
     let sys = FrictionSystem::new(
-        DMatrix::from_diagonal_element(2, 2, k),
+        crackdamp::dense::mat_diagonal(&vec![k; 2]),
         vec![0.3],
-        DVector::from_vec(vec![0.2, 0.5]),
-        DVector::from_vec(vec![1.0, 1.0]),
+        crackdamp::dense::col(&vec![0.2, 0.5]),
+        crackdamp::dense::col(&vec![1.0, 1.0]),
     )
     .unwrap();
     let res = run(&sys, 1.0);
@@ -407,14 +407,14 @@ fn initial_ramp_through_degenerate_start() {
 /// (stick and slip), with it pulling out there is none.
 #[test]
 fn ill_posed_rate_problem_is_reported() {
-    let ks = DMatrix::from_row_slice(2, 2, &[1.0, -0.9, -0.9, 1.0]);
+    let ks = crackdamp::dense::mat_from_rows(2, 2, &[1.0, -0.9, -0.9, 1.0]);
     let f = 2.0;
     // Mean state strictly stuck; the amplitude drives Q up towards fP.
     let sys = FrictionSystem::new(
         ks,
         vec![f],
-        DVector::from_vec(vec![0.0, 1.0]),
-        DVector::from_vec(vec![-1.0, 0.0]),
+        crackdamp::dense::col(&vec![0.0, 1.0]),
+        crackdamp::dense::col(&vec![-1.0, 0.0]),
     )
     .unwrap();
     let res = run(&sys, 5.0);
@@ -442,8 +442,8 @@ fn random_initial_slips_are_admissible() {
     let mut last = vec![0.0; n];
     for _ in 0..20 {
         let v = s.sample(&mut r);
-        let mut x = DVector::zeros(2 * n);
-        x.rows_mut(0, n).copy_from_slice(&v);
+        let mut x = Col::zeros(2 * n);
+        x.as_mut_slice()[..n].copy_from_slice(&v);
         assert!(admissible(&sys, &sys.mean_load, &x));
         assert!(v != last);
         last = v;
@@ -458,10 +458,10 @@ fn hit_and_run_is_uniform_on_an_interval() {
     use crackdamp::solver::init::SlipSampler;
     let (k, f, q0, p0) = (2.0, 0.5, 0.3, 1.0);
     let sys = FrictionSystem::new(
-        DMatrix::from_diagonal_element(2, 2, k),
+        crackdamp::dense::mat_diagonal(&vec![k; 2]),
         vec![f],
-        DVector::from_vec(vec![q0, p0]),
-        DVector::from_vec(vec![1.0, 0.0]),
+        crackdamp::dense::col(&vec![q0, p0]),
+        crackdamp::dense::col(&vec![1.0, 0.0]),
     )
     .unwrap();
     let (lo, hi) = ((-f * p0 - q0) / k, (f * p0 - q0) / k);

@@ -15,7 +15,7 @@ use crackdamp::population::{DEFAULT_SEED, PopulationSpec, generate};
 use crackdamp::solver::cycle::{CycleOptions, CycleResult, LoadProgram, run_cycles};
 use crackdamp::solver::{NodeState, SegmentFailure, TraceRow};
 use crackdamp::system::{Coupling, FrictionSystem};
-use nalgebra::DVector;
+use crackdamp::dense::{Col, ColExt};
 
 const LAMBDA: f64 = 1.5;
 
@@ -37,7 +37,7 @@ fn traced(sys: &FrictionSystem) -> (Vec<TraceRow>, CycleResult) {
     (rows, res)
 }
 
-fn energy(sys: &FrictionSystem, g: f64, x: &DVector<f64>) -> f64 {
+fn energy(sys: &FrictionSystem, g: f64, x: &Col<f64>) -> f64 {
     0.5 * x.dot(&(&sys.stiffness * x)) + (&sys.mean_load + &sys.amplitude * (LAMBDA * g)).dot(x)
 }
 
@@ -53,7 +53,7 @@ fn check_laws_and_energy(sys: &FrictionSystem, rows: &[TraceRow]) {
     let escale = sys.force_scale(LAMBDA).powi(2) / sys.k_scale();
     let mut prev: Option<&TraceRow> = None;
     for r in rows {
-        let x = DVector::from_vec(r.x.clone());
+        let x = crackdamp::dense::col(&r.x.clone());
         for j in 0..n {
             let f = sys.friction[j];
             let phi = f.max(1.0);
@@ -78,7 +78,7 @@ fn check_laws_and_energy(sys: &FrictionSystem, rows: &[TraceRow]) {
             }
         }
         if let Some(pr) = prev {
-            let px = DVector::from_vec(pr.x.clone());
+            let px = crackdamp::dense::col(&pr.x.clone());
             let work = LAMBDA * sys.amplitude.dot(&(&px + &x)) * 0.5 * (r.g - pr.g);
             let du = energy(sys, r.g, &x) - energy(sys, pr.g, &px);
             let d = r.dissipation - pr.dissipation;

@@ -4,7 +4,7 @@
 use crackdamp::solver::incremental::Incremental;
 use crackdamp::solver::{Evolver, NoTrace, NodeState, SegmentFailure, TraceRow};
 use crackdamp::system::FrictionSystem;
-use nalgebra::{DMatrix, DVector};
+use crackdamp::dense::{Col, ColExt, Mat, MatExt};
 
 /// Appendix A, Eq. (44), with the errata extension (W = 0 when P0 + |P1| ≤ 0; the
 /// separation branch also for −|P1| < P0 < 0): dissipation per steady cycle of one node
@@ -29,9 +29,9 @@ fn eq44(k: f64, f: f64, p0: f64, p1: f64, q1: f64) -> f64 {
 /// One node per entry of `nodes = [(k, f, P0, P1, Q1)]`, no coupling.
 fn diagonal_system(nodes: &[(f64, f64, f64, f64, f64)]) -> FrictionSystem {
     let n = nodes.len();
-    let mut kd = DVector::zeros(2 * n);
-    let mut f0 = DVector::zeros(2 * n);
-    let mut f1 = DVector::zeros(2 * n);
+    let mut kd = Col::zeros(2 * n);
+    let mut f0 = Col::zeros(2 * n);
+    let mut f1 = Col::zeros(2 * n);
     let mut fr = Vec::new();
     for (j, &(k, f, p0, p1, q1)) in nodes.iter().enumerate() {
         kd[j] = k;
@@ -41,7 +41,7 @@ fn diagonal_system(nodes: &[(f64, f64, f64, f64, f64)]) -> FrictionSystem {
         f1[n + j] = p1;
         fr.push(f);
     }
-    FrictionSystem::new(DMatrix::from_diagonal(&kd), fr, f0, f1).unwrap()
+    FrictionSystem::new(crackdamp::dense::mat_diagonal(kd.as_slice()), fr, f0, f1).unwrap()
 }
 
 struct Run {
@@ -62,7 +62,7 @@ fn run(sys: &FrictionSystem, steps: usize) -> Run {
     let n = sys.n();
     let mut ev = Incremental::new(sys, steps);
     let force = |g: f64| &sys.mean_load + &sys.amplitude * g;
-    let mut x = DVector::zeros(2 * n);
+    let mut x = Col::zeros(2 * n);
     ev.segment(&mut x, &force(0.0), &force(1.0), 0.0, 1.0, &mut NoTrace)
         .unwrap();
     let mut prev = f64::NAN;
@@ -254,7 +254,7 @@ fn uncoupled_three_nodes_are_the_sum_of_single_nodes() {
 fn coupled_pair(eps: f64) -> FrictionSystem {
     let k = 1.0;
     #[rustfmt::skip]
-    let ks = DMatrix::from_row_slice(4, 4, &[
+    let ks = crackdamp::dense::mat_from_rows(4, 4, &[
         k,        0.8 * eps, 0.0,       0.6 * eps,
         0.8 * eps, k,        -0.5 * eps, 0.0,
         0.0,      -0.5 * eps, k,        0.7 * eps,
@@ -263,8 +263,8 @@ fn coupled_pair(eps: f64) -> FrictionSystem {
     FrictionSystem::new(
         ks,
         vec![0.5, 0.4],
-        DVector::from_vec(vec![0.1, -0.05, 0.6, 0.5]),
-        DVector::from_vec(vec![1.0, -0.9, 0.3, 0.7]),
+        crackdamp::dense::col(&vec![0.1, -0.05, 0.6, 0.5]),
+        crackdamp::dense::col(&vec![1.0, -0.9, 0.3, 0.7]),
     )
     .unwrap()
 }
@@ -326,7 +326,7 @@ fn energy_balance_per_step() {
     for steps in [40, 160] {
         let mut ev = Incremental::new(&sys, steps);
         let force = |g: f64| &sys.mean_load + &sys.amplitude * g;
-        let mut x = DVector::zeros(4);
+        let mut x = Col::zeros(4);
         let mut rows: Vec<TraceRow> = Vec::new();
         let mut w_total = 0.0;
         for (ga, gb) in [(0.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (1.0, -1.0), (-1.0, 1.0)] {
@@ -337,18 +337,18 @@ fn energy_balance_per_step() {
         }
         assert_eq!(rows.len(), 5 * steps);
         approx::assert_relative_eq!(rows.last().unwrap().dissipation, w_total, max_relative = 1e-14);
-        let mut prev_x = DVector::zeros(4);
+        let mut prev_x = Col::zeros(4);
         let mut prev_f = force(0.0);
         let mut prev_w = 0.0;
         let (mut defect_sum, mut work_sum) = (0.0, 0.0);
         let mut seen_open = false;
         for r in &rows {
-            let xn = DVector::from_vec(r.x.clone());
-            let rn = DVector::from_vec(r.forces.clone());
+            let xn = crackdamp::dense::col(&r.x.clone());
+            let rn = crackdamp::dense::col(&r.forces.clone());
             let fnew = &rn - ks * &xn;
             // The trace forces are F(g) + Ks x, F linear in g.
             assert!((&fnew - force(r.g)).amax() <= 1e-14);
-            let pi = |x: &DVector<f64>, f: &DVector<f64>| 0.5 * x.dot(&(ks * x)) + f.dot(x);
+            let pi = |x: &Col<f64>, f: &Col<f64>| 0.5 * x.dot(&(ks * x)) + f.dot(x);
             let d_pi = pi(&xn, &fnew) - pi(&prev_x, &prev_f);
             let dw = r.dissipation - prev_w;
             assert!(dw >= 0.0);
@@ -385,7 +385,7 @@ fn trace_states_and_failures() {
     let sys = diagonal_system(&[SEPARATION]);
     let mut ev = Incremental::new(&sys, 20);
     let force = |g: f64| &sys.mean_load + &sys.amplitude * g;
-    let mut x = DVector::zeros(2);
+    let mut x = Col::zeros(2);
     let mut rows: Vec<TraceRow> = Vec::new();
     ev.segment(&mut x, &force(0.0), &force(1.0), 0.0, 1.0, &mut rows)
         .unwrap();
@@ -408,7 +408,7 @@ fn trace_states_and_failures() {
     assert!(rows.iter().any(|r| r.states[0] == NodeState::Stick));
 
     // Dimension errors are statuses, not panics.
-    let mut bad = DVector::zeros(3);
+    let mut bad = Col::zeros(3);
     let e = ev
         .segment(&mut bad, &force(0.0), &force(1.0), 0.0, 1.0, &mut NoTrace)
         .unwrap_err();
@@ -429,16 +429,18 @@ fn step_lcps_of_random_coupled_systems_have_lemkes_solution_only() {
     let mut max_pivots = 0;
     for trial in 0..300 {
         let n = 1 + trial % 3;
-        let mut ks = DMatrix::from_fn(2 * n, 2 * n, |_, _| rng.random_range(-0.2..0.2));
+        let mut ks = Mat::from_fn(2 * n, 2 * n, |_, _| rng.random_range(-0.2..0.2));
         ks = (&ks + ks.transpose()) * 0.5;
-        ks.fill_diagonal(1.0);
+        for i in 0..2 * n {
+            ks[(i, i)] = 1.0;
+        }
         let fr: Vec<f64> = (0..n).map(|_| rng.random_range(0.0..0.5)).collect();
-        let sys = FrictionSystem::new(ks, fr, DVector::zeros(2 * n), DVector::zeros(2 * n)).unwrap();
+        let sys = FrictionSystem::new(ks, fr, Col::zeros(2 * n), Col::zeros(2 * n)).unwrap();
         let m = Incremental::new(&sys, 1).lcp_matrix().clone();
         let (pt, qt): (Vec<f64>, Vec<f64>) = (0..n)
             .map(|_| (rng.random_range(-1.0..2.0), rng.random_range(-2.0..2.0)))
             .unzip();
-        let q = DVector::from_fn(3 * n, |i, _| {
+        let q = Col::from_fn(3 * n, |i| {
             let j = i % n;
             let f = sys.friction[j];
             [pt[j], f * pt[j] + qt[j], f * pt[j] - qt[j]][i / n]
@@ -447,7 +449,7 @@ fn step_lcps_of_random_coupled_systems_have_lemkes_solution_only() {
         assert_eq!(s.status, LcpStatus::Solved, "trial {trial}");
         max_pivots = max_pivots.max(s.pivots);
         let state =
-            |z: &DVector<f64>| DVector::from_fn(2 * n, |i, _| if i < n { z[i] } else { z[i] - z[i + n] });
+            |z: &Col<f64>| Col::from_fn(2 * n, |i| if i < n { z[i] } else { z[i] - z[i + n] });
         let mine = state(&s.z);
         opened += (0..n).filter(|&j| mine[j] > 1e-9).count();
         let all = enumerate(&m, &q, 1e-10);
@@ -471,15 +473,15 @@ fn unsolvable_step_is_reported_as_no_rate_solution() {
     // Built field by field: `FrictionSystem::new` refuses an indefinite stiffness, and this
     // test is about what the solver reports when it is given one anyway.
     let sys = FrictionSystem {
-        stiffness: DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 1.0]),
+        stiffness: crackdamp::dense::mat_from_rows(2, 2, &[1.0, 2.0, 2.0, 1.0]),
         friction: vec![0.6],
-        mean_load: DVector::from_vec(vec![0.0, 1.0]),
-        amplitude: DVector::from_vec(vec![1.0, 0.0]),
+        mean_load: crackdamp::dense::col(&vec![0.0, 1.0]),
+        amplitude: crackdamp::dense::col(&vec![1.0, 0.0]),
     };
     let mut ev = Incremental::new(&sys, 1);
-    let mut x = DVector::zeros(2);
-    let fa = DVector::from_vec(vec![0.0, 1.0]);
-    let fb = DVector::from_vec(vec![3.0, 1.0]);
+    let mut x = Col::zeros(2);
+    let fa = crackdamp::dense::col(&vec![0.0, 1.0]);
+    let fb = crackdamp::dense::col(&vec![3.0, 1.0]);
     let e = ev.segment(&mut x, &fa, &fb, 0.0, 3.0, &mut NoTrace).unwrap_err();
     assert_eq!(
         e,
@@ -488,7 +490,7 @@ fn unsolvable_step_is_reported_as_no_rate_solution() {
             nodes: vec![0]
         }
     );
-    assert_eq!(x, DVector::zeros(2), "x stays at the last completed step");
+    assert_eq!(x, Col::<f64>::zeros(2), "x stays at the last completed step");
     assert!(ev.stats().max_pivots <= 4);
 }
 
@@ -502,7 +504,7 @@ fn warm_start_saves_pivots_not_accuracy() {
     let mut stats = Vec::new();
     for warm in [true, false] {
         let mut ev = Incremental::new(&sys, 100).with_warm_start(warm);
-        let mut x = DVector::zeros(4);
+        let mut x = Col::zeros(4);
         let mut rows: Vec<TraceRow> = Vec::new();
         for (ga, gb) in [(0.0, 1.0), (1.0, -1.0), (-1.0, 1.0)] {
             ev.segment(&mut x, &force(ga), &force(gb), ga, gb, &mut rows)

@@ -3,23 +3,23 @@
 //! infeasibility proofs.
 
 use crackdamp::lcp::{LcpStatus, LemkeOptions, check, enumerate, lemke};
-use nalgebra::{DMatrix, DVector};
+use crackdamp::dense::{Col, ColExt, Mat, MatExt};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
-fn randn(rng: &mut ChaCha8Rng, r: usize, c: usize) -> DMatrix<f64> {
-    DMatrix::from_fn(r, c, |_, _| StandardNormal.sample(rng))
+fn randn(rng: &mut ChaCha8Rng, r: usize, c: usize) -> Mat<f64> {
+    Mat::from_fn(r, c, |_, _| StandardNormal.sample(rng))
 }
 
-fn randv(rng: &mut ChaCha8Rng, n: usize) -> DVector<f64> {
-    DVector::from_fn(n, |_, _| StandardNormal.sample(rng))
+fn randv(rng: &mut ChaCha8Rng, n: usize) -> Col<f64> {
+    Col::from_fn(n, |_| StandardNormal.sample(rng))
 }
 
 /// 2-norm condition number from the singular values.
-fn cond(m: &DMatrix<f64>) -> f64 {
-    let s = m.clone().singular_values();
-    s.max() / s.min()
+fn cond(m: &Mat<f64>) -> f64 {
+    let s = m.singular_values().unwrap();
+    s.iter().copied().fold(0.0, f64::max) / s.iter().copied().fold(f64::INFINITY, f64::min)
 }
 
 /// Kinds of P-matrix used below (all have positive principal minors, so the LCP has
@@ -38,9 +38,9 @@ enum Kind {
     Triangular,
 }
 
-fn p_matrix(rng: &mut ChaCha8Rng, n: usize, kind: Kind) -> DMatrix<f64> {
+fn p_matrix(rng: &mut ChaCha8Rng, n: usize, kind: Kind) -> Mat<f64> {
     let a = randn(rng, n, n);
-    let spd = a.transpose() * &a + DMatrix::identity(n, n) * 0.1;
+    let spd = a.transpose() * &a + Mat::<f64>::identity(n, n) * 0.1;
     match kind {
         Kind::Spd => spd,
         Kind::PdSkew => {
@@ -50,11 +50,11 @@ fn p_matrix(rng: &mut ChaCha8Rng, n: usize, kind: Kind) -> DMatrix<f64> {
         Kind::ScaledPd => {
             let s = randn(rng, n, n);
             let pd = spd + (&s - s.transpose()) * 0.5;
-            let d1 = DVector::from_fn(n, |_, _| 10f64.powf(rng.random_range(-1.0..1.0)));
-            let d2 = DVector::from_fn(n, |_, _| 10f64.powf(rng.random_range(-1.0..1.0)));
-            DMatrix::from_fn(n, n, |i, j| d1[i] * pd[(i, j)] * d2[j])
+            let d1 = Col::from_fn(n, |_| 10f64.powf(rng.random_range(-1.0..1.0)));
+            let d2 = Col::from_fn(n, |_| 10f64.powf(rng.random_range(-1.0..1.0)));
+            Mat::from_fn(n, n, |i, j| d1[i] * pd[(i, j)] * d2[j])
         }
-        Kind::Triangular => DMatrix::from_fn(n, n, |i, j| {
+        Kind::Triangular => Mat::from_fn(n, n, |i, j| {
             if i == j {
                 rng.random_range(0.5..2.0)
             } else if i > j {
@@ -72,7 +72,7 @@ const KINDS: [Kind; 4] = [Kind::Spd, Kind::PdSkew, Kind::ScaledPd, Kind::Triangu
 /// Error tolerance for comparing two solutions of a P-matrix LCP: both come from solving
 /// a principal system of condition ≤ ~κ(M) (exactly ≤ κ(M) for SPD by interlacing), so
 /// their forward errors are ~ n κ ε ‖z‖; a factor 100 covers the constant of LU.
-fn p_tol(m: &DMatrix<f64>, z: &DVector<f64>) -> f64 {
+fn p_tol(m: &Mat<f64>, z: &Col<f64>) -> f64 {
     100.0 * m.nrows() as f64 * cond(m) * f64::EPSILON * z.amax().max(1.0)
 }
 
@@ -112,9 +112,9 @@ fn p_matrix_lcps_match_enumeration() {
 
 /// Exact solution of a lower-triangular P-matrix LCP by forward substitution:
 /// `z_i = max(0, −(q_i + Σ_{j<i} M_ij z_j)/M_ii)`.
-fn triangular_lcp(m: &DMatrix<f64>, q: &DVector<f64>) -> DVector<f64> {
+fn triangular_lcp(m: &Mat<f64>, q: &Col<f64>) -> Col<f64> {
     let n = q.len();
-    let mut z = DVector::zeros(n);
+    let mut z = Col::zeros(n);
     for i in 0..n {
         let r: f64 = q[i] + (0..i).map(|j| m[(i, j)] * z[j]).sum::<f64>();
         z[i] = (-r / m[(i, i)]).max(0.0);
@@ -125,15 +125,19 @@ fn triangular_lcp(m: &DMatrix<f64>, q: &DVector<f64>) -> DVector<f64> {
 /// Projection iteration `z ← max(0, z − α (M z + q))` with `α = μ/L²` (μ = smallest
 /// eigenvalue of the symmetric part, L = ‖M‖₂): a contraction with factor
 /// `√(1 − μ²/L²)` for positive definite M, an independent solver of the same LCP.
-fn projection_lcp(m: &DMatrix<f64>, q: &DVector<f64>) -> DVector<f64> {
+fn projection_lcp(m: &Mat<f64>, q: &Col<f64>) -> Col<f64> {
     let n = q.len();
     let sym = (m + m.transpose()) * 0.5;
-    let mu = sym.symmetric_eigenvalues().min();
-    let l = m.clone().singular_values().max();
+    let mu = sym
+        .self_adjoint_eigenvalues(faer::Side::Lower)
+        .unwrap()
+        .into_iter()
+        .fold(f64::INFINITY, f64::min);
+    let l = m.singular_values().unwrap().into_iter().fold(0.0, f64::max);
     let alpha = mu / (l * l);
     let rate = (1.0 - (mu / l).powi(2)).sqrt();
     let iters = ((1e-15f64).ln() / rate.ln()).ceil() as usize + 10;
-    let mut z = DVector::zeros(n);
+    let mut z = Col::zeros(n);
     for _ in 0..iters {
         let w = m * &z + q;
         z = (&z - w * alpha).map(|v| v.max(0.0));
@@ -151,7 +155,7 @@ fn larger_p_matrix_lcps_match_independent_solvers() {
         // matrix keeps the projection method fast; Lemke does not care.
         for kind in [Kind::Spd, Kind::PdSkew] {
             let a = randn(&mut rng, n, n) * (1.0 / (n as f64).sqrt());
-            let mut m = DMatrix::identity(n, n) * 2.0 + a.transpose() * &a;
+            let mut m = Mat::<f64>::identity(n, n) * 2.0 + a.transpose() * &a;
             if let Kind::PdSkew = kind {
                 let s = randn(&mut rng, n, n) * (0.3 / (n as f64).sqrt());
                 m += &s - s.transpose();
@@ -192,15 +196,15 @@ fn larger_p_matrix_lcps_match_independent_solvers() {
 fn degenerate_problems_do_not_cycle() {
     let opts = LemkeOptions::default();
     // q = 0: trivial solution, no pivot.
-    let m = DMatrix::from_row_slice(2, 2, &[1.0, 2.0, -1.0, 3.0]);
-    let s = lemke(&m, &DVector::zeros(2), &opts);
+    let m = crackdamp::dense::mat_from_rows(2, 2, &[1.0, 2.0, -1.0, 3.0]);
+    let s = lemke(&m, &Col::zeros(2), &opts);
     assert_eq!((s.status, s.pivots), (LcpStatus::Solved, 0));
 
     // All q equal: every row ties at the first pivot; M = I + J makes later ratios tie
     // too. Solution by symmetry: z_i = 1/(n+1).
     for n in [2, 5, 12, 30] {
-        let m = DMatrix::identity(n, n) + DMatrix::from_element(n, n, 1.0);
-        let q = DVector::from_element(n, -1.0);
+        let m = Mat::<f64>::identity(n, n) + Mat::<f64>::full(n, n, 1.0);
+        let q = crackdamp::dense::col_full(n, -1.0);
         let s = lemke(&m, &q, &opts);
         assert_eq!(s.status, LcpStatus::Solved, "n={n}");
         for &z in s.z.iter() {
@@ -215,14 +219,14 @@ fn degenerate_problems_do_not_cycle() {
     for trial in 0..400 {
         let n = 2 + trial % 7;
         // Small-integer data: exact ties everywhere. Diagonal dominance makes M a P-matrix.
-        let mut m = DMatrix::from_fn(n, n, |_, _| rng.random_range(-2i32..=2) as f64);
+        let mut m = Mat::from_fn(n, n, |_, _| rng.random_range(-2i32..=2) as f64);
         for i in 0..n {
             let off: f64 = (0..n).filter(|&j| j != i).map(|j| m[(i, j)].abs()).sum();
             m[(i, i)] = off + rng.random_range(1i32..=2) as f64;
         }
-        let q = DVector::from_fn(n, |_, _| rng.random_range(-2i32..=1) as f64);
+        let q = Col::from_fn(n, |_| rng.random_range(-2i32..=1) as f64);
         let s = lemke(&m, &q, &opts);
-        assert_eq!(s.status, LcpStatus::Solved, "trial {trial}: {m} {q}");
+        assert_eq!(s.status, LcpStatus::Solved, "trial {trial}: {m:?} {q:?}");
         let all = enumerate(&m, &q, 1e-10);
         assert_eq!(all.len(), 1);
         assert!((&s.z - &all[0]).amax() <= 1e-12 * all[0].amax().max(1.0));
@@ -238,16 +242,16 @@ fn degenerate_problems_do_not_cycle() {
     for trial in 0..300 {
         let n = 2 + trial % 8;
         let r = 1 + trial % n;
-        let a = DMatrix::from_fn(r, n, |_, _| rng.random_range(-1i32..=1) as f64);
+        let a = Mat::from_fn(r, n, |_, _| rng.random_range(-1i32..=1) as f64);
         let m = a.transpose() * &a;
-        let zs = DVector::from_fn(n, |_, _| {
+        let zs = Col::from_fn(n, |_| {
             if rng.random_bool(0.4) {
                 rng.random_range(0i32..=1) as f64
             } else {
                 0.0
             }
         });
-        let ws = DVector::from_fn(n, |i, _| {
+        let ws = Col::from_fn(n, |i| {
             if zs[i] > 0.0 {
                 0.0
             } else {
@@ -256,15 +260,15 @@ fn degenerate_problems_do_not_cycle() {
         });
         let q = &ws - &m * &zs;
         let s = lemke(&m, &q, &opts);
-        assert_eq!(s.status, LcpStatus::Solved, "PSD trial {trial}: {m} {q}");
+        assert_eq!(s.status, LcpStatus::Solved, "PSD trial {trial}: {m:?} {q:?}");
         assert!(s.pivots <= opts.pivot_cap(n));
         worst = worst.max(s.pivots);
     }
 
     // Repeated rows (singular PSD M, a continuum of solutions z1 + z2 = 1 when q is
     // repeated too): copositive-plus and feasible, so Lemke must stop at a solution.
-    let m = DMatrix::from_row_slice(2, 2, &[1.0, 1.0, 1.0, 1.0]);
-    let q = DVector::from_vec(vec![-1.0, -1.0]);
+    let m = crackdamp::dense::mat_from_rows(2, 2, &[1.0, 1.0, 1.0, 1.0]);
+    let q = crackdamp::dense::col(&vec![-1.0, -1.0]);
     let s = lemke(&m, &q, &opts);
     assert_eq!(s.status, LcpStatus::Solved);
     approx::assert_relative_eq!(s.z.sum(), 1.0, max_relative = 1e-14);
@@ -282,8 +286,8 @@ fn degenerate_problems_do_not_cycle() {
             m[(j, r1)] = m[(j, r0)];
         }
         m[(r1, r1)] = m[(r0, r0)];
-        let zs = DVector::from_fn(n, |i, _| if i % 2 == 0 { 1.0 } else { 0.0 });
-        let ws = DVector::from_fn(n, |i, _| if i % 2 == 0 { 0.0 } else { 0.5 });
+        let zs = Col::from_fn(n, |i| if i % 2 == 0 { 1.0 } else { 0.0 });
+        let ws = Col::from_fn(n, |i| if i % 2 == 0 { 0.0 } else { 0.5 });
         let q = &ws - &m * &zs;
         let s = lemke(&m, &q, &opts);
         assert_eq!(s.status, LcpStatus::Solved, "PSD n={n}");
@@ -295,8 +299,8 @@ fn degenerate_problems_do_not_cycle() {
 fn infeasible_problems_ray_terminate_quickly() {
     let opts = LemkeOptions::default();
     // w = −z − 1 < 0 for every z ≥ 0.
-    let m = DMatrix::from_element(1, 1, -1.0);
-    let q = DVector::from_element(1, -1.0);
+    let m = Mat::<f64>::full(1, 1, -1.0);
+    let q = crackdamp::dense::col_full(1, -1.0);
     let s = lemke(&m, &q, &opts);
     assert_eq!(s.status, LcpStatus::RayTermination);
     assert!(s.pivots <= 2, "{}", s.pivots);
@@ -304,8 +308,8 @@ fn infeasible_problems_ray_terminate_quickly() {
 
     // Copositive (indeed PSD) but infeasible: z1 − z2 ≥ 1 and z2 − z1 ≥ 1 add to 0 ≥ 2.
     // For copositive-plus M, ray termination ⇔ infeasibility (Cottle–Pang–Stone 1992, Section 4.4).
-    let m = DMatrix::from_row_slice(2, 2, &[1.0, -1.0, -1.0, 1.0]);
-    let q = DVector::from_vec(vec![-1.0, -1.0]);
+    let m = crackdamp::dense::mat_from_rows(2, 2, &[1.0, -1.0, -1.0, 1.0]);
+    let q = crackdamp::dense::col(&vec![-1.0, -1.0]);
     let s = lemke(&m, &q, &opts);
     assert_eq!(s.status, LcpStatus::RayTermination);
     assert!(s.pivots <= 3, "{}", s.pivots);
@@ -313,8 +317,8 @@ fn infeasible_problems_ray_terminate_quickly() {
 
     // Murty (1988), Example 2.9 (he prints the tableau of w − M z = q, whose z-columns
     // are −M): row 1 reads w1 = −z1 − 3 z3 − 3 < 0 for all z ≥ 0, so it is infeasible.
-    let m = DMatrix::from_row_slice(3, 3, &[-1.0, 0.0, -3.0, 1.0, -2.0, -5.0, -2.0, -1.0, -2.0]);
-    let q = DVector::from_vec(vec![-3.0, -2.0, -1.0]);
+    let m = crackdamp::dense::mat_from_rows(3, 3, &[-1.0, 0.0, -3.0, 1.0, -2.0, -5.0, -2.0, -1.0, -2.0]);
+    let q = crackdamp::dense::col(&vec![-3.0, -2.0, -1.0]);
     let s = lemke(&m, &q, &opts);
     assert_eq!(s.status, LcpStatus::RayTermination);
     assert!(s.pivots <= 4, "{}", s.pivots);
@@ -327,14 +331,14 @@ fn murty_example_2_8() {
     // Example 2.8 (his tableau is that of w − M z = q, so its z-columns are −M; the same
     // convention as ours). Published solution (w; z) = (0, 0, 0, 0; 2, 1, 3, 1); by hand,
     // M (2, 1, 3, 1) + q = (−3, −5, 9, 5) + q = 0 exactly.
-    let m = DMatrix::from_row_slice(
+    let m = crackdamp::dense::mat_from_rows(
         4,
         4,
         &[
             1.0, -1.0, -1.0, -1.0, -1.0, 1.0, -1.0, -1.0, 1.0, 1.0, 2.0, 0.0, 1.0, 1.0, 0.0, 2.0,
         ],
     );
-    let q = DVector::from_vec(vec![3.0, 5.0, -9.0, -5.0]);
+    let q = crackdamp::dense::col(&vec![3.0, 5.0, -9.0, -5.0]);
     let s = lemke(&m, &q, &LemkeOptions::default());
     assert_eq!(s.status, LcpStatus::Solved);
     let expect = [2.0, 1.0, 3.0, 1.0];
@@ -349,7 +353,7 @@ fn pivot_cap_is_a_status() {
     let mut rng = ChaCha8Rng::seed_from_u64(3);
     let n = 8;
     let m = p_matrix(&mut rng, n, Kind::Spd);
-    let q = DVector::from_element(n, -1.0);
+    let q = crackdamp::dense::col_full(n, -1.0);
     let full = lemke(&m, &q, &LemkeOptions::default());
     assert_eq!(full.status, LcpStatus::Solved);
     assert!(full.pivots > 2);
@@ -374,10 +378,10 @@ fn badly_scaled_rows_and_columns() {
     let n = 10;
     let m = p_matrix(&mut rng, n, Kind::Spd);
     let q = randv(&mut rng, n);
-    let d1 = DVector::from_fn(n, |i, _| 10f64.powi(i as i32 - 5));
-    let d2 = DVector::from_fn(n, |i, _| 10f64.powi(4 - i as i32));
-    let ms = DMatrix::from_fn(n, n, |i, j| d1[i] * m[(i, j)] * d2[j]);
-    let qs = DVector::from_fn(n, |i, _| d1[i] * q[i]);
+    let d1 = Col::from_fn(n, |i| 10f64.powi(i as i32 - 5));
+    let d2 = Col::from_fn(n, |i| 10f64.powi(4 - i as i32));
+    let ms = Mat::from_fn(n, n, |i, j| d1[i] * m[(i, j)] * d2[j]);
+    let qs = Col::from_fn(n, |i| d1[i] * q[i]);
     let s = lemke(&m, &q, &LemkeOptions::default());
     let ss = lemke(&ms, &qs, &LemkeOptions::default());
     assert_eq!(s.status, LcpStatus::Solved);
@@ -387,14 +391,14 @@ fn badly_scaled_rows_and_columns() {
         assert_eq!(
             s.z[i] > 0.0,
             ss.z[i] > 0.0,
-            "support differs at {i}: {} {} {}",
+            "support differs at {i}: {:?} {:?} {:?}",
             s.z,
             ss.z,
             s.w
         );
     }
     // ... and the same z after unscaling, to the accuracy of the unscaled solve.
-    let back = DVector::from_fn(n, |i, _| ss.z[i] * d2[i]);
+    let back = Col::from_fn(n, |i| ss.z[i] * d2[i]);
     assert!((&back - &s.z).amax() <= p_tol(&m, &s.z));
 }
 
@@ -418,9 +422,9 @@ fn solve_basis_accepts_only_verified_guesses() {
         assert!(solve_basis(&m, &q, &wrong, 1e-10).is_none(), "flip {i}");
     }
     // A singular block (two equal columns) is refused rather than solved by round-off.
-    let m = DMatrix::from_row_slice(2, 2, &[1.0, -1.0, -1.0, 1.0]);
-    assert!(solve_basis(&m, &DVector::from_vec(vec![0.0, 0.0]), &[true, true], 1e-10).is_none());
-    assert!(solve_basis(&m, &DVector::zeros(2), &[true], 1e-10).is_none());
+    let m = crackdamp::dense::mat_from_rows(2, 2, &[1.0, -1.0, -1.0, 1.0]);
+    assert!(solve_basis(&m, &crackdamp::dense::col(&vec![0.0, 0.0]), &[true, true], 1e-10).is_none());
+    assert!(solve_basis(&m, &Col::zeros(2), &[true], 1e-10).is_none());
 }
 
 #[test]

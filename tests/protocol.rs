@@ -300,7 +300,7 @@ fn huge_friction_always_sticks() {
     let mat = Material::default();
     let case = LoadCase::new(1e300, Stress::new(-1.0, 0.0, -1.0), Stress::new(0.0, 1.0, 0.0));
     let sys = FrictionSystem::from_load_case(&set, &mat, &case, Coupling::Full).unwrap();
-    let x0 = nalgebra::DVector::zeros(2 * sys.n());
+    let x0 = crackdamp::dense::Col::<f64>::zeros(2 * sys.n());
     assert!(crackdamp::solver::cycle::admissible(&sys, &sys.mean_load, &x0));
     let prob = LargeProblem::new(&set, &mat, &case, &SparseOptions::default()).unwrap();
     let l = run_large_program(

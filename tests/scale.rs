@@ -14,7 +14,7 @@ use crackdamp::population::{PopulationSpec, generate};
 use crackdamp::solver::NoTrace;
 use crackdamp::solver::cycle::{CycleOptions, LoadProgram, run_cycles};
 use crackdamp::system::{Coupling, FrictionSystem};
-use nalgebra::DVector;
+use crackdamp::dense::{Col, ColExt};
 
 const F: f64 = 0.6;
 const LAMBDA: f64 = 5.0;
@@ -305,7 +305,7 @@ fn operator_split_is_consistent() {
     }
     // Against the dense Ks: within the row bound Σ_i eps c_ij (|v_i| + |w_i|).
     let ks = crackdamp::influence::symmetric_part(&crackdamp::influence::stiffness_raw(&set, &mat));
-    let yd = &ks * DVector::from_vec(x.clone());
+    let yd = &ks * crackdamp::dense::col(&x.clone());
     let cr = set.cracks();
     let k = mat.k();
     for j in 0..n {

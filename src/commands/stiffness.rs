@@ -2,7 +2,7 @@
 
 use super::{CmdResult, MaterialArgs, flag_error, print_json, read_cracks};
 use crackdamp::influence::{skew_ratio, stiffness_raw_checked, symmetric_part};
-use nalgebra::DMatrix;
+use crackdamp::dense::Mat;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -17,7 +17,7 @@ pub struct Args {
     pub json: bool,
 }
 
-fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
+fn rows(m: &Mat<f64>) -> Vec<Vec<f64>> {
     (0..m.nrows())
         .map(|r| m.row(r).iter().copied().collect())
         .collect()
@@ -50,7 +50,11 @@ pub fn run(a: &Args) -> CmdResult {
         println!("n = {}, kappa = {}, k = {}", set.len(), mat.kappa(), mat.k());
         println!("skew ratio ||K-K^T||_F/||K+K^T||_F = {skew:.3e}");
         if set.len() <= 6 {
-            println!("raw K (rows [Q;P], columns [v;w]):\n{raw:.6}");
+            println!("raw K (rows [Q;P], columns [v;w]):");
+            for r in rows(&raw) {
+                let cells: Vec<String> = r.iter().map(|x| format!("{x:>12.6}")).collect();
+                println!("  [{}]", cells.join(" "));
+            }
         } else {
             println!(
                 "(use --json for the {}x{} matrices)",

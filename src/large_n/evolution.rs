@@ -7,7 +7,7 @@
 use super::LargeOptions;
 use super::operator::SparseStiffness;
 use crate::solver::{Evolver, Leg, SegmentFailure, SegmentReport, TraceSink};
-use nalgebra::DVector;
+use crate::dense::{Col, ColExt};
 
 /// Length (steps) of the first far-field block of a segment (at most `far_every`).
 pub const FIRST_BLOCK: usize = 2;
@@ -519,9 +519,9 @@ impl Evolver for LargeEvolver<'_> {
     /// step's Gauss–Seidel iteration does not converge in `max_sweeps` sweeps.
     fn segment(
         &mut self,
-        x: &mut DVector<f64>,
-        fa: &DVector<f64>,
-        fb: &DVector<f64>,
+        x: &mut Col<f64>,
+        fa: &Col<f64>,
+        fb: &Col<f64>,
         ga: f64,
         gb: f64,
         _trace: &mut dyn TraceSink,
@@ -555,7 +555,7 @@ impl Evolver for LargeEvolver<'_> {
             self.fscale,
             &mut rep,
         );
-        x.copy_from_slice(&evo.x);
+        x.as_mut_slice().copy_from_slice(&evo.x);
         result.map(|_| rep)
     }
 }

@@ -75,7 +75,7 @@ use crate::loading::{LoadCase, nodal_forces};
 use crate::material::Material;
 use crate::solver::cycle::{CycleResult, LoadProgram, Protocol, StressPath, check_lambda, run_protocol};
 use crate::solver::{NoTrace, Operator, SegmentFailure};
-use nalgebra::DVector;
+use crate::dense::ColExt;
 use serde::Serialize;
 use std::time::Instant;
 
@@ -315,8 +315,8 @@ impl LargeProblem {
     /// problem's internal node order.
     pub fn proportional(&self, lambda: f64) -> Result<LoadProgram, InputError> {
         check_lambda(lambda)?;
-        let f0 = DVector::from_column_slice(&self.mean_load);
-        let f1 = DVector::from_column_slice(&self.amplitude);
+        let f0 = crate::dense::col(&self.mean_load);
+        let f1 = crate::dense::col(&self.amplitude);
         Ok(LoadProgram::proportional_forces(&f0, &f1, lambda))
     }
 

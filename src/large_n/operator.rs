@@ -73,10 +73,10 @@ use crate::geometry::CrackSet;
 use crate::influence::{FAR_FIELD_C, pair, pair_far_field};
 use crate::material::Material;
 use crate::spatial::Grid;
-use nalgebra::{Complex, DMatrix};
+use crate::dense::Mat;
 use rayon::prelude::*;
 
-type C64 = Complex<f64>;
+type C64 = faer::c64;
 
 /// Default accuracy parameter (per-coefficient relative error bound, module doc).
 pub const DEFAULT_EPS: f64 = 0.1;
@@ -235,7 +235,7 @@ impl SparseStiffness {
     /// no far field. For validating the large-N solver against the exact one on the same
     /// matrix. Errors unless the diagonal is `k` (the same for all 2N entries, to 1e-12
     /// relative) and `B_jj = D_jj = 0` (the crack model's Eq. 34).
-    pub fn from_dense(ks: &DMatrix<f64>) -> Result<Self, InputError> {
+    pub fn from_dense(ks: &Mat<f64>) -> Result<Self, InputError> {
         let m = ks.nrows();
         if m == 0 || m != ks.ncols() || !m.is_multiple_of(2) {
             return Err(InputError::invalid("stiffness", "must be square 2N×2N"));
@@ -428,7 +428,7 @@ impl SparseStiffness {
 
     /// The operator as a dense 2N×2N matrix (column `c` = `K̃ e_c`), for validation on
     /// small N only: O(N²) memory and 2N operator applications.
-    pub fn to_dense(&self) -> DMatrix<f64> {
+    pub fn to_dense(&self) -> Mat<f64> {
         let m = 2 * self.n;
         let cols: Vec<Vec<f64>> = (0..m)
             .into_par_iter()
@@ -438,7 +438,7 @@ impl SparseStiffness {
                 self.apply(&e)
             })
             .collect();
-        DMatrix::from_fn(m, m, |r, c| cols[c][r])
+        Mat::from_fn(m, m, |r, c| cols[c][r])
     }
 }
 

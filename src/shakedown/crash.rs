@@ -58,8 +58,8 @@ impl CouplingOps {
             }
             return u;
         }
-        let ft = DVector::from_iterator(model.n, t.iter().zip(&model.f).map(|(t, f)| t * f));
-        let w = &model.dt * ft;
+        let ft: Vec<f64> = t.iter().zip(&model.f).map(|(t, f)| t * f).collect();
+        let w = crate::dense::mat_vec(model.dt.as_ref(), &ft);
         let mut col = faer::Col::<f64>::from_fn(model.n, |i| w[i]);
         self.llt.solve_in_place(col.as_mut().as_mat_mut());
         col.iter().copied().collect()

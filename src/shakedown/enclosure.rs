@@ -33,9 +33,8 @@ pub fn a_priori_bounds(sys: &FrictionSystem) -> Option<AprioriBounds> {
 /// ([`a_priori_bounds`]).
 pub(crate) fn enclosure_bounds(model: &Model, v_ref: &[f64]) -> Option<AprioriBounds> {
     let n = model.n;
-    let vr = DVector::from_column_slice(v_ref);
-    let av = &model.a * &vr;
-    let dv = &model.d * &vr;
+    let av = crate::dense::mat_vec(model.a.as_ref(), v_ref);
+    let dv = crate::dense::mat_vec(model.d.as_ref(), v_ref);
     // Larger slack of v_ref at λ = 0 per node (contact rows of frictionless nodes do not
     // bound |A z| and are not needed).
     let s: Vec<f64> = (0..n)
@@ -45,31 +44,31 @@ pub(crate) fn enclosure_bounds(model: &Model, v_ref: &[f64]) -> Option<AprioriBo
             sp.max(sm).max(0.0)
         })
         .collect();
-    let nmat = DMatrix::from_fn(n, n, |i, l| {
+    let nmat = Mat::from_fn(n, n, |i, l| {
         let off = if i == l { 0.0 } else { model.a[(i, l)].abs() };
         off + model.f[i] * model.d[(i, l)].abs()
     });
     let diag: Vec<f64> = (0..n).map(|i| model.a[(i, i)]).collect();
     let mut rho = 0.0_f64;
     for i in 0..n {
-        rho = rho.max(nmat.row(i).sum() / diag[i]);
+        rho = rho.max((0..n).map(|l| nmat[(i, l)]).sum::<f64>() / diag[i]);
     }
     if rho.is_nan() || rho >= 1.0 {
         return None;
     }
     let r0 = (0..n).map(|i| s[i] / diag[i]).fold(0.0_f64, f64::max) / (1.0 - rho);
-    let mut r = DVector::from_element(n, r0);
-    let sv = DVector::from_vec(s);
+    let mut r = crate::dense::col_full(n, r0);
+    let sv = crate::dense::col(&s);
     for _ in 0..200 {
-        let nr = &nmat * &r;
-        let next = DVector::from_fn(n, |i, _| (sv[i] + nr[i]) / diag[i]);
-        let change = (&r - &next).amax();
+        let nr = nmat.mul_vec(&r);
+        let next = Col::from_fn(n, |i| (sv[i] + nr[i]) / diag[i]);
+        let change = r.iter().zip(next.iter()).fold(0.0, |m: f64, (a, b)| m.max((a - b).abs()));
         r = next;
         if change <= 1e-6 * r.amax().max(f64::MIN_POSITIVE) {
             break;
         }
     }
-    let dabs_r = DVector::from_fn(n, |j, _| {
+    let dabs_r = Col::from_fn(n, |j| {
         (0..n).map(|l| model.d[(j, l)].abs() * r[l]).sum::<f64>()
     });
     let mut lambda2_upper = f64::INFINITY;

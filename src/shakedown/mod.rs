@@ -166,7 +166,7 @@ use crate::loading::LoadCase;
 use crate::material::Material;
 use crate::solver::auto::{BoundsChoice, BoundsModel};
 use crate::system::{Coupling, FrictionSystem};
-use nalgebra::{DMatrix, DVector};
+use crate::dense::{Col, ColExt, Mat, MatExt};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::sync::Mutex;

@@ -8,9 +8,9 @@ pub(crate) struct Model {
     pub(crate) ks: f64,
     pub(crate) fs: f64,
     /// `A` (symmetric), `D` and `Dᵀ`, unscaled.
-    pub(crate) a: DMatrix<f64>,
-    pub(crate) d: DMatrix<f64>,
-    pub(crate) dt: DMatrix<f64>,
+    pub(crate) a: Mat<f64>,
+    pub(crate) d: Mat<f64>,
+    pub(crate) dt: Mat<f64>,
     pub(crate) f: Vec<f64>,
     pub(crate) q0: Vec<f64>,
     pub(crate) p0: Vec<f64>,
@@ -28,9 +28,9 @@ impl Model {
     pub(crate) fn new(sys: &FrictionSystem) -> Model {
         let n = sys.n();
         let ks_mat = &sys.stiffness;
-        let a = ks_mat.view((0, 0), (n, n)).into_owned();
-        let d = ks_mat.view((n, 0), (n, n)).into_owned();
-        let dt = d.transpose();
+        let a = ks_mat.submatrix(0, 0, n, n).to_owned();
+        let d = ks_mat.submatrix(n, 0, n, n).to_owned();
+        let dt = d.transpose().to_owned();
         let f = sys.friction.clone();
         let q0: Vec<f64> = (0..n).map(|j| sys.mean_load[j]).collect();
         let p0: Vec<f64> = (0..n).map(|j| sys.mean_load[n + j]).collect();
@@ -65,7 +65,7 @@ impl Model {
     /// rows (principal submatrices of `A` and `D`, the same scales).
     pub(crate) fn subset(&self, idx: &[usize]) -> Model {
         let pick = |x: &[f64]| -> Vec<f64> { idx.iter().map(|&i| x[i]).collect() };
-        let sub = |m: &DMatrix<f64>| DMatrix::from_fn(idx.len(), idx.len(), |i, l| m[(idx[i], idx[l])]);
+        let sub = |m: &Mat<f64>| Mat::from_fn(idx.len(), idx.len(), |i, l| m[(idx[i], idx[l])]);
         let f = pick(&self.f);
         Model {
             n: idx.len(),
@@ -128,9 +128,8 @@ impl Model {
 
     /// Forces `(Q, P)` at slip `v`, `λ`, `g`.
     pub(crate) fn forces(&self, v: &[f64], lambda: f64, g: f64) -> (Vec<f64>, Vec<f64>) {
-        let vv = DVector::from_column_slice(v);
-        let av = &self.a * &vv;
-        let dv = &self.d * &vv;
+        let av = crate::dense::mat_vec(self.a.as_ref(), v);
+        let dv = crate::dense::mat_vec(self.d.as_ref(), v);
         let q = (0..self.n)
             .map(|j| self.q0[j] + lambda * g * self.q1[j] + av[j])
             .collect();

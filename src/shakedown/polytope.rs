@@ -6,9 +6,9 @@ use super::*;
 #[derive(Debug, Clone)]
 pub struct SlipPolytope {
     /// Row matrix (rows × N).
-    pub g: DMatrix<f64>,
+    pub g: Mat<f64>,
     /// Right-hand side.
-    pub h: DVector<f64>,
+    pub h: Col<f64>,
     /// What each row is.
     pub rows: Vec<PolytopeRow>,
 }
@@ -39,7 +39,7 @@ pub enum RowKind {
 impl SlipPolytope {
     /// Largest violation `max_r (G v − h)_r` (≤ 0 inside).
     pub fn max_violation(&self, v: &[f64]) -> f64 {
-        let gv = &self.g * DVector::from_column_slice(v);
+        let gv = crate::dense::mat_vec(self.g.as_ref(), v);
         (0..self.h.len())
             .map(|r| gv[r] - self.h[r])
             .fold(f64::NEG_INFINITY, f64::max)
@@ -103,8 +103,8 @@ pub fn admissible_slip_polytope(
         }
     }
     Ok(SlipPolytope {
-        g: DMatrix::from_row_slice(rows.len(), n, &gmat),
-        h: DVector::from_vec(h),
+        g: crate::dense::mat_from_rows(rows.len(), n, &gmat),
+        h: crate::dense::col(&h),
         rows,
     })
 }

@@ -110,7 +110,7 @@ fn multi_source_crash_matches_single_source() {
 fn lu_and_eta_updates_solve_exactly() {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
     let n = 37;
-    let bm = DMatrix::<f64>::from_fn(n, n, |i, j| {
+    let bm = Mat::<f64>::from_fn(n, n, |i, j| {
         rng.random_range(-1.0..1.0) + if i == j { 3.0 } else { 0.0 }
     });
     let rowmajor: Vec<f64> = (0..n * n).map(|k| bm[(k / n, k % n)]).collect();
@@ -120,9 +120,9 @@ fn lu_and_eta_updates_solve_exactly() {
     lu.solve(&mut x);
     let mut z = b.clone();
     lu.solve_t(&mut z);
-    let bv = DVector::from_vec(b.clone());
-    let rx = &bm * DVector::from_vec(x) - &bv;
-    let rz = bm.transpose() * DVector::from_vec(z) - &bv;
+    let bv = crate::dense::col(&b);
+    let rx = &bm * crate::dense::col(&x) - &bv;
+    let rz = bm.transpose() * crate::dense::col(&z) - &bv;
     // Backward-stable LU of a well-conditioned 37×37 matrix: residual ~1e-15.
     assert!(
         rx.amax() < 1e-12 && rz.amax() < 1e-12,
@@ -147,8 +147,8 @@ fn lu_and_eta_updates_solve_exactly() {
     fac.solve(&mut x);
     let mut z = b.clone();
     fac.solve_t(&mut z);
-    let rx = &cur * DVector::from_vec(x) - &bv;
-    let rz = cur.transpose() * DVector::from_vec(z.clone()) - &bv;
+    let rx = &cur * crate::dense::col(&x) - &bv;
+    let rz = cur.transpose() * crate::dense::col(&z) - &bv;
     assert!(
         rx.amax() < 1e-10 && rz.amax() < 1e-10,
         "{} {}",

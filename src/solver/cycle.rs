@@ -44,7 +44,7 @@ use crate::error::InputError;
 use crate::geometry::CrackSet;
 use crate::loading::{Stress, nodal_forces};
 use crate::system::FrictionSystem;
-use nalgebra::DVector;
+use crate::dense::{Col, ColExt};
 use serde::Serialize;
 
 /// The protocol, as recorded in outputs.
@@ -165,9 +165,9 @@ pub fn check_lambda(lambda: f64) -> Result<(), InputError> {
 #[derive(Debug, Clone)]
 pub struct LoadProgram {
     /// External forces at the start (g = 0).
-    pub start: DVector<f64>,
+    pub start: Col<f64>,
     /// Cycle vertices `(g, F)`, visited in order and closed back to the first.
-    pub vertices: Vec<(f64, DVector<f64>)>,
+    pub vertices: Vec<(f64, Col<f64>)>,
 }
 
 impl LoadProgram {
@@ -177,7 +177,7 @@ impl LoadProgram {
     }
 
     /// Proportional periodic loading from the mean forces `f0` and the amplitude `f1`.
-    pub fn proportional_forces(f0: &DVector<f64>, f1: &DVector<f64>, lambda: f64) -> Self {
+    pub fn proportional_forces(f0: &Col<f64>, f1: &Col<f64>, lambda: f64) -> Self {
         LoadProgram {
             start: f0.clone(),
             vertices: vec![(1.0, f0 + f1 * lambda), (-1.0, f0 - f1 * lambda)],
@@ -191,7 +191,7 @@ impl LoadProgram {
     /// two distinct directions.
     pub fn stress_path(set: &CrackSet, path: &StressPath, lambda: f64) -> Result<Self, InputError> {
         path.validate(lambda)?;
-        let vertices: Vec<(f64, DVector<f64>)> = path
+        let vertices: Vec<(f64, Col<f64>)> = path
             .scaled_vertices(lambda)
             .iter()
             .enumerate()
@@ -480,14 +480,14 @@ impl CycleResult {
 }
 
 /// True if `x = [v0; 0]` is admissible under external forces `f` (dense system).
-pub fn admissible(sys: &FrictionSystem, f: &DVector<f64>, x: &DVector<f64>) -> bool {
+pub fn admissible(sys: &FrictionSystem, f: &Col<f64>, x: &Col<f64>) -> bool {
     admissible_for(sys, f, x)
 }
 
 /// True if `x` is admissible under external forces `f`: `P ≥ 0` and `|Q| ≤ fP` to
 /// `1e-12 × ‖f‖∞` at every node. A huge friction coefficient (`fP` overflowing to ∞)
 /// admits every closed node.
-pub fn admissible_for(op: &dyn Operator, f: &DVector<f64>, x: &DVector<f64>) -> bool {
+pub fn admissible_for(op: &dyn Operator, f: &Col<f64>, x: &Col<f64>) -> bool {
     let n = op.n();
     let kx = op.apply(x.as_slice());
     let tol = 1e-12 * f.amax().max(f64::MIN_POSITIVE);
@@ -589,12 +589,12 @@ pub fn run_protocol(
     };
     let mut res = CycleResult::failed(n, None);
     res.active_margin = scales.active_margin(protocol.tol);
-    let mut x = DVector::zeros(2 * n);
+    let mut x = Col::zeros(2 * n);
     if let Some(v0) = v0 {
-        x.rows_mut(0, n).copy_from_slice(v0);
+        x.as_mut_slice()[..n].copy_from_slice(v0);
     }
     let mut events = 0usize;
-    let mut go = |x: &mut DVector<f64>, leg: Leg, a: (f64, &DVector<f64>), b: (f64, &DVector<f64>)| {
+    let mut go = |x: &mut Col<f64>, leg: Leg, a: (f64, &Col<f64>), b: (f64, &Col<f64>)| {
         ev.begin_leg(leg);
         ev.segment(x, a.1, b.1, a.0, b.0, trace)
     };
@@ -602,7 +602,7 @@ pub fn run_protocol(
     if !admissible_for(op, &program.start, &x) {
         res.initial_ramp_used = true;
         x.fill(0.0);
-        let zero = DVector::zeros(2 * n);
+        let zero = Col::zeros(2 * n);
         match go(&mut x, Leg::Ramp, (g0, &zero), (g0, &program.start)) {
             Ok(r) => {
                 res.w_initial += r.dissipation;

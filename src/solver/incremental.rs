@@ -65,7 +65,7 @@ use super::{Evolver, NodeState, SegmentFailure, SegmentReport, TraceRow, TraceSi
 use crate::error::InputError;
 use crate::lcp::{LcpStatus, LemkeOptions, lemke, solve_basis};
 use crate::system::FrictionSystem;
-use nalgebra::{DMatrix, DVector};
+use crate::dense::{Col, ColExt, Mat, MatExt};
 
 /// Work counters of the LCP solves.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -101,9 +101,9 @@ pub struct Incremental<'a> {
     steps_per_segment: usize,
     lemke: LemkeOptions,
     state_tol: f64,
-    m: DMatrix<f64>,
+    m: Mat<f64>,
     /// `M / unit`, the matrix the LCPs are solved with (`unit` a power of two near `k`).
-    m_unit: DMatrix<f64>,
+    m_unit: Mat<f64>,
     /// The power of two nearest the stiffness scale `k`.
     unit: f64,
     warm_start: bool,
@@ -124,30 +124,37 @@ impl<'a> Incremental<'a> {
     pub fn new(sys: &'a FrictionSystem, steps_per_segment: usize) -> Self {
         let n = sys.n();
         let ks = &sys.stiffness;
-        let a = ks.view((0, 0), (n, n));
-        let b = ks.view((0, n), (n, n));
-        let bt = ks.view((n, 0), (n, n));
-        let c = ks.view((n, n), (n, n));
-        let fd = DMatrix::from_diagonal(&DVector::from_vec(sys.friction.clone()));
-        let fc = &fd * c;
-        let fbt = &fd * bt;
-        let mut m = DMatrix::zeros(3 * n, 3 * n);
-        m.view_mut((0, 0), (n, n)).copy_from(&c);
-        m.view_mut((0, n), (n, n)).copy_from(&bt);
-        m.view_mut((0, 2 * n), (n, n)).copy_from(&(-bt));
-        m.view_mut((n, 0), (n, n)).copy_from(&(&fc + b));
-        m.view_mut((n, n), (n, n)).copy_from(&(&fbt + a));
-        m.view_mut((n, 2 * n), (n, n)).copy_from(&(-(&fbt + a)));
-        m.view_mut((2 * n, 0), (n, n)).copy_from(&(&fc - b));
-        m.view_mut((2 * n, n), (n, n)).copy_from(&(&fbt - a));
-        m.view_mut((2 * n, 2 * n), (n, n)).copy_from(&(-(&fbt - a)));
+        // Blocks of Ks = [[A, B], [Bᵀ, C]] and F = diag(f):
+        // M = [[C, Bᵀ, −Bᵀ], [FC + B, FBᵀ + A, −(FBᵀ + A)], [FC − B, FBᵀ − A, −(FBᵀ − A)]].
+        let f = &sys.friction;
+        let m = Mat::from_fn(3 * n, 3 * n, |r, col| {
+            let (bi, i) = (r / n, r % n);
+            let (bj, j) = (col / n, col % n);
+            let a = ks[(i, j)];
+            let b = ks[(i, n + j)];
+            let bt = ks[(n + i, j)];
+            let c = ks[(n + i, n + j)];
+            let fc = f[i] * c;
+            let fbt = f[i] * bt;
+            match (bi, bj) {
+                (0, 0) => c,
+                (0, 1) => bt,
+                (0, _) => -bt,
+                (1, 0) => fc + b,
+                (1, 1) => fbt + a,
+                (1, _) => -(fbt + a),
+                (_, 0) => fc - b,
+                (_, 1) => fbt - a,
+                _ => -(fbt - a),
+            }
+        });
         let unit = stiffness_unit(sys.k_scale());
         Incremental {
             sys,
             steps_per_segment: steps_per_segment.max(1),
             lemke: LemkeOptions::default(),
             state_tol: STATE_TOL,
-            m_unit: &m / unit,
+            m_unit: Mat::from_fn(3 * n, 3 * n, |i, j| m[(i, j)] / unit),
             unit,
             m,
             warm_start: true,
@@ -205,7 +212,7 @@ impl<'a> Incremental<'a> {
     }
 
     /// The constant LCP matrix `M` (3N×3N) of the module docs.
-    pub fn lcp_matrix(&self) -> &DMatrix<f64> {
+    pub fn lcp_matrix(&self) -> &Mat<f64> {
         &self.m
     }
 
@@ -228,13 +235,15 @@ impl<'a> Incremental<'a> {
     }
 
     /// `q` of the step LCP for forces `f` (length 2N) and the current slips `v`.
-    fn lcp_rhs(&self, f: &DVector<f64>, x: &DVector<f64>) -> DVector<f64> {
+    fn lcp_rhs(&self, f: &Col<f64>, x: &Col<f64>) -> Col<f64> {
         let n = self.sys.n();
         let ks = &self.sys.stiffness;
-        let v = x.rows(0, n);
-        let qt = f.rows(0, n) + ks.view((0, 0), (n, n)) * v;
-        let pt = f.rows(n, n) + ks.view((n, 0), (n, n)) * v;
-        let mut q = DVector::zeros(3 * n);
+        let v = &x.as_slice()[..n];
+        let kv = crate::dense::mat_vec(ks.submatrix(0, 0, n, n), v);
+        let kpv = crate::dense::mat_vec(ks.submatrix(n, 0, n, n), v);
+        let qt: Vec<f64> = (0..n).map(|j| f[j] + kv[j]).collect();
+        let pt: Vec<f64> = (0..n).map(|j| f[n + j] + kpv[j]).collect();
+        let mut q = Col::zeros(3 * n);
         for j in 0..n {
             let fj = self.sys.friction[j];
             q[j] = pt[j];
@@ -257,9 +266,9 @@ impl Evolver for Incremental<'_> {
     /// `LcpFailed` (at `ga`).
     fn segment(
         &mut self,
-        x: &mut DVector<f64>,
-        fa: &DVector<f64>,
-        fb: &DVector<f64>,
+        x: &mut Col<f64>,
+        fa: &Col<f64>,
+        fb: &Col<f64>,
         ga: f64,
         gb: f64,
         trace: &mut dyn TraceSink,
@@ -367,7 +376,7 @@ impl Evolver for Incremental<'_> {
                 x[j] += dv;
                 x[n + j] = z[j];
             }
-            let forces = &f + &self.sys.stiffness * &*x;
+            let forces = &f + &self.sys.stiffness.mul_vec(x);
             for j in 0..n {
                 let dv = z[n + j] - z[2 * n + j];
                 // An open node (w > 0) has P = 0 by complementarity: no dissipation,

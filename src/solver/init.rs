@@ -13,7 +13,7 @@
 
 use crate::error::InputError;
 use crate::system::FrictionSystem;
-use nalgebra::{DMatrix, DVector};
+use crate::dense::{Col, ColExt, Mat, MatExt};
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
 
@@ -21,9 +21,9 @@ use rand_distr::{Distribution, StandardNormal};
 #[derive(Debug, Clone)]
 pub struct SlipPolytope {
     /// Constraint rows (3N × N).
-    pub g: DMatrix<f64>,
+    pub g: Mat<f64>,
     /// Right-hand sides (3N).
-    pub h: DVector<f64>,
+    pub h: Col<f64>,
 }
 
 impl SlipPolytope {
@@ -31,8 +31,8 @@ impl SlipPolytope {
     pub fn at_mean_load(sys: &FrictionSystem) -> Self {
         let n = sys.n();
         let ks = &sys.stiffness;
-        let mut g = DMatrix::zeros(3 * n, n);
-        let mut h = DVector::zeros(3 * n);
+        let mut g = Mat::zeros(3 * n, n);
+        let mut h = Col::zeros(3 * n);
         for j in 0..n {
             let f = sys.friction[j];
             let (q0, p0) = (sys.mean_load[j], sys.mean_load[n + j]);
@@ -50,16 +50,16 @@ impl SlipPolytope {
     }
 
     /// Slack `h − G v` (all positive inside).
-    pub fn slack(&self, v: &DVector<f64>) -> DVector<f64> {
-        &self.h - &self.g * v
+    pub fn slack(&self, v: &Col<f64>) -> Col<f64> {
+        &self.h - &self.g.mul_vec(v)
     }
 }
 
 /// Hit-and-run sampler of the admissible initial slips.
 pub struct SlipSampler {
     poly: SlipPolytope,
-    v: DVector<f64>,
-    slack: DVector<f64>,
+    v: Col<f64>,
+    slack: Col<f64>,
     thin: usize,
     steps: usize,
 }
@@ -76,9 +76,9 @@ impl SlipSampler {
         rng: &mut impl Rng,
     ) -> Result<Self, InputError> {
         let n = sys.n();
-        let a = sys.stiffness.view((0, 0), (n, n)).clone_owned();
-        let q0 = sys.mean_load.rows(0, n).clone_owned();
-        let v = a.lu().solve(&(-q0)).ok_or_else(|| {
+        let a = sys.stiffness.submatrix(0, 0, n, n).to_owned();
+        let minus_q0: Vec<f64> = (0..n).map(|j| -sys.mean_load[j]).collect();
+        let v = crate::dense::solve_checked(&a, &minus_q0, 0.0).ok_or_else(|| {
             InputError::invalid("--init random", "the slip block A of the stiffness is singular")
         })?;
         let poly = SlipPolytope::at_mean_load(sys);
@@ -109,8 +109,8 @@ impl SlipSampler {
 
     fn step(&mut self, rng: &mut impl Rng) {
         let n = self.v.len();
-        let d = DVector::from_fn(n, |_, _| StandardNormal.sample(rng));
-        let gd = &self.poly.g * &d;
+        let d = Col::from_fn(n, |_| StandardNormal.sample(rng));
+        let gd = self.poly.g.mul_vec(&d);
         // Chord: slack − t gd ≥ 0.
         let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
         for (s, c) in self.slack.iter().zip(gd.iter()) {
@@ -124,8 +124,8 @@ impl SlipSampler {
             return; // unbounded or degenerate direction: stay (keeps the chain valid)
         }
         let t = lo + (hi - lo) * rng.random::<f64>();
-        self.v.axpy(t, &d, 1.0);
-        self.slack.axpy(-t, &gd, 1.0);
+        self.v.axpy(t, &d);
+        self.slack.axpy(-t, &gd);
         // Re-synchronise the slack every 64 steps to stop round-off drift.
         self.steps += 1;
         if self.steps.is_multiple_of(64) {

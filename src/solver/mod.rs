@@ -24,7 +24,7 @@ pub mod incremental;
 pub mod init;
 
 use crate::system::FrictionSystem;
-use nalgebra::DVector;
+use crate::dense::{Col, ColExt};
 use serde::Serialize;
 
 /// State of one node during a piece of the evolution.
@@ -219,9 +219,7 @@ impl Operator for FrictionSystem {
         &self.friction
     }
     fn apply(&self, x: &[f64]) -> Vec<f64> {
-        (&self.stiffness * DVector::from_column_slice(x))
-            .as_slice()
-            .to_vec()
+        crate::dense::mat_vec(self.stiffness.as_ref(), x).as_slice().to_vec()
     }
 }
 
@@ -237,9 +235,9 @@ pub trait Evolver {
     #[allow(clippy::too_many_arguments)]
     fn segment(
         &mut self,
-        x: &mut DVector<f64>,
-        fa: &DVector<f64>,
-        fb: &DVector<f64>,
+        x: &mut Col<f64>,
+        fa: &Col<f64>,
+        fb: &Col<f64>,
         ga: f64,
         gb: f64,
         trace: &mut dyn TraceSink,

@@ -30,7 +30,7 @@ use crate::solver::exact::Exact;
 use crate::solver::incremental::Incremental;
 use crate::solver::{Evolver, NoTrace, NodeState, TraceRow};
 use crate::system::FrictionSystem;
-use nalgebra::DVector;
+use crate::dense::MatExt;
 
 /// One steady cycle `g: 1 → −1 → 1` of a proportional load, traced.
 #[derive(Debug, Clone)]
@@ -67,7 +67,7 @@ pub fn steady_cycle(
         ));
     }
     let n = sys.n();
-    let mut x = DVector::from_column_slice(&run.state_at_g1);
+    let mut x = crate::dense::col(&run.state_at_g1);
     let (f_up, f_down) = (&prog.vertices[0].1, &prog.vertices[1].1);
     let mut rows: Vec<TraceRow> = Vec::new();
     let mut ev: Box<dyn Evolver + '_> = match opts.method {
@@ -79,13 +79,13 @@ pub fn steady_cycle(
     let turn = rows.len();
     ev.segment(&mut x, f_down, f_up, -1.0, 1.0, &mut rows)
         .map_err(|e| format!("λ = {lambda}: traced cycle failed: {e:?}"))?;
-    let x0 = DVector::from_column_slice(&run.state_at_g1);
+    let x0 = crate::dense::col(&run.state_at_g1);
     let first = TraceRow {
         g: 1.0,
         states: rows
             .first()
             .map_or_else(|| vec![NodeState::Stick; n], |r| r.states.clone()),
-        forces: (f_up + &sys.stiffness * &x0).iter().copied().collect(),
+        forces: (f_up + &sys.stiffness.mul_vec(&x0)).iter().copied().collect(),
         x: run.state_at_g1.clone(),
         dissipation: 0.0,
     };

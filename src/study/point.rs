@@ -9,6 +9,7 @@
 //! merge) gives the same tables as the computed one.
 
 use super::plan::{Group, Plan, Point};
+use crate::dense::ColExt;
 use crate::solver::NoTrace;
 use crate::solver::cycle::{CycleOptions, LoadProgram, Method, RunStatus, StressPath, run_cycles};
 use crate::solver::init::SlipSampler;
@@ -285,7 +286,7 @@ fn uncoupled_path_w(
     }
     // The diagonal of Ks is k for every crack: each crack alone (Appendix A).
     let diag = FrictionSystem {
-        stiffness: nalgebra::DMatrix::from_diagonal(&sys.stiffness.diagonal()),
+        stiffness: crate::dense::mat_diagonal(&(0..sys.stiffness.nrows()).map(|i| sys.stiffness[(i, i)]).collect::<Vec<_>>()),
         ..sys.clone()
     };
     let r = run_cycles(&diag, prog, None, opts, &mut NoTrace);

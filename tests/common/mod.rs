@@ -2,7 +2,7 @@
 #![allow(dead_code)]
 
 use crackdamp::geometry::{Crack, CrackSet};
-use nalgebra::{DMatrix, DVector};
+use crackdamp::dense::{Col, ColExt, Mat, MatExt};
 use rand::{Rng, SeedableRng};
 
 /// Seeded RNG.
@@ -37,8 +37,8 @@ pub fn random_set(n: usize, abar: f64, seed: u64) -> CrackSet {
 
 /// A random symmetric positive definite stiffness 2N×2N with diagonal `k` and
 /// off-diagonal entries uniform in ±`c` (diagonally dominant for small c).
-pub fn random_stiffness(n: usize, k: f64, c: f64, r: &mut impl Rng) -> DMatrix<f64> {
-    let mut a = DMatrix::<f64>::from_fn(2 * n, 2 * n, |_, _| r.random_range(-c..c));
+pub fn random_stiffness(n: usize, k: f64, c: f64, r: &mut impl Rng) -> Mat<f64> {
+    let mut a = Mat::<f64>::from_fn(2 * n, 2 * n, |_, _| r.random_range(-c..c));
     a = (&a + a.transpose()) * 0.5;
     for i in 0..2 * n {
         a[(i, i)] = k;
@@ -53,14 +53,14 @@ pub fn random_loads(
     p_lo: f64,
     p_hi: f64,
     r: &mut impl Rng,
-) -> (DVector<f64>, DVector<f64>) {
-    let f0 = DVector::from_fn(2 * n, |i, _| {
+) -> (Col<f64>, Col<f64>) {
+    let f0 = Col::from_fn(2 * n, |i| {
         if i < n {
             r.random_range(-q0..=q0)
         } else {
             r.random_range(p_lo..p_hi)
         }
     });
-    let f1 = DVector::from_fn(2 * n, |_, _| r.random_range(-1.0..1.0));
+    let f1 = Col::from_fn(2 * n, |_| r.random_range(-1.0..1.0));
     (f0, f1)
 }

@@ -7,10 +7,9 @@
 pub mod error_bound;
 mod passes;
 
-use nalgebra::Complex;
 use rayon::prelude::*;
 
-pub(crate) type C64 = Complex<f64>;
+pub(crate) type C64 = faer::c64;
 
 /// The three Eq. (39) fields at one target (module doc of [`crate::large_n::operator`]).
 #[derive(Debug, Clone, Copy, Default)]

@@ -89,6 +89,7 @@
 //! `gap = 1e-4`, N = 10⁴ takes a few LPs and about 100 MB. Direct evaluation of the model
 //! is O(N²) time and O(N) memory. Measurements: `docs/performance.md` (shakedown section).
 
+use crate::dense::ColExt;
 use crate::error::InputError;
 use crate::geometry::CrackSet;
 use crate::influence::pair_far_field;
@@ -615,13 +616,11 @@ pub fn lambda2_dense(sys: &FrictionSystem) -> Result<Lambda2Result, InputError> 
     let d = dense_data(sys);
     let ks = &sys.stiffness;
     let apply = |x: &[f64]| {
-        let xv = nalgebra::DVector::from_column_slice(x);
-        (ks * xv).as_slice().to_vec()
+        crate::dense::mat_vec(ks.as_ref(), x).as_slice().to_vec()
     };
     // A system may carry a non-symmetric stiffness: the dual certificate uses Kᵀ.
     let apply_t = |x: &[f64]| {
-        let xv = nalgebra::DVector::from_column_slice(x);
-        ks.tr_mul(&xv).as_slice().to_vec()
+        (0..ks.ncols()).map(|j| crate::dense::dot(ks.col_as_slice(j), x)).collect::<Vec<f64>>()
     };
     let ops = Ops {
         apply: &apply,
@@ -662,8 +661,7 @@ mod tests {
         let d = dense_data(&sys);
         let ks = &sys.stiffness;
         let apply = |x: &[f64]| {
-            let xv = nalgebra::DVector::from_column_slice(x);
-            (ks * xv).as_slice().to_vec()
+            crate::dense::mat_vec(ks.as_ref(), x).as_slice().to_vec()
         };
         let ops = Ops {
             apply: &apply,

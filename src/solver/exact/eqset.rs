@@ -12,7 +12,7 @@
 //! rebuild (LU, O(m³)) happens every `refresh_every` updates, when the set is emptied, and
 //! whenever the caller sees a residual of the equalities above its tolerance.
 
-use nalgebra::{DMatrix, DVector};
+use crate::dense::{Col, ColExt, Mat, mat_amax, mat_mul};
 
 /// A row combination `c1 e_{i1} + c2 e_{i2}` of the force vector.
 #[derive(Debug, Clone, Copy)]
@@ -57,10 +57,10 @@ impl Row {
         }
     }
 
-    pub(super) fn dot(&self, v: &DVector<f64>) -> f64 {
+    pub(super) fn dot(&self, v: &Col<f64>) -> f64 {
         self.c1 * v[self.i1] + self.c2 * v[self.i2]
     }
-    pub(super) fn dot_col(&self, ks: &DMatrix<f64>, col: usize) -> f64 {
+    pub(super) fn dot_col(&self, ks: &Mat<f64>, col: usize) -> f64 {
         self.c1 * ks[(self.i1, col)] + self.c2 * ks[(self.i2, col)]
     }
 }
@@ -77,7 +77,7 @@ pub(super) struct Pair {
 #[derive(Debug, Clone)]
 pub(super) struct EqSet {
     pub(super) pairs: Vec<Pair>,
-    pub(super) inv: DMatrix<f64>,
+    pub(super) inv: Mat<f64>,
     pub(super) updates: usize,
 }
 
@@ -88,18 +88,18 @@ impl EqSet {
     pub(super) fn empty() -> Self {
         EqSet {
             pairs: Vec::new(),
-            inv: DMatrix::zeros(0, 0),
+            inv: Mat::zeros(0, 0),
             updates: 0,
         }
     }
 
-    fn g(&self, ks: &DMatrix<f64>, r: &Pair, c: &Pair) -> f64 {
+    fn g(&self, ks: &Mat<f64>, r: &Pair, c: &Pair) -> f64 {
         r.row.dot_col(ks, c.col)
     }
 
-    pub(super) fn rebuild(&mut self, ks: &DMatrix<f64>) -> Result<(), Singular> {
+    pub(super) fn rebuild(&mut self, ks: &Mat<f64>) -> Result<(), Singular> {
         let m = self.pairs.len();
-        let g = DMatrix::from_fn(m, m, |r, c| self.g(ks, &self.pairs[r], &self.pairs[c]));
+        let g = Mat::from_fn(m, m, |r, c| self.g(ks, &self.pairs[r], &self.pairs[c]));
         self.inv = invert(g)?;
         self.updates = 0;
         Ok(())
@@ -108,12 +108,7 @@ impl EqSet {
     /// Bordering update: append `new` pairs. With `G' = [[G, b], [c, d]]` and the Schur
     /// complement `S = d − c G⁻¹ b`:
     /// `G'⁻¹ = [[G⁻¹ + G⁻¹b S⁻¹ cG⁻¹, −G⁻¹b S⁻¹], [−S⁻¹ cG⁻¹, S⁻¹]]`, O(m² k) in place.
-    pub(super) fn add(
-        &mut self,
-        ks: &DMatrix<f64>,
-        new: &[Pair],
-        refresh_every: usize,
-    ) -> Result<(), Singular> {
+    pub(super) fn add(&mut self, ks: &Mat<f64>, new: &[Pair], refresh_every: usize) -> Result<(), Singular> {
         if new.is_empty() {
             return Ok(());
         }
@@ -123,34 +118,36 @@ impl EqSet {
             self.pairs.extend_from_slice(new);
             return self.rebuild(ks);
         }
-        let b = DMatrix::from_fn(m, k, |r, c| self.g(ks, &self.pairs[r], &new[c]));
-        let c = DMatrix::from_fn(k, m, |r, cc| self.g(ks, &new[r], &self.pairs[cc]));
-        let d = DMatrix::from_fn(k, k, |r, cc| self.g(ks, &new[r], &new[cc]));
-        let mut inv_b = DMatrix::zeros(m, k);
+        let b = Mat::from_fn(m, k, |r, c| self.g(ks, &self.pairs[r], &new[c]));
+        let c = Mat::from_fn(k, m, |r, cc| self.g(ks, &new[r], &self.pairs[cc]));
+        let d = Mat::from_fn(k, k, |r, cc| self.g(ks, &new[r], &new[cc]));
+        let mut inv_b = Mat::zeros(m, k);
         for t in 0..k {
-            let col = mat_vec(&self.inv, b.column(t).as_slice());
-            inv_b.column_mut(t).copy_from_slice(&col);
+            let col = mat_vec(&self.inv, b.col_as_slice(t));
+            inv_b.col_as_slice_mut(t).copy_from_slice(&col);
         }
-        let mut c_inv = DMatrix::zeros(k, m);
+        let mut c_inv = Mat::zeros(k, m);
         for t in 0..k {
-            let row: Vec<f64> = c.row(t).iter().copied().collect();
+            let row: Vec<f64> = (0..m).map(|j| c[(t, j)]).collect();
             let v = vec_mat(&row, &self.inv);
             for (j, x) in v.into_iter().enumerate() {
                 c_inv[(t, j)] = x;
             }
         }
-        let s_inv = invert(d - &c * &inv_b)?;
-        let left = &inv_b * &s_inv; // G⁻¹b S⁻¹, m×k
-        let bottom = &s_inv * &c_inv; // S⁻¹ cG⁻¹, k×m
+        let c_inv_b = mat_mul(c.as_ref(), inv_b.as_ref());
+        let s_inv = invert(Mat::from_fn(k, k, |i, j| d[(i, j)] - c_inv_b[(i, j)]))?;
+        let left = mat_mul(inv_b.as_ref(), s_inv.as_ref()); // G⁻¹b S⁻¹, m×k
+        let bottom = mat_mul(s_inv.as_ref(), c_inv.as_ref()); // S⁻¹ cG⁻¹, k×m
         for t in 0..k {
-            self.inv.ger(1.0, &left.column(t), &c_inv.row(t).transpose(), 1.0);
+            rank1(&mut self.inv, 1.0, left.col_as_slice(t), |j| c_inv[(t, j)]);
         }
-        let inv = std::mem::replace(&mut self.inv, DMatrix::zeros(0, 0));
-        let mut inv = inv.resize(m + k, m + k, 0.0);
-        inv.view_mut((0, m), (m, k)).copy_from(&(-left));
-        inv.view_mut((m, 0), (k, m)).copy_from(&(-bottom));
-        inv.view_mut((m, m), (k, k)).copy_from(&s_inv);
-        self.inv = inv;
+        let old = std::mem::replace(&mut self.inv, Mat::zeros(0, 0));
+        self.inv = Mat::from_fn(m + k, m + k, |i, j| match (i < m, j < m) {
+            (true, true) => old[(i, j)],
+            (true, false) => -left[(i, j - m)],
+            (false, true) => -bottom[(i - m, j)],
+            (false, false) => s_inv[(i - m, j - m)],
+        });
         self.pairs.extend_from_slice(new);
         self.updates += 1;
         Ok(())
@@ -159,12 +156,7 @@ impl EqSet {
     /// Schur-complement downdate: drop every pair of `node`. The dropped slots are swapped
     /// to the end (rows and columns of the inverse together), then the inverse of the kept
     /// block is `P − Q T⁻¹ R` with the blocks of the old inverse, O(m² k) in place.
-    pub(super) fn remove_node(
-        &mut self,
-        ks: &DMatrix<f64>,
-        node: usize,
-        refresh_every: usize,
-    ) -> Result<(), Singular> {
+    pub(super) fn remove_node(&mut self, ks: &Mat<f64>, node: usize, refresh_every: usize) -> Result<(), Singular> {
         let k = self.pairs.iter().filter(|p| p.node == node).count();
         if k == 0 {
             return Ok(());
@@ -182,22 +174,20 @@ impl EqSet {
                 end -= 1;
                 if s != end {
                     self.pairs.swap(s, end);
-                    self.inv.swap_rows(s, end);
-                    self.inv.swap_columns(s, end);
+                    swap_rows_and_columns(&mut self.inv, s, end);
                 }
             } else {
                 s += 1;
             }
         }
         let keep = m - k;
-        let q = self.inv.view((0, keep), (keep, k)).clone_owned();
-        let r = self.inv.view((keep, 0), (k, keep)).clone_owned();
-        let t_inv = invert(self.inv.view((keep, keep), (k, k)).clone_owned())?;
-        let qt = &q * &t_inv;
-        let inv = std::mem::replace(&mut self.inv, DMatrix::zeros(0, 0));
-        let mut inv = inv.resize(keep, keep, 0.0);
+        let q = self.inv.submatrix(0, keep, keep, k).to_owned();
+        let r = self.inv.submatrix(keep, 0, k, keep).to_owned();
+        let t_inv = invert(self.inv.submatrix(keep, keep, k, k).to_owned())?;
+        let qt = mat_mul(q.as_ref(), t_inv.as_ref());
+        let mut inv = self.inv.submatrix(0, 0, keep, keep).to_owned();
         for t in 0..k {
-            inv.ger(-1.0, &qt.column(t), &r.row(t).transpose(), 1.0);
+            rank1(&mut inv, -1.0, qt.col_as_slice(t), |j| r[(t, j)]);
         }
         self.inv = inv;
         self.pairs.truncate(keep);
@@ -206,22 +196,45 @@ impl EqSet {
     }
 
     /// `−G⁻¹ (row_r · v)_r`.
-    pub(super) fn solve_neg(&self, rhs: impl Fn(&Row) -> f64) -> DVector<f64> {
+    pub(super) fn solve_neg(&self, rhs: impl Fn(&Row) -> f64) -> Col<f64> {
         let b: Vec<f64> = self.pairs.iter().map(|p| -rhs(&p.row)).collect();
-        DVector::from_vec(mat_vec(&self.inv, &b))
+        let mut out = Col::zeros(b.len());
+        out.as_mut_slice().copy_from_slice(&mat_vec(&self.inv, &b));
+        out
+    }
+}
+
+/// `A ← A + alpha x yᵀ` (`y_j` given by `y(j)`), one column axpy at a time.
+fn rank1(a: &mut Mat<f64>, alpha: f64, x: &[f64], y: impl Fn(usize) -> f64) {
+    for j in 0..a.ncols() {
+        let s = alpha * y(j);
+        for (aij, xi) in a.col_as_slice_mut(j).iter_mut().zip(x) {
+            *aij += s * xi;
+        }
+    }
+}
+
+/// Swap rows `a, b` and columns `a, b` of a square matrix (a symmetric permutation).
+fn swap_rows_and_columns(m: &mut Mat<f64>, a: usize, b: usize) {
+    for j in 0..m.ncols() {
+        let col = m.col_as_slice_mut(j);
+        col.swap(a, b);
+    }
+    let n = m.nrows();
+    for i in 0..n {
+        let t = m[(i, a)];
+        m[(i, a)] = m[(i, b)];
+        m[(i, b)] = t;
     }
 }
 
 /// `A b` for square column-major `A`, as axpys over contiguous columns.
-fn mat_vec(a: &DMatrix<f64>, b: &[f64]) -> Vec<f64> {
+fn mat_vec(a: &Mat<f64>, b: &[f64]) -> Vec<f64> {
     let m = a.nrows();
     let mut out = vec![0.0; m];
-    if m == 0 {
-        return out;
-    }
-    for (col, &bj) in a.as_slice().chunks_exact(m).zip(b) {
+    for (j, &bj) in b.iter().enumerate() {
         if bj != 0.0 {
-            for (o, x) in out.iter_mut().zip(col) {
+            for (o, x) in out.iter_mut().zip(a.col_as_slice(j)) {
                 *o += bj * x;
             }
         }
@@ -230,30 +243,22 @@ fn mat_vec(a: &DMatrix<f64>, b: &[f64]) -> Vec<f64> {
 }
 
 /// `cᵀ A` for square column-major `A`, as dot products with contiguous columns.
-fn vec_mat(c: &[f64], a: &DMatrix<f64>) -> Vec<f64> {
-    let m = a.nrows();
-    if m == 0 {
-        return Vec::new();
-    }
-    a.as_slice()
-        .chunks_exact(m)
-        .map(|col| col.iter().zip(c).map(|(x, y)| x * y).sum())
+fn vec_mat(c: &[f64], a: &Mat<f64>) -> Vec<f64> {
+    (0..a.ncols())
+        .map(|j| a.col_as_slice(j).iter().zip(c).map(|(x, y)| x * y).sum())
         .collect()
 }
 
-fn invert(m: DMatrix<f64>) -> Result<DMatrix<f64>, Singular> {
-    let n = m.nrows();
-    if n == 0 {
+/// `G⁻¹` by LU with partial pivoting (faer); singular when a pivot is NaN or
+/// `|u_ii| ≤ 1e-13 max|G|`.
+fn invert(m: Mat<f64>) -> Result<Mat<f64>, Singular> {
+    if m.nrows() == 0 {
         return Ok(m);
     }
-    let scale = m.amax();
-    let lu = m.lu();
-    let u = lu.u();
-    if u.diagonal()
-        .iter()
-        .any(|d| d.abs() <= 1e-13 * scale || d.is_nan())
-    {
+    let scale = mat_amax(&m);
+    let inv = crate::dense::inverse_checked(&m, 1e-13 * scale).ok_or(Singular)?;
+    if crate::dense::mat_iter(&inv).any(|v| !v.is_finite()) {
         return Err(Singular);
     }
-    lu.try_inverse().ok_or(Singular)
+    Ok(inv)
 }

@@ -43,7 +43,7 @@ mod unique;
 use super::{Evolver, NodeState, SegmentFailure, SegmentReport, TraceRow, TraceSink};
 use crate::system::FrictionSystem;
 use eqset::{EqSet, Pair, Row};
-use nalgebra::DVector;
+use crate::dense::{Col, ColExt, MatExt};
 
 /// Settings of the exact solver.
 #[derive(Debug, Clone)]
@@ -243,7 +243,7 @@ impl<'a> Exact<'a> {
 
     /// Slip-boundary gaps `((fP + Q)/φ, (fP − Q)/φ)` of node `j` for the forces (or force
     /// rates) `r`, `φ = max(1, f)` (see [`Row::friction`]).
-    fn friction_gaps(&self, j: usize, r: &DVector<f64>) -> (f64, f64) {
+    fn friction_gaps(&self, j: usize, r: &Col<f64>) -> (f64, f64) {
         let n = self.n();
         let (plus, minus) = (
             Row::friction(j, n, 1.0, self.sys.friction[j]),
@@ -257,7 +257,7 @@ impl<'a> Exact<'a> {
     /// `P = Q = 0`. On the slip manifold `φ P = −sQ` for `f > 1`, and that is how it is
     /// computed there: `P` itself is then `|Q|/f`, below the round-off of the sum that
     /// forms it for a huge `f` (1e300), while `Q` is resolved at force scale.
-    fn apex_gap(&self, j: usize, s: f64, r: &DVector<f64>) -> f64 {
+    fn apex_gap(&self, j: usize, s: f64, r: &Col<f64>) -> f64 {
         if self.sys.friction[j] > 1.0 {
             -s * r[j]
         } else {
@@ -267,7 +267,7 @@ impl<'a> Exact<'a> {
 
     /// Classify each node from `x` and `R`: interior ones get their state, boundary ones
     /// are returned as critical.
-    fn classify(&mut self, x: &DVector<f64>, r: &DVector<f64>, tol: Tols) -> Vec<usize> {
+    fn classify(&mut self, x: &Col<f64>, r: &Col<f64>, tol: Tols) -> Vec<usize> {
         let n = self.n();
         let mut crit = Vec::new();
         for j in 0..n {
@@ -296,10 +296,10 @@ impl<'a> Exact<'a> {
     fn next_event(
         &self,
         t: f64,
-        x: &DVector<f64>,
-        r: &DVector<f64>,
-        xdot: &DVector<f64>,
-        rdot: &DVector<f64>,
+        x: &Col<f64>,
+        r: &Col<f64>,
+        xdot: &Col<f64>,
+        rdot: &Col<f64>,
     ) -> (f64, Vec<usize>) {
         let n = self.n();
         let mut hits: Vec<(f64, usize)> = Vec::new();
@@ -350,9 +350,9 @@ impl<'a> Exact<'a> {
     fn account_piece(
         &self,
         report: &mut SegmentReport,
-        piece: (&DVector<f64>, &DVector<f64>, f64),
-        r: &DVector<f64>,
-        x_end: &DVector<f64>,
+        piece: (&Col<f64>, &Col<f64>, f64),
+        r: &Col<f64>,
+        x_end: &Col<f64>,
     ) -> f64 {
         let (xdot, rdot, dt) = piece;
         let n = self.n();
@@ -373,9 +373,9 @@ impl<'a> Exact<'a> {
 impl Evolver for Exact<'_> {
     fn segment(
         &mut self,
-        x: &mut DVector<f64>,
-        fa: &DVector<f64>,
-        fb: &DVector<f64>,
+        x: &mut Col<f64>,
+        fa: &Col<f64>,
+        fb: &Col<f64>,
         ga: f64,
         gb: f64,
         trace: &mut dyn TraceSink,
@@ -396,7 +396,7 @@ impl Evolver for Exact<'_> {
             x: tol_f / self.k,
         };
         let max_events = self.opts.max_events.unwrap_or(200 * n + 1000);
-        let mut r = fa + ks * &*x;
+        let mut r = fa + &ks.mul_vec(x);
         if df.amax() == 0.0 {
             return Ok(report);
         }
@@ -422,8 +422,8 @@ impl Evolver for Exact<'_> {
             let (xdot, rdot) = self.resolve(crit, &df, x, &r, tol, g_here)?;
             let (dt, next_crit) = self.next_event(t, x, &r, &xdot, &rdot);
             let r_start = r.clone();
-            x.axpy(dt, &xdot, 1.0);
-            r.axpy(dt, &rdot, 1.0);
+            x.axpy(dt, &xdot);
+            r.axpy(dt, &rdot);
             let d = self.account_piece(&mut report, (&xdot, &rdot, dt), &r_start, x);
             if !(d.is_finite() && x.amax().is_finite()) {
                 return Err(overflow(g_here));

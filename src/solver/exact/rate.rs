@@ -28,7 +28,7 @@ use super::unique::{Shear, blocks, enumerate_modes};
 use super::{Exact, Tols};
 use crate::lcp::{LcpStatus, LemkeOptions, lemke};
 use crate::solver::{NodeState, SegmentFailure};
-use nalgebra::{DMatrix, DVector};
+use crate::dense::{Col, ColExt, Mat};
 
 /// Critical-node kinds in a rate problem.
 #[derive(Debug, Clone, Copy)]
@@ -73,7 +73,7 @@ struct RateTols {
 
 impl Exact<'_> {
     /// Sort the critical nodes from the current forces.
-    fn critical(&self, crit: &[usize], x: &DVector<f64>, r: &DVector<f64>, tol: Tols) -> Critical {
+    fn critical(&self, crit: &[usize], x: &Col<f64>, r: &Col<f64>, tol: Tols) -> Critical {
         let n = self.n();
         let mut c = Critical::default();
         for &j in crit {
@@ -150,12 +150,12 @@ impl Exact<'_> {
     pub(super) fn resolve(
         &mut self,
         mut crit: Vec<usize>,
-        df: &DVector<f64>,
-        x: &DVector<f64>,
-        r: &DVector<f64>,
+        df: &Col<f64>,
+        x: &Col<f64>,
+        r: &Col<f64>,
         tol: Tols,
         g: f64,
-    ) -> Result<(DVector<f64>, DVector<f64>), SegmentFailure> {
+    ) -> Result<(Col<f64>, Col<f64>), SegmentFailure> {
         let n = self.n();
         let ks = &self.sys.stiffness;
         let scale = df.amax().max(f64::MIN_POSITIVE);
@@ -181,7 +181,7 @@ impl Exact<'_> {
                 return Err(self.singular(g, crit.clone()));
             }
             let z = if c.comps.is_empty() {
-                Ok(DVector::zeros(0))
+                Ok(Col::zeros(0))
             } else {
                 self.solve_rate_lcp(&c.comps, df, g)
             };
@@ -249,9 +249,9 @@ impl Exact<'_> {
     }
 
     /// Rates `ẋ` from the equality set (stuck nodes fixed).
-    fn rates(&self, df: &DVector<f64>) -> DVector<f64> {
+    fn rates(&self, df: &Col<f64>) -> Col<f64> {
         let u = self.eq.solve_neg(|r| r.dot(df));
-        let mut xdot = DVector::zeros(2 * self.n());
+        let mut xdot = Col::zeros(2 * self.n());
         for (p, val) in self.eq.pairs.iter().zip(u.iter()) {
             xdot[p.col] = *val;
         }
@@ -259,11 +259,14 @@ impl Exact<'_> {
     }
 
     /// `Ṙ = df + Ks ẋ` using the sparsity of `ẋ`.
-    fn force_rates(&self, df: &DVector<f64>, xdot: &DVector<f64>) -> DVector<f64> {
+    fn force_rates(&self, df: &Col<f64>, xdot: &Col<f64>) -> Col<f64> {
         let mut r = df.clone();
+        let rs = r.as_mut_slice();
         for (c, &xd) in xdot.iter().enumerate() {
             if xd != 0.0 {
-                r.axpy(xd, &self.sys.stiffness.column(c), 1.0);
+                for (ri, k) in rs.iter_mut().zip(self.sys.stiffness.col_as_slice(c)) {
+                    *ri += xd * k;
+                }
             }
         }
         r
@@ -274,11 +277,11 @@ impl Exact<'_> {
     /// needed); frictionless nodes get their slip direction as a label.
     fn checked_rates(
         &mut self,
-        df: &DVector<f64>,
+        df: &Col<f64>,
         rt: RateTols,
         g: f64,
         crit: &[usize],
-    ) -> Result<(DVector<f64>, DVector<f64>), SegmentFailure> {
+    ) -> Result<(Col<f64>, Col<f64>), SegmentFailure> {
         let n = self.n();
         let mut xdot = self.rates(df);
         let mut rdot = self.force_rates(df, &xdot);
@@ -314,9 +317,9 @@ impl Exact<'_> {
     fn violators(
         &self,
         in_crit: &[bool],
-        x: &DVector<f64>,
-        r: &DVector<f64>,
-        rates: (&DVector<f64>, &DVector<f64>),
+        x: &Col<f64>,
+        r: &Col<f64>,
+        rates: (&Col<f64>, &Col<f64>),
         tol: Tols,
         rt: RateTols,
     ) -> Vec<usize> {
@@ -360,13 +363,13 @@ impl Exact<'_> {
     fn solve_rate_lcp(
         &mut self,
         comps: &[Comp],
-        df: &DVector<f64>,
+        df: &Col<f64>,
         g: f64,
-    ) -> Result<DVector<f64>, SegmentFailure> {
+    ) -> Result<Col<f64>, SegmentFailure> {
         let ks = &self.sys.stiffness;
         let m = comps.len();
         let u0 = self.eq.solve_neg(|r| r.dot(df));
-        let ue: Vec<DVector<f64>> = comps
+        let ue: Vec<Col<f64>> = comps
             .iter()
             .map(|c| self.eq.solve_neg(|r| c.sign * r.dot_col(ks, c.dof)))
             .collect();
@@ -375,9 +378,9 @@ impl Exact<'_> {
             .iter()
             .map(|l| self.eq.pairs.iter().map(|p| l.row.dot_col(ks, p.col)).collect())
             .collect();
-        let dotv = |a: &[f64], b: &DVector<f64>| a.iter().zip(b.iter()).map(|(x, y)| x * y).sum::<f64>();
-        let q = DVector::from_fn(m, |l, _| comps[l].row.dot(df) + dotv(&lk[l], &u0));
-        let mm = DMatrix::from_fn(m, m, |l, e| {
+        let dotv = |a: &[f64], b: &Col<f64>| a.iter().zip(b.iter()).map(|(x, y)| x * y).sum::<f64>();
+        let q = Col::from_fn(m, |l| comps[l].row.dot(df) + dotv(&lk[l], &u0));
+        let mm = Mat::from_fn(m, m, |l, e| {
             dotv(&lk[l], &ue[e]) + comps[e].sign * comps[l].row.dot_col(ks, comps[e].dof)
         });
         // Shear-rate rows of the comps' nodes, for the apex modes of f > 1 (see [`Shear`]).
@@ -388,8 +391,8 @@ impl Exact<'_> {
                 .map(|l| self.eq.pairs.iter().map(|p| l.dot_col(ks, p.col)).collect())
                 .collect();
             Shear {
-                q: DVector::from_fn(m, |l, _| rows[l].dot(df) + dotv(&lq[l], &u0)),
-                m: DMatrix::from_fn(m, m, |l, e| {
+                q: Col::from_fn(m, |l| rows[l].dot(df) + dotv(&lq[l], &u0)),
+                m: Mat::from_fn(m, m, |l, e| {
                     dotv(&lq[l], &ue[e]) + comps[e].sign * rows[l].dot_col(ks, comps[e].dof)
                 }),
                 huge: comps.iter().map(|c| self.sys.friction[c.node] > 1.0).collect(),
@@ -421,7 +424,7 @@ impl Exact<'_> {
         };
         // Net rate map: z ↦ ẋ on U and on the critical dofs.
         let n_eq = self.eq.pairs.len();
-        let net = |z: &DVector<f64>| -> Vec<f64> {
+        let net = |z: &Col<f64>| -> Vec<f64> {
             let mut out: Vec<f64> = (0..n_eq).map(|p| (0..m).map(|e| ue[e][p] * z[e]).sum()).collect();
             let mut crit_dofs: Vec<(usize, f64)> = Vec::new();
             for (e, c) in comps.iter().enumerate() {
@@ -443,12 +446,12 @@ impl Exact<'_> {
     /// exists) or more than `2^enumerate_max` modes (then the question stays open).
     fn solve_by_modes(
         &self,
-        mm: &DMatrix<f64>,
-        q: &DVector<f64>,
+        mm: &Mat<f64>,
+        q: &Col<f64>,
         shear: &Shear,
         comps: &[Comp],
-    ) -> Option<DVector<f64>> {
-        let mut z = DVector::zeros(comps.len());
+    ) -> Option<Col<f64>> {
+        let mut z = Col::zeros(comps.len());
         for block in blocks(mm, comps) {
             let sols = enumerate_modes(mm, q, shear, &block, self.opts.enumerate_max)?;
             let zb = sols.into_iter().next()?;
@@ -461,7 +464,7 @@ impl Exact<'_> {
 }
 
 /// State of a critical node read off its LCP unknowns (`ztol` in rate units).
-fn state_from(kind: Kind, z: &DVector<f64>, c0: usize, ztol: f64) -> NodeState {
+fn state_from(kind: Kind, z: &Col<f64>, c0: usize, ztol: f64) -> NodeState {
     match kind {
         Kind::SlipBoundary(s) => {
             if z[c0] > ztol {

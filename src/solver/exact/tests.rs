@@ -9,7 +9,7 @@ use crate::solver::cycle::{CycleOptions, CycleResult, LoadProgram, run_cycles};
 use crate::solver::{Evolver, NoTrace};
 use crate::system::{Coupling, FrictionSystem};
 use crate::test_support::rejection_set;
-use nalgebra::DVector;
+use crate::dense::{Col, ColExt, MatExt};
 
 fn run(sys: &FrictionSystem, lambda: f64) -> CycleResult {
     let program = LoadProgram::proportional(sys, lambda);
@@ -122,8 +122,8 @@ fn segment_records_per_node() {
     let sys = system(&rejection_set(20, 9), &Material::default(), &case);
     let n = sys.n();
     let mut ev = Exact::new(&sys);
-    let mut x = DVector::zeros(2 * n);
-    let zero = DVector::zeros(2 * n);
+    let mut x = Col::zeros(2 * n);
+    let zero = Col::zeros(2 * n);
     let up = &sys.mean_load + &sys.amplitude * 0.8;
     ev.segment(&mut x, &zero, &sys.mean_load, 0.0, 0.0, &mut NoTrace)
         .unwrap();

@@ -24,12 +24,12 @@
 use super::rate::Comp;
 use super::{Exact, UnverifiedEvent};
 use crate::solver::SegmentFailure;
-use nalgebra::{DMatrix, DVector};
+use crate::dense::{Col, ColExt, Mat, MatExt};
 
 /// Split the critical comps into groups (one per node) and the groups into independent
 /// blocks (connected components of the nonzero pattern of `M`): the rate problem is a
 /// direct sum of the blocks' LCPs, so each block's solutions can be enumerated alone.
-pub(super) fn blocks(mm: &DMatrix<f64>, comps: &[Comp]) -> Vec<Vec<Vec<usize>>> {
+pub(super) fn blocks(mm: &Mat<f64>, comps: &[Comp]) -> Vec<Vec<Vec<usize>>> {
     let mut groups: Vec<Vec<usize>> = Vec::new();
     for (e, c) in comps.iter().enumerate() {
         match groups.last_mut() {
@@ -86,8 +86,8 @@ pub(super) fn blocks(mm: &DMatrix<f64>, comps: &[Comp]) -> Vec<Vec<Vec<usize>>> 
 /// `Ṗ = Q̇ = 0`: [`enumerate_modes`] solves those two rows for it instead, which is the same
 /// mode in exact arithmetic.
 pub(super) struct Shear {
-    pub(super) m: DMatrix<f64>,
-    pub(super) q: DVector<f64>,
+    pub(super) m: Mat<f64>,
+    pub(super) q: Col<f64>,
     pub(super) huge: Vec<bool>,
 }
 
@@ -99,12 +99,12 @@ pub(super) struct Shear {
 /// order (concatenated groups); an opening apex node's net slip rate is in its `v̇⁺` slot
 /// when it is ≥ 0, else in its `v̇⁻` slot.
 pub(super) fn enumerate_modes(
-    mm: &DMatrix<f64>,
-    q: &DVector<f64>,
+    mm: &Mat<f64>,
+    q: &Col<f64>,
     shear: &Shear,
     block: &[Vec<usize>],
     max_log2: usize,
-) -> Option<Vec<DVector<f64>>> {
+) -> Option<Vec<Col<f64>>> {
     let modes: Vec<usize> = block.iter().map(|g| if g.len() == 3 { 4 } else { 2 }).collect();
     let log2: f64 = modes.iter().map(|&m| (m as f64).log2()).sum();
     if log2 > max_log2 as f64 {
@@ -163,16 +163,16 @@ pub(super) fn enumerate_modes(
                 .zip(&choice)
                 .any(|(g, &kc)| g.len() == 3 && kc == 0 && shear.huge[g[1]] && rows[r] == g[1])
         };
-        let mut z = DVector::zeros(m);
+        let mut z = Col::zeros(m);
         if k > 0 {
-            let a = DMatrix::from_fn(k, k, |r, cc| {
+            let a = Mat::from_fn(k, k, |r, cc| {
                 if from_shear(r) {
                     shear.m[(rows[r], cols[cc])]
                 } else {
                     mm[(rows[r], cols[cc])]
                 }
             });
-            let b = DVector::from_fn(k, |r, _| {
+            let b = Col::from_fn(k, |r| {
                 if from_shear(r) {
                     -shear.q[rows[r]]
                 } else {
@@ -180,16 +180,9 @@ pub(super) fn enumerate_modes(
                 }
             });
             let sc = a.amax();
-            let lu = a.lu();
-            if lu
-                .u()
-                .diagonal()
-                .iter()
-                .any(|d| d.abs() <= 1e-12 * sc || d.is_nan())
-            {
+            let Some(sol) = crate::dense::solve_checked(&a, b.as_slice(), 1e-12 * sc) else {
                 continue;
-            }
-            let Some(sol) = lu.solve(&b) else { continue };
+            };
             for (r, &e) in cols.iter().enumerate() {
                 z[pos(e)] = sol[r];
             }
@@ -201,7 +194,7 @@ pub(super) fn enumerate_modes(
             }
         }
         // y = M z + q restricted to the block (other blocks do not couple).
-        let y = DVector::from_fn(m, |l, _| {
+        let y = Col::from_fn(m, |l| {
             q[sub[l]] + (0..m).map(|e| mm[(sub[l], sub[e])] * z[e]).sum::<f64>()
         });
         let ok = block.iter().zip(&choice).all(|(g, &kc)| {
@@ -238,12 +231,12 @@ impl Exact<'_> {
     #[allow(clippy::too_many_arguments)]
     pub(super) fn prove_unique(
         &mut self,
-        mm: &DMatrix<f64>,
-        q: &DVector<f64>,
+        mm: &Mat<f64>,
+        q: &Col<f64>,
         shear: &Shear,
         comps: &[Comp],
-        z: &DVector<f64>,
-        net: &dyn Fn(&DVector<f64>) -> Vec<f64>,
+        z: &Col<f64>,
+        net: &dyn Fn(&Col<f64>) -> Vec<f64>,
         rate_tol: f64,
         g: f64,
     ) -> Result<(), SegmentFailure> {
@@ -257,8 +250,10 @@ impl Exact<'_> {
                 nodes
             };
             // A block whose symmetric part is positive definite is a P-matrix: unique.
-            let mb = mm.select_rows(&sub).select_columns(&sub);
-            if ((&mb + mb.transpose()) * 0.5).cholesky().is_some() {
+            let ms = Mat::from_fn(sub.len(), sub.len(), |i, j| {
+                (mm[(sub[i], sub[j])] + mm[(sub[j], sub[i])]) * 0.5
+            });
+            if ms.llt(faer::Side::Lower).is_ok() {
                 continue;
             }
             match enumerate_modes(mm, q, shear, &block, self.opts.enumerate_max) {
@@ -332,9 +327,9 @@ impl Exact<'_> {
         let frictional: Vec<usize> = (0..n)
             .filter(|&j| self.sys.friction[j] > 0.0 && free[j] && !open_eq[j])
             .collect();
-        let mut h = DMatrix::from_fn(m, m, |a, b| ks[(fdofs[a], fdofs[b])]);
+        let mut h = Mat::from_fn(m, m, |a, b| ks[(fdofs[a], fdofs[b])]);
         // Rows √(f α / 2) k_j, so that H −= AᵀA.
-        let mut a = DMatrix::zeros(frictional.len(), m);
+        let mut a = Mat::zeros(frictional.len(), m);
         for (r, &j) in frictional.iter().enumerate() {
             let f = self.sys.friction[j];
             let alpha = 1.0 / (ks[(j, j)] * ks[(n + j, n + j)]).sqrt();
@@ -345,14 +340,19 @@ impl Exact<'_> {
             let pos = fdofs.binary_search(&j).expect("slip dof is free");
             h[(pos, pos)] -= 0.5 * f / alpha;
         }
-        h -= a.transpose() * &a;
-        let dmax = h.diagonal().amax();
-        if !(dmax.is_finite() && dmax > 0.0) || h.iter().any(|v| !v.is_finite()) {
+        let ata = a.transpose() * &a;
+        for j in 0..m {
+            for i in 0..m {
+                h[(i, j)] -= ata[(i, j)];
+            }
+        }
+        let dmax = crate::dense::diagonal(&h).amax();
+        if !(dmax.is_finite() && dmax > 0.0) || h.entries().any(|v| !v.is_finite()) {
             return false;
         }
         for i in 0..m {
             h[(i, i)] -= 1e-10 * dmax;
         }
-        h.cholesky().is_some()
+        h.llt(faer::Side::Lower).is_ok()
     }
 }

@@ -1,0 +1,243 @@
+//! The dense linear-algebra types of the crate and a few small kernels on them.
+//!
+//! Every dense matrix is a faer [`Mat<f64>`] and every dense vector a faer [`Col<f64>`]
+//! (re-exported here). Decompositions are faer's (blocked Cholesky / LU); large products
+//! use faer's `matmul`. The kernels below are the ones the event-driven solver calls in
+//! its inner loops, written as plain loops in a fixed summation order:
+//!
+//! - [`mat_vec`] `A x` as one axpy per column in column order (O(mn)),
+//! - [`mat_mul`] `A B` as [`mat_vec`] per column of `B` (O(mnk), for products with one
+//!   small dimension),
+//! - [`dot`] with eight interleaved partial sums (O(n)),
+//! - [`amax`] / [`mat_amax`] `max |x_i|` (NaN entries ignored, 0 for an empty input).
+//!
+//! The fixed order makes results independent of the CPU's SIMD width, so a system gives the
+//! same W, β and event counts on every machine.
+
+pub use faer::{Col, ColRef, Mat, MatRef};
+
+/// Vector operations on a [`Col<f64>`] in the fixed order of this module's kernels
+/// (faer's owned column is always contiguous, so the slice views never fail).
+pub trait ColExt {
+    /// The entries as a slice.
+    fn as_slice(&self) -> &[f64];
+    /// The entries as a mutable slice.
+    fn as_mut_slice(&mut self) -> &mut [f64];
+    /// Number of entries.
+    fn len(&self) -> usize {
+        self.as_slice().len()
+    }
+    /// Whether the column has no entries.
+    fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    /// `max_i |x_i|` ([`amax`]).
+    fn amax(&self) -> f64 {
+        amax(self.as_slice())
+    }
+    /// `xᵀ y` ([`dot`]).
+    fn dot(&self, y: &Col<f64>) -> f64 {
+        dot(self.as_slice(), y.as_slice())
+    }
+    /// `x ← x + a y`, entry by entry.
+    fn axpy(&mut self, a: f64, y: &Col<f64>) {
+        for (xi, yi) in self.as_mut_slice().iter_mut().zip(y.as_slice()) {
+            *xi += a * yi;
+        }
+    }
+}
+
+impl ColExt for Col<f64> {
+    fn as_slice(&self) -> &[f64] {
+        self.as_ref()
+            .try_as_col_major()
+            .expect("an owned faer column is contiguous")
+            .as_slice()
+    }
+    fn as_mut_slice(&mut self) -> &mut [f64] {
+        self.as_mut()
+            .try_as_col_major_mut()
+            .expect("an owned faer column is contiguous")
+            .as_slice_mut()
+    }
+}
+
+/// Matrix operations on a [`Mat<f64>`] in the fixed order of this module's kernels.
+pub trait MatExt {
+    /// `max_ij |a_ij|` ([`mat_amax`]).
+    fn amax(&self) -> f64;
+    /// `A x` ([`mat_vec`]).
+    fn mul_vec(&self, x: &Col<f64>) -> Col<f64>;
+    /// Every entry, column by column.
+    fn entries(&self) -> impl Iterator<Item = &f64> + '_;
+}
+
+impl MatExt for Mat<f64> {
+    fn amax(&self) -> f64 {
+        mat_amax(self)
+    }
+    fn mul_vec(&self, x: &Col<f64>) -> Col<f64> {
+        mat_vec(self.as_ref(), x.as_slice())
+    }
+    fn entries(&self) -> impl Iterator<Item = &f64> + '_ {
+        mat_iter(self)
+    }
+}
+
+/// A column holding a copy of `values`.
+pub fn col(values: &[f64]) -> Col<f64> {
+    Col::from_fn(values.len(), |i| values[i])
+}
+
+/// A column of `n` entries all equal to `value`.
+pub fn col_full(n: usize, value: f64) -> Col<f64> {
+    Col::from_fn(n, |_| value)
+}
+
+/// A matrix from row-major `values` (`nrows × ncols`).
+pub fn mat_from_rows(nrows: usize, ncols: usize, values: &[f64]) -> Mat<f64> {
+    assert_eq!(values.len(), nrows * ncols, "mat_from_rows: length mismatch");
+    Mat::from_fn(nrows, ncols, |i, j| values[i * ncols + j])
+}
+
+/// A square diagonal matrix with diagonal `d`.
+pub fn mat_diagonal(d: &[f64]) -> Mat<f64> {
+    Mat::from_fn(d.len(), d.len(), |i, j| if i == j { d[i] } else { 0.0 })
+}
+
+/// The diagonal of a matrix as a column.
+pub fn diagonal(a: &Mat<f64>) -> Col<f64> {
+    Col::from_fn(a.nrows().min(a.ncols()), |i| a[(i, i)])
+}
+
+/// `max_i |x_i|` (0 for an empty slice; NaN entries do not count).
+pub fn amax(x: &[f64]) -> f64 {
+    x.iter()
+        .fold(0.0, |m: f64, v| if v.abs() > m { v.abs() } else { m })
+}
+
+/// `max_ij |a_ij|` (0 for an empty matrix; NaN entries do not count).
+pub fn mat_amax(a: &Mat<f64>) -> f64 {
+    (0..a.ncols()).map(|j| amax(a.col_as_slice(j))).fold(0.0, f64::max)
+}
+
+/// Every entry of `a`, column by column.
+pub fn mat_iter(a: &Mat<f64>) -> impl Iterator<Item = &f64> + '_ {
+    (0..a.ncols()).flat_map(move |j| a.col_as_slice(j).iter())
+}
+
+/// `aᵀ b` with eight interleaved partial sums, combined as `(s0+s4)+(s1+s5)+(s2+s6)+(s3+s7)`,
+/// then the remainder in order.
+pub fn dot(a: &[f64], b: &[f64]) -> f64 {
+    assert_eq!(a.len(), b.len(), "dot: length mismatch");
+    let mut acc = [0.0f64; 8];
+    let mut ca = a.chunks_exact(8);
+    let mut cb = b.chunks_exact(8);
+    for (x, y) in (&mut ca).zip(&mut cb) {
+        for t in 0..8 {
+            acc[t] += x[t] * y[t];
+        }
+    }
+    let mut res = 0.0;
+    res += acc[0] + acc[4];
+    res += acc[1] + acc[5];
+    res += acc[2] + acc[6];
+    res += acc[3] + acc[7];
+    for (x, y) in ca.remainder().iter().zip(cb.remainder()) {
+        res += x * y;
+    }
+    res
+}
+
+/// `A x` as one axpy per column of `A`, in column order.
+pub fn mat_vec(a: MatRef<'_, f64>, x: &[f64]) -> Col<f64> {
+    assert_eq!(a.ncols(), x.len(), "mat_vec: dimension mismatch");
+    let mut out = Col::zeros(a.nrows());
+    mat_vec_into(a, x, out.as_mut_slice());
+    out
+}
+
+/// `out = A x` (as [`mat_vec`], into a buffer of length `nrows`).
+pub fn mat_vec_into(a: MatRef<'_, f64>, x: &[f64], out: &mut [f64]) {
+    out.fill(0.0);
+    for (j, &xj) in x.iter().enumerate() {
+        let colj = a.col(j);
+        match colj.try_as_col_major() {
+            Some(c) => {
+                for (o, v) in out.iter_mut().zip(c.as_slice()) {
+                    *o += v * xj;
+                }
+            }
+            None => {
+                for (i, o) in out.iter_mut().enumerate() {
+                    *o += colj[i] * xj;
+                }
+            }
+        }
+    }
+}
+
+/// `A B` as [`mat_vec`] per column of `B`: for products with a small dimension (the
+/// bordering updates of the exact solver); large products use faer's `matmul`.
+pub fn mat_mul(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> {
+    assert_eq!(a.ncols(), b.nrows(), "mat_mul: dimension mismatch");
+    let mut out = Mat::zeros(a.nrows(), b.ncols());
+    let mut buf = vec![0.0; b.nrows()];
+    for j in 0..b.ncols() {
+        for (i, v) in buf.iter_mut().enumerate() {
+            *v = b[(i, j)];
+        }
+        mat_vec_into(a, &buf, out.col_as_slice_mut(j));
+    }
+    out
+}
+
+/// `A` factorised by faer's LU with partial pivoting, refused (`None`) when a pivot is NaN
+/// or `|u_ii| ≤ min_pivot` (numerically singular at the caller's threshold).
+pub fn lu_checked(a: &Mat<f64>, min_pivot: f64) -> Option<faer::linalg::solvers::PartialPivLu<f64>> {
+    let lu = a.partial_piv_lu();
+    let u = lu.U();
+    let singular = (0..u.nrows()).any(|i| {
+        let d = u[(i, i)];
+        d.is_nan() || d.abs() <= min_pivot
+    });
+    (!singular).then_some(lu)
+}
+
+/// `A⁻¹` by [`lu_checked`] (`None` when numerically singular at `min_pivot`).
+pub fn inverse_checked(a: &Mat<f64>, min_pivot: f64) -> Option<Mat<f64>> {
+    use faer::linalg::solvers::DenseSolveCore;
+    if a.nrows() == 0 {
+        return Some(Mat::zeros(0, 0));
+    }
+    lu_checked(a, min_pivot).map(|lu| lu.inverse())
+}
+
+/// `A⁻¹ b` by [`lu_checked`] (`None` when numerically singular at `min_pivot`).
+pub fn solve_checked(a: &Mat<f64>, b: &[f64], min_pivot: f64) -> Option<Col<f64>> {
+    use faer::linalg::solvers::Solve;
+    if a.nrows() == 0 {
+        return Some(Col::zeros(0));
+    }
+    lu_checked(a, min_pivot).map(|lu| lu.solve(col(b)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Exact small cases (integers: every sum is exact, so equality is the right test).
+    #[test]
+    fn kernels_on_exact_integers() {
+        let a = mat_from_rows(2, 3, &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);
+        assert_eq!(mat_vec(a.as_ref(), &[1.0, 0.0, -1.0]).as_slice(), &[-2.0, -2.0]);
+        let b = mat_from_rows(3, 1, &[1.0, 0.0, -1.0]);
+        assert_eq!(mat_mul(a.as_ref(), b.as_ref()).col_as_slice(0), &[-2.0, -2.0]);
+        let x: Vec<f64> = (1..=11).map(f64::from).collect();
+        assert_eq!(dot(&x, &x), 506.0);
+        assert_eq!(amax(&[1.0, -7.0, f64::NAN, 3.0]), 7.0);
+        assert_eq!(mat_amax(&a), 6.0);
+        assert_eq!(diagonal(&a).as_slice(), &[1.0, 5.0]);
+        assert_eq!(mat_iter(&a).copied().collect::<Vec<_>>(), vec![1.0, 4.0, 2.0, 5.0, 3.0, 6.0]);
+    }
+}
