@@ -12,7 +12,7 @@ use crackdamp::solver::cycle::{CycleOptions, LoadProgram, RunStatus, StressPath,
 use crackdamp::solver::{NoTrace, NodeState, SegmentFailure, TraceRow};
 use crackdamp::system::{Coupling, FrictionSystem};
 use crackdamp::uncoupled::eq44;
-use crackdamp::dense::{Col, ColExt, Mat, MatExt};
+use crackdamp::dense::{Col, ColExt};
 use rand::Rng;
 
 /// The paper's loading (Section 5): S0 = p0{−1, 0, −1}, S1 = p0{0, 1, 0}, p0 = 1, full coupling.

@@ -4,7 +4,7 @@
 use crackdamp::solver::incremental::Incremental;
 use crackdamp::solver::{Evolver, NoTrace, NodeState, SegmentFailure, TraceRow};
 use crackdamp::system::FrictionSystem;
-use crackdamp::dense::{Col, ColExt, Mat, MatExt};
+use crackdamp::dense::{Col, ColExt, Mat};
 
 /// Appendix A, Eq. (44), with the errata extension (W = 0 when P0 + |P1| ≤ 0; the
 /// separation branch also for −|P1| < P0 < 0): dissipation per steady cycle of one node

@@ -15,7 +15,7 @@ use crackdamp::influence::{
     FAR_FIELD_C, far_field_ok, pair, pair_exact, skew_ratio, stiffness_raw, symmetric_part,
 };
 use crackdamp::material::{Material, Plane};
-use nalgebra::DMatrix;
+use crackdamp::dense::{Mat, MatExt};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::f64::consts::PI;
@@ -96,8 +96,8 @@ fn random_set(rng: &mut ChaCha8Rng, n: usize, side: f64, min_gap: f64) -> CrackS
     CrackSet::new(cracks).unwrap()
 }
 
-fn max_abs_diff(a: &DMatrix<f64>, b: &DMatrix<f64>) -> f64 {
-    (a - b).abs().max()
+fn max_abs_diff(a: &Mat<f64>, b: &Mat<f64>) -> f64 {
+    (a - b).amax()
 }
 
 /// K is expressed in the cracks' local frames, so a rigid rotation + translation of the
@@ -392,5 +392,5 @@ fn assembly_matches_pair_and_is_thread_independent() {
     assert!(n_far > 20);
     let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
     let k1 = pool.install(|| stiffness_raw(&set, &m));
-    assert!(kk.iter().zip(k1.iter()).all(|(a, b)| a.to_bits() == b.to_bits()));
+    assert!(kk.entries().zip(k1.entries()).all(|(a, b)| a.to_bits() == b.to_bits()));
 }

@@ -3,7 +3,7 @@
 //! infeasibility proofs.
 
 use crackdamp::lcp::{LcpStatus, LemkeOptions, check, enumerate, lemke};
-use crackdamp::dense::{Col, ColExt, Mat, MatExt};
+use crackdamp::dense::{Col, ColExt, Mat};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};

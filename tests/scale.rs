@@ -14,7 +14,6 @@ use crackdamp::population::{PopulationSpec, generate};
 use crackdamp::solver::NoTrace;
 use crackdamp::solver::cycle::{CycleOptions, LoadProgram, run_cycles};
 use crackdamp::system::{Coupling, FrictionSystem};
-use crackdamp::dense::{Col, ColExt};
 
 const F: f64 = 0.6;
 const LAMBDA: f64 = 5.0;

@@ -16,7 +16,7 @@ use common::shakedown::*;
 use crackdamp::geometry::{Crack, CrackSet};
 use crackdamp::shakedown::*;
 use crackdamp::system::{Coupling, FrictionSystem};
-use nalgebra::{DMatrix, DVector};
+use crackdamp::dense::Mat;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -32,10 +32,10 @@ fn one_node_lp_reproduces_melan_formula() {
         let k = rng.random_range(0.5..3.0);
         let one = |q0: f64, k: f64| {
             FrictionSystem::new(
-                DMatrix::from_diagonal_element(2, 2, k),
+                crackdamp::dense::mat_diagonal(&vec![k; 2]),
                 vec![f],
-                DVector::from_vec(vec![q0, p0]),
-                DVector::from_vec(vec![q1, p1]),
+                crackdamp::dense::col(&[q0, p0]),
+                crackdamp::dense::col(&[q1, p1]),
             )
             .unwrap()
         };
@@ -74,10 +74,10 @@ fn one_node_with_self_coupling_closed_form() {
         let k = rng.random_range(1.0..3.0);
         let d = rng.random_range(-0.3..0.3);
         let sys = FrictionSystem::new(
-            DMatrix::from_row_slice(2, 2, &[k, d, d, k]),
+            crackdamp::dense::mat_from_rows(2, 2, &[k, d, d, k]),
             vec![f],
-            DVector::from_vec(vec![q0, p0]),
-            DVector::from_vec(vec![q1, p1]),
+            crackdamp::dense::col(&[q0, p0]),
+            crackdamp::dense::col(&[q1, p1]),
         )
         .unwrap();
         let (cp, cm) = ((q1 - f * p1).abs(), (q1 + f * p1).abs());
@@ -161,10 +161,10 @@ fn melan_without_slip_normal_coupling() {
     let sys = crack_system(&set, 0.6, Coupling::None);
     let mut rng = ChaCha8Rng::seed_from_u64(5);
     let n = 12;
-    let mut a = DMatrix::<f64>::from_fn(n, n, |_, _| rng.random_range(-0.1..0.1));
-    a = &a + a.transpose() + DMatrix::identity(n, n) * 2.0;
-    let d = DMatrix::zeros(n, n);
-    let c = DMatrix::identity(n, n) * 2.0;
+    let mut a = Mat::<f64>::from_fn(n, n, |_, _| rng.random_range(-0.1..0.1));
+    a = &a + a.transpose() + Mat::<f64>::identity(n, n) * 2.0;
+    let d = Mat::zeros(n, n);
+    let c = Mat::<f64>::identity(n, n) * 2.0;
     let fr: Vec<f64> = (0..n).map(|_| rng.random_range(0.2..0.9)).collect();
     let mut f0: Vec<f64> = (0..n).map(|_| rng.random_range(-0.5..0.5)).collect();
     f0.extend((0..n).map(|_| rng.random_range(0.5..1.5)));
@@ -190,8 +190,8 @@ fn melan_without_slip_normal_coupling() {
 #[test]
 fn two_node_system_with_far_apart_bounds() {
     let (k, d, dp, f, p, q) = (1.0, 0.5, 0.3, 0.6, 1.2, 0.8);
-    let a = DMatrix::identity(2, 2) * k;
-    let dm = DMatrix::from_row_slice(2, 2, &[0.0, d, dp, 0.0]);
+    let a = Mat::<f64>::identity(2, 2) * k;
+    let dm = crackdamp::dense::mat_from_rows(2, 2, &[0.0, d, dp, 0.0]);
     let sys = system(
         &a,
         &dm,
@@ -278,10 +278,10 @@ fn melan_node_bound_is_the_onset_of_eq44() {
     assert_eq!(melan_node_bound(&open, 0.6).unwrap(), NodeBound::NoSafeState);
     // The λ2 LP of that node alone agrees: no safe state.
     let one = FrictionSystem::new(
-        DMatrix::from_diagonal_element(2, 2, k),
+        crackdamp::dense::mat_diagonal(&vec![k; 2]),
         vec![0.6],
-        DVector::from_vec(vec![0.0, open.p0]),
-        DVector::from_vec(vec![open.q1, open.p1]),
+        crackdamp::dense::col(&[0.0, open.p0]),
+        crackdamp::dense::col(&[open.q1, open.p1]),
     )
     .unwrap();
     assert_eq!(

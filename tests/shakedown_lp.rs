@@ -15,7 +15,8 @@ use approx::assert_relative_eq;
 use common::shakedown::*;
 use crackdamp::shakedown::*;
 use crackdamp::system::{Coupling, FrictionSystem};
-use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
+use crackdamp::dense::{Col, ColExt, Mat};
+use faer::linalg::solvers::Solve;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -58,18 +59,17 @@ fn uncompressed_rows(sys: &FrictionSystem) -> Vec<Row> {
 }
 
 /// Vertices of `{x : rows}` lying on all `eq` rows: every choice of `3 − |eq|` further rows.
-fn vertices(rows: &[Row], eq: &[Row]) -> Vec<Vector3<f64>> {
+fn vertices(rows: &[Row], eq: &[Row]) -> Vec<Col<f64>> {
     let mut out = vec![];
     let m = rows.len();
     let mut pick = |sel: Vec<Row>| {
-        let mat = Matrix3::from_fn(|i, c| sel[i].a[c]);
+        let mat = Mat::<f64>::from_fn(3, 3, |i, c| sel[i].a[c]);
         if mat.determinant().abs() < 1e-12 {
             return;
         }
         let x = mat
-            .lu()
-            .solve(&Vector3::new(sel[0].b, sel[1].b, sel[2].b))
-            .unwrap();
+            .partial_piv_lu()
+            .solve(crackdamp::dense::col(&[sel[0].b, sel[1].b, sel[2].b]));
         let ok = rows
             .iter()
             .all(|r| r.a[0] * x[0] + r.a[1] * x[1] + r.a[2] * x[2] <= r.b + 1e-10);
@@ -108,13 +108,13 @@ fn two_node_vertex_enumeration_all_four_combinations() {
     let mut compared = 0;
     for _ in 0..60 {
         let a01 = rng.random_range(-0.2..0.2);
-        let a = DMatrix::from_row_slice(2, 2, &[1.0, a01, a01, rng.random_range(0.8..1.5)]);
-        let d = DMatrix::from_row_slice(
+        let a = crackdamp::dense::mat_from_rows(2, 2, &[1.0, a01, a01, rng.random_range(0.8..1.5)]);
+        let d = crackdamp::dense::mat_from_rows(
             2,
             2,
             &[0.0, rng.random_range(-0.4..0.4), rng.random_range(-0.4..0.4), 0.0],
         );
-        let c = DMatrix::identity(2, 2);
+        let c = Mat::<f64>::identity(2, 2);
         let fr = vec![rng.random_range(0.3..0.9), rng.random_range(0.3..0.9)];
         let f0 = vec![
             rng.random_range(-0.2..0.2),
@@ -201,11 +201,13 @@ fn coupled_crack_sets() {
         assert!(poly.max_violation(&b.safe_slip_at_lambda2) <= 1e-10 * scale);
         // No node opens before λ2 at the safe slip: P ≥ 0 at both extremes (w = 0).
         let n = sys.n();
-        let mut x = DVector::zeros(2 * n);
-        x.rows_mut(0, n).copy_from_slice(&b.safe_slip_at_lambda2);
+        let mut x = Col::zeros(2 * n);
+        for (xi, v) in x.as_mut_slice().iter_mut().zip(&b.safe_slip_at_lambda2) {
+            *xi = *v;
+        }
         for g in [-1.0, 1.0] {
             let forces = sys.forces(l2, g, &x);
-            assert!(forces.rows(n, n).min() >= -1e-10 * scale);
+            assert!(forces.as_slice()[n..].iter().copied().fold(f64::INFINITY, f64::min) >= -1e-10 * scale);
         }
         let below = l2 * (1.0 - 1e-6);
         let v = safe_slip(&sys, below).unwrap().expect("safe slip below lambda2");
@@ -236,7 +238,7 @@ fn restrictive_half_of_the_rows_is_equivalent() {
         let v: Vec<f64> = centre.iter().map(|c| c + rng.random_range(-0.02..0.02)).collect();
         let viol_full = full.max_violation(&v);
         let mut viol_half = f64::NEG_INFINITY;
-        let gv = &full.g * DVector::from_column_slice(&v);
+        let gv = crackdamp::dense::mat_vec(full.g.as_ref(), &v);
         for (r, row) in full.rows.iter().enumerate() {
             let j = row.node;
             let (q1, p1, f) = (sys.amplitude[j], sys.amplitude[n + j], sys.friction[j]);
@@ -253,16 +255,16 @@ fn restrictive_half_of_the_rows_is_equivalent() {
 /// Cholesky factor) the artificial-box start gives the same vertex as clarabel.
 #[test]
 fn box_fallback_agrees_with_interior_point() {
-    let a = DMatrix::from_row_slice(2, 2, &[1.0, 1.5, 1.5, 1.0]);
-    let d = DMatrix::from_row_slice(2, 2, &[0.0, 0.1, -0.2, 0.0]);
-    let c = DMatrix::identity(2, 2) * 3.0;
+    let a = crackdamp::dense::mat_from_rows(2, 2, &[1.0, 1.5, 1.5, 1.0]);
+    let d = crackdamp::dense::mat_from_rows(2, 2, &[0.0, 0.1, -0.2, 0.0]);
+    let c = Mat::<f64>::identity(2, 2) * 3.0;
     // A = [[1, 1.5], [1.5, 1]] is indefinite, which `FrictionSystem::new` refuses; the
     // system is built field by field because this test is about the LP on such a system.
     let sys = FrictionSystem {
         stiffness: blocks(&a, &d, &c),
         friction: vec![0.6, 0.4],
-        mean_load: DVector::from_vec(vec![0.1, -0.2, 1.0, 0.8]),
-        amplitude: DVector::from_vec(vec![0.7, -0.4, 0.2, 0.1]),
+        mean_load: crackdamp::dense::col(&[0.1, -0.2, 1.0, 0.8]),
+        amplitude: crackdamp::dense::col(&[0.7, -0.4, 0.2, 0.1]),
     };
     let s = shakedown_bounds(&sys, &ShakedownOptions::default());
     assert!(s.lambda2_detail.certificate.fallback);

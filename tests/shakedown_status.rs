@@ -12,15 +12,15 @@ use crackdamp::loading::Stress;
 use crackdamp::material::Material;
 use crackdamp::shakedown::*;
 use crackdamp::system::{Coupling, FrictionSystem};
-use nalgebra::DMatrix;
+use crackdamp::dense::Mat;
 
 /// Status cases: nothing oscillates (unbounded), a node in tension at the mean load (no
 /// safe state), a frictionless node (contact row, excluded from λ1), and the JSON keys.
 #[test]
 fn statuses_and_json() {
-    let a = DMatrix::from_row_slice(2, 2, &[1.0, 0.1, 0.1, 1.0]);
-    let d = DMatrix::from_row_slice(2, 2, &[0.0, 0.05, -0.05, 0.0]);
-    let c = DMatrix::identity(2, 2);
+    let a = crackdamp::dense::mat_from_rows(2, 2, &[1.0, 0.1, 0.1, 1.0]);
+    let d = crackdamp::dense::mat_from_rows(2, 2, &[0.0, 0.05, -0.05, 0.0]);
+    let c = Mat::<f64>::identity(2, 2);
     let zero = system(&a, &d, &c, vec![0.5, 0.5], vec![0.0, 0.0, 1.0, 1.0], vec![0.0; 4]);
     let b = shakedown_bounds(&zero, &ShakedownOptions::default());
     assert_eq!(b.lambda2_status, ShakedownStatus::Unbounded);

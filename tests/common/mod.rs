@@ -6,7 +6,7 @@ pub mod shakedown;
 pub mod westergaard;
 
 use crackdamp::geometry::{Crack, CrackSet};
-use crackdamp::dense::{Col, ColExt, Mat, MatExt};
+use crackdamp::dense::{Col, Mat};
 use rand::{Rng, SeedableRng};
 
 /// Seeded RNG.

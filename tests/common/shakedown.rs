@@ -6,7 +6,7 @@ use crackdamp::loading::Stress;
 use crackdamp::material::Material;
 use crackdamp::shakedown::*;
 use crackdamp::system::{Coupling, FrictionSystem};
-use nalgebra::{DMatrix, DVector};
+use crackdamp::dense::Mat;
 
 pub const S0: Stress = Stress::new(-1.0, 0.0, -1.0);
 
@@ -38,25 +38,25 @@ pub fn lambda_u(sys: &FrictionSystem) -> f64 {
 
 /// A system from blocks `A`, `D`, `C` (so `B = Dᵀ`).
 pub fn system(
-    a: &DMatrix<f64>,
-    d: &DMatrix<f64>,
-    c: &DMatrix<f64>,
+    a: &Mat<f64>,
+    d: &Mat<f64>,
+    c: &Mat<f64>,
     f: Vec<f64>,
     f0: Vec<f64>,
     f1: Vec<f64>,
 ) -> FrictionSystem {
-    FrictionSystem::new(blocks(a, d, c), f, DVector::from_vec(f0), DVector::from_vec(f1)).unwrap()
+    FrictionSystem::new(blocks(a, d, c), f, crackdamp::dense::col(&f0), crackdamp::dense::col(&f1)).unwrap()
 }
 
 /// The stiffness `[[A, Dᵀ], [D, C]]`.
-pub fn blocks(a: &DMatrix<f64>, d: &DMatrix<f64>, c: &DMatrix<f64>) -> DMatrix<f64> {
+pub fn blocks(a: &Mat<f64>, d: &Mat<f64>, c: &Mat<f64>) -> Mat<f64> {
     let n = a.nrows();
-    let mut ks = DMatrix::zeros(2 * n, 2 * n);
-    ks.view_mut((0, 0), (n, n)).copy_from(a);
-    ks.view_mut((n, 0), (n, n)).copy_from(d);
-    ks.view_mut((0, n), (n, n)).copy_from(&d.transpose());
-    ks.view_mut((n, n), (n, n)).copy_from(c);
-    ks
+    Mat::from_fn(2 * n, 2 * n, |i, j| match (i < n, j < n) {
+        (true, true) => a[(i, j)],
+        (false, true) => d[(i - n, j)],
+        (true, false) => d[(j - n, i)],
+        (false, false) => c[(i - n, j - n)],
+    })
 }
 
 pub fn opts(method: LpMethod) -> ShakedownOptions {

@@ -9,12 +9,12 @@
 
 use crackdamp::geometry::{Crack, segment_distance};
 use crackdamp::influence::Pair;
-use nalgebra::Complex;
+use faer::c64;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use std::f64::consts::{PI, TAU};
 
-pub type C64 = Complex<f64>;
+pub type C64 = c64;
 
 // ---------------------------------------------------------------------------------------
 // Independent truth: the Westergaard field of crack i in its own frame (|x| < a, y = 0).

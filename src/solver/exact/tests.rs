@@ -9,7 +9,7 @@ use crate::solver::cycle::{CycleOptions, CycleResult, LoadProgram, run_cycles};
 use crate::solver::{Evolver, NoTrace};
 use crate::system::{Coupling, FrictionSystem};
 use crate::test_support::rejection_set;
-use crate::dense::{Col, ColExt, MatExt};
+use crate::dense::Col;
 
 fn run(sys: &FrictionSystem, lambda: f64) -> CycleResult {
     let program = LoadProgram::proportional(sys, lambda);
