@@ -118,7 +118,9 @@ pub fn amax(x: &[f64]) -> f64 {
 
 /// `max_ij |a_ij|` (0 for an empty matrix; NaN entries do not count).
 pub fn mat_amax(a: &Mat<f64>) -> f64 {
-    (0..a.ncols()).map(|j| amax(a.col_as_slice(j))).fold(0.0, f64::max)
+    (0..a.ncols())
+        .map(|j| amax(a.col_as_slice(j)))
+        .fold(0.0, f64::max)
 }
 
 /// Every entry of `a`, column by column.
@@ -207,8 +209,16 @@ pub fn lu_checked(a: &Mat<f64>, min_pivot: f64) -> Option<faer::linalg::solvers:
 /// `A⁻¹` by [`lu_checked`] (`None` when numerically singular at `min_pivot`).
 pub fn inverse_checked(a: &Mat<f64>, min_pivot: f64) -> Option<Mat<f64>> {
     use faer::linalg::solvers::DenseSolveCore;
-    if a.nrows() == 0 {
-        return Some(Mat::zeros(0, 0));
+    match a.nrows() {
+        0 => return Some(Mat::zeros(0, 0)),
+        // The commonest case in the exact solver's bordering updates (one equality joins
+        // or leaves): the LU of a 1×1 matrix is the entry itself, and its inverse 1/a is
+        // what the general routine returns, without its allocations.
+        1 => {
+            let d = a[(0, 0)];
+            return (!(d.is_nan() || d.abs() <= min_pivot)).then(|| Mat::from_fn(1, 1, |_, _| 1.0 / d));
+        }
+        _ => {}
     }
     lu_checked(a, min_pivot).map(|lu| lu.inverse())
 }
@@ -238,6 +248,9 @@ mod tests {
         assert_eq!(amax(&[1.0, -7.0, f64::NAN, 3.0]), 7.0);
         assert_eq!(mat_amax(&a), 6.0);
         assert_eq!(diagonal(&a).as_slice(), &[1.0, 5.0]);
-        assert_eq!(mat_iter(&a).copied().collect::<Vec<_>>(), vec![1.0, 4.0, 2.0, 5.0, 3.0, 6.0]);
+        assert_eq!(
+            mat_iter(&a).copied().collect::<Vec<_>>(),
+            vec![1.0, 4.0, 2.0, 5.0, 3.0, 6.0]
+        );
     }
 }

@@ -18,6 +18,7 @@
 //! blocked partial-pivoting LU, `O((2N)³/3)` flops, then each stress costs one `O((2N)²)`
 //! solve. Memory about `3 (2N)² × 8` bytes.
 
+use crate::dense::Col;
 use crate::error::InputError;
 use crate::geometry::CrackSet;
 use crate::influence::{Progress, stiffness_raw_with, symmetric_part};
@@ -25,7 +26,6 @@ use crate::loading::{Stress, nodal_forces};
 use crate::material::Material;
 use crate::numerics::{check_dense, dense_matrix_bytes, length_scale};
 use faer::linalg::solvers::Solve;
-use crate::dense::Col;
 use serde::{Deserialize, Serialize};
 
 /// Which stiffness matrix to use.

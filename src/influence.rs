@@ -33,9 +33,9 @@
 //! along the receiving crack, the far-field order, invariances, symmetry and Betti
 //! reciprocity of the elliptically weighted forces.
 
+use crate::dense::Mat;
 use crate::geometry::{Crack, CrackSet};
 use crate::material::Material;
-use crate::dense::Mat;
 use rayon::prelude::*;
 
 type C64 = faer::c64;
@@ -262,8 +262,14 @@ pub fn stiffness_raw_with(set: &CrackSet, mat: &Material, progress: Option<&Prog
         .zip(right.par_col_iter_mut())
         .enumerate()
         .for_each(|(i, (col_v, col_w))| {
-            let col_v = col_v.try_as_col_major_mut().expect("contiguous column").as_slice_mut();
-            let col_w = col_w.try_as_col_major_mut().expect("contiguous column").as_slice_mut();
+            let col_v = col_v
+                .try_as_col_major_mut()
+                .expect("contiguous column")
+                .as_slice_mut();
+            let col_w = col_w
+                .try_as_col_major_mut()
+                .expect("contiguous column")
+                .as_slice_mut();
             let (ci, fi) = (&cracks[i], &frames[i]);
             for (j, (cj, fj)) in cracks.iter().zip(&frames).enumerate() {
                 if i == j {

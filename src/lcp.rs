@@ -192,7 +192,11 @@ pub fn check(m: &Mat<f64>, q: &Col<f64>, z: &Col<f64>, tol: f64) -> f64 {
     if m.nrows() != n || m.ncols() != n || z.nrows() != n {
         return f64::INFINITY;
     }
-    if mat_iter(m).chain(q.iter()).chain(z.iter()).any(|x| !x.is_finite()) {
+    if mat_iter(m)
+        .chain(q.iter())
+        .chain(z.iter())
+        .any(|x| !x.is_finite())
+    {
         return f64::INFINITY;
     }
     let w = m_z_plus_q(m, z, q);
@@ -451,7 +455,10 @@ pub fn lemke(m: &Mat<f64>, q: &Col<f64>, opts: &LemkeOptions) -> LcpSolution {
     // column scalings R, C and b powers of two, so exact; z = b C z', same solutions), so
     // that the pivots depend neither on the units nor on badly scaled rows or columns.
     let r = Col::from_fn(n, |i| {
-        1.0 / pow2_near((0..n).fold(0.0, |a: f64, j| if m[(i, j)].abs() > a { m[(i, j)].abs() } else { a }))
+        1.0 / pow2_near((0..n).fold(
+            0.0,
+            |a: f64, j| if m[(i, j)].abs() > a { m[(i, j)].abs() } else { a },
+        ))
     });
     let c = Col::from_fn(n, |j| {
         1.0 / pow2_near((0..n).map(|i| (r[i] * m[(i, j)]).abs()).fold(0.0, f64::max))
@@ -620,11 +627,16 @@ pub fn enumerate(m: &Mat<f64>, q: &Col<f64>, tol: f64) -> Vec<Col<f64>> {
         }
         let z = z.map(|v| v.max(0.0));
         let w = m_z_plus_q(m, &z, q);
-        let scale = amax(q.as_slice()).max(sm * amax(z.as_slice())).max(amax(w.as_slice())) / sm;
-        if !out
-            .iter()
-            .any(|o| o.iter().zip(z.iter()).fold(0.0, |a: f64, (x, y)| a.max((x - y).abs())) <= 100.0 * tol * scale)
-        {
+        let scale = amax(q.as_slice())
+            .max(sm * amax(z.as_slice()))
+            .max(amax(w.as_slice()))
+            / sm;
+        if !out.iter().any(|o| {
+            o.iter()
+                .zip(z.iter())
+                .fold(0.0, |a: f64, (x, y)| a.max((x - y).abs()))
+                <= 100.0 * tol * scale
+        }) {
             out.push(z);
         }
     }

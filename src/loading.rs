@@ -4,9 +4,9 @@
 //! forces `Q_j^w, P_j^w` of Eq. (40) (P compressive positive). Nodal force vectors are
 //! ordered `[Q_1..Q_N, P_1..P_N]`, matching the stiffness rows.
 
+use crate::dense::Col;
 use crate::error::InputError;
 use crate::geometry::{Crack, CrackSet};
-use crate::dense::Col;
 use serde::{Deserialize, Serialize};
 
 /// A uniform in-plane stress state `{Sxx, Sxy, Syy}`, tension positive.

@@ -11,12 +11,12 @@
 //! user can also give one directly as JSON ([`FrictionSystem::from_json`]), e.g. from a
 //! finite-element model: the laws (15)–(20) are the same.
 
+use crate::dense::{Col, ColExt, Mat, amax, col, mat_amax, mat_iter, mat_vec};
 use crate::error::InputError;
 use crate::geometry::CrackSet;
 use crate::influence::{stiffness_raw, symmetric_part};
 use crate::loading::nodal_forces;
 use crate::material::Material;
-use crate::dense::{Col, ColExt, Mat, amax, col, mat_amax, mat_iter, mat_vec};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -239,15 +239,11 @@ impl FrictionSystem {
             FrictionJson::One(f) => vec![f; m / 2],
             FrictionJson::Many(v) => v,
         };
-        FrictionSystem::new(
-            stiffness,
-            friction,
-            col(&j.mean_load),
-            col(&j.amplitude),
-        )
-        .map_err(|e| InputError::File {
-            path: path.to_path_buf(),
-            message: e.to_string(),
+        FrictionSystem::new(stiffness, friction, col(&j.mean_load), col(&j.amplitude)).map_err(|e| {
+            InputError::File {
+                path: path.to_path_buf(),
+                message: e.to_string(),
+            }
         })
     }
 

@@ -1,7 +1,7 @@
 //! The open-crack response (`src/elastic.rs`) against closed forms and exact identities.
 
-use crackdamp::elastic::{MatrixKind, OpenCracks, elastic_response, mean_strain, response_vector};
 use crackdamp::dense::ColExt;
+use crackdamp::elastic::{MatrixKind, OpenCracks, elastic_response, mean_strain, response_vector};
 use crackdamp::geometry::{Crack, CrackSet, segment_distance};
 use crackdamp::influence::{stiffness_raw, symmetric_part};
 use crackdamp::loading::Stress;
@@ -205,8 +205,16 @@ fn raw_and_symmetric_agree_for_sparse_sets() {
         let set = random_set(&mut rng, 20, 20.0, 3.0);
         let k = stiffness_raw(&set, &m);
         let ks = symmetric_part(&k);
-        let kinv_norm = 1.0 / k.singular_values().unwrap().into_iter().fold(f64::INFINITY, f64::min);
-        let skew_norm = (&k - &ks).singular_values().unwrap().into_iter().fold(0.0, f64::max);
+        let kinv_norm = 1.0
+            / k.singular_values()
+                .unwrap()
+                .into_iter()
+                .fold(f64::INFINITY, f64::min);
+        let skew_norm = (&k - &ks)
+            .singular_values()
+            .unwrap()
+            .into_iter()
+            .fold(0.0, f64::max);
         let bound = kinv_norm * skew_norm;
         let s = random_stress(&mut rng);
         let xr = response_vector(&elastic_response(&set, &m, &s, MatrixKind::Raw).unwrap());
@@ -294,9 +302,9 @@ fn mean_strain_hand_case() {
 /// (cond < 10), so 1e-11 relative leaves three orders of margin.
 #[test]
 fn open_crack_solve_matches_qr_reference() {
-    use faer::linalg::solvers::Solve;
     use crackdamp::influence::{stiffness_raw, symmetric_part};
     use crackdamp::loading::nodal_forces;
+    use faer::linalg::solvers::Solve;
     let set = crackdamp::samples::rejection_set(60, 0.03, 5);
     let m = Material::default();
     let s = Stress::new(0.3, -1.0, 0.7);

@@ -5,6 +5,7 @@
 
 mod common;
 
+use crackdamp::dense::{Col, ColExt};
 use crackdamp::geometry::CrackSet;
 use crackdamp::loading::Stress;
 use crackdamp::material::Material;
@@ -12,7 +13,6 @@ use crackdamp::solver::cycle::{CycleOptions, LoadProgram, RunStatus, StressPath,
 use crackdamp::solver::{NoTrace, NodeState, SegmentFailure, TraceRow};
 use crackdamp::system::{Coupling, FrictionSystem};
 use crackdamp::uncoupled::eq44;
-use crackdamp::dense::{Col, ColExt};
 use rand::Rng;
 
 /// The paper's loading (Section 5): S0 = p0{−1, 0, −1}, S1 = p0{0, 1, 0}, p0 = 1, full coupling.

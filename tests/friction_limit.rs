@@ -9,13 +9,13 @@
 //! normal force through an open neighbour faster than f⁻¹ times its shear stiffness can
 //! compensate: `M = K_Qv/f − K_Pv < 0`, `q < 0`); that is reported, never hidden.
 
+use crackdamp::dense::{Col, ColExt};
 use crackdamp::loading::{LoadCase, Stress};
 use crackdamp::material::Material;
 use crackdamp::population::{DEFAULT_SEED, PopulationSpec, generate};
 use crackdamp::solver::cycle::{CycleOptions, CycleResult, LoadProgram, run_cycles};
 use crackdamp::solver::{NodeState, SegmentFailure, TraceRow};
 use crackdamp::system::{Coupling, FrictionSystem};
-use crackdamp::dense::{Col, ColExt};
 
 const LAMBDA: f64 = 1.5;
 

@@ -1,10 +1,10 @@
 //! The incremental (one LCP per step) evolver against the closed form of Appendix A,
 //! superposition, the discrete energy identity and self-convergence.
 
+use crackdamp::dense::{Col, ColExt, Mat};
 use crackdamp::solver::incremental::Incremental;
 use crackdamp::solver::{Evolver, NoTrace, NodeState, SegmentFailure, TraceRow};
 use crackdamp::system::FrictionSystem;
-use crackdamp::dense::{Col, ColExt, Mat};
 
 /// Appendix A, Eq. (44), with the errata extension (W = 0 when P0 + |P1| ≤ 0; the
 /// separation branch also for −|P1| < P0 < 0): dissipation per steady cycle of one node
@@ -448,8 +448,7 @@ fn step_lcps_of_random_coupled_systems_have_lemkes_solution_only() {
         let s = lemke(&m, &q, &LemkeOptions::default());
         assert_eq!(s.status, LcpStatus::Solved, "trial {trial}");
         max_pivots = max_pivots.max(s.pivots);
-        let state =
-            |z: &Col<f64>| Col::from_fn(2 * n, |i| if i < n { z[i] } else { z[i] - z[i + n] });
+        let state = |z: &Col<f64>| Col::from_fn(2 * n, |i| if i < n { z[i] } else { z[i] - z[i + n] });
         let mine = state(&s.z);
         opened += (0..n).filter(|&j| mine[j] > 1e-9).count();
         let all = enumerate(&m, &q, 1e-10);

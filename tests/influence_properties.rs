@@ -10,12 +10,12 @@
 mod common;
 
 use common::westergaard::*;
+use crackdamp::dense::{Mat, MatExt};
 use crackdamp::geometry::{Crack, CrackSet, segment_distance};
 use crackdamp::influence::{
     FAR_FIELD_C, far_field_ok, pair, pair_exact, skew_ratio, stiffness_raw, symmetric_part,
 };
 use crackdamp::material::{Material, Plane};
-use crackdamp::dense::{Mat, MatExt};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::f64::consts::PI;
@@ -392,5 +392,9 @@ fn assembly_matches_pair_and_is_thread_independent() {
     assert!(n_far > 20);
     let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
     let k1 = pool.install(|| stiffness_raw(&set, &m));
-    assert!(kk.entries().zip(k1.entries()).all(|(a, b)| a.to_bits() == b.to_bits()));
+    assert!(
+        kk.entries()
+            .zip(k1.entries())
+            .all(|(a, b)| a.to_bits() == b.to_bits())
+    );
 }

@@ -2,8 +2,8 @@
 //! closed-form (triangular) solutions, projection iterations, a textbook example, and
 //! infeasibility proofs.
 
-use crackdamp::lcp::{LcpStatus, LemkeOptions, check, enumerate, lemke};
 use crackdamp::dense::{Col, ColExt, Mat};
+use crackdamp::lcp::{LcpStatus, LemkeOptions, check, enumerate, lemke};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};

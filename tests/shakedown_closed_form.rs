@@ -13,10 +13,10 @@ mod common;
 
 use approx::assert_relative_eq;
 use common::shakedown::*;
+use crackdamp::dense::Mat;
 use crackdamp::geometry::{Crack, CrackSet};
 use crackdamp::shakedown::*;
 use crackdamp::system::{Coupling, FrictionSystem};
-use crackdamp::dense::Mat;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 

@@ -13,9 +13,9 @@ mod common;
 
 use approx::assert_relative_eq;
 use common::shakedown::*;
+use crackdamp::dense::{Col, ColExt, Mat};
 use crackdamp::shakedown::*;
 use crackdamp::system::{Coupling, FrictionSystem};
-use crackdamp::dense::{Col, ColExt, Mat};
 use faer::linalg::solvers::Solve;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -207,7 +207,13 @@ fn coupled_crack_sets() {
         }
         for g in [-1.0, 1.0] {
             let forces = sys.forces(l2, g, &x);
-            assert!(forces.as_slice()[n..].iter().copied().fold(f64::INFINITY, f64::min) >= -1e-10 * scale);
+            assert!(
+                forces.as_slice()[n..]
+                    .iter()
+                    .copied()
+                    .fold(f64::INFINITY, f64::min)
+                    >= -1e-10 * scale
+            );
         }
         let below = l2 * (1.0 - 1e-6);
         let v = safe_slip(&sys, below).unwrap().expect("safe slip below lambda2");

@@ -7,12 +7,12 @@ mod common;
 
 use approx::assert_relative_eq;
 use common::shakedown::*;
+use crackdamp::dense::Mat;
 use crackdamp::geometry::{Crack, CrackSet};
 use crackdamp::loading::Stress;
 use crackdamp::material::Material;
 use crackdamp::shakedown::*;
 use crackdamp::system::{Coupling, FrictionSystem};
-use crackdamp::dense::Mat;
 
 /// Status cases: nothing oscillates (unbounded), a node in tension at the mean load (no
 /// safe state), a frictionless node (contact row, excluded from λ1), and the JSON keys.

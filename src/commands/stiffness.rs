@@ -1,8 +1,8 @@
 //! `crackdamp stiffness`: the raw and symmetric stiffness of a crack set.
 
 use super::{CmdResult, MaterialArgs, flag_error, print_json, read_cracks};
-use crackdamp::influence::{skew_ratio, stiffness_raw_checked, symmetric_part};
 use crackdamp::dense::Mat;
+use crackdamp::influence::{skew_ratio, stiffness_raw_checked, symmetric_part};
 use std::path::PathBuf;
 use std::process::ExitCode;
 

@@ -6,8 +6,8 @@
 
 use super::LargeOptions;
 use super::operator::SparseStiffness;
-use crate::solver::{Evolver, Leg, SegmentFailure, SegmentReport, TraceSink};
 use crate::dense::{Col, ColExt};
+use crate::solver::{Evolver, Leg, SegmentFailure, SegmentReport, TraceSink};
 
 /// Length (steps) of the first far-field block of a segment (at most `far_every`).
 pub const FIRST_BLOCK: usize = 2;

@@ -69,13 +69,13 @@ pub use fmm::error_bound::{
 };
 pub use operator::*;
 
+use crate::dense::ColExt;
 use crate::error::InputError;
 use crate::geometry::CrackSet;
 use crate::loading::{LoadCase, nodal_forces};
 use crate::material::Material;
 use crate::solver::cycle::{CycleResult, LoadProgram, Protocol, StressPath, check_lambda, run_protocol};
 use crate::solver::{NoTrace, Operator, SegmentFailure};
-use crate::dense::ColExt;
 use serde::Serialize;
 use std::time::Instant;
 

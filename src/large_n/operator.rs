@@ -68,12 +68,12 @@
 
 use super::fmm::Fmm;
 use super::fmm::error_bound::fmm_order;
+use crate::dense::Mat;
 use crate::error::InputError;
 use crate::geometry::CrackSet;
 use crate::influence::{FAR_FIELD_C, pair, pair_far_field};
 use crate::material::Material;
 use crate::spatial::Grid;
-use crate::dense::Mat;
 use rayon::prelude::*;
 
 type C64 = faer::c64;

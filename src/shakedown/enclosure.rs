@@ -62,15 +62,16 @@ pub(crate) fn enclosure_bounds(model: &Model, v_ref: &[f64]) -> Option<AprioriBo
     for _ in 0..200 {
         let nr = nmat.mul_vec(&r);
         let next = Col::from_fn(n, |i| (sv[i] + nr[i]) / diag[i]);
-        let change = r.iter().zip(next.iter()).fold(0.0, |m: f64, (a, b)| m.max((a - b).abs()));
+        let change = r
+            .iter()
+            .zip(next.iter())
+            .fold(0.0, |m: f64, (a, b)| m.max((a - b).abs()));
         r = next;
         if change <= 1e-6 * r.amax().max(f64::MIN_POSITIVE) {
             break;
         }
     }
-    let dabs_r = Col::from_fn(n, |j| {
-        (0..n).map(|l| model.d[(j, l)].abs() * r[l]).sum::<f64>()
-    });
+    let dabs_r = Col::from_fn(n, |j| (0..n).map(|l| model.d[(j, l)].abs() * r[l]).sum::<f64>());
     let mut lambda2_upper = f64::INFINITY;
     let mut lambda1_lower = vec![f64::INFINITY; n];
     for j in 0..n {

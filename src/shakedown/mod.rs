@@ -160,13 +160,13 @@
 
 #![allow(clippy::needless_range_loop)] // dense kernels index several arrays by one index
 
+use crate::dense::{Col, ColExt, Mat, MatExt};
 use crate::error::InputError;
 use crate::geometry::CrackSet;
 use crate::loading::LoadCase;
 use crate::material::Material;
 use crate::solver::auto::{BoundsChoice, BoundsModel};
 use crate::system::{Coupling, FrictionSystem};
-use crate::dense::{Col, ColExt, Mat, MatExt};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::sync::Mutex;

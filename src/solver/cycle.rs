@@ -40,11 +40,11 @@
 use super::exact::{Exact, ExactOptions};
 use super::incremental::Incremental;
 use super::{Evolver, Leg, Operator, SegmentFailure, SegmentReport, TraceSink};
+use crate::dense::{Col, ColExt};
 use crate::error::InputError;
 use crate::geometry::CrackSet;
 use crate::loading::{Stress, nodal_forces};
 use crate::system::FrictionSystem;
-use crate::dense::{Col, ColExt};
 use serde::Serialize;
 
 /// The protocol, as recorded in outputs.

@@ -62,10 +62,10 @@
 //! discretisation defect (≥ 0, `O(h²)` per step, `O(h)` in total).
 
 use super::{Evolver, NodeState, SegmentFailure, SegmentReport, TraceRow, TraceSink};
+use crate::dense::{Col, ColExt, Mat, MatExt};
 use crate::error::InputError;
 use crate::lcp::{LcpStatus, LemkeOptions, lemke, solve_basis};
 use crate::system::FrictionSystem;
-use crate::dense::{Col, ColExt, Mat, MatExt};
 
 /// Work counters of the LCP solves.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]

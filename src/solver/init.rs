@@ -11,9 +11,9 @@
 //! 2-D polytope is checked by a test; in N dimensions mixing needs O(N²) steps or more,
 //! hence the defaults below scale with N.
 
+use crate::dense::{Col, ColExt, Mat, MatExt};
 use crate::error::InputError;
 use crate::system::FrictionSystem;
-use crate::dense::{Col, ColExt, Mat, MatExt};
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
 

@@ -23,8 +23,8 @@ pub mod exact;
 pub mod incremental;
 pub mod init;
 
-use crate::system::FrictionSystem;
 use crate::dense::{Col, ColExt};
+use crate::system::FrictionSystem;
 use serde::Serialize;
 
 /// State of one node during a piece of the evolution.
@@ -219,7 +219,9 @@ impl Operator for FrictionSystem {
         &self.friction
     }
     fn apply(&self, x: &[f64]) -> Vec<f64> {
-        crate::dense::mat_vec(self.stiffness.as_ref(), x).as_slice().to_vec()
+        crate::dense::mat_vec(self.stiffness.as_ref(), x)
+            .as_slice()
+            .to_vec()
     }
 }
 

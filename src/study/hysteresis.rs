@@ -22,6 +22,7 @@
 //! piece is exactly `−½ (Q_j(a) + Q_j(b)) (v_j(b) − v_j(a))`.
 
 use super::config::Leg;
+use crate::dense::MatExt;
 use crate::elastic::mean_strain;
 use crate::geometry::CrackSet;
 use crate::loading::Stress;
@@ -30,7 +31,6 @@ use crate::solver::exact::Exact;
 use crate::solver::incremental::Incremental;
 use crate::solver::{Evolver, NoTrace, NodeState, TraceRow};
 use crate::system::FrictionSystem;
-use crate::dense::MatExt;
 
 /// One steady cycle `g: 1 → −1 → 1` of a proportional load, traced.
 #[derive(Debug, Clone)]

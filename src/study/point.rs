@@ -286,7 +286,11 @@ fn uncoupled_path_w(
     }
     // The diagonal of Ks is k for every crack: each crack alone (Appendix A).
     let diag = FrictionSystem {
-        stiffness: crate::dense::mat_diagonal(&(0..sys.stiffness.nrows()).map(|i| sys.stiffness[(i, i)]).collect::<Vec<_>>()),
+        stiffness: crate::dense::mat_diagonal(
+            &(0..sys.stiffness.nrows())
+                .map(|i| sys.stiffness[(i, i)])
+                .collect::<Vec<_>>(),
+        ),
         ..sys.clone()
     };
     let r = run_cycles(&diag, prog, None, opts, &mut NoTrace);

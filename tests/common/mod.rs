@@ -5,8 +5,8 @@ pub mod population;
 pub mod shakedown;
 pub mod westergaard;
 
-use crackdamp::geometry::{Crack, CrackSet};
 use crackdamp::dense::{Col, Mat};
+use crackdamp::geometry::{Crack, CrackSet};
 use rand::{Rng, SeedableRng};
 
 /// Seeded RNG.
@@ -51,13 +51,7 @@ pub fn random_stiffness(n: usize, k: f64, c: f64, r: &mut impl Rng) -> Mat<f64> 
 }
 
 /// Random loads: mean shear in ±`q0`, mean pressure in [p_lo, p_hi], amplitudes in ±1.
-pub fn random_loads(
-    n: usize,
-    q0: f64,
-    p_lo: f64,
-    p_hi: f64,
-    r: &mut impl Rng,
-) -> (Col<f64>, Col<f64>) {
+pub fn random_loads(n: usize, q0: f64, p_lo: f64, p_hi: f64, r: &mut impl Rng) -> (Col<f64>, Col<f64>) {
     let f0 = Col::from_fn(2 * n, |i| {
         if i < n {
             r.random_range(-q0..=q0)

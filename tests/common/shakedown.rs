@@ -1,12 +1,12 @@
 //! Shakedown test fixtures: the standard load case on crack sets, systems built from
 //! blocks, LP options, and Appendix A, Eq. (44) written out independently.
 
+use crackdamp::dense::Mat;
 use crackdamp::geometry::CrackSet;
 use crackdamp::loading::Stress;
 use crackdamp::material::Material;
 use crackdamp::shakedown::*;
 use crackdamp::system::{Coupling, FrictionSystem};
-use crackdamp::dense::Mat;
 
 pub const S0: Stress = Stress::new(-1.0, 0.0, -1.0);
 
@@ -45,7 +45,13 @@ pub fn system(
     f0: Vec<f64>,
     f1: Vec<f64>,
 ) -> FrictionSystem {
-    FrictionSystem::new(blocks(a, d, c), f, crackdamp::dense::col(&f0), crackdamp::dense::col(&f1)).unwrap()
+    FrictionSystem::new(
+        blocks(a, d, c),
+        f,
+        crackdamp::dense::col(&f0),
+        crackdamp::dense::col(&f1),
+    )
+    .unwrap()
 }
 
 /// The stiffness `[[A, Dᵀ], [D, C]]`.

@@ -615,12 +615,12 @@ fn dense_data(sys: &FrictionSystem) -> LpData<'static> {
 pub fn lambda2_dense(sys: &FrictionSystem) -> Result<Lambda2Result, InputError> {
     let d = dense_data(sys);
     let ks = &sys.stiffness;
-    let apply = |x: &[f64]| {
-        crate::dense::mat_vec(ks.as_ref(), x).as_slice().to_vec()
-    };
+    let apply = |x: &[f64]| crate::dense::mat_vec(ks.as_ref(), x).as_slice().to_vec();
     // A system may carry a non-symmetric stiffness: the dual certificate uses Kᵀ.
     let apply_t = |x: &[f64]| {
-        (0..ks.ncols()).map(|j| crate::dense::dot(ks.col_as_slice(j), x)).collect::<Vec<f64>>()
+        (0..ks.ncols())
+            .map(|j| crate::dense::dot(ks.col_as_slice(j), x))
+            .collect::<Vec<f64>>()
     };
     let ops = Ops {
         apply: &apply,
@@ -660,9 +660,7 @@ mod tests {
         let exact = lambda2_bound(&sys, LpMethod::Simplex).lambda2.unwrap();
         let d = dense_data(&sys);
         let ks = &sys.stiffness;
-        let apply = |x: &[f64]| {
-            crate::dense::mat_vec(ks.as_ref(), x).as_slice().to_vec()
-        };
+        let apply = |x: &[f64]| crate::dense::mat_vec(ks.as_ref(), x).as_slice().to_vec();
         let ops = Ops {
             apply: &apply,
             approx: &apply,

@@ -141,13 +141,21 @@ impl EqSet {
         for t in 0..k {
             rank1(&mut self.inv, 1.0, left.col_as_slice(t), |j| c_inv[(t, j)]);
         }
-        let old = std::mem::replace(&mut self.inv, Mat::zeros(0, 0));
-        self.inv = Mat::from_fn(m + k, m + k, |i, j| match (i < m, j < m) {
-            (true, true) => old[(i, j)],
-            (true, false) => -left[(i, j - m)],
-            (false, true) => -bottom[(i - m, j)],
-            (false, false) => s_inv[(i - m, j - m)],
-        });
+        // Grow in place (faer keeps spare capacity) and write the new border.
+        self.inv.resize_with(m + k, m + k, |_, _| 0.0);
+        for j in 0..m {
+            let col = self.inv.col_as_slice_mut(j);
+            for t in 0..k {
+                col[m + t] = -bottom[(t, j)];
+            }
+        }
+        for t in 0..k {
+            let col = self.inv.col_as_slice_mut(m + t);
+            for (o, v) in col[..m].iter_mut().zip(left.col_as_slice(t)) {
+                *o = -v;
+            }
+            col[m..].copy_from_slice(s_inv.col_as_slice(t));
+        }
         self.pairs.extend_from_slice(new);
         self.updates += 1;
         Ok(())
@@ -156,7 +164,12 @@ impl EqSet {
     /// Schur-complement downdate: drop every pair of `node`. The dropped slots are swapped
     /// to the end (rows and columns of the inverse together), then the inverse of the kept
     /// block is `P − Q T⁻¹ R` with the blocks of the old inverse, O(m² k) in place.
-    pub(super) fn remove_node(&mut self, ks: &Mat<f64>, node: usize, refresh_every: usize) -> Result<(), Singular> {
+    pub(super) fn remove_node(
+        &mut self,
+        ks: &Mat<f64>,
+        node: usize,
+        refresh_every: usize,
+    ) -> Result<(), Singular> {
         let k = self.pairs.iter().filter(|p| p.node == node).count();
         if k == 0 {
             return Ok(());
@@ -185,11 +198,10 @@ impl EqSet {
         let r = self.inv.submatrix(keep, 0, k, keep).to_owned();
         let t_inv = invert(self.inv.submatrix(keep, keep, k, k).to_owned())?;
         let qt = mat_mul(q.as_ref(), t_inv.as_ref());
-        let mut inv = self.inv.submatrix(0, 0, keep, keep).to_owned();
+        self.inv.truncate(keep, keep);
         for t in 0..k {
-            rank1(&mut inv, -1.0, qt.col_as_slice(t), |j| r[(t, j)]);
+            rank1(&mut self.inv, -1.0, qt.col_as_slice(t), |j| r[(t, j)]);
         }
-        self.inv = inv;
         self.pairs.truncate(keep);
         self.updates += 1;
         Ok(())

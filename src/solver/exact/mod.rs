@@ -41,9 +41,9 @@ mod rate;
 mod unique;
 
 use super::{Evolver, NodeState, SegmentFailure, SegmentReport, TraceRow, TraceSink};
+use crate::dense::{Col, ColExt, MatExt};
 use crate::system::FrictionSystem;
 use eqset::{EqSet, Pair, Row};
-use crate::dense::{Col, ColExt, MatExt};
 
 /// Settings of the exact solver.
 #[derive(Debug, Clone)]

@@ -26,9 +26,9 @@
 use super::eqset::{Pair, Row};
 use super::unique::{Shear, blocks, enumerate_modes};
 use super::{Exact, Tols};
+use crate::dense::{Col, ColExt, Mat};
 use crate::lcp::{LcpStatus, LemkeOptions, lemke};
 use crate::solver::{NodeState, SegmentFailure};
-use crate::dense::{Col, ColExt, Mat};
 
 /// Critical-node kinds in a rate problem.
 #[derive(Debug, Clone, Copy)]
@@ -360,12 +360,7 @@ impl Exact<'_> {
 
     /// Build and solve the condensed rate LCP for `comps`; prove uniqueness of the
     /// resulting rates ([`Exact::prove_unique`]).
-    fn solve_rate_lcp(
-        &mut self,
-        comps: &[Comp],
-        df: &Col<f64>,
-        g: f64,
-    ) -> Result<Col<f64>, SegmentFailure> {
+    fn solve_rate_lcp(&mut self, comps: &[Comp], df: &Col<f64>, g: f64) -> Result<Col<f64>, SegmentFailure> {
         let ks = &self.sys.stiffness;
         let m = comps.len();
         let u0 = self.eq.solve_neg(|r| r.dot(df));
@@ -444,13 +439,7 @@ impl Exact<'_> {
     /// A solution of the rate LCP `(M, q)` found by enumerating each independent block's
     /// node modes ([`enumerate_modes`]), or `None` when a block has no solution (then none
     /// exists) or more than `2^enumerate_max` modes (then the question stays open).
-    fn solve_by_modes(
-        &self,
-        mm: &Mat<f64>,
-        q: &Col<f64>,
-        shear: &Shear,
-        comps: &[Comp],
-    ) -> Option<Col<f64>> {
+    fn solve_by_modes(&self, mm: &Mat<f64>, q: &Col<f64>, shear: &Shear, comps: &[Comp]) -> Option<Col<f64>> {
         let mut z = Col::zeros(comps.len());
         for block in blocks(mm, comps) {
             let sols = enumerate_modes(mm, q, shear, &block, self.opts.enumerate_max)?;

@@ -2,6 +2,7 @@
 //! invariance under units, and exact per-node segment records.
 
 use super::Exact;
+use crate::dense::Col;
 use crate::geometry::{Crack, CrackSet};
 use crate::loading::{LoadCase, Stress};
 use crate::material::Material;
@@ -9,7 +10,6 @@ use crate::solver::cycle::{CycleOptions, CycleResult, LoadProgram, run_cycles};
 use crate::solver::{Evolver, NoTrace};
 use crate::system::{Coupling, FrictionSystem};
 use crate::test_support::rejection_set;
-use crate::dense::Col;
 
 fn run(sys: &FrictionSystem, lambda: f64) -> CycleResult {
     let program = LoadProgram::proportional(sys, lambda);

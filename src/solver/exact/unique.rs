@@ -23,8 +23,8 @@
 
 use super::rate::Comp;
 use super::{Exact, UnverifiedEvent};
-use crate::solver::SegmentFailure;
 use crate::dense::{Col, ColExt, Mat, MatExt};
+use crate::solver::SegmentFailure;
 
 /// Split the critical comps into groups (one per node) and the groups into independent
 /// blocks (connected components of the nonzero pattern of `M`): the rate problem is a
