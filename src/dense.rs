@@ -238,6 +238,7 @@ mod tests {
 
     /// Exact small cases (integers: every sum is exact, so equality is the right test).
     #[test]
+    #[allow(clippy::float_cmp)]
     fn kernels_on_exact_integers() {
         let a = mat_from_rows(2, 3, &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);
         assert_eq!(mat_vec(a.as_ref(), &[1.0, 0.0, -1.0]).as_slice(), &[-2.0, -2.0]);

@@ -317,8 +317,8 @@ fn simultaneous_events() {
     let sys = FrictionSystem::new(
         ks,
         vec![0.4; 2],
-        crackdamp::dense::col(&vec![0.0, 0.0, 1.0, 1.0]),
-        crackdamp::dense::col(&vec![1.0, 1.0, 0.2, 0.2]),
+        crackdamp::dense::col(&[0.0, 0.0, 1.0, 1.0]),
+        crackdamp::dense::col(&[1.0, 1.0, 0.2, 0.2]),
     )
     .unwrap();
     let res = run(&sys, 2.0);
@@ -331,10 +331,10 @@ fn separation_frictionless_and_zero_amplitude() {
     let k = 2.0;
     // Opens and recloses: Eq. (44) separation branch.
     let sys = FrictionSystem::new(
-        crackdamp::dense::mat_diagonal(&vec![k; 2]),
+        crackdamp::dense::mat_diagonal(&[k; 2]),
         vec![0.3],
-        crackdamp::dense::col(&vec![0.2, 0.5]),
-        crackdamp::dense::col(&vec![1.0, 1.0]),
+        crackdamp::dense::col(&[0.2, 0.5]),
+        crackdamp::dense::col(&[1.0, 1.0]),
     )
     .unwrap();
     let res = run(&sys, 1.0);
@@ -413,8 +413,8 @@ fn ill_posed_rate_problem_is_reported() {
     let sys = FrictionSystem::new(
         ks,
         vec![f],
-        crackdamp::dense::col(&vec![0.0, 1.0]),
-        crackdamp::dense::col(&vec![-1.0, 0.0]),
+        crackdamp::dense::col(&[0.0, 1.0]),
+        crackdamp::dense::col(&[-1.0, 0.0]),
     )
     .unwrap();
     let res = run(&sys, 5.0);
@@ -458,10 +458,10 @@ fn hit_and_run_is_uniform_on_an_interval() {
     use crackdamp::solver::init::SlipSampler;
     let (k, f, q0, p0) = (2.0, 0.5, 0.3, 1.0);
     let sys = FrictionSystem::new(
-        crackdamp::dense::mat_diagonal(&vec![k; 2]),
+        crackdamp::dense::mat_diagonal(&[k; 2]),
         vec![f],
-        crackdamp::dense::col(&vec![q0, p0]),
-        crackdamp::dense::col(&vec![1.0, 0.0]),
+        crackdamp::dense::col(&[q0, p0]),
+        crackdamp::dense::col(&[1.0, 0.0]),
     )
     .unwrap();
     let (lo, hi) = ((-f * p0 - q0) / k, (f * p0 - q0) / k);

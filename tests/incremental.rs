@@ -263,8 +263,8 @@ fn coupled_pair(eps: f64) -> FrictionSystem {
     FrictionSystem::new(
         ks,
         vec![0.5, 0.4],
-        crackdamp::dense::col(&vec![0.1, -0.05, 0.6, 0.5]),
-        crackdamp::dense::col(&vec![1.0, -0.9, 0.3, 0.7]),
+        crackdamp::dense::col(&[0.1, -0.05, 0.6, 0.5]),
+        crackdamp::dense::col(&[1.0, -0.9, 0.3, 0.7]),
     )
     .unwrap()
 }
@@ -474,13 +474,13 @@ fn unsolvable_step_is_reported_as_no_rate_solution() {
     let sys = FrictionSystem {
         stiffness: crackdamp::dense::mat_from_rows(2, 2, &[1.0, 2.0, 2.0, 1.0]),
         friction: vec![0.6],
-        mean_load: crackdamp::dense::col(&vec![0.0, 1.0]),
-        amplitude: crackdamp::dense::col(&vec![1.0, 0.0]),
+        mean_load: crackdamp::dense::col(&[0.0, 1.0]),
+        amplitude: crackdamp::dense::col(&[1.0, 0.0]),
     };
     let mut ev = Incremental::new(&sys, 1);
     let mut x = Col::zeros(2);
-    let fa = crackdamp::dense::col(&vec![0.0, 1.0]);
-    let fb = crackdamp::dense::col(&vec![3.0, 1.0]);
+    let fa = crackdamp::dense::col(&[0.0, 1.0]);
+    let fb = crackdamp::dense::col(&[3.0, 1.0]);
     let e = ev.segment(&mut x, &fa, &fb, 0.0, 3.0, &mut NoTrace).unwrap_err();
     assert_eq!(
         e,

@@ -268,7 +268,7 @@ fn degenerate_problems_do_not_cycle() {
     // Repeated rows (singular PSD M, a continuum of solutions z1 + z2 = 1 when q is
     // repeated too): copositive-plus and feasible, so Lemke must stop at a solution.
     let m = crackdamp::dense::mat_from_rows(2, 2, &[1.0, 1.0, 1.0, 1.0]);
-    let q = crackdamp::dense::col(&vec![-1.0, -1.0]);
+    let q = crackdamp::dense::col(&[-1.0, -1.0]);
     let s = lemke(&m, &q, &opts);
     assert_eq!(s.status, LcpStatus::Solved);
     approx::assert_relative_eq!(s.z.sum(), 1.0, max_relative = 1e-14);
@@ -309,7 +309,7 @@ fn infeasible_problems_ray_terminate_quickly() {
     // Copositive (indeed PSD) but infeasible: z1 − z2 ≥ 1 and z2 − z1 ≥ 1 add to 0 ≥ 2.
     // For copositive-plus M, ray termination ⇔ infeasibility (Cottle–Pang–Stone 1992, Section 4.4).
     let m = crackdamp::dense::mat_from_rows(2, 2, &[1.0, -1.0, -1.0, 1.0]);
-    let q = crackdamp::dense::col(&vec![-1.0, -1.0]);
+    let q = crackdamp::dense::col(&[-1.0, -1.0]);
     let s = lemke(&m, &q, &opts);
     assert_eq!(s.status, LcpStatus::RayTermination);
     assert!(s.pivots <= 3, "{}", s.pivots);
@@ -318,7 +318,7 @@ fn infeasible_problems_ray_terminate_quickly() {
     // Murty (1988), Example 2.9 (he prints the tableau of w − M z = q, whose z-columns
     // are −M): row 1 reads w1 = −z1 − 3 z3 − 3 < 0 for all z ≥ 0, so it is infeasible.
     let m = crackdamp::dense::mat_from_rows(3, 3, &[-1.0, 0.0, -3.0, 1.0, -2.0, -5.0, -2.0, -1.0, -2.0]);
-    let q = crackdamp::dense::col(&vec![-3.0, -2.0, -1.0]);
+    let q = crackdamp::dense::col(&[-3.0, -2.0, -1.0]);
     let s = lemke(&m, &q, &opts);
     assert_eq!(s.status, LcpStatus::RayTermination);
     assert!(s.pivots <= 4, "{}", s.pivots);
@@ -338,7 +338,7 @@ fn murty_example_2_8() {
             1.0, -1.0, -1.0, -1.0, -1.0, 1.0, -1.0, -1.0, 1.0, 1.0, 2.0, 0.0, 1.0, 1.0, 0.0, 2.0,
         ],
     );
-    let q = crackdamp::dense::col(&vec![3.0, 5.0, -9.0, -5.0]);
+    let q = crackdamp::dense::col(&[3.0, 5.0, -9.0, -5.0]);
     let s = lemke(&m, &q, &LemkeOptions::default());
     assert_eq!(s.status, LcpStatus::Solved);
     let expect = [2.0, 1.0, 3.0, 1.0];
@@ -423,7 +423,7 @@ fn solve_basis_accepts_only_verified_guesses() {
     }
     // A singular block (two equal columns) is refused rather than solved by round-off.
     let m = crackdamp::dense::mat_from_rows(2, 2, &[1.0, -1.0, -1.0, 1.0]);
-    assert!(solve_basis(&m, &crackdamp::dense::col(&vec![0.0, 0.0]), &[true, true], 1e-10).is_none());
+    assert!(solve_basis(&m, &crackdamp::dense::col(&[0.0, 0.0]), &[true, true], 1e-10).is_none());
     assert!(solve_basis(&m, &Col::zeros(2), &[true], 1e-10).is_none());
 }
 

@@ -32,7 +32,7 @@ fn one_node_lp_reproduces_melan_formula() {
         let k = rng.random_range(0.5..3.0);
         let one = |q0: f64, k: f64| {
             FrictionSystem::new(
-                crackdamp::dense::mat_diagonal(&vec![k; 2]),
+                crackdamp::dense::mat_diagonal(&[k; 2]),
                 vec![f],
                 crackdamp::dense::col(&[q0, p0]),
                 crackdamp::dense::col(&[q1, p1]),
@@ -278,7 +278,7 @@ fn melan_node_bound_is_the_onset_of_eq44() {
     assert_eq!(melan_node_bound(&open, 0.6).unwrap(), NodeBound::NoSafeState);
     // The λ2 LP of that node alone agrees: no safe state.
     let one = FrictionSystem::new(
-        crackdamp::dense::mat_diagonal(&vec![k; 2]),
+        crackdamp::dense::mat_diagonal(&[k; 2]),
         vec![0.6],
         crackdamp::dense::col(&[0.0, open.p0]),
         crackdamp::dense::col(&[open.q1, open.p1]),
