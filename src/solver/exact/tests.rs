@@ -2,6 +2,7 @@
 //! invariance under units, and exact per-node segment records.
 
 use super::Exact;
+use crate::dense::Col;
 use crate::geometry::{Crack, CrackSet};
 use crate::loading::{LoadCase, Stress};
 use crate::material::Material;
@@ -9,7 +10,6 @@ use crate::solver::cycle::{CycleOptions, CycleResult, LoadProgram, run_cycles};
 use crate::solver::{Evolver, NoTrace};
 use crate::system::{Coupling, FrictionSystem};
 use crate::test_support::rejection_set;
-use nalgebra::DVector;
 
 fn run(sys: &FrictionSystem, lambda: f64) -> CycleResult {
     let program = LoadProgram::proportional(sys, lambda);
@@ -122,8 +122,8 @@ fn segment_records_per_node() {
     let sys = system(&rejection_set(20, 9), &Material::default(), &case);
     let n = sys.n();
     let mut ev = Exact::new(&sys);
-    let mut x = DVector::zeros(2 * n);
-    let zero = DVector::zeros(2 * n);
+    let mut x = Col::zeros(2 * n);
+    let zero = Col::zeros(2 * n);
     let up = &sys.mean_load + &sys.amplitude * 0.8;
     ev.segment(&mut x, &zero, &sys.mean_load, 0.0, 0.0, &mut NoTrace)
         .unwrap();
