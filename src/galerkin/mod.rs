@@ -14,7 +14,12 @@
 
 pub mod basis;
 mod layout;
+pub mod nodes;
 mod options;
+mod report;
+mod system;
 
 pub use layout::*;
 pub use options::*;
+pub use report::*;
+pub use system::*;

@@ -190,15 +190,25 @@ impl LoadProgram {
     /// Non-proportional loading (e.g. rotating principal axes) is a path with more than
     /// two distinct directions.
     pub fn stress_path(set: &CrackSet, path: &StressPath, lambda: f64) -> Result<Self, InputError> {
+        Self::stress_path_with(path, lambda, &|s| nodal_forces(set, s))
+    }
+
+    /// [`LoadProgram::stress_path`] for any map `forces` from an absolute remote stress to
+    /// the system's external forces (e.g. the node loads of the higher-order model).
+    pub fn stress_path_with(
+        path: &StressPath,
+        lambda: f64,
+        forces: &dyn Fn(&Stress) -> DVector<f64>,
+    ) -> Result<Self, InputError> {
         path.validate(lambda)?;
         let vertices: Vec<(f64, DVector<f64>)> = path
             .scaled_vertices(lambda)
             .iter()
             .enumerate()
-            .map(|(k, s)| (k as f64, nodal_forces(set, s)))
+            .map(|(k, s)| (k as f64, forces(s)))
             .collect();
         Ok(LoadProgram {
-            start: nodal_forces(set, &path.start()),
+            start: forces(&path.start()),
             vertices,
         })
     }

@@ -1,0 +1,199 @@
+//! The higher-order model as a discrete elastic Coulomb system: friction at the nodes of
+//! [`super::nodes`], so every solver of [`crate::solver`] and [`crate::shakedown`] runs on
+//! it unchanged.
+//!
+//! With `M_j` modes on crack `j` (`T = Σ M_j`) the mode problem `[Q; P] = F^w + K c` (the
+//! mode stiffness `K`, `2T × 2T`, and the mode loads of [`super::mode_loads`]) becomes, through
+//! the node transform `Δ = S c`, `f = S⁻ᵀ F`,
+//!
+//! ```text
+//! [Q; P]_node = S⁻ᵀ F^w + (S⁻ᵀ K S⁻¹) [Δ_v; Δ_w]
+//! ```
+//!
+//! a [`FrictionSystem`] with `T` nodes, friction `f` at every node, on which the laws
+//! (15)–(20) hold node by node. Node `i` belongs to crack [`GalerkinSystem::node_crack`]`[i]`,
+//! in the order of [`ModeLayout`] (crack 0's nodes `q = 1..M_0`, then crack 1's, …).
+//!
+//! Cost: the mode stiffness, then `O(T² M)` for the node stiffness; two dense `2T × 2T`
+//! matrices are held while it is built.
+
+use super::nodes::{mode_amplitudes, node_forces, node_stiffness};
+use super::{GalerkinOptions, ModeChoice, ModeLayout, Projection, mode_loads, self_stiffness_diagonal};
+use crate::error::InputError;
+use crate::geometry::CrackSet;
+use crate::loading::{LoadCase, Stress};
+use crate::material::Material;
+use crate::solver::cycle::{LoadProgram, StressPath};
+use crate::system::{Coupling, FrictionSystem};
+use nalgebra::{DMatrix, DVector};
+
+/// The node system of the higher-order model and the map back to the crack model.
+#[derive(Debug, Clone)]
+pub struct GalerkinSystem {
+    /// The discrete system on the `T = Σ M_j` nodes.
+    pub system: FrictionSystem,
+    /// Modes (and nodes) per crack.
+    pub layout: ModeLayout,
+    /// The crack of every node (length `T`).
+    pub node_crack: Vec<usize>,
+    /// The projection the mode stiffness was built with.
+    pub projection: Projection,
+    /// The crack interaction kept.
+    pub coupling: Coupling,
+}
+
+impl GalerkinSystem {
+    /// The node system of crack set `set` under `case` (`S(t) = p0 (S0 + λ S1 g(t))`):
+    /// modes per crack by `opts.modes`, mode stiffness by `opts.projection` (only its
+    /// diagonal self blocks with [`Coupling::None`]), mean load and amplitude the node
+    /// loads of `p0 S0` and `p0 S1`. Errors name the field (`friction`, `s0`, `modes`,
+    /// `mode_tol`, …) or the memory that a dense `2T × 2T` matrix would need.
+    pub fn from_load_case(
+        set: &CrackSet,
+        mat: &Material,
+        case: &LoadCase,
+        opts: &GalerkinOptions,
+        coupling: Coupling,
+    ) -> Result<Self, InputError> {
+        case.validate()?;
+        opts.validate()?;
+        let layout = choose_layout(set, mat, opts.modes)?;
+        let t = layout.total();
+        crate::numerics::check_dense(
+            &format!("the dense 2T×2T node stiffness for T = {t} nodes"),
+            crate::numerics::dense_matrix_bytes(2 * t, 2 * t, 3),
+        )?;
+        let k_mode = mode_stiffness_for(set, mat, &layout, opts.projection, coupling)?;
+        let k_node = node_stiffness(&layout, &k_mode);
+        drop(k_mode);
+        let node_crack = (0..layout.n_cracks())
+            .flat_map(|j| std::iter::repeat_n(j, layout.modes(j)))
+            .collect();
+        let mean = DVector::from_vec(node_forces(
+            &layout,
+            &mode_loads(set, &layout, &case.mean_stress()),
+        ));
+        let amplitude = DVector::from_vec(node_forces(
+            &layout,
+            &mode_loads(set, &layout, &case.amplitude_stress()),
+        ));
+        // The node stiffness is congruent to the (symmetric positive definite) mode
+        // stiffness and exactly symmetric: the system is built directly, as the
+        // first-order one is, without a second O(T³) test.
+        let system = FrictionSystem {
+            stiffness: to_nalgebra(&k_node),
+            friction: vec![case.friction; t],
+            mean_load: mean,
+            amplitude,
+        };
+        Ok(GalerkinSystem {
+            system,
+            layout,
+            node_crack,
+            projection: opts.projection,
+            coupling,
+        })
+    }
+
+    /// Number of nodes `T = Σ M_j`.
+    pub fn n_nodes(&self) -> usize {
+        self.layout.total()
+    }
+
+    /// The node loads `S⁻ᵀ F^w(s)` of a remote stress `s` (absolute, not in units of `p0`).
+    pub fn stress_forces(&self, set: &CrackSet, s: &Stress) -> DVector<f64> {
+        DVector::from_vec(node_forces(&self.layout, &mode_loads(set, &self.layout, s)))
+    }
+
+    /// A closed stress path at load factor `lambda` in node forces: the program of
+    /// [`LoadProgram::stress_path`] with every vertex through [`Self::stress_forces`].
+    pub fn stress_path(
+        &self,
+        set: &CrackSet,
+        path: &StressPath,
+        lambda: f64,
+    ) -> Result<LoadProgram, InputError> {
+        LoadProgram::stress_path_with(path, lambda, &|s| self.stress_forces(set, s))
+    }
+
+    /// Mode amplitudes `[c_v; c_w]` (length `2T`) of a node state `x = [Δ_v; Δ_w]`.
+    pub fn amplitudes(&self, x: &[f64]) -> Vec<f64> {
+        mode_amplitudes(&self.layout, x)
+    }
+
+    /// Mean slip and mean opening of every crack (the amplitudes of mode 1, the
+    /// first-order model's unknowns `v`, `w`) of a node state `x`.
+    pub fn mean_jumps(&self, x: &[f64]) -> (Vec<f64>, Vec<f64>) {
+        let c = self.amplitudes(x);
+        let t = self.layout.total();
+        let n = self.layout.n_cracks();
+        let v = (0..n).map(|j| c[self.layout.index(j, 1)]).collect();
+        let w = (0..n).map(|j| c[t + self.layout.index(j, 1)]).collect();
+        (v, w)
+    }
+
+    /// Sum of a per-node quantity over the nodes of each crack (e.g. the per-node
+    /// dissipation of a cycle gives the per-crack `W_j`).
+    pub fn per_crack_sum(&self, per_node: &[f64]) -> Vec<f64> {
+        let mut out = vec![0.0; self.layout.n_cracks()];
+        for (i, x) in per_node.iter().enumerate() {
+            out[self.node_crack[i]] += x;
+        }
+        out
+    }
+}
+
+/// The modes per crack of `choice`: `M` on every crack for [`ModeChoice::Fixed`]; for
+/// [`ModeChoice::Auto`] the per-crack choice of the mode-stiffness side of the model.
+pub fn choose_layout(set: &CrackSet, mat: &Material, choice: ModeChoice) -> Result<ModeLayout, InputError> {
+    let _ = mat;
+    match choice {
+        ModeChoice::Fixed(m) => Ok(ModeLayout::uniform(set.len(), m)),
+        // A single crack, or cracks without interaction, need one mode under a uniform
+        // remote stress; otherwise the choice needs the interaction kernels.
+        ModeChoice::Auto { .. } if set.len() <= 1 => Ok(ModeLayout::uniform(set.len(), 1)),
+        ModeChoice::Auto { .. } => Err(InputError::invalid(
+            "modes",
+            "`auto` needs the per-crack mode choice from the interaction kernels, which this build \
+             does not have; give a number of modes",
+        )),
+    }
+}
+
+/// The mode stiffness `K` (`2T × 2T`, `[Q; P] = F^w + K c`) for `layout`:
+/// - [`Coupling::None`]: the self blocks only, `k n δ_mn` ([`self_stiffness_diagonal`]);
+/// - one mode per crack with [`Projection::Moment`]: the first-order stiffness (the
+///   symmetric part of Kachanov's average-traction stiffness, [`crate::influence`]),
+///   which is that projection exactly.
+///
+/// Other couplings need the interaction kernels between modes.
+pub fn mode_stiffness_for(
+    set: &CrackSet,
+    mat: &Material,
+    layout: &ModeLayout,
+    projection: Projection,
+    coupling: Coupling,
+) -> Result<faer::Mat<f64>, InputError> {
+    let t2 = 2 * layout.total();
+    match coupling {
+        Coupling::None => {
+            let d = self_stiffness_diagonal(mat, layout);
+            Ok(faer::Mat::from_fn(t2, t2, |i, j| if i == j { d[i] } else { 0.0 }))
+        }
+        Coupling::Full if projection == Projection::Moment && layout.all_modes().iter().all(|&m| m == 1) => {
+            let k = crate::influence::symmetric_part(&crate::influence::stiffness_raw(set, mat));
+            Ok(faer::Mat::from_fn(t2, t2, |i, j| k[(i, j)]))
+        }
+        Coupling::Full => Err(InputError::invalid(
+            "coupling",
+            "coupled cracks with more than one mode (or the Galerkin projection) need the mode \
+             interaction kernels, which this build does not have; use coupling none",
+        )),
+    }
+}
+
+/// The one conversion from the dense linear algebra of the crack model (faer) to the
+/// matrix type [`FrictionSystem`] holds.
+pub fn to_nalgebra(m: &faer::Mat<f64>) -> DMatrix<f64> {
+    DMatrix::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)])
+}
