@@ -13,13 +13,16 @@
 //! every solver of [`crate::solver`] and [`crate::shakedown`] runs unchanged.
 
 pub mod basis;
+pub mod kernel;
 mod layout;
 pub mod nodes;
 mod options;
 mod report;
+mod stiffness;
 mod system;
 
 pub use layout::*;
 pub use options::*;
 pub use report::*;
+pub use stiffness::*;
 pub use system::*;
