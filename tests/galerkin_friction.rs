@@ -208,6 +208,11 @@ fn energy_balance_and_laws_at_every_event() {
     let m = mat();
     let single = CrackSet::new(vec![Crack::new(0.0, 0.0, 1.0, 0.6)]).unwrap();
     let set = common::random_set(10, 0.1, 11);
+    let echelon = CrackSet::new(vec![
+        Crack::new(0.0, 0.0, 1.0, 0.0),
+        Crack::new(1.5, 0.5, 1.0, 0.0),
+    ])
+    .unwrap();
     let case = LoadCase::new(0.5, Stress::new(-1.0, 0.0, -0.6), Stress::new(0.5, 1.0, 0.6));
     let systems = [
         GalerkinSystem::from_load_case(&single, &m, &case, &opts(6, Projection::Galerkin), Coupling::None)
@@ -215,6 +220,17 @@ fn energy_balance_and_laws_at_every_event() {
         GalerkinSystem::from_load_case(&set, &m, &case, &opts(1, Projection::Moment), Coupling::Full)
             .unwrap(),
         GalerkinSystem::from_load_case(&set, &m, &case, &opts(3, Projection::Galerkin), Coupling::None)
+            .unwrap(),
+        // Coupled modes with partial slip (an echelon pair), and a coupled set.
+        GalerkinSystem::from_load_case(
+            &echelon,
+            &m,
+            &case,
+            &opts(6, Projection::Galerkin),
+            Coupling::Full,
+        )
+        .unwrap(),
+        GalerkinSystem::from_load_case(&set, &m, &case, &opts(4, Projection::Galerkin), Coupling::Full)
             .unwrap(),
     ];
     for gs in &systems {
@@ -299,6 +315,7 @@ fn rotation_and_units_invariance() {
     for (o, c) in [
         (opts(1, Projection::Moment), Coupling::Full),
         (opts(4, Projection::Galerkin), Coupling::None),
+        (opts(4, Projection::Galerkin), Coupling::Full),
     ] {
         let (w0, b0) = w_star(&set, &m, &case, &o, c);
         let th = 0.7;

@@ -57,7 +57,7 @@ impl GalerkinSystem {
     ) -> Result<Self, InputError> {
         case.validate()?;
         opts.validate()?;
-        let layout = choose_layout(set, mat, opts.modes)?;
+        let layout = choose_layout(set, mat, opts.modes, coupling)?;
         let t = layout.total();
         crate::numerics::check_dense(
             &format!("the dense 2T×2T node stiffness for T = {t} nodes"),
@@ -144,29 +144,37 @@ impl GalerkinSystem {
 }
 
 /// The modes per crack of `choice`: `M` on every crack for [`ModeChoice::Fixed`]; for
-/// [`ModeChoice::Auto`] the per-crack choice of the mode-stiffness side of the model.
-pub fn choose_layout(set: &CrackSet, mat: &Material, choice: ModeChoice) -> Result<ModeLayout, InputError> {
+/// [`ModeChoice::Auto`] one mode per crack when the cracks do not interact (a single
+/// crack, or [`Coupling::None`]: a uniform remote stress loads mode 1 only and the self
+/// stiffness is diagonal, so the higher modes stay zero), otherwise the per-crack choice
+/// from the neighbours' distance and size.
+pub fn choose_layout(
+    set: &CrackSet,
+    mat: &Material,
+    choice: ModeChoice,
+    coupling: Coupling,
+) -> Result<ModeLayout, InputError> {
     let _ = mat;
     match choice {
         ModeChoice::Fixed(m) => Ok(ModeLayout::uniform(set.len(), m)),
-        // A single crack, or cracks without interaction, need one mode under a uniform
-        // remote stress; otherwise the choice needs the interaction kernels.
-        ModeChoice::Auto { .. } if set.len() <= 1 => Ok(ModeLayout::uniform(set.len(), 1)),
+        ModeChoice::Auto { .. } if set.len() <= 1 || coupling == Coupling::None => {
+            Ok(ModeLayout::uniform(set.len(), 1))
+        }
         ModeChoice::Auto { .. } => Err(InputError::invalid(
             "modes",
-            "`auto` needs the per-crack mode choice from the interaction kernels, which this build \
-             does not have; give a number of modes",
+            "`auto` needs the per-crack mode choice from the neighbours' distance and size, which this \
+             build does not have yet; give a number of modes",
         )),
     }
 }
 
-/// The mode stiffness `K` (`2T × 2T`, `[Q; P] = F^w + K c`) for `layout`:
-/// - [`Coupling::None`]: the self blocks only, `k n δ_mn` ([`self_stiffness_diagonal`]);
-/// - one mode per crack with [`Projection::Moment`]: the first-order stiffness (the
-///   symmetric part of Kachanov's average-traction stiffness, [`crate::influence`]),
-///   which is that projection exactly.
-///
-/// Other couplings need the interaction kernels between modes.
+/// The mode stiffness `K` (`2T × 2T`, `[Q; P] = F^w + K c`) for `layout`: with
+/// [`Coupling::None`] the self blocks only, `k n δ_mn` ([`self_stiffness_diagonal`], the
+/// Galerkin self block; each crack alone); with [`Coupling::Full`]
+/// [`super::mode_stiffness`]. The moment projection's matrix is not symmetric (nor is the
+/// first-order raw stiffness it reduces to with one mode); the node stiffness keeps its
+/// symmetric part, as the first-order system does ([`node_stiffness`] symmetrises, and
+/// `S⁻¹` being symmetric, `sym(S⁻¹ K S⁻¹) = S⁻¹ sym(K) S⁻¹`).
 pub fn mode_stiffness_for(
     set: &CrackSet,
     mat: &Material,
@@ -180,15 +188,7 @@ pub fn mode_stiffness_for(
             let d = self_stiffness_diagonal(mat, layout);
             Ok(faer::Mat::from_fn(t2, t2, |i, j| if i == j { d[i] } else { 0.0 }))
         }
-        Coupling::Full if projection == Projection::Moment && layout.all_modes().iter().all(|&m| m == 1) => {
-            let k = crate::influence::symmetric_part(&crate::influence::stiffness_raw(set, mat));
-            Ok(faer::Mat::from_fn(t2, t2, |i, j| k[(i, j)]))
-        }
-        Coupling::Full => Err(InputError::invalid(
-            "coupling",
-            "coupled cracks with more than one mode (or the Galerkin projection) need the mode \
-             interaction kernels, which this build does not have; use coupling none",
-        )),
+        Coupling::Full => super::mode_stiffness(set, mat, layout, projection),
     }
 }
 
