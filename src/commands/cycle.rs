@@ -2,11 +2,12 @@
 //! Parses the options, asks the library for the method ([`resolve_cycle_method`]), runs
 //! the one protocol driver through it and prints the result.
 
-use super::CouplingArg;
 use super::{
     CliError, CmdResult, EXIT_SOLVER, MaterialArgs, SystemArgs, check_scalar, print_json, read_cracks, stress,
 };
+use super::{CouplingArg, ModelArgs, compare_json};
 use crackdamp::error::InputError;
+use crackdamp::galerkin::{CrackModel, GalerkinOptions, GalerkinSystem, choose_layout, crack_report};
 use crackdamp::geometry::CrackSet;
 use crackdamp::large_n::{LargeOptions, LargeProblem, SparseOptions, run_large_program};
 use crackdamp::loading::{LoadCase, Stress};
@@ -91,6 +92,8 @@ pub struct Args {
     pub trace: Option<PathBuf>,
     #[command(flatten)]
     pub material: MaterialArgs,
+    #[command(flatten)]
+    pub model: ModelArgs,
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
@@ -105,7 +108,9 @@ fn flag_error(e: InputError) -> CliError {
                 "v0" => "--init".to_string(),
                 "stiffness" => "--mu".to_string(),
                 "max_cycles" | "tol" | "steps" | "eps" | "p0" | "lambda" | "method" | "path" | "friction"
-                | "s0" | "s1" | "seed" => format!("--{}", name.replace('_', "-")),
+                | "s0" | "s1" | "seed" | "modes" | "mode_tol" | "coupling" => {
+                    format!("--{}", name.replace('_', "-"))
+                }
                 _ => name,
             };
             CliError::input(format!("invalid {flag}: {message}"))
@@ -203,9 +208,15 @@ pub struct Problem {
     pub sys: FrictionSystem,
     pub program: LoadProgram,
     pub w_star_factor: Option<f64>,
+    /// The higher-order model's node system (its `system` is `sys`).
+    pub galerkin: Option<GalerkinSystem>,
 }
 
-fn build_dense(a: &Args, cracks: Option<CrackSet>) -> Result<Problem, CliError> {
+fn build_dense(
+    a: &Args,
+    cracks: Option<CrackSet>,
+    galerkin: Option<GalerkinOptions>,
+) -> Result<Problem, CliError> {
     let Some(set) = cracks else {
         let sys_path = a.input.system.as_ref().expect("clap requires cracks or --system");
         for (set, name) in [
@@ -225,9 +236,24 @@ fn build_dense(a: &Args, cracks: Option<CrackSet>) -> Result<Problem, CliError> 
             sys,
             program,
             w_star_factor: None,
+            galerkin: None,
         });
     };
     let ci = crack_input(a, set)?;
+    if let Some(opts) = galerkin {
+        let gs = GalerkinSystem::from_load_case(&ci.set, &ci.mat, &ci.case, &opts, a.coupling.into())
+            .map_err(flag_error)?;
+        let program = match &ci.path {
+            Some(path) => gs.stress_path(&ci.set, path, a.lambda).map_err(flag_error)?,
+            None => LoadProgram::proportional(&gs.system, a.lambda),
+        };
+        return Ok(Problem {
+            sys: gs.system.clone(),
+            program,
+            w_star_factor: Some(ci.mat.w_star(1.0, ci.case.p0, ci.set.mean_a())),
+            galerkin: Some(gs),
+        });
+    }
     let sys =
         FrictionSystem::from_load_case(&ci.set, &ci.mat, &ci.case, a.coupling.into()).map_err(flag_error)?;
     let program = match &ci.path {
@@ -238,6 +264,7 @@ fn build_dense(a: &Args, cracks: Option<CrackSet>) -> Result<Problem, CliError> 
         sys,
         program,
         w_star_factor: Some(ci.mat.w_star(1.0, ci.case.p0, ci.set.mean_a())),
+        galerkin: None,
     })
 }
 
@@ -317,8 +344,20 @@ fn check_scales(op: &dyn Operator, program: &LoadProgram) -> Result<(), CliError
     Scales::new(op, program).map(|_| ()).map_err(flag_error)
 }
 
-fn run_dense(a: &Args, cracks: Option<CrackSet>, method: CycleMethod, reason: Option<String>) -> CmdResult {
-    let prob = build_dense(a, cracks)?;
+/// One dense run of `model`: the result, its JSON object and the method label. The event
+/// trace is written only when `write_trace_file` (the primary model of a comparison).
+fn dense_run(
+    a: &Args,
+    cracks: Option<CrackSet>,
+    method: CycleMethod,
+    model: CrackModel,
+    write_trace_file: bool,
+) -> Result<(CycleResult, serde_json::Value, String), CliError> {
+    let galerkin = match model {
+        CrackModel::Galerkin(o) => Some(o),
+        CrackModel::FirstOrder => None,
+    };
+    let prob = build_dense(a, cracks, galerkin)?;
     check_scales(&prob.sys, &prob.program)?;
     let opts = CycleOptions {
         max_cycles: a.max_cycles,
@@ -333,12 +372,13 @@ fn run_dense(a: &Args, cracks: Option<CrackSet>, method: CycleMethod, reason: Op
     let v0 = initial_slips(a, &prob.sys)?;
     let n = prob.sys.n();
     let mut rows: Vec<TraceRow> = Vec::new();
-    let res = if a.trace.is_some() {
+    let tracing = write_trace_file && a.trace.is_some();
+    let res = if tracing {
         run_cycles(&prob.sys, &prob.program, v0.as_deref(), &opts, &mut rows)
     } else {
         run_cycles(&prob.sys, &prob.program, v0.as_deref(), &opts, &mut NoTrace)
     };
-    if let Some(t) = &a.trace {
+    if let (Some(t), true) = (&a.trace, tracing) {
         write_trace(t, &rows, n)?;
     }
     let label = match opts.method {
@@ -346,10 +386,90 @@ fn run_dense(a: &Args, cracks: Option<CrackSet>, method: CycleMethod, reason: Op
         Method::Incremental(s) => format!("incremental ({s} steps per segment)"),
     };
     let mut out = result_json(&res, n, prob.w_star_factor, &label);
+    if let Some(gs) = &prob.galerkin {
+        galerkin_json(&mut out, gs, &prob.program, &res, &opts)?;
+    }
+    Ok((res, out, label))
+}
+
+/// Turn the node-level JSON of a run on the higher-order model's node system into the
+/// crack-level report ([`crackdamp::galerkin::CrackCycleReport`]): `beta`, `per_crack`
+/// and `state_at_g1` become per crack (`W_j` summed over the crack's nodes, a crack active
+/// if any of its nodes is, mean jumps); the node values move to `per_node` and
+/// `node_state_at_g1`; `modes`, `nodes_active_fraction`, `partial_slip_cracks` and
+/// `partial_contact_cracks` are added.
+fn galerkin_json(
+    out: &mut serde_json::Value,
+    gs: &GalerkinSystem,
+    program: &LoadProgram,
+    res: &CycleResult,
+    opts: &CycleOptions,
+) -> Result<(), CliError> {
+    let rep = crack_report(gs, program, res, &opts.exact).map_err(|f| CliError {
+        code: EXIT_SOLVER,
+        message: format!("the replay of the steady cycle for partial slip failed: {f:?}"),
+    })?;
+    out["per_node"] = out["per_crack"].take();
+    out["per_node"]["crack"] = serde_json::json!(gs.node_crack);
+    out["node_state_at_g1"] = out["state_at_g1"].take();
+    out["state_at_g1"] = serde_json::json!({"v": rep.mean_slip_at_g1, "w": rep.mean_opening_at_g1});
+    out["per_crack"] = serde_json::json!({"W": rep.per_crack, "active": rep.active});
+    out["beta"] = serde_json::json!(rep.beta);
+    out["model"] = serde_json::json!("galerkin");
+    out["projection"] = serde_json::json!(gs.projection);
+    out["modes"] = serde_json::json!(rep.modes);
+    out["nodes"] = serde_json::json!(gs.n_nodes());
+    out["nodes_active_fraction"] = serde_json::json!(rep.nodes_active_fraction);
+    out["partial_slip_cracks"] = serde_json::json!(rep.partial_slip_cracks);
+    out["partial_contact_cracks"] = serde_json::json!(rep.partial_contact_cracks);
+    out["steady_cycle_replayed"] = serde_json::json!(rep.steady_cycle_replayed);
+    Ok(())
+}
+
+fn run_dense(a: &Args, cracks: Option<CrackSet>, method: CycleMethod, reason: Option<String>) -> CmdResult {
+    let model = a.model.model()?;
+    let compare = if a.model.compare_models {
+        let other = match model {
+            CrackModel::FirstOrder => CrackModel::Galerkin(a.model.galerkin_options()?),
+            CrackModel::Galerkin(_) => CrackModel::FirstOrder,
+        };
+        Some(dense_run(a, cracks.clone(), method, other, false)?)
+    } else {
+        None
+    };
+    let (res, mut out, label) = dense_run(a, cracks, method, model, true)?;
     if let Some(r) = reason {
         out["method_reason"] = serde_json::json!(r);
     }
-    report(a, &res, &out, &label)
+    if let Some((other_res, other_out, _)) = &compare {
+        let (fo, g) = match model {
+            CrackModel::FirstOrder => (&out, other_out),
+            CrackModel::Galerkin(_) => (other_out, &out),
+        };
+        let values: Vec<(&str, Option<f64>, Option<f64>)> = ["W", "W_star", "beta"]
+            .iter()
+            .map(|k| (*k, fo[*k].as_f64(), g[*k].as_f64()))
+            .collect();
+        let extra = serde_json::json!({"modes": g["modes"], "status": g["status"], "partial_slip_cracks": g["partial_slip_cracks"]});
+        let mut cmp = compare_json(&values, extra);
+        cmp["first_order"]["status"] = fo["status"].clone();
+        out["compare_models"] = cmp;
+        if !other_res.converged || other_res.unverified_events > 0 {
+            out["compare_models"]["note"] =
+                serde_json::json!("the compared run has no guaranteed steady state (see its status)");
+        }
+    }
+    let code = report(a, &res, &out, &label)?;
+    match &compare {
+        Some((r, _, _)) if code == ExitCode::SUCCESS && (!r.converged || r.unverified_events > 0) => {
+            eprintln!(
+                "crackdamp: the compared model's run did not reach a guaranteed steady state ({:?})",
+                r.status
+            );
+            Ok(ExitCode::from(EXIT_SOLVER))
+        }
+        _ => Ok(code),
+    }
 }
 
 fn run_large_n(a: &Args, set: CrackSet, reason: Option<String>) -> CmdResult {
@@ -411,12 +531,19 @@ fn report(a: &Args, res: &CycleResult, out: &serde_json::Value, label: &str) -> 
         if let Some(ws) = out["W_star"].as_f64() {
             println!("W* = {ws:.9e}");
         }
+        let beta = out.get("modes").and(out["beta"].as_f64()).unwrap_or(res.beta);
         println!(
             "beta = {}, cycles = {}, events = {}",
-            res.beta, res.cycles, res.events
+            beta, res.cycles, res.events
         );
         if let Some(f) = &res.failure {
             println!("failure: {f:?}");
+        }
+        if out.get("modes").is_some() {
+            print!("{}", galerkin_text(out));
+        }
+        if let Some(c) = out.get("compare_models") {
+            print!("{}", compare_text(c, &["W", "W_star", "beta"]));
         }
     }
     if !res.converged {
@@ -442,6 +569,60 @@ fn report(a: &Args, res: &CycleResult, out: &serde_json::Value, label: &str) -> 
     Ok(ExitCode::SUCCESS)
 }
 
+/// The higher-order model's lines of the text output.
+fn galerkin_text(out: &serde_json::Value) -> String {
+    let modes: Vec<u64> = out["modes"]
+        .as_array()
+        .map(|v| v.iter().filter_map(serde_json::Value::as_u64).collect())
+        .unwrap_or_default();
+    let (lo, hi) = (
+        modes.iter().min().copied().unwrap_or(0),
+        modes.iter().max().copied().unwrap_or(0),
+    );
+    let mut s = format!(
+        "model = galerkin, modes per crack {lo}..{hi} ({} nodes), nodes active = {}\n",
+        out["nodes"], out["nodes_active_fraction"]
+    );
+    for (key, what) in [
+        ("partial_slip_cracks", "partial slip"),
+        ("partial_contact_cracks", "partial contact"),
+    ] {
+        let list: Vec<String> = out[key]
+            .as_array()
+            .map(|v| {
+                v.iter()
+                    .map(|c| {
+                        format!(
+                            "crack {} ({:.3} of the cycle)",
+                            c["crack"],
+                            c["fraction"].as_f64().unwrap_or(0.0)
+                        )
+                    })
+                    .collect()
+            })
+            .unwrap_or_default();
+        if !list.is_empty() {
+            s += &format!("{what}: {}\n", list.join(", "));
+        }
+    }
+    s
+}
+
+/// The text form of a `compare_models` object for the named values.
+pub fn compare_text(c: &serde_json::Value, keys: &[&str]) -> String {
+    let show = |v: &serde_json::Value| v.as_f64().map_or_else(|| "-".to_string(), |x| format!("{x:.9e}"));
+    let mut s = String::from("compare models: first-order | galerkin | relative difference\n");
+    for k in keys {
+        s += &format!(
+            "  {k:<8} {} | {} | {}\n",
+            show(&c["first_order"][*k]),
+            show(&c["galerkin"][*k]),
+            show(&c["relative_difference"][*k])
+        );
+    }
+    s
+}
+
 pub fn run(a: &Args) -> CmdResult {
     check_scalar("--lambda", a.lambda, false)?;
     if a.lambda < 0.0 {
@@ -454,8 +635,32 @@ pub fn run(a: &Args) -> CmdResult {
         Some(p) if a.input.system.is_none() => Some(read_cracks(p)?),
         _ => None,
     };
+    let model = a.model.model()?;
+    let n = match (&cracks, model) {
+        (None, _) if a.model.needs_galerkin() => {
+            return Err(CliError::input(
+                "--model galerkin and --compare-models need a crack CSV (a bare --system has no cracks to carry modes)",
+            ));
+        }
+        (Some(set), _) if a.model.needs_galerkin() => {
+            if a.method == MethodArg::LargeN {
+                return Err(CliError::input(
+                    "--method large-n cannot be used with --model galerkin or --compare-models: the large-N method \
+                     does not carry modes; use --method exact, incremental or auto",
+                ));
+            }
+            // The method policy sees the node count of the higher-order model.
+            let mat = a.material.material()?;
+            let opts = a.model.galerkin_options()?;
+            let nodes = choose_layout(set, &mat, opts.modes, a.coupling.into())
+                .map_err(flag_error)?
+                .total();
+            nodes.max(set.len())
+        }
+        (set, _) => set.as_ref().map_or(0, CrackSet::len),
+    };
     let input = CycleInput {
-        n: cracks.as_ref().map_or(0, CrackSet::len),
+        n,
         bare_system: cracks.is_none(),
         uncoupled: a.coupling == CouplingArg::None,
         random_init: a.init == "random",
@@ -463,6 +668,14 @@ pub fn run(a: &Args) -> CmdResult {
     };
     let choice = resolve_cycle_method(a.method.into(), &input, available_bytes()).map_err(flag_error)?;
     check_applicable(a, choice.method, choice.reason.as_deref())?;
+    if a.model.needs_galerkin() && choice.method == CycleMethod::LargeN {
+        return Err(CliError::input(format!(
+            "--method auto chose large-n ({}), which does not carry the modes of --model galerkin; \
+             use --method exact or fewer modes (--modes)",
+            choice.reason.unwrap_or_default()
+        )));
+    }
+    let _ = model;
     match (choice.method, cracks) {
         (CycleMethod::LargeN, Some(set)) => run_large_n(a, set, choice.reason),
         (method, cracks) => run_dense(a, cracks, method, choice.reason),

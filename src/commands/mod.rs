@@ -103,11 +103,7 @@ pub type CmdResult = Result<std::process::ExitCode, CliError>;
 static FLAGS: OnceLock<Vec<String>> = OnceLock::new();
 
 /// Field names whose option is not `--` + the name with `_` → `-`.
-const FIELD_FLAGS: &[(&str, &str)] = &[
-    ("f", "--friction"),
-    ("steps_per_segment", "--steps"),
-    ("model", "--method"),
-];
+const FIELD_FLAGS: &[(&str, &str)] = &[("f", "--friction"), ("steps_per_segment", "--steps")];
 
 /// Record the long options (without `--`) of the subcommand being run, so that
 /// [`flag_for`] names only options that exist.
@@ -392,6 +388,9 @@ mod tests {
         assert_eq!(flag_for("friction"), "--friction");
         assert_eq!(flag_for("f"), "--friction");
         assert_eq!(flag_for("steps_per_segment"), "--steps");
+        // `model` is the crack model (`--model`); the shakedown bounds' stiffness model is
+        // mapped to `--method` by that command.
+        assert_eq!(flag_for("model"), "--model");
         assert_eq!(flag_for("--init random"), "--init random");
         assert_eq!(flag_for("max attempts"), "max attempts");
         let e: CliError = InputError::invalid("max_cycles", "must be ≥ 1, got 0").into();
@@ -440,9 +439,34 @@ pub enum ModelArg {
 
 impl ModelArgs {
     /// The model these options select (validated).
-    #[allow(dead_code)] // for the crack commands
     pub fn model(&self) -> Result<crackdamp::galerkin::CrackModel, CliError> {
-        use crackdamp::galerkin::{CrackModel, GalerkinOptions, ModeChoice};
+        use crackdamp::galerkin::CrackModel;
+        let opts = self.galerkin_options()?;
+        match self.model {
+            ModelArg::FirstOrder => Ok(CrackModel::FirstOrder),
+            ModelArg::Galerkin => Ok(CrackModel::Galerkin(opts)),
+        }
+    }
+
+    /// True if the higher-order model runs (`--model galerkin`, or `--compare-models`).
+    pub fn needs_galerkin(&self) -> bool {
+        self.model == ModelArg::Galerkin || self.compare_models
+    }
+
+    /// Refuse `--compare-models` on a command that has one model only (exit 2).
+    pub fn no_compare(&self, command: &str) -> Result<(), CliError> {
+        if self.compare_models {
+            return Err(CliError::input(format!(
+                "--compare-models does not apply to `{command}` (it compares results of `cycle` and `shakedown`)"
+            )));
+        }
+        Ok(())
+    }
+
+    /// The settings of the higher-order model from `--modes` and `--mode-tol` (validated;
+    /// also for `--compare-models` with `--model first-order`).
+    pub fn galerkin_options(&self) -> Result<crackdamp::galerkin::GalerkinOptions, CliError> {
+        use crackdamp::galerkin::{GalerkinOptions, ModeChoice};
         let modes = if self.modes.trim().eq_ignore_ascii_case("auto") {
             ModeChoice::Auto { tol: self.mode_tol }
         } else {
@@ -454,16 +478,50 @@ impl ModelArgs {
             })?;
             ModeChoice::Fixed(m)
         };
-        match self.model {
-            ModelArg::FirstOrder => Ok(CrackModel::FirstOrder),
-            ModelArg::Galerkin => {
-                let opts = GalerkinOptions {
-                    modes,
-                    ..Default::default()
-                };
-                opts.validate()?;
-                Ok(CrackModel::Galerkin(opts))
-            }
-        }
+        let opts = GalerkinOptions {
+            modes,
+            ..Default::default()
+        };
+        opts.validate()?;
+        Ok(opts)
     }
+}
+
+/// `(first − converged) / |converged|`, or `None` when it is undefined (both zero, or a
+/// missing value); `Some(0)` when both are exactly equal.
+pub fn relative_difference(first: Option<f64>, converged: Option<f64>) -> Option<f64> {
+    let (a, b) = (first?, converged?);
+    #[allow(clippy::float_cmp)]
+    if a == b {
+        return Some(0.0);
+    }
+    if b == 0.0 {
+        return None;
+    }
+    Some((a - b) / b.abs())
+}
+
+/// The `compare_models` object: `{"first_order": {..}, "galerkin": {..}, "relative_difference": {..}}`
+/// for the named values (first-order value, converged value).
+pub fn compare_json(
+    values: &[(&str, Option<f64>, Option<f64>)],
+    galerkin_extra: serde_json::Value,
+) -> serde_json::Value {
+    let mut fo = serde_json::Map::new();
+    let mut g = serde_json::Map::new();
+    let mut d = serde_json::Map::new();
+    for (name, a, b) in values {
+        fo.insert((*name).into(), serde_json::json!(a));
+        g.insert((*name).into(), serde_json::json!(b));
+        d.insert((*name).into(), serde_json::json!(relative_difference(*a, *b)));
+    }
+    if let serde_json::Value::Object(extra) = galerkin_extra {
+        g.extend(extra);
+    }
+    serde_json::json!({
+        "first_order": fo,
+        "galerkin": g,
+        "relative_difference": d,
+        "definition": "relative_difference = (first_order - galerkin) / |galerkin|; null if undefined",
+    })
 }

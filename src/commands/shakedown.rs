@@ -3,14 +3,17 @@
 //! Parses the options, calls [`crackdamp::shakedown::bounds`] (which chooses the dense or
 //! the large-N model and returns one result type) and prints the result.
 
-use super::CouplingArg;
 use super::{
     CliError, CmdResult, EXIT_SOLVER, MaterialArgs, SystemArgs, check_scalar, friction_and_loads, print_json,
     read_cracks,
 };
+use super::{CouplingArg, ModelArgs, compare_json};
 use crackdamp::ensemble::{initial_slips, run_ensemble, summarise};
 use crackdamp::error::InputError;
+use crackdamp::galerkin::{CrackModel, GalerkinSystem};
+use crackdamp::geometry::CrackSet;
 use crackdamp::loading::LoadCase;
+use crackdamp::material::Material;
 use crackdamp::shakedown::{
     BoundsOptions, BoundsProblem, ModelChoice, ShakedownBounds, ShakedownStatus, bounds, check_dense_memory,
     choose_model,
@@ -49,6 +52,8 @@ pub struct Args {
     pub gap: Option<f64>,
     #[command(flatten)]
     pub material: MaterialArgs,
+    #[command(flatten)]
+    pub model: ModelArgs,
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
@@ -76,8 +81,17 @@ impl From<Method> for ModelChoice {
 }
 
 /// A library error with its field named as the option the user typed
-/// ([`super::flag_for`]: `model` → `--method`, `max_iter` → `--max-iter`).
+/// ([`super::flag_for`]: `max_iter` → `--max-iter`). The bounds' field `model` (dense or
+/// large-N stiffness, [`BoundsOptions::model`]) is set by `--method` here; `--model` is
+/// the crack model.
 fn cli_error(e: InputError) -> CliError {
+    let e = match e {
+        InputError::Invalid { name, message } if name == "model" => InputError::Invalid {
+            name: "method".into(),
+            message,
+        },
+        e => e,
+    };
     let mut c = CliError::from(e);
     c.message = c
         .message
@@ -150,7 +164,85 @@ fn options(a: &Args, model: BoundsModel) -> Result<BoundsOptions, CliError> {
     Ok(opts)
 }
 
+/// The bounds of the higher-order model: the dense bounds of its node system, the stiffness
+/// model chosen by the library policy on the NODE count (the large-N model does not carry
+/// modes: refused, exit 2).
+fn galerkin_bounds(
+    a: &Args,
+    set: &CrackSet,
+    case: &LoadCase,
+    material: &Material,
+) -> Result<(ShakedownBounds, GalerkinSystem), CliError> {
+    let opts = a.model.galerkin_options()?;
+    if a.method == Method::LargeN {
+        return Err(CliError::input(
+            "--method large-n cannot be used with --model galerkin or --compare-models: the sparse operator does \
+             not carry modes; use --method dense or auto",
+        ));
+    }
+    let gs =
+        GalerkinSystem::from_load_case(set, material, case, &opts, a.coupling.into()).map_err(cli_error)?;
+    let choice = choose_model(gs.n_nodes(), a.method.into());
+    if choice.model == BoundsModel::LargeN {
+        return Err(CliError::input(format!(
+            "--method auto chose the sparse operator for {} nodes ({}), which does not carry the modes of --model \
+             galerkin; use --method dense or fewer modes (--modes)",
+            gs.n_nodes(),
+            choice.reason
+        )));
+    }
+    let bopts = options(a, BoundsModel::Dense)?;
+    let mut b = bounds(BoundsProblem::System(&gs.system), &bopts).map_err(cli_error)?;
+    b.method_reason = format!(
+        "{} (the higher-order model's {} nodes)",
+        choice.reason,
+        gs.n_nodes()
+    );
+    Ok((b, gs))
+}
+
+/// The bounds of the first-order model of a crack set (and its system when `--verify` needs it).
+fn first_order_bounds(
+    a: &Args,
+    set: &CrackSet,
+    case: &LoadCase,
+    material: &Material,
+) -> Result<(ShakedownBounds, Option<FrictionSystem>), CliError> {
+    let choice = choose_model(set.len(), a.method.into());
+    let opts = options(a, choice.model)?;
+    if a.verify > 0 {
+        if choice.model == BoundsModel::LargeN {
+            return Err(CliError::input(format!(
+                "--verify runs the dense evolution and is available with the dense model only (N ≤ 2000 or \
+                 --method dense); this run uses the sparse operator ({})",
+                choice.reason
+            )));
+        }
+        // The evolution needs the system: build it once for the bounds and the check.
+        check_dense_memory(set.len()).map_err(cli_error)?;
+        let sys = FrictionSystem::from_load_case(set, material, case, a.coupling.into())?;
+        let mut b = bounds(BoundsProblem::System(&sys), &opts).map_err(cli_error)?;
+        b.method_reason = choice.reason;
+        Ok((b, Some(sys)))
+    } else {
+        let problem = BoundsProblem::Cracks {
+            set,
+            material,
+            case,
+            coupling: a.coupling.into(),
+        };
+        Ok((bounds(problem, &opts).map_err(cli_error)?, None))
+    }
+}
+
 pub fn run(a: &Args) -> CmdResult {
+    let mut extra: Option<serde_json::Value> = None;
+    let mut compared: Option<ShakedownBounds> = None;
+    if a.input.system.is_some() && a.model.needs_galerkin() {
+        return Err(CliError::input(
+            "--model galerkin and --compare-models need a crack CSV (a bare --system has no cracks to carry modes)",
+        ));
+    }
     let (b, sys) = if let Some(p) = &a.input.system {
         if a.input.friction.is_some() || a.input.s0.is_some() || a.input.s1.is_some() {
             return Err(CliError::input(
@@ -172,32 +264,51 @@ pub fn run(a: &Args) -> CmdResult {
         let set = read_cracks(a.input.cracks.as_ref().expect("clap requires cracks or --system"))?;
         let case = load_case(a)?;
         let material = a.material.material()?;
-        let choice = choose_model(set.len(), a.method.into());
-        let opts = options(a, choice.model)?;
-        if a.verify > 0 {
-            if choice.model == BoundsModel::LargeN {
-                return Err(CliError::input(format!(
-                    "--verify runs the dense evolution and is available with the dense model only (N ≤ 2000 or \
-                     --method dense); this run uses the sparse operator ({})",
-                    choice.reason
-                )));
+        match a.model.model()? {
+            CrackModel::FirstOrder if !a.model.compare_models => {
+                first_order_bounds(a, &set, &case, &material)?
             }
-            // The evolution needs the system: build it once for the bounds and the check.
-            check_dense_memory(set.len()).map_err(cli_error)?;
-            let sys = FrictionSystem::from_load_case(&set, &material, &case, a.coupling.into())?;
-            let mut b = bounds(BoundsProblem::System(&sys), &opts).map_err(cli_error)?;
-            b.method_reason = choice.reason;
-            (b, Some(sys))
-        } else {
-            let problem = BoundsProblem::Cracks {
-                set: &set,
-                material: &material,
-                case: &case,
-                coupling: a.coupling.into(),
-            };
-            (bounds(problem, &opts).map_err(cli_error)?, None)
+            CrackModel::FirstOrder => {
+                let (g, gs) = galerkin_bounds(a, &set, &case, &material)?;
+                extra = Some(serde_json::json!({"modes": gs.layout.all_modes()}));
+                compared = Some(g);
+                first_order_bounds(a, &set, &case, &material)?
+            }
+            CrackModel::Galerkin(_) => {
+                if a.model.compare_models {
+                    compared = Some(first_order_bounds(a, &set, &case, &material)?.0);
+                }
+                let (b, gs) = galerkin_bounds(a, &set, &case, &material)?;
+                extra = Some(serde_json::json!({
+                    "model": "galerkin",
+                    "modes": gs.layout.all_modes(),
+                    "nodes": gs.n_nodes(),
+                    "node_crack": gs.node_crack,
+                }));
+                (b, Some(gs.system))
+            }
         }
     };
+    let galerkin_primary = a.model.model()? != CrackModel::FirstOrder;
+    let compare = compared.as_ref().map(|other| {
+        let (fo, g) = if galerkin_primary {
+            (other, &b)
+        } else {
+            (&b, other)
+        };
+        let modes = extra
+            .as_ref()
+            .map_or(serde_json::Value::Null, |e| e["modes"].clone());
+        let mut c = compare_json(
+            &[
+                ("lambda1", fo.lambda1, g.lambda1),
+                ("lambda2", fo.lambda2, g.lambda2),
+            ],
+            serde_json::json!({"modes": modes, "status": g.status}),
+        );
+        c["first_order"]["status"] = serde_json::json!(fo.status);
+        c
+    });
     let mut verify = Vec::new();
     if let Some(sys) = sys.as_ref().filter(|_| a.verify > 0) {
         check_verify_size(a.verify, sys.n())?;
@@ -211,9 +322,26 @@ pub fn run(a: &Args) -> CmdResult {
     if a.json {
         let mut out = serde_json::to_value(&b).expect("serialisable");
         out["verify"] = serde_json::to_value(&verify).expect("serialisable");
+        if galerkin_primary && let Some(serde_json::Value::Object(e)) = &extra {
+            for (k, v) in e {
+                out[k] = v.clone();
+            }
+        }
+        if let Some(c) = &compare {
+            out["compare_models"] = c.clone();
+        }
         print_json(&out);
     } else {
         print!("{}", text(&b));
+        if galerkin_primary && let Some(e) = &extra {
+            println!(
+                "model            = galerkin ({} nodes; modes per crack {})",
+                e["nodes"], e["modes"]
+            );
+        }
+        if let Some(c) = &compare {
+            print!("{}", super::cycle::compare_text(c, &["lambda1", "lambda2"]));
+        }
         for v in &verify {
             println!(
                 "verify λ = {:.6}: cyclic fraction {:.3} ({} of {} runs converged)",
@@ -223,6 +351,13 @@ pub fn run(a: &Args) -> CmdResult {
     }
     if b.status == ShakedownStatus::SolverFailed {
         eprintln!("crackdamp: {}", failure_message(&b));
+        return Ok(ExitCode::from(EXIT_SOLVER));
+    }
+    if let Some(c) = compared
+        .as_ref()
+        .filter(|c| c.status == ShakedownStatus::SolverFailed)
+    {
+        eprintln!("crackdamp: the compared model: {}", failure_message(c));
         return Ok(ExitCode::from(EXIT_SOLVER));
     }
     if verify.iter().any(|v| v.not_converged > 0) {

@@ -1,8 +1,10 @@
 //! `crackdamp uncoupled`: dissipation per cycle with crack interaction ignored
 //! (Appendix A, Eq. 44), and the load factors below which it vanishes.
 
-use super::{CmdResult, MaterialArgs, print_json, read_cracks, stress};
+use super::{CmdResult, MaterialArgs, ModelArgs, print_json, read_cracks, stress};
+use crackdamp::galerkin::{CrackModel, choose_layout};
 use crackdamp::loading::LoadCase;
+use crackdamp::system::Coupling;
 use crackdamp::uncoupled::dissipation;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -28,6 +30,8 @@ pub struct Args {
     pub p0: f64,
     #[command(flatten)]
     pub material: MaterialArgs,
+    #[command(flatten)]
+    pub model: ModelArgs,
     /// Print JSON {"W","W_star","per_crack","branches","lambda_uncoupled","lambda_zero_dissipation"[,"notes"]};
     /// a null threshold is infinite and "notes" says why.
     #[arg(long)]
@@ -43,6 +47,20 @@ pub fn run(a: &Args) -> CmdResult {
         s1: stress(&a.s1, "--s1")?,
         p0: a.p0,
     };
+    a.model.no_compare("uncoupled")?;
+    // Each crack alone under a uniform remote stress slips as a whole with any number of
+    // modes (friction at points: every node reaches the cone at once, the higher modes stay
+    // zero), so the higher-order model's uncoupled W_j is Eq. (44) for every M
+    // (tests/galerkin_friction.rs).
+    let galerkin = match a.model.model()? {
+        CrackModel::Galerkin(opts) => Some(
+            choose_layout(&set, &mat, opts.modes, Coupling::None)
+                .map_err(super::flag_error)?
+                .all_modes()
+                .to_vec(),
+        ),
+        CrackModel::FirstOrder => None,
+    };
     let r = dissipation(&set, &mat, &case, a.lambda).map_err(super::flag_error)?;
     if a.json {
         let mut out = serde_json::json!({
@@ -56,10 +74,19 @@ pub fn run(a: &Args) -> CmdResult {
         if !r.notes.is_empty() {
             out["notes"] = serde_json::json!(r.notes);
         }
+        if let Some(modes) = &galerkin {
+            out["model"] = serde_json::json!("galerkin");
+            out["modes"] = serde_json::json!(modes);
+        }
         print_json(&out);
     } else {
         let show = |x: Option<f64>| x.map_or_else(|| "infinite".to_string(), |v| format!("{v:.9e}"));
         println!("W = {:.9e}  (W* = {:.9e})", r.w_total, r.w_star);
+        if galerkin.is_some() {
+            println!(
+                "model = galerkin: each crack alone slips as a whole, W_j is Eq. (44) for any number of modes"
+            );
+        }
         println!("lambda_uncoupled        = {}", show(r.lambda_uncoupled));
         println!("lambda_zero_dissipation = {}", show(r.lambda_zero_dissipation));
         for n in &r.notes {
