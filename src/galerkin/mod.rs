@@ -12,7 +12,9 @@
 //! elastic Coulomb system ([`crate::system::FrictionSystem`]) with `Σ M_j` nodes, on which
 //! every solver of [`crate::solver`] and [`crate::shakedown`] runs unchanged.
 
+mod auto;
 pub mod basis;
+mod elastic;
 pub mod kernel;
 mod layout;
 pub mod nodes;
@@ -21,6 +23,8 @@ mod report;
 mod stiffness;
 mod system;
 
+pub use auto::*;
+pub use elastic::*;
 pub use layout::*;
 pub use options::*;
 pub use report::*;
