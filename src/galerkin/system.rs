@@ -146,25 +146,19 @@ impl GalerkinSystem {
 /// The modes per crack of `choice`: `M` on every crack for [`ModeChoice::Fixed`]; for
 /// [`ModeChoice::Auto`] one mode per crack when the cracks do not interact (a single
 /// crack, or [`Coupling::None`]: a uniform remote stress loads mode 1 only and the self
-/// stiffness is diagonal, so the higher modes stay zero), otherwise the per-crack choice
-/// from the neighbours' distance and size.
+/// stiffness is diagonal, so the higher modes stay zero), otherwise
+/// [`super::choose_modes`] (from the neighbours' distance and size).
 pub fn choose_layout(
     set: &CrackSet,
     mat: &Material,
     choice: ModeChoice,
     coupling: Coupling,
 ) -> Result<ModeLayout, InputError> {
-    let _ = mat;
     match choice {
-        ModeChoice::Fixed(m) => Ok(ModeLayout::uniform(set.len(), m)),
         ModeChoice::Auto { .. } if set.len() <= 1 || coupling == Coupling::None => {
             Ok(ModeLayout::uniform(set.len(), 1))
         }
-        ModeChoice::Auto { .. } => Err(InputError::invalid(
-            "modes",
-            "`auto` needs the per-crack mode choice from the neighbours' distance and size, which this \
-             build does not have yet; give a number of modes",
-        )),
+        _ => super::choose_modes(set, mat, choice),
     }
 }
 
