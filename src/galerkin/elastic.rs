@@ -124,6 +124,7 @@ impl Factor {
         let lu = m.partial_piv_lu();
         let u = lu.U().diagonal();
         let dmax = u.column_vector().iter().fold(0.0f64, |a, d| a.max(d.abs()));
+        #[allow(clippy::neg_cmp_op_on_partial_ord)]
         if u.column_vector().iter().any(|d| !(d.abs() > 1e-12 * dmax)) {
             return None;
         }

@@ -214,7 +214,7 @@ mod tests {
             for q in 1..=m {
                 let want = tau * tributary_length(a, m, q);
                 assert!((fq[q - 1] / want - 1.0).abs() < 1e-14, "m = {m}, q = {q}");
-                assert_eq!(fq[m + q - 1], 0.0);
+                assert!(fq[m + q - 1].abs() < f64::MIN_POSITIVE);
             }
         }
     }
