@@ -24,11 +24,16 @@ pub mod basis;
 mod elastic;
 pub mod kernel;
 mod layout;
+pub mod nodes;
 mod options;
+mod report;
 mod stiffness;
+mod system;
 
 pub use auto::*;
 pub use elastic::*;
 pub use layout::*;
 pub use options::*;
+pub use report::*;
 pub use stiffness::*;
+pub use system::*;
