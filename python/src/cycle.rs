@@ -1,0 +1,682 @@
+//! `cycle`: the steady-cycle dissipation of a crack set or a bare system (the CLI's
+//! `crackdamp cycle`), with the method chosen by the library's policy
+//! ([`resolve_cycle_method`]), the GIL released while it runs and Ctrl-C honoured
+//! between load segments of the dense methods.
+
+use crate::convert::{Matrix, Vector, fixed_rows, json_to_py, slice_to_py, trace_to_py, vec_from};
+use crate::cracks::{PyLoadCase, PyMaterial, case_from, cracks_from, material_from};
+use crate::errors::{OrPy, error, invalid};
+use crate::system::{PySystem, coupling_from};
+use crackdamp::geometry::CrackSet;
+use crackdamp::large_n::{LargeOptions, LargeProblem, SparseOptions, run_large_program};
+use crackdamp::loading::{LoadCase, Stress};
+use crackdamp::material::Material;
+use crackdamp::solver::auto::{CycleInput, CycleMethod, available_bytes, resolve_cycle_method};
+use crackdamp::solver::cycle::{
+    CycleOptions, CycleResult, LoadProgram, Method, PROTOCOL, Scales, StressPath, run_protocol,
+};
+use crackdamp::solver::exact::Exact;
+use crackdamp::solver::incremental::Incremental;
+use crackdamp::solver::init::{SlipSampler, read_initial_slips};
+use crackdamp::solver::{Evolver, Leg, NoTrace, SegmentFailure, SegmentReport, TraceRow, TraceSink};
+use crackdamp::system::FrictionSystem;
+use nalgebra::DVector;
+use numpy::PyArray1;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use rand::SeedableRng;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+/// Default seed of `init="random"` (the CLI's).
+pub const DEFAULT_SEED: u64 = 20110101;
+
+/// How often a running solver looks for a pending Ctrl-C.
+const SIGNAL_POLL: Duration = Duration::from_millis(50);
+
+/// An evolver that, before each load segment, runs Python's signal handlers (at most
+/// every [`SIGNAL_POLL`]); a raised exception (KeyboardInterrupt) stops the run, and is
+/// kept to be re-raised once the GIL is held again.
+struct Interruptible<'a> {
+    inner: &'a mut dyn Evolver,
+    last_poll: Instant,
+    raised: Option<PyErr>,
+}
+
+impl<'a> Interruptible<'a> {
+    fn new(inner: &'a mut dyn Evolver) -> Self {
+        Interruptible {
+            inner,
+            last_poll: Instant::now(),
+            raised: None,
+        }
+    }
+}
+
+impl Evolver for Interruptible<'_> {
+    fn begin_leg(&mut self, leg: Leg) {
+        self.inner.begin_leg(leg);
+    }
+
+    fn segment(
+        &mut self,
+        x: &mut DVector<f64>,
+        fa: &DVector<f64>,
+        fb: &DVector<f64>,
+        ga: f64,
+        gb: f64,
+        trace: &mut dyn TraceSink,
+    ) -> Result<SegmentReport, SegmentFailure> {
+        if self.last_poll.elapsed() >= SIGNAL_POLL {
+            self.last_poll = Instant::now();
+            if let Err(e) = Python::attach(|py| py.check_signals()) {
+                self.raised = Some(e);
+                return Err(SegmentFailure::InvalidInput {
+                    message: "interrupted".into(),
+                });
+            }
+        }
+        self.inner.segment(x, fa, fb, ga, gb, trace)
+    }
+}
+
+/// `run_cycles` of the library with the evolver wrapped in [`Interruptible`]: the exact
+/// or incremental method on the dense system, its event counts copied into the result.
+fn run_dense_interruptible(
+    sys: &FrictionSystem,
+    program: &LoadProgram,
+    v0: Option<&[f64]>,
+    opts: &CycleOptions,
+    trace: &mut dyn TraceSink,
+) -> (CycleResult, Option<PyErr>) {
+    match opts.method {
+        Method::Exact => {
+            let mut exact = Exact::with_options(sys, opts.exact.clone());
+            let mut ev = Interruptible::new(&mut exact);
+            let mut res = run_protocol(sys, program, v0, &opts.protocol(), &mut ev, trace);
+            let raised = ev.raised.take();
+            if res.input_error().is_none() {
+                res.events = exact.events();
+                res.unverified_events = exact.unverified_events();
+                res.unverified = exact.unverified_nodes().to_vec();
+            }
+            (res, raised)
+        }
+        Method::Incremental(steps) => {
+            let mut inc = Incremental::new(sys, steps);
+            let mut ev = Interruptible::new(&mut inc);
+            let res = run_protocol(sys, program, v0, &opts.protocol(), &mut ev, trace);
+            let raised = ev.raised.take();
+            (res, raised)
+        }
+    }
+}
+
+/// The result of `cycle`: W, W*, β, status and per-crack arrays, as the CLI's JSON
+/// (`crackdamp cycle --json`), plus the event trace when asked for.
+#[pyclass(name = "CycleResult", module = "crackdamp", frozen)]
+pub struct PyCycleResult {
+    res: CycleResult,
+    n: usize,
+    w_star_factor: Option<f64>,
+    method: String,
+    method_reason: Option<String>,
+    trace: Option<Vec<TraceRow>>,
+    large_n: Option<serde_json::Value>,
+}
+
+#[pymethods]
+impl PyCycleResult {
+    /// "converged", "max_cycles" or "failed": only "converged" (with no unverified
+    /// events) is a guaranteed answer (the CLI's exit status 0; otherwise 3).
+    #[getter]
+    fn status(&self) -> String {
+        serde_json::to_value(self.res.status)
+            .ok()
+            .and_then(|v| v.as_str().map(str::to_string))
+            .unwrap_or_default()
+    }
+    /// True when the answer is guaranteed: converged with no unverified rate problem.
+    #[getter]
+    fn guaranteed(&self) -> bool {
+        self.res.converged && self.res.unverified_events == 0
+    }
+    /// Dissipation of the last full cycle W (None if none completed).
+    #[getter(W)]
+    fn w(&self) -> Option<f64> {
+        self.res.w
+    }
+    /// `W* = W μ / ((κ+1) p0² ā²)` (None for a bare system).
+    #[getter(W_star)]
+    fn w_star(&self) -> Option<f64> {
+        match (self.res.w, self.w_star_factor) {
+            (Some(w), Some(c)) => Some(w * c),
+            _ => None,
+        }
+    }
+    /// Fraction β of cracks active in the last cycle.
+    #[getter]
+    fn beta(&self) -> f64 {
+        self.res.beta
+    }
+    /// Completed cycles.
+    #[getter]
+    fn cycles(&self) -> usize {
+        self.res.cycles
+    }
+    /// True iff status is "converged".
+    #[getter]
+    fn converged(&self) -> bool {
+        self.res.converged
+    }
+    /// Whether the initial slips were inadmissible and the start was reached by a ramp.
+    #[getter]
+    fn initial_ramp_used(&self) -> bool {
+        self.res.initial_ramp_used
+    }
+    /// Dissipation of every completed cycle.
+    #[getter(W_per_cycle)]
+    fn w_per_cycle<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        slice_to_py(py, &self.res.w_per_cycle)
+    }
+    /// Dissipation of the initial ramp and first leg.
+    #[getter(W_initial)]
+    fn w_initial(&self) -> f64 {
+        self.res.w_initial
+    }
+    /// `{"v": (N,), "w": (N,)}` at the first vertex (g = 1) at the end.
+    #[getter]
+    fn state_at_g1<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let split = self.n.min(self.res.state_at_g1.len());
+        let d = PyDict::new(py);
+        d.set_item("v", slice_to_py(py, &self.res.state_at_g1[..split]))?;
+        d.set_item("w", slice_to_py(py, &self.res.state_at_g1[split..]))?;
+        Ok(d)
+    }
+    /// Per crack (0-based) over the last cycle: `W` (W_j, not normalised, summing to W),
+    /// `slip_variation`, `max_opening`, `active` (bool).
+    #[getter]
+    fn per_crack<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        d.set_item("W", slice_to_py(py, &self.res.node_dissipation))?;
+        d.set_item("slip_variation", slice_to_py(py, &self.res.slip_variation))?;
+        d.set_item("max_opening", slice_to_py(py, &self.res.max_opening))?;
+        d.set_item("active", slice_to_py(py, &self.res.active_last_cycle))?;
+        Ok(d)
+    }
+    /// The activity margin used for β, in the units of v and w.
+    #[getter]
+    fn active_margin(&self) -> f64 {
+        self.res.active_margin
+    }
+    /// Events (exact) or steps (incremental, large-N) in all.
+    #[getter]
+    fn events(&self) -> usize {
+        self.res.events
+    }
+    /// Rate problems whose uniqueness could not be proven.
+    #[getter]
+    fn unverified_events(&self) -> usize {
+        self.res.unverified_events
+    }
+    /// Each unverified rate problem: `{"g", "nodes"}`.
+    #[getter]
+    fn unverified<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        json_to_py(py, &serde_json::to_value(&self.res.unverified).expect("serialisable"))
+    }
+    /// The failure (`{"kind", "g", ...}`) or None.
+    #[getter]
+    fn failure<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        json_to_py(py, &serde_json::to_value(&self.res.failure).expect("serialisable"))
+    }
+    /// Converged with W of the last cycle below the shakedown tolerance.
+    #[getter]
+    fn shakes_down(&self) -> bool {
+        self.res.shakes_down
+    }
+    /// The method that ran ("exact", "incremental (S steps per segment)", "large-n (...)").
+    #[getter]
+    fn method(&self) -> String {
+        self.method.clone()
+    }
+    /// Why `method="auto"` chose it (None for an explicit method).
+    #[getter]
+    fn method_reason(&self) -> Option<String> {
+        self.method_reason.clone()
+    }
+    /// The evolution protocol's description.
+    #[getter]
+    fn protocol(&self) -> &'static str {
+        PROTOCOL
+    }
+    /// The large-N settings used (None for the dense methods).
+    #[getter]
+    fn large_n<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+        self.large_n.as_ref().map(|v| json_to_py(py, v)).transpose()
+    }
+    /// With `trace=True`: per event `g`, `dissipation` (E,) and `v`, `w`, `Q`, `P`,
+    /// `state` (E, N); otherwise None.
+    #[getter]
+    fn trace<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        self.trace.as_ref().map(|rows| trace_to_py(py, rows, self.n)).transpose()
+    }
+
+    /// Every field of the CLI's `--json` object as a dict.
+    fn to_dict<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyDict>> {
+        let py = slf.py();
+        let d = PyDict::new(py);
+        for name in [
+            "status",
+            "W",
+            "W_star",
+            "beta",
+            "cycles",
+            "converged",
+            "initial_ramp_used",
+            "W_per_cycle",
+            "W_initial",
+            "state_at_g1",
+            "per_crack",
+            "active_margin",
+            "events",
+            "unverified_events",
+            "unverified",
+            "failure",
+            "method",
+            "method_reason",
+            "protocol",
+        ] {
+            d.set_item(name, slf.getattr(name)?)?;
+        }
+        Ok(d)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "CycleResult(status={:?}, W={}, W_star={}, beta={}, cycles={}, events={}, method={:?})",
+            self.status(),
+            show(self.res.w),
+            show(self.w_star()),
+            self.res.beta,
+            self.res.cycles,
+            self.res.events,
+            self.method
+        )
+    }
+}
+
+/// `None` as Python shows it.
+fn show(x: Option<f64>) -> String {
+    x.map_or_else(|| "None".to_string(), |v| v.to_string())
+}
+
+/// The options of one `cycle` call after parsing (what the CLI's `Args` holds).
+struct CycleArgs {
+    lambda: f64,
+    init: Init,
+    seed: Option<u64>,
+    max_cycles: usize,
+    tol: Option<f64>,
+    steps: Option<usize>,
+    eps: Option<f64>,
+    trace: bool,
+}
+
+/// `init`: zero slips, hit-and-run samples, or given slips (array or CSV file).
+enum Init {
+    Zero,
+    Random,
+    Given(Vec<f64>),
+    File(PathBuf),
+}
+
+impl Init {
+    fn name(&self) -> String {
+        match self {
+            Init::Zero => "zero".into(),
+            Init::Random => "random".into(),
+            Init::Given(_) => "<array>".into(),
+            Init::File(p) => p.display().to_string(),
+        }
+    }
+}
+
+fn init_from(v: Option<&Bound<'_, PyAny>>) -> PyResult<Init> {
+    let Some(v) = v else { return Ok(Init::Zero) };
+    if let Ok(s) = v.extract::<String>() {
+        return Ok(match s.as_str() {
+            "zero" => Init::Zero,
+            "random" => Init::Random,
+            _ => Init::File(PathBuf::from(s)),
+        });
+    }
+    if let Ok(a) = v.extract::<Vector<'_>>() {
+        return Ok(Init::Given(vec_from(&a)));
+    }
+    if let Ok(p) = v.extract::<PathBuf>() {
+        return Ok(Init::File(p));
+    }
+    Err(invalid(
+        "init",
+        "expected \"zero\", \"random\", a CSV path with column v0, or N initial slips",
+    ))
+}
+
+/// Refuse options that do not apply to the method that will run (naming both).
+fn check_applicable(a: &CycleArgs, method: CycleMethod, reason: Option<&str>) -> PyResult<()> {
+    let how = match reason {
+        Some(r) => format!("method auto chose exact: {r}"),
+        None => "method exact".to_string(),
+    };
+    if method == CycleMethod::Exact {
+        for (given, name) in [(a.steps.is_some(), "steps"), (a.eps.is_some(), "eps")] {
+            if given {
+                return Err(error(format!(
+                    "{name} does not apply to the exact solver ({how}); use method incremental or large-n"
+                )));
+            }
+        }
+    }
+    if method == CycleMethod::Incremental && a.eps.is_some() {
+        return Err(error(
+            "eps does not apply to method incremental (it sets the sparse operator of method large-n)",
+        ));
+    }
+    if a.seed.is_some() && !matches!(a.init, Init::Random) {
+        return Err(error(format!(
+            "seed does not apply to init {} (it seeds init random)",
+            a.init.name()
+        )));
+    }
+    Ok(())
+}
+
+/// A crack-set problem: set, material, load case and the stress path if any.
+struct CrackInput {
+    set: CrackSet,
+    mat: Material,
+    case: LoadCase,
+    path: Option<StressPath>,
+}
+
+/// A stress path from an `(M, 3)` array of vertices or a CSV `sxx,sxy,syy`, about its
+/// first vertex, times `p0`.
+fn path_from(v: &Bound<'_, PyAny>, p0: f64) -> PyResult<StressPath> {
+    let rows: Vec<Vec<f64>> = if let Ok(p) = v.extract::<PathBuf>()
+        && !v.hasattr("shape")?
+    {
+        let text = std::fs::read_to_string(&p).map_err(|e| error(format!("{}: {e}", p.display())))?;
+        crackdamp::geometry::parse_numeric_csv(&text, &p, &["sxx", "sxy", "syy"])
+            .py()?
+            .into_iter()
+            .map(|(_, r)| r)
+            .collect()
+    } else {
+        let m: Matrix<'_> = v.extract().map_err(|_| invalid("path", "expected an (M, 3) array or a CSV path"))?;
+        fixed_rows(&m, 3, "path")?
+    };
+    if rows.len() < 2 {
+        return Err(invalid("path", "a load path needs at least two vertices"));
+    }
+    Ok(StressPath::about_first_vertex(
+        rows.into_iter().map(|r| Stress::new(r[0], r[1], r[2])).collect(),
+        p0,
+    ))
+}
+
+/// The v0 of a dense run.
+fn initial_slips(a: &CycleArgs, sys: &FrictionSystem) -> PyResult<Option<Vec<f64>>> {
+    match &a.init {
+        Init::Zero => Ok(None),
+        Init::Random => {
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(a.seed.unwrap_or(DEFAULT_SEED));
+            let mut s = SlipSampler::new(sys, None, None, &mut rng).py()?;
+            Ok(Some(s.sample(&mut rng)))
+        }
+        Init::Given(v) => Ok(Some(v.clone())),
+        Init::File(p) => Ok(Some(read_initial_slips(p, sys.n()).py()?)),
+    }
+}
+
+/// A finished run as a result, or the error it reports.
+fn finish(
+    res: CycleResult,
+    raised: Option<PyErr>,
+    parts: (usize, Option<f64>, String, Option<String>),
+    trace: Option<Vec<TraceRow>>,
+) -> PyResult<PyCycleResult> {
+    if let Some(e) = raised {
+        return Err(e);
+    }
+    if let Some(msg) = res.input_error() {
+        return Err(error(msg.to_string()));
+    }
+    let (n, w_star_factor, method, method_reason) = parts;
+    Ok(PyCycleResult {
+        res,
+        n,
+        w_star_factor,
+        method,
+        method_reason,
+        trace,
+        large_n: None,
+    })
+}
+
+fn run_dense(
+    py: Python<'_>,
+    a: &CycleArgs,
+    sys: FrictionSystem,
+    program: LoadProgram,
+    method: CycleMethod,
+    w_star_factor: Option<f64>,
+    reason: Option<String>,
+) -> PyResult<PyCycleResult> {
+    Scales::new(&sys, &program).py()?;
+    let opts = CycleOptions {
+        max_cycles: a.max_cycles,
+        tol: a.tol.unwrap_or(1e-9),
+        method: match method {
+            CycleMethod::Incremental => Method::Incremental(a.steps.unwrap_or(1000)),
+            _ => Method::Exact,
+        },
+        ..Default::default()
+    };
+    opts.validate().py()?;
+    let v0 = initial_slips(a, &sys)?;
+    let n = sys.n();
+    let want_trace = a.trace;
+    let (res, raised, rows) = py.detach(|| {
+        let mut rows: Vec<TraceRow> = Vec::new();
+        let (res, raised) = if want_trace {
+            run_dense_interruptible(&sys, &program, v0.as_deref(), &opts, &mut rows)
+        } else {
+            run_dense_interruptible(&sys, &program, v0.as_deref(), &opts, &mut NoTrace)
+        };
+        (res, raised, want_trace.then_some(rows))
+    });
+    let label = match opts.method {
+        Method::Exact => "exact".to_string(),
+        Method::Incremental(s) => format!("incremental ({s} steps per segment)"),
+    };
+    finish(res, raised, (n, w_star_factor, label, reason), rows)
+}
+
+fn run_large_n(py: Python<'_>, a: &CycleArgs, ci: CrackInput, reason: Option<String>) -> PyResult<PyCycleResult> {
+    let mut opts = LargeOptions {
+        max_cycles: a.max_cycles,
+        ..Default::default()
+    };
+    if let Some(st) = a.steps {
+        opts.steps = st;
+    }
+    if let Some(e) = a.eps {
+        opts.eps = e;
+    }
+    if let Some(t) = a.tol {
+        opts.ss_tol = t;
+    }
+    opts.validate().py()?;
+    let v0 = match &a.init {
+        Init::Zero => None,
+        Init::Given(v) => Some(v.clone()),
+        Init::File(p) => Some(read_initial_slips(p, ci.set.len()).py()?),
+        Init::Random => unreachable!("resolve_cycle_method refuses large-n with init random"),
+    };
+    let sparse = SparseOptions {
+        eps: opts.eps,
+        leaf_target: opts.leaf_target,
+    };
+    let lambda = a.lambda;
+    let res = py.detach(|| -> Result<_, crackdamp::error::InputError> {
+        let prob = LargeProblem::new(&ci.set, &ci.mat, &ci.case, &sparse)?;
+        let program = match &ci.path {
+            Some(path) => prob.stress_path(path, lambda),
+            None => prob.proportional(lambda),
+        }?;
+        Scales::new(&prob, &program)?;
+        Ok(run_large_program(&prob, &program, v0.as_deref(), &opts))
+    });
+    let res = res.py()?;
+    let label = format!(
+        "large-n (eps = {}, {} steps per cycle segment)",
+        opts.eps, opts.steps
+    );
+    let factor = ci.mat.w_star(1.0, ci.case.p0, ci.set.mean_a());
+    let mut out = finish(res.cycle, None, (ci.set.len(), Some(factor), label, reason), None)?;
+    out.large_n = Some(serde_json::to_value(res.options).expect("serialisable"));
+    Ok(out)
+}
+
+/// Steady-cycle dissipation (the CLI's `crackdamp cycle`): W, W*, β and per-crack values
+/// of the steady cycle of the load `S0 + λ S1 g(t)` (or of a closed stress `path`).
+#[pyfunction]
+#[pyo3(signature = (
+    cracks = None, *, system = None, friction = None, s0 = None, s1 = None, p0 = None, case = None,
+    path = None, lambda_ = 1.0, init = None, seed = None, max_cycles = 200, tol = None,
+    method = "auto", steps = None, eps = None, coupling = None, trace = false,
+    material = None, mu = None, nu = None, plane = None
+))]
+#[allow(clippy::too_many_arguments)]
+pub fn cycle(
+    py: Python<'_>,
+    cracks: Option<&Bound<'_, PyAny>>,
+    system: Option<PyRef<'_, PySystem>>,
+    friction: Option<f64>,
+    s0: Option<&Bound<'_, PyAny>>,
+    s1: Option<&Bound<'_, PyAny>>,
+    p0: Option<f64>,
+    case: Option<PyRef<'_, PyLoadCase>>,
+    path: Option<&Bound<'_, PyAny>>,
+    lambda_: f64,
+    init: Option<&Bound<'_, PyAny>>,
+    seed: Option<u64>,
+    max_cycles: usize,
+    tol: Option<f64>,
+    method: &str,
+    steps: Option<usize>,
+    eps: Option<f64>,
+    coupling: Option<&str>,
+    trace: bool,
+    material: Option<PyRef<'_, PyMaterial>>,
+    mu: Option<f64>,
+    nu: Option<f64>,
+    plane: Option<&str>,
+) -> PyResult<PyCycleResult> {
+    crackdamp::solver::cycle::check_lambda(lambda_).py()?;
+    let a = CycleArgs {
+        lambda: lambda_,
+        init: init_from(init)?,
+        seed,
+        max_cycles,
+        tol,
+        steps,
+        eps,
+        trace,
+    };
+    let requested: CycleMethod = method.parse().py()?;
+    if let Some(system) = system {
+        if cracks.is_some() {
+            return Err(error("cracks cannot be used with system: give one of them"));
+        }
+        let not_with_system = [
+            (material.is_some() || mu.is_some() || nu.is_some() || plane.is_some(), "material", "a bare system's stiffness already holds the material"),
+            (coupling.is_some(), "coupling", "a bare system's stiffness is used as given"),
+            (p0.is_some(), "p0", "the system holds the loads in its own units"),
+            (friction.is_some() || case.is_some(), "friction", "the system holds the friction coefficients"),
+            (s0.is_some(), "s0", "the system holds the mean load"),
+            (s1.is_some(), "s1", "the system holds the load amplitude"),
+            (path.is_some(), "path", "the system holds its loads as forces"),
+        ];
+        if let Some((_, name, why)) = not_with_system.iter().find(|(given, _, _)| *given) {
+            return Err(error(format!("{name} cannot be used with system: {why}")));
+        }
+        let input = CycleInput {
+            n: system.sys.n(),
+            bare_system: true,
+            uncoupled: false,
+            random_init: matches!(a.init, Init::Random),
+            trace,
+        };
+        let choice = resolve_cycle_method(requested, &input, available_bytes()).py()?;
+        check_applicable(&a, choice.method, choice.reason.as_deref())?;
+        let sys = system.sys.clone();
+        let program = LoadProgram::proportional(&sys, a.lambda);
+        return run_dense(py, &a, sys, program, choice.method, None, choice.reason);
+    }
+    let cracks = cracks.ok_or_else(|| error("cracks is required (or system)"))?;
+    let set = cracks_from(cracks)?;
+    let mat = material_from(material.as_deref(), mu, nu, plane)?;
+    let coupling = coupling_from(coupling.unwrap_or("full"))?;
+    let ci = match path {
+        Some(pv) => {
+            for (given, name) in [(s0.is_some(), "s0"), (s1.is_some(), "s1"), (case.is_some(), "case")] {
+                if given {
+                    return Err(error(format!(
+                        "{name} cannot be used with path: the path gives the stresses"
+                    )));
+                }
+            }
+            let p0 = p0.unwrap_or(1.0);
+            crate::errors::check_positive("p0", p0)?;
+            let path = path_from(pv, p0)?;
+            path.validate(a.lambda).py()?;
+            let f = friction.ok_or_else(|| error("friction is required with a crack set"))?;
+            let case = LoadCase::new(f, path.centre, Stress::default()).with_p0(p0);
+            case.validate().py()?;
+            CrackInput {
+                set,
+                mat,
+                case,
+                path: Some(path),
+            }
+        }
+        None => CrackInput {
+            set,
+            mat,
+            case: case_from(case.as_deref(), friction, s0, s1, p0)?,
+            path: None,
+        },
+    };
+    let input = CycleInput {
+        n: ci.set.len(),
+        bare_system: false,
+        uncoupled: coupling == crackdamp::system::Coupling::None,
+        random_init: matches!(a.init, Init::Random),
+        trace,
+    };
+    let choice = resolve_cycle_method(requested, &input, available_bytes()).py()?;
+    check_applicable(&a, choice.method, choice.reason.as_deref())?;
+    if choice.method == CycleMethod::LargeN {
+        return run_large_n(py, &a, ci, choice.reason);
+    }
+    let sys = py
+        .detach(|| FrictionSystem::from_load_case(&ci.set, &ci.mat, &ci.case, coupling))
+        .py()?;
+    let program = match &ci.path {
+        Some(path) => LoadProgram::stress_path(&ci.set, path, a.lambda).py()?,
+        None => LoadProgram::proportional(&sys, a.lambda),
+    };
+    let factor = ci.mat.w_star(1.0, ci.case.p0, ci.set.mean_a());
+    run_dense(py, &a, sys, program, choice.method, Some(factor), choice.reason)
+}
