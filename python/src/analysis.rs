@@ -211,7 +211,10 @@ pub fn shakedown(
             (s1.is_some(), "s1"),
             (p0.is_some(), "p0"),
             (coupling.is_some(), "coupling"),
-            (material.is_some() || mu.is_some() || nu.is_some() || plane.is_some(), "material"),
+            (
+                material.is_some() || mu.is_some() || nu.is_some() || plane.is_some(),
+                "material",
+            ),
         ] {
             if given {
                 return Err(error(format!(

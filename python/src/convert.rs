@@ -78,7 +78,10 @@ pub fn trace_to_py<'py>(py: Python<'py>, rows: &[TraceRow], n: usize) -> PyResul
     let d = PyDict::new(py);
     let e = rows.len();
     d.set_item("g", PyArray1::from_iter(py, rows.iter().map(|r| r.g)))?;
-    d.set_item("dissipation", PyArray1::from_iter(py, rows.iter().map(|r| r.dissipation)))?;
+    d.set_item(
+        "dissipation",
+        PyArray1::from_iter(py, rows.iter().map(|r| r.dissipation)),
+    )?;
     d.set_item("v", rows_to_py(py, e, n, |i, j| rows[i].x[j]))?;
     d.set_item("w", rows_to_py(py, e, n, |i, j| rows[i].x[n + j]))?;
     d.set_item("Q", rows_to_py(py, e, n, |i, j| rows[i].forces[j]))?;

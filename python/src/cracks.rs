@@ -114,7 +114,10 @@ fn plane_from(s: &str) -> PyResult<Plane> {
     match s {
         "strain" => Ok(Plane::Strain),
         "stress" => Ok(Plane::Stress),
-        _ => Err(invalid("plane", format!("expected \"strain\" or \"stress\", got \"{s}\""))),
+        _ => Err(invalid(
+            "plane",
+            format!("expected \"strain\" or \"stress\", got \"{s}\""),
+        )),
     }
 }
 
@@ -162,7 +165,12 @@ impl PyMaterial {
     }
 
     fn __repr__(&self) -> String {
-        format!("Material(mu={}, nu={}, plane={:?})", self.mat.mu, self.mat.nu, self.plane())
+        format!(
+            "Material(mu={}, nu={}, plane={:?})",
+            self.mat.mu,
+            self.mat.nu,
+            self.plane()
+        )
     }
 }
 
@@ -175,14 +183,18 @@ pub fn material_from(
     plane: Option<&str>,
 ) -> PyResult<Material> {
     if let Some(m) = material {
-        for (given, name) in [(mu.is_some(), "mu"), (nu.is_some(), "nu"), (plane.is_some(), "plane")] {
+        for (given, name) in [
+            (mu.is_some(), "mu"),
+            (nu.is_some(), "nu"),
+            (plane.is_some(), "plane"),
+        ] {
             if given {
                 return Err(error(format!(
                     "{name} cannot be used with material: the Material already holds it"
                 )));
             }
         }
-        return Ok(m.mat.clone());
+        return Ok(m.mat);
     }
     Material::new(
         mu.unwrap_or(1.0),
@@ -281,7 +293,7 @@ pub fn case_from(
                 )));
             }
         }
-        return Ok(c.case.clone());
+        return Ok(c.case);
     }
     let f = friction.ok_or_else(|| error("friction is required with a crack set"))?;
     let s0 = stress_from(s0.ok_or_else(|| error("s0 is required"))?, "s0")?;
@@ -441,9 +453,7 @@ pub fn generate(
         gap,
         max_attempts,
     )?;
-    let pop = py
-        .detach(|| crackdamp::population::generate(&spec, seed))
-        .py()?;
+    let pop = py.detach(|| crackdamp::population::generate(&spec, seed)).py()?;
     Ok(PyCrackSet { set: pop.set })
 }
 
@@ -455,5 +465,8 @@ pub fn cracks_from(v: &Bound<'_, PyAny>) -> PyResult<CrackSet> {
     if let Ok(p) = v.extract::<PathBuf>() {
         return CrackSet::read_csv(&p).py();
     }
-    Err(invalid("cracks", "expected a CrackSet or the path of a crack CSV"))
+    Err(invalid(
+        "cracks",
+        "expected a CrackSet or the path of a crack CSV",
+    ))
 }

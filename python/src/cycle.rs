@@ -222,12 +222,18 @@ impl PyCycleResult {
     /// Each unverified rate problem: `{"g", "nodes"}`.
     #[getter]
     fn unverified<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        json_to_py(py, &serde_json::to_value(&self.res.unverified).expect("serialisable"))
+        json_to_py(
+            py,
+            &serde_json::to_value(&self.res.unverified).expect("serialisable"),
+        )
     }
     /// The failure (`{"kind", "g", ...}`) or None.
     #[getter]
     fn failure<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        json_to_py(py, &serde_json::to_value(&self.res.failure).expect("serialisable"))
+        json_to_py(
+            py,
+            &serde_json::to_value(&self.res.failure).expect("serialisable"),
+        )
     }
     /// Converged with W of the last cycle below the shakedown tolerance.
     #[getter]
@@ -258,7 +264,10 @@ impl PyCycleResult {
     /// `state` (E, N); otherwise None.
     #[getter]
     fn trace<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
-        self.trace.as_ref().map(|rows| trace_to_py(py, rows, self.n)).transpose()
+        self.trace
+            .as_ref()
+            .map(|rows| trace_to_py(py, rows, self.n))
+            .transpose()
     }
 
     /// Every field of the CLI's `--json` object as a dict.
@@ -412,7 +421,9 @@ fn path_from(v: &Bound<'_, PyAny>, p0: f64) -> PyResult<StressPath> {
             .map(|(_, r)| r)
             .collect()
     } else {
-        let m: Matrix<'_> = v.extract().map_err(|_| invalid("path", "expected an (M, 3) array or a CSV path"))?;
+        let m: Matrix<'_> = v
+            .extract()
+            .map_err(|_| invalid("path", "expected an (M, 3) array or a CSV path"))?;
         fixed_rows(&m, 3, "path")?
     };
     if rows.len() < 2 {
@@ -502,7 +513,12 @@ fn run_dense(
     finish(res, raised, (n, w_star_factor, label, reason), rows)
 }
 
-fn run_large_n(py: Python<'_>, a: &CycleArgs, ci: CrackInput, reason: Option<String>) -> PyResult<PyCycleResult> {
+fn run_large_n(
+    py: Python<'_>,
+    a: &CycleArgs,
+    ci: CrackInput,
+    reason: Option<String>,
+) -> PyResult<PyCycleResult> {
     let mut opts = LargeOptions {
         max_cycles: a.max_cycles,
         ..Default::default()
@@ -546,6 +562,12 @@ fn run_large_n(py: Python<'_>, a: &CycleArgs, ci: CrackInput, reason: Option<Str
     let mut out = finish(res.cycle, None, (ci.set.len(), Some(factor), label, reason), None)?;
     out.large_n = Some(serde_json::to_value(res.options).expect("serialisable"));
     Ok(out)
+}
+
+/// The available memory for the method choice: read only for `auto` (an explicit method
+/// is resolved without it).
+fn memory(requested: CycleMethod) -> Option<u64> {
+    (requested == CycleMethod::Auto).then(available_bytes).flatten()
 }
 
 /// Steady-cycle dissipation (the CLI's `crackdamp cycle`): W, W*, β and per-crack values
@@ -600,10 +622,22 @@ pub fn cycle(
             return Err(error("cracks cannot be used with system: give one of them"));
         }
         let not_with_system = [
-            (material.is_some() || mu.is_some() || nu.is_some() || plane.is_some(), "material", "a bare system's stiffness already holds the material"),
-            (coupling.is_some(), "coupling", "a bare system's stiffness is used as given"),
+            (
+                material.is_some() || mu.is_some() || nu.is_some() || plane.is_some(),
+                "material",
+                "a bare system's stiffness already holds the material",
+            ),
+            (
+                coupling.is_some(),
+                "coupling",
+                "a bare system's stiffness is used as given",
+            ),
             (p0.is_some(), "p0", "the system holds the loads in its own units"),
-            (friction.is_some() || case.is_some(), "friction", "the system holds the friction coefficients"),
+            (
+                friction.is_some() || case.is_some(),
+                "friction",
+                "the system holds the friction coefficients",
+            ),
             (s0.is_some(), "s0", "the system holds the mean load"),
             (s1.is_some(), "s1", "the system holds the load amplitude"),
             (path.is_some(), "path", "the system holds its loads as forces"),
@@ -618,7 +652,7 @@ pub fn cycle(
             random_init: matches!(a.init, Init::Random),
             trace,
         };
-        let choice = resolve_cycle_method(requested, &input, available_bytes()).py()?;
+        let choice = resolve_cycle_method(requested, &input, memory(requested)).py()?;
         check_applicable(&a, choice.method, choice.reason.as_deref())?;
         let sys = system.sys.clone();
         let program = LoadProgram::proportional(&sys, a.lambda);
@@ -630,7 +664,11 @@ pub fn cycle(
     let coupling = coupling_from(coupling.unwrap_or("full"))?;
     let ci = match path {
         Some(pv) => {
-            for (given, name) in [(s0.is_some(), "s0"), (s1.is_some(), "s1"), (case.is_some(), "case")] {
+            for (given, name) in [
+                (s0.is_some(), "s0"),
+                (s1.is_some(), "s1"),
+                (case.is_some(), "case"),
+            ] {
                 if given {
                     return Err(error(format!(
                         "{name} cannot be used with path: the path gives the stresses"
@@ -665,7 +703,7 @@ pub fn cycle(
         random_init: matches!(a.init, Init::Random),
         trace,
     };
-    let choice = resolve_cycle_method(requested, &input, available_bytes()).py()?;
+    let choice = resolve_cycle_method(requested, &input, memory(requested)).py()?;
     check_applicable(&a, choice.method, choice.reason.as_deref())?;
     if choice.method == CycleMethod::LargeN {
         return run_large_n(py, &a, ci, choice.reason);

@@ -9,6 +9,7 @@
 //! segments. All conversions to and from NumPy are in [`convert`].
 
 mod analysis;
+mod bench;
 pub mod convert;
 mod cracks;
 mod cycle;
@@ -38,5 +39,6 @@ fn _crackdamp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(analysis::shakedown, m)?)?;
     m.add_function(wrap_pyfunction!(cycle::cycle, m)?)?;
     m.add_function(wrap_pyfunction!(study::study, m)?)?;
+    m.add_function(wrap_pyfunction!(bench::_rust_cycle_seconds, m)?)?;
     Ok(())
 }

@@ -56,7 +56,10 @@ pub fn study(
         .map_err(study_error)?;
     let d = PyDict::new(py);
     d.set_item("out", out.display().to_string())?;
-    d.set_item("info", json_to_py(py, &serde_json::to_value(&run.info).expect("serialisable"))?)?;
+    d.set_item(
+        "info",
+        json_to_py(py, &serde_json::to_value(&run.info).expect("serialisable"))?,
+    )?;
     d.set_item("points", run.records.len())?;
     if let Some(o) = &run.outcome {
         let files: Vec<String> = o.files.iter().map(|f| f.display().to_string()).collect();

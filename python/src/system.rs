@@ -14,7 +14,10 @@ pub fn coupling_from(s: &str) -> PyResult<Coupling> {
     match s {
         "full" => Ok(Coupling::Full),
         "none" => Ok(Coupling::None),
-        _ => Err(invalid("coupling", format!("expected \"full\" or \"none\", got \"{s}\""))),
+        _ => Err(invalid(
+            "coupling",
+            format!("expected \"full\" or \"none\", got \"{s}\""),
+        )),
     }
 }
 
@@ -45,7 +48,8 @@ impl PySystem {
                 .extract::<Vec<f64>>()
                 .map_err(|_| invalid("friction", "expected a number or N numbers"))?,
         };
-        let sys = FrictionSystem::new(k, friction, dvector_from(&mean_load), dvector_from(&amplitude)).py()?;
+        let sys =
+            FrictionSystem::new(k, friction, dvector_from(&mean_load), dvector_from(&amplitude)).py()?;
         Ok(PySystem { sys })
     }
 
@@ -93,7 +97,8 @@ impl PySystem {
     /// Write the system JSON that `from_json` (and `crackdamp cycle --system`) reads.
     fn to_json(&self, path: PathBuf) -> PyResult<()> {
         let text = serde_json::to_string(&self.sys.to_json()).expect("JSON values always serialise");
-        std::fs::write(&path, text).map_err(|e| crate::errors::error(format!("cannot write {}: {e}", path.display())))
+        std::fs::write(&path, text)
+            .map_err(|e| crate::errors::error(format!("cannot write {}: {e}", path.display())))
     }
 
     /// Number of nodes N.

@@ -1,0 +1,38 @@
+"""Overhead of the Python binding: `crackdamp.cycle` on the README's N = 10 worked example
+against the same work done in Rust (system, program, exact solver; timed inside the
+extension with no Python in the loop). Prints both times per call and the overhead.
+
+    python examples/python/overhead.py
+"""
+
+import time
+
+import crackdamp as cd
+from crackdamp import _crackdamp
+
+
+def python_seconds(cracks, case, repeats=1000, rounds=5):
+    best = float("inf")
+    for _ in range(rounds):
+        t = time.perf_counter()
+        for _ in range(repeats):
+            cd.cycle(cracks, case=case, lambda_=1.5)
+        best = min(best, (time.perf_counter() - t) / repeats)
+    return best
+
+
+def main():
+    cracks = cd.generate(n=10, mean_a=0.1)
+    case = cd.LoadCase(0.6, (-1, 0, -1), (0, 1, 0))
+    r = cd.cycle(cracks, case=case, lambda_=1.5)
+    assert r.converged and r.events == 37
+    rust = _crackdamp._rust_cycle_seconds(cracks, case, 1.5)
+    py = python_seconds(cracks, case)
+    rust = min(rust, _crackdamp._rust_cycle_seconds(cracks, case, 1.5))
+    print(f"Rust   {rust * 1e6:8.1f} µs per cycle call")
+    print(f"Python {py * 1e6:8.1f} µs per cycle call")
+    print(f"overhead {100 * (py / rust - 1):+.1f} %")
+
+
+if __name__ == "__main__":
+    main()
