@@ -7,9 +7,15 @@ use crate::errors::{OrPy, check_positive, error, input_error, invalid};
 use crate::record::Record;
 use crate::system::{PySystem, coupling_from};
 use crackdamp::elastic::{MatrixKind, OpenCracks, OpenCracksError};
+use crackdamp::ensemble::{initial_slips, run_ensemble, summarise};
 use crackdamp::influence::{stiffness_raw_checked, symmetric_part};
-use crackdamp::shakedown::{BoundsOptions, BoundsProblem, ModelChoice, bounds, choose_model};
+use crackdamp::shakedown::{
+    BoundsOptions, BoundsProblem, ModelChoice, bounds, check_dense_memory, check_verify_size, choose_model,
+    verify_lambdas,
+};
 use crackdamp::solver::auto::BoundsModel;
+use crackdamp::solver::cycle::CycleOptions;
+use crackdamp::system::FrictionSystem;
 use numpy::PyArray2;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -141,12 +147,14 @@ pub fn uncoupled(
 /// Shakedown bounds λ1 ≤ λ2 (§4.2) of a crack set or a bare `system`: the fields of the
 /// CLI's `crackdamp shakedown --json` (`lambda1`, `lambda2`, `lambda_uncoupled`, `status`,
 /// ...). A bound the solver could not certify is reported in `status`
-/// ("solver_failed"), not raised.
+/// ("solver_failed"), not raised. With `verify = K`, each of the library's check values of
+/// λ ([`verify_lambdas`]) also runs K cycles from random admissible slips (seeded by
+/// `seed`) and reports the fraction that keeps dissipating, in `verify`.
 #[pyfunction]
 #[pyo3(signature = (
     cracks = None, *, system = None, friction = None, s0 = None, s1 = None, p0 = None, case = None,
-    coupling = None, method = "auto", eps = None, gap = None, material = None, mu = None, nu = None,
-    plane = None
+    coupling = None, verify = 0, seed = crate::cycle::DEFAULT_SEED, method = "auto", eps = None, gap = None,
+    material = None, mu = None, nu = None, plane = None
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn shakedown(
@@ -159,6 +167,8 @@ pub fn shakedown(
     p0: Option<f64>,
     case: Option<PyRef<'_, PyLoadCase>>,
     coupling: Option<&str>,
+    verify: usize,
+    seed: u64,
     method: &str,
     eps: Option<f64>,
     gap: Option<f64>,
@@ -201,7 +211,7 @@ pub fn shakedown(
         opts.large_n.validate().py()?;
         Ok(opts)
     };
-    let b = if let Some(system) = system {
+    let b: (_, Option<FrictionSystem>) = if let Some(system) = system {
         if cracks.is_some() {
             return Err(error("cracks cannot be used with system: give one of them"));
         }
@@ -223,24 +233,55 @@ pub fn shakedown(
             }
         }
         let opts = options(BoundsModel::Dense)?;
-        let sys = &system.sys;
-        py.detach(|| bounds(BoundsProblem::System(sys), &opts)).py()?
+        let sys = system.sys.clone();
+        let b = py.detach(|| bounds(BoundsProblem::System(&sys), &opts)).py()?;
+        (b, Some(sys))
     } else {
         let cracks = cracks.ok_or_else(|| error("cracks is required (or system)"))?;
         let set = cracks_from(cracks)?;
         let material = material_from(material.as_deref(), mu, nu, plane)?;
         let case = case_from(case.as_deref(), friction, s0, s1, p0)?;
         let coupling = coupling_from(coupling.unwrap_or("full"))?;
-        let opts = options(choose_model(set.len(), choice).model)?;
-        let problem = BoundsProblem::Cracks {
-            set: &set,
-            material: &material,
-            case: &case,
-            coupling,
-        };
-        py.detach(|| bounds(problem, &opts)).py()?
+        let model = choose_model(set.len(), choice);
+        let opts = options(model.model)?;
+        if verify > 0 {
+            if model.model == BoundsModel::LargeN {
+                return Err(error(format!(
+                    "verify runs the dense evolution and is available with the dense model only (N ≤ 2000 or \
+                     method dense); this run uses the sparse operator ({})",
+                    model.reason
+                )));
+            }
+            check_dense_memory(set.len()).py()?;
+            let sys = FrictionSystem::from_load_case(&set, &material, &case, coupling).py()?;
+            let mut b = py.detach(|| bounds(BoundsProblem::System(&sys), &opts)).py()?;
+            b.method_reason = model.reason;
+            (b, Some(sys))
+        } else {
+            let problem = BoundsProblem::Cracks {
+                set: &set,
+                material: &material,
+                case: &case,
+                coupling,
+            };
+            (py.detach(|| bounds(problem, &opts)).py()?, None)
+        }
     };
-    let out = serde_json::to_value(&b).expect("serialisable");
+    let (b, sys) = b;
+    let mut checks = Vec::new();
+    if let Some(sys) = sys.as_ref().filter(|_| verify > 0) {
+        check_verify_size(verify, sys.n()).py()?;
+        let starts = initial_slips(sys, verify, seed).py()?;
+        let opts = CycleOptions::default();
+        checks = py.detach(|| {
+            verify_lambdas(b.lambda1, b.lambda2)
+                .into_iter()
+                .map(|lambda| summarise(lambda, &run_ensemble(sys, lambda, &starts, &opts)))
+                .collect::<Vec<_>>()
+        });
+    }
+    let mut out = serde_json::to_value(&b).expect("serialisable");
+    out["verify"] = serde_json::to_value(&checks).expect("serialisable");
     let d = json_to_py(py, &out)?.cast_into::<PyDict>()?;
     Ok(Record::new("ShakedownResult", d))
 }

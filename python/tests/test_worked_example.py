@@ -134,3 +134,13 @@ def test_bare_system_equals_cli(worked_csv, cli_json, tmp_path):
     js = cli_json("shakedown", "--system", path)
     s = cd.shakedown(system=sys)
     assert (s.lambda1, s.lambda2, s.status) == (js["lambda1"], js["lambda2"], js["status"])
+
+
+def test_shakedown_verify_equals_cli(worked_csv, cli_json):
+    j = cli_json("shakedown", worked_csv, *CLI_LOAD, "--verify", 4, "--seed", 9)
+    s = cd.shakedown(worked_csv, verify=4, seed=9, **LOAD)
+    assert len(s.verify) == len(j["verify"]) > 0
+    for ours, theirs in zip(s.verify, j["verify"]):
+        assert ours["lambda"] == theirs["lambda"]
+        assert ours["fraction_cyclic"] == theirs["fraction_cyclic"]
+        assert ours["converged"] == theirs["converged"]

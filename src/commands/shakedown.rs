@@ -85,39 +85,11 @@ fn cli_error(e: InputError) -> CliError {
     c
 }
 
-/// The λ values of the empirical check.
-pub fn verify_lambdas(l1: Option<f64>, l2: Option<f64>) -> Vec<f64> {
-    let mut out = Vec::new();
-    if let Some(l1) = l1 {
-        out.extend([0.99 * l1, 1.01 * l1]);
-        if let Some(l2) = l2
-            && l2 > 1.01 * l1
-        {
-            out.extend([0.25, 0.5, 0.75].iter().map(|t| l1 + t * (l2 - l1)));
-        }
-    }
-    if let Some(l2) = l2 {
-        out.extend([0.99 * l2, 1.01 * l2]);
-    }
-    out.sort_by(f64::total_cmp);
-    out.dedup_by(|a, b| (*a - *b).abs() <= 1e-15 * b.abs());
-    out
-}
+pub use crackdamp::shakedown::verify_lambdas;
 
-/// Refuse a `--verify` count whose initial slips alone (K × N doubles, held once more by
-/// the ensemble's results) would not fit in the available memory.
+/// `--verify` count guard (the library's [`crackdamp::shakedown::check_verify_size`]).
 fn check_verify_size(k: usize, n: usize) -> Result<(), CliError> {
-    let need = (k as u128) * (n.max(1) as u128) * 8 * 2;
-    let avail = crackdamp::solver::auto::available_bytes().map_or(1u128 << 36, u128::from);
-    if need > avail / 2 {
-        return Err(CliError::input(format!(
-            "invalid --verify: {k} starts of N = {n} slips need about {} GB (2 × K × N × 8 bytes), more than \
-             half of the {} GB available",
-            need / 1_000_000_000,
-            avail / 1_000_000_000
-        )));
-    }
-    Ok(())
+    crackdamp::shakedown::check_verify_size(k, n).map_err(cli_error)
 }
 
 fn load_case(a: &Args) -> Result<LoadCase, CliError> {

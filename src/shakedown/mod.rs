@@ -190,6 +190,7 @@ mod simplex;
 mod status;
 #[cfg(test)]
 mod tests;
+mod verify;
 
 pub use bounds::*;
 pub use enclosure::*;
@@ -199,6 +200,7 @@ pub use melan::*;
 pub use options::*;
 pub use polytope::*;
 pub use status::*;
+pub use verify::*;
 
 use self::clarabel::*;
 use crash::*;
