@@ -243,6 +243,8 @@ def shakedown(
     p0: Optional[float] = None,
     case: Optional[LoadCase] = None,
     coupling: Optional[Literal["full", "none"]] = None,
+    verify: int = 0,
+    seed: int = 20110101,
     method: Literal["auto", "dense", "large-n"] = "auto",
     eps: Optional[float] = None,
     gap: Optional[float] = None,

@@ -153,7 +153,7 @@ pub fn uncoupled(
 #[pyfunction]
 #[pyo3(signature = (
     cracks = None, *, system = None, friction = None, s0 = None, s1 = None, p0 = None, case = None,
-    coupling = None, verify = 0, seed = crate::cycle::DEFAULT_SEED, method = "auto", eps = None, gap = None,
+    coupling = None, verify = 0, seed = 20110101, method = "auto", eps = None, gap = None,
     material = None, mu = None, nu = None, plane = None
 ))]
 #[allow(clippy::too_many_arguments)]

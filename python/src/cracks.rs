@@ -409,14 +409,17 @@ fn spec_from(
     Ok(spec)
 }
 
+// The literal defaults of `generate` (shown in its Python signature) are the library's.
+const _: () = assert!(DEFAULT_SEED == 20110101 && DEFAULT_MAX_ATTEMPTS == 10000);
+
 /// A seeded random crack population (ChaCha8; the same arguments give the same cracks as
 /// `crackdamp generate`, bit for bit), as a `CrackSet`.
 #[pyfunction]
 #[pyo3(signature = (
-    n, mean_a, *, r#box = (1.0, 1.0), seed = DEFAULT_SEED, target_i = None, orientation = None,
+    n, mean_a, *, r#box = (1.0, 1.0), seed = 20110101, target_i = None, orientation = None,
     size_law = "uniform", size_spread = None, size_cv = None, power_alpha = None, power_ratio = None,
     clusters = None, cluster_radius = None, cluster_kind = None, gap = 0.0,
-    max_attempts = DEFAULT_MAX_ATTEMPTS
+    max_attempts = 10000
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn generate(

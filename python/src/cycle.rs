@@ -28,8 +28,10 @@ use rand::SeedableRng;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-/// Default seed of `init="random"` (the CLI's).
+/// Default seed of `init="random"` and of `shakedown(verify=)` (the CLI's; also the
+/// population default, which is the literal default of `generate` and `shakedown`).
 pub const DEFAULT_SEED: u64 = 20110101;
+const _: () = assert!(DEFAULT_SEED == crackdamp::population::DEFAULT_SEED);
 
 /// How often a running solver looks for a pending Ctrl-C.
 const SIGNAL_POLL: Duration = Duration::from_millis(50);
