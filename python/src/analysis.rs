@@ -93,8 +93,7 @@ pub fn elastic(
     let out = serde_json::to_value(&r).expect("serialisable");
     let d = json_to_py(py, &out)?.cast_into::<PyDict>()?;
     if let Some(c) = compliance {
-        let m: Vec<Vec<f64>> = c.iter().map(|row| row.to_vec()).collect();
-        d.set_item("compliance", numpy::PyArray2::from_vec2(py, &m).expect("3×3"))?;
+        d.set_item("compliance", crate::convert::rows_to_py(py, 3, 3, |i, j| c[i][j]))?;
         d.set_item(
             "compliance_order",
             "rows eps_xx, eps_yy, 2 eps_xy; columns S_xx, S_yy, S_xy",
