@@ -49,33 +49,58 @@ def cpus():
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
 
 
-def speedup_ratio(run, rounds=3):
-    """Best of `rounds` of (time of 4 calls on 2 threads) / (time of 4 calls in a row)."""
-    ratios = []
-    for _ in range(rounds):
+def timed_rounds(run):
+    """(time of 4 calls on 2 threads) / (time of 4 calls in a row), for one round."""
+    t = time.perf_counter()
+    serial = [run(k) for k in range(4)]
+    t_one = time.perf_counter() - t
+    with ThreadPoolExecutor(2) as ex:
         t = time.perf_counter()
-        serial = [run(k) for k in range(4)]
-        t_one = time.perf_counter() - t
-        with ThreadPoolExecutor(2) as ex:
-            t = time.perf_counter()
-            parallel = list(ex.map(run, range(4)))
-            t_two = time.perf_counter() - t
-        assert parallel == serial  # same answers, bit for bit, from either thread
-        ratios.append(t_two / t_one)
-    return min(ratios)
+        parallel = list(ex.map(run, range(4)))
+        t_two = time.perf_counter() - t
+    assert parallel == serial  # same answers, bit for bit, from either thread
+    return t_two / t_one
+
+
+def test_calls_on_two_threads_overlap(system):
+    # Whatever the machine's load: with the GIL held for the whole call, the calls of two
+    # threads would run one after the other; released, they run at the same time.
+    spans = []
+
+    def run(_):
+        t0 = time.perf_counter()
+        cd.cycle(system=system, lambda_=1.5)
+        spans.append((t0, time.perf_counter()))
+
+    with ThreadPoolExecutor(2) as ex:
+        list(ex.map(run, range(4)))
+    spans.sort()
+    overlap = sum(
+        max(0.0, min(a[1], b[1]) - max(a[0], b[0])) for i, a in enumerate(spans) for b in spans[i + 1 :]
+    )
+    busy = sum(e - s for s, e in spans)
+    assert overlap > 0.25 * busy, (overlap, busy)
 
 
 @pytest.mark.skipif(cpus() < 2, reason="needs two cores")
 def test_two_threads_faster_than_one(system):
     # Reference: hashing a large buffer releases the GIL and is single-threaded, so its
-    # ratio says whether a second core is free right now (≈ 0.5 on an idle machine).
+    # ratio says whether a second core is free (≈ 0.5 on an idle machine). Rounds of the
+    # reference and of the cycles alternate, so both see the same load.
     data = os.urandom(1 << 24)
-    reference = speedup_ratio(lambda _: hashlib.sha256(data).hexdigest())
-    if reference > 0.8:
+    def hash_(_):
+        return hashlib.sha256(data).hexdigest()
+
+    def cycle(_):
+        return cd.cycle(system=system, lambda_=1.5).W
+
+    pairs = [(timed_rounds(hash_), timed_rounds(cycle)) for _ in range(3)]
+    reference = min(ref for ref, _ in pairs)
+    if reference > 0.7:
         pytest.skip(f"no second free core at the moment (GIL-free reference ratio {reference:.2f})")
-    ratio = speedup_ratio(lambda _: cd.cycle(system=system, lambda_=1.5).W)
-    # Ideal 0.5; a held GIL gives ≥ 1. Allow the reference's own distance from the ideal.
-    assert ratio < max(0.8, reference + 0.15), (ratio, reference)
+    # Ideal 0.5; a held GIL gives ≥ 1. 0.85 leaves room for load that changes between the
+    # reference round and the cycles' round.
+    assert min(r for _, r in pairs) < 0.85, pairs
 
 
 SCRIPT = textwrap.dedent(
@@ -107,3 +132,15 @@ def test_ctrl_c_interrupts_within_a_second():
     assert "finished" not in out, "the run ended before the signal: make it longer"
     assert "KeyboardInterrupt" in err
     assert elapsed < 1.0, elapsed
+
+
+def test_call_overhead_is_small():
+    # The README's benchmark (examples/python/overhead.py) measures +4 to +5 % on the
+    # N = 10 worked example; this guard allows 25 % so that a loaded machine cannot fail
+    # it, yet a binding that added per-call work comparable to the solve itself would.
+    import runpy
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parents[2] / "examples" / "python" / "overhead.py"
+    rust, py = runpy.run_path(str(script))["main"](rounds=7, repeats=100)
+    assert py < 1.25 * rust, (py, rust)
