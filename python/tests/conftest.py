@@ -7,9 +7,15 @@ import shutil
 import subprocess
 from pathlib import Path
 
+import sys
+
 import pytest
 
 REPO = Path(__file__).resolve().parents[2]
+
+# Test the installed package: run from python/, the source folder crackdamp/ (without the
+# compiled module) would otherwise shadow it.
+sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != REPO / "python"]
 
 # The README's worked example: N = 10, mean a = 0.1, seed 20110101, f = 0.6,
 # S0 = (-1, 0, -1), S1 = (0, 1, 0), lambda = 1.5.

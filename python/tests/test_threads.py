@@ -117,11 +117,15 @@ SCRIPT = textwrap.dedent(
 
 
 @pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
-def test_ctrl_c_interrupts_within_a_second():
+def test_ctrl_c_interrupts_within_a_second(tmp_path):
     # The run takes several seconds (5 cycles of a 20 000-vertex load path); the solver
     # looks for a pending signal every 50 ms between segments (each well under 1 ms).
     p = subprocess.Popen(
-        [sys.executable, "-c", SCRIPT], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+        [sys.executable, "-c", SCRIPT],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=tmp_path,  # away from python/, whose source folder would shadow the package
     )
     assert p.stdout.readline().strip() == "start"
     time.sleep(0.5)
