@@ -5,8 +5,8 @@
 //! column-major. Copies are O(size) and happen once per call, outside the solvers.
 
 use crate::errors::invalid;
+use crackdamp::dense::{Col, Mat};
 use crackdamp::solver::TraceRow;
-use nalgebra::{DMatrix, DVector};
 use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLike1, PyArrayLike2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -22,28 +22,28 @@ pub fn vec_from(a: &Vector<'_>) -> Vec<f64> {
 }
 
 /// A 1-D array-like as a library vector.
-pub fn dvector_from(a: &Vector<'_>) -> DVector<f64> {
+pub fn dvector_from(a: &Vector<'_>) -> Col<f64> {
     let v = a.as_array();
-    DVector::from_iterator(v.len(), v.iter().copied())
+    Col::from_fn(v.len(), |i| v[i])
 }
 
 /// A 2-D array-like as a library matrix (row `i`, column `j` of the array is entry `(i, j)`).
-pub fn dmatrix_from(a: &Matrix<'_>) -> DMatrix<f64> {
+pub fn dmatrix_from(a: &Matrix<'_>) -> Mat<f64> {
     let v = a.as_array();
     let (r, c) = v.dim();
-    DMatrix::from_fn(r, c, |i, j| v[[i, j]])
+    Mat::from_fn(r, c, |i, j| v[[i, j]])
 }
 
 /// A library matrix as a C-ordered `(rows, cols)` NumPy array.
-pub fn matrix_to_py<'py>(py: Python<'py>, m: &DMatrix<f64>) -> Bound<'py, PyArray2<f64>> {
-    let (r, c) = m.shape();
+pub fn matrix_to_py<'py>(py: Python<'py>, m: &Mat<f64>) -> Bound<'py, PyArray2<f64>> {
+    let (r, c) = (m.nrows(), m.ncols());
     let arr = numpy::ndarray::Array2::from_shape_fn((r, c), |(i, j)| m[(i, j)]);
     PyArray2::from_owned_array(py, arr)
 }
 
 /// A library vector as a NumPy array.
-pub fn dvector_to_py<'py>(py: Python<'py>, v: &DVector<f64>) -> Bound<'py, PyArray1<f64>> {
-    PyArray1::from_slice(py, v.as_slice())
+pub fn dvector_to_py<'py>(py: Python<'py>, v: &Col<f64>) -> Bound<'py, PyArray1<f64>> {
+    PyArray1::from_iter(py, v.iter().copied())
 }
 
 /// A slice as a NumPy array.

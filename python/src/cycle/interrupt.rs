@@ -1,12 +1,12 @@
 //! Ctrl-C during a dense cyclic run: the library's evolver wrapped so that Python's
 //! signal handlers run between load segments.
 
+use crackdamp::dense::Col;
 use crackdamp::solver::cycle::{CycleOptions, CycleResult, LoadProgram, Method, run_protocol};
 use crackdamp::solver::exact::Exact;
 use crackdamp::solver::incremental::Incremental;
 use crackdamp::solver::{Evolver, Leg, SegmentFailure, SegmentReport, TraceSink};
 use crackdamp::system::FrictionSystem;
-use nalgebra::DVector;
 use pyo3::prelude::*;
 use std::time::{Duration, Instant};
 
@@ -39,9 +39,9 @@ impl Evolver for Interruptible<'_> {
 
     fn segment(
         &mut self,
-        x: &mut DVector<f64>,
-        fa: &DVector<f64>,
-        fb: &DVector<f64>,
+        x: &mut Col<f64>,
+        fa: &Col<f64>,
+        fb: &Col<f64>,
         ga: f64,
         gb: f64,
         trace: &mut dyn TraceSink,
