@@ -168,7 +168,7 @@ fn option_errors() {
                 ]),
             ]
             .concat(),
-            &["--method large-n", "--model galerkin"],
+            &["--method", "large-n", "higher-order model", "galerkin"],
         ),
         (
             [
@@ -193,16 +193,6 @@ fn option_errors() {
             ]
             .concat(),
             &["--modes"],
-        ),
-        // The method policy sees the node count (10 cracks × 60 modes = 600 > 500), not the
-        // crack count, and the large-N method it would choose does not carry modes.
-        (
-            [
-                vec!["cycle"],
-                args(&["--lambda", "1", "--model", "galerkin", "--modes", "60"]),
-            ]
-            .concat(),
-            &["N = 600", "--model galerkin", "--method exact"],
         ),
         (
             vec!["stiffness", "cracks.csv", "--compare-models"],

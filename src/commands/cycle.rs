@@ -643,12 +643,6 @@ pub fn run(a: &Args) -> CmdResult {
             ));
         }
         (Some(set), _) if a.model.needs_galerkin() => {
-            if a.method == MethodArg::LargeN {
-                return Err(CliError::input(
-                    "--method large-n cannot be used with --model galerkin or --compare-models: the large-N method \
-                     does not carry modes; use --method exact, incremental or auto",
-                ));
-            }
             // The method policy sees the node count of the higher-order model.
             let mat = a.material.material()?;
             let opts = a.model.galerkin_options()?;
@@ -665,17 +659,10 @@ pub fn run(a: &Args) -> CmdResult {
         uncoupled: a.coupling == CouplingArg::None,
         random_init: a.init == "random",
         trace: a.trace.is_some(),
+        higher_order: a.model.needs_galerkin(),
     };
     let choice = resolve_cycle_method(a.method.into(), &input, available_bytes()).map_err(flag_error)?;
     check_applicable(a, choice.method, choice.reason.as_deref())?;
-    if a.model.needs_galerkin() && choice.method == CycleMethod::LargeN {
-        return Err(CliError::input(format!(
-            "--method auto chose large-n ({}), which does not carry the modes of --model galerkin; \
-             use --method exact or fewer modes (--modes)",
-            choice.reason.unwrap_or_default()
-        )));
-    }
-    let _ = model;
     match (choice.method, cracks) {
         (CycleMethod::LargeN, Some(set)) => run_large_n(a, set, choice.reason),
         (method, cracks) => run_dense(a, cracks, method, choice.reason),

@@ -176,6 +176,9 @@ pub struct CycleInput {
     pub random_init: bool,
     /// An event trace is requested (only the dense methods record one).
     pub trace: bool,
+    /// The higher-order crack model ([`crate::galerkin`]): the large-N operator carries one
+    /// node per crack, so its node system is dense.
+    pub higher_order: bool,
 }
 
 impl CycleInput {
@@ -189,6 +192,8 @@ impl CycleInput {
             Some("random initial slips (init = random)")
         } else if self.trace {
             Some("an event trace")
+        } else if self.higher_order {
+            Some("the higher-order model (model = galerkin; the large-N operator carries one node per crack)")
         } else {
             None
         }
@@ -282,6 +287,15 @@ mod tests {
         assert!(r.reason.unwrap().contains("trace"));
         let e = resolve_cycle_method(CycleMethod::LargeN, &traced, gb).unwrap_err();
         assert!(e.to_string().contains("method"), "{e}");
+        // The higher-order model runs dense whatever its node count.
+        let modes = CycleInput {
+            higher_order: true,
+            ..big
+        };
+        let r = resolve_cycle_method(CycleMethod::Auto, &modes, gb).unwrap();
+        assert_eq!(r.method, CycleMethod::Exact);
+        assert!(r.reason.unwrap().contains("higher-order"));
+        assert!(resolve_cycle_method(CycleMethod::LargeN, &modes, gb).is_err());
         let small = CycleInput {
             n: 10,
             ..Default::default()

@@ -363,6 +363,7 @@ pub fn cycle(
             uncoupled: false,
             random_init: matches!(a.init, Init::Random),
             trace,
+            higher_order: false,
         };
         let choice = resolve_cycle_method(requested, &input, memory(requested)).py()?;
         check_applicable(&a, choice.method, choice.reason.as_deref())?;
@@ -414,6 +415,7 @@ pub fn cycle(
         uncoupled: coupling == crackdamp::system::Coupling::None,
         random_init: matches!(a.init, Init::Random),
         trace,
+        higher_order: false,
     };
     let choice = resolve_cycle_method(requested, &input, memory(requested)).py()?;
     check_applicable(&a, choice.method, choice.reason.as_deref())?;
