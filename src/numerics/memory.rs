@@ -2,10 +2,19 @@
 //!
 //! A dense `2N × 2N` stiffness takes `32 N²` bytes; at `N = 10⁶` that is 32 TB and the
 //! allocator aborts the process. [`check_dense`] compares the bytes a dense path needs
-//! with [`crate::solver::auto::available_bytes`] before allocating and refuses with an
+//! with [`available_bytes`] before allocating and refuses with an
 //! [`InputError`] naming the size. Cost: one read of `/proc/meminfo`.
 
 use crate::error::{InputError, human_bytes};
+
+/// Memory available to new allocations, bytes (`MemAvailable` of `/proc/meminfo`), or
+/// `None` where the operating system does not say.
+pub fn available_bytes() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
 
 /// Bytes of `count` dense `rows × cols` f64 matrices, saturating at `u64::MAX`.
 pub fn dense_matrix_bytes(rows: usize, cols: usize, count: usize) -> u64 {
@@ -46,10 +55,10 @@ pub fn check_dense_with(
     ))
 }
 
-/// [`check_dense_with`] against [`crate::solver::auto::available_bytes`], naming the field
+/// [`check_dense_with`] against [`available_bytes`], naming the field
 /// `memory`.
 pub fn check_dense(what: &str, bytes: u64) -> Result<(), InputError> {
-    check_dense_with("memory", what, bytes, crate::solver::auto::available_bytes())
+    check_dense_with("memory", what, bytes, available_bytes())
 }
 
 #[cfg(test)]

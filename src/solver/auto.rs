@@ -123,14 +123,9 @@ pub fn choose_bounds_model(n: usize) -> BoundsChoice {
     }
 }
 
-/// Memory available to new allocations, bytes (`MemAvailable` of `/proc/meminfo`), or
-/// `None` where the operating system does not say.
-pub fn available_bytes() -> Option<u64> {
-    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
-    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
-    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kb * 1024)
-}
+/// The memory reading the policy uses (it lives with the memory checks in
+/// [`crate::numerics`], which every dense allocation consults).
+pub use crate::numerics::available_bytes;
 
 /// The method a user asks for in a cyclic run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
