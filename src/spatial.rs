@@ -2,7 +2,10 @@
 //! per point for populations of bounded density, so that intersection checks,
 //! nearest-neighbour distances (Eq. 42) and rejection sampling stay near-linear in N.
 
-/// Uniform grid of points; each cell holds the indices of the points inside it.
+/// Uniform grid of points in compressed rows: the points of cell `c` are
+/// `ids[start[c]..start[c + 1]]` (ascending index), with their coordinates stored beside
+/// them in the same order, so a query reads contiguous memory and building costs two
+/// passes over the points and no per-cell allocation.
 #[derive(Debug, Clone)]
 pub struct Grid {
     x0: f64,
@@ -10,8 +13,14 @@ pub struct Grid {
     h: f64,
     nx: usize,
     ny: usize,
-    cells: Vec<Vec<u32>>,
-    pts: Vec<(f64, f64)>,
+    /// Cell `c` holds slots `start[c]..start[c + 1]`.
+    start: Vec<u32>,
+    /// Point index of each slot, cells in row-major order.
+    ids: Vec<u32>,
+    /// Coordinates of each slot.
+    xy: Vec<(f64, f64)>,
+    /// Slot of each point.
+    slot: Vec<u32>,
 }
 
 impl Grid {
@@ -38,21 +47,33 @@ impl Grid {
         }
         let nx = (w / h).floor() as usize + 1;
         let ny = (hh / h).floor() as usize + 1;
-        let mut cells = vec![Vec::new(); nx * ny];
         let mut g = Grid {
             x0: xmin,
             y0: ymin,
             h,
             nx,
             ny,
-            cells: Vec::new(),
-            pts: pts.to_vec(),
+            start: Vec::new(),
+            ids: Vec::new(),
+            xy: Vec::new(),
+            slot: Vec::new(),
         };
-        for (k, &(x, y)) in pts.iter().enumerate() {
-            let (cx, cy) = g.cell_of(x, y);
-            cells[cy * nx + cx].push(k as u32);
+        let cell: Vec<u32> = pts
+            .iter()
+            .map(|&(x, y)| {
+                let (cx, cy) = g.cell_of(x, y);
+                (cy * nx + cx) as u32
+            })
+            .collect();
+        let (start, order) = counting_sort(&cell, nx * ny);
+        g.xy = order.iter().map(|&k| pts[k as usize]).collect();
+        let mut slot = vec![0u32; pts.len()];
+        for (s, &k) in order.iter().enumerate() {
+            slot[k as usize] = s as u32;
         }
-        g.cells = cells;
+        g.start = start;
+        g.ids = order;
+        g.slot = slot;
         g
     }
 
@@ -67,16 +88,21 @@ impl Grid {
         (cx, cy)
     }
 
+    /// The slots of cells `(cx0..=cx1, cy)`, one contiguous range (a row of cells).
+    fn row_slots(&self, cy: usize, cx0: usize, cx1: usize) -> std::ops::Range<usize> {
+        let base = cy * self.nx;
+        self.start[base + cx0] as usize..self.start[base + cx1 + 1] as usize
+    }
+
     /// Call `f(k)` for every point within distance `r` of `(x, y)` (possibly a few more:
-    /// the caller filters by exact distance).
+    /// the caller filters by exact distance). Points come cell by cell in row-major
+    /// order, ascending index within a cell.
     pub fn for_each_near(&self, x: f64, y: f64, r: f64, mut f: impl FnMut(usize)) {
         let lo = self.cell_of(x - r, y - r);
         let hi = self.cell_of(x + r, y + r);
         for cy in lo.1..=hi.1 {
-            for cx in lo.0..=hi.0 {
-                for &k in &self.cells[cy * self.nx + cx] {
-                    f(k as usize);
-                }
+            for &k in &self.ids[self.row_slots(cy, lo.0, hi.0)] {
+                f(k as usize);
             }
         }
     }
@@ -85,10 +111,10 @@ impl Grid {
     /// (`None` if there is only one point). Searches rings of cells outward until the
     /// ring's inner distance exceeds the best found.
     pub fn nearest_other(&self, i: usize) -> Option<(usize, f64)> {
-        if self.pts.len() < 2 {
+        if self.ids.len() < 2 {
             return None;
         }
-        let (x, y) = self.pts[i];
+        let (x, y) = self.xy[self.slot[i] as usize];
         let (cx, cy) = self.cell_of(x, y);
         let mut best: Option<(usize, f64)> = None;
         let maxring = self.nx.max(self.ny);
@@ -109,12 +135,14 @@ impl Grid {
                     if gx < 0 || gy < 0 || gx >= self.nx as isize || gy >= self.ny as isize {
                         continue;
                     }
-                    for &k in &self.cells[gy as usize * self.nx + gx as usize] {
-                        let k = k as usize;
+                    let (gx, gy) = (gx as usize, gy as usize);
+                    for s in self.row_slots(gy, gx, gx) {
+                        let k = self.ids[s] as usize;
                         if k == i {
                             continue;
                         }
-                        let d = ((self.pts[k].0 - x).powi(2) + (self.pts[k].1 - y).powi(2)).sqrt();
+                        let p = self.xy[s];
+                        let d = ((p.0 - x).powi(2) + (p.1 - y).powi(2)).sqrt();
                         if best.is_none_or(|(bk, bd)| d < bd || (d.total_cmp(&bd).is_eq() && k < bk)) {
                             best = Some((k, d));
                         }
@@ -124,6 +152,27 @@ impl Grid {
         }
         best
     }
+}
+
+/// Stable counting sort of point indices by cell: returns `start` (length `ncells + 1`,
+/// cell `c` holds `order[start[c]..start[c + 1]]`) and `order` (ascending index within
+/// a cell). Two passes over `cell`, O(N + ncells).
+pub fn counting_sort(cell: &[u32], ncells: usize) -> (Vec<u32>, Vec<u32>) {
+    let mut start = vec![0u32; ncells + 1];
+    for &c in cell {
+        start[c as usize + 1] += 1;
+    }
+    for c in 0..ncells {
+        start[c + 1] += start[c];
+    }
+    let mut next = start.clone();
+    let mut order = vec![0u32; cell.len()];
+    for (k, &c) in cell.iter().enumerate() {
+        let s = &mut next[c as usize];
+        order[*s as usize] = k as u32;
+        *s += 1;
+    }
+    (start, order)
 }
 
 #[cfg(test)]

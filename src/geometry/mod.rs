@@ -16,8 +16,12 @@
 //! on the units or on the position of the pair; the distance itself is computed in
 //! coordinates scaled by `1/(a_i + a_j)` about one crack's centre.
 
+mod csv_io;
+mod intersect;
+pub use csv_io::*;
+pub use intersect::*;
+
 use crate::error::InputError;
-use crate::spatial::Grid;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -216,14 +220,49 @@ impl CrackSet {
         )
     }
 
-    /// Read a crack CSV file (see the module doc for the format).
+    /// Read a crack CSV file (see the module doc for the format). The file is streamed
+    /// ([`read_cracks_fast`]): memory is the cracks plus a 1 MiB buffer. A file the fast
+    /// path does not take (quoting, or any error) is read whole by the general reader,
+    /// which reports the error.
     pub fn read_csv(path: &Path) -> Result<Self, InputError> {
+        if let Ok(file) = std::fs::File::open(path) {
+            let size = file.metadata().map_or(0, |m| m.len() as usize);
+            if let Some((cracks, lines)) = read_cracks_fast(file, size) {
+                return Self::with_lines(cracks, path, |r| lines.line(r));
+            }
+        }
         let text = read_utf8(path)?;
-        Self::parse_csv(&text, path)
+        Self::parse_csv_general(&text, path)
     }
 
     /// Parse crack CSV text; `path` is used only in error messages.
     pub fn parse_csv(text: &str, path: &Path) -> Result<Self, InputError> {
+        match read_cracks_fast(text.as_bytes(), text.len()) {
+            Some((cracks, lines)) => Self::with_lines(cracks, path, |r| lines.line(r)),
+            None => Self::parse_csv_general(text, path),
+        }
+    }
+
+    /// Validate cracks read from `path`, naming an intersecting pair by its data lines
+    /// (`line_of(row)`, 1-based) as well as its 0-based indices.
+    fn with_lines(
+        cracks: Vec<Crack>,
+        path: &Path,
+        line_of: impl Fn(usize) -> usize,
+    ) -> Result<Self, InputError> {
+        CrackSet::with_context(cracks, Some(path)).map_err(|e| match e {
+            InputError::Intersecting { context, i, j } => InputError::Intersecting {
+                context: format!("{context}(data lines {} and {}) ", line_of(i), line_of(j)),
+                i,
+                j,
+            },
+            e => e,
+        })
+    }
+
+    /// [`CrackSet::parse_csv`] by the general reader ([`parse_numeric_csv`]): any CSV
+    /// the `csv` crate reads, with its error messages.
+    fn parse_csv_general(text: &str, path: &Path) -> Result<Self, InputError> {
         let rows = parse_numeric_csv(text, path, &["x", "y", "a", "phi"])?;
         let mut cracks = Vec::with_capacity(rows.len());
         for (line, v) in &rows {
@@ -244,14 +283,7 @@ impl CrackSet {
                 message: "no cracks (the file has a header but no data rows)".into(),
             });
         }
-        CrackSet::with_context(cracks, Some(path)).map_err(|e| match e {
-            InputError::Intersecting { context, i, j } => InputError::Intersecting {
-                context: format!("{context}(data lines {} and {}) ", rows[i].0, rows[j].0),
-                i,
-                j,
-            },
-            e => e,
-        })
+        Self::with_lines(cracks, path, |r| rows[r].0)
     }
 
     /// CSV text with header `x,y,a,phi`, preceded by `comments` as `#` lines.
@@ -278,180 +310,6 @@ impl CrackSet {
             source,
         })
     }
-}
-
-/// First pair (i < j) that is [`too_close`] for `gap` (touching counts), or `None`.
-/// Expected O(N) with a grid keyed on centres (cell size `2 a_max + max(gap, 2 TOUCH_TOL a_max)`).
-pub fn first_close_pair(cracks: &[Crack], gap: f64) -> Option<(usize, usize)> {
-    let amax = cracks.iter().map(|c| c.a).fold(0.0, f64::max);
-    let pts: Vec<(f64, f64)> = cracks.iter().map(Crack::centre).collect();
-    let radius = 2.0 * amax + gap.max(2.0 * TOUCH_TOL * amax);
-    let grid = Grid::new(&pts, radius);
-    let mut best: Option<(usize, usize)> = None;
-    for (i, c) in cracks.iter().enumerate() {
-        grid.for_each_near(c.x, c.y, radius, |j| {
-            if j <= i {
-                return;
-            }
-            let d = cracks[j];
-            // Centres farther apart than a_i + a_j + the touch distance cannot touch.
-            let reach = c.a + d.a + touch_distance(c, &d, gap);
-            if (d.x - c.x).abs() > reach || (d.y - c.y).abs() > reach {
-                return;
-            }
-            if too_close(c, &d, gap) && best.is_none_or(|b| (i, j) < b) {
-                best = Some((i, j));
-            }
-        });
-        if best.is_some_and(|(bi, _)| bi == i) {
-            break;
-        }
-    }
-    best
-}
-
-/// Read a whole text file; bytes that are not UTF-8 are an error naming the 1-based line
-/// (and byte column) of the first invalid byte.
-pub fn read_utf8(path: &Path) -> Result<String, InputError> {
-    let bytes = std::fs::read(path).map_err(|source| InputError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    String::from_utf8(bytes).map_err(|e| {
-        let good = &e.as_bytes()[..e.utf8_error().valid_up_to()];
-        let line = 1 + good.iter().filter(|&&b| b == b'\n').count();
-        let col = 1 + good.iter().rev().take_while(|&&b| b != b'\n').count();
-        InputError::Field {
-            path: path.to_path_buf(),
-            line,
-            field: "(text)".into(),
-            message: format!("byte {col} of the line is not valid UTF-8; the file must be UTF-8 text"),
-        }
-    })
-}
-
-/// Parse a CSV of numeric columns selected by name. Returns `(line, values)` rows.
-/// Shared by the crack, initial-slip and load-path readers. `#` lines are comments.
-/// Errors (each naming the line): a column named twice in the header, a row with more
-/// fields than the header, a missing, non-numeric or non-finite value.
-pub fn parse_numeric_csv(
-    text: &str,
-    path: &Path,
-    columns: &[&str],
-) -> Result<Vec<(usize, Vec<f64>)>, InputError> {
-    // Drop comment and blank lines ourselves, remembering each kept line's number in
-    // the original file, so that error messages point at the right line.
-    let mut kept = String::with_capacity(text.len());
-    let mut line_of = Vec::new();
-    for (k, l) in text.lines().enumerate() {
-        let t = l.trim();
-        if t.is_empty() || t.starts_with('#') {
-            continue;
-        }
-        kept.push_str(l);
-        kept.push('\n');
-        line_of.push(k + 1);
-    }
-    let mut rdr = csv::ReaderBuilder::new()
-        .flexible(true)
-        .trim(csv::Trim::All)
-        .from_reader(kept.as_bytes());
-    let headers = rdr
-        .headers()
-        .map_err(|e| InputError::File {
-            path: path.to_path_buf(),
-            message: format!("cannot read the header: {e}"),
-        })?
-        .clone();
-    let header_line = line_of.first().copied().unwrap_or(1);
-    for (k, h) in headers.iter().enumerate() {
-        if headers.iter().take(k).any(|o| o == h) {
-            return Err(InputError::Field {
-                path: path.to_path_buf(),
-                line: header_line,
-                field: h.into(),
-                message: format!("column `{h}` appears twice in the header"),
-            });
-        }
-    }
-    let mut idx = Vec::with_capacity(columns.len());
-    for &name in columns {
-        match headers.iter().position(|h| h == name) {
-            Some(k) => idx.push(k),
-            None => {
-                return Err(InputError::File {
-                    path: path.to_path_buf(),
-                    message: format!(
-                        "missing column `{name}`: the header must name {} (found `{}`)",
-                        columns.join(","),
-                        headers.iter().collect::<Vec<_>>().join(",")
-                    ),
-                });
-            }
-        }
-    }
-    let mut rows = Vec::new();
-    for rec in rdr.records() {
-        let rec = rec.map_err(|e| {
-            let line = e
-                .position()
-                .and_then(|p| line_of.get((p.line() as usize).saturating_sub(1)).copied());
-            match line {
-                Some(line) => InputError::Field {
-                    path: path.to_path_buf(),
-                    line,
-                    field: "(row)".into(),
-                    message: format!("malformed CSV: {e}"),
-                },
-                None => InputError::File {
-                    path: path.to_path_buf(),
-                    message: format!("malformed CSV: {e}"),
-                },
-            }
-        })?;
-        let line = rec
-            .position()
-            .and_then(|p| line_of.get(p.line() as usize - 1).copied())
-            .unwrap_or(0);
-        if rec.len() > headers.len() {
-            return Err(InputError::Field {
-                path: path.to_path_buf(),
-                line,
-                field: "(row)".into(),
-                message: format!(
-                    "{} fields but the header has {} columns",
-                    rec.len(),
-                    headers.len()
-                ),
-            });
-        }
-        let mut vals = Vec::with_capacity(columns.len());
-        for (&k, &name) in idx.iter().zip(columns) {
-            let field = rec.get(k).ok_or_else(|| InputError::Field {
-                path: path.to_path_buf(),
-                line,
-                field: name.into(),
-                message: "missing value (row has too few columns)".into(),
-            })?;
-            let v: f64 = field.parse().map_err(|_| InputError::Field {
-                path: path.to_path_buf(),
-                line,
-                field: name.into(),
-                message: format!("not a number: `{field}`"),
-            })?;
-            if !v.is_finite() {
-                return Err(InputError::Field {
-                    path: path.to_path_buf(),
-                    line,
-                    field: name.into(),
-                    message: format!("must be finite, got `{field}`"),
-                });
-            }
-            vals.push(v);
-        }
-        rows.push((line, vals));
-    }
-    Ok(rows)
 }
 
 #[cfg(test)]
