@@ -3,7 +3,7 @@
 //! [`crate::uncoupled`]). O(N), parallel above [`PAR_MIN_LEN`] cracks with results that do
 //! not depend on the thread count.
 
-use super::{Branch, Eq44, SingleNode};
+use super::{Branch, SingleNode};
 use crate::error::InputError;
 use crate::geometry::{Crack, CrackSet};
 use crate::loading::{LoadCase, Stress, crack_forces};
@@ -112,16 +112,20 @@ pub fn dissipation(
     let abar = set.mean_a();
     // Non-dimensional loads: crack lengths a_j/ā, stresses S0, S1 (units of p0).
     let inv_a = 1.0 / abar;
-    let loads: Vec<CrackLoad> = set
-        .cracks()
-        .iter()
-        .map(|c| CrackLoad::of_crack(&Crack { a: c.a * inv_a, ..*c }, &case.s0, &case.s1))
-        .collect();
-    // (W_j^nd with branch, λu_j, λz_j), one per crack, in order.
-    let per: Vec<(Eq44, f64, f64)> = loads
-        .par_iter()
+    // One parallel pass: W_j^nd and the branch into the output vectors, the threshold
+    // minima and the open-at-mean count by an exact reduction (minimum, first index on
+    // ties), so nothing per crack is kept beyond the output (memory 9 bytes per crack).
+    let n = set.len();
+    let mut w_nd = vec![0.0; n];
+    let mut branches = vec![Branch::ShakedownClosed; n];
+    let stats = w_nd
+        .par_iter_mut()
+        .zip(branches.par_iter_mut())
+        .zip(set.cracks().par_iter())
+        .enumerate()
         .with_min_len(PAR_MIN_LEN)
-        .map(|l| {
+        .map(|(j, ((w, b), c))| {
+            let l = CrackLoad::of_crack(&Crack { a: c.a * inv_a, ..*c }, &case.s0, &case.s1);
             let node = SingleNode {
                 k: 1.0,
                 f,
@@ -134,32 +138,23 @@ pub fn dissipation(
             let e = node
                 .eq44()
                 .expect("validated f, k = 1 and finite Eq. (40) forces");
-            (e, l.lambda_uncoupled(f), l.lambda_zero_dissipation(f))
+            (*w, *b) = (e.w, e.branch);
+            Thresholds::of(j, &l, f)
         })
-        .collect();
-    let w_nd: Vec<f64> = per.iter().map(|(e, _, _)| e.w).collect();
-    let branches: Vec<Branch> = per.iter().map(|(e, _, _)| e.branch).collect();
+        .reduce(Thresholds::none, Thresholds::merge);
     let w_nd_total = neumaier_sum(&w_nd);
     // W = W^nd (p0 ā)² / k; W* = W^nd μ / ((κ + 1) k) = (π/16) W^nd (Eq. 34).
     let len_force = case.p0 * abar;
     let factors = [len_force / mat.k(), len_force];
     let w_total = to_units("dissipation W", "p0", w_nd_total, &factors)?;
-    let per_crack: Vec<f64> = w_nd.iter().map(|w| w * factors[0] * factors[1]).collect();
+    let mut per_crack = w_nd;
+    per_crack
+        .iter_mut()
+        .for_each(|w| *w = *w * factors[0] * factors[1]);
     let w_star = w_nd_total * (std::f64::consts::PI / 16.0);
-
-    let argmin = |sel: &dyn Fn(&(Eq44, f64, f64)) -> f64| -> (f64, Option<usize>) {
-        let mut best = (f64::INFINITY, None);
-        for (j, x) in per.iter().enumerate() {
-            let v = sel(x);
-            if v < best.0 {
-                best = (v, Some(j));
-            }
-        }
-        best
-    };
-    let (lu, lu_crack) = argmin(&|x| x.1);
-    let (lz, lz_crack) = argmin(&|x| x.2);
-    let notes = threshold_notes(&loads, f, (lu, lz), lz_crack);
+    let (lu, lu_crack) = stats.lu;
+    let (lz, lz_crack) = stats.lz;
+    let notes = threshold_notes(stats.open_mean, f, (lu, lz), lz_crack);
     let fin = |x: f64| if x.is_finite() { Some(x) } else { None };
     Ok(UncoupledResult {
         w_total,
@@ -174,15 +169,79 @@ pub fn dissipation(
     })
 }
 
-/// Plain-language notes for an infinite or zero threshold `(λu, λz)`.
+/// The per-crack minima of [`dissipation`]: each threshold's smallest value below +∞
+/// with the first crack attaining it (as a scan in crack order with `<`), and the cracks
+/// with `P0 ≤ 0` (count, first). Merging is exact and order-free.
+#[derive(Debug, Clone, Copy)]
+struct Thresholds {
+    lu: (f64, Option<usize>),
+    lz: (f64, Option<usize>),
+    open_mean: (usize, Option<usize>),
+}
+
+impl Thresholds {
+    fn none() -> Self {
+        Thresholds {
+            lu: (f64::INFINITY, None),
+            lz: (f64::INFINITY, None),
+            open_mean: (0, None),
+        }
+    }
+
+    fn of(j: usize, l: &CrackLoad, f: f64) -> Self {
+        let at = |v: f64| {
+            if v < f64::INFINITY {
+                (v, Some(j))
+            } else {
+                (f64::INFINITY, None)
+            }
+        };
+        let open = l.p0 <= 0.0;
+        Thresholds {
+            lu: at(l.lambda_uncoupled(f)),
+            lz: at(l.lambda_zero_dissipation(f)),
+            open_mean: (usize::from(open), open.then_some(j)),
+        }
+    }
+
+    fn merge(self, o: Self) -> Self {
+        // The smaller value; on equal values the lower index (a sequential scan keeps
+        // the first minimum).
+        let min = |a: (f64, Option<usize>), b: (f64, Option<usize>)| match (a.1, b.1) {
+            (None, _) => b,
+            (_, None) => a,
+            (Some(i), Some(k)) => {
+                if b.0 < a.0 || (b.0 == a.0 && k < i) {
+                    b
+                } else {
+                    a
+                }
+            }
+        };
+        let first = |a: Option<usize>, b: Option<usize>| match (a, b) {
+            (Some(i), Some(k)) => Some(i.min(k)),
+            _ => a.or(b),
+        };
+        Thresholds {
+            lu: min(self.lu, o.lu),
+            lz: min(self.lz, o.lz),
+            open_mean: (
+                self.open_mean.0 + o.open_mean.0,
+                first(self.open_mean.1, o.open_mean.1),
+            ),
+        }
+    }
+}
+
+/// Plain-language notes for an infinite or zero threshold `(λu, λz)`; `open_mean` is
+/// the number of cracks with `P0 ≤ 0` and the first of them.
 fn threshold_notes(
-    loads: &[CrackLoad],
+    (n_open_mean, first_open): (usize, Option<usize>),
     f: f64,
     (lu, lz): (f64, f64),
     lz_crack: Option<usize>,
 ) -> Vec<String> {
     let mut notes = Vec::new();
-    let n_open_mean = loads.iter().filter(|l| l.p0 <= 0.0).count();
     if lu.is_infinite() {
         notes.push(
             "lambda_uncoupled is infinite (null): S1 induces no force on any crack (Q1_j = P1_j = 0 for \
@@ -200,7 +259,7 @@ fn threshold_notes(
         notes.push(format!(
             "lambda_uncoupled = 0: {n_open_mean} crack(s) (first: {}) have P0 <= 0 (open or at zero \
              contact force at the mean load), so complete contact fails at every lambda",
-            loads.iter().position(|l| l.p0 <= 0.0).expect("counted above")
+            first_open.expect("counted above")
         ));
     }
     if lz.is_infinite() {
