@@ -1,6 +1,13 @@
 //! A uniform bucket grid over crack centres: neighbour queries in O(1) expected time
-//! per point for populations of bounded density, so that intersection checks,
-//! nearest-neighbour distances (Eq. 42) and rejection sampling stay near-linear in N.
+//! per point for populations of bounded density, so that nearest-neighbour distances
+//! (Eq. 42), the sparse operator's near pairs and rejection sampling stay near-linear
+//! in N.
+//!
+//! Layout: compressed rows. A stable counting sort of the points by cell gives each cell
+//! one contiguous slot range; the coordinates are stored in slot order beside the point
+//! indices, so a query reads whole rows of cells as contiguous memory. Building costs
+//! two passes over the points and no allocation per cell; memory is 28 bytes per point
+//! plus 4 per cell (at most 4 N + 16 cells).
 
 /// Uniform grid of points in compressed rows: the points of cell `c` are
 /// `ids[start[c]..start[c + 1]]` (ascending index), with their coordinates stored beside
@@ -125,27 +132,36 @@ impl Grid {
             {
                 break;
             }
-            let r = ring as isize;
-            for dy in -r..=r {
-                for dx in -r..=r {
-                    if dx.abs() != r && dy.abs() != r {
+            // The ring's cells as contiguous slot ranges: its bottom and top rows whole,
+            // the two side cells of the rows between.
+            let (r, nx, ny) = (ring as isize, self.nx as isize, self.ny as isize);
+            let (cx, cy) = (cx as isize, cy as isize);
+            let (x0, x1) = ((cx - r).max(0) as usize, (cx + r).min(nx - 1) as usize);
+            let mut visit = |gy: isize, lo: usize, hi: usize| {
+                for s in self.row_slots(gy as usize, lo, hi) {
+                    let k = self.ids[s] as usize;
+                    if k == i {
                         continue;
                     }
-                    let (gx, gy) = (cx as isize + dx, cy as isize + dy);
-                    if gx < 0 || gy < 0 || gx >= self.nx as isize || gy >= self.ny as isize {
-                        continue;
+                    let p = self.xy[s];
+                    let d = ((p.0 - x).powi(2) + (p.1 - y).powi(2)).sqrt();
+                    if best.is_none_or(|(bk, bd)| d < bd || (d.total_cmp(&bd).is_eq() && k < bk)) {
+                        best = Some((k, d));
                     }
-                    let (gx, gy) = (gx as usize, gy as usize);
-                    for s in self.row_slots(gy, gx, gx) {
-                        let k = self.ids[s] as usize;
-                        if k == i {
-                            continue;
-                        }
-                        let p = self.xy[s];
-                        let d = ((p.0 - x).powi(2) + (p.1 - y).powi(2)).sqrt();
-                        if best.is_none_or(|(bk, bd)| d < bd || (d.total_cmp(&bd).is_eq() && k < bk)) {
-                            best = Some((k, d));
-                        }
+                }
+            };
+            for gy in [cy - r, cy + r] {
+                if (0..ny).contains(&gy) {
+                    visit(gy, x0, x1);
+                }
+                if r == 0 {
+                    break;
+                }
+            }
+            for gy in (cy - r + 1).max(0)..(cy + r).min(ny) {
+                for gx in [cx - r, cx + r] {
+                    if r > 0 && (0..nx).contains(&gx) {
+                        visit(gy, gx as usize, gx as usize);
                     }
                 }
             }

@@ -41,11 +41,13 @@ impl RowLines {
     }
 }
 
-/// Column positions of `x, y, a, phi` and the header's field count.
-#[derive(Debug, Clone, Copy)]
+/// Where `x, y, a, phi` are in a row.
+#[derive(Debug, Clone)]
 struct Header {
-    idx: [usize; 4],
-    fields: usize,
+    /// For each header column: `0..4` for `x, y, a, phi`, `u8::MAX` for another column.
+    slot: Vec<u8>,
+    /// Fields a row needs to reach its last wanted column.
+    need: usize,
 }
 
 /// The line parser of [`read_cracks_fast`]: `None` from a step means "not handled
@@ -55,47 +57,137 @@ struct FastCracks {
     cracks: Vec<Crack>,
     lines: RowLines,
     size_hint: usize,
+    /// Lines seen so far.
+    line_no: usize,
 }
 
+/// Text blocks at least this long are parsed in two halves in parallel.
+const PAR_BLOCK: usize = 1 << 16;
+
 impl FastCracks {
-    /// One line (without its `\n`), 1-based number `k`.
+    fn new(header: Option<Header>, size_hint: usize) -> Self {
+        FastCracks {
+            header,
+            cracks: Vec::new(),
+            lines: RowLines::default(),
+            size_hint,
+            line_no: 0,
+        }
+    }
+
+    /// Every line of `text` (the last one may lack its `\n`), numbered on from
+    /// `line_no`. Once the header is known, a long block is split at a line end near
+    /// its middle and the halves are parsed in parallel, then appended in order (rows
+    /// and line numbers as if read one by one).
+    fn block(&mut self, text: &[u8]) -> Option<()> {
+        if let Some(h) = &self.header
+            && text.len() >= PAR_BLOCK
+        {
+            let mid = text[text.len() / 2..]
+                .iter()
+                .position(|&b| b == b'\n')
+                .map_or(text.len(), |p| text.len() / 2 + p + 1);
+            let (mut left, mut right) = (Self::new(Some(h.clone()), 0), Self::new(Some(h.clone()), 0));
+            let (l, r) = rayon::join(|| left.lines_of(&text[..mid]), || right.lines_of(&text[mid..]));
+            l?;
+            r?;
+            if self.cracks.capacity() == 0 && !left.cracks.is_empty() {
+                // Rows are about this long: reserve for the whole file at once (pages
+                // that are never written cost no memory).
+                let est = self.size_hint / (mid / left.cracks.len()).max(8) * 5 / 4 + 16;
+                self.cracks.reserve(est);
+            }
+            self.append(left);
+            self.append(right);
+            return Some(());
+        }
+        self.lines_of(text)
+    }
+
+    /// [`FastCracks::block`] one line after the other.
+    fn lines_of(&mut self, mut text: &[u8]) -> Option<()> {
+        while !text.is_empty() {
+            let (line, rest) = match text.iter().position(|&b| b == b'\n') {
+                Some(nl) => (&text[..nl], &text[nl + 1..]),
+                None => (text, &text[text.len()..]),
+            };
+            let had_header = self.header.is_some();
+            self.line_no += 1;
+            self.line(self.line_no, line)?;
+            text = rest;
+            if !had_header && self.header.is_some() && text.len() >= PAR_BLOCK {
+                return self.block(text);
+            }
+        }
+        Some(())
+    }
+
+    /// Append the rows of a block parsed on its own (lines numbered from 1).
+    fn append(&mut self, part: FastCracks) {
+        let (row0, line0) = (self.cracks.len(), self.line_no);
+        for &(r, l) in &part.lines.jumps {
+            self.lines.push(row0 + r, line0 + l);
+        }
+        self.cracks.extend_from_slice(&part.cracks);
+        self.line_no += part.line_no;
+    }
+
+    /// One line (without its `\n`), 1-based number `k`: one UTF-8 check, then a single
+    /// pass over the bytes splits the fields and looks for the bytes left to the
+    /// general reader; fields are trimmed (Unicode, as the csv crate) and parsed.
     fn line(&mut self, k: usize, raw: &[u8]) -> Option<()> {
-        // `str::lines` drops one trailing `\r`; comment and blank lines are dropped
-        // before the csv crate sees the text, so only the other lines must be free of
-        // `\r` (it ends a record in the csv crate) and `"` (it starts quoting).
+        // `str::lines` drops one trailing `\r`.
         let raw = raw.strip_suffix(b"\r").unwrap_or(raw);
         let line = std::str::from_utf8(raw).ok()?;
         let t = line.trim();
         if t.is_empty() || t.starts_with('#') {
             return Some(());
         }
-        if raw.iter().any(|&b| b == b'"' || b == b'\r') {
-            return None;
-        }
-        let Some(h) = self.header else {
+        let Some(h) = &self.header else {
+            // The csv crate drops a byte-order mark before the header: left to it.
+            if line.starts_with('\u{feff}') {
+                return None;
+            }
             self.header = Some(header(line)?);
             return Some(());
         };
-        let mut v: [Option<&str>; 4] = [None; 4];
-        let mut n = 0;
-        for (c, field) in line.split(',').enumerate() {
-            for q in 0..4 {
-                if h.idx[q] == c {
-                    v[q] = Some(field.trim());
+        // Comment and blank lines never reach the csv crate, so only here must `\r`
+        // (it ends a record there) and `"` (it starts quoting) be absent. Commas are
+        // ASCII, so every split point is a character boundary.
+        let mut v: [&str; 4] = [""; 4];
+        let (mut col, mut from) = (0usize, 0usize);
+        for (p, &b) in raw.iter().enumerate() {
+            if b == b',' {
+                if let Some(&q) = h.slot.get(col)
+                    && q < 4
+                {
+                    v[q as usize] = &line[from..p];
                 }
+                col += 1;
+                from = p + 1;
+            } else if b == b'"' || b == b'\r' {
+                return None;
             }
-            n = c + 1;
         }
-        if n > h.fields {
+        if col >= h.slot.len() {
+            // More fields than the header: an error the general reader names.
+            return None;
+        }
+        let q = h.slot[col];
+        if q < 4 {
+            v[q as usize] = &line[from..];
+        }
+        if col + 1 < h.need {
+            // A wanted column is missing.
             return None;
         }
         let mut x = [0.0; 4];
-        for q in 0..4 {
-            let f: f64 = v[q]?.parse().ok()?;
+        for (xq, f) in x.iter_mut().zip(v) {
+            let f: f64 = f.trim().parse().ok()?;
             if !f.is_finite() {
                 return None;
             }
-            x[q] = f;
+            *xq = f;
         }
         if x[2] <= 0.0 {
             return None;
@@ -120,14 +212,14 @@ fn header(line: &str) -> Option<Header> {
             return None;
         }
     }
-    let mut idx = [0; 4];
+    let mut slot = vec![u8::MAX; names.len()];
+    let mut need = 0;
     for (q, col) in ["x", "y", "a", "phi"].iter().enumerate() {
-        idx[q] = names.iter().position(|n| n == col)?;
+        let k = names.iter().position(|n| n == col)?;
+        slot[k] = q as u8;
+        need = need.max(k + 1);
     }
-    Some(Header {
-        idx,
-        fields: names.len(),
-    })
+    Some(Header { slot, need })
 }
 
 /// The crack rows of a crack CSV read from `src` (`size_hint`: about its length in
@@ -135,14 +227,9 @@ fn header(line: &str) -> Option<Header> {
 /// valid, unquoted crack file (then the general reader decides and reports). Reading
 /// errors also give `None`: the general reader reports them.
 pub fn read_cracks_fast<R: Read>(mut src: R, size_hint: usize) -> Option<(Vec<Crack>, RowLines)> {
-    let mut p = FastCracks {
-        header: None,
-        cracks: Vec::new(),
-        lines: RowLines::default(),
-        size_hint,
-    };
-    let mut buf = vec![0u8; 1 << 20];
-    let (mut filled, mut line_no) = (0usize, 0usize);
+    let mut p = FastCracks::new(None, size_hint);
+    let mut buf = vec![0u8; 1 << 22];
+    let mut filled = 0usize;
     loop {
         if filled == buf.len() {
             buf.resize(2 * buf.len(), 0);
@@ -153,22 +240,18 @@ pub fn read_cracks_fast<R: Read>(mut src: R, size_hint: usize) -> Option<(Vec<Cr
             Err(_) => return None,
         };
         filled += got;
-        let eof = got == 0;
-        let mut done = 0;
-        while let Some(nl) = buf[done..filled].iter().position(|&b| b == b'\n') {
-            line_no += 1;
-            p.line(line_no, &buf[done..done + nl])?;
-            done += nl + 1;
-        }
-        if eof {
-            if done < filled {
-                line_no += 1;
-                p.line(line_no, &buf[done..filled])?;
-            }
+        if got == 0 {
+            p.block(&buf[..filled])?;
             break;
         }
-        buf.copy_within(done..filled, 0);
-        filled -= done;
+        // Parse the complete lines when the buffer is full; keep the partial last one.
+        if filled == buf.len()
+            && let Some(last) = buf[..filled].iter().rposition(|&b| b == b'\n')
+        {
+            p.block(&buf[..=last])?;
+            buf.copy_within(last + 1..filled, 0);
+            filled -= last + 1;
+        }
     }
     if p.cracks.is_empty() {
         return None;
@@ -355,8 +438,22 @@ mod tests {
             "x,y,a,phi\n0,0,1,0\n# gap\n0.5,0,1,1.5\n",
             "x,y,a,phi\n0,0,1,0\n0,\u{a0}5,1,0\n",
             "x,y,a,phi\n1e-3,2.5E2,+1,-0.0\n",
+            "# ā × comment\n\u{a0}\nx,y,a,phi\n\u{b}0,0,1,0\u{c}\n",
+            "x,y,a,phi\n 0 , 0 ,1,0,\n",
+            "\u{feff}note,x,x,y,a,phi\n0,0,1,0,1,1\n",
+            "\u{feff}note,x,y,a,phi\n0,0,1,0,1\n",
+            "x,y,a,phi\n\u{2003}0,0,1,0\u{3000}\n",
+            "x,y,a,phi,n\n0,0,1,0,ā\n",
+            "a,phi,y,x\n1,0\n",
             "# spec: {\"n\": 2}\r\n#\r\rx\nx,y,a,phi\n0,0,1,0\n",
         ];
+        // The first four are valid, unquoted files: the fast path must take them.
+        for text in &cases[..4] {
+            assert!(
+                super::read_cracks_fast(text.as_bytes(), text.len()).is_some(),
+                "{text:?}"
+            );
+        }
         for text in cases {
             let path = Path::new("f.csv");
             let fast = CrackSet::parse_csv(text, path).map_err(|e| e.to_string());

@@ -15,6 +15,11 @@
 //! absolute gap, when larger). It is relative to the crack lengths, so it does not depend
 //! on the units or on the position of the pair; the distance itself is computed in
 //! coordinates scaled by `1/(a_i + a_j)` about one crack's centre.
+//!
+//! Parts: the CSV readers (`csv_io`: a streaming fast path for crack files, the general
+//! `csv`-crate reader whose messages are the reference) and the intersection check
+//! (`intersect`: a counting-sorted grid, O(N) expected); both re-exported here. Reading
+//! and validating 10⁶ cracks takes about 0.3 s and 40 MB (docs/perf/input.md).
 
 mod csv_io;
 mod intersect;
@@ -297,8 +302,11 @@ impl CrackSet {
             }
         }
         s.push_str("x,y,a,phi\n");
+        // About 75 bytes a row; `write!` into the string: no allocation per row.
+        s.reserve(self.cracks.len() * 80);
         for c in &self.cracks {
-            s.push_str(&format!("{},{},{},{}\n", c.x, c.y, c.a, c.phi));
+            use std::fmt::Write;
+            writeln!(s, "{},{},{},{}", c.x, c.y, c.a, c.phi).expect("writing to a String cannot fail");
         }
         s
     }

@@ -1,0 +1,70 @@
+//! Input at file speed: a 10⁶-crack CSV read and validated (parsing and the intersection
+//! check), `crackdamp uncoupled`'s work on it (read + Eq. 44 summed with per-crack
+//! output) and `crackdamp info`'s (read + interaction coefficient Eq. 42 + minimum
+//! centre distance).
+//!
+//! The file is made in the setup by `population::generate` (N = 10⁶ cracks in the
+//! 1000 × 1000 box, sizes uniform on [ā/2, 3ā/2], ā = 0.1, I ≈ 0.27, the same
+//! population as `crackdamp generate --n 1000000 --mean-a 0.1 --box 1000,1000`) and
+//! written to a temporary directory, removed at the end. Loading for `uncoupled`:
+//! S0 = {−1, 0, −1}, S1 = {0, 1, 0}, p0 = 1, f = 0.3, λ = 1. Run:
+//! `cargo bench --bench input`. Whole-process time and peak memory of the same three
+//! commands are in docs/perf/input.md (`/usr/bin/time -v`).
+
+use crackdamp::geometry::CrackSet;
+use crackdamp::loading::{LoadCase, Stress};
+use crackdamp::material::Material;
+use crackdamp::population::{PopulationSpec, generate, interaction_coefficient, min_centre_distance};
+use crackdamp::uncoupled::dissipation;
+use criterion::{Criterion, criterion_group, criterion_main};
+use std::hint::black_box;
+use std::path::PathBuf;
+use std::time::Duration;
+
+const N: usize = 1_000_000;
+
+/// The 10⁶-crack file in a fresh temporary directory.
+fn make_file() -> (PathBuf, PathBuf) {
+    let dir = std::env::temp_dir().join(format!("crackdamp-bench-input-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temporary directory");
+    let spec = PopulationSpec {
+        n: N,
+        mean_a: 0.1,
+        width: 1000.0,
+        height: 1000.0,
+        ..Default::default()
+    };
+    let set = generate(&spec, 1).expect("moderate density always places").set;
+    let path = dir.join("cracks.csv");
+    set.write_csv(&path, &["benchmark population".into()])
+        .expect("write the crack file");
+    (dir, path)
+}
+
+fn bench_input(c: &mut Criterion) {
+    let (dir, path) = make_file();
+    let mat = Material::default();
+    let case = LoadCase::new(0.3, Stress::new(-1.0, 0.0, -1.0), Stress::new(0.0, 1.0, 0.0));
+    let mut g = c.benchmark_group("input_1e6");
+    g.sample_size(10).measurement_time(Duration::from_secs(8));
+    g.bench_function("read_validate", |b| {
+        b.iter(|| CrackSet::read_csv(black_box(&path)).unwrap())
+    });
+    g.bench_function("uncoupled", |b| {
+        b.iter(|| {
+            let set = CrackSet::read_csv(black_box(&path)).unwrap();
+            dissipation(&set, &mat, &case, 1.0).unwrap().w_total
+        })
+    });
+    g.bench_function("info", |b| {
+        b.iter(|| {
+            let set = CrackSet::read_csv(black_box(&path)).unwrap();
+            (interaction_coefficient(&set), min_centre_distance(&set))
+        })
+    });
+    g.finish();
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+criterion_group!(benches, bench_input);
+criterion_main!(benches);
