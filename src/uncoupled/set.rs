@@ -210,13 +210,11 @@ impl Thresholds {
         let min = |a: (f64, Option<usize>), b: (f64, Option<usize>)| match (a.1, b.1) {
             (None, _) => b,
             (_, None) => a,
-            (Some(i), Some(k)) => {
-                if b.0 < a.0 || (b.0 == a.0 && k < i) {
-                    b
-                } else {
-                    a
-                }
-            }
+            (Some(i), Some(k)) => match b.0.partial_cmp(&a.0) {
+                Some(std::cmp::Ordering::Less) => b,
+                Some(std::cmp::Ordering::Equal) if k < i => b,
+                _ => a,
+            },
         };
         let first = |a: Option<usize>, b: Option<usize>| match (a, b) {
             (Some(i), Some(k)) => Some(i.min(k)),
