@@ -181,13 +181,16 @@ pub fn counting_sort(cell: &[u32], ncells: usize) -> (Vec<u32>, Vec<u32>) {
     for c in 0..ncells {
         start[c + 1] += start[c];
     }
-    let mut next = start.clone();
+    // `start[c]` is the next free slot of cell `c` while placing; afterwards it is the
+    // end of cell `c`, i.e. the start of `c + 1`: shift by one (no second array).
     let mut order = vec![0u32; cell.len()];
     for (k, &c) in cell.iter().enumerate() {
-        let s = &mut next[c as usize];
+        let s = &mut start[c as usize];
         order[*s as usize] = k as u32;
         *s += 1;
     }
+    start.copy_within(0..ncells, 1);
+    start[0] = 0;
     (start, order)
 }
 

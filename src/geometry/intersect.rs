@@ -4,7 +4,7 @@
 //! Method. The cell size `h` of a uniform grid over the centres comes from the size
 //! distribution, not from the largest crack: a threshold `s` is taken from a histogram
 //! of the binary exponents of the semi-lengths so that at most N/32 cracks are larger
-//! (then raised to what the cell-count cap `≈ N` allows), and `h` is just more than the
+//! (then raised to what the cell-count cap `N + 16` allows), and `h` is just more than the
 //! largest reach `2 s + touch` of two "small" cracks (`a ≤ s`). Small pairs can then only
 //! touch within one cell or two adjacent ones; they are swept once each with a half
 //! stencil (the cell itself and 4 of its 8 neighbours) in row-major cell order, which
@@ -55,7 +55,7 @@ pub fn first_close_pair(cracks: &[Crack], gap: f64) -> Option<(usize, usize)> {
     if !(h.is_finite() && h > 0.0) {
         h = w.max(hh);
     }
-    while (w / h + 1.0) * (hh / h + 1.0) > 2.0 * n as f64 + 16.0 {
+    while (w / h + 1.0) * (hh / h + 1.0) > n as f64 + 16.0 {
         h *= 1.5;
     }
     // The largest s the cell size allows (≥ s0): fewer cracks need their own scan.
