@@ -46,7 +46,7 @@ fn bench_input(c: &mut Criterion) {
     let mat = Material::default();
     let case = LoadCase::new(0.3, Stress::new(-1.0, 0.0, -1.0), Stress::new(0.0, 1.0, 0.0));
     let mut g = c.benchmark_group("input_1e6");
-    g.sample_size(10).measurement_time(Duration::from_secs(8));
+    g.sample_size(10).measurement_time(Duration::from_secs(12));
     g.bench_function("read_validate", |b| {
         b.iter(|| CrackSet::read_csv(black_box(&path)).unwrap())
     });
@@ -66,5 +66,10 @@ fn bench_input(c: &mut Criterion) {
     std::fs::remove_dir_all(&dir).ok();
 }
 
-criterion_group!(benches, bench_input);
+criterion_group! {
+    name = benches;
+    // No plots: the plotting backend needs fonts the benchmark machine may lack.
+    config = Criterion::default().without_plots();
+    targets = bench_input
+}
 criterion_main!(benches);
