@@ -8,7 +8,8 @@
 //! largest reach `2 s + touch` of two "small" cracks (`a ≤ s`). Small pairs can then only
 //! touch within one cell or two adjacent ones; they are swept once each with a half
 //! stencil (the cell itself and 4 of its 8 neighbours) in row-major cell order, which
-//! keeps the working set to about three rows of cells. Each "large" crack scans the
+//! keeps the working set to about three rows of cells (from 2^15 cracks on, as two
+//! bands of rows on two threads). Each "large" crack scans the
 //! cells within its own reach `a + a_max + touch` instead. No allocation per pair or per
 //! cell: a counting sort gives every cell its contiguous range of crack indices.
 //!
@@ -22,6 +23,9 @@
 use super::{Crack, TOUCH_TOL, too_close, touch_distance};
 use crate::spatial::counting_sort;
 
+/// Sets at least this large sweep their small pairs on two threads.
+const PAR_MIN_CRACKS: usize = 1 << 15;
+
 /// Relative margin on the cell size and the large-crack reach: covers the rounding of
 /// the cell coordinates `(x − x0) / h` (relative error ~1e-16 per cell, with at most
 /// ~N cells along a side), so a pair within reach is never in non-adjacent cells.
@@ -31,6 +35,11 @@ const CELL_MARGIN: f64 = 1e-6;
 /// Expected O(N) with a grid keyed on centres whose cell size comes from the size
 /// distribution (module doc).
 pub fn first_close_pair(cracks: &[Crack], gap: f64) -> Option<(usize, usize)> {
+    close_pair_sweep(cracks, gap, PAR_MIN_CRACKS)
+}
+
+/// [`first_close_pair`], on two threads from `par_min` cracks on.
+fn close_pair_sweep(cracks: &[Crack], gap: f64, par_min: usize) -> Option<(usize, usize)> {
     let n = cracks.len();
     if n < 2 {
         return None;
@@ -88,8 +97,8 @@ pub fn first_close_pair(cracks: &[Crack], gap: f64) -> Option<(usize, usize)> {
         let c = cy * nx + cx;
         &order[start[c] as usize..start[c + 1] as usize]
     };
-    let mut best: Option<(usize, usize)> = None;
-    let mut test = |i: usize, j: usize| {
+    // `best` becomes (i, j), i < j, if that pair touches and is before the current best.
+    let test = |best: &mut Option<(usize, usize)>, i: usize, j: usize| {
         let (i, j) = if i < j { (i, j) } else { (j, i) };
         if best.is_some_and(|b| b <= (i, j)) {
             return;
@@ -101,40 +110,54 @@ pub fn first_close_pair(cracks: &[Crack], gap: f64) -> Option<(usize, usize)> {
             return;
         }
         if too_close(c, d, gap) {
-            best = Some((i, j));
+            *best = Some((i, j));
         }
     };
-    // Small pairs: the cell itself (later slots) and the forward half of the stencil.
-    for cy in 0..ny {
-        for cx in 0..nx {
-            let own = range(cx, cy);
-            if own.is_empty() {
-                continue;
-            }
-            let mut nbrs: [&[u32]; 4] = [&[]; 4];
-            if cx + 1 < nx {
-                nbrs[0] = range(cx + 1, cy);
-            }
-            if cy + 1 < ny {
-                let (lo, hi) = (cx.saturating_sub(1), (cx + 1).min(nx - 1));
-                let c = (cy + 1) * nx;
-                let row = &order[start[c + lo] as usize..start[c + hi + 1] as usize];
-                nbrs[1] = row;
-            }
-            for (p, &i) in own.iter().enumerate() {
-                let i = i as usize;
-                if cracks[i].a > s {
+    // Small pairs: the cell itself (later slots) and the forward half of the stencil,
+    // rows `rows` of cells (the stencil reads one row beyond).
+    let sweep = |rows: std::ops::Range<usize>| {
+        let mut best = None;
+        for cy in rows {
+            for cx in 0..nx {
+                let own = range(cx, cy);
+                if own.is_empty() {
                     continue;
                 }
-                for &j in own[p + 1..].iter().chain(nbrs[0]).chain(nbrs[1]) {
-                    let j = j as usize;
-                    if cracks[j].a <= s {
-                        test(i, j);
+                let right: &[u32] = if cx + 1 < nx { range(cx + 1, cy) } else { &[] };
+                let above: &[u32] = if cy + 1 < ny {
+                    let (lo, hi) = (cx.saturating_sub(1), (cx + 1).min(nx - 1));
+                    let c = (cy + 1) * nx;
+                    &order[start[c + lo] as usize..start[c + hi + 1] as usize]
+                } else {
+                    &[]
+                };
+                for (p, &i) in own.iter().enumerate() {
+                    let i = i as usize;
+                    if cracks[i].a > s {
+                        continue;
+                    }
+                    for &j in own[p + 1..].iter().chain(right).chain(above) {
+                        let j = j as usize;
+                        if cracks[j].a <= s {
+                            test(&mut best, i, j);
+                        }
                     }
                 }
             }
         }
-    }
+        best
+    };
+    // Two bands of rows on two threads for large sets: the pairs examined, and so the
+    // first touching pair, are the same as one sweep's.
+    let mut best = if n >= par_min && ny >= 2 {
+        let (lo, hi) = rayon::join(|| sweep(0..ny / 2), || sweep(ny / 2..ny));
+        match (lo, hi) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        }
+    } else {
+        sweep(0..ny)
+    };
     // Large cracks: every other crack within a + a_max + touch, each pair once.
     for (l, c) in cracks.iter().enumerate() {
         if c.a <= s {
@@ -148,7 +171,7 @@ pub fn first_close_pair(cracks: &[Crack], gap: f64) -> Option<(usize, usize)> {
             for &j in &order[start[row + lo.0] as usize..start[row + hi.0 + 1] as usize] {
                 let j = j as usize;
                 if j != l && (cracks[j].a <= s || j > l) {
-                    test(l, j);
+                    test(&mut best, l, j);
                 }
             }
         }
