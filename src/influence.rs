@@ -29,7 +29,7 @@
 //! distance where the leading far-field form Eq. (39) is within `1e-12 k` of the exact
 //! value, Eq. (39) is used instead.
 //!
-//! Independent checks (tests/influence.rs): quadrature of the classical Westergaard field
+//! Independent checks (tests/influence_westergaard.rs, tests/influence_properties.rs): quadrature of the classical Westergaard field
 //! along the receiving crack, the far-field order, invariances, symmetry and Betti
 //! reciprocity of the elliptically weighted forces.
 

@@ -19,6 +19,9 @@
 //! - **Results**: [`solver::cycle::CycleResult`] (with a [`solver::cycle::RunStatus`]:
 //!   a run that cannot guarantee its answer says so, it never returns a plausible number),
 //!   [`uncoupled::UncoupledResult`], [`ensemble::EnsembleStats`].
+//! - **Beyond first order**: [`galerkin`], a converging model with modes per crack and
+//!   friction at points, producing a [`system::FrictionSystem`] with `Σ M_j` nodes that
+//!   every solver above runs unchanged.
 //! - **Around them**: [`population`] (random crack sets, Eq. 42), [`solver::init`]
 //!   (admissible initial slips by hit-and-run), [`plot`] (figures).
 //!
@@ -48,6 +51,10 @@
 //! | §4.2 | admissible initial slips | [`solver::init`] |
 //! | §5 | steady cycle, β | [`solver::cycle::run_protocol`], [`solver::cycle::run_cycles`] |
 //! | 44 (App. A) | uncoupled dissipation of one crack (errata: P0 ≤ 0 extension) | [`uncoupled::eq44_detail`], [`uncoupled::SingleNode::eq44`]; sums [`uncoupled::dissipation`], [`uncoupled::dissipation_streaming`] |
+//! | beyond first order | modes `φ_n = (4/π)√(1−t²)U_{n−1}(t)`, self block `k n δ_mn`, generalised forces `F_n = ∫τφ_n ds` | [`galerkin::basis`], [`galerkin::mode_loads`], [`galerkin::self_block`] |
+//! | beyond first order | mode–mode interaction (resultants of mode n, Galerkin or moment projection, Bernstein-ellipse quadrature) | [`galerkin::kernel::mode_resultants`], [`galerkin::mode_stiffness`], [`galerkin::choose_modes`] |
+//! | beyond first order | open / closed faces, stress intensity factors | [`galerkin::ModeElastic`], [`galerkin::sif`], [`galerkin::FirstOrderElastic`] |
+//! | beyond first order | friction at points (sine transform `S`, node forces `S⁻ᵀF`, stiffness `S⁻ᵀKS⁻¹`), per-crack report | [`galerkin::nodes`], [`galerkin::GalerkinSystem`], [`galerkin::crack_report`] |
 //!
 //! Conventions (see `errata.md` of the paper): unknowns `[v_1..v_N, w_1..w_N]`, forces
 //! `[Q_1..Q_N, P_1..P_N]`, P compressive positive, stresses tension positive, all
