@@ -315,8 +315,11 @@ fn group(
             let case = load.case(f);
             let u = uncoupled::dissipation(set, mat, &case, 1.0).ok();
             let b = if want_bounds {
-                match build_system(set, mat, load, f) {
-                    Ok(sys) => bounds::shakedown_bounds(&sys),
+                let model = config
+                    .crack_model()
+                    .map_err(|e| crate::error::InputError::invalid("model", e.to_string()));
+                match model.and_then(|m| super::point::model_system(&m, set, mat, load, f)) {
+                    Ok(ms) => bounds::shakedown_bounds(ms.system()),
                     Err(e) => Bounds::unavailable(e.to_string()),
                 }
             } else {

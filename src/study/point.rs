@@ -7,12 +7,24 @@
 //! solver is deterministic. The result is a [`PointRecord`], one JSON line of
 //! `results.jsonl`; floats round-trip exactly through JSON, so a record read back (resume,
 //! merge) gives the same tables as the computed one.
+//!
+//! With `model = "galerkin"` ([`super::config::crack_model`]) every start runs on the
+//! higher-order node system ([`crate::galerkin::GalerkinSystem`], `Σ M_j` nodes, built once
+//! per point: assembly `O(T² M)` plus the dense exact solver's cost on `T` nodes), β counts
+//! a crack active if any of its nodes is, and the uncoupled reference is still Eq. (44)
+//! (exact for an isolated crack in either model). The force and stiffness scales recorded
+//! for the `W = 0` test are the first-order system's, the problem's own scales in either
+//! model.
 
-use super::plan::{Group, Plan, Point};
+use super::plan::{Group, Plan, Point, build_system};
 use crate::dense::ColExt;
+use crate::galerkin::{CrackModel, GalerkinSystem};
+use crate::geometry::CrackSet;
+use crate::material::Material;
 use crate::solver::NoTrace;
 use crate::solver::cycle::{CycleOptions, LoadProgram, Method, RunStatus, StressPath, run_cycles};
 use crate::solver::init::SlipSampler;
+use crate::system::Coupling;
 use crate::system::FrictionSystem;
 use crate::uncoupled::{self, Branch, UncoupledResult};
 use rand::SeedableRng;
@@ -145,6 +157,88 @@ pub fn force_scale(p: &LoadProgram) -> f64 {
         .max(f64::MIN_POSITIVE)
 }
 
+/// The discrete system of a group in the study's crack model.
+#[derive(Debug, Clone)]
+pub enum ModelSystem {
+    /// One node per crack (Kachanov's first-order model).
+    FirstOrder(FrictionSystem),
+    /// `Σ M_j` nodes ([`crate::galerkin`]).
+    Galerkin(Box<GalerkinSystem>),
+}
+
+impl ModelSystem {
+    /// The discrete elastic Coulomb system the solvers run on.
+    pub fn system(&self) -> &FrictionSystem {
+        match self {
+            ModelSystem::FirstOrder(s) => s,
+            ModelSystem::Galerkin(g) => &g.system,
+        }
+    }
+
+    /// Fraction of cracks active in the last cycle, from the per-node activity of a
+    /// run on [`Self::system`] (a crack is active if any of its nodes is).
+    pub fn crack_beta(&self, active_nodes: &[bool], node_beta: f64) -> f64 {
+        match self {
+            ModelSystem::FirstOrder(_) => node_beta,
+            ModelSystem::Galerkin(g) => {
+                let n = g.layout.n_cracks();
+                let mut active = vec![false; n];
+                for (i, a) in active_nodes.iter().enumerate() {
+                    active[g.node_crack[i]] |= *a;
+                }
+                active.iter().filter(|a| **a).count() as f64 / n.max(1) as f64
+            }
+        }
+    }
+}
+
+/// The system of crack set `set` under load `load` with friction `f` in crack model
+/// `model` (first order: [`build_system`]; higher order:
+/// [`GalerkinSystem::from_load_case`] with full coupling).
+pub fn model_system(
+    model: &CrackModel,
+    set: &CrackSet,
+    mat: &Material,
+    load: &super::config::LoadConfig,
+    f: f64,
+) -> Result<ModelSystem, crate::error::InputError> {
+    Ok(match model {
+        CrackModel::FirstOrder => ModelSystem::FirstOrder(build_system(set, mat, load, f)?),
+        CrackModel::Galerkin(opts) => ModelSystem::Galerkin(Box::new(GalerkinSystem::from_load_case(
+            set,
+            mat,
+            &load.case(f),
+            opts,
+            Coupling::Full,
+        )?)),
+    })
+}
+
+/// The system of a group in the study's crack model (`Err`: no cracks, or the model's
+/// settings or system are invalid).
+pub fn group_system(plan: &Plan, g: &Group) -> Result<ModelSystem, String> {
+    let model = plan.config.crack_model().map_err(|e| e.to_string())?;
+    let set = plan.realisation_of(g).cracks.as_ref().map_err(Clone::clone)?;
+    model_system(&model, set, &plan.material, &plan.config.load[g.load], g.friction)
+        .map_err(|e| e.to_string())
+}
+
+/// The load program of a group at load factor λ on its model system ([`program`] for the
+/// first-order model; the same path in node forces for the higher-order one).
+pub fn model_program(plan: &Plan, g: &Group, ms: &ModelSystem, lambda: f64) -> Result<LoadProgram, String> {
+    let gs = match ms {
+        ModelSystem::FirstOrder(sys) => return program(plan, g, sys, lambda),
+        ModelSystem::Galerkin(gs) => gs,
+    };
+    let load = &plan.config.load[g.load];
+    if load.s1.is_some() {
+        return Ok(LoadProgram::proportional(&gs.system, lambda));
+    }
+    let set = plan.realisation_of(g).cracks.as_ref().map_err(Clone::clone)?;
+    let path = StressPath::about(load.mean(), &load.oscillation_vertices(), load.p0);
+    gs.stress_path(set, &path, lambda).map_err(|e| e.to_string())
+}
+
 /// Cycle options of the study.
 pub fn cycle_options(plan: &Plan) -> CycleOptions {
     let s = &plan.config.solver;
@@ -209,10 +303,22 @@ pub fn compute_point(plan: &Plan, p: &Point) -> PointRecord {
         k: f64::NAN,
         seconds: 0.0,
     };
-    let setup = plan
-        .system(g)
-        .and_then(|sys| program(plan, g, &sys, p.lambda).map(|prog| (sys, prog)));
-    let (sys, prog) = match setup {
+    // The first-order system gives the problem's own force and stiffness scales (and the
+    // uncoupled path reference); the model system is what the starts run on.
+    let setup = plan.system(g).and_then(|fo| {
+        let fo_prog = program(plan, g, &fo, p.lambda)?;
+        match plan.config.model {
+            super::config::ModelName::FirstOrder => {
+                Ok((ModelSystem::FirstOrder(fo), fo_prog.clone(), fo_prog, None))
+            }
+            super::config::ModelName::Galerkin => {
+                let ms = group_system(plan, g)?;
+                let prog = model_program(plan, g, &ms, p.lambda)?;
+                Ok((ms, prog, fo_prog, Some(fo)))
+            }
+        }
+    });
+    let (ms, prog, fo_prog, fo_sys) = match setup {
         Ok(x) => x,
         Err(e) => {
             rec.setup_error = Some(e);
@@ -220,19 +326,21 @@ pub fn compute_point(plan: &Plan, p: &Point) -> PointRecord {
             return rec;
         }
     };
-    rec.force_scale = force_scale(&prog);
-    rec.k = sys.k_scale();
+    let fo = fo_sys.as_ref().unwrap_or(ms.system());
+    rec.force_scale = force_scale(&fo_prog);
+    rec.k = fo.k_scale();
+    let sys = ms.system();
     let opts = cycle_options(plan);
-    let (starts, init_error) = initial_slips(plan, g, p.ensemble, &sys);
+    let (starts, init_error) = initial_slips(plan, g, p.ensemble, sys);
     rec.init_error = init_error;
     for (i, (zero, v0)) in starts.iter().enumerate() {
-        let r = run_cycles(&sys, &prog, Some(v0), &opts, &mut NoTrace);
+        let r = run_cycles(sys, &prog, Some(v0), &opts, &mut NoTrace);
         rec.starts.push(StartRecord {
             start: i,
             zero: *zero,
             status: r.status.into(),
             w: r.w,
-            beta: r.beta,
+            beta: ms.crack_beta(&r.active_last_cycle, r.beta),
             cycles: r.cycles,
             ramp_used: r.initial_ramp_used,
             events: r.events,
@@ -254,7 +362,7 @@ pub fn compute_point(plan: &Plan, p: &Point) -> PointRecord {
     });
     rec.w_uncoupled = match unc {
         Some(u) => Some(u.w_total),
-        None => uncoupled_path_w(plan, g, &sys, &prog, &opts),
+        None => uncoupled_path_w(plan, g, fo, &fo_prog, &opts),
     };
     rec.seconds = t0.elapsed().as_secs_f64();
     rec

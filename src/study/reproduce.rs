@@ -98,6 +98,9 @@ pub fn preset(fig: PaperFigure, quick: bool, seed: Option<u64>, friction: Option
     let base = StudyConfig {
         name,
         seed: seed.unwrap_or(DEFAULT_SEED),
+        model: Default::default(),
+        modes: None,
+        mode_tol: None,
         material: MaterialConfig::default(),
         population: Vec::new(),
         load: vec![paper_load()],

@@ -15,6 +15,7 @@
 mod initial;
 mod load;
 mod material;
+mod model;
 mod output;
 mod population;
 mod sweep;
@@ -22,6 +23,7 @@ mod sweep;
 pub use initial::*;
 pub use load::*;
 pub use material::*;
+pub use model::*;
 pub use output::*;
 pub use population::*;
 pub use sweep::*;
@@ -44,6 +46,19 @@ pub struct StudyConfig {
     /// seeds derived from it ([`super::seeds`]). Default 20110101.
     #[serde(default = "default_seed")]
     pub seed: u64,
+    /// Crack model of every cycle run (and of the shakedown bounds): `"first-order"`
+    /// (default, the paper's) or `"galerkin"` (modes per crack, friction at points;
+    /// [`model`](self::crack_model)). The trace figures (`state_maps`, `dissipation_map`,
+    /// `loops`) need the first-order model.
+    #[serde(default, skip_serializing_if = "ModelName::is_first_order")]
+    pub model: ModelName,
+    /// Modes per crack of `model = "galerkin"`: a number 1..=256 or `"auto"` (default).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub modes: Option<ModesConfig>,
+    /// Target of `modes = "auto"`, relative to each crack's isolated response; in (0, 1),
+    /// default 1e-6.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mode_tol: Option<f64>,
     /// Material. Default μ = 1, ν = 0.25, plane strain.
     #[serde(default)]
     pub material: MaterialConfig,
@@ -162,6 +177,7 @@ impl StudyConfig {
             ));
         }
         self.material.material()?;
+        self.crack_model()?;
         let s = &self.sweep;
         if !(1..=1_000_000).contains(&s.realisations) {
             return Err(StudyError::config(
@@ -191,8 +207,31 @@ impl StudyConfig {
         validate_initial(&self.initial)?;
         self.solver.validate()?;
         let proportional = self.load.first().is_some_and(|l| l.s1.is_some());
-        self.output.validate(&self.figures(), proportional)?;
+        let figures = self.figures();
+        if !self.model.is_first_order()
+            && let Some(f) = figures.iter().find(|f| {
+                matches!(
+                    f,
+                    FigureKind::StateMaps | FigureKind::DissipationMap | FigureKind::Loops
+                )
+            })
+        {
+            return Err(StudyError::config(
+                "model",
+                format!(
+                    "the figure {} traces the first-order model's cycle and is not available with \
+                     model = \"galerkin\"; drop it from output.figures",
+                    toml::Value::try_from(f).map_or_else(|_| format!("{f:?}"), |v| v.to_string())
+                ),
+            ));
+        }
+        self.output.validate(&figures, proportional)?;
         self.check_size()
+    }
+
+    /// The crack model of the keys `model`, `modes`, `mode_tol` ([`crack_model`]).
+    pub fn crack_model(&self) -> Result<crate::galerkin::CrackModel, StudyError> {
+        crack_model(self.model, self.modes.as_ref(), self.mode_tol)
     }
 
     /// Upper bounds on the number of points and of starts of the sweep (before the λ
