@@ -166,3 +166,44 @@ fn model_keys_are_validated_naming_the_key() {
         .unwrap_err();
     assert!(e.to_string().contains("m.toml"), "{e}");
 }
+
+/// A load path through the vertices ±(0, 1, 0) is the proportional cycle 0 → 1 → −1 → 1 of
+/// S1 = (0, 1, 0): the higher-order study on the path (node forces of every vertex through
+/// `GalerkinSystem::stress_path`) gives the W of the proportional study, and its uncoupled
+/// reference (each crack alone, run through the protocol) gives Eq. (44). Tolerance 1e-9
+/// relative: the vertex forces are the same sums in another order (1e-15), and the exact
+/// solver then integrates the same pieces; only event-ordering round-off separates the runs,
+/// as in the rotation tests of the higher-order model.
+#[test]
+fn galerkin_path_study_equals_the_proportional_one() {
+    let head = "model = \"galerkin\"\nmodes = 3";
+    let prop = config(head);
+    let path_body = BODY.replace(
+        "s1 = [0.0, 1.0, 0.0]",
+        "path = [[0.0, 1.0, 0.0], [0.0, -1.0, 0.0]]",
+    );
+    let path = StudyConfig::from_toml(
+        &format!("name = \"model\"\nseed = 3\n{head}\n{path_body}"),
+        Path::new("p.toml"),
+    )
+    .unwrap();
+    path.validate().unwrap();
+    let a = run_study(&prop, &scratch("prop"), &RunOptions::default(), &NoProgress, &[]).unwrap();
+    let b = run_study(&path, &scratch("path"), &RunOptions::default(), &NoProgress, &[]).unwrap();
+    assert_eq!(a.records.len(), b.records.len());
+    for (x, y) in a.records.iter().zip(&b.records) {
+        let (wx, wy) = (x.starts[0].w.unwrap(), y.starts[0].w.unwrap());
+        assert!(
+            (wx - wy).abs() <= 1e-9 * wx.abs(),
+            "λ = {}: {wx} vs {wy}",
+            x.lambda
+        );
+        assert_eq!(x.starts[0].beta, y.starts[0].beta);
+        let (ux, uy) = (x.w_uncoupled.unwrap(), y.w_uncoupled.unwrap());
+        assert!(
+            (ux - uy).abs() <= 1e-9 * ux.abs(),
+            "λ = {}: {ux} vs {uy}",
+            x.lambda
+        );
+    }
+}
