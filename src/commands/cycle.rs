@@ -388,6 +388,16 @@ fn dense_run(
     let mut out = result_json(&res, n, prob.w_star_factor, &label);
     if let Some(gs) = &prob.galerkin {
         galerkin_json(&mut out, gs, &prob.program, &res, &opts)?;
+        if let Some(o) = galerkin {
+            let capped = crackdamp::galerkin::capped_cracks(&gs.layout, o.modes);
+            if !capped.is_empty() {
+                eprintln!(
+                    "note: cracks {capped:?} reached {} modes, the cap of --modes auto: their truncation error may exceed --mode-tol",
+                    crackdamp::galerkin::MAX_MODES
+                );
+            }
+            out["modes_capped"] = serde_json::json!(capped);
+        }
     }
     Ok((res, out, label))
 }

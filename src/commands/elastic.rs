@@ -142,6 +142,13 @@ fn galerkin(
     area: Option<f64>,
 ) -> Result<Solved, CliError> {
     let layout = choose_modes(set, mat, opts.modes).map_err(flag_error)?;
+    let capped = crackdamp::galerkin::capped_cracks(&layout, opts.modes);
+    if !capped.is_empty() {
+        eprintln!(
+            "note: cracks {capped:?} reached {} modes, the cap of --modes auto: their truncation error may exceed --mode-tol",
+            crackdamp::galerkin::MAX_MODES
+        );
+    }
     let e = ModeElastic::new(set, mat, layout, opts.projection, faces).map_err(flag_error)?;
     let r = e.solve(s).map_err(flag_error)?;
     Ok(Solved {

@@ -129,6 +129,17 @@ pub fn choose_modes(set: &CrackSet, mat: &Material, choice: ModeChoice) -> Resul
     }
 }
 
+/// The cracks of an automatic layout that reached [`MAX_MODES`]: their estimated
+/// truncation error may exceed the requested `mode_tol` (empty for a fixed `M`).
+pub fn capped_cracks(layout: &ModeLayout, choice: ModeChoice) -> Vec<usize> {
+    match choice {
+        ModeChoice::Fixed(_) => vec![],
+        ModeChoice::Auto { .. } => (0..layout.n_cracks())
+            .filter(|&j| layout.modes(j) >= MAX_MODES)
+            .collect(),
+    }
+}
+
 /// Bernstein parameter of crack `ci`'s nearest point in crack `cj`'s scaled frame.
 fn rho_in_frame(cj: &crate::geometry::Crack, ci: &crate::geometry::Crack) -> f64 {
     use faer::c64;
