@@ -9,7 +9,7 @@
 //! written to a temporary directory, removed at the end. Loading for `uncoupled`:
 //! S0 = {−1, 0, −1}, S1 = {0, 1, 0}, p0 = 1, f = 0.3, λ = 1. Run:
 //! `cargo bench --bench input`. Whole-process time and peak memory of the same three
-//! commands are in docs/perf/input.md (`/usr/bin/time -v`).
+//! commands are in docs/performance.md, "Crack input at file speed" (`/usr/bin/time -v`).
 
 use crackdamp::geometry::CrackSet;
 use crackdamp::loading::{LoadCase, Stress};

@@ -19,7 +19,7 @@
 //! Parts: the CSV readers (`csv_io`: a streaming fast path for crack files, the general
 //! `csv`-crate reader whose messages are the reference) and the intersection check
 //! (`intersect`: a counting-sorted grid, O(N) expected); both re-exported here. Reading
-//! and validating 10⁶ cracks takes about 0.3 s and 40 MB (docs/perf/input.md).
+//! and validating 10⁶ cracks takes about 0.3 s and 40 MB (docs/performance.md, "Crack input at file speed").
 
 mod csv_io;
 mod intersect;
