@@ -438,7 +438,7 @@ impl Ctx {
                 };
             }
         }
-        solve_lp(
+        let res = solve_lp(
             &self.model,
             &self.data,
             None,
@@ -446,6 +446,53 @@ impl Ctx {
             &[],
             LpMethod::Simplex,
             max_pivots,
-        )
+        );
+        if matches!(res.status, LpStatus::Optimal | LpStatus::Infeasible) {
+            return res;
+        }
+        self.certified_ipm_fallback(spec, j, max_pivots, res)
+    }
+
+    /// The node LP by clarabel when the simplex failed (`failed`): accepted only if
+    /// certified by the existing machinery, i.e. polished to a basis vertex whose primal
+    /// and dual feasibility `finish` re-checked, or infeasible with a verified Farkas
+    /// certificate ([`farkas_margin`]). Otherwise the simplex failure is returned with
+    /// the interior-point work added.
+    ///
+    /// Needed where the simplex stalls: a node whose LP is infeasible (it cannot reach both
+    /// limits) has a dual ray, but from the artificial-box start the dual simplex sits at
+    /// the dual-degenerate vertex `y = e_τ` (every other multiplier 0, all steps θ = 0)
+    /// and Bland's rule does not end the stall within the pivot cap when cracks nearly
+    /// touch (primal values of order `BOX` times the condition of `G`, so that the
+    /// violations that select the entering row are round-off dominated).
+    fn certified_ipm_fallback(
+        &self,
+        spec: &LpSpec,
+        j: usize,
+        max_pivots: usize,
+        mut failed: LpResult,
+    ) -> LpResult {
+        let mut ipm = solve_lp(
+            &self.model,
+            &self.data,
+            None,
+            spec,
+            &[j],
+            LpMethod::InteriorPoint,
+            max_pivots,
+        );
+        let certified = match ipm.status {
+            LpStatus::Optimal => ipm.exact,
+            LpStatus::Infeasible => ipm.certificate.farkas_margin.is_some(),
+            _ => false,
+        };
+        if certified {
+            ipm.certificate.pivots += failed.certificate.pivots;
+            ipm.certificate.flips += failed.certificate.flips;
+            ipm.certificate.fallback = true;
+            return ipm;
+        }
+        failed.certificate.ipm_iterations += ipm.certificate.ipm_iterations;
+        failed
     }
 }

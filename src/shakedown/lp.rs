@@ -60,22 +60,32 @@ pub(crate) fn solve_lp(
         // clarabel stalls on some infeasible problems with the node's two rows as
         // equalities; the equivalent form keeps them as inequalities and adds the
         // reversed width row `width_j ≤ 0` (both rows tight ⇔ width 0).
-        let aug;
         let plain = LpSpec {
             goal: spec.goal,
             free: vec![],
         };
-        let ipm = if let Some(&j) = spec.free.first() {
-            aug = data.with_row(width_row(model, j % model.n));
-            run_clarabel(&Lp {
-                data: &aug,
+        let aug = spec
+            .free
+            .first()
+            .map(|&j| data.with_row(width_row(model, j % model.n)));
+        // The LP clarabel solves (the augmented form for a node LP).
+        let solved = match &aug {
+            Some(aug) => Lp {
+                data: aug,
                 spec: &plain,
                 boxed: false,
-            })
-        } else {
-            run_clarabel(&lp)
+            },
+            None => Lp {
+                data,
+                spec,
+                boxed: false,
+            },
         };
+        let ipm = run_clarabel(&solved);
         cert.ipm_iterations = ipm.iterations;
+        if ipm.status == LpStatus::Infeasible {
+            cert.farkas_margin = farkas_margin(&solved, &ipm.z);
+        }
         if ipm.status != LpStatus::Optimal {
             return LpResult {
                 status: ipm.status,
@@ -142,6 +152,42 @@ pub(crate) fn solve_lp(
         .collect();
     let run = dual_simplex(&lpb, basis, maxp.max(40 * nc + 1000), 0);
     from_run(run, cert)
+}
+
+/// Verified Farkas certificate of infeasibility of `W x ≤ h` (free rows equalities) from
+/// multipliers `y` (an interior-point infeasibility certificate; negative entries of
+/// non-free rows are set to 0). For any `x`, `yᵀ W x ≤ yᵀ h` on the feasible set, i.e.
+/// `rᵀ x ≤ hᵀ y` with `r = Wᵀ y`; if `hᵀ y + BOX ‖r‖₁ < 0` no point with `|x_i| ≤ BOX`
+/// is feasible (the same box the simplex's bounded form uses: a solution outside it is
+/// reported unbounded there). The residual `r` is formed in f64 with unit-length rows, so
+/// its round-off is at most `(nc + m) ε Σ|y|` per entry; that is added to `‖r‖₁`.
+/// Returns the margin relative to `Σ|y|` when positive, else `None` (not proved).
+pub(crate) fn farkas_margin(lp: &Lp, y: &[f64]) -> Option<f64> {
+    let (m, nc) = (lp.data.m, lp.data.nc);
+    if y.len() != m || y.iter().any(|v| !v.is_finite()) {
+        return None;
+    }
+    let yc: Vec<f64> = (0..m)
+        .map(|r| if lp.is_free(r) { y[r] } else { y[r].max(0.0) })
+        .collect();
+    let ysum: f64 = yc.iter().map(|v| v.abs()).sum();
+    if ysum <= 0.0 {
+        return None;
+    }
+    let mut res = vec![0.0; nc];
+    let mut hy = 0.0;
+    for (r, &yr) in yc.iter().enumerate() {
+        if yr != 0.0 {
+            for (o, w) in res.iter_mut().zip(&lp.data.w[r * nc..(r + 1) * nc]) {
+                *o += w * yr;
+            }
+            hy += lp.data.h[r] * yr;
+        }
+    }
+    let roundoff = (nc + m) as f64 * f64::EPSILON * ysum;
+    let r1: f64 = res.iter().map(|v| v.abs() + roundoff).sum();
+    let margin = (-hy - BOX * r1) / ysum;
+    (margin > 0.0).then_some(margin)
 }
 
 pub(crate) struct Ctx {

@@ -79,6 +79,12 @@ pub struct LpCertificate {
     pub ipm_bracket: Option<[f64; 2]>,
     /// True if the artificial-box start was needed (crash basis unavailable).
     pub fallback: bool,
+    /// For an infeasible LP proved by a verified Farkas certificate (the interior-point
+    /// fallback): the relative margin `−hᵀy / Σ|y| − BOX ‖Wᵀy‖₁ / Σ|y|` (> 0) by which the
+    /// multipliers `y ≥ 0` exclude every point of the box `|x_i| ≤ BOX` (see
+    /// `farkas_margin`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub farkas_margin: Option<f64>,
 }
 
 impl std::fmt::Display for ShakedownStatus {
