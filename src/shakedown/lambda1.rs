@@ -110,6 +110,13 @@ impl Ctx {
             method,
             max_pivots,
         );
+        let res = if method == LpMethod::Simplex
+            && !matches!(res.status, LpStatus::Optimal | LpStatus::Infeasible)
+        {
+            self.certified_ipm_fallback(&spec, j, max_pivots, res)
+        } else {
+            res
+        };
         self.node_result(j, res)
     }
 
