@@ -166,3 +166,37 @@ fn lu_and_eta_updates_solve_exactly() {
         assert_eq!(single, zk);
     }
 }
+
+/// `farkas_margin` on `x ≥ 1, x ≤ −1` (infeasible; `y = (1, 1)` is an exact Farkas ray with
+/// margin `−hᵀy / Σy = 1`), on a non-certificate `y` of the same LP, and on the feasible
+/// `−1 ≤ x ≤ 1` (no `y ≥ 0` has `hᵀy < 0`). Rows `(x, λ)` with `λ`'s coefficient 0.
+#[test]
+fn farkas_margin_accepts_only_verified_rays() {
+    let lp_of = |h: Vec<f64>| LpData {
+        w: vec![-1.0, 0.0, 1.0, 0.0],
+        h,
+        raw_e: vec![0.0; 2],
+        norm: vec![1.0; 2],
+        m: 2,
+        nc: 2,
+    };
+    let spec = LpSpec::lambda2();
+    let infeasible = lp_of(vec![-1.0, -1.0]);
+    let lp = Lp {
+        data: &infeasible,
+        spec: &spec,
+        boxed: false,
+    };
+    let m = farkas_margin(&lp, &[1.0, 1.0]).expect("exact ray");
+    // Only the f64 round-off term (4 ε Σy per entry, times BOX) is subtracted.
+    assert!((m - 1.0).abs() < 1e-9, "margin {m}");
+    assert_eq!(farkas_margin(&lp, &[1.0, 0.0]), None);
+    assert_eq!(farkas_margin(&lp, &[-1.0, -1.0]), None);
+    let feasible = lp_of(vec![1.0, 1.0]);
+    let lp = Lp {
+        data: &feasible,
+        spec: &spec,
+        boxed: false,
+    };
+    assert_eq!(farkas_margin(&lp, &[1.0, 1.0]), None);
+}
