@@ -329,7 +329,12 @@ impl Ctx {
                 out.slip = r.slip;
                 out.certificate = r.certificate;
                 out.status = if !out.failed_nodes.is_empty() {
-                    out.reason = Some("some node LPs failed; lambda1 is not certified".into());
+                    out.reason = Some(
+                        "some node LPs failed (the simplex did not finish and the interior point's answer \
+                         could not be certified by a re-checked vertex or a verified Farkas certificate); \
+                         lambda1 is not certified"
+                            .into(),
+                    );
                     out.lambda1 = None;
                     out.node = None;
                     ShakedownStatus::SolverFailed
@@ -462,9 +467,10 @@ impl Ctx {
 
     /// The node LP by clarabel when the simplex failed (`failed`): accepted only if
     /// certified by the existing machinery, i.e. polished to a basis vertex whose primal
-    /// and dual feasibility `finish` re-checked, or infeasible with a verified Farkas
-    /// certificate ([`farkas_margin`]). Otherwise the simplex failure is returned with
-    /// the interior-point work added.
+    /// and dual feasibility `finish` re-checked (else an interior point accepted by the
+    /// rule of `LpMethod::InteriorPoint`, residuals at most `TIGHT_TOL_IPM`), or
+    /// infeasible with a verified Farkas certificate ([`farkas_margin`]). Otherwise the
+    /// simplex failure is returned with the interior-point work added.
     ///
     /// Needed where the simplex stalls: a node whose LP is infeasible (it cannot reach both
     /// limits) has a dual ray, but from the artificial-box start the dual simplex sits at
@@ -489,7 +495,15 @@ impl Ctx {
             max_pivots,
         );
         let certified = match ipm.status {
-            LpStatus::Optimal => ipm.exact,
+            // A vertex re-checked by `finish`, or else clarabel's point under the rule of
+            // the interior-point method itself: not `AlmostSolved` (`solve_lp` fails those)
+            // and feasible in our own arithmetic to `TIGHT_TOL_IPM` (force scale, unit rows),
+            // with `exact_vertex = false` in its certificate.
+            LpStatus::Optimal => {
+                ipm.exact
+                    || (ipm.certificate.primal_residual <= TIGHT_TOL_IPM
+                        && ipm.certificate.dual_residual <= TIGHT_TOL_IPM)
+            }
             LpStatus::Infeasible => ipm.certificate.farkas_margin.is_some(),
             _ => false,
         };
