@@ -15,8 +15,12 @@ fn run(args: &[&str]) -> (i32, String, String) {
     )
 }
 
+/// The collinear pair in a file of its own per call: the tests of this binary run in parallel
+/// threads of one process, so a shared path would be rewritten while another test reads it.
 fn pair_file() -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("crackdamp-gk-cli-{}", std::process::id()));
+    static NEXT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let k = NEXT.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+    let dir = std::env::temp_dir().join(format!("crackdamp-gk-cli-{}-{k}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let p = dir.join("pair.csv");
     std::fs::write(&p, "x,y,a,phi\n0,0,1,0\n2.2,0,1,0\n").unwrap();
