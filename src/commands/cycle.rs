@@ -9,7 +9,7 @@ use super::{CouplingArg, ModelArgs, compare_json};
 use crackdamp::error::InputError;
 use crackdamp::galerkin::{CrackModel, GalerkinOptions, GalerkinSystem, choose_layout, crack_report};
 use crackdamp::geometry::CrackSet;
-use crackdamp::large_n::{LargeOptions, LargeProblem, SparseOptions, run_large_program};
+use crackdamp::large_n::{LargeOptions, LargeSettings, run_large_case};
 use crackdamp::loading::{LoadCase, Stress};
 use crackdamp::material::Material;
 use crackdamp::solver::auto::{CycleInput, CycleMethod, available_bytes, resolve_cycle_method};
@@ -484,40 +484,28 @@ fn run_dense(a: &Args, cracks: Option<CrackSet>, method: CycleMethod, reason: Op
 
 fn run_large_n(a: &Args, set: CrackSet, reason: Option<String>) -> CmdResult {
     let ci = crack_input(a, set)?;
-    let mut opts = LargeOptions {
+    let opts = LargeOptions::with_settings(&LargeSettings {
         max_cycles: a.max_cycles,
-        ..Default::default()
-    };
-    if let Some(st) = a.steps {
-        opts.steps = st;
-    }
-    if let Some(e) = a.eps {
-        opts.eps = e;
-    }
-    if let Some(t) = a.tol {
-        opts.ss_tol = t;
-    }
-    opts.validate().map_err(flag_error)?;
+        steps: a.steps,
+        eps: a.eps,
+        ss_tol: a.tol,
+    })
+    .map_err(flag_error)?;
     let v0 = match a.init.as_str() {
         "zero" => None,
         file => Some(read_initial_slips(Path::new(file), ci.set.len())?),
     };
-    let sparse = SparseOptions {
-        eps: opts.eps,
-        leaf_target: opts.leaf_target,
-    };
-    let prob = LargeProblem::new(&ci.set, &ci.mat, &ci.case, &sparse).map_err(flag_error)?;
-    let program = match &ci.path {
-        Some(path) => prob.stress_path(path, a.lambda),
-        None => prob.proportional(a.lambda),
-    }
+    let res = run_large_case(
+        &ci.set,
+        &ci.mat,
+        &ci.case,
+        ci.path.as_ref(),
+        a.lambda,
+        v0.as_deref(),
+        &opts,
+    )
     .map_err(flag_error)?;
-    check_scales(&prob, &program)?;
-    let res = run_large_program(&prob, &program, v0.as_deref(), &opts);
-    let label = format!(
-        "large-n (eps = {}, {} steps per cycle segment)",
-        opts.eps, opts.steps
-    );
+    let label = opts.label();
     let factor = ci.mat.w_star(1.0, ci.case.p0, ci.set.mean_a());
     let mut out = result_json(&res.cycle, ci.set.len(), Some(factor), &label);
     out["method_reason"] = serde_json::json!(reason);

@@ -405,6 +405,70 @@ pub fn run_large_problem(
     }
 }
 
+/// The settings a cyclic run of the large-N method takes from its caller (the CLI's
+/// `--max-cycles`, `--steps`, `--eps`, `--tol`); `None` keeps the [`LargeOptions`] default.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct LargeSettings {
+    /// [`LargeOptions::max_cycles`].
+    pub max_cycles: usize,
+    /// [`LargeOptions::steps`].
+    pub steps: Option<usize>,
+    /// [`LargeOptions::eps`].
+    pub eps: Option<f64>,
+    /// [`LargeOptions::ss_tol`].
+    pub ss_tol: Option<f64>,
+}
+
+impl LargeOptions {
+    /// The defaults with `settings` applied, validated ([`LargeOptions::validate`]).
+    pub fn with_settings(settings: &LargeSettings) -> Result<Self, InputError> {
+        let d = LargeOptions::default();
+        let opts = LargeOptions {
+            max_cycles: settings.max_cycles,
+            steps: settings.steps.unwrap_or(d.steps),
+            eps: settings.eps.unwrap_or(d.eps),
+            ss_tol: settings.ss_tol.unwrap_or(d.ss_tol),
+            ..d
+        };
+        opts.validate()?;
+        Ok(opts)
+    }
+
+    /// How a result names the method: `large-n (eps = …, … steps per cycle segment)`.
+    pub fn label(&self) -> String {
+        format!(
+            "large-n (eps = {}, {} steps per cycle segment)",
+            self.eps, self.steps
+        )
+    }
+}
+
+/// A whole cyclic run of the large-N method on a crack set: the problem built with the
+/// sparse options of `opts`, the load program of `path` (or proportional loading) at
+/// `lambda`, the problem's scales checked ([`crate::solver::cycle::Scales`]), then
+/// [`run_large_program`] from `v0`. Errors: invalid input (load case, path, scales).
+pub fn run_large_case(
+    set: &CrackSet,
+    mat: &Material,
+    case: &LoadCase,
+    path: Option<&StressPath>,
+    lambda: f64,
+    v0: Option<&[f64]>,
+    opts: &LargeOptions,
+) -> Result<LargeResult, InputError> {
+    let sparse = SparseOptions {
+        eps: opts.eps,
+        leaf_target: opts.leaf_target,
+    };
+    let prob = LargeProblem::new(set, mat, case, &sparse)?;
+    let program = match path {
+        Some(path) => prob.stress_path(path, lambda),
+        None => prob.proportional(lambda),
+    }?;
+    crate::solver::cycle::Scales::new(&prob, &program)?;
+    Ok(run_large_program(&prob, &program, v0, opts))
+}
+
 /// Run the protocol on a built problem along `program` (in the problem's internal node
 /// order: build it with [`LargeProblem::proportional`] or [`LargeProblem::stress_path`])
 /// from initial slips `v0` (input order, length N; `None` = 0). The result is in input

@@ -13,7 +13,7 @@ use crate::cracks::{PyLoadCase, PyMaterial, case_from, cracks_from, material_fro
 use crate::errors::{OrPy, error, invalid};
 use crate::system::{PySystem, coupling_from};
 use crackdamp::geometry::CrackSet;
-use crackdamp::large_n::{LargeOptions, LargeProblem, SparseOptions, run_large_program};
+use crackdamp::large_n::{LargeOptions, LargeSettings, run_large_case};
 use crackdamp::loading::{LoadCase, Stress};
 use crackdamp::material::Material;
 use crackdamp::solver::auto::{CycleInput, CycleMethod, available_bytes, resolve_cycle_method};
@@ -231,45 +231,34 @@ fn run_large_n(
     ci: CrackInput,
     reason: Option<String>,
 ) -> PyResult<PyCycleResult> {
-    let mut opts = LargeOptions {
+    let opts = LargeOptions::with_settings(&LargeSettings {
         max_cycles: a.max_cycles,
-        ..Default::default()
-    };
-    if let Some(st) = a.steps {
-        opts.steps = st;
-    }
-    if let Some(e) = a.eps {
-        opts.eps = e;
-    }
-    if let Some(t) = a.tol {
-        opts.ss_tol = t;
-    }
-    opts.validate().py()?;
+        steps: a.steps,
+        eps: a.eps,
+        ss_tol: a.tol,
+    })
+    .py()?;
     let v0 = match &a.init {
         Init::Zero => None,
         Init::Given(v) => Some(v.clone()),
         Init::File(p) => Some(read_initial_slips(p, ci.set.len()).py()?),
         Init::Random => unreachable!("resolve_cycle_method refuses large-n with init random"),
     };
-    let sparse = SparseOptions {
-        eps: opts.eps,
-        leaf_target: opts.leaf_target,
-    };
     let lambda = a.lambda;
-    let res = py.detach(|| -> Result<_, crackdamp::error::InputError> {
-        let prob = LargeProblem::new(&ci.set, &ci.mat, &ci.case, &sparse)?;
-        let program = match &ci.path {
-            Some(path) => prob.stress_path(path, lambda),
-            None => prob.proportional(lambda),
-        }?;
-        Scales::new(&prob, &program)?;
-        Ok(run_large_program(&prob, &program, v0.as_deref(), &opts))
-    });
-    let res = res.py()?;
-    let label = format!(
-        "large-n (eps = {}, {} steps per cycle segment)",
-        opts.eps, opts.steps
-    );
+    let res = py
+        .detach(|| {
+            run_large_case(
+                &ci.set,
+                &ci.mat,
+                &ci.case,
+                ci.path.as_ref(),
+                lambda,
+                v0.as_deref(),
+                &opts,
+            )
+        })
+        .py()?;
+    let label = opts.label();
     let factor = ci.mat.w_star(1.0, ci.case.p0, ci.set.mean_a());
     let mut out = finish(res.cycle, None, (ci.set.len(), Some(factor), label, reason), None)?;
     out.large_n = Some(serde_json::to_value(res.options).expect("serialisable"));
