@@ -487,20 +487,6 @@ impl ModelArgs {
     }
 }
 
-/// `(first − converged) / |converged|`, or `None` when it is undefined (both zero, or a
-/// missing value); `Some(0)` when both are exactly equal.
-pub fn relative_difference(first: Option<f64>, converged: Option<f64>) -> Option<f64> {
-    let (a, b) = (first?, converged?);
-    #[allow(clippy::float_cmp)]
-    if a == b {
-        return Some(0.0);
-    }
-    if b == 0.0 {
-        return None;
-    }
-    Some((a - b) / b.abs())
-}
-
 /// The `compare_models` object: `{"first_order": {..}, "galerkin": {..}, "relative_difference": {..}}`
 /// for the named values (first-order value, converged value).
 pub fn compare_json(
@@ -513,7 +499,10 @@ pub fn compare_json(
     for (name, a, b) in values {
         fo.insert((*name).into(), serde_json::json!(a));
         g.insert((*name).into(), serde_json::json!(b));
-        d.insert((*name).into(), serde_json::json!(relative_difference(*a, *b)));
+        d.insert(
+            (*name).into(),
+            serde_json::json!(crackdamp::galerkin::relative_difference(*a, *b)),
+        );
     }
     if let serde_json::Value::Object(extra) = galerkin_extra {
         g.extend(extra);

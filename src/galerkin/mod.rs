@@ -21,6 +21,7 @@
 
 mod auto;
 pub mod basis;
+mod compare;
 mod elastic;
 pub mod kernel;
 mod layout;
@@ -31,6 +32,7 @@ mod stiffness;
 mod system;
 
 pub use auto::*;
+pub use compare::*;
 pub use elastic::*;
 pub use layout::*;
 pub use options::*;
