@@ -5,9 +5,11 @@
 use super::{
     CliError, CmdResult, EXIT_SOLVER, MaterialArgs, SystemArgs, check_scalar, print_json, read_cracks, stress,
 };
-use super::{CouplingArg, ModelArgs, compare_json};
+use super::{CouplingArg, ModelArgs};
 use crackdamp::error::InputError;
-use crackdamp::galerkin::{CrackModel, GalerkinOptions, GalerkinSystem, choose_layout, crack_report};
+use crackdamp::galerkin::{
+    CrackLevelCycle, CrackModel, GalerkinOptions, GalerkinSystem, ModelComparison, choose_layout,
+};
 use crackdamp::geometry::CrackSet;
 use crackdamp::large_n::{LargeOptions, LargeSettings, run_large_case};
 use crackdamp::loading::{LoadCase, Stress};
@@ -344,7 +346,8 @@ fn check_scales(op: &dyn Operator, program: &LoadProgram) -> Result<(), CliError
     Scales::new(op, program).map(|_| ()).map_err(flag_error)
 }
 
-/// One dense run of `model`: the result, its JSON object and the method label. The event
+/// One dense run of `model`: the result, its JSON object, the method label and, on the
+/// higher-order model, the crack-level report (already written into the JSON). The event
 /// trace is written only when `write_trace_file` (the primary model of a comparison).
 fn dense_run(
     a: &Args,
@@ -352,7 +355,7 @@ fn dense_run(
     method: CycleMethod,
     model: CrackModel,
     write_trace_file: bool,
-) -> Result<(CycleResult, serde_json::Value, String), CliError> {
+) -> Result<DenseRun, CliError> {
     let galerkin = match model {
         CrackModel::Galerkin(o) => Some(o),
         CrackModel::FirstOrder => None,
@@ -386,95 +389,72 @@ fn dense_run(
         Method::Incremental(s) => format!("incremental ({s} steps per segment)"),
     };
     let mut out = result_json(&res, n, prob.w_star_factor, &label);
-    if let Some(gs) = &prob.galerkin {
-        galerkin_json(&mut out, gs, &prob.program, &res, &opts)?;
-        if let Some(o) = galerkin {
-            let capped = crackdamp::galerkin::capped_cracks(&gs.layout, o.modes);
-            if !capped.is_empty() {
-                eprintln!(
-                    "note: cracks {capped:?} reached {} modes, the cap of --modes auto: their truncation error may exceed --mode-tol",
-                    crackdamp::galerkin::MAX_MODES
-                );
-            }
-            out["modes_capped"] = serde_json::json!(capped);
+    let mut crack_level = None;
+    if let (Some(gs), Some(o)) = (&prob.galerkin, galerkin) {
+        let rep =
+            CrackLevelCycle::new(gs, &prob.program, &res, &opts.exact, o.modes).map_err(|f| CliError {
+                code: EXIT_SOLVER,
+                message: format!("the replay of the steady cycle for partial slip failed: {f:?}"),
+            })?;
+        if !rep.modes_capped.is_empty() {
+            eprintln!(
+                "note: cracks {:?} reached {} modes, the cap of --modes auto: their truncation error may exceed --mode-tol",
+                rep.modes_capped,
+                crackdamp::galerkin::MAX_MODES
+            );
         }
+        rep.write_into(&mut out);
+        crack_level = Some(rep);
     }
-    Ok((res, out, label))
+    Ok(DenseRun {
+        res,
+        out,
+        label,
+        crack_level,
+        w_star_factor: prob.w_star_factor,
+    })
 }
 
-/// Turn the node-level JSON of a run on the higher-order model's node system into the
-/// crack-level report ([`crackdamp::galerkin::CrackCycleReport`]): `beta`, `per_crack`
-/// and `state_at_g1` become per crack (`W_j` summed over the crack's nodes, a crack active
-/// if any of its nodes is, mean jumps); the node values move to `per_node` and
-/// `node_state_at_g1`; `modes`, `nodes_active_fraction`, `partial_slip_cracks` and
-/// `partial_contact_cracks` are added.
-fn galerkin_json(
-    out: &mut serde_json::Value,
-    gs: &GalerkinSystem,
-    program: &LoadProgram,
-    res: &CycleResult,
-    opts: &CycleOptions,
-) -> Result<(), CliError> {
-    let rep = crack_report(gs, program, res, &opts.exact).map_err(|f| CliError {
-        code: EXIT_SOLVER,
-        message: format!("the replay of the steady cycle for partial slip failed: {f:?}"),
-    })?;
-    out["per_node"] = out["per_crack"].take();
-    out["per_node"]["crack"] = serde_json::json!(gs.node_crack);
-    out["node_state_at_g1"] = out["state_at_g1"].take();
-    out["state_at_g1"] = serde_json::json!({"v": rep.mean_slip_at_g1, "w": rep.mean_opening_at_g1});
-    out["per_crack"] = serde_json::json!({"W": rep.per_crack, "active": rep.active});
-    out["beta"] = serde_json::json!(rep.beta);
-    out["model"] = serde_json::json!("galerkin");
-    out["projection"] = serde_json::json!(gs.projection);
-    out["modes"] = serde_json::json!(rep.modes);
-    out["nodes"] = serde_json::json!(gs.n_nodes());
-    out["nodes_active_fraction"] = serde_json::json!(rep.nodes_active_fraction);
-    out["partial_slip_cracks"] = serde_json::json!(rep.partial_slip_cracks);
-    out["partial_contact_cracks"] = serde_json::json!(rep.partial_contact_cracks);
-    out["steady_cycle_replayed"] = serde_json::json!(rep.steady_cycle_replayed);
-    Ok(())
+/// A finished dense run ([`dense_run`]).
+struct DenseRun {
+    res: CycleResult,
+    out: serde_json::Value,
+    label: String,
+    /// The higher-order model's crack-level report.
+    crack_level: Option<CrackLevelCycle>,
+    w_star_factor: Option<f64>,
 }
 
 fn run_dense(a: &Args, cracks: Option<CrackSet>, method: CycleMethod, reason: Option<String>) -> CmdResult {
-    let model = a.model.model()?;
-    let compare = if a.model.compare_models {
-        let other = match model {
-            CrackModel::FirstOrder => CrackModel::Galerkin(a.model.galerkin_options()?),
-            CrackModel::Galerkin(_) => CrackModel::FirstOrder,
-        };
-        Some(dense_run(a, cracks.clone(), method, other, false)?)
-    } else {
-        None
+    let selection = a.model.selection()?;
+    let compared = match selection.compared() {
+        Some(other) => Some(dense_run(a, cracks.clone(), method, other, false)?),
+        None => None,
     };
-    let (res, mut out, label) = dense_run(a, cracks, method, model, true)?;
+    let mut main = dense_run(a, cracks, method, selection.model, true)?;
     if let Some(r) = reason {
-        out["method_reason"] = serde_json::json!(r);
+        main.out["method_reason"] = serde_json::json!(r);
     }
-    if let Some((other_res, other_out, _)) = &compare {
-        let (fo, g) = match model {
-            CrackModel::FirstOrder => (&out, other_out),
-            CrackModel::Galerkin(_) => (other_out, &out),
+    let mut compared_failed = false;
+    if let Some(other) = &compared {
+        let (fo, g) = match selection.model {
+            CrackModel::FirstOrder => (&main, other),
+            CrackModel::Galerkin(_) => (other, &main),
         };
-        let values: Vec<(&str, Option<f64>, Option<f64>)> = ["W", "W_star", "beta"]
-            .iter()
-            .map(|k| (*k, fo[*k].as_f64(), g[*k].as_f64()))
-            .collect();
-        let extra = serde_json::json!({"modes": g["modes"], "status": g["status"], "partial_slip_cracks": g["partial_slip_cracks"]});
-        let mut cmp = compare_json(&values, extra);
-        cmp["first_order"]["status"] = fo["status"].clone();
-        out["compare_models"] = cmp;
-        if !other_res.converged || other_res.unverified_events > 0 {
-            out["compare_models"]["note"] =
-                serde_json::json!("the compared run has no guaranteed steady state (see its status)");
-        }
+        let report = g
+            .crack_level
+            .as_ref()
+            .expect("the higher-order run has its report");
+        let cmp = ModelComparison::cycle(&fo.res, &g.res, report, main.w_star_factor, &selection.model);
+        compared_failed = !cmp.compared_guaranteed();
+        main.out["compare_models"] = serde_json::to_value(&cmp).expect("serialisable");
     }
-    let code = report(a, &res, &out, &label)?;
-    match &compare {
-        Some((r, _, _)) if code == ExitCode::SUCCESS && (!r.converged || r.unverified_events > 0) => {
+    let code = report(a, &main.res, &main.out, &main.label)?;
+    match &compared {
+        Some(other) if code == ExitCode::SUCCESS && compared_failed => {
             eprintln!(
                 "crackdamp: the compared model's run did not reach a guaranteed steady state ({:?})",
-                r.status
+                other.res.status
             );
             Ok(ExitCode::from(EXIT_SOLVER))
         }

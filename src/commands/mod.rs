@@ -448,6 +448,15 @@ impl ModelArgs {
         }
     }
 
+    /// The model reported, the compared one, and the higher-order settings (validated).
+    pub fn selection(&self) -> Result<crackdamp::galerkin::ModelSelection, CliError> {
+        Ok(crackdamp::galerkin::ModelSelection {
+            model: self.model()?,
+            galerkin: self.galerkin_options()?,
+            compare_models: self.compare_models,
+        })
+    }
+
     /// True if the higher-order model runs (`--model galerkin`, or `--compare-models`).
     pub fn needs_galerkin(&self) -> bool {
         self.model == ModelArg::Galerkin || self.compare_models
@@ -466,18 +475,13 @@ impl ModelArgs {
     /// The settings of the higher-order model from `--modes` and `--mode-tol` (validated;
     /// also for `--compare-models` with `--model first-order`).
     pub fn galerkin_options(&self) -> Result<crackdamp::galerkin::GalerkinOptions, CliError> {
-        use crackdamp::galerkin::{GalerkinOptions, ModeChoice};
-        let modes = if self.modes.trim().eq_ignore_ascii_case("auto") {
-            ModeChoice::Auto { tol: self.mode_tol }
-        } else {
-            let m: usize = self.modes.trim().parse().map_err(|_| {
-                CliError::input(format!(
-                    "--modes: expected a whole number ≥ 1 or `auto`, got `{}`",
-                    self.modes
-                ))
-            })?;
-            ModeChoice::Fixed(m)
-        };
+        use crackdamp::galerkin::GalerkinOptions;
+        let modes = crackdamp::galerkin::parse_modes(&self.modes, self.mode_tol).ok_or_else(|| {
+            CliError::input(format!(
+                "--modes: expected a whole number ≥ 1 or `auto`, got `{}`",
+                self.modes
+            ))
+        })?;
         let opts = GalerkinOptions {
             modes,
             ..Default::default()
@@ -485,32 +489,4 @@ impl ModelArgs {
         opts.validate()?;
         Ok(opts)
     }
-}
-
-/// The `compare_models` object: `{"first_order": {..}, "galerkin": {..}, "relative_difference": {..}}`
-/// for the named values (first-order value, converged value).
-pub fn compare_json(
-    values: &[(&str, Option<f64>, Option<f64>)],
-    galerkin_extra: serde_json::Value,
-) -> serde_json::Value {
-    let mut fo = serde_json::Map::new();
-    let mut g = serde_json::Map::new();
-    let mut d = serde_json::Map::new();
-    for (name, a, b) in values {
-        fo.insert((*name).into(), serde_json::json!(a));
-        g.insert((*name).into(), serde_json::json!(b));
-        d.insert(
-            (*name).into(),
-            serde_json::json!(crackdamp::galerkin::relative_difference(*a, *b)),
-        );
-    }
-    if let serde_json::Value::Object(extra) = galerkin_extra {
-        g.extend(extra);
-    }
-    serde_json::json!({
-        "first_order": fo,
-        "galerkin": g,
-        "relative_difference": d,
-        "definition": "relative_difference = (first_order - galerkin) / |galerkin|; null if undefined",
-    })
 }

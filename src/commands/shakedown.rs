@@ -7,10 +7,10 @@ use super::{
     CliError, CmdResult, EXIT_SOLVER, MaterialArgs, SystemArgs, check_scalar, friction_and_loads, print_json,
     read_cracks,
 };
-use super::{CouplingArg, ModelArgs, compare_json};
+use super::{CouplingArg, ModelArgs};
 use crackdamp::ensemble::{initial_slips, run_ensemble, summarise};
 use crackdamp::error::InputError;
-use crackdamp::galerkin::{CrackModel, GalerkinSystem};
+use crackdamp::galerkin::{CrackModel, GalerkinSystem, ModelComparison};
 use crackdamp::geometry::CrackSet;
 use crackdamp::loading::LoadCase;
 use crackdamp::material::Material;
@@ -211,6 +211,8 @@ fn first_order_bounds(
 pub fn run(a: &Args) -> CmdResult {
     let mut extra: Option<serde_json::Value> = None;
     let mut compared: Option<ShakedownBounds> = None;
+    // The higher-order model's modes per crack, when it runs.
+    let mut galerkin_modes: Vec<usize> = Vec::new();
     if a.input.system.is_some() && a.model.needs_galerkin() {
         return Err(CliError::input(
             "--model galerkin and --compare-models need a crack CSV (a bare --system has no cracks to carry modes)",
@@ -243,7 +245,7 @@ pub fn run(a: &Args) -> CmdResult {
             }
             CrackModel::FirstOrder => {
                 let (g, gs) = galerkin_bounds(a, &set, &case, &material)?;
-                extra = Some(serde_json::json!({"modes": gs.layout.all_modes()}));
+                galerkin_modes = gs.layout.all_modes().to_vec();
                 compared = Some(g);
                 first_order_bounds(a, &set, &case, &material)?
             }
@@ -252,6 +254,7 @@ pub fn run(a: &Args) -> CmdResult {
                     compared = Some(first_order_bounds(a, &set, &case, &material)?.0);
                 }
                 let (b, gs) = galerkin_bounds(a, &set, &case, &material)?;
+                galerkin_modes = gs.layout.all_modes().to_vec();
                 extra = Some(serde_json::json!({
                     "model": "galerkin",
                     "modes": gs.layout.all_modes(),
@@ -269,18 +272,7 @@ pub fn run(a: &Args) -> CmdResult {
         } else {
             (&b, other)
         };
-        let modes = extra
-            .as_ref()
-            .map_or(serde_json::Value::Null, |e| e["modes"].clone());
-        let mut c = compare_json(
-            &[
-                ("lambda1", fo.lambda1, g.lambda1),
-                ("lambda2", fo.lambda2, g.lambda2),
-            ],
-            serde_json::json!({"modes": modes, "status": g.status}),
-        );
-        c["first_order"]["status"] = serde_json::json!(fo.status);
-        c
+        serde_json::to_value(ModelComparison::shakedown(fo, g, &galerkin_modes)).expect("serialisable")
     });
     let mut verify = Vec::new();
     if let Some(sys) = sys.as_ref().filter(|_| a.verify > 0) {

@@ -19,8 +19,16 @@
 //! The pieces are found by replaying one cycle from the converged state at the first
 //! vertex with the exact solver ([`replay_steady_cycle`]): the state there repeats, so
 //! the replay is the steady cycle. Cost: one more cycle.
+//!
+//! [`CrackLevelCycle`] is that report in the form of a cycle result's fields (the CLI's
+//! `cycle --json` and the Python package's `CycleResult`): the crack-level values under
+//! the keys of a first-order run, the node values under `per_node`. The elastic solve's
+//! report of either model is [`ElasticReport`].
 
-use super::GalerkinSystem;
+mod elastic_report;
+pub use elastic_report::*;
+
+use super::{GalerkinSystem, ModeChoice, Projection};
 use crate::solver::cycle::{CycleResult, LoadProgram};
 use crate::solver::exact::{Exact, ExactOptions};
 use crate::solver::{Evolver, NodeState, SegmentFailure, TraceRow};
@@ -59,6 +67,135 @@ pub struct CrackCycleReport {
     /// Whether the steady cycle was replayed for the partial slip and contact (only for a
     /// converged run; otherwise both lists are empty).
     pub steady_cycle_replayed: bool,
+}
+
+/// Per-crack values of the last cycle at crack level.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CrackValues {
+    /// `W_j`: the last cycle's dissipation summed over the crack's nodes.
+    #[serde(rename = "W")]
+    pub w: Vec<f64>,
+    /// Any of the crack's nodes active in the last cycle.
+    pub active: Vec<bool>,
+}
+
+/// Per-node values of the last cycle (a first-order run's `per_crack`, one entry per node)
+/// and the crack of every node.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct NodeValues {
+    /// Dissipation of the node in the last cycle.
+    #[serde(rename = "W")]
+    pub w: Vec<f64>,
+    /// Total variation of the node's slip over the last cycle.
+    pub slip_variation: Vec<f64>,
+    /// Largest opening of the node over the last cycle.
+    pub max_opening: Vec<f64>,
+    /// Active in the last cycle (the protocol's rule).
+    pub active: Vec<bool>,
+    /// The crack of the node (0-based).
+    pub crack: Vec<usize>,
+}
+
+/// Slips and openings (per crack or per node).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Jumps {
+    /// Slips.
+    pub v: Vec<f64>,
+    /// Openings.
+    pub w: Vec<f64>,
+}
+
+/// The fields of a cycle result on the higher-order model's node system seen crack by
+/// crack ([`CrackCycleReport`]): `beta`, `per_crack` and `state_at_g1` are per crack
+/// (replacing the node-level values a first-order run reports under these keys), the node
+/// values are under `per_node` and `node_state_at_g1`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CrackLevelCycle {
+    /// `galerkin`.
+    pub model: &'static str,
+    /// The projection of the mode stiffness.
+    pub projection: Projection,
+    /// Modes (and nodes) per crack.
+    pub modes: Vec<usize>,
+    /// Number of nodes `Σ M_j`.
+    pub nodes: usize,
+    /// Cracks where `modes = auto` stopped at its cap ([`super::capped_cracks`]).
+    pub modes_capped: Vec<usize>,
+    /// Fraction of cracks with an active node.
+    pub beta: f64,
+    /// `W_j` and activity per crack.
+    pub per_crack: CrackValues,
+    /// Mean slip and opening of every crack at the first vertex.
+    pub state_at_g1: Jumps,
+    /// The node-level values of the run.
+    pub per_node: NodeValues,
+    /// The node jumps at the first vertex.
+    pub node_state_at_g1: Jumps,
+    /// Fraction of active nodes.
+    pub nodes_active_fraction: f64,
+    /// Cracks with partial slip in the steady cycle and how long it lasts.
+    pub partial_slip_cracks: Vec<CrackFraction>,
+    /// Cracks partly open and partly closed in the steady cycle and how long.
+    pub partial_contact_cracks: Vec<CrackFraction>,
+    /// Whether the steady cycle was replayed for partial slip and contact.
+    pub steady_cycle_replayed: bool,
+}
+
+impl CrackLevelCycle {
+    /// The crack-level fields of cycle `res` run on `gs` along `program` ([`crack_report`],
+    /// which replays a converged steady cycle with the `exact` settings); `modes` is the
+    /// mode choice the layout came from (for `modes_capped`).
+    pub fn new(
+        gs: &GalerkinSystem,
+        program: &LoadProgram,
+        res: &CycleResult,
+        exact: &ExactOptions,
+        modes: ModeChoice,
+    ) -> Result<Self, SegmentFailure> {
+        let rep = crack_report(gs, program, res, exact)?;
+        let split = gs.n_nodes().min(res.state_at_g1.len());
+        Ok(CrackLevelCycle {
+            model: "galerkin",
+            projection: gs.projection,
+            modes: rep.modes,
+            nodes: gs.n_nodes(),
+            modes_capped: super::capped_cracks(&gs.layout, modes),
+            beta: rep.beta,
+            per_crack: CrackValues {
+                w: rep.per_crack,
+                active: rep.active,
+            },
+            state_at_g1: Jumps {
+                v: rep.mean_slip_at_g1,
+                w: rep.mean_opening_at_g1,
+            },
+            per_node: NodeValues {
+                w: res.node_dissipation.clone(),
+                slip_variation: res.slip_variation.clone(),
+                max_opening: res.max_opening.clone(),
+                active: res.active_last_cycle.clone(),
+                crack: gs.node_crack.clone(),
+            },
+            node_state_at_g1: Jumps {
+                v: res.state_at_g1[..split].to_vec(),
+                w: res.state_at_g1[split..].to_vec(),
+            },
+            nodes_active_fraction: rep.nodes_active_fraction,
+            partial_slip_cracks: rep.partial_slip_cracks,
+            partial_contact_cracks: rep.partial_contact_cracks,
+            steady_cycle_replayed: rep.steady_cycle_replayed,
+        })
+    }
+
+    /// Write these fields into the JSON object of the node-level run (replacing its
+    /// `beta`, `per_crack` and `state_at_g1`).
+    pub fn write_into(&self, out: &mut serde_json::Value) {
+        if let (serde_json::Value::Object(o), serde_json::Value::Object(fields)) =
+            (out, serde_json::to_value(self).expect("serialisable"))
+        {
+            o.extend(fields);
+        }
+    }
 }
 
 /// One straight segment of a replayed cycle: its coordinates, the state at its start and
