@@ -18,6 +18,7 @@ Example::
 from typing import NamedTuple
 
 from ._crackdamp import (
+    DEFAULT_MODE_TOL,
     DEFAULT_SEED,
     CrackdampError,
     CrackSet,
@@ -46,6 +47,7 @@ class Stress(NamedTuple):
 
 
 __all__ = [
+    "DEFAULT_MODE_TOL",
     "DEFAULT_SEED",
     "CrackdampError",
     "CrackSet",

@@ -8,11 +8,14 @@ import numpy.typing as npt
 
 __version__: str
 DEFAULT_SEED: int
+DEFAULT_MODE_TOL: float
 
 ArrayLike = npt.ArrayLike
 StressLike = Union["Stress", Tuple[float, float, float], Sequence[float]]
 PathArg = Union[str, "PathLike[str]"]
 CracksArg = Union["CrackSet", PathArg]
+ModelArg = Literal["first-order", "galerkin"]
+ModesArg = Union[int, Literal["auto"], str]
 
 class CrackdampError(ValueError):
     """Invalid input: the message names the keyword argument, file, line or field."""
@@ -144,6 +147,18 @@ class CycleResult:
     protocol: str
     large_n: Optional[Dict[str, Any]]
     trace: Optional[Dict[str, npt.NDArray[Any]]]
+    model: Literal["first-order", "galerkin"]
+    modes: Optional[List[int]]
+    nodes: Optional[int]
+    projection: Optional[Literal["galerkin", "moment"]]
+    modes_capped: Optional[List[int]]
+    per_node: Optional[Dict[str, npt.NDArray[Any]]]
+    node_state_at_g1: Optional[Dict[str, npt.NDArray[np.float64]]]
+    nodes_active_fraction: Optional[float]
+    partial_slip_cracks: Optional[List[Dict[str, Any]]]
+    partial_contact_cracks: Optional[List[Dict[str, Any]]]
+    steady_cycle_replayed: Optional[bool]
+    compare_models: Optional[Dict[str, Any]]
     def to_dict(self) -> Dict[str, Any]: ...
 
 def generate(
@@ -174,21 +189,33 @@ def stiffness(
     mu: Optional[float] = None,
     nu: Optional[float] = None,
     plane: Optional[str] = None,
+    model: ModelArg = "first-order",
+    modes: ModesArg = "auto",
+    mode_tol: float = 1e-06,
+    compare_models: bool = False,
 ) -> Tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
-    """``(raw K, symmetric Ks)``, each ``(2N, 2N)``."""
+    """``(raw K, symmetric Ks)``, each ``(2N, 2N)``; with ``model="galerkin"`` ``(mode
+    stiffness, node stiffness)``, each ``(2T, 2T)``."""
 
 def elastic(
     cracks: CracksArg,
     stress: StressLike,
     *,
     matrix: Literal["raw", "symmetric"] = "symmetric",
+    faces: Literal["open", "closed"] = "open",
     area: Optional[float] = None,
     material: Optional[Material] = None,
     mu: Optional[float] = None,
     nu: Optional[float] = None,
     plane: Optional[str] = None,
+    model: ModelArg = "first-order",
+    modes: ModesArg = "auto",
+    mode_tol: float = 1e-06,
+    compare_models: bool = False,
 ) -> Result:
-    """Open-crack response: ``v``, ``w``, ``shear_traction``, ``normal_traction`` [, ``compliance``]."""
+    """Elastic response, as ``crackdamp elastic --json``: ``model``, ``faces``, ``v``, ``w``,
+    ``sif``, ``sif_kind`` [, ``modes``, ``shear_traction``, ``normal_traction``,
+    ``compliance``, ``compare``]."""
 
 def uncoupled(
     cracks: CracksArg,
@@ -203,6 +230,10 @@ def uncoupled(
     mu: Optional[float] = None,
     nu: Optional[float] = None,
     plane: Optional[str] = None,
+    model: ModelArg = "first-order",
+    modes: ModesArg = "auto",
+    mode_tol: float = 1e-06,
+    compare_models: bool = False,
 ) -> Result:
     """Eq. (44) summed: ``W``, ``W_star``, ``per_crack``, ``branches``, ``lambda_uncoupled``, ..."""
 
@@ -230,6 +261,10 @@ def cycle(
     mu: Optional[float] = None,
     nu: Optional[float] = None,
     plane: Optional[str] = None,
+    model: ModelArg = "first-order",
+    modes: ModesArg = "auto",
+    mode_tol: float = 1e-06,
+    compare_models: bool = False,
 ) -> CycleResult:
     """Steady-cycle dissipation, as ``crackdamp cycle``; releases the GIL, honours Ctrl-C."""
 
@@ -252,6 +287,10 @@ def shakedown(
     mu: Optional[float] = None,
     nu: Optional[float] = None,
     plane: Optional[str] = None,
+    model: ModelArg = "first-order",
+    modes: ModesArg = "auto",
+    mode_tol: float = 1e-06,
+    compare_models: bool = False,
 ) -> Result:
     """Shakedown bounds, as ``crackdamp shakedown --json`` (``lambda1``, ``lambda2``, ``status``, ...)."""
 

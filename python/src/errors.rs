@@ -23,7 +23,6 @@ const FIELD_KEYWORDS: &[(&str, &str)] = &[
     ("f", "friction"),
     ("lambda", "lambda_"),
     ("steps_per_segment", "steps"),
-    ("model", "method"),
     ("ss_tol", "tol"),
     ("v0", "init"),
     ("width", "box"),

@@ -14,6 +14,7 @@ pub mod convert;
 mod cracks;
 mod cycle;
 pub mod errors;
+mod model;
 mod record;
 mod study;
 mod system;
@@ -26,6 +27,7 @@ fn _crackdamp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("CrackdampError", m.py().get_type::<errors::CrackdampError>())?;
     m.add("DEFAULT_SEED", cycle::DEFAULT_SEED)?;
+    m.add("DEFAULT_MODE_TOL", crackdamp::galerkin::DEFAULT_MODE_TOL)?;
     m.add_class::<cracks::PyCrackSet>()?;
     m.add_class::<cracks::PyMaterial>()?;
     m.add_class::<cracks::PyLoadCase>()?;

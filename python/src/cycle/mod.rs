@@ -11,7 +11,11 @@ pub use result::PyCycleResult;
 use crate::convert::{Matrix, Vector, fixed_rows, vec_from};
 use crate::cracks::{PyLoadCase, PyMaterial, case_from, cracks_from, material_from};
 use crate::errors::{OrPy, error, invalid};
+use crate::model::selection_from;
 use crate::system::{PySystem, coupling_from};
+use crackdamp::galerkin::{
+    CrackLevelCycle, CrackModel, GalerkinSystem, ModeChoice, ModelComparison, ModelSelection, choose_layout,
+};
 use crackdamp::geometry::CrackSet;
 use crackdamp::large_n::{LargeOptions, LargeSettings, run_large_case};
 use crackdamp::loading::{LoadCase, Stress};
@@ -20,8 +24,9 @@ use crackdamp::solver::auto::{CycleInput, CycleMethod, available_bytes, resolve_
 use crackdamp::solver::cycle::{CycleOptions, CycleResult, LoadProgram, Method, Scales, StressPath};
 use crackdamp::solver::init::{SlipSampler, read_initial_slips};
 use crackdamp::solver::{NoTrace, TraceRow};
-use crackdamp::system::FrictionSystem;
+use crackdamp::system::{Coupling, FrictionSystem};
 use interrupt::run_dense_interruptible;
+use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use rand::SeedableRng;
 use std::path::PathBuf;
@@ -183,9 +188,14 @@ fn finish(
         method_reason,
         trace,
         large_n: None,
+        crack_level: None,
+        compare_models: None,
     })
 }
 
+/// A dense run of `sys` along `program`; on the higher-order model's node system `gs`
+/// (whose `system` is `sys`) also its crack-level report.
+#[allow(clippy::too_many_arguments)]
 fn run_dense(
     py: Python<'_>,
     a: &CycleArgs,
@@ -194,6 +204,8 @@ fn run_dense(
     method: CycleMethod,
     w_star_factor: Option<f64>,
     reason: Option<String>,
+    galerkin: Option<(&GalerkinSystem, ModeChoice)>,
+    want_trace: bool,
 ) -> PyResult<PyCycleResult> {
     Scales::new(&sys, &program).py()?;
     let opts = CycleOptions {
@@ -208,21 +220,112 @@ fn run_dense(
     opts.validate().py()?;
     let v0 = initial_slips(a, &sys)?;
     let n = sys.n();
-    let want_trace = a.trace;
-    let (res, raised, rows) = py.detach(|| {
+    let (res, raised, rows, crack_level) = py.detach(|| {
         let mut rows: Vec<TraceRow> = Vec::new();
         let (res, raised) = if want_trace {
             run_dense_interruptible(&sys, &program, v0.as_deref(), &opts, &mut rows)
         } else {
             run_dense_interruptible(&sys, &program, v0.as_deref(), &opts, &mut NoTrace)
         };
-        (res, raised, want_trace.then_some(rows))
+        let crack_level = match (&raised, galerkin) {
+            (None, Some((gs, modes))) => Some(CrackLevelCycle::new(gs, &program, &res, &opts.exact, modes)),
+            _ => None,
+        };
+        (res, raised, want_trace.then_some(rows), crack_level)
     });
     let label = match opts.method {
         Method::Exact => "exact".to_string(),
         Method::Incremental(s) => format!("incremental ({s} steps per segment)"),
     };
-    finish(res, raised, (n, w_star_factor, label, reason), rows)
+    let mut out = finish(res, raised, (n, w_star_factor, label, reason), rows)?;
+    if let Some(rep) = crack_level {
+        let rep = rep.map_err(|f| {
+            PyRuntimeError::new_err(format!(
+                "the replay of the steady cycle for partial slip failed: {f:?}"
+            ))
+        })?;
+        crate::model::warn_capped(py, &rep.modes_capped)?;
+        out.crack_level = Some(rep);
+    }
+    Ok(out)
+}
+
+/// One dense run of `model` on the crack-set problem `ci` (the trace only if `want_trace`).
+fn run_model(
+    py: Python<'_>,
+    a: &CycleArgs,
+    ci: &CrackInput,
+    coupling: Coupling,
+    model: CrackModel,
+    method: (CycleMethod, Option<String>),
+    want_trace: bool,
+) -> PyResult<PyCycleResult> {
+    let factor = ci.mat.w_star(1.0, ci.case.p0, ci.set.mean_a());
+    let (method, reason) = method;
+    match model {
+        CrackModel::FirstOrder => {
+            let sys = py
+                .detach(|| FrictionSystem::from_load_case(&ci.set, &ci.mat, &ci.case, coupling))
+                .py()?;
+            let program = match &ci.path {
+                Some(path) => LoadProgram::stress_path(&ci.set, path, a.lambda).py()?,
+                None => LoadProgram::proportional(&sys, a.lambda),
+            };
+            run_dense(
+                py,
+                a,
+                sys,
+                program,
+                method,
+                Some(factor),
+                reason,
+                None,
+                want_trace,
+            )
+        }
+        CrackModel::Galerkin(o) => {
+            let gs = py
+                .detach(|| GalerkinSystem::from_load_case(&ci.set, &ci.mat, &ci.case, &o, coupling))
+                .py()?;
+            let program = match &ci.path {
+                Some(path) => gs.stress_path(&ci.set, path, a.lambda).py()?,
+                None => LoadProgram::proportional(&gs.system, a.lambda),
+            };
+            let sys = gs.system.clone();
+            let g = Some((&gs, o.modes));
+            run_dense(py, a, sys, program, method, Some(factor), reason, g, want_trace)
+        }
+    }
+}
+
+/// The dense run of `sel.model` and, with `compare_models`, the other model's run and
+/// the comparison ([`ModelComparison::cycle`]).
+fn run_selection(
+    py: Python<'_>,
+    a: &CycleArgs,
+    ci: &CrackInput,
+    coupling: Coupling,
+    sel: &ModelSelection,
+    method: (CycleMethod, Option<String>),
+) -> PyResult<PyCycleResult> {
+    let compared = match sel.compared() {
+        Some(other) => Some(run_model(py, a, ci, coupling, other, method.clone(), false)?),
+        None => None,
+    };
+    let mut main = run_model(py, a, ci, coupling, sel.model, method, a.trace)?;
+    if let Some(other) = &compared {
+        let (fo, g) = match sel.model {
+            CrackModel::FirstOrder => (&main, other),
+            CrackModel::Galerkin(_) => (other, &main),
+        };
+        let report = g
+            .crack_level
+            .as_ref()
+            .expect("the higher-order run has its report");
+        let cmp = ModelComparison::cycle(&fo.res, &g.res, report, main.w_star_factor, &sel.model);
+        main.compare_models = Some(cmp);
+    }
+    Ok(main)
 }
 
 fn run_large_n(
@@ -278,7 +381,8 @@ fn memory(requested: CycleMethod) -> Option<u64> {
     cracks = None, *, system = None, friction = None, s0 = None, s1 = None, p0 = None, case = None,
     path = None, lambda_ = 1.0, init = None, seed = None, max_cycles = 200, tol = None,
     method = "auto", steps = None, eps = None, coupling = None, trace = false,
-    material = None, mu = None, nu = None, plane = None
+    material = None, mu = None, nu = None, plane = None,
+    model = "first-order", modes = ModesArg::auto(), mode_tol = 1e-6, compare_models = false
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn cycle(
@@ -305,8 +409,13 @@ pub fn cycle(
     mu: Option<f64>,
     nu: Option<f64>,
     plane: Option<&str>,
+    model: &str,
+    modes: ModesArg,
+    mode_tol: f64,
+    compare_models: bool,
 ) -> PyResult<PyCycleResult> {
     crackdamp::solver::cycle::check_lambda(lambda_).py()?;
+    let sel = selection_from(model, modes.0.bind(py), mode_tol, compare_models)?;
     let a = CycleArgs {
         lambda: lambda_,
         init: init_from(init)?,
@@ -321,6 +430,11 @@ pub fn cycle(
     if let Some(system) = system {
         if cracks.is_some() {
             return Err(error("cracks cannot be used with system: give one of them"));
+        }
+        if sel.needs_galerkin() {
+            return Err(error(
+                "model galerkin and compare_models need a crack set (a bare system has no cracks to carry modes)",
+            ));
         }
         let not_with_system = [
             (
@@ -358,7 +472,17 @@ pub fn cycle(
         check_applicable(&a, choice.method, choice.reason.as_deref())?;
         let sys = system.sys.clone();
         let program = LoadProgram::proportional(&sys, a.lambda);
-        return run_dense(py, &a, sys, program, choice.method, None, choice.reason);
+        return run_dense(
+            py,
+            &a,
+            sys,
+            program,
+            choice.method,
+            None,
+            choice.reason,
+            None,
+            trace,
+        );
     }
     let cracks = cracks.ok_or_else(|| error("cracks is required (or system)"))?;
     let set = cracks_from(cracks)?;
@@ -398,26 +522,50 @@ pub fn cycle(
             path: None,
         },
     };
+    // The method policy sees the node count of the higher-order model.
+    let n = if sel.needs_galerkin() {
+        let layout = choose_layout(&ci.set, &ci.mat, sel.galerkin_options().modes, coupling).py()?;
+        layout.total().max(ci.set.len())
+    } else {
+        ci.set.len()
+    };
     let input = CycleInput {
-        n: ci.set.len(),
+        n,
         bare_system: false,
-        uncoupled: coupling == crackdamp::system::Coupling::None,
+        uncoupled: coupling == Coupling::None,
         random_init: matches!(a.init, Init::Random),
         trace,
-        higher_order: false,
+        higher_order: sel.needs_galerkin(),
     };
     let choice = resolve_cycle_method(requested, &input, memory(requested)).py()?;
     check_applicable(&a, choice.method, choice.reason.as_deref())?;
     if choice.method == CycleMethod::LargeN {
         return run_large_n(py, &a, ci, choice.reason);
     }
-    let sys = py
-        .detach(|| FrictionSystem::from_load_case(&ci.set, &ci.mat, &ci.case, coupling))
-        .py()?;
-    let program = match &ci.path {
-        Some(path) => LoadProgram::stress_path(&ci.set, path, a.lambda).py()?,
-        None => LoadProgram::proportional(&sys, a.lambda),
-    };
-    let factor = ci.mat.w_star(1.0, ci.case.p0, ci.set.mean_a());
-    run_dense(py, &a, sys, program, choice.method, Some(factor), choice.reason)
+    run_selection(py, &a, &ci, coupling, &sel, (choice.method, choice.reason))
+}
+
+/// The `modes` keyword: a whole number or a text (`"auto"`), checked by
+/// [`selection_from`].
+pub struct ModesArg(pub Py<PyAny>);
+
+impl ModesArg {
+    /// `"auto"`, the default.
+    pub fn auto() -> Self {
+        ModesArg(Python::attach(|py| {
+            crate::model::DEFAULT_MODES
+                .into_pyobject(py)
+                .expect("a str converts")
+                .into_any()
+                .unbind()
+        }))
+    }
+}
+
+impl<'a, 'py> FromPyObject<'a, 'py> for ModesArg {
+    type Error = PyErr;
+
+    fn extract(ob: pyo3::Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
+        Ok(ModesArg(ob.to_owned().unbind()))
+    }
 }

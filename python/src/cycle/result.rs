@@ -1,6 +1,7 @@
 //! `CycleResult`: the result object of `cycle`, its fields as attributes.
 
 use crate::convert::{json_to_py, slice_to_py, trace_to_py};
+use crackdamp::galerkin::{CrackLevelCycle, ModelComparison};
 use crackdamp::solver::TraceRow;
 use crackdamp::solver::cycle::{CycleResult, PROTOCOL};
 use numpy::PyArray1;
@@ -25,6 +26,28 @@ pub struct PyCycleResult {
     pub(super) trace: Option<Vec<TraceRow>>,
     /// The large-N settings of a large-N run.
     pub(super) large_n: Option<serde_json::Value>,
+    /// The crack-level report of a run on the higher-order model.
+    pub(super) crack_level: Option<CrackLevelCycle>,
+    /// The comparison with the other model (`compare_models=True`).
+    pub(super) compare_models: Option<ModelComparison>,
+}
+
+impl PyCycleResult {
+    /// A serialisable field as Python objects (`None` when absent).
+    fn field<'py, T: serde::Serialize>(py: Python<'py>, v: Option<&T>) -> PyResult<Bound<'py, PyAny>> {
+        match v {
+            Some(v) => json_to_py(py, &serde_json::to_value(v).expect("serialisable")),
+            None => Ok(py.None().into_bound(py)),
+        }
+    }
+
+    /// `{"v": .., "w": ..}` as NumPy arrays.
+    fn jumps<'py>(py: Python<'py>, v: &[f64], w: &[f64]) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        d.set_item("v", slice_to_py(py, v))?;
+        d.set_item("w", slice_to_py(py, w))?;
+        Ok(d)
+    }
 }
 
 #[pymethods]
@@ -38,10 +61,16 @@ impl PyCycleResult {
             .and_then(|v| v.as_str().map(str::to_string))
             .unwrap_or_default()
     }
-    /// True when the answer is guaranteed: converged with no unverified rate problem.
+    /// True when the answer is guaranteed: converged with no unverified rate problem
+    /// (and, with `compare_models=True`, the same for the compared model's run).
     #[getter]
     fn guaranteed(&self) -> bool {
-        self.res.converged && self.res.unverified_events == 0
+        self.res.converged
+            && self.res.unverified_events == 0
+            && self
+                .compare_models
+                .as_ref()
+                .is_none_or(ModelComparison::compared_guaranteed)
     }
     /// Dissipation of the last full cycle W (None if none completed).
     #[getter(W)]
@@ -56,10 +85,11 @@ impl PyCycleResult {
             _ => None,
         }
     }
-    /// Fraction β of cracks active in the last cycle.
+    /// Fraction β of cracks active in the last cycle (on the higher-order model: cracks
+    /// with an active node).
     #[getter]
     fn beta(&self) -> f64 {
-        self.res.beta
+        self.crack_level.as_ref().map_or(self.res.beta, |c| c.beta)
     }
     /// Completed cycles.
     #[getter]
@@ -86,20 +116,28 @@ impl PyCycleResult {
     fn w_initial(&self) -> f64 {
         self.res.w_initial
     }
-    /// `{"v": (N,), "w": (N,)}` at the first vertex (g = 1) at the end.
+    /// `{"v": (N,), "w": (N,)}` at the first vertex (g = 1) at the end (on the
+    /// higher-order model the cracks' mean jumps; the node jumps are `node_state_at_g1`).
     #[getter]
     fn state_at_g1<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        if let Some(c) = &self.crack_level {
+            return Self::jumps(py, &c.state_at_g1.v, &c.state_at_g1.w);
+        }
         let split = self.n.min(self.res.state_at_g1.len());
-        let d = PyDict::new(py);
-        d.set_item("v", slice_to_py(py, &self.res.state_at_g1[..split]))?;
-        d.set_item("w", slice_to_py(py, &self.res.state_at_g1[split..]))?;
-        Ok(d)
+        Self::jumps(py, &self.res.state_at_g1[..split], &self.res.state_at_g1[split..])
     }
     /// Per crack (0-based) over the last cycle: `W` (W_j, not normalised, summing to W),
-    /// `slip_variation`, `max_opening`, `active` (bool).
+    /// `slip_variation`, `max_opening`, `active` (bool). On the higher-order model `W`
+    /// (summed over the crack's nodes) and `active` (any node active); the node values are
+    /// `per_node`.
     #[getter]
     fn per_crack<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
+        if let Some(c) = &self.crack_level {
+            d.set_item("W", slice_to_py(py, &c.per_crack.w))?;
+            d.set_item("active", slice_to_py(py, &c.per_crack.active))?;
+            return Ok(d);
+        }
         d.set_item("W", slice_to_py(py, &self.res.node_dissipation))?;
         d.set_item("slip_variation", slice_to_py(py, &self.res.slip_variation))?;
         d.set_item("max_opening", slice_to_py(py, &self.res.max_opening))?;
@@ -162,6 +200,83 @@ impl PyCycleResult {
     fn large_n<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
         self.large_n.as_ref().map(|v| json_to_py(py, v)).transpose()
     }
+    /// The crack model: "first-order" or "galerkin".
+    #[getter]
+    fn model(&self) -> &'static str {
+        self.crack_level.as_ref().map_or("first-order", |c| c.model)
+    }
+    /// Modes (and nodes) per crack of the higher-order model (None on the first-order model).
+    #[getter]
+    fn modes<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        Self::field(py, self.crack_level.as_ref().map(|c| &c.modes))
+    }
+    /// Number of nodes Σ M_j of the higher-order model (None on the first-order model).
+    #[getter]
+    fn nodes(&self) -> Option<usize> {
+        self.crack_level.as_ref().map(|c| c.nodes)
+    }
+    /// The projection of the mode stiffness ("galerkin" or "moment"; None on the
+    /// first-order model).
+    #[getter]
+    fn projection<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        Self::field(py, self.crack_level.as_ref().map(|c| &c.projection))
+    }
+    /// Cracks where `modes="auto"` stopped at its cap (None on the first-order model).
+    #[getter]
+    fn modes_capped<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        Self::field(py, self.crack_level.as_ref().map(|c| &c.modes_capped))
+    }
+    /// Per node of the higher-order model: `W`, `slip_variation`, `max_opening`, `active`,
+    /// `crack` (None on the first-order model).
+    #[getter]
+    fn per_node<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let Some(c) = &self.crack_level else {
+            return Ok(None);
+        };
+        let d = PyDict::new(py);
+        d.set_item("W", slice_to_py(py, &c.per_node.w))?;
+        d.set_item("slip_variation", slice_to_py(py, &c.per_node.slip_variation))?;
+        d.set_item("max_opening", slice_to_py(py, &c.per_node.max_opening))?;
+        d.set_item("active", slice_to_py(py, &c.per_node.active))?;
+        d.set_item("crack", slice_to_py(py, &c.per_node.crack))?;
+        Ok(Some(d))
+    }
+    /// The node jumps `{"v", "w"}` at the first vertex (None on the first-order model).
+    #[getter]
+    fn node_state_at_g1<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        self.crack_level
+            .as_ref()
+            .map(|c| Self::jumps(py, &c.node_state_at_g1.v, &c.node_state_at_g1.w))
+            .transpose()
+    }
+    /// Fraction of active nodes (None on the first-order model).
+    #[getter]
+    fn nodes_active_fraction(&self) -> Option<f64> {
+        self.crack_level.as_ref().map(|c| c.nodes_active_fraction)
+    }
+    /// Cracks with partial slip in the steady cycle, `[{"crack", "fraction"}]` (None on
+    /// the first-order model).
+    #[getter]
+    fn partial_slip_cracks<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        Self::field(py, self.crack_level.as_ref().map(|c| &c.partial_slip_cracks))
+    }
+    /// Cracks partly open and partly closed in the steady cycle (None on the first-order model).
+    #[getter]
+    fn partial_contact_cracks<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        Self::field(py, self.crack_level.as_ref().map(|c| &c.partial_contact_cracks))
+    }
+    /// Whether the steady cycle was replayed for partial slip and contact (None on the
+    /// first-order model).
+    #[getter]
+    fn steady_cycle_replayed(&self) -> Option<bool> {
+        self.crack_level.as_ref().map(|c| c.steady_cycle_replayed)
+    }
+    /// With `compare_models=True`: `first_order`, `galerkin`, `relative_difference` (W,
+    /// W_star, beta), `definition` and `note` (the compared run not guaranteed); else None.
+    #[getter]
+    fn compare_models<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        Self::field(py, self.compare_models.as_ref())
+    }
     /// With `trace=True`: per event `g`, `dissipation` (E,) and `v`, `w`, `Q`, `P`,
     /// `state` (E, N); otherwise None.
     #[getter]
@@ -199,19 +314,44 @@ impl PyCycleResult {
         ] {
             d.set_item(name, slf.getattr(name)?)?;
         }
+        let r = slf.get();
+        if r.crack_level.is_some() {
+            for name in [
+                "model",
+                "projection",
+                "modes",
+                "nodes",
+                "modes_capped",
+                "per_node",
+                "node_state_at_g1",
+                "nodes_active_fraction",
+                "partial_slip_cracks",
+                "partial_contact_cracks",
+                "steady_cycle_replayed",
+            ] {
+                d.set_item(name, slf.getattr(name)?)?;
+            }
+        }
+        if r.compare_models.is_some() {
+            d.set_item("compare_models", slf.getattr("compare_models")?)?;
+        }
+        if r.large_n.is_some() {
+            d.set_item("large_n", slf.getattr("large_n")?)?;
+        }
         Ok(d)
     }
 
     fn __repr__(&self) -> String {
         format!(
-            "CycleResult(status={:?}, W={}, W_star={}, beta={}, cycles={}, events={}, method={:?})",
+            "CycleResult(status={:?}, W={}, W_star={}, beta={}, cycles={}, events={}, method={:?}, model={:?})",
             self.status(),
             show(self.res.w),
             show(self.w_star()),
-            self.res.beta,
+            self.beta(),
             self.res.cycles,
             self.res.events,
-            self.method
+            self.method,
+            self.model()
         )
     }
 }
