@@ -16,6 +16,7 @@ mod cycle;
 pub mod errors;
 mod model;
 mod record;
+mod shakedown;
 mod study;
 mod system;
 
@@ -38,7 +39,7 @@ fn _crackdamp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(analysis::stiffness, m)?)?;
     m.add_function(wrap_pyfunction!(analysis::elastic, m)?)?;
     m.add_function(wrap_pyfunction!(analysis::uncoupled, m)?)?;
-    m.add_function(wrap_pyfunction!(analysis::shakedown, m)?)?;
+    m.add_function(wrap_pyfunction!(shakedown::shakedown, m)?)?;
     m.add_function(wrap_pyfunction!(cycle::cycle, m)?)?;
     m.add_function(wrap_pyfunction!(study::study, m)?)?;
     m.add_function(wrap_pyfunction!(bench::_rust_cycle_seconds, m)?)?;

@@ -123,6 +123,9 @@ pub struct ModelComparison {
     pub note: Option<&'static str>,
 }
 
+/// A compared value: its name, the first-order value, the higher-order value.
+type NamedPair<'a> = (&'a str, Option<f64>, Option<f64>);
+
 /// A run's status as its result serialises it.
 fn status_value(s: impl Serialize) -> serde_json::Value {
     serde_json::to_value(s).expect("statuses serialise")
@@ -131,11 +134,11 @@ fn status_value(s: impl Serialize) -> serde_json::Value {
 impl ModelComparison {
     /// Both sides from `(name, first-order value, higher-order value)` triples and the statuses.
     fn from_values(
-        values: &[(&str, Option<f64>, Option<f64>)],
+        values: &[NamedPair<'_>],
         first_order_status: serde_json::Value,
         galerkin_status: serde_json::Value,
     ) -> Self {
-        let side = |pick: fn(&(&str, Option<f64>, Option<f64>)) -> Option<f64>, status| ComparedModel {
+        let side = |pick: fn(&NamedPair<'_>) -> Option<f64>, status| ComparedModel {
             values: values.iter().map(|v| (v.0.to_string(), pick(v))).collect(),
             status,
             modes: None,
