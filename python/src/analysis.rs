@@ -3,9 +3,8 @@
 
 use crate::convert::{json_to_py, matrix_to_py, slice_to_py};
 use crate::cracks::{PyLoadCase, PyMaterial, case_from, cracks_from, material_from, stress_from};
-use crate::cycle::ModesArg;
 use crate::errors::{OrPy, check_positive, error, input_error, invalid};
-use crate::model::{no_compare, selection_from};
+use crate::model::{ModesArg, no_compare, selection_from};
 use crate::record::Record;
 use crackdamp::elastic::{MatrixKind, OpenCracksError};
 use crackdamp::galerkin::{

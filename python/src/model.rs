@@ -76,3 +76,28 @@ pub fn warn_capped(py: Python<'_>, capped: &[usize]) -> PyResult<()> {
     let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
     PyErr::warn(py, &category, &std::ffi::CString::new(msg).expect("no NUL"), 1)
 }
+
+/// The `modes` keyword: a whole number or a text (`"auto"`), checked by
+/// [`selection_from`].
+pub struct ModesArg(pub Py<PyAny>);
+
+impl ModesArg {
+    /// `"auto"`, the default.
+    pub fn auto() -> Self {
+        ModesArg(Python::attach(|py| {
+            DEFAULT_MODES
+                .into_pyobject(py)
+                .expect("a str converts")
+                .into_any()
+                .unbind()
+        }))
+    }
+}
+
+impl<'a, 'py> FromPyObject<'a, 'py> for ModesArg {
+    type Error = PyErr;
+
+    fn extract(ob: pyo3::Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
+        Ok(ModesArg(ob.to_owned().unbind()))
+    }
+}

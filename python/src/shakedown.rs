@@ -5,9 +5,8 @@
 
 use crate::convert::json_to_py;
 use crate::cracks::{PyLoadCase, PyMaterial, case_from, cracks_from, material_from};
-use crate::cycle::ModesArg;
 use crate::errors::{OrPy, check_positive, error, input_error, invalid};
-use crate::model::selection_from;
+use crate::model::{ModesArg, selection_from};
 use crate::record::Record;
 use crate::system::{PySystem, coupling_from};
 use crackdamp::ensemble::{initial_slips, run_ensemble, summarise};

@@ -8,6 +8,9 @@ every number must be equal exactly (`==` on floats): the CLI prints shortest rou
 decimals and Python's `json` parses them correctly rounded.
 """
 
+import inspect
+import json
+
 import numpy as np
 import pytest
 
@@ -41,10 +44,8 @@ def assert_same(ours, theirs, where="result"):
 
 
 def cycle_dict(r):
-    d = r.to_dict()
-    # The CLI prints `method_reason` only for `method auto` (always here) and `large_n`
-    # only on that method: the same rule.
-    return d
+    """The result as the CLI's JSON object (`to_dict` holds the same keys)."""
+    return r.to_dict()
 
 
 def test_galerkin_cycle_equals_cli(worked_csv, cli_json):
@@ -52,9 +53,8 @@ def test_galerkin_cycle_equals_cli(worked_csv, cli_json):
     r = cd.cycle(worked_csv, lambda_=1.5, model="galerkin", modes=2, **LOAD)
     assert_same(cycle_dict(r), j)
     assert r.model == "galerkin" and list(r.modes) == [2] * 10 and r.nodes == 20
-    assert r.guaranteed
-    # The README's first-order worked example is a different model: its W is not this one.
-    assert r.W != 0.2993051886
+    assert r.guaranteed and r.steady_cycle_replayed
+    assert len(r.per_crack["W"]) == 10 and len(r.per_node["W"]) == 20
 
 
 def test_galerkin_cycle_auto_modes_and_path(worked_csv, cli_json, tmp_path):
@@ -89,8 +89,6 @@ def test_compared_run_not_guaranteed(worked_csv, cli):
     args = [*CLI_LOAD, "--lambda", 0.7, "--compare-models", "--modes", 2, "--max-cycles", 1, "--json"]
     p = cli("cycle", worked_csv, *args)
     assert p.returncode == 3
-    import json
-
     j = json.loads(p.stdout)
     r = cd.cycle(worked_csv, lambda_=0.7, compare_models=True, modes=2, max_cycles=1, **LOAD)
     assert_same(cycle_dict(r), j)
@@ -215,7 +213,5 @@ def test_model_option_errors(worked_csv, cli):
 
 
 def test_mode_tol_default_is_the_library_default():
-    import inspect
-
     for name in ("cycle", "elastic", "shakedown", "stiffness", "uncoupled"):
         assert inspect.signature(getattr(cd, name)).parameters["mode_tol"].default == cd.DEFAULT_MODE_TOL

@@ -11,7 +11,7 @@ pub use result::PyCycleResult;
 use crate::convert::{Matrix, Vector, fixed_rows, vec_from};
 use crate::cracks::{PyLoadCase, PyMaterial, case_from, cracks_from, material_from};
 use crate::errors::{OrPy, error, invalid};
-use crate::model::selection_from;
+use crate::model::{ModesArg, selection_from};
 use crate::system::{PySystem, coupling_from};
 use crackdamp::galerkin::{
     CrackLevelCycle, CrackModel, GalerkinSystem, ModeChoice, ModelComparison, ModelSelection, choose_layout,
@@ -543,29 +543,4 @@ pub fn cycle(
         return run_large_n(py, &a, ci, choice.reason);
     }
     run_selection(py, &a, &ci, coupling, &sel, (choice.method, choice.reason))
-}
-
-/// The `modes` keyword: a whole number or a text (`"auto"`), checked by
-/// [`selection_from`].
-pub struct ModesArg(pub Py<PyAny>);
-
-impl ModesArg {
-    /// `"auto"`, the default.
-    pub fn auto() -> Self {
-        ModesArg(Python::attach(|py| {
-            crate::model::DEFAULT_MODES
-                .into_pyobject(py)
-                .expect("a str converts")
-                .into_any()
-                .unbind()
-        }))
-    }
-}
-
-impl<'a, 'py> FromPyObject<'a, 'py> for ModesArg {
-    type Error = PyErr;
-
-    fn extract(ob: pyo3::Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
-        Ok(ModesArg(ob.to_owned().unbind()))
-    }
 }
