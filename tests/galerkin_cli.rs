@@ -176,7 +176,7 @@ fn option_errors() {
                 args(&["--model", "galerkin", "--modes", "2", "--method", "large-n"]),
             ]
             .concat(),
-            &["--method large-n", "--model galerkin"],
+            &["--method", "large-n", "higher-order model", "galerkin"],
         ),
         (
             [

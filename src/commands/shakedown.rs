@@ -8,18 +8,13 @@ use super::{
     read_cracks,
 };
 use super::{CouplingArg, ModelArgs};
-use crackdamp::ensemble::{initial_slips, run_ensemble, summarise};
 use crackdamp::error::InputError;
-use crackdamp::galerkin::{CrackModel, GalerkinSystem, ModelComparison};
-use crackdamp::geometry::CrackSet;
 use crackdamp::loading::LoadCase;
-use crackdamp::material::Material;
 use crackdamp::shakedown::{
-    BoundsOptions, BoundsProblem, ModelChoice, ShakedownBounds, ShakedownStatus, bounds, check_dense_memory,
-    choose_model,
+    BoundsProblem, CrackBoundsProblem, CrackModelBounds, ModelChoice, ShakedownBounds, ShakedownStatus,
+    StiffnessSettings, bounds, crack_model_bounds, verify_checks,
 };
 use crackdamp::solver::auto::BoundsModel;
-use crackdamp::solver::cycle::CycleOptions;
 use crackdamp::system::FrictionSystem;
 use std::process::ExitCode;
 
@@ -100,125 +95,29 @@ fn cli_error(e: InputError) -> CliError {
     c
 }
 
-pub use crackdamp::shakedown::verify_lambdas;
-
-/// `--verify` count guard (the library's [`crackdamp::shakedown::check_verify_size`]).
-fn check_verify_size(k: usize, n: usize) -> Result<(), CliError> {
-    crackdamp::shakedown::check_verify_size(k, n).map_err(cli_error)
-}
-
 fn load_case(a: &Args) -> Result<LoadCase, CliError> {
     let p0 = check_scalar("--p0", a.input.p0, true)?;
     let (f, s0, s1) = friction_and_loads(a.input.friction, a.input.s0.as_deref(), a.input.s1.as_deref())?;
     Ok(LoadCase::new(f, s0, s1).with_p0(p0))
 }
 
-fn options(a: &Args, model: BoundsModel) -> Result<BoundsOptions, CliError> {
-    let mut opts = BoundsOptions {
-        model: a.method.into(),
-        ..Default::default()
-    };
-    if model == BoundsModel::Dense {
-        if a.eps.is_some() || a.gap.is_some() {
-            return Err(CliError::input(
-                "--eps and --gap belong to the sparse operator's lambda2; they apply only with --method large-n \
-                 (or auto above 2000 cracks)",
-            ));
-        }
-        return Ok(opts);
-    }
-    if let Some(e) = a.eps {
-        opts.large_n.eps = check_scalar("--eps", e, true)?;
-    }
-    if let Some(g) = a.gap {
-        opts.large_n.gap = g;
-    }
-    opts.large_n.validate().map_err(cli_error)?;
-    Ok(opts)
-}
-
-/// The bounds of the higher-order model: the dense bounds of its node system, the stiffness
-/// model chosen by the library policy on the NODE count (the large-N model does not carry
-/// modes: refused, exit 2).
-fn galerkin_bounds(
-    a: &Args,
-    set: &CrackSet,
-    case: &LoadCase,
-    material: &Material,
-) -> Result<(ShakedownBounds, GalerkinSystem), CliError> {
-    let opts = a.model.galerkin_options()?;
-    if a.method == Method::LargeN {
-        return Err(CliError::input(
-            "--method large-n cannot be used with --model galerkin or --compare-models: the sparse operator does \
-             not carry modes; use --method dense or auto",
-        ));
-    }
-    let gs =
-        GalerkinSystem::from_load_case(set, material, case, &opts, a.coupling.into()).map_err(cli_error)?;
-    let choice = choose_model(gs.n_nodes(), a.method.into());
-    if choice.model == BoundsModel::LargeN {
-        return Err(CliError::input(format!(
-            "--method auto chose the sparse operator for {} nodes ({}), which does not carry the modes of --model \
-             galerkin; use --method dense or fewer modes (--modes)",
-            gs.n_nodes(),
-            choice.reason
-        )));
-    }
-    let bopts = options(a, BoundsModel::Dense)?;
-    let mut b = bounds(BoundsProblem::System(&gs.system), &bopts).map_err(cli_error)?;
-    b.method_reason = format!(
-        "{} (the higher-order model's {} nodes)",
-        choice.reason,
-        gs.n_nodes()
-    );
-    Ok((b, gs))
-}
-
-/// The bounds of the first-order model of a crack set (and its system when `--verify` needs it).
-fn first_order_bounds(
-    a: &Args,
-    set: &CrackSet,
-    case: &LoadCase,
-    material: &Material,
-) -> Result<(ShakedownBounds, Option<FrictionSystem>), CliError> {
-    let choice = choose_model(set.len(), a.method.into());
-    let opts = options(a, choice.model)?;
-    if a.verify > 0 {
-        if choice.model == BoundsModel::LargeN {
-            return Err(CliError::input(format!(
-                "--verify runs the dense evolution and is available with the dense model only (N ≤ 2000 or \
-                 --method dense); this run uses the sparse operator ({})",
-                choice.reason
-            )));
-        }
-        // The evolution needs the system: build it once for the bounds and the check.
-        check_dense_memory(set.len()).map_err(cli_error)?;
-        let sys = FrictionSystem::from_load_case(set, material, case, a.coupling.into())?;
-        let mut b = bounds(BoundsProblem::System(&sys), &opts).map_err(cli_error)?;
-        b.method_reason = choice.reason;
-        Ok((b, Some(sys)))
-    } else {
-        let problem = BoundsProblem::Cracks {
-            set,
-            material,
-            case,
-            coupling: a.coupling.into(),
-        };
-        Ok((bounds(problem, &opts).map_err(cli_error)?, None))
+/// The stiffness-model settings of `--method`, `--eps`, `--gap`.
+fn settings(a: &Args) -> StiffnessSettings {
+    StiffnessSettings {
+        choice: a.method.into(),
+        eps: a.eps,
+        gap: a.gap,
     }
 }
 
 pub fn run(a: &Args) -> CmdResult {
-    let mut extra: Option<serde_json::Value> = None;
-    let mut compared: Option<ShakedownBounds> = None;
-    // The higher-order model's modes per crack, when it runs.
-    let mut galerkin_modes: Vec<usize> = Vec::new();
-    if a.input.system.is_some() && a.model.needs_galerkin() {
+    let sel = a.model.selection()?;
+    if a.input.system.is_some() && sel.needs_galerkin() {
         return Err(CliError::input(
             "--model galerkin and --compare-models need a crack CSV (a bare --system has no cracks to carry modes)",
         ));
     }
-    let (b, sys) = if let Some(p) = &a.input.system {
+    let r = if let Some(p) = &a.input.system {
         if a.input.friction.is_some() || a.input.s0.is_some() || a.input.s1.is_some() {
             return Err(CliError::input(
                 "--friction/--s0/--s1 cannot be used with --system (the JSON holds them)",
@@ -230,66 +129,45 @@ pub fn run(a: &Args) -> CmdResult {
             ));
         }
         let sys = FrictionSystem::read_json(p)?;
-        let opts = options(a, BoundsModel::Dense)?;
-        (
-            bounds(BoundsProblem::System(&sys), &opts).map_err(cli_error)?,
-            Some(sys),
-        )
+        let opts = settings(a).options(BoundsModel::Dense).map_err(cli_error)?;
+        CrackModelBounds {
+            bounds: bounds(BoundsProblem::System(&sys), &opts).map_err(cli_error)?,
+            system: Some(sys),
+            galerkin: None,
+            compared: None,
+            comparison: None,
+        }
     } else {
         let set = read_cracks(a.input.cracks.as_ref().expect("clap requires cracks or --system"))?;
         let case = load_case(a)?;
         let material = a.material.material()?;
-        match a.model.model()? {
-            CrackModel::FirstOrder if !a.model.compare_models => {
-                first_order_bounds(a, &set, &case, &material)?
-            }
-            CrackModel::FirstOrder => {
-                let (g, gs) = galerkin_bounds(a, &set, &case, &material)?;
-                galerkin_modes = gs.layout.all_modes().to_vec();
-                compared = Some(g);
-                first_order_bounds(a, &set, &case, &material)?
-            }
-            CrackModel::Galerkin(_) => {
-                if a.model.compare_models {
-                    compared = Some(first_order_bounds(a, &set, &case, &material)?.0);
-                }
-                let (b, gs) = galerkin_bounds(a, &set, &case, &material)?;
-                galerkin_modes = gs.layout.all_modes().to_vec();
-                extra = Some(serde_json::json!({
-                    "model": "galerkin",
-                    "modes": gs.layout.all_modes(),
-                    "nodes": gs.n_nodes(),
-                    "node_crack": gs.node_crack,
-                }));
-                (b, Some(gs.system))
-            }
-        }
-    };
-    let galerkin_primary = a.model.model()? != CrackModel::FirstOrder;
-    let compare = compared.as_ref().map(|other| {
-        let (fo, g) = if galerkin_primary {
-            (other, &b)
-        } else {
-            (&b, other)
+        let problem = CrackBoundsProblem {
+            set: &set,
+            material: &material,
+            case: &case,
+            coupling: a.coupling.into(),
         };
-        serde_json::to_value(ModelComparison::shakedown(fo, g, &galerkin_modes)).expect("serialisable")
-    });
+        crack_model_bounds(&problem, &settings(a), &sel, a.verify > 0).map_err(cli_error)?
+    };
+    let b = &r.bounds;
+    let compare = r
+        .comparison
+        .as_ref()
+        .map(|c| serde_json::to_value(c).expect("serialisable"));
     let mut verify = Vec::new();
-    if let Some(sys) = sys.as_ref().filter(|_| a.verify > 0) {
-        check_verify_size(a.verify, sys.n())?;
-        let starts = initial_slips(sys, a.verify, a.seed)?;
-        let opts = CycleOptions::default();
-        for lambda in verify_lambdas(b.lambda1, b.lambda2) {
-            let runs = run_ensemble(sys, lambda, &starts, &opts);
-            verify.push(summarise(lambda, &runs));
-        }
+    if let Some(sys) = r.system.as_ref().filter(|_| a.verify > 0) {
+        verify = verify_checks(b, sys, a.verify, a.seed).map_err(cli_error)?;
     }
     if a.json {
-        let mut out = serde_json::to_value(&b).expect("serialisable");
+        let mut out = serde_json::to_value(b).expect("serialisable");
         out["verify"] = serde_json::to_value(&verify).expect("serialisable");
-        if galerkin_primary && let Some(serde_json::Value::Object(e)) = &extra {
+        if let Some(serde_json::Value::Object(e)) = r
+            .galerkin
+            .as_ref()
+            .map(|g| serde_json::to_value(g).expect("serialisable"))
+        {
             for (k, v) in e {
-                out[k] = v.clone();
+                out[k] = v;
             }
         }
         if let Some(c) = &compare {
@@ -297,11 +175,12 @@ pub fn run(a: &Args) -> CmdResult {
         }
         print_json(&out);
     } else {
-        print!("{}", text(&b));
-        if galerkin_primary && let Some(e) = &extra {
+        print!("{}", text(b));
+        if let Some(g) = &r.galerkin {
             println!(
                 "model            = galerkin ({} nodes; modes per crack {})",
-                e["nodes"], e["modes"]
+                g.nodes,
+                serde_json::json!(g.modes)
             );
         }
         if let Some(c) = &compare {
@@ -315,10 +194,11 @@ pub fn run(a: &Args) -> CmdResult {
         }
     }
     if b.status == ShakedownStatus::SolverFailed {
-        eprintln!("crackdamp: {}", failure_message(&b));
+        eprintln!("crackdamp: {}", failure_message(b));
         return Ok(ExitCode::from(EXIT_SOLVER));
     }
-    if let Some(c) = compared
+    if let Some(c) = r
+        .compared
         .as_ref()
         .filter(|c| c.status == ShakedownStatus::SolverFailed)
     {

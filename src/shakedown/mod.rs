@@ -175,6 +175,7 @@ use std::time::Instant;
 
 mod bounds;
 mod clarabel;
+mod crack_models;
 mod crash;
 mod enclosure;
 mod ipm;
@@ -193,6 +194,7 @@ mod tests;
 mod verify;
 
 pub use bounds::*;
+pub use crack_models::*;
 pub use enclosure::*;
 pub use lambda1::*;
 pub use lambda2::*;

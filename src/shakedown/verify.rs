@@ -43,3 +43,23 @@ pub fn check_verify_size(k: usize, n: usize) -> Result<(), InputError> {
     }
     Ok(())
 }
+
+/// The empirical check of bounds `b` on `sys`: at each λ of [`verify_lambdas`], `k` cycles
+/// of the protocol from random admissible initial slips (seeded by `seed`, the same starts
+/// at every λ), summarised ([`crate::ensemble::summarise`]). Refuses a `k` that does not fit
+/// in memory ([`check_verify_size`]).
+pub fn verify_checks(
+    b: &super::ShakedownBounds,
+    sys: &crate::system::FrictionSystem,
+    k: usize,
+    seed: u64,
+) -> Result<Vec<crate::ensemble::EnsembleStats>, InputError> {
+    use crate::ensemble::{initial_slips, run_ensemble, summarise};
+    check_verify_size(k, sys.n())?;
+    let starts = initial_slips(sys, k, seed)?;
+    let opts = crate::solver::cycle::CycleOptions::default();
+    Ok(verify_lambdas(b.lambda1, b.lambda2)
+        .into_iter()
+        .map(|lambda| summarise(lambda, &run_ensemble(sys, lambda, &starts, &opts)))
+        .collect())
+}
