@@ -5,6 +5,7 @@
 //! [`crate::solver::cycle::run_protocol`] runs it like the dense methods.
 
 use super::LargeOptions;
+use super::far_history::FarHistory;
 use super::operator::SparseStiffness;
 use crate::dense::{Col, ColExt};
 use crate::solver::{Evolver, Leg, SegmentFailure, SegmentReport, TraceSink};
@@ -185,6 +186,8 @@ struct Evolution<'a> {
     counters: Counters,
     /// Work list scratch.
     flag: Vec<bool>,
+    /// The far field's change over each block of recent segments (first estimates).
+    history: FarHistory,
 }
 
 /// A saved state for repeating a block.
@@ -212,6 +215,7 @@ impl<'a> Evolution<'a> {
             env: vec![0.0; 2 * n],
             counters: Counters::default(),
             flag: vec![false; n],
+            history: FarHistory::default(),
         };
         e.counters.fmm = 1;
         e
@@ -259,7 +263,8 @@ impl<'a> Evolution<'a> {
 
     /// Solve one implicit step at external forces `f` plus far field `far` (both 2N),
     /// adding the step's dissipation, per-node dissipation, slip variation and openings
-    /// to `rep`.
+    /// to `rep`. The Gauss–Seidel iteration starts from `guess` (length 2N) if given,
+    /// else from the state at the step start.
     #[allow(clippy::too_many_arguments)]
     fn step(
         &mut self,
@@ -268,10 +273,18 @@ impl<'a> Evolution<'a> {
         fscale: f64,
         rep: &mut SegmentReport,
         g: f64,
+        guess: Option<&[f32]>,
     ) -> Result<(), SegmentFailure> {
         let n = self.n;
         let k = self.k;
         let v_start: Vec<f64> = self.x[..n].to_vec();
+        if let Some(guess) = guess {
+            for (x, &g) in self.x.iter_mut().zip(guess) {
+                *x = f64::from(g);
+            }
+            self.near.fill(0.0);
+            self.op.add_near(&self.x, &mut self.near);
+        }
         let move_tol = self.opts.tol * fscale / k;
         let mut list: Vec<u32> = (0..n as u32).collect();
         let mut next: Vec<u32> = Vec::new();
@@ -390,19 +403,24 @@ impl<'a> Evolution<'a> {
         let mut prev: Option<(Vec<f64>, usize)> = None;
         let mut f = vec![0.0; n2];
         let mut far = vec![0.0; n2];
+        let mut record = self.history.begin(fa, fb, steps, (ga, gb));
+        let mut block_index = 0;
         while done < steps {
             // The first block after a reversal is short: there the far field has a kink
             // and only linear interpolation is available.
             let nb = if prev.is_none() { m.min(FIRST_BLOCK) } else { m }.min(steps - done);
             let far_start = self.far0.clone();
-            // First estimate of the end value: linear extrapolation of the previous block.
-            let mut far_end: Vec<f64> = match &prev {
-                Some((fp, np)) => far_start
+            // First estimate of the end value: the change over this block on the last
+            // run of the segment (far_history), else linear extrapolation of the
+            // previous block.
+            let mut far_end: Vec<f64> = match (record.estimate(block_index, &far_start), &prev) {
+                (Some(e), _) => e,
+                (None, Some((fp, np))) => far_start
                     .iter()
                     .zip(fp)
                     .map(|(a, b)| a + (a - b) * nb as f64 / *np as f64)
                     .collect(),
-                None => far_start.clone(),
+                (None, None) => far_start.clone(),
             };
             let snap = self.snapshot();
             let mut iter = 0;
@@ -433,7 +451,10 @@ impl<'a> Evolution<'a> {
                             }
                         }
                     }
-                    self.step(&f, &far, fscale, &mut block, g_of(t))?;
+                    let index = done + s - 1;
+                    let guess = record.state(index, n2);
+                    self.step(&f, &far, fscale, &mut block, g_of(t), guess)?;
+                    record.set_state(index, &self.x);
                 }
                 let exact_end = self.op.far_lagged(&self.x);
                 self.counters.fmm += 1;
@@ -448,6 +469,7 @@ impl<'a> Evolution<'a> {
                         self.counters.far_unconverged += 1;
                     }
                     self.counters.max_far_disc = self.counters.max_far_disc.max(disc / fscale);
+                    record.record(block_index, &far_start, &exact_end);
                     prev = Some((far_start, nb));
                     self.far0 = exact_end;
                     self.set_env(&f);
@@ -461,7 +483,9 @@ impl<'a> Evolution<'a> {
                 self.restore(&snap);
             }
             done += nb;
+            block_index += 1;
         }
+        self.history.finish(record);
         Ok(())
     }
 }

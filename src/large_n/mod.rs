@@ -60,6 +60,7 @@
 //! programs of the driver.
 
 pub mod evolution;
+mod far_history;
 pub mod fmm;
 pub mod operator;
 
