@@ -1,5 +1,6 @@
 //! Large-N benchmarks: the sparse operator (build, one FMM far-field
-//! evaluation, near part), the large-N steady cycle, the uncoupled sum and the certified
+//! evaluation, near part), the large-N steady cycle (N = 10³, 10⁴ and, in its own group
+//! `large_n_steady_cycle_100k`, 10⁵), the uncoupled sum and the certified
 //! λ2 bracket at N = 10⁴ (`cargo bench --bench scale -- lambda2` alone).
 //!
 //! Populations: `population::generate`, N cracks in the unit square, sizes uniform on
@@ -71,6 +72,20 @@ fn bench_cycle(c: &mut Criterion) {
             })
         });
     }
+    g.finish();
+    // The 10⁵ goal (< 30 s): ten samples of one run each, several minutes in all.
+    let mut g = c.benchmark_group("large_n_steady_cycle_100k");
+    g.sample_size(10).measurement_time(Duration::from_secs(120));
+    let n = 100_000;
+    let set = population(n);
+    let opts = LargeOptions::default();
+    g.bench_with_input(BenchmarkId::from_parameter(n), &set, |b, s| {
+        b.iter(|| {
+            let r = run_large(black_box(s), &mat, &case, 5.0, &opts);
+            assert!(r.cycle.converged);
+            r.cycle.w
+        })
+    });
     g.finish();
 }
 

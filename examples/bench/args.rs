@@ -111,6 +111,9 @@ pub struct LargeArgs {
     /// Steady-state tolerance relative to (force scale)/k.
     #[arg(long, allow_hyphen_values = true)]
     pub ss_tol: Option<f64>,
+    /// FMM leaf size (cracks per leaf on average; performance only).
+    #[arg(long)]
+    pub leaf_target: Option<usize>,
 }
 
 impl LargeArgs {
@@ -125,6 +128,9 @@ impl LargeArgs {
         }
         if let Some(m) = self.far_every {
             o.far_every = m;
+        }
+        if let Some(l) = self.leaf_target {
+            o.leaf_target = l;
         }
         if let Some(t) = self.ss_tol {
             o.ss_tol = t;
