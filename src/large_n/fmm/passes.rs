@@ -157,27 +157,12 @@ impl Fmm {
                             // y = t^{−k} M_k per channel, z = C y (real matrix, as axpys
                             // over l on split real/imaginary parts), then
                             // L_l += (−1)^l t^{−(l+1)} z_l.
-                            z.iter_mut().for_each(|v| *v = 0.0);
-                            let (z0r, rest) = z.split_at_mut(npl);
-                            let (z0i, rest) = rest.split_at_mut(npl);
-                            let (z1r, rest) = rest.split_at_mut(npl);
-                            let (z1i, rest) = rest.split_at_mut(npl);
-                            let (z2r, z2i) = rest.split_at_mut(npl);
-                            for k in 0..npm {
-                                let y0 = pre[k] * src[k];
-                                let y1 = pre[k] * src[npm + k];
-                                let y2 = pre[k] * src[2 * npm + k];
-                                let col = &self.m2l_binom[k * npl..(k + 1) * npl];
-                                for li in 0..npl {
-                                    let bk = col[li];
-                                    z0r[li] += bk * y0.re;
-                                    z0i[li] += bk * y0.im;
-                                    z1r[li] += bk * y1.re;
-                                    z1i[li] += bk * y1.im;
-                                    z2r[li] += bk * y2.re;
-                                    z2i[li] += bk * y2.im;
-                                }
-                            }
+                            m2l_binomial(pre, src, &self.m2l_binom, npm, &mut z);
+                            let (z0r, rest) = z.split_at(npl);
+                            let (z0i, rest) = rest.split_at(npl);
+                            let (z1r, rest) = rest.split_at(npl);
+                            let (z1i, rest) = rest.split_at(npl);
+                            let (z2r, z2i) = rest.split_at(npl);
                             for li in 0..npl {
                                 let sc = post[li];
                                 let a0 = C64::new(z0r[li], z0i[li]);
@@ -266,40 +251,18 @@ impl Fmm {
                 let nt = e - s;
                 let (tx, ty) = (&xs[s..e], &ys[s..e]);
                 let mut acc = vec![0.0; 6 * nt];
-                {
-                    let (p2r, rest) = acc.split_at_mut(nt);
-                    let (p2i, rest) = rest.split_at_mut(nt);
-                    let (psr, rest) = rest.split_at_mut(nt);
-                    let (psi, rest) = rest.split_at_mut(nt);
-                    let (p4r, p4i) = rest.split_at_mut(nt);
-                    for jy in iy.saturating_sub(1)..=(iy + 1).min(nside - 1) {
-                        // The three leaves of a row are contiguous in sorted order.
-                        let ss = self.leaf_start[jy * nside + ix.saturating_sub(1)] as usize;
-                        let se = self.leaf_start[jy * nside + (ix + 1).min(nside - 1) + 1] as usize;
-                        for q in ss..se {
-                            let (qx, qy, qr, qi, qt) = (xs[q], ys[q], sr[q], si[q], tg[q]);
-                            for i in 0..nt {
-                                let ux = tx[i] - qx;
-                                let uy = ty[i] - qy;
-                                let r2 = ux * ux + uy * uy;
-                                // r2 = 0 only for the target itself (distinct cracks
-                                // never share a centre): no contribution.
-                                let ir2 = if r2 > 0.0 { 1.0 / r2 } else { 0.0 };
-                                let i2 = ir2 * ir2;
-                                let (er, ei) = (ux * ux - uy * uy, 2.0 * ux * uy); // u²
-                                let (vr, vi) = (er * i2, ei * i2); // 1/ū² = u²/|u|⁴
-                                p2r[i] += qr * vr - qi * vi;
-                                p2i[i] += qr * vi + qi * vr;
-                                psr[i] += qt * vr;
-                                psi[i] += qt * vi;
-                                // u/ū³ = u⁴/|u|⁶ = (1/ū²) u² / |u|²
-                                let wr = (er * vr - ei * vi) * ir2;
-                                let wi = (er * vi + ei * vr) * ir2;
-                                p4r[i] += qr * wr - qi * wi;
-                                p4i[i] += qr * wi + qi * wr;
-                            }
-                        }
-                    }
+                for jy in iy.saturating_sub(1)..=(iy + 1).min(nside - 1) {
+                    // The three leaves of a row are contiguous in sorted order.
+                    let ss = self.leaf_start[jy * nside + ix.saturating_sub(1)] as usize;
+                    let se = self.leaf_start[jy * nside + (ix + 1).min(nside - 1) + 1] as usize;
+                    let sources = Sources {
+                        x: &xs[ss..se],
+                        y: &ys[ss..se],
+                        re: &sr[ss..se],
+                        im: &si[ss..se],
+                        tau: &tg[ss..se],
+                    };
+                    p2p_leaf(tx, ty, &sources, &mut acc);
                 }
                 let mut out = Vec::with_capacity(nt);
                 for i in 0..nt {
@@ -330,6 +293,131 @@ impl Fmm {
             })
             .collect();
         per_leaf.into_iter().flatten().collect()
+    }
+}
+
+/// The middle factor of an M2L translation: `z = C y` per channel with
+/// `y_k = t^{−k} M_k` (`pre`, `src`: three channels of `npm` multipole coefficients),
+/// `C[l][k] = C(k + l, l)` (`binom`, column-major), `z` six arrays of `npl` (channel
+/// 0, 1, 2, real and imaginary parts), overwritten. Axpys over `l` on split parts, so
+/// they vectorise; compiled for the baseline and for AVX2 like [`p2p_leaf`] (same bits).
+fn m2l_binomial(pre: &[C64], src: &[C64], binom: &[f64], npm: usize, z: &mut [f64]) {
+    #[cfg(target_arch = "x86_64")]
+    if has_avx2() {
+        // SAFETY: the CPU has AVX2 (checked above).
+        unsafe { m2l_binomial_avx2(pre, src, binom, npm, z) };
+        return;
+    }
+    m2l_binomial_body(pre, src, binom, npm, z);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn m2l_binomial_avx2(pre: &[C64], src: &[C64], binom: &[f64], npm: usize, z: &mut [f64]) {
+    m2l_binomial_body(pre, src, binom, npm, z);
+}
+
+#[inline(always)]
+fn m2l_binomial_body(pre: &[C64], src: &[C64], binom: &[f64], npm: usize, z: &mut [f64]) {
+    let npl = z.len() / 6;
+    z.iter_mut().for_each(|v| *v = 0.0);
+    let (z0r, rest) = z.split_at_mut(npl);
+    let (z0i, rest) = rest.split_at_mut(npl);
+    let (z1r, rest) = rest.split_at_mut(npl);
+    let (z1i, rest) = rest.split_at_mut(npl);
+    let (z2r, z2i) = rest.split_at_mut(npl);
+    for k in 0..npm {
+        let y0 = pre[k] * src[k];
+        let y1 = pre[k] * src[npm + k];
+        let y2 = pre[k] * src[2 * npm + k];
+        let col = &binom[k * npl..(k + 1) * npl];
+        for li in 0..npl {
+            let bk = col[li];
+            z0r[li] += bk * y0.re;
+            z0i[li] += bk * y0.im;
+            z1r[li] += bk * y1.re;
+            z1i[li] += bk * y1.im;
+            z2r[li] += bk * y2.re;
+            z2i[li] += bk * y2.im;
+        }
+    }
+}
+
+/// Source positions and strengths of a P2P sum (split real and imaginary parts).
+struct Sources<'a> {
+    x: &'a [f64],
+    y: &'a [f64],
+    re: &'a [f64],
+    im: &'a [f64],
+    tau: &'a [f64],
+}
+
+/// Whether this CPU has AVX2 (checked once).
+fn has_avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::sync::OnceLock;
+        static AVX2: OnceLock<bool> = OnceLock::new();
+        *AVX2.get_or_init(|| std::arch::is_x86_feature_detected!("avx2"))
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// P2P: add the direct Eq. (39) fields of `src` at the targets `(tx, ty)` to `acc`
+/// (six arrays of the targets' length: Φ2, Ψ, Φ4, real and imaginary parts). Source by
+/// source over the targets with independent accumulators, so the target loop vectorises;
+/// compiled twice, for the baseline and for AVX2 (4-wide), chosen at run time. Rust
+/// does not contract `a * b + c` into fused multiply-adds, so both give the same bits.
+fn p2p_leaf(tx: &[f64], ty: &[f64], src: &Sources, acc: &mut [f64]) {
+    #[cfg(target_arch = "x86_64")]
+    if has_avx2() {
+        // SAFETY: the CPU has AVX2 (checked above).
+        unsafe { p2p_leaf_avx2(tx, ty, src, acc) };
+        return;
+    }
+    p2p_leaf_body(tx, ty, src, acc);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn p2p_leaf_avx2(tx: &[f64], ty: &[f64], src: &Sources, acc: &mut [f64]) {
+    p2p_leaf_body(tx, ty, src, acc);
+}
+
+#[inline(always)]
+fn p2p_leaf_body(tx: &[f64], ty: &[f64], src: &Sources, acc: &mut [f64]) {
+    let nt = tx.len();
+    let (p2r, rest) = acc.split_at_mut(nt);
+    let (p2i, rest) = rest.split_at_mut(nt);
+    let (psr, rest) = rest.split_at_mut(nt);
+    let (psi, rest) = rest.split_at_mut(nt);
+    let (p4r, p4i) = rest.split_at_mut(nt);
+    let ty = &ty[..nt];
+    for q in 0..src.x.len() {
+        let (qx, qy, qr, qi, qt) = (src.x[q], src.y[q], src.re[q], src.im[q], src.tau[q]);
+        for i in 0..nt {
+            let ux = tx[i] - qx;
+            let uy = ty[i] - qy;
+            let r2 = ux * ux + uy * uy;
+            // r2 = 0 only for the target itself (distinct cracks never share a centre):
+            // no contribution.
+            let ir2 = if r2 > 0.0 { 1.0 / r2 } else { 0.0 };
+            let i2 = ir2 * ir2;
+            let (er, ei) = (ux * ux - uy * uy, 2.0 * ux * uy); // u²
+            let (vr, vi) = (er * i2, ei * i2); // 1/ū² = u²/|u|⁴
+            p2r[i] += qr * vr - qi * vi;
+            p2i[i] += qr * vi + qi * vr;
+            psr[i] += qt * vr;
+            psi[i] += qt * vi;
+            // u/ū³ = u⁴/|u|⁶ = (1/ū²) u² / |u|²
+            let wr = (er * vr - ei * vi) * ir2;
+            let wi = (er * vi + ei * vr) * ir2;
+            p4r[i] += qr * wr - qi * wi;
+            p4i[i] += qr * wi + qi * wr;
+        }
     }
 }
 
