@@ -36,8 +36,15 @@
 //! the block start and an estimate at the block end (extrapolated from the previous
 //! block). After the block the far field is evaluated at the new state; if it differs
 //! from the estimate by more than `far_tol ×` force scale, the block is solved again with
-//! the new end value (a fixed-point / waveform iteration, residual-based). Memory is
-//! O(N); the cost of a step is O(N · near pairs) plus one FMM evaluation per block.
+//! the new end value (a fixed-point / waveform iteration, residual-based). The iteration
+//! contracts by a factor of about 0.01 per pass, so its cost is set by the first estimate:
+//! when the same load segment was run before (every cycle after the first), the estimate
+//! is the block's exact start value plus the far field's change over the same block on
+//! that run, and each step's Gauss–Seidel iteration starts from the state recorded at the
+//! end of the same step (`far_history`); from the second cycle on a block then takes one
+//! FMM evaluation and a step about one sweep. Memory is O(N) (the record: 168 bytes per
+//! crack and segment at the default 16 steps); the cost of a step is O(N · near pairs)
+//! plus one FMM evaluation per block.
 //!
 //! # Convergence of a step
 //! Sweeps visit every node once, then only nodes whose near neighbours moved by more than
@@ -521,7 +528,12 @@ pub fn run_large_program(
         far_iterations_extra: c.far_extra,
         far_unconverged_blocks: c.far_unconverged,
         max_far_discrepancy: c.max_far_disc,
-        memory_bytes: op.memory_bytes() + 2 * n * 8 * 12 + n * 8 * 4,
+        // Operator, state and scratch vectors, and the far-field record of the two
+        // segments of a cycle (one 2N f32 vector per step and per block).
+        memory_bytes: op.memory_bytes()
+            + 2 * n * 8 * 12
+            + n * 8 * 4
+            + 2 * (opts.steps + opts.steps / opts.far_every + 1) * 2 * n * 4,
         build_seconds: prob.build_seconds,
         solve_seconds: t0.elapsed().as_secs_f64(),
     }
