@@ -170,6 +170,81 @@ impl Grid {
     }
 }
 
+impl Grid {
+    /// Distance from every point to its nearest other point, in point order (all
+    /// `+∞` for fewer than two points): the distances of [`Grid::nearest_other`], bit for
+    /// bit, found for all points at once. Queries run in slot order (neighbouring
+    /// queries read the same cells, so a large grid stays in cache) on all threads,
+    /// compare squared distances and take one square root per point (`√` is monotone,
+    /// so the nearest distance is the same). Cost O(N) expected, about 9 cells read per
+    /// query at one point per cell; memory 8 bytes per point beyond the output.
+    pub fn nearest_distances(&self) -> Vec<f64> {
+        use rayon::prelude::*;
+        let n = self.ids.len();
+        if n < 2 {
+            return vec![f64::INFINITY; n];
+        }
+        let by_slot: Vec<f64> = (0..n)
+            .into_par_iter()
+            .with_min_len(4096)
+            .map(|s| self.nearest_sq_of_slot(s).sqrt())
+            .collect();
+        let mut r = vec![0.0; n];
+        for (&k, d) in self.ids.iter().zip(by_slot) {
+            r[k as usize] = d;
+        }
+        r
+    }
+
+    /// Squared distance from the point in slot `s` to the nearest other point (the grid
+    /// holds at least two). Rings of cells outward, as [`Grid::nearest_other`]; a ring
+    /// is skipped once its inner distance `(ring − 1) h` exceeds the best distance by a
+    /// relative 1e-9 (a margin for the rounding of squares and cell coordinates).
+    fn nearest_sq_of_slot(&self, s: usize) -> f64 {
+        let (x, y) = self.xy[s];
+        let (cx, cy) = self.cell_of(x, y);
+        let mut best = f64::INFINITY;
+        let maxring = self.nx.max(self.ny);
+        for ring in 0..=maxring {
+            let inner = (ring as f64 - 1.0) * self.h;
+            if inner > 0.0 && inner * inner > best * (1.0 + 1e-9) {
+                break;
+            }
+            let (r, nx, ny) = (ring as isize, self.nx as isize, self.ny as isize);
+            let (cx, cy) = (cx as isize, cy as isize);
+            let (x0, x1) = ((cx - r).max(0) as usize, (cx + r).min(nx - 1) as usize);
+            let mut visit = |gy: isize, lo: usize, hi: usize| {
+                let range = self.row_slots(gy as usize, lo, hi);
+                let from = range.start;
+                for (t, p) in self.xy[range].iter().enumerate() {
+                    let d2 = (p.0 - x).powi(2) + (p.1 - y).powi(2);
+                    if d2 < best && from + t != s {
+                        best = d2;
+                    }
+                }
+            };
+            for gy in [cy - r, cy + r] {
+                if (0..ny).contains(&gy) {
+                    visit(gy, x0, x1);
+                }
+                if r == 0 {
+                    break;
+                }
+            }
+            if r > 0 {
+                for gy in (cy - r + 1).max(0)..(cy + r).min(ny) {
+                    for gx in [cx - r, cx + r] {
+                        if (0..nx).contains(&gx) {
+                            visit(gy, gx as usize, gx as usize);
+                        }
+                    }
+                }
+            }
+        }
+        best
+    }
+}
+
 /// Stable counting sort of point indices by cell: returns `start` (length `ncells + 1`,
 /// cell `c` holds `order[start[c]..start[c + 1]]`) and `order` (ascending index within
 /// a cell). Two passes over `cell`, O(N + ncells).
@@ -198,6 +273,30 @@ pub fn counting_sort(cell: &[u32], ncells: usize) -> (Vec<u32>, Vec<u32>) {
 mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
+
+    /// [`Grid::nearest_distances`] gives the bits of [`Grid::nearest_other`] for every
+    /// point, for several cell sizes (one ring, many rings) and repeated points.
+    #[test]
+    fn nearest_distances_equal_nearest_other() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        for &n in &[0usize, 1, 2, 5, 300, 5000] {
+            let mut pts: Vec<(f64, f64)> = (0..n)
+                .map(|_| (rng.random::<f64>() * 2.0, rng.random::<f64>()))
+                .collect();
+            if n > 3 {
+                pts[3] = pts[1];
+            }
+            for h in [0.003, 0.05, 1.0] {
+                let g = Grid::new(&pts, h);
+                let all = g.nearest_distances();
+                assert_eq!(all.len(), n);
+                for (i, d) in all.iter().enumerate() {
+                    let want = g.nearest_other(i).map_or(f64::INFINITY, |b| b.1);
+                    assert_eq!(d.to_bits(), want.to_bits(), "n={n} h={h} i={i}");
+                }
+            }
+        }
+    }
 
     #[test]
     fn nearest_matches_brute_force() {

@@ -2,7 +2,7 @@
 //! coefficient I (Eq. 42), bounding box of the centres and the minimum centre distance.
 
 use super::{CmdResult, print_json, read_cracks};
-use crackdamp::population::{interaction_coefficient, min_centre_distance};
+use crackdamp::population::neighbour_summary;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -18,9 +18,10 @@ pub struct Args {
 
 pub fn run(a: &Args) -> CmdResult {
     let set = read_cracks(&a.cracks)?;
-    let i = interaction_coefficient(&set);
+    // I (Eq. 42) and the minimum centre distance from one nearest-neighbour search.
+    let nb = neighbour_summary(&set);
+    let (i, dmin) = (nb.interaction, nb.min_centre_distance);
     let (x0, y0, x1, y1) = set.bounding_box();
-    let dmin = min_centre_distance(&set);
     if a.json {
         print_json(&serde_json::json!({
             "n": set.len(),

@@ -2,7 +2,7 @@
 //! the general numeric-column reader ([`parse_numeric_csv`], the `csv` crate), and the
 //! crack reader's fast path ([`read_cracks_fast`]).
 //!
-//! The fast path streams the file through a 1 MiB buffer and parses each line in
+//! The fast path streams the file through a 4 MiB buffer and parses each line in
 //! place: split on `,`, trim, `str::parse::<f64>` — the same operations the general
 //! reader applies to each field — straight into the crack vector, so memory is the
 //! cracks plus the buffer and the time is about that of the float parsing. It accepts
@@ -59,6 +59,9 @@ struct FastCracks {
     size_hint: usize,
     /// Lines seen so far.
     line_no: usize,
+    /// The parser of the second half of a block, kept between blocks so that its crack
+    /// vector is allocated once.
+    spare: Option<Box<FastCracks>>,
 }
 
 /// Text blocks at least this long are parsed in two halves in parallel.
@@ -72,48 +75,53 @@ impl FastCracks {
             lines: RowLines::default(),
             size_hint,
             line_no: 0,
+            spare: None,
         }
     }
 
     /// Every line of `text` (the last one may lack its `\n`), numbered on from
     /// `line_no`. Once the header is known, a long block is split at a line end near
-    /// its middle and the halves are parsed in parallel, then appended in order (rows
+    /// its middle and the halves are parsed in parallel, the first into the crack vector
+    /// itself and the second into the spare parser, whose rows are then appended (rows
     /// and line numbers as if read one by one).
-    fn block(&mut self, text: &[u8]) -> Option<()> {
+    fn block(&mut self, text: &str) -> Option<()> {
         if let Some(h) = &self.header
             && text.len() >= PAR_BLOCK
         {
             let mid = text[text.len() / 2..]
-                .iter()
-                .position(|&b| b == b'\n')
+                .find('\n')
                 .map_or(text.len(), |p| text.len() / 2 + p + 1);
-            let (mut left, mut right) = (Self::new(Some(h.clone()), 0), Self::new(Some(h.clone()), 0));
-            let (l, r) = rayon::join(|| left.lines_of(&text[..mid]), || right.lines_of(&text[mid..]));
+            let mut right = match self.spare.take() {
+                Some(mut r) => {
+                    r.cracks.clear();
+                    r.lines.jumps.clear();
+                    r.line_no = 0;
+                    r
+                }
+                None => Box::new(Self::new(Some(h.clone()), 0)),
+            };
+            let (l, r) = rayon::join(|| self.lines_of(&text[..mid]), || right.lines_of(&text[mid..]));
             l?;
             r?;
-            if self.cracks.capacity() == 0 && !left.cracks.is_empty() {
-                // Rows are about this long: reserve for the whole file at once (pages
-                // that are never written cost no memory).
-                let est = self.size_hint / (mid / left.cracks.len()).max(8) * 5 / 4 + 16;
-                self.cracks.reserve(est);
-            }
-            self.append(left);
-            self.append(right);
+            self.append(&right);
+            self.spare = Some(right);
             return Some(());
         }
         self.lines_of(text)
     }
 
-    /// [`FastCracks::block`] one line after the other.
-    fn lines_of(&mut self, mut text: &[u8]) -> Option<()> {
+    /// [`FastCracks::block`] one line after the other. A text without `"` and `\r`
+    /// (one search each over the whole text) skips the per-byte check for them.
+    fn lines_of(&mut self, mut text: &str) -> Option<()> {
+        let plain = !text.as_bytes().contains(&b'"') && !text.as_bytes().contains(&b'\r');
         while !text.is_empty() {
-            let (line, rest) = match text.iter().position(|&b| b == b'\n') {
+            let (line, rest) = match text.find('\n') {
                 Some(nl) => (&text[..nl], &text[nl + 1..]),
                 None => (text, &text[text.len()..]),
             };
             let had_header = self.header.is_some();
             self.line_no += 1;
-            self.line(self.line_no, line)?;
+            self.line(self.line_no, line, plain)?;
             text = rest;
             if !had_header && self.header.is_some() && text.len() >= PAR_BLOCK {
                 return self.block(text);
@@ -123,7 +131,7 @@ impl FastCracks {
     }
 
     /// Append the rows of a block parsed on its own (lines numbered from 1).
-    fn append(&mut self, part: FastCracks) {
+    fn append(&mut self, part: &FastCracks) {
         let (row0, line0) = (self.cracks.len(), self.line_no);
         for &(r, l) in &part.lines.jumps {
             self.lines.push(row0 + r, line0 + l);
@@ -132,13 +140,14 @@ impl FastCracks {
         self.line_no += part.line_no;
     }
 
-    /// One line (without its `\n`), 1-based number `k`: one UTF-8 check, then a single
-    /// pass over the bytes splits the fields and looks for the bytes left to the
-    /// general reader; fields are trimmed (Unicode, as the csv crate) and parsed.
-    fn line(&mut self, k: usize, raw: &[u8]) -> Option<()> {
+    /// One line (without its `\n`), 1-based number `k` (UTF-8: the caller checked the
+    /// block): a single pass over the bytes splits the fields and, unless the block is
+    /// `plain` (no `"` or `\r` in it), looks for the bytes left to the general reader;
+    /// fields are trimmed (Unicode, as the csv crate) and parsed.
+    fn line(&mut self, k: usize, line: &str, plain: bool) -> Option<()> {
         // `str::lines` drops one trailing `\r`.
-        let raw = raw.strip_suffix(b"\r").unwrap_or(raw);
-        let line = std::str::from_utf8(raw).ok()?;
+        let line = line.strip_suffix('\r').unwrap_or(line);
+        let raw = line.as_bytes();
         let t = line.trim();
         if t.is_empty() || t.starts_with('#') {
             return Some(());
@@ -165,7 +174,7 @@ impl FastCracks {
                 }
                 col += 1;
                 from = p + 1;
-            } else if b == b'"' || b == b'\r' {
+            } else if !plain && (b == b'"' || b == b'\r') {
                 return None;
             }
         }
@@ -241,14 +250,15 @@ pub fn read_cracks_fast<R: Read>(mut src: R, size_hint: usize) -> Option<(Vec<Cr
         };
         filled += got;
         if got == 0 {
-            p.block(&buf[..filled])?;
+            p.block(std::str::from_utf8(&buf[..filled]).ok()?)?;
             break;
         }
         // Parse the complete lines when the buffer is full; keep the partial last one.
         if filled == buf.len()
             && let Some(last) = buf[..filled].iter().rposition(|&b| b == b'\n')
         {
-            p.block(&buf[..=last])?;
+            // Whole lines: a UTF-8 file gives a UTF-8 block.
+            p.block(std::str::from_utf8(&buf[..=last]).ok()?)?;
             buf.copy_within(last + 1..filled, 0);
             filled -= last + 1;
         }
@@ -462,7 +472,7 @@ mod tests {
         }
     }
 
-    /// A long file through the 1 MiB buffer (lines cut at buffer ends, a line longer
+    /// A long file through the 4 MiB buffer (lines cut at buffer ends, a line longer
     /// than the buffer), comments between rows, and the data lines of an intersection.
     #[test]
     fn buffered_reading_keeps_rows_and_lines() {

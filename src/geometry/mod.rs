@@ -226,7 +226,7 @@ impl CrackSet {
     }
 
     /// Read a crack CSV file (see the module doc for the format). The file is streamed
-    /// ([`read_cracks_fast`]): memory is the cracks plus a 1 MiB buffer. A file the fast
+    /// ([`read_cracks_fast`]): memory is the cracks plus a 4 MiB buffer. A file the fast
     /// path does not take (quoting, or any error) is read whole by the general reader,
     /// which reports the error.
     pub fn read_csv(path: &Path) -> Result<Self, InputError> {

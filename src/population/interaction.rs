@@ -33,28 +33,9 @@ fn nearest_scaled(set: &CrackSet) -> (Vec<f64>, f64) {
         w.max(h) / n
     };
     let grid = Grid::new(&pts, cell);
-    // Query in row-major cell order rather than crack order: neighbouring queries then
-    // touch the same cells, which keeps a large grid in cache (3-4× faster at N = 10^5).
-    // The result does not depend on the query order.
-    let h = grid.cell_size();
-    let mut order: Vec<(u64, u32)> = pts
-        .iter()
-        .enumerate()
-        .map(|(i, p)| {
-            let (row, col) = (((p.1 - ymin) / h) as u64, ((p.0 - xmin) / h) as u64);
-            ((row << 32) | col.min(u32::MAX as u64), i as u32)
-        })
-        .collect();
-    order.sort_unstable();
-    let mut r = vec![0.0; pts.len()];
-    for (_, i) in order {
-        let i = i as usize;
-        r[i] = grid
-            .nearest_other(i)
-            .expect("a grid over >= 2 points always has a nearest other point")
-            .1;
-    }
-    (r, l)
+    drop(pts);
+    // One search for all points, in the grid's slot order (row-major cells).
+    (grid.nearest_distances(), l)
 }
 
 /// Interaction coefficient of Eq. (42):
@@ -64,23 +45,47 @@ fn nearest_scaled(set: &CrackSet) -> (Vec<f64>, f64) {
 /// For `N = 1` there is no neighbour and no interaction: we define `I = 0` (the limit of
 /// Eq. (42) as the other cracks recede to infinity). Centres of a valid [`CrackSet`] are
 /// distinct (two cracks sharing a centre intersect), so every `r_j^min > 0` and `I` is finite.
-/// Expected O(N) via [`crate::spatial::Grid::nearest_other`].
+/// Expected O(N) via [`crate::spatial::Grid::nearest_distances`].
 pub fn interaction_coefficient(set: &CrackSet) -> f64 {
-    let (r, l) = nearest_scaled(set);
-    if r.is_empty() {
-        return 0.0;
-    }
-    // a / r with both in the unit L (exact scaling): no overflow for huge lengths.
-    let inv = 1.0 / l;
-    set.cracks()
-        .iter()
-        .zip(&r)
-        .map(|(c, r)| (c.a * inv) / r)
-        .sum::<f64>()
-        / set.len() as f64
+    neighbour_summary(set).interaction
 }
 
 /// Smallest centre-to-centre distance of the set, `min_j r_j^min`; `None` for `N = 1`.
 pub fn min_centre_distance(set: &CrackSet) -> Option<f64> {
-    nearest_neighbour_distances(set).into_iter().reduce(f64::min)
+    neighbour_summary(set).min_centre_distance
+}
+
+/// The two summaries of the nearest-neighbour distances `r_j^min` that `crackdamp info`
+/// prints, from one search.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NeighbourSummary {
+    /// The interaction coefficient `I` of Eq. (42) ([`interaction_coefficient`]).
+    pub interaction: f64,
+    /// `min_j r_j^min` ([`min_centre_distance`]); `None` for `N = 1`.
+    pub min_centre_distance: Option<f64>,
+}
+
+/// [`interaction_coefficient`] and [`min_centre_distance`] from a single
+/// nearest-neighbour search (the same bits as the two calls). Expected O(N).
+pub fn neighbour_summary(set: &CrackSet) -> NeighbourSummary {
+    let (r, l) = nearest_scaled(set);
+    if r.is_empty() {
+        return NeighbourSummary {
+            interaction: 0.0,
+            min_centre_distance: None,
+        };
+    }
+    // a / r with both in the unit L (exact scaling): no overflow for huge lengths.
+    let inv = 1.0 / l;
+    let interaction = set
+        .cracks()
+        .iter()
+        .zip(&r)
+        .map(|(c, r)| (c.a * inv) / r)
+        .sum::<f64>()
+        / set.len() as f64;
+    NeighbourSummary {
+        interaction,
+        min_centre_distance: r.iter().map(|r| r * l).reduce(f64::min),
+    }
 }

@@ -7,7 +7,7 @@
 //! - **Measure**: [`interaction_coefficient`] computes Eq. (42),
 //!   `I = (1/N) Σ_j a_j / r_j^min`, with `r_j^min` the distance from the centre of crack `j`
 //!   to the nearest other centre ([`nearest_neighbour_distances`], via
-//!   [`crate::spatial::Grid::nearest_other`], expected O(N)).
+//!   [`crate::spatial::Grid::nearest_distances`], expected O(N)).
 //! - **Settings**: [`PopulationSpec`] (N, box, orientation law, semi-length law, centre
 //!   process, gap, attempt budget, optional target I), with [`Default`] and
 //!   [`PopulationSpec::validate`].
