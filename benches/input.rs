@@ -1,7 +1,8 @@
 //! Input at file speed: a 10⁶-crack CSV read and validated (parsing and the intersection
 //! check), `crackdamp uncoupled`'s work on it (read + Eq. 44 summed with per-crack
-//! output) and `crackdamp info`'s (read + interaction coefficient Eq. 42 + minimum
-//! centre distance).
+//! output), `crackdamp info`'s (read + interaction coefficient Eq. 42 and minimum
+//! centre distance from one nearest-neighbour search) and `crackdamp generate`'s (draw,
+//! validate, Eq. 42, the CSV text written to a sink).
 //!
 //! The file is made in the setup by `population::generate` (N = 10⁶ cracks in the
 //! 1000 × 1000 box, sizes uniform on [ā/2, 3ā/2], ā = 0.1, I ≈ 0.27, the same
@@ -9,12 +10,12 @@
 //! written to a temporary directory, removed at the end. Loading for `uncoupled`:
 //! S0 = {−1, 0, −1}, S1 = {0, 1, 0}, p0 = 1, f = 0.3, λ = 1. Run:
 //! `cargo bench --bench input`. Whole-process time and peak memory of the same three
-//! commands are in docs/performance.md, "Crack input at file speed" (`/usr/bin/time -v`).
+//! commands are in docs/perf/input.md (`/usr/bin/time -v`).
 
 use crackdamp::geometry::CrackSet;
 use crackdamp::loading::{LoadCase, Stress};
 use crackdamp::material::Material;
-use crackdamp::population::{PopulationSpec, generate, interaction_coefficient, min_centre_distance};
+use crackdamp::population::{PopulationSpec, generate, neighbour_summary};
 use crackdamp::uncoupled::dissipation;
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
@@ -23,18 +24,23 @@ use std::time::Duration;
 
 const N: usize = 1_000_000;
 
-/// The 10⁶-crack file in a fresh temporary directory.
-fn make_file() -> (PathBuf, PathBuf) {
-    let dir = std::env::temp_dir().join(format!("crackdamp-bench-input-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temporary directory");
-    let spec = PopulationSpec {
+/// The population of the benchmark (`crackdamp generate --n 1000000 --mean-a 0.1 --box
+/// 1000,1000`).
+fn spec() -> PopulationSpec {
+    PopulationSpec {
         n: N,
         mean_a: 0.1,
         width: 1000.0,
         height: 1000.0,
         ..Default::default()
-    };
-    let set = generate(&spec, 1).expect("moderate density always places").set;
+    }
+}
+
+/// The 10⁶-crack file in a fresh temporary directory.
+fn make_file() -> (PathBuf, PathBuf) {
+    let dir = std::env::temp_dir().join(format!("crackdamp-bench-input-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temporary directory");
+    let set = generate(&spec(), 1).expect("moderate density always places").set;
     let path = dir.join("cracks.csv");
     set.write_csv(&path, &["benchmark population".into()])
         .expect("write the crack file");
@@ -59,7 +65,14 @@ fn bench_input(c: &mut Criterion) {
     g.bench_function("info", |b| {
         b.iter(|| {
             let set = CrackSet::read_csv(black_box(&path)).unwrap();
-            (interaction_coefficient(&set), min_centre_distance(&set))
+            neighbour_summary(&set)
+        })
+    });
+    g.bench_function("generate", |b| {
+        b.iter(|| {
+            let pop = generate(black_box(&spec()), 1).unwrap();
+            pop.write_csv_to(&mut std::io::sink(), &[]).unwrap();
+            pop.interaction
         })
     });
     g.finish();

@@ -258,8 +258,12 @@ pub fn run(a: &Args) -> CmdResult {
     let s = spec(a)?;
     let pop = generate(&s, a.seed).map_err(field_to_flag)?;
     let options = format!("options: crackdamp generate {}", canonical_options(&s, a.seed));
-    std::fs::write(&a.output, pop.to_csv(&[options]))
-        .map_err(|e| CliError::input(format!("cannot write {}: {e}", a.output.display())))?;
+    // Streamed: the rows are formatted in chunks, never the whole file in memory.
+    let cannot = |e: std::io::Error| CliError::input(format!("cannot write {}: {e}", a.output.display()));
+    let mut out = std::io::BufWriter::new(std::fs::File::create(&a.output).map_err(cannot)?);
+    pop.write_csv_to(&mut out, &[options])
+        .and_then(|()| std::io::Write::flush(&mut out))
+        .map_err(cannot)?;
     let mean_a = pop.set.mean_a();
     if a.json {
         print_json(&serde_json::json!({

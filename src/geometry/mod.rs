@@ -293,30 +293,71 @@ impl CrackSet {
 
     /// CSV text with header `x,y,a,phi`, preceded by `comments` as `#` lines.
     pub fn to_csv(&self, comments: &[String]) -> String {
-        let mut s = String::new();
-        for c in comments {
-            for l in c.lines() {
-                s.push_str("# ");
-                s.push_str(l);
-                s.push('\n');
-            }
-        }
-        s.push_str("x,y,a,phi\n");
+        let mut s = csv_head(comments);
         // About 75 bytes a row; `write!` into the string: no allocation per row.
         s.reserve(self.cracks.len() * 80);
-        for c in &self.cracks {
-            use std::fmt::Write;
-            writeln!(s, "{},{},{},{}", c.x, c.y, c.a, c.phi).expect("writing to a String cannot fail");
-        }
+        push_rows(&mut s, &self.cracks);
         s
     }
 
-    /// Write [`CrackSet::to_csv`] to a file.
+    /// [`CrackSet::to_csv`] written to `out`, the same bytes: rows are formatted in
+    /// chunks of [`CSV_CHUNK`] on all threads and written in order, so memory is a few
+    /// chunks of text instead of the whole file.
+    pub fn write_csv_to<W: std::io::Write>(&self, out: &mut W, comments: &[String]) -> std::io::Result<()> {
+        use rayon::prelude::*;
+        out.write_all(csv_head(comments).as_bytes())?;
+        let batch = CSV_CHUNK * 2 * rayon::current_num_threads().max(1);
+        for group in self.cracks.chunks(batch) {
+            let parts: Vec<String> = group
+                .par_chunks(CSV_CHUNK)
+                .map(|c| {
+                    let mut s = String::with_capacity(c.len() * 80);
+                    push_rows(&mut s, c);
+                    s
+                })
+                .collect();
+            for p in &parts {
+                out.write_all(p.as_bytes())?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Write [`CrackSet::to_csv`] to a file ([`CrackSet::write_csv_to`]).
     pub fn write_csv(&self, path: &Path, comments: &[String]) -> Result<(), InputError> {
-        std::fs::write(path, self.to_csv(comments)).map_err(|source| InputError::Io {
+        let io = |source| InputError::Io {
             path: path.to_path_buf(),
             source,
-        })
+        };
+        let mut w = std::io::BufWriter::new(std::fs::File::create(path).map_err(io)?);
+        self.write_csv_to(&mut w, comments)
+            .and_then(|()| std::io::Write::flush(&mut w))
+            .map_err(io)
+    }
+}
+
+/// Rows per chunk of [`CrackSet::write_csv_to`].
+const CSV_CHUNK: usize = 1 << 14;
+
+/// The `#` comment lines and the header of a crack CSV.
+fn csv_head(comments: &[String]) -> String {
+    let mut s = String::new();
+    for c in comments {
+        for l in c.lines() {
+            s.push_str("# ");
+            s.push_str(l);
+            s.push('\n');
+        }
+    }
+    s.push_str("x,y,a,phi\n");
+    s
+}
+
+/// One CSV row per crack, Rust's shortest round-trip float formatting.
+fn push_rows(s: &mut String, cracks: &[Crack]) {
+    use std::fmt::Write;
+    for c in cracks {
+        writeln!(s, "{},{},{},{}", c.x, c.y, c.a, c.phi).expect("writing to a String cannot fail");
     }
 }
 
@@ -335,6 +376,22 @@ mod tests {
         let back = CrackSet::parse_csv(&text, Path::new("t.csv")).unwrap();
         assert_eq!(set, back);
         assert_eq!(text, back.to_csv(&["seed 1".into()]));
+    }
+
+    /// The chunked, parallel writer gives the bytes of `to_csv` (sizes around the chunk
+    /// and batch boundaries, multi-line comments).
+    #[test]
+    fn write_csv_to_equals_to_csv() {
+        for n in [1, CSV_CHUNK - 1, CSV_CHUNK + 1, 5 * CSV_CHUNK + 3] {
+            let cracks = (0..n)
+                .map(|k| Crack::new(k as f64 * 3.0, 0.1 / (k + 1) as f64, 0.5 + k as f64 * 1e-9, 1.0 / 3.0))
+                .collect();
+            let set = CrackSet { cracks };
+            let comments = ["a\nb".to_string(), "c".to_string()];
+            let mut out = Vec::new();
+            set.write_csv_to(&mut out, &comments).unwrap();
+            assert_eq!(String::from_utf8(out).unwrap(), set.to_csv(&comments), "n = {n}");
+        }
     }
 
     #[test]

@@ -13,15 +13,24 @@ use std::f64::consts::PI;
 
 /// Bucket grid of accepted segments keyed by their (inflated) bounding boxes over the box
 /// `[0, W] × [0, H]`; coordinates outside are clamped to the border cells (clamping is
-/// monotone, so overlapping boxes always share a cell).
+/// monotone, so overlapping boxes always share a cell). Each cell is a singly linked
+/// list in two flat arrays (`head` per cell, `entries` of `(crack, next)`), so the grid
+/// costs 4 bytes per cell and 8 per (crack, cell) entry and no allocation per cell.
+/// The order within a cell does not matter: a query asks whether any entry conflicts.
 struct SegmentGrid {
     h: f64,
     nx: usize,
     ny: usize,
-    cells: Vec<Vec<u32>>,
+    /// First entry of each cell, [`NONE`] when empty.
+    head: Vec<u32>,
+    /// `(crack, next entry of the same cell)`.
+    entries: Vec<(u32, u32)>,
     stamp: Vec<u64>,
     query: u64,
 }
+
+/// The end of a cell's list.
+const NONE: u32 = u32::MAX;
 
 impl SegmentGrid {
     fn new(width: f64, height: f64, cell: f64, n: usize) -> Self {
@@ -36,7 +45,8 @@ impl SegmentGrid {
             h,
             nx,
             ny,
-            cells: vec![Vec::new(); nx * ny],
+            head: vec![NONE; nx * ny],
+            entries: Vec::with_capacity(n),
             stamp: vec![0; n],
             query: 0,
         }
@@ -52,7 +62,10 @@ impl SegmentGrid {
         let (x0, y0, x1, y1) = self.range(b);
         for cy in y0..=y1 {
             for cx in x0..=x1 {
-                self.cells[cy * self.nx + cx].push(k as u32);
+                let c = cy * self.nx + cx;
+                let e = u32::try_from(self.entries.len()).expect("fewer than 2^32 grid entries");
+                self.entries.push((k as u32, self.head[c]));
+                self.head[c] = e;
             }
         }
     }
@@ -65,7 +78,10 @@ impl SegmentGrid {
         let (x0, y0, x1, y1) = self.range(b);
         for cy in y0..=y1 {
             for cx in x0..=x1 {
-                for &j in &self.cells[cy * self.nx + cx] {
+                let mut e = self.head[cy * self.nx + cx];
+                while e != NONE {
+                    let (j, next) = self.entries[e as usize];
+                    e = next;
                     let j = j as usize;
                     if self.stamp[j] == q {
                         continue;
@@ -144,9 +160,19 @@ impl GeneratedPopulation {
     /// CSV text: `extra` lines (e.g. the CLI options), then [`Self::provenance`], as `#`
     /// comments, then the cracks. Round-trips with [`CrackSet::parse_csv`].
     pub fn to_csv(&self, extra: &[String]) -> String {
+        self.set.to_csv(&self.comments(extra))
+    }
+
+    /// [`Self::to_csv`] written to `out` in pieces ([`CrackSet::write_csv_to`]: the same
+    /// bytes, without the whole text in memory).
+    pub fn write_csv_to<W: std::io::Write>(&self, out: &mut W, extra: &[String]) -> std::io::Result<()> {
+        self.set.write_csv_to(out, &self.comments(extra))
+    }
+
+    fn comments(&self, extra: &[String]) -> Vec<String> {
         let mut c = extra.to_vec();
         c.extend(self.provenance());
-        self.set.to_csv(&c)
+        c
     }
 }
 
@@ -190,8 +216,11 @@ pub fn generate(spec: &PopulationSpec, seed: u64) -> Result<GeneratedPopulation,
         .collect();
 
     rng.set_stream(3);
-    let mut order: Vec<usize> = (0..n).collect();
-    order.sort_by(|&i, &j| a[j].total_cmp(&a[i]).then(i.cmp(&j)));
+    // Largest first, ties by index. The semi-lengths are finite and > 0, where the bit
+    // patterns order as the values: one sort of (key, index) pairs.
+    let mut keyed: Vec<(u64, u32)> = a.iter().enumerate().map(|(i, x)| (!x.to_bits(), i as u32)).collect();
+    keyed.sort_unstable();
+    let order: Vec<usize> = keyed.into_iter().map(|(_, i)| i as usize).collect();
     let mut grid = SegmentGrid::new(w, h, 2.0 * spec.mean_a + spec.gap, n);
     let mut placed = vec![Crack::new(0.0, 0.0, 1.0, 0.0); n];
     let mut boxes = vec![[0.0; 4]; n];
