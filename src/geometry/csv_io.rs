@@ -64,6 +64,25 @@ struct FastCracks {
     spare: Option<Box<FastCracks>>,
 }
 
+/// Commas of a line remembered by the line scan of a plain block.
+const MAX_COMMAS: usize = 8;
+
+/// The first [`MAX_COMMAS`] comma positions of a line and the count of all of them.
+#[derive(Debug, Default)]
+struct Commas {
+    at: [usize; MAX_COMMAS],
+    n: usize,
+}
+
+impl Commas {
+    fn push(&mut self, p: usize) {
+        if self.n < MAX_COMMAS {
+            self.at[self.n] = p;
+        }
+        self.n += 1;
+    }
+}
+
 /// Text blocks at least this long are parsed in two halves in parallel.
 const PAR_BLOCK: usize = 1 << 16;
 
@@ -111,17 +130,31 @@ impl FastCracks {
     }
 
     /// [`FastCracks::block`] one line after the other. A text without `"` and `\r`
-    /// (one search each over the whole text) skips the per-byte check for them.
+    /// (one search each over the whole text) skips the per-byte check for them, and its
+    /// lines are split in the same pass that finds their end.
     fn lines_of(&mut self, mut text: &str) -> Option<()> {
         let plain = !text.as_bytes().contains(&b'"') && !text.as_bytes().contains(&b'\r');
         while !text.is_empty() {
-            let (line, rest) = match text.find('\n') {
-                Some(nl) => (&text[..nl], &text[nl + 1..]),
-                None => (text, &text[text.len()..]),
+            let bytes = text.as_bytes();
+            // The line's end and its first MAX_COMMAS commas (`n` counts them all).
+            let mut commas = Commas::default();
+            let end = if plain {
+                let mut p = 0;
+                while p < bytes.len() && bytes[p] != b'\n' {
+                    if bytes[p] == b',' {
+                        commas.push(p);
+                    }
+                    p += 1;
+                }
+                p
+            } else {
+                bytes.iter().position(|&b| b == b'\n').unwrap_or(bytes.len())
             };
+            let (line, rest) = (&text[..end], &text[(end + 1).min(text.len())..]);
             let had_header = self.header.is_some();
             self.line_no += 1;
-            self.line(self.line_no, line, plain)?;
+            let split = if plain { Some(&commas) } else { None };
+            self.line(self.line_no, line, split)?;
             text = rest;
             if !had_header && self.header.is_some() && text.len() >= PAR_BLOCK {
                 return self.block(text);
@@ -141,10 +174,10 @@ impl FastCracks {
     }
 
     /// One line (without its `\n`), 1-based number `k` (UTF-8: the caller checked the
-    /// block): a single pass over the bytes splits the fields and, unless the block is
-    /// `plain` (no `"` or `\r` in it), looks for the bytes left to the general reader;
-    /// fields are trimmed (Unicode, as the csv crate) and parsed.
-    fn line(&mut self, k: usize, line: &str, plain: bool) -> Option<()> {
+    /// block). In a plain block (no `"` or `\r`) `split` holds the line's commas;
+    /// otherwise a pass over the bytes finds them and looks for the bytes left to the
+    /// general reader. Fields are trimmed (Unicode, as the csv crate) and parsed.
+    fn line(&mut self, k: usize, line: &str, split: Option<&Commas>) -> Option<()> {
         // `str::lines` drops one trailing `\r`.
         let line = line.strip_suffix('\r').unwrap_or(line);
         let raw = line.as_bytes();
@@ -165,17 +198,25 @@ impl FastCracks {
         // ASCII, so every split point is a character boundary.
         let mut v: [&str; 4] = [""; 4];
         let (mut col, mut from) = (0usize, 0usize);
-        for (p, &b) in raw.iter().enumerate() {
-            if b == b',' {
-                if let Some(&q) = h.slot.get(col)
-                    && q < 4
-                {
-                    v[q as usize] = &line[from..p];
+        let mut field = |p: usize| {
+            if let Some(&q) = h.slot.get(col)
+                && q < 4
+            {
+                v[q as usize] = &line[from..p];
+            }
+            col += 1;
+            from = p + 1;
+        };
+        match split {
+            Some(c) if c.n <= MAX_COMMAS => c.at[..c.n].iter().for_each(|&p| field(p)),
+            _ => {
+                for (p, &b) in raw.iter().enumerate() {
+                    if b == b',' {
+                        field(p);
+                    } else if split.is_none() && (b == b'"' || b == b'\r') {
+                        return None;
+                    }
                 }
-                col += 1;
-                from = p + 1;
-            } else if !plain && (b == b'"' || b == b'\r') {
-                return None;
             }
         }
         if col >= h.slot.len() {

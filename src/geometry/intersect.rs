@@ -16,15 +16,12 @@
 //! Every candidate pair passes the same axis-aligned reach test and then [`too_close`]
 //! with the lower index first (the test is computed about the first crack's centre),
 //! and the smallest pair in `(i, j)` order is kept, so the answer is exactly the
-//! lexicographically first touching pair whatever the sweep order. Before that, small
-//! pairs go through a conservative filter on a slot-ordered copy of what the reach test
-//! needs (cell-local centre and `a/h` in `f32`, [`Slot`]), so the sweep reads contiguous
-//! memory and touches the crack array only for the few pairs within reach.
-//! Cost: three passes over the cracks for the grid (the slots written in the sort), then
-//! about (points per cell × 4.5) filter tests per crack; memory 20 bytes per crack
-//! (cell, index, slot) plus 4 per cell.
+//! lexicographically first touching pair whatever the sweep order.
+//! Cost: two passes over the cracks for the grid, then about (points per cell × 4.5)
+//! reach tests per crack; memory two `u32` per crack plus one per cell.
 
 use super::{Crack, TOUCH_TOL, too_close, touch_distance};
+use crate::spatial::counting_sort;
 
 /// Sets at least this large sweep their small pairs on two threads.
 const PAR_MIN_CRACKS: usize = 1 << 15;
@@ -94,21 +91,12 @@ fn close_pair_sweep(cracks: &[Crack], gap: f64, par_min: usize) -> Option<(usize
             (cy * nx + cx) as u32
         })
         .collect();
-    let (start, order, slots) = sort_into_slots(&cell, nx * ny, |k| {
-        let c = &cracks[k];
-        let (cx, cy) = cell_of(c.x, c.y);
-        let (u, v) = ((c.x - xmin) / h - cx as f64, (c.y - ymin) / h - cy as f64);
-        let a = if c.a <= s { (c.a / h) as f32 } else { f32::NEG_INFINITY };
-        Slot {
-            u: u as f32,
-            v: v as f32,
-            a,
-        }
-    });
+    let (start, order) = counting_sort(&cell, nx * ny);
     drop(cell);
-    let range = |c: usize| start[c] as usize..start[c + 1] as usize;
-    // The slack of the filter's reach: the gap and FILTER_MARGIN, in cells.
-    let slack = (gap / h) as f32 + FILTER_MARGIN;
+    let range = |cx: usize, cy: usize| {
+        let c = cy * nx + cx;
+        &order[start[c] as usize..start[c + 1] as usize]
+    };
     // `best` becomes (i, j), i < j, if that pair touches and is before the current best.
     let test = |best: &mut Option<(usize, usize)>, i: usize, j: usize| {
         let (i, j) = if i < j { (i, j) } else { (j, i) };
@@ -125,46 +113,33 @@ fn close_pair_sweep(cracks: &[Crack], gap: f64, par_min: usize) -> Option<(usize
             *best = Some((i, j));
         }
     };
-    // Small pairs: the cell itself (later slots) and the forward half of the stencil
-    // (right, and the three cells above), rows `rows` of cells (the stencil reads one
-    // row beyond). Each candidate first passes the slot filter, then `test`.
+    // Small pairs: the cell itself (later slots) and the forward half of the stencil,
+    // rows `rows` of cells (the stencil reads one row beyond).
     let sweep = |rows: std::ops::Range<usize>| {
         let mut best = None;
         for cy in rows {
             for cx in 0..nx {
-                let own = range(cy * nx + cx);
+                let own = range(cx, cy);
                 if own.is_empty() {
                     continue;
                 }
-                // The stencil's other cells: (Δcx, Δcy, slots), empty beyond the grid.
-                let near = [(1isize, 0usize), (-1, 1), (0, 1), (1, 1)].map(|(dx, dy)| {
-                    let (gx, gy) = (cx as isize + dx, cy + dy);
-                    let r = if gx >= 0 && (gx as usize) < nx && gy < ny {
-                        range(gy * nx + gx as usize)
-                    } else {
-                        0..0
-                    };
-                    (dx as f32, dy as f32, r)
-                });
-                for p in own.clone() {
-                    let sp = slots[p];
-                    if sp.a == f32::NEG_INFINITY {
+                let right: &[u32] = if cx + 1 < nx { range(cx + 1, cy) } else { &[] };
+                let above: &[u32] = if cy + 1 < ny {
+                    let (lo, hi) = (cx.saturating_sub(1), (cx + 1).min(nx - 1));
+                    let c = (cy + 1) * nx;
+                    &order[start[c + lo] as usize..start[c + hi + 1] as usize]
+                } else {
+                    &[]
+                };
+                for (p, &i) in own.iter().enumerate() {
+                    let i = i as usize;
+                    if cracks[i].a > s {
                         continue;
                     }
-                    let i = order[p] as usize;
-                    let mut candidate = |q: usize, dx: f32, dy: f32| {
-                        let sq = slots[q];
-                        let reach = sp.a + sq.a + slack;
-                        if (dx + sq.u - sp.u).abs() <= reach && (dy + sq.v - sp.v).abs() <= reach {
-                            test(&mut best, i, order[q] as usize);
-                        }
-                    };
-                    for q in p + 1..own.end {
-                        candidate(q, 0.0, 0.0);
-                    }
-                    for (dx, dy, r) in &near {
-                        for q in r.clone() {
-                            candidate(q, *dx, *dy);
+                    for &j in own[p + 1..].iter().chain(right).chain(above) {
+                        let j = j as usize;
+                        if cracks[j].a <= s {
+                            test(&mut best, i, j);
                         }
                     }
                 }
@@ -202,57 +177,6 @@ fn close_pair_sweep(cracks: &[Crack], gap: f64, par_min: usize) -> Option<(usize
         }
     }
     best
-}
-
-/// Absolute slack of the slot filter, in cells: covers the `f32` rounding of the
-/// cell-local coordinates (≤ 6e-8 each, as they lie in [0, 1]) and of `a/h` (≤ 0.5 for
-/// small cracks), the rounding of the filter's own three-term sums (≤ 3e-7), the
-/// `TOUCH_TOL (a_i + a_j) / h ≤ 1e-9` part of the touch distance and the `f64` rounding
-/// of the cell coordinates (≤ 1e-16 per cell along a side, ≤ 1e-8 for 10⁸ cells), with a
-/// factor 4 to spare.
-const FILTER_MARGIN: f32 = 4e-6;
-
-/// What the sweep reads of the crack in a slot, in slot (cell) order, so that the
-/// candidates of a cell are contiguous memory: the centre relative to its cell's corner
-/// and the semi-length, both in cells (`f32`), `a = −∞` for a crack larger than the
-/// small-crack threshold (it never passes the filter). A pair the filter rejects is
-/// farther apart along x or y than `a_i + a_j + max(gap, TOUCH_TOL (a_i + a_j))`, so the
-/// exact reach test would reject it too ([`FILTER_MARGIN`]).
-#[derive(Debug, Clone, Copy)]
-struct Slot {
-    u: f32,
-    v: f32,
-    a: f32,
-}
-
-/// Stable counting sort of the cracks by cell, as [`crate::spatial::counting_sort`] (`start`, `order`),
-/// that also writes the [`Slot`] of each crack (`slot_of(k)`) at its sorted position in
-/// the same pass: the cracks are read in order and the two outputs written at the same
-/// position, which costs far less than gathering the slots afterwards in cell order.
-fn sort_into_slots(
-    cell: &[u32],
-    ncells: usize,
-    slot_of: impl Fn(usize) -> Slot,
-) -> (Vec<u32>, Vec<u32>, Vec<Slot>) {
-    let mut start = vec![0u32; ncells + 1];
-    for &c in cell {
-        start[c as usize + 1] += 1;
-    }
-    for c in 0..ncells {
-        start[c + 1] += start[c];
-    }
-    let mut order = vec![0u32; cell.len()];
-    let mut slots = vec![Slot { u: 0.0, v: 0.0, a: 0.0 }; cell.len()];
-    for (k, &c) in cell.iter().enumerate() {
-        let s = &mut start[c as usize];
-        order[*s as usize] = k as u32;
-        slots[*s as usize] = slot_of(k);
-        *s += 1;
-    }
-    // As in `counting_sort`: each `start[c]` now ends cell `c`; shift by one.
-    start.copy_within(0..ncells, 1);
-    start[0] = 0;
-    (start, order, slots)
 }
 
 /// A semi-length `s ≤ a_max` exceeded by at most N/32 cracks, from a histogram of the
