@@ -2,7 +2,7 @@
 //! the general numeric-column reader ([`parse_numeric_csv`], the `csv` crate), and the
 //! crack reader's fast path ([`read_cracks_fast`]).
 //!
-//! The fast path streams the file through a 4 MiB buffer and parses each line in
+//! The fast path streams the file through a 1 MiB buffer and parses each line in
 //! place: split on `,`, trim, `str::parse::<f64>` — the same operations the general
 //! reader applies to each field — straight into the crack vector, so memory is the
 //! cracks plus the buffer and the time is about that of the float parsing. It accepts
@@ -278,7 +278,7 @@ fn header(line: &str) -> Option<Header> {
 /// errors also give `None`: the general reader reports them.
 pub fn read_cracks_fast<R: Read>(mut src: R, size_hint: usize) -> Option<(Vec<Crack>, RowLines)> {
     let mut p = FastCracks::new(None, size_hint);
-    let mut buf = vec![0u8; 1 << 22];
+    let mut buf = vec![0u8; 1 << 20];
     let mut filled = 0usize;
     loop {
         if filled == buf.len() {
@@ -513,7 +513,7 @@ mod tests {
         }
     }
 
-    /// A long file through the 4 MiB buffer (lines cut at buffer ends, a line longer
+    /// A long file through the 1 MiB buffer (lines cut at buffer ends, a line longer
     /// than the buffer), comments between rows, and the data lines of an intersection.
     #[test]
     fn buffered_reading_keeps_rows_and_lines() {

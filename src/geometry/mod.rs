@@ -226,7 +226,7 @@ impl CrackSet {
     }
 
     /// Read a crack CSV file (see the module doc for the format). The file is streamed
-    /// ([`read_cracks_fast`]): memory is the cracks plus a 4 MiB buffer. A file the fast
+    /// ([`read_cracks_fast`]): memory is the cracks plus a 1 MiB buffer. A file the fast
     /// path does not take (quoting, or any error) is read whole by the general reader,
     /// which reports the error.
     pub fn read_csv(path: &Path) -> Result<Self, InputError> {
@@ -384,7 +384,14 @@ mod tests {
     fn write_csv_to_equals_to_csv() {
         for n in [1, CSV_CHUNK - 1, CSV_CHUNK + 1, 5 * CSV_CHUNK + 3] {
             let cracks = (0..n)
-                .map(|k| Crack::new(k as f64 * 3.0, 0.1 / (k + 1) as f64, 0.5 + k as f64 * 1e-9, 1.0 / 3.0))
+                .map(|k| {
+                    Crack::new(
+                        k as f64 * 3.0,
+                        0.1 / (k + 1) as f64,
+                        0.5 + k as f64 * 1e-9,
+                        1.0 / 3.0,
+                    )
+                })
                 .collect();
             let set = CrackSet { cracks };
             let comments = ["a\nb".to_string(), "c".to_string()];

@@ -218,7 +218,11 @@ pub fn generate(spec: &PopulationSpec, seed: u64) -> Result<GeneratedPopulation,
     rng.set_stream(3);
     // Largest first, ties by index. The semi-lengths are finite and > 0, where the bit
     // patterns order as the values: one sort of (key, index) pairs.
-    let mut keyed: Vec<(u64, u32)> = a.iter().enumerate().map(|(i, x)| (!x.to_bits(), i as u32)).collect();
+    let mut keyed: Vec<(u64, u32)> = a
+        .iter()
+        .enumerate()
+        .map(|(i, x)| (!x.to_bits(), i as u32))
+        .collect();
     keyed.sort_unstable();
     let order: Vec<usize> = keyed.into_iter().map(|(_, i)| i as usize).collect();
     let mut grid = SegmentGrid::new(w, h, 2.0 * spec.mean_a + spec.gap, n);
@@ -288,6 +292,9 @@ pub fn generate(spec: &PopulationSpec, seed: u64) -> Result<GeneratedPopulation,
             ));
         }
     }
+    // The sampler's arrays are not needed for the validation and Eq. (42): free them
+    // first (peak memory).
+    drop((grid, boxes, order, a, phi));
     let set = CrackSet::new(placed)?;
     let (set, factor) = match spec.target_interaction {
         Some(t) => rescale_to_interaction_with_gap(&set, t, spec.gap)?,
