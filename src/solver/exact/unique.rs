@@ -6,6 +6,8 @@
 //!
 //! 1. the symmetric part of the block is positive definite (Cholesky): `M` is then a
 //!    P-matrix and the LCP has exactly one solution (Cottle, Pang & Stone 1992, Thm 3.3.7);
+//!    or the block is diagonally dominant after a positive column scaling
+//!    ([`scaled_dominance`], an H-matrix with positive diagonal), again a P-matrix;
 //! 2. enumeration of every combination of node modes (stick/slip, or open/stick/slip±
 //!    at the apex), when there are at most `2^enumerate_max` of them
 //!    ([`enumerate_modes`]): all solutions found must give the same rates;
@@ -17,7 +19,7 @@
 //!
 //! A block none of them settles is counted as unverified, with its nodes.
 //!
-//! Cost: test 1 is O(b³) for a block of b pairs; test 2 O(modes · b³); test 3
+//! Cost: test 1 is O(b³) for a block of b pairs (each of its two parts); test 2 O(modes · b³); test 3
 //! O(|F|² |J| + |F|³) for |F| free dofs and |J| frictional nodes, run at most once per
 //! rate problem and only when a block is left undecided by 1 and 2.
 
@@ -222,6 +224,182 @@ pub(super) fn enumerate_modes(
     Some(out)
 }
 
+/// Sufficient condition for a P-matrix that needs no symmetry: the square `B` has a positive diagonal and a positive `u` with `b_ii u_i > Σ_{j≠i} |b_ij| u_j` for every
+/// row (`B` is an H-matrix with positive diagonal; Berman & Plemmons 1994, Thm 6.2.3, and
+/// Cottle, Pang & Stone 1992, §3.3: such a matrix is a P-matrix, so the LCP of the block has
+/// exactly one solution for every `q`). Proof in one line: every principal submatrix of
+/// `B diag(u)` is strictly row diagonally dominant with a positive diagonal, so by
+/// Gershgorin its eigenvalues have positive real parts and its determinant is positive;
+/// scaling columns by `u > 0` keeps the signs of the principal minors.
+///
+/// The candidate `u` solves `⟨B⟩ u = 1` (`⟨B⟩` the comparison matrix, `|b_ii|` on the
+/// diagonal and `−|b_ij|` off it). It is only a candidate: the inequality is then checked
+/// directly, each row with a margin of `4 m ε Σ_j |b_ij| u_j` over the round-off of its
+/// sums (`m` the block size), so a pass is a proof. This settles blocks of slip-boundary
+/// nodes with an unsymmetric `M` (friction rows) that test 1 cannot; an apex node never
+/// passes (its `v̇⁺`, `v̇⁻` columns are opposite, so its 2×2 minor vanishes). Cost `O(m³)`.
+pub(super) fn scaled_dominance(bm: &Mat<f64>) -> bool {
+    let m = bm.nrows();
+    let b = |i: usize, j: usize| bm[(i, j)];
+    if (0..m).any(|i| !(b(i, i) > 0.0 && b(i, i).is_finite())) {
+        return false;
+    }
+    let cmp = Mat::from_fn(m, m, |i, j| if i == j { b(i, i) } else { -b(i, j).abs() });
+    let Some(u) = crate::dense::solve_checked(&cmp, &vec![1.0; m], 1e-12 * cmp.amax()) else {
+        return false;
+    };
+    if u.iter().any(|&x| !(x > 0.0 && x.is_finite())) {
+        return false;
+    }
+    let eps = 4.0 * m as f64 * f64::EPSILON;
+    (0..m).all(|i| {
+        let (mut off, mut abs) = (0.0, 0.0);
+        for j in 0..m {
+            let t = b(i, j).abs() * u[j];
+            abs += t;
+            if j != i {
+                off += t;
+            }
+        }
+        b(i, i) * u[i] - off > eps * abs
+    })
+}
+
+/// All solutions of one block of the rate LCP when its apex nodes are few and its
+/// slip-boundary nodes many: the apex nodes' modes are enumerated (open, stick, slip±, as in
+/// [`enumerate_modes`]), and for each the slip-boundary nodes solve the LCP that remains
+/// once the apex node's mode equalities are eliminated,
+///
+/// ```text
+/// y_S = q_S − M_SC X⁻¹ q_R + (M_SS − M_SC X⁻¹ M_RS) z_S,   X = M_RC
+/// ```
+///
+/// (`C`, `R` the apex columns and rows the mode frees and zeroes, `S` the slip-boundary
+/// comps). If that Schur complement passes [`scaled_dominance`] it is a P-matrix, so the
+/// remaining LCP has exactly one solution, found by Lemke's method (complete for
+/// P-matrices); the mode's sign conditions are then checked on the whole block as in
+/// [`enumerate_modes`]. Every solution of the block has its apex nodes in some mode and
+/// is therefore found. Returns `None` (undecided) when there are more than `2^max_log2`
+/// apex modes, a node has `f > 1` (the [`Shear`] rows), a mode's `X` is singular, a Schur
+/// complement fails the test, or Lemke does not solve it. Cost `4^A` times
+/// `O(|S|³)` for `A` apex nodes.
+pub(super) fn enumerate_apex_modes(
+    mm: &Mat<f64>,
+    q: &Col<f64>,
+    shear: &Shear,
+    block: &[Vec<usize>],
+    max_log2: usize,
+) -> Option<Vec<Col<f64>>> {
+    let apex: Vec<&Vec<usize>> = block.iter().filter(|g| g.len() == 3).collect();
+    if 2 * apex.len() > max_log2 || apex.iter().any(|g| g.iter().any(|&e| shear.huge[e])) {
+        return None;
+    }
+    let sub: Vec<usize> = block.iter().flat_map(|g| g.clone()).collect();
+    let pos = |e: usize| sub.iter().position(|&s| s == e).expect("in block");
+    let slip: Vec<usize> = block.iter().filter(|g| g.len() == 1).map(|g| g[0]).collect();
+    let m = sub.len();
+    let qs = sub.iter().map(|&e| q[e].abs()).fold(0.0, f64::max);
+    let ms = sub
+        .iter()
+        .flat_map(|&l| sub.iter().map(move |&e| (l, e)))
+        .map(|(l, e)| mm[(l, e)].abs())
+        .fold(0.0, f64::max);
+    let tol_y = (1e-10 * qs).max(f64::MIN_POSITIVE);
+    let tol_z = if ms > 0.0 { tol_y / ms } else { tol_y };
+    let mut out = Vec::new();
+    for code in 0..4usize.pow(apex.len() as u32) {
+        let (mut c, mut cols, mut rows, mut choice) = (code, Vec::new(), Vec::new(), Vec::new());
+        for g in &apex {
+            let k = c % 4;
+            c /= 4;
+            choice.push(k);
+            match k {
+                0 => {
+                    cols.extend([g[0], g[1]]);
+                    rows.extend([g[0], g[1]]);
+                }
+                2 => {
+                    cols.push(g[1]);
+                    rows.push(g[1]);
+                }
+                3 => {
+                    cols.push(g[2]);
+                    rows.push(g[2]);
+                }
+                _ => {}
+            }
+        }
+        let (k, ns) = (cols.len(), slip.len());
+        // z_C = −X⁻¹ (q_R + M_RS z_S): the columns [q_R, M_RS] solved at once.
+        let elim = if k > 0 {
+            let x = Mat::from_fn(k, k, |r, cc| mm[(rows[r], cols[cc])]);
+            let lu = crate::dense::lu_checked(&x, 1e-12 * x.amax())?;
+            let rhs = Mat::from_fn(k, ns + 1, |r, j| {
+                if j == 0 {
+                    q[rows[r]]
+                } else {
+                    mm[(rows[r], slip[j - 1])]
+                }
+            });
+            use faer::linalg::solvers::Solve;
+            lu.solve(&rhs)
+        } else {
+            Mat::zeros(0, ns + 1)
+        };
+        let mr = Mat::from_fn(ns, ns, |i, j| {
+            mm[(slip[i], slip[j])]
+                - (0..k)
+                    .map(|r| mm[(slip[i], cols[r])] * elim[(r, j + 1)])
+                    .sum::<f64>()
+        });
+        if !scaled_dominance(&mr) {
+            return None;
+        }
+        let qr = Col::from_fn(ns, |i| {
+            q[slip[i]] - (0..k).map(|r| mm[(slip[i], cols[r])] * elim[(r, 0)]).sum::<f64>()
+        });
+        let sol = crate::lcp::lemke(&mr, &qr, &crate::lcp::LemkeOptions::default());
+        if sol.status != crate::lcp::LcpStatus::Solved {
+            return None;
+        }
+        let mut z = Col::zeros(m);
+        for (i, &e) in slip.iter().enumerate() {
+            z[pos(e)] = sol.z[i].max(0.0);
+        }
+        for r in 0..k {
+            z[pos(cols[r])] =
+                -elim[(r, 0)] - (0..ns).map(|j| elim[(r, j + 1)] * z[pos(slip[j])]).sum::<f64>();
+        }
+        for (g, &kc) in apex.iter().zip(&choice) {
+            if kc == 0 && z[pos(g[1])] < 0.0 {
+                z[pos(g[2])] = -z[pos(g[1])];
+                z[pos(g[1])] = 0.0;
+            }
+        }
+        let y = Col::from_fn(m, |l| {
+            q[sub[l]] + (0..m).map(|e| mm[(sub[l], sub[e])] * z[e]).sum::<f64>()
+        });
+        let (yok, zok) = (|p: usize| y[p] >= -tol_y, |p: usize| z[p] >= -tol_z);
+        let slip_ok = slip.iter().all(|&e| {
+            let p = pos(e);
+            yok(p) && zok(p)
+        });
+        let apex_ok = apex.iter().zip(&choice).all(|(g, &kc)| {
+            let (p0, p1, p2) = (pos(g[0]), pos(g[1]), pos(g[2]));
+            match kc {
+                0 => zok(p0),
+                1 => yok(p0) && yok(p1) && yok(p2),
+                2 => zok(p1) && yok(p0) && yok(p2),
+                _ => zok(p2) && yok(p0) && yok(p1),
+            }
+        });
+        if slip_ok && apex_ok {
+            out.push(z);
+        }
+    }
+    Some(out)
+}
+
 impl Exact<'_> {
     /// Prove that every solution of the rate LCP `(M, q)` over `comps` gives the rates of
     /// `z` (`net` maps an LCP solution to `ẋ` on the equality set and the critical dofs;
@@ -253,10 +431,13 @@ impl Exact<'_> {
             let ms = Mat::from_fn(sub.len(), sub.len(), |i, j| {
                 (mm[(sub[i], sub[j])] + mm[(sub[j], sub[i])]) * 0.5
             });
-            if ms.llt(faer::Side::Lower).is_ok() {
+            let mb = Mat::from_fn(sub.len(), sub.len(), |i, j| mm[(sub[i], sub[j])]);
+            if ms.llt(faer::Side::Lower).is_ok() || scaled_dominance(&mb) {
                 continue;
             }
-            match enumerate_modes(mm, q, shear, &block, self.opts.enumerate_max) {
+            let sols = enumerate_modes(mm, q, shear, &block, self.opts.enumerate_max)
+                .or_else(|| enumerate_apex_modes(mm, q, shear, &block, self.opts.enumerate_max));
+            match sols {
                 Some(sols) => {
                     for zb in sols {
                         let mut other = z.clone();
@@ -354,5 +535,118 @@ impl Exact<'_> {
             h[(i, i)] -= 1e-10 * dmax;
         }
         h.llt(faer::Side::Lower).is_ok()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// The scaled dominance test passes an unsymmetric P-matrix whose symmetric part is
+    /// indefinite, and refuses a singular principal minor (the apex's opposite slip columns)
+    /// and a matrix with a negative determinant.
+    #[test]
+    fn scaled_dominance_cases() {
+        let m = |r: [[f64; 2]; 2]| Mat::from_fn(2, 2, |i, j| r[i][j]);
+        let p = m([[1.0, 3.0], [-0.1, 1.0]]);
+        let sym = Mat::from_fn(2, 2, |i, j| 0.5 * (p[(i, j)] + p[(j, i)]));
+        assert!(sym.llt(faer::Side::Lower).is_err());
+        assert!(scaled_dominance(&p));
+        assert!(!scaled_dominance(&m([[1.0, -1.0], [-1.0, 1.0]])));
+        assert!(!scaled_dominance(&m([[1.0, 2.0], [2.0, 1.0]])));
+        assert!(!scaled_dominance(&m([[0.0, 0.0], [0.0, 1.0]])));
+    }
+
+    /// Rate LCP blocks built as the rate problem builds them (six slip-boundary nodes and one
+    /// apex node of a random stiffness `K = D + E`, `E` symmetric with entries up to 0.15 of
+    /// the diagonal, friction 0.3–0.9, random `q`): the apex-mode enumeration with the
+    /// Schur-complement test finds the same set of rates as the enumeration of all
+    /// `2⁶ · 4` node modes (the reference), to 1e-9 (both solve the same small systems).
+    #[test]
+    fn apex_enumeration_finds_every_solution() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let ns = 6;
+        let nodes = ns + 1;
+        let (mut decided, mut solved) = (0, 0);
+        for case in 0..40 {
+            let f = [0.3, 0.6, 0.9][case % 3];
+            let dim = 2 * nodes;
+            let mut k = Mat::zeros(dim, dim);
+            for i in 0..dim {
+                k[(i, i)] = 1.0 + rng.random::<f64>();
+                for j in 0..i {
+                    let e = 0.15 * (rng.random::<f64>() - 0.5) * 2.0 / nodes as f64;
+                    k[(i, j)] = e;
+                    k[(j, i)] = e;
+                }
+            }
+            // Node j: slip dof j, normal dof nodes + j; the apex node is the last.
+            let mut rows: Vec<Vec<f64>> = Vec::new();
+            let mut cols: Vec<Vec<f64>> = Vec::new();
+            let krow = |d: usize| (0..dim).map(|c| k[(d, c)]).collect::<Vec<f64>>();
+            let unit = |d: usize, s: f64| {
+                (0..dim)
+                    .map(|c| if c == d { s } else { 0.0 })
+                    .collect::<Vec<f64>>()
+            };
+            for j in 0..ns {
+                let s = if rng.random::<bool>() { 1.0 } else { -1.0 };
+                let (kv, kw) = (krow(j), krow(nodes + j));
+                rows.push(kv.iter().zip(&kw).map(|(a, b)| s * a + f * b).collect());
+                cols.push(unit(j, s));
+            }
+            let a = ns;
+            let (kv, kw) = (krow(a), krow(nodes + a));
+            rows.push(kw.clone());
+            rows.push(kv.iter().zip(&kw).map(|(x, y)| x + f * y).collect());
+            rows.push(kv.iter().zip(&kw).map(|(x, y)| f * y - x).collect());
+            cols.push(unit(nodes + a, 1.0));
+            cols.push(unit(a, 1.0));
+            cols.push(unit(a, -1.0));
+            let m = rows.len();
+            let mm = Mat::from_fn(m, m, |r, c| {
+                rows[r].iter().zip(&cols[c]).map(|(x, y)| x * y).sum()
+            });
+            let q = Col::from_fn(m, |_| rng.random::<f64>() - 0.4);
+            let shear = Shear {
+                m: Mat::zeros(m, m),
+                q: Col::zeros(m),
+                huge: vec![false; m],
+            };
+            let mut block: Vec<Vec<usize>> = (0..ns).map(|j| vec![j]).collect();
+            block.push(vec![ns, ns + 1, ns + 2]);
+            let rates = |z: &Col<f64>| {
+                let mut r: Vec<f64> = (0..ns).map(|j| z[j]).collect();
+                r.extend([z[ns], z[ns + 1] - z[ns + 2]]);
+                r
+            };
+            let full: Vec<Vec<f64>> = enumerate_modes(&mm, &q, &shear, &block, 16)
+                .unwrap()
+                .iter()
+                .map(rates)
+                .collect();
+            let Some(apex) = enumerate_apex_modes(&mm, &q, &shear, &block, 16) else {
+                continue;
+            };
+            decided += 1;
+            let apex: Vec<Vec<f64>> = apex.iter().map(rates).collect();
+            let same = |x: &Vec<f64>, y: &Vec<f64>| x.iter().zip(y).all(|(a, b)| (a - b).abs() < 1e-9);
+            // (Random data may admit no solution: then neither finds one.)
+            solved += usize::from(!full.is_empty());
+            for x in &full {
+                assert!(apex.iter().any(|y| same(x, y)), "case {case}: {x:?} missed");
+            }
+            for y in &apex {
+                assert!(
+                    full.iter().any(|x| same(x, y)),
+                    "case {case}: {y:?} is no solution"
+                );
+            }
+        }
+        assert!(
+            decided >= 30 && solved >= 10,
+            "{decided} of 40 blocks decided, {solved} solvable"
+        );
     }
 }
