@@ -83,8 +83,16 @@ pub(crate) fn solve_lp(
         };
         let ipm = run_clarabel(&solved);
         cert.ipm_iterations = ipm.iterations;
-        if ipm.status == LpStatus::Infeasible {
-            cert.farkas_margin = farkas_margin(&solved, &ipm.z);
+        let mut ipm = ipm;
+        if ipm.status != LpStatus::Optimal {
+            // An infeasibility claim is kept only with a verified ray; a stalled run's
+            // multipliers are tried as a ray too (a verified ray proves infeasibility
+            // whatever produced it).
+            cert.farkas_margin = farkas_margin(&solved, &ipm.z)
+                .or_else(|| farkas_margin(&solved, &refined_ray(&solved, &ipm.z)));
+            if cert.farkas_margin.is_some() {
+                ipm.status = LpStatus::Infeasible;
+            }
         }
         if ipm.status != LpStatus::Optimal {
             return LpResult {
@@ -188,6 +196,55 @@ pub(crate) fn farkas_margin(lp: &Lp, y: &[f64]) -> Option<f64> {
     let r1: f64 = res.iter().map(|v| v.abs() + roundoff).sum();
     let margin = (-hy - BOX * r1) / ysum;
     (margin > 0.0).then_some(margin)
+}
+
+/// An interior-point ray `y` made exact where it can be: the rows of its support (free
+/// rows, and rows with `y_r > 1e-8 max y`) keep the part of `y` orthogonal to the column
+/// space of their `W` rows (`y_S − U_r U_rᵀ y_S`, `U_r` the left singular vectors of
+/// `W_S` with singular values above `1e-9` of the largest), so that `Wᵀ y` drops from the
+/// interior point's tolerance to round-off. Clarabel's rays of the node LPs of nearly
+/// dependent rows (the nodes of one crack of the higher-order model) leave `‖Wᵀy‖₁` a
+/// thousandth of `|hᵀy|`, too large for the box bound of [`farkas_margin`]. This only
+/// proposes a candidate: [`farkas_margin`] verifies it. Returns `y` unchanged if the SVD
+/// fails. Cost: one SVD of `|S| × nc`.
+pub(crate) fn refined_ray(lp: &Lp, y: &[f64]) -> Vec<f64> {
+    let (m, nc) = (lp.data.m, lp.data.nc);
+    if y.len() != m || y.iter().any(|v| !v.is_finite()) {
+        return y.to_vec();
+    }
+    let ymax = y.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let support: Vec<usize> = (0..m)
+        .filter(|&r| {
+            if lp.is_free(r) {
+                y[r] != 0.0
+            } else {
+                y[r] > 1e-8 * ymax
+            }
+        })
+        .collect();
+    if support.is_empty() {
+        return y.to_vec();
+    }
+    let a = faer::Mat::<f64>::from_fn(support.len(), nc, |i, c| lp.data.w[support[i] * nc + c]);
+    let Ok(svd) = a.thin_svd() else {
+        return y.to_vec();
+    };
+    let (u, sv) = (svd.U(), svd.S().column_vector());
+    let smax = (0..sv.nrows()).fold(0.0f64, |a, i| a.max(sv[i]));
+    let mut ys: Vec<f64> = support.iter().map(|&r| y[r]).collect();
+    for k in 0..sv.nrows() {
+        if sv[k] > 1e-9 * smax {
+            let d: f64 = (0..ys.len()).map(|i| u[(i, k)] * ys[i]).sum();
+            for (i, v) in ys.iter_mut().enumerate() {
+                *v -= d * u[(i, k)];
+            }
+        }
+    }
+    let mut out = vec![0.0; m];
+    for (&r, v) in support.iter().zip(ys) {
+        out[r] = v;
+    }
+    out
 }
 
 pub(crate) struct Ctx {
