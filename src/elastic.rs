@@ -1,5 +1,9 @@
-//! Elastic response with every crack open (Kachanov's classic problem, Section 3):
-//! all crack faces traction-free, so `[Q; P] = F^w + K x = 0`, i.e. `K x = -F^w`.
+//! Elastic response of the first-order model for either face condition ([`Faces`]):
+//! open faces (Kachanov's classic problem, Section 3) are traction-free, so
+//! `[Q; P] = F^w + K x = 0`, i.e. `K x = -F^w`; closed frictionless faces have `w = 0` and
+//! zero shear, so the slip block solves `A v = -Q^w` (the closed-crack compliance).
+//! [`OpenCracks`] is the one solver of both (the higher-order model's counterpart is
+//! `galerkin::ModeElastic`).
 //!
 //! The effective average crack-face tractions are `k v_i / (2 a_i)` (shear) and
 //! `k w_i / (2 a_i)` (normal, opening positive); for an isolated crack they equal the
@@ -15,8 +19,9 @@
 //! and no overflow for any length unit; the right-hand side is scaled the same way), its size checked against the
 //! available memory first ([`crate::numerics::check_dense`]); the symmetric `Ks` is
 //! factorised by faer's blocked Cholesky, the raw K (or an indefinite `Ks`) by faer's
-//! blocked partial-pivoting LU, `O((2N)³/3)` flops, then each stress costs one `O((2N)²)`
-//! solve. Memory about `3 (2N)² × 8` bytes.
+//! blocked partial-pivoting LU, `O((2N)³/3)` flops (`O(N³/3)` for closed faces: the slip
+//! block only), then each stress costs one `O((2N)²)` solve. Memory about `3 (2N)² × 8`
+//! bytes.
 
 use crate::dense::Col;
 use crate::error::InputError;
@@ -55,7 +60,34 @@ impl std::str::FromStr for MatrixKind {
     }
 }
 
-/// Open-crack response to one remote stress.
+/// Crack-face condition of an elastic solve.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Faces {
+    /// Traction-free faces (Kachanov's classic problem). Default.
+    #[default]
+    Open,
+    /// Faces in frictionless contact: no opening, free slip (the closed-crack compliance).
+    Closed,
+}
+
+impl std::str::FromStr for Faces {
+    type Err = InputError;
+
+    /// `open` or `closed`.
+    fn from_str(s: &str) -> Result<Self, InputError> {
+        match s {
+            "open" => Ok(Faces::Open),
+            "closed" => Ok(Faces::Closed),
+            _ => Err(InputError::invalid(
+                "faces",
+                format!("expected `open` or `closed`, got `{s}`"),
+            )),
+        }
+    }
+}
+
+/// Open-crack response to one remote stress (or closed-crack, with `w = 0`).
 #[derive(Debug, Clone, Serialize)]
 pub struct ElasticResponse {
     /// Mean slips v_i.
@@ -84,10 +116,12 @@ pub enum OpenCracksError {
     Singular(#[from] SingularStiffness),
 }
 
-/// Solver for open-crack problems: factorises K once, solves for many stresses.
+/// The first-order elastic solver, open or closed frictionless faces ([`Faces`]):
+/// factorises K (open) or its slip block (closed) once, solves for many stresses.
 pub struct OpenCracks<'a> {
     set: &'a CrackSet,
     k: f64,
+    faces: Faces,
     /// The power-of-two length unit of the factorised K (module doc).
     unit: f64,
     factor: Factor,
@@ -105,10 +139,32 @@ pub fn open_cracks_bytes(n: usize) -> u64 {
 }
 
 impl<'a> OpenCracks<'a> {
-    /// Assemble and factorise the chosen K (see [`OpenCracks::try_new`] for the memory
-    /// check and progress).
+    /// Assemble and factorise the chosen K for open faces (see [`OpenCracks::try_new`] for
+    /// the memory check and progress).
     pub fn new(set: &'a CrackSet, mat: &Material, kind: MatrixKind) -> Result<Self, SingularStiffness> {
-        Self::factorise(set, mat, kind, None)
+        Self::factorise(set, mat, kind, Faces::Open, None)
+    }
+
+    /// [`OpenCracks::try_new`] for either face condition: with [`Faces::Closed`] the slip
+    /// block `A` of the chosen K is factorised and every solve has `w = 0`.
+    pub fn with_faces(
+        set: &'a CrackSet,
+        mat: &Material,
+        kind: MatrixKind,
+        faces: Faces,
+        progress: Option<&Progress>,
+    ) -> Result<Self, OpenCracksError> {
+        let n = set.len();
+        check_dense(
+            &format!("the open-crack solve (2N×2N stiffness, N = {n})"),
+            open_cracks_bytes(n),
+        )?;
+        Ok(Self::factorise(set, mat, kind, faces, progress)?)
+    }
+
+    /// The face condition solved for.
+    pub fn faces(&self) -> Faces {
+        self.faces
     }
 
     /// Check the dense memory ([`open_cracks_bytes`] against the available memory), then
@@ -119,18 +175,14 @@ impl<'a> OpenCracks<'a> {
         kind: MatrixKind,
         progress: Option<&Progress>,
     ) -> Result<Self, OpenCracksError> {
-        let n = set.len();
-        check_dense(
-            &format!("the open-crack solve (2N×2N stiffness, N = {n})"),
-            open_cracks_bytes(n),
-        )?;
-        Ok(Self::factorise(set, mat, kind, progress)?)
+        Self::with_faces(set, mat, kind, Faces::Open, progress)
     }
 
     fn factorise(
         set: &'a CrackSet,
         mat: &Material,
         kind: MatrixKind,
+        faces: Faces,
         progress: Option<&Progress>,
     ) -> Result<Self, SingularStiffness> {
         let unit = length_scale(set.cracks());
@@ -139,7 +191,10 @@ impl<'a> OpenCracks<'a> {
             MatrixKind::Raw => raw,
             MatrixKind::Symmetric => symmetric_part(&raw),
         };
-        let dim = m.nrows();
+        let dim = match faces {
+            Faces::Open => m.nrows(),
+            Faces::Closed => set.len(),
+        };
         let fm = faer::Mat::<f64>::from_fn(dim, dim, |i, j| m[(i, j)]);
         drop(m);
         let k = mat.k();
@@ -153,6 +208,7 @@ impl<'a> OpenCracks<'a> {
                 return Ok(OpenCracks {
                     set,
                     k,
+                    faces,
                     unit,
                     factor: Factor::Cholesky(ch),
                 });
@@ -171,25 +227,41 @@ impl<'a> OpenCracks<'a> {
         Ok(OpenCracks {
             set,
             k,
+            faces,
             unit,
             factor: Factor::Lu(lu),
         })
     }
 
-    /// Solve `K x = -F^w(S)`. Values outside the `f64` range come back as ±∞ here; use
-    /// [`OpenCracks::try_solve`] for an error instead.
-    pub fn solve(&self, s: &Stress) -> ElasticResponse {
+    /// Mean slips and openings `(v, w)` for stress `s`: `K x = -F^w(S)` for open faces,
+    /// `A v = -Q^w(S)`, `w = 0` for closed ones. Values outside the `f64` range come back
+    /// as ±∞.
+    pub fn jumps(&self, s: &Stress) -> (Vec<f64>, Vec<f64>) {
         let n = self.set.len();
+        let dim = match self.faces {
+            Faces::Open => 2 * n,
+            Faces::Closed => n,
+        };
         // Solve in the length unit of the factor: F^w and x scale with length exactly.
         let inv = 1.0 / self.unit;
         let f = nodal_forces(self.set, s);
-        let mut rhs = faer::Mat::<f64>::from_fn(2 * n, 1, |i, _| -f[i] * inv);
+        let mut rhs = faer::Mat::<f64>::from_fn(dim, 1, |i, _| -f[i] * inv);
         match &self.factor {
             Factor::Cholesky(ch) => ch.solve_in_place(rhs.as_mut()),
             Factor::Lu(lu) => lu.solve_in_place(rhs.as_mut()),
         }
-        let x: Vec<f64> = (0..2 * n).map(|i| rhs[(i, 0)] * self.unit).collect();
-        let (v, w) = (x[..n].to_vec(), x[n..].to_vec());
+        let x: Vec<f64> = (0..dim).map(|i| rhs[(i, 0)] * self.unit).collect();
+        match self.faces {
+            Faces::Open => (x[..n].to_vec(), x[n..].to_vec()),
+            Faces::Closed => (x, vec![0.0; n]),
+        }
+    }
+
+    /// The response to stress `s` ([`OpenCracks::jumps`] and the effective tractions).
+    /// Values outside the `f64` range come back as ±∞ here; use
+    /// [`OpenCracks::try_solve`] for an error instead.
+    pub fn solve(&self, s: &Stress) -> ElasticResponse {
+        let (v, w) = self.jumps(s);
         let cr = self.set.cracks();
         ElasticResponse {
             shear_traction: v.iter().zip(cr).map(|(v, c)| self.k * v / (2.0 * c.a)).collect(),
@@ -243,6 +315,20 @@ impl<'a> OpenCracks<'a> {
     }
 }
 
+impl OpenCracks<'_> {
+    /// The first-order model's average-traction estimate of the stress intensity factors
+    /// per crack, from mean jumps `v`, `w` ([`crate::galerkin::sif`] with the mode-1
+    /// amplitudes only: `K ≈ (k c_1/(2a)) √(πa)`).
+    pub fn sif_estimate(&self, v: &[f64], w: &[f64]) -> Vec<crate::galerkin::Sif> {
+        self.set
+            .cracks()
+            .iter()
+            .enumerate()
+            .map(|(j, c)| crate::galerkin::sif(c, self.k, &v[j..j + 1], &w[j..j + 1]))
+            .collect()
+    }
+}
+
 /// Cracks' contribution to the mean strain of a region of area `area`, Voigt
 /// `[εxx, εyy, 2εxy]`, from mean slips `v` and openings `w` (module doc).
 /// Panics if `v` or `w` does not have one entry per crack (a caller bug).
@@ -275,6 +361,31 @@ pub fn elastic_response(
     kind: MatrixKind,
 ) -> Result<ElasticResponse, SingularStiffness> {
     Ok(OpenCracks::new(set, mat, kind)?.solve(s))
+}
+
+/// Convenience: first-order mean jumps `(v, w)` for one stress and face condition
+/// (memory checked first). Errors: `memory`, or `cracks` if the matrix is singular.
+pub fn first_order_response(
+    set: &CrackSet,
+    mat: &Material,
+    s: &Stress,
+    kind: MatrixKind,
+    faces: Faces,
+) -> Result<(Vec<f64>, Vec<f64>), InputError> {
+    Ok(OpenCracks::with_faces(set, mat, kind, faces, None)
+        .map_err(singular_input)?
+        .jumps(s))
+}
+
+/// A failed first-order factorisation as an input error (`cracks` when K is singular).
+pub fn singular_input(e: OpenCracksError) -> InputError {
+    match e {
+        OpenCracksError::Input(e) => e,
+        OpenCracksError::Singular(_) => InputError::invalid(
+            "cracks",
+            "the stiffness matrix is singular to working precision".to_string(),
+        ),
+    }
 }
 
 /// `[v; w]` as one vector from a response.

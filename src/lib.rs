@@ -53,7 +53,7 @@
 //! | 44 (App. A) | uncoupled dissipation of one crack (errata: P0 ≤ 0 extension) | [`uncoupled::eq44_detail`], [`uncoupled::SingleNode::eq44`]; sums [`uncoupled::dissipation`], [`uncoupled::dissipation_streaming`] |
 //! | beyond first order | modes `φ_n = (4/π)√(1−t²)U_{n−1}(t)`, self block `k n δ_mn`, generalised forces `F_n = ∫τφ_n ds` | [`galerkin::basis`], [`galerkin::mode_loads`], [`galerkin::self_block`] |
 //! | beyond first order | mode–mode interaction (resultants of mode n, Galerkin or moment projection, Bernstein-ellipse quadrature) | [`galerkin::kernel::mode_resultants`], [`galerkin::mode_stiffness`], [`galerkin::choose_modes`] |
-//! | beyond first order | open / closed faces, stress intensity factors | [`galerkin::ModeElastic`], [`galerkin::sif`], [`galerkin::FirstOrderElastic`] |
+//! | beyond first order | open / closed faces, stress intensity factors | [`galerkin::ModeElastic`], [`galerkin::sif`], [`elastic::OpenCracks::with_faces`] |
 //! | beyond first order | friction at points (sine transform `S`, node forces `S⁻ᵀF`, stiffness `S⁻ᵀKS⁻¹`), per-crack report | [`galerkin::nodes`], [`galerkin::GalerkinSystem`], [`galerkin::crack_report`] |
 //!
 //! Conventions (see `errata.md` of the paper): unknowns `[v_1..v_N, w_1..w_N]`, forces

@@ -502,3 +502,45 @@ fn small_crack_beside_a_large_one() {
         assert!(m[0] > m[1], "a_s {asml}: auto {m:?}");
     }
 }
+
+/// One first-order solver for both face conditions (`elastic::OpenCracks`), and an
+/// unsymmetric matrix is never given to a Cholesky factorisation (which reads one triangle):
+/// on a random set (unequal cracks, so the raw K is unsymmetric) the raw-K solutions of
+/// open and closed faces satisfy `K x = −F^w` (open) and `A v = −Q^w` (closed) with the full
+/// raw matrix to 1e-12 of `‖F‖∞` (a backward-stable LU of a matrix of condition about 10),
+/// and the moment projection with one mode, an unsymmetric mode stiffness, gives the same
+/// jumps to 1e-12 relative. (The closed raw solve and the moment solve tried a Cholesky
+/// factorisation first, which reads the lower triangle as if the matrix were symmetric.)
+#[test]
+fn raw_first_order_and_moment_solves_use_the_whole_matrix() {
+    use crackdamp::elastic::OpenCracks;
+    use crackdamp::influence::stiffness_raw;
+    use crackdamp::loading::nodal_forces;
+    let mat = Material::default();
+    let set = random_set(8, 0.4, 3);
+    let n = set.len();
+    let k = stiffness_raw(&set, &mat);
+    let s = Stress::new(0.3, 0.7, -0.5);
+    let f = nodal_forces(&set, &s);
+    let fmax = f.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    for faces in [Faces::Open, Faces::Closed] {
+        let solver = OpenCracks::with_faces(&set, &mat, MatrixKind::Raw, faces, None).unwrap();
+        let (v, w) = solver.jumps(&s);
+        let x: Vec<f64> = v.iter().chain(&w).copied().collect();
+        let rows = if faces == Faces::Open { 2 * n } else { n };
+        for r in 0..rows {
+            let res: f64 = f[r] + (0..2 * n).map(|c| k[(r, c)] * x[c]).sum::<f64>();
+            assert!(res.abs() < 1e-12 * fmax, "{faces:?} row {r}: {res}");
+        }
+        let old = FirstOrderElastic::new(&set, &mat, MatrixKind::Raw, faces).unwrap();
+        assert_eq!(old.jumps(&s), (v.clone(), w.clone()));
+        let m = ModeElastic::new(&set, &mat, ModeLayout::uniform(n, 1), Projection::Moment, faces)
+            .unwrap()
+            .solve(&s)
+            .unwrap();
+        let scale = x.iter().fold(0.0f64, |a, y| a.max(y.abs()));
+        for j in 0..n {
+            assert!((m.v[j] - v[j]).abs() < 1e-12 * scale && (m.w[j] - w[j]).abs() < 1e-12 * scale);
+        }
+    }
+}

@@ -5,8 +5,8 @@
 //! [`mode_loads`]). Closed frictionless faces (`w = 0`, slip free, zero shear): the slip–slip
 //! block, `K_ss c_s = −Q^w`, openings zero. The mean jumps `v`, `w` are the mode-1
 //! amplitudes; the compliance follows from them exactly ([`crate::elastic::mean_strain`]).
-//! [`first_order_response`] gives the same two face conditions for Kachanov's first-order
-//! model.
+//! The first-order model's solver of both face conditions is [`crate::elastic::OpenCracks`]
+//! ([`FirstOrderElastic`], [`Faces`] and [`first_order_response`] are its old paths here).
 //!
 //! Cost: assembly ([`mode_stiffness`]), one dense Cholesky (LU if not positive definite) of
 //! size `2T` (open) or `T` (closed), `O(T³/3)`, then `O(T²)` per stress.
@@ -20,32 +20,7 @@ use crate::material::Material;
 use faer::linalg::solvers::Solve;
 use serde::{Deserialize, Serialize};
 
-/// Crack-face condition of an elastic solve.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Faces {
-    /// Traction-free faces (Kachanov's classic problem). Default.
-    #[default]
-    Open,
-    /// Faces in frictionless contact: no opening, free slip (the closed-crack compliance).
-    Closed,
-}
-
-impl std::str::FromStr for Faces {
-    type Err = InputError;
-
-    /// `open` or `closed`.
-    fn from_str(s: &str) -> Result<Self, InputError> {
-        match s {
-            "open" => Ok(Faces::Open),
-            "closed" => Ok(Faces::Closed),
-            _ => Err(InputError::invalid(
-                "faces",
-                format!("expected `open` or `closed`, got `{s}`"),
-            )),
-        }
-    }
-}
+pub use crate::elastic::{Faces, first_order_response};
 
 /// Stress intensity factors at the two tips of one crack, stress × √length. `plus` is the
 /// tip at `+a` along the crack direction, `minus` the tip at `−a`; signed so that an
@@ -111,10 +86,11 @@ enum Factor {
 }
 
 impl Factor {
-    /// Cholesky if positive definite, else partial-pivoting LU; `None` if singular (a pivot
-    /// below `1e-12` of the largest).
-    fn new(m: faer::Mat<f64>) -> Option<Factor> {
-        if let Ok(ch) = m.llt(faer::Side::Lower) {
+    /// Cholesky if `symmetric` and positive definite (Cholesky reads one triangle only, so
+    /// an unsymmetric matrix must not reach it), else partial-pivoting LU; `None` if
+    /// singular (a pivot below `1e-12` of the largest).
+    fn new(m: faer::Mat<f64>, symmetric: bool) -> Option<Factor> {
+        if symmetric && let Ok(ch) = m.llt(faer::Side::Lower) {
             let l = ch.L().diagonal();
             let dmax = l.column_vector().iter().fold(0.0f64, |a, d| a.max(d.abs()));
             if l.column_vector().iter().all(|d| d.abs() > 1e-6 * dmax) {
@@ -175,7 +151,8 @@ impl<'a> ModeElastic<'a> {
             Faces::Open => km,
             Faces::Closed => km.submatrix(0, 0, t, t).to_owned(),
         };
-        let factor = Factor::new(m).ok_or_else(singular)?;
+        // The Galerkin matrix is symmetric by reciprocity; the moment projection's is not.
+        let factor = Factor::new(m, projection == Projection::Galerkin).ok_or_else(singular)?;
         Ok(ModeElastic {
             set,
             layout,
@@ -275,15 +252,10 @@ pub fn compliance_from(
     out
 }
 
-/// First-order (Kachanov) elastic solver for either face condition: open faces solve
-/// `K x = −F^w` (as [`crate::elastic::OpenCracks`]); closed frictionless faces solve the
-/// slip block `A v = −Q^w` with `w = 0`. `kind` picks the raw `K` or its symmetric part.
-pub struct FirstOrderElastic<'a> {
-    set: &'a CrackSet,
-    k: f64,
-    faces: Faces,
-    factor: Factor,
-}
+/// The first-order elastic solver under its old path: [`crate::elastic::OpenCracks`] for
+/// either face condition (open faces solve `K x = −F^w`, closed frictionless faces the
+/// slip block `A v = −Q^w` with `w = 0`), constructed with the errors of this module.
+pub struct FirstOrderElastic<'a>(crate::elastic::OpenCracks<'a>);
 
 impl<'a> FirstOrderElastic<'a> {
     /// Assemble (memory checked first) and factorise. Errors: `memory`, or `cracks` if
@@ -294,69 +266,28 @@ impl<'a> FirstOrderElastic<'a> {
         kind: MatrixKind,
         faces: Faces,
     ) -> Result<Self, InputError> {
-        let n = set.len();
-        let raw = crate::influence::stiffness_raw_checked(set, mat, None)?;
-        let m = match kind {
-            MatrixKind::Raw => raw,
-            MatrixKind::Symmetric => crate::influence::symmetric_part(&raw),
-        };
-        let dim = match faces {
-            Faces::Open => 2 * n,
-            Faces::Closed => n,
-        };
-        let fm = faer::Mat::<f64>::from_fn(dim, dim, |i, j| m[(i, j)]);
-        drop(m);
-        let factor = Factor::new(fm).ok_or_else(singular)?;
-        Ok(FirstOrderElastic {
-            set,
-            k: mat.k(),
-            faces,
-            factor,
-        })
+        crate::elastic::OpenCracks::with_faces(set, mat, kind, faces, None)
+            .map(FirstOrderElastic)
+            .map_err(crate::elastic::singular_input)
     }
 
-    /// Mean slips and openings for stress `s`.
+    /// Mean slips and openings for stress `s` ([`crate::elastic::OpenCracks::jumps`]).
     pub fn jumps(&self, s: &Stress) -> (Vec<f64>, Vec<f64>) {
-        let n = self.set.len();
-        let f = crate::loading::nodal_forces(self.set, s);
-        match self.faces {
-            Faces::Open => {
-                let x = self.factor.solve(&f.iter().map(|x| -x).collect::<Vec<_>>());
-                (x[..n].to_vec(), x[n..].to_vec())
-            }
-            Faces::Closed => {
-                let x = self
-                    .factor
-                    .solve(&f.iter().take(n).map(|x| -x).collect::<Vec<_>>());
-                (x, vec![0.0; n])
-            }
-        }
+        self.0.jumps(s)
     }
 
-    /// The first-order model's average-traction SIF estimate per crack ([`sif`] with the
-    /// mode-1 amplitudes only).
+    /// The average-traction SIF estimate ([`crate::elastic::OpenCracks::sif_estimate`]).
     pub fn sif_estimate(&self, v: &[f64], w: &[f64]) -> Vec<Sif> {
-        self.set
-            .cracks()
-            .iter()
-            .enumerate()
-            .map(|(j, c)| sif(c, self.k, &v[j..j + 1], &w[j..j + 1]))
-            .collect()
+        self.0.sif_estimate(v, w)
     }
 
-    /// Compliance contribution (as [`ModeElastic::compliance`]).
+    /// Compliance contribution ([`crate::elastic::OpenCracks::compliance`]).
     pub fn compliance(&self, area: f64) -> [[f64; 3]; 3] {
-        compliance_from(self.set, area, |s| self.jumps(s))
+        self.0.compliance(area)
     }
-}
 
-/// Convenience: first-order mean jumps `(v, w)` for one stress and face condition.
-pub fn first_order_response(
-    set: &CrackSet,
-    mat: &Material,
-    s: &Stress,
-    kind: MatrixKind,
-    faces: Faces,
-) -> Result<(Vec<f64>, Vec<f64>), InputError> {
-    Ok(FirstOrderElastic::new(set, mat, kind, faces)?.jumps(s))
+    /// The solver of [`crate::elastic`] behind this one.
+    pub fn inner(&self) -> &crate::elastic::OpenCracks<'a> {
+        &self.0
+    }
 }

@@ -12,7 +12,7 @@
 //! mode n and the quadrature rules with their Bernstein-ellipse point counts), the mode
 //! stiffness [`mode_stiffness`] (`[Q; P] = F^w + K c`, [`mode_loads`]), the elastic solves
 //! with open or closed frictionless faces and the stress intensity factors
-//! ([`ModeElastic`], [`sif`], and [`FirstOrderElastic`] for the first-order model), and the
+//! ([`ModeElastic`], [`sif`]; the first-order model's is [`crate::elastic::OpenCracks`]), and the
 //! per-crack mode counts of `--modes auto` ([`choose_modes`]).
 //!
 //! Friction acts at `M_j` points per crack, so the frictional problem is again a discrete
