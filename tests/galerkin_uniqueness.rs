@@ -20,7 +20,9 @@ use crackdamp::system::Coupling;
 use std::path::Path;
 
 fn set(name: &str) -> CrackSet {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/galerkin").join(name);
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/galerkin")
+        .join(name);
     CrackSet::read_csv(&p).unwrap()
 }
 
