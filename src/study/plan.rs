@@ -73,8 +73,12 @@ pub struct Group {
     pub friction: f64,
     /// Sorted load factors.
     pub lambdas: Vec<f64>,
-    /// Shakedown bounds (proportional loads only).
+    /// Shakedown bounds (proportional loads only) of the study's `model`.
     pub bounds: Bounds,
+    /// With `compare_models`: the shakedown bounds of the other model (computed when
+    /// `bounds` are).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub compare_bounds: Option<Bounds>,
     /// Eq. (44) thresholds of the uncoupled model (proportional loads): largest λ at which
     /// every crack alone stays closed and stuck.
     pub lambda_uncoupled: Option<f64>,
@@ -314,16 +318,20 @@ fn group(
         (Ok(set), true) => {
             let case = load.case(f);
             let u = uncoupled::dissipation(set, mat, &case, 1.0).ok();
-            let b = if want_bounds {
+            let bounds_in = |name: super::config::ModelName| {
                 let model = config
-                    .crack_model()
+                    .model_of(name)
                     .map_err(|e| crate::error::InputError::invalid("model", e.to_string()));
                 match model.and_then(|m| super::point::model_system(&m, set, mat, load, f)) {
                     Ok(ms) => bounds::shakedown_bounds(ms.system()),
                     Err(e) => Bounds::unavailable(e.to_string()),
                 }
+            };
+            let b = if want_bounds {
+                (bounds_in(config.model), config.compared_model().map(bounds_in))
             } else {
-                Bounds::unavailable("not requested")
+                let b = Bounds::unavailable("not requested");
+                (b.clone(), config.compare_models.then_some(b))
             };
             (
                 b,
@@ -331,9 +339,16 @@ fn group(
                 u.as_ref().and_then(|u| u.lambda_zero_dissipation),
             )
         }
-        (Err(e), _) => (Bounds::unavailable(e.clone()), None, None),
-        (Ok(_), false) => (Bounds::unavailable("load path (non-proportional)"), None, None),
+        (Err(e), _) => {
+            let b = Bounds::unavailable(e.clone());
+            ((b.clone(), config.compare_models.then_some(b)), None, None)
+        }
+        (Ok(_), false) => {
+            let b = Bounds::unavailable("load path (non-proportional)");
+            ((b.clone(), config.compare_models.then_some(b)), None, None)
+        }
     };
+    let (bounds, compare_bounds) = bounds;
     if let Some(rf) = &s.lambda_refine
         && let Some((lo, hi)) = bounds::refine_interval(&bounds, lu)
     {
@@ -368,6 +383,7 @@ fn group(
         friction: f,
         lambdas,
         bounds,
+        compare_bounds,
         lambda_uncoupled: lu,
         lambda_zero_dissipation: lz,
         init_seeds,

@@ -16,6 +16,7 @@
 //! for the `W = 0` test are the first-order system's, the problem's own scales in either
 //! model.
 
+use super::config::ModelName;
 use super::plan::{Group, Plan, Point, build_system};
 use crate::dense::ColExt;
 use crate::galerkin::{CrackModel, GalerkinSystem};
@@ -120,6 +121,9 @@ pub struct PointRecord {
     pub force_scale: f64,
     /// Mean self-stiffness k.
     pub k: f64,
+    /// With `compare_models = true`: the same point in the other model.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub compare: Option<ComparedRun>,
     /// Wall time of the point in seconds (provenance only; not in the tables).
     pub seconds: f64,
 }
@@ -129,8 +133,29 @@ impl PointRecord {
     pub fn without_timing(&self) -> PointRecord {
         PointRecord {
             seconds: 0.0,
+            compare: self.compare.clone().map(|c| ComparedRun { seconds: 0.0, ..c }),
             ..self.clone()
         }
+    }
+
+    /// The record as the model `model` computed it: this record for the study's own
+    /// `model` (`own`), the [`Self::compare`] starts in this record's frame for the other
+    /// model, `None` when the study did not run `model`. Every derived quantity
+    /// ([`super::summary`], [`super::tables`]) of one model is the same function of its
+    /// view.
+    pub fn in_model(&self, own: ModelName, model: ModelName) -> Option<PointRecord> {
+        if model == own {
+            return Some(self.clone());
+        }
+        let c = self.compare.as_ref().filter(|c| c.model == model)?;
+        Some(PointRecord {
+            setup_error: self.setup_error.clone().or_else(|| c.setup_error.clone()),
+            init_error: c.init_error.clone(),
+            starts: c.starts.clone(),
+            compare: None,
+            seconds: c.seconds,
+            ..self.clone()
+        })
     }
 }
 
@@ -284,58 +309,70 @@ pub fn initial_slips(
     }
 }
 
-/// Compute one point (never panics on bad data: failures are statuses or errors in the
-/// record).
-pub fn compute_point(plan: &Plan, p: &Point) -> PointRecord {
-    let t0 = std::time::Instant::now();
-    let g = &plan.groups[p.group];
-    let mut rec = PointRecord {
-        index: p.index,
-        group: p.group,
-        ensemble: p.ensemble,
-        lambda: p.lambda,
-        setup_error: None,
-        init_error: None,
-        starts: Vec::new(),
-        w_uncoupled: None,
-        beta_uncoupled: None,
-        force_scale: f64::NAN,
-        k: f64::NAN,
-        seconds: 0.0,
-    };
-    // The first-order system gives the problem's own force and stiffness scales (and the
-    // uncoupled path reference); the model system is what the starts run on.
-    let setup = plan.system(g).and_then(|fo| {
-        let fo_prog = program(plan, g, &fo, p.lambda)?;
-        match plan.config.model {
-            super::config::ModelName::FirstOrder => {
-                Ok((ModelSystem::FirstOrder(fo), fo_prog.clone(), fo_prog, None))
-            }
-            super::config::ModelName::Galerkin => {
-                let ms = group_system(plan, g)?;
-                let prog = model_program(plan, g, &ms, p.lambda)?;
-                Ok((ms, prog, fo_prog, Some(fo)))
-            }
+/// The starts of one point in the other model of `compare_models = true`
+/// ([`super::config::StudyConfig::compared_model`]): the same ensemble (zero start and the
+/// random starts drawn with the group's seed on *this* model's system), the same cycle
+/// options, so it is what a study with `model` set to this model records at the point.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ComparedRun {
+    /// The model of these starts.
+    pub model: ModelName,
+    /// Why this model's system could not be set up (no starts then).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub setup_error: Option<String>,
+    /// Why the random starts could not be drawn on this model's system.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub init_error: Option<String>,
+    /// Nodes of this model's system (`N` first-order, `Σ M_j` higher-order; `None`
+    /// without a system).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub nodes: Option<usize>,
+    /// The starts, in order.
+    pub starts: Vec<StartRecord>,
+    /// Wall time of this model's starts in seconds (provenance only).
+    pub seconds: f64,
+}
+
+/// The system and load program of a group at load factor λ in crack model `model`, from
+/// the group's first-order system `fo` and program `fo_prog` (reused for the first-order
+/// model).
+fn setup_model(
+    plan: &Plan,
+    g: &Group,
+    lambda: f64,
+    model: ModelName,
+    fo: &FrictionSystem,
+    fo_prog: &LoadProgram,
+) -> Result<(ModelSystem, LoadProgram), String> {
+    match model {
+        ModelName::FirstOrder => Ok((ModelSystem::FirstOrder(fo.clone()), fo_prog.clone())),
+        ModelName::Galerkin => {
+            let crack_model = plan.config.model_of(model).map_err(|e| e.to_string())?;
+            let set = plan.realisation_of(g).cracks.as_ref().map_err(Clone::clone)?;
+            let ms = model_system(&crack_model, set, &plan.material, &plan.config.load[g.load], g.friction)
+                .map_err(|e| e.to_string())?;
+            let prog = model_program(plan, g, &ms, lambda)?;
+            Ok((ms, prog))
         }
-    });
-    let (ms, prog, fo_prog, fo_sys) = match setup {
-        Ok(x) => x,
-        Err(e) => {
-            rec.setup_error = Some(e);
-            rec.seconds = t0.elapsed().as_secs_f64();
-            return rec;
-        }
-    };
-    let fo = fo_sys.as_ref().unwrap_or(ms.system());
-    rec.force_scale = force_scale(&fo_prog);
-    rec.k = fo.k_scale();
+    }
+}
+
+/// Run every start of ensemble `ensemble` on a model system: the starts and, if the random
+/// starts could not be drawn, why.
+fn run_starts(
+    plan: &Plan,
+    g: &Group,
+    ensemble: usize,
+    ms: &ModelSystem,
+    prog: &LoadProgram,
+) -> (Vec<StartRecord>, Option<String>) {
     let sys = ms.system();
     let opts = cycle_options(plan);
-    let (starts, init_error) = initial_slips(plan, g, p.ensemble, sys);
-    rec.init_error = init_error;
+    let (starts, init_error) = initial_slips(plan, g, ensemble, sys);
+    let mut out = Vec::with_capacity(starts.len());
     for (i, (zero, v0)) in starts.iter().enumerate() {
-        let r = run_cycles(sys, &prog, Some(v0), &opts, &mut NoTrace);
-        rec.starts.push(StartRecord {
+        let r = run_cycles(sys, prog, Some(v0), &opts, &mut NoTrace);
+        out.push(StartRecord {
             start: i,
             zero: *zero,
             status: r.status.into(),
@@ -351,6 +388,81 @@ pub fn compute_point(plan: &Plan, p: &Point) -> PointRecord {
                 .map(|f| serde_json::to_string(f).expect("failures serialise")),
         });
     }
+    (out, init_error)
+}
+
+/// The other model's run of a point ([`ComparedRun`]).
+fn compared_run(
+    plan: &Plan,
+    g: &Group,
+    p: &Point,
+    model: ModelName,
+    fo: &FrictionSystem,
+    fo_prog: &LoadProgram,
+) -> ComparedRun {
+    let t0 = std::time::Instant::now();
+    let mut run = ComparedRun {
+        model,
+        setup_error: None,
+        init_error: None,
+        nodes: None,
+        starts: Vec::new(),
+        seconds: 0.0,
+    };
+    match setup_model(plan, g, p.lambda, model, fo, fo_prog) {
+        Ok((ms, prog)) => {
+            run.nodes = Some(ms.system().n());
+            (run.starts, run.init_error) = run_starts(plan, g, p.ensemble, &ms, &prog);
+        }
+        Err(e) => run.setup_error = Some(e),
+    }
+    run.seconds = t0.elapsed().as_secs_f64();
+    run
+}
+
+/// Compute one point (never panics on bad data: failures are statuses or errors in the
+/// record). With `compare_models`, the other model's starts go to
+/// [`PointRecord::compare`]; a point whose own model cannot be set up runs neither.
+pub fn compute_point(plan: &Plan, p: &Point) -> PointRecord {
+    let t0 = std::time::Instant::now();
+    let g = &plan.groups[p.group];
+    let mut rec = PointRecord {
+        index: p.index,
+        group: p.group,
+        ensemble: p.ensemble,
+        lambda: p.lambda,
+        setup_error: None,
+        init_error: None,
+        starts: Vec::new(),
+        w_uncoupled: None,
+        beta_uncoupled: None,
+        force_scale: f64::NAN,
+        k: f64::NAN,
+        compare: None,
+        seconds: 0.0,
+    };
+    // The first-order system gives the problem's own force and stiffness scales (and the
+    // uncoupled path reference); the model system is what the starts run on.
+    let setup = plan.system(g).and_then(|fo| {
+        let fo_prog = program(plan, g, &fo, p.lambda)?;
+        let (ms, prog) = setup_model(plan, g, p.lambda, plan.config.model, &fo, &fo_prog)?;
+        Ok((ms, prog, fo_prog, fo))
+    });
+    let (ms, prog, fo_prog, fo) = match setup {
+        Ok(x) => x,
+        Err(e) => {
+            rec.setup_error = Some(e);
+            rec.seconds = t0.elapsed().as_secs_f64();
+            return rec;
+        }
+    };
+    rec.force_scale = force_scale(&fo_prog);
+    rec.k = fo.k_scale();
+    (rec.starts, rec.init_error) = run_starts(plan, g, p.ensemble, &ms, &prog);
+    drop(ms);
+    if let Some(other) = plan.config.compared_model() {
+        rec.compare = Some(compared_run(plan, g, p, other, &fo, &fo_prog));
+    }
     let unc = uncoupled_result(plan, g, p.lambda);
     rec.beta_uncoupled = unc.as_ref().map(|u| {
         let active = u
@@ -362,7 +474,7 @@ pub fn compute_point(plan: &Plan, p: &Point) -> PointRecord {
     });
     rec.w_uncoupled = match unc {
         Some(u) => Some(u.w_total),
-        None => uncoupled_path_w(plan, g, fo, &fo_prog, &opts),
+        None => uncoupled_path_w(plan, g, &fo, &fo_prog, &cycle_options(plan)),
     };
     rec.seconds = t0.elapsed().as_secs_f64();
     rec

@@ -101,6 +101,7 @@ pub fn preset(fig: PaperFigure, quick: bool, seed: Option<u64>, friction: Option
         model: Default::default(),
         modes: None,
         mode_tol: None,
+        compare_models: false,
         material: MaterialConfig::default(),
         population: Vec::new(),
         load: vec![paper_load()],

@@ -59,6 +59,13 @@ pub struct StudyConfig {
     /// default 1e-6.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mode_tol: Option<f64>,
+    /// Run every point in both models: the starts in `model`, and again in the other one
+    /// (the higher-order model with `modes`, `mode_tol`; [`super::point::ComparedRun`]).
+    /// The tables, the summary and the figures then carry the first-order value, the
+    /// converged value and their relative difference
+    /// ([`crate::galerkin::relative_difference`]). Default `false`.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub compare_models: bool,
     /// Material. Default μ = 1, ν = 0.25, plane strain.
     #[serde(default)]
     pub material: MaterialConfig,
@@ -87,6 +94,9 @@ fn default_name() -> String {
 }
 fn default_seed() -> u64 {
     DEFAULT_SEED
+}
+fn is_false(b: &bool) -> bool {
+    !*b
 }
 fn default_initial() -> Vec<InitialConfig> {
     vec![InitialConfig::default()]
@@ -231,7 +241,30 @@ impl StudyConfig {
 
     /// The crack model of the keys `model`, `modes`, `mode_tol` ([`crack_model`]).
     pub fn crack_model(&self) -> Result<crate::galerkin::CrackModel, StudyError> {
-        crack_model(self.model, self.modes.as_ref(), self.mode_tol)
+        self.model_of(self.model)
+    }
+
+    /// The other model of `compare_models = true` (`None` without it): the first-order
+    /// model when `model = "galerkin"`, else the higher-order one with `modes`, `mode_tol`.
+    pub fn compared_model(&self) -> Option<ModelName> {
+        self.compare_models.then_some(match self.model {
+            ModelName::FirstOrder => ModelName::Galerkin,
+            ModelName::Galerkin => ModelName::FirstOrder,
+        })
+    }
+
+    /// The crack model `name` with this study's `modes`, `mode_tol` (which belong to the
+    /// higher-order model whichever of the two is `model`).
+    pub fn model_of(&self, name: ModelName) -> Result<crate::galerkin::CrackModel, StudyError> {
+        let galerkin_keys = self.model == ModelName::Galerkin || self.compare_models;
+        if !galerkin_keys {
+            return crack_model(self.model, self.modes.as_ref(), self.mode_tol);
+        }
+        let model = crack_model(ModelName::Galerkin, self.modes.as_ref(), self.mode_tol)?;
+        Ok(match name {
+            ModelName::FirstOrder => crate::galerkin::CrackModel::FirstOrder,
+            ModelName::Galerkin => model,
+        })
     }
 
     /// Upper bounds on the number of points and of starts of the sweep (before the λ

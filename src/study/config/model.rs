@@ -5,7 +5,11 @@
 //! model = "galerkin"   # or "first-order" (default)
 //! modes = "auto"       # or a number of modes per crack, 1 ≤ M ≤ 256 (galerkin only)
 //! mode_tol = 1e-6      # target of modes = "auto" (galerkin only)
+//! compare_models = true # also run every point in the other model
 //! ```
+//!
+//! `modes` and `mode_tol` set the higher-order model: they need `model = "galerkin"` or
+//! `compare_models = true` (which runs the higher-order model beside the first-order one).
 
 use super::super::StudyError;
 use crate::galerkin::{CrackModel, DEFAULT_MODE_TOL, GalerkinOptions, MAX_MODES, ModeChoice, Projection};
@@ -49,10 +53,16 @@ pub fn crack_model(
 ) -> Result<CrackModel, StudyError> {
     if model == ModelName::FirstOrder {
         if modes.is_some() {
-            return Err(StudyError::config("modes", "needs model = \"galerkin\""));
+            return Err(StudyError::config(
+                "modes",
+                "needs model = \"galerkin\" or compare_models = true",
+            ));
         }
         if mode_tol.is_some() {
-            return Err(StudyError::config("mode_tol", "needs model = \"galerkin\""));
+            return Err(StudyError::config(
+                "mode_tol",
+                "needs model = \"galerkin\" or compare_models = true",
+            ));
         }
         return Ok(CrackModel::FirstOrder);
     }
