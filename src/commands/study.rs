@@ -55,13 +55,23 @@ pub struct RunArgs {
     /// the population box; > 0).
     #[arg(long, allow_hyphen_values = true)]
     pub area: Option<f64>,
+    /// Run every point in both crack models (sets `compare_models = true`): the tables,
+    /// summary and figures carry the first-order value, the converged (galerkin) value and
+    /// their relative difference. The higher-order model uses the configuration's `modes`
+    /// and `mode_tol` (default `auto`, 1e-6).
+    #[arg(long)]
+    pub compare_models: bool,
 }
 
 impl RunArgs {
-    /// The configuration with `--area` applied (validated again by the caller).
+    /// The configuration with `--area` and `--compare-models` applied (validated again by
+    /// the caller).
     pub fn apply(&self, mut c: StudyConfig) -> StudyConfig {
         if let Some(a) = self.area {
             c.output.area = Some(a);
+        }
+        if self.compare_models {
+            c.compare_models = true;
         }
         c
     }
@@ -234,6 +244,18 @@ pub fn report_outcome(o: &Outcome, out: &Path, json: bool, info: Option<&study::
             st.setup_errors,
             st.unverified_events
         );
+        if let Some(c) = &st.compare {
+            outln!(
+                text,
+                "compared model: {} converged of {} requested ({} max_cycles, {} failed); {} setup errors, {} unverified events",
+                c.converged,
+                c.requested,
+                c.max_cycles,
+                c.failed,
+                c.setup_errors,
+                c.unverified_events
+            );
+        }
         let opt = |v: &serde_json::Value| v.as_f64().map_or("—".to_string(), |x| format!("{x:.4}"));
         if let Some(systems) = o.highlights["systems"].as_array() {
             // Systems with a λ sweep (one λ says nothing about bounds).
@@ -279,6 +301,7 @@ pub fn report_outcome(o: &Outcome, out: &Path, json: bool, info: Option<&study::
                 );
             }
         }
+        compare_summary(&mut text, o);
         for n in &o.figure_notes {
             eprintln!("crackdamp: figure: {n}");
         }
@@ -294,6 +317,54 @@ pub fn report_outcome(o: &Outcome, out: &Path, json: bool, info: Option<&study::
         return Ok(ExitCode::from(EXIT_SOLVER));
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The lines of `highlights.compare` (first-order against converged I² fits and the
+/// ratio at the largest λ of swept systems), if the study compared the models.
+fn compare_summary(text: &mut String, o: &Outcome) {
+    let c = &o.highlights["compare"];
+    if c.is_null() {
+        return;
+    }
+    let pct = |v: &serde_json::Value| v.as_f64().map_or("—".to_string(), |x| format!("{:+.2} %", 100.0 * x));
+    let opt = |v: &serde_json::Value| v.as_f64().map_or("—".to_string(), |x| format!("{x:.4}"));
+    for f in c["interaction_fits"].as_array().into_iter().flatten() {
+        outln!(
+            text,
+            "  compare models at λ = {}: c = {} ± {} first-order, {} ± {} converged (galerkin); first-order − converged: {}",
+            opt(&f["lambda"]),
+            opt(&f["c_mean"]["first_order"]),
+            opt(&f["c_std"]["first_order"]),
+            opt(&f["c_mean"]["galerkin"]),
+            opt(&f["c_std"]["galerkin"]),
+            pct(&f["c_mean"]["rel_diff"]),
+        );
+    }
+    let systems = c["systems"].as_array().map_or(&[][..], |v| v.as_slice());
+    let swept: Vec<&serde_json::Value> = o.highlights["systems"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .zip(systems)
+        .filter(|(s, _)| s["lambda_count"].as_u64().unwrap_or(0) > 1)
+        .map(|(_, c)| c)
+        .collect();
+    for s in swept.iter().take(8) {
+        let r = &s["ratio_at_largest_lambda"];
+        outln!(
+            text,
+            "  compare models{}: λ1 = {} / {}, λ2 = {} / {}, W/W_uncoupled at the largest λ = {} / {} (first-order / converged; {})",
+            s["label"].as_str().filter(|l| !l.is_empty()).map_or(String::new(), |l| format!(" {l}")),
+            opt(&s["lambda1"]["first_order"]),
+            opt(&s["lambda1"]["galerkin"]),
+            opt(&s["lambda2"]["first_order"]),
+            opt(&s["lambda2"]["galerkin"]),
+            opt(&r["first_order"]),
+            opt(&r["galerkin"]),
+            pct(&r["rel_diff"]),
+        );
+    }
+    outln!(text, "  per point: compare.csv; per system: compare_systems.csv");
 }
 
 #[derive(clap::Args, Debug)]

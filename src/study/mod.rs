@@ -26,6 +26,7 @@
 
 pub mod bounds;
 pub mod budget;
+pub mod compare;
 pub mod config;
 pub mod damping;
 pub mod figures;

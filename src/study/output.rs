@@ -9,6 +9,7 @@ use super::point::PointRecord;
 use super::run::{RunInfo, write_file};
 use super::store::Records;
 use super::summary::{PointSummary, empirical_bounds, fit_i2, lambda_series, mean_std, ratio};
+use super::compare::{ModelViews, compare_systems_table, compare_table, fit_compare_table, model_key};
 use super::tables::{
     interaction_fits, points_table, ratio_curves, realisations_table, representative_w, starts_table,
     systems_table,
@@ -40,12 +41,37 @@ pub struct StatusCounts {
     pub init_errors: usize,
     /// Rate problems whose uniqueness was not proven.
     pub unverified_events: usize,
+    /// With `compare_models`: the same counts of the other model's runs.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub compare: Option<Box<StatusCounts>>,
 }
 
 impl StatusCounts {
-    /// Every requested start ran and converged.
+    /// The counts of point records (summaries in the same order).
+    pub fn of(records: &[PointRecord], summaries: &[PointSummary]) -> Self {
+        let mut st = StatusCounts {
+            points: records.len(),
+            ..Default::default()
+        };
+        for (r, s) in records.iter().zip(summaries) {
+            st.starts += s.starts;
+            st.requested += s.requested;
+            st.converged += s.converged;
+            st.max_cycles += s.max_cycles;
+            st.failed += s.failed;
+            st.unverified_events += s.unverified_events;
+            st.setup_errors += usize::from(r.setup_error.is_some());
+            st.init_errors += usize::from(r.init_error.is_some());
+        }
+        st
+    }
+
+    /// Every requested start ran and converged (in both models with `compare_models`).
     pub fn all_converged(&self) -> bool {
-        self.converged == self.requested && self.setup_errors == 0 && self.init_errors == 0
+        self.converged == self.requested
+            && self.setup_errors == 0
+            && self.init_errors == 0
+            && self.compare.as_ref().is_none_or(|c| c.all_converged())
     }
 }
 
@@ -97,23 +123,34 @@ pub fn finalize(
         files.push(out.join("spread.csv"));
     }
 
-    let mut statuses = StatusCounts {
-        points: records.len(),
-        ..Default::default()
-    };
-    for (r, s) in records.iter().zip(&summaries) {
-        statuses.starts += s.starts;
-        statuses.requested += s.requested;
-        statuses.converged += s.converged;
-        statuses.max_cycles += s.max_cycles;
-        statuses.failed += s.failed;
-        statuses.unverified_events += s.unverified_events;
-        statuses.setup_errors += usize::from(r.setup_error.is_some());
-        statuses.init_errors += usize::from(r.init_error.is_some());
+    let views = ModelViews::of(plan, records);
+    let mut statuses = StatusCounts::of(records, &summaries);
+    if let (Some(v), Some(other)) = (&views, plan.config.compared_model()) {
+        let recs = v.get(other);
+        let sums: Vec<PointSummary> = recs.iter().map(|r| PointSummary::of(plan, r)).collect();
+        statuses.compare = Some(Box::new(StatusCounts::of(recs, &sums)));
+        let mut tables = vec![
+            ("compare.csv", compare_table(plan, records, v)),
+            ("compare_systems.csv", compare_systems_table(plan, v)),
+        ];
+        if let Some(t) = fit_compare_table(plan, v) {
+            tables.push(("fit_compare.csv", t));
+        }
+        for (name, text) in tables {
+            write_file(out, name, &text)?;
+            files.push(out.join(name));
+        }
     }
 
-    let highlights = highlights(plan, records);
-    let drawn = super::figures::draw(plan, records, &all.traces, out);
+    let mut highlights = highlights(plan, records);
+    if let Some(v) = &views {
+        add_compare_highlights(&mut highlights, plan, v);
+    }
+    let compared = views
+        .as_ref()
+        .zip(plan.config.compared_model())
+        .map(|(v, m)| (m, v.get(m)));
+    let drawn = super::figures::draw(plan, records, compared, &all.traces, out);
     if let Some(first) = drawn.write_failures.first() {
         return Err(StudyError::Write {
             path: out.to_path_buf(),
@@ -170,6 +207,7 @@ pub fn finalize(
             "W_per_area": "W / A, A the region area (realisations.csv)",
             "eta": "loss factor W / (2 pi U_peak), U_peak = A max_k u(lambda p0 d_k) of the intact matrix",
             "representative_W": "W of the first start (the zero start when included), used across realisations",
+            "compare_models": "with compare_models = true every point also runs in the other crack model (record field `compare`); compare*.csv and highlights.compare give first-order value, galerkin value and (first - converged)/|converged|",
         },
         "files": files.iter().map(|f| f.file_name().map(|n| n.to_string_lossy().into_owned())).collect::<Vec<_>>(),
         "figure_notes": figure_notes,
@@ -238,4 +276,75 @@ fn highlights(plan: &Plan, records: &[PointRecord]) -> serde_json::Value {
         }
     }
     json!({"systems": systems, "interaction_fits": fits})
+}
+
+/// The other model's headline numbers beside the study's own (`highlights.compare`): per
+/// system λ1, λ2 and W/W_uncoupled at the largest λ, per family the I² fit `c`, each as
+/// `{first_order, galerkin, rel_diff}` ([`crate::galerkin::relative_difference`]).
+fn add_compare_highlights(h: &mut serde_json::Value, plan: &Plan, views: &ModelViews) {
+    use crate::galerkin::relative_difference;
+    use super::config::ModelName;
+    let triple = |f: Option<f64>, g: Option<f64>| {
+        json!({"first_order": f, "galerkin": g, "rel_diff": relative_difference(f, g)})
+    };
+    let hf = highlights(plan, &views.first_order);
+    let hg = highlights(plan, &views.galerkin);
+    let own = plan.config.model;
+    let bounds_of = |g: &super::plan::Group, m: ModelName| {
+        if m == own {
+            Some(g.bounds.clone())
+        } else {
+            g.compare_bounds.clone()
+        }
+    };
+    let mut systems = Vec::new();
+    for (sf, sg) in hf["systems"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .zip(hg["systems"].as_array().into_iter().flatten())
+    {
+        let gi = sf["group"].as_u64().unwrap_or(0) as usize;
+        let g = &plan.groups[gi];
+        let (bf, bg) = (bounds_of(g, ModelName::FirstOrder), bounds_of(g, ModelName::Galerkin));
+        systems.push(json!({
+            "group": sf["group"], "ensemble": sf["ensemble"], "label": sf["label"],
+            "lambda1": triple(bf.as_ref().and_then(|b| b.lambda1), bg.as_ref().and_then(|b| b.lambda1)),
+            "lambda2": triple(bf.as_ref().and_then(|b| b.lambda2), bg.as_ref().and_then(|b| b.lambda2)),
+            "lambda1_grid": triple(sf["lambda1_grid"].as_f64(), sg["lambda1_grid"].as_f64()),
+            "lambda2_grid": triple(sf["lambda2_grid"].as_f64(), sg["lambda2_grid"].as_f64()),
+            "ratio_at_largest_lambda": triple(
+                sf["ratio_at_largest_lambda"].as_f64(),
+                sg["ratio_at_largest_lambda"].as_f64()
+            ),
+        }));
+    }
+    let mut fits = Vec::new();
+    let key = |f: &serde_json::Value| {
+        ["population", "load", "friction", "ensemble", "lambda"].map(|k| f[k].clone())
+    };
+    let none = serde_json::Value::Null;
+    for ff in hf["interaction_fits"].as_array().into_iter().flatten() {
+        let fg = hg["interaction_fits"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .find(|g| key(g) == key(ff))
+            .unwrap_or(&none);
+        fits.push(json!({
+            "population": ff["population"], "load": ff["load"], "friction": ff["friction"],
+            "ensemble": ff["ensemble"], "lambda": ff["lambda"],
+            "c_mean": triple(ff["c_mean"].as_f64(), fg["c_mean"].as_f64()),
+            "c_std": {"first_order": ff["c_std"], "galerkin": fg["c_std"]},
+            "realisations": {"first_order": ff["realisations"], "galerkin": fg["realisations"]},
+            "c": {"first_order": ff["c"], "galerkin": fg["c"]},
+        }));
+    }
+    let other = plan.config.compared_model().unwrap_or_default();
+    h["compare"] = json!({
+        "models": [model_key(own), model_key(other)],
+        "rel_diff": "(first_order - galerkin) / |galerkin|",
+        "systems": systems,
+        "interaction_fits": fits,
+    });
 }

@@ -121,6 +121,10 @@ pub struct PointRecord {
     pub force_scale: f64,
     /// Mean self-stiffness k.
     pub k: f64,
+    /// Nodes `Σ M_j` of the higher-order system the starts ran on (`model = "galerkin"`;
+    /// `None` for the first-order model, whose nodes are the `N` cracks).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub nodes: Option<usize>,
     /// With `compare_models = true`: the same point in the other model.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub compare: Option<ComparedRun>,
@@ -152,6 +156,7 @@ impl PointRecord {
             setup_error: self.setup_error.clone().or_else(|| c.setup_error.clone()),
             init_error: c.init_error.clone(),
             starts: c.starts.clone(),
+            nodes: c.nodes,
             compare: None,
             seconds: c.seconds,
             ..self.clone()
@@ -438,6 +443,7 @@ pub fn compute_point(plan: &Plan, p: &Point) -> PointRecord {
         beta_uncoupled: None,
         force_scale: f64::NAN,
         k: f64::NAN,
+        nodes: None,
         compare: None,
         seconds: 0.0,
     };
@@ -458,6 +464,9 @@ pub fn compute_point(plan: &Plan, p: &Point) -> PointRecord {
     };
     rec.force_scale = force_scale(&fo_prog);
     rec.k = fo.k_scale();
+    if let ModelSystem::Galerkin(gs) = &ms {
+        rec.nodes = Some(gs.n_nodes());
+    }
     (rec.starts, rec.init_error) = run_starts(plan, g, p.ensemble, &ms, &prog);
     drop(ms);
     if let Some(other) = plan.config.compared_model() {

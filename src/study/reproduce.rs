@@ -39,6 +39,9 @@ use crate::population::DEFAULT_SEED;
 /// Default friction coefficient of the presets (module doc).
 pub const DEFAULT_FRICTION: f64 = 0.6;
 
+/// `mode_tol` of the converged curves of fig5 and fig6 (module doc, "Converged curves").
+pub const CONVERGED_MODE_TOL: f64 = 1e-2;
+
 /// Which figure.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum PaperFigure {
@@ -176,6 +179,9 @@ pub fn preset(fig: PaperFigure, quick: bool, seed: Option<u64>, friction: Option
         },
         PaperFigure::Fig5 => StudyConfig {
             population: vec![population(100, 0.01, Some(0.025))],
+            compare_models: true,
+            modes: Some(ModesConfig::Name("auto".into())),
+            mode_tol: Some(CONVERGED_MODE_TOL),
             sweep: SweepConfig {
                 realisations: if quick { 4 } else { 8 },
                 lambda: vec![5.0],
@@ -195,6 +201,9 @@ pub fn preset(fig: PaperFigure, quick: bool, seed: Option<u64>, friction: Option
         },
         PaperFigure::Fig6 => StudyConfig {
             population: vec![population(100, 0.01, Some(0.025))],
+            compare_models: true,
+            modes: Some(ModesConfig::Name("auto".into())),
+            mode_tol: Some(CONVERGED_MODE_TOL),
             sweep: SweepConfig {
                 realisations: if quick { 3 } else { 8 },
                 lambda: if quick {

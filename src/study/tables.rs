@@ -356,11 +356,68 @@ pub fn ratio_curves(plan: &Plan, records: &[PointRecord]) -> BTreeMap<CurveKey, 
     curves
 }
 
-/// `fit.csv` and `spread.csv` when the study has several target I.
-pub fn interaction_fits(plan: &Plan, records: &[PointRecord]) -> Option<(String, String)> {
-    if plan.config.sweep.interaction.len() < 2 {
-        return None;
+/// One row of `fit.csv`: the fit `W/W_u − 1 = c I²` of one realisation's curve against I
+/// ([`fit_i2`]), or the `mean` (with `c_std`) or `pooled` fit of a family (all but the
+/// realisation).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FitRow {
+    /// Population index.
+    pub population: usize,
+    /// Realisation index, `"mean"` or `"pooled"`.
+    pub realisation: String,
+    /// Load index.
+    pub load: usize,
+    /// Index into `sweep.friction`.
+    pub friction_index: usize,
+    /// Ensemble index.
+    pub ensemble: usize,
+    /// Load factor λ.
+    pub lambda: f64,
+    /// Points (realisations for `mean`).
+    pub points: usize,
+    /// The coefficient c (mean over realisations for `mean`).
+    pub c: f64,
+    /// Sample standard deviation of c over realisations (`mean` only).
+    pub c_std: Option<f64>,
+    /// RMS residual (not for `mean`).
+    pub rms: Option<f64>,
+}
+
+impl FitRow {
+    /// The row's key: everything but the fitted values.
+    pub fn key(&self) -> (usize, &str, usize, usize, usize, u64) {
+        (
+            self.population,
+            &self.realisation,
+            self.load,
+            self.friction_index,
+            self.ensemble,
+            self.lambda.to_bits(),
+        )
     }
+}
+
+/// One row of `spread.csv`: the realisations' ratios at one target I of a family.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpreadRow {
+    /// Population index.
+    pub population: usize,
+    /// Load index.
+    pub load: usize,
+    /// Index into `sweep.friction`.
+    pub friction_index: usize,
+    /// Ensemble index.
+    pub ensemble: usize,
+    /// Load factor λ.
+    pub lambda: f64,
+    /// The target I.
+    pub interaction_target: f64,
+    /// The ratios W/W_uncoupled of the realisations at this target.
+    pub ratios: Vec<f64>,
+}
+
+/// The rows of `fit.csv` and `spread.csv` (see [`interaction_fits`]).
+pub fn fit_rows(plan: &Plan, records: &[PointRecord]) -> (Vec<FitRow>, Vec<SpreadRow>) {
     let curves = ratio_curves(plan, records);
     // Family: everything but the realisation.
     type Family = (usize, usize, usize, usize, u64);
@@ -371,87 +428,40 @@ pub fn interaction_fits(plan: &Plan, records: &[PointRecord]) -> Option<(String,
             .or_default()
             .push((*r, pts.clone()));
     }
-    let header = [
-        "population",
-        "realisation",
-        "load",
-        "friction",
-        "ensemble",
-        "lambda",
-        "points",
-        "c",
-        "c_std",
-        "rms",
-    ];
-    let mut fit_rows = Vec::new();
-    let spread_header = [
-        "population",
-        "load",
-        "friction",
-        "ensemble",
-        "lambda",
-        "interaction_target",
-        "realisations",
-        "ratio_mean",
-        "ratio_std",
-        "ratio_min",
-        "ratio_max",
-    ];
-    let mut spread_rows = Vec::new();
+    let mut fits = Vec::new();
+    let mut spreads = Vec::new();
     for ((p, l, f, e, lb), members) in &fam {
         let lambda = f64::from_bits(*lb);
-        let fr = num(plan.config.sweep.friction[*f]);
+        let row = |realisation: String, points: usize, c: f64, c_std: Option<f64>, rms: Option<f64>| FitRow {
+            population: *p,
+            realisation,
+            load: *l,
+            friction_index: *f,
+            ensemble: *e,
+            lambda,
+            points,
+            c,
+            c_std,
+            rms,
+        };
         let mut cs = Vec::new();
         let mut pooled = Vec::new();
         for (r, pts) in members {
             if let Some((c, rms)) = fit_i2(pts) {
                 cs.push(c);
-                fit_rows.push(vec![
-                    p.to_string(),
-                    r.to_string(),
-                    l.to_string(),
-                    fr.clone(),
-                    e.to_string(),
-                    num(lambda),
-                    pts.len().to_string(),
-                    num(c),
-                    String::new(),
-                    num(rms),
-                ]);
+                fits.push(row(r.to_string(), pts.len(), c, None, Some(rms)));
             }
             pooled.extend(pts.iter().copied());
         }
         if let Some((m, sd)) = mean_std(&cs) {
-            fit_rows.push(vec![
-                p.to_string(),
-                "mean".into(),
-                l.to_string(),
-                fr.clone(),
-                e.to_string(),
-                num(lambda),
-                cs.len().to_string(),
-                num(m),
-                num(sd),
-                String::new(),
-            ]);
+            fits.push(row("mean".into(), cs.len(), m, Some(sd), None));
         }
         if let Some((c, rms)) = fit_i2(&pooled) {
-            fit_rows.push(vec![
-                p.to_string(),
-                "pooled".into(),
-                l.to_string(),
-                fr.clone(),
-                e.to_string(),
-                num(lambda),
-                pooled.len().to_string(),
-                num(c),
-                String::new(),
-                num(rms),
-            ]);
+            fits.push(row("pooled".into(), pooled.len(), c, None, Some(rms)));
         }
         // Spread at each target I (the realisations' ratios at that target).
         for (ii, t) in plan.config.sweep.interaction.iter().enumerate() {
-            let vals: Vec<f64> = records
+            let ratios: Vec<f64> = records
                 .iter()
                 .filter_map(|rec| {
                     let g = &plan.groups[rec.group];
@@ -466,22 +476,90 @@ pub fn interaction_fits(plan: &Plan, records: &[PointRecord]) -> Option<(String,
                     .flatten()
                 })
                 .collect();
-            let (m, sd) = mean_std(&vals).unwrap_or((f64::NAN, f64::NAN));
-            spread_rows.push(vec![
-                p.to_string(),
-                l.to_string(),
-                fr.clone(),
-                e.to_string(),
-                num(lambda),
-                num(*t),
-                vals.len().to_string(),
-                num(m),
-                num(sd),
-                opt(vals.iter().copied().reduce(f64::min)),
-                opt(vals.iter().copied().reduce(f64::max)),
-            ]);
+            spreads.push(SpreadRow {
+                population: *p,
+                load: *l,
+                friction_index: *f,
+                ensemble: *e,
+                lambda,
+                interaction_target: *t,
+                ratios,
+            });
         }
     }
+    (fits, spreads)
+}
+
+/// `fit.csv` and `spread.csv` when the study has several target I: the fit
+/// `W/W_u − 1 = c I²` per realisation, its mean and spread, the pooled fit, and the
+/// spread of the ratio at each I (Fig. 5).
+pub fn interaction_fits(plan: &Plan, records: &[PointRecord]) -> Option<(String, String)> {
+    if plan.config.sweep.interaction.len() < 2 {
+        return None;
+    }
+    let (fits, spreads) = fit_rows(plan, records);
+    let header = [
+        "population",
+        "realisation",
+        "load",
+        "friction",
+        "ensemble",
+        "lambda",
+        "points",
+        "c",
+        "c_std",
+        "rms",
+    ];
+    let fr = |f: usize| num(plan.config.sweep.friction[f]);
+    let fit_rows: Vec<Vec<String>> = fits
+        .iter()
+        .map(|r| {
+            vec![
+                r.population.to_string(),
+                r.realisation.clone(),
+                r.load.to_string(),
+                fr(r.friction_index),
+                r.ensemble.to_string(),
+                num(r.lambda),
+                r.points.to_string(),
+                num(r.c),
+                opt(r.c_std),
+                opt(r.rms),
+            ]
+        })
+        .collect();
+    let spread_header = [
+        "population",
+        "load",
+        "friction",
+        "ensemble",
+        "lambda",
+        "interaction_target",
+        "realisations",
+        "ratio_mean",
+        "ratio_std",
+        "ratio_min",
+        "ratio_max",
+    ];
+    let spread_rows: Vec<Vec<String>> = spreads
+        .iter()
+        .map(|r| {
+            let (m, sd) = mean_std(&r.ratios).unwrap_or((f64::NAN, f64::NAN));
+            vec![
+                r.population.to_string(),
+                r.load.to_string(),
+                fr(r.friction_index),
+                r.ensemble.to_string(),
+                num(r.lambda),
+                num(r.interaction_target),
+                r.ratios.len().to_string(),
+                num(m),
+                num(sd),
+                opt(r.ratios.iter().copied().reduce(f64::min)),
+                opt(r.ratios.iter().copied().reduce(f64::max)),
+            ]
+        })
+        .collect();
     Some((
         csv_text(&header, &fit_rows),
         csv_text(&spread_header, &spread_rows),

@@ -20,14 +20,10 @@
 //! reported as a note; the tables are complete regardless. A file that cannot be
 //! written is an error ([`Drawn::write_failures`]).
 
-use super::config::FigureKind;
+use super::config::{FigureKind, ModelName};
 use super::plan::{Group, Plan};
 use super::point::PointRecord;
-use super::summary::{
-    PointSummary, curve_label, distinct_labels, empirical_bounds, fit_i2, group_label, lambda_series,
-    mean_std, ratio,
-};
-use super::tables::{num, ratio_curves, representative_w};
+use super::summary::{PointSummary, curve_label, distinct_labels, empirical_bounds, lambda_series};
 use super::trace::TraceRecord;
 use crate::plot::PlotError;
 use crate::plot::{
@@ -36,6 +32,7 @@ use crate::plot::{
 use std::path::{Path, PathBuf};
 
 mod maps;
+mod ratios;
 
 /// Most curves drawn in one figure (the palette has 8 colours; more would not read).
 const MAX_CURVES: usize = 8;
@@ -56,10 +53,19 @@ pub struct Drawn {
 
 /// Draw every configured figure into `out` from the point records and the trace
 /// records (by index, [`super::trace`]).
-pub fn draw(plan: &Plan, records: &[PointRecord], traces: &[TraceRecord], out: &Path) -> Drawn {
+/// `compared`: with `compare_models`, the other model and its view of the records
+/// ([`super::compare::ModelViews`]), drawn beside the study's own by the ratio figures.
+pub fn draw(
+    plan: &Plan,
+    records: &[PointRecord],
+    compared: Option<(ModelName, &[PointRecord])>,
+    traces: &[TraceRecord],
+    out: &Path,
+) -> Drawn {
     let mut d = Drawer {
         plan,
         records,
+        compared,
         traces,
         out,
         files: Vec::new(),
@@ -115,6 +121,8 @@ pub fn draw(plan: &Plan, records: &[PointRecord], traces: &[TraceRecord], out: &
 struct Drawer<'a> {
     plan: &'a Plan,
     records: &'a [PointRecord],
+    /// The other model's view of the records (`compare_models`).
+    compared: Option<(ModelName, &'a [PointRecord])>,
     traces: &'a [TraceRecord],
     out: &'a Path,
     files: Vec<PathBuf>,
@@ -552,85 +560,6 @@ impl<'a> Drawer<'a> {
         Ok(())
     }
 
-    /// Ratio curves against λ: one per (realisation, …) group, first ensemble.
-    fn ratio_lambda(&mut self) -> Result<(), String> {
-        let plan = self.plan;
-        let mut curves: Vec<(String, Vec<f64>, Vec<f64>)> = Vec::new();
-        for (gi, g) in plan.groups.iter().enumerate() {
-            let series = lambda_series(plan, self.records, gi, 0);
-            let pts: Vec<(f64, f64)> = series
-                .iter()
-                .filter_map(|(r, s)| ratio(representative_w(r), r, s).map(|q| (r.lambda, q)))
-                .collect();
-            if pts.len() >= 2 && curves.len() < MAX_CURVES {
-                let label = group_label(plan, g);
-                curves.push((
-                    label,
-                    pts.iter().map(|p| p.0).collect(),
-                    pts.iter().map(|p| p.1).collect(),
-                ));
-            }
-        }
-        if curves.is_empty() {
-            return Err("no curve with two or more λ values with non-zero uncoupled W".into());
-        }
-        let g0 = &plan.groups[0];
-        let r0 = plan.realisation_of(g0);
-        let title = if plan.config.sweep.interaction.len() == 1 {
-            format!(
-                "W / W_uncoupled against λ — N = {}, I = {:.3}, f = {}",
-                nlen(plan, g0),
-                r0.interaction,
-                g0.friction
-            )
-        } else {
-            format!(
-                "W / W_uncoupled against λ — N = {}, f = {}",
-                nlen(plan, g0),
-                g0.friction
-            )
-        };
-        let lmax = plan.config.output.ratio_lambda_max;
-        let mut lin = Figure::new(&title, "load factor λ", "W / W_uncoupled");
-        let mut log = Figure::new(&title, "log₁₀ λ", "W / W_uncoupled");
-        for (i, (label, x, y)) in curves.iter().enumerate() {
-            let colour = curve_colour(i);
-            let (xl, yl): (Vec<f64>, Vec<f64>) = x
-                .iter()
-                .zip(y)
-                .filter(|(l, _)| lmax.is_none_or(|m| **l <= m))
-                .map(|(a, b)| (*a, *b))
-                .unzip();
-            lin.series.push(
-                Series::line(label, xl, yl)
-                    .with_style(Style::LinePoints(Marker::Circle))
-                    .with_colour(colour),
-            );
-            log.series.push(
-                Series::line(label, x.iter().map(|l| l.log10()).collect(), y.clone())
-                    .with_style(Style::LinePoints(Marker::Circle))
-                    .with_colour(colour),
-            );
-        }
-        for f in [&mut lin, &mut log] {
-            let xs: Vec<f64> = f.series.iter().flat_map(|s| s.x.iter().copied()).collect();
-            let (a, b) = (
-                xs.iter().copied().fold(f64::INFINITY, f64::min),
-                xs.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-            );
-            f.series.push(
-                Series::line("uncoupled (ratio 1)", vec![a, b], vec![1.0, 1.0])
-                    .with_style(Style::Dashed)
-                    .with_colour((0, 0, 0)),
-            );
-            f.legend = LegendPos::Outside;
-            f.size = (1100, 600);
-            fit_y(f, 0.01);
-        }
-        lin.title = format!("{title} (λ ≤ {})", lmax.map_or("all".into(), num));
-        self.save_with_companion("ratio_lambda", FigureKind::RatioLambda, lin, log)
-    }
-
     /// Save `main` above `companion` as `<name>.png/.svg` and keep `main` for the
     /// summary panels.
     fn save_with_companion(
@@ -643,118 +572,6 @@ impl<'a> Drawer<'a> {
         self.save_stack(&[main.clone(), companion], 1, name)?;
         self.panels.push((kind, main));
         Ok(())
-    }
-
-    fn ratio_interaction(&mut self) -> Result<(), String> {
-        let plan = self.plan;
-        if plan.config.sweep.interaction.len() < 2 {
-            return Err("needs at least two target I".into());
-        }
-        let curves = ratio_curves(plan, self.records);
-        // The first family (population, load, friction, ensemble, λ) only.
-        let Some(fam) = curves.keys().next().map(|k| (k.0, k.2, k.3, k.4, k.5)) else {
-            return Err("no ratio values (uncoupled W zero everywhere?)".into());
-        };
-        let members: Vec<(&usize, &Vec<(f64, f64)>)> = curves
-            .iter()
-            .filter(|(k, _)| (k.0, k.2, k.3, k.4, k.5) == fam)
-            .map(|(k, v)| (&k.1, v))
-            .collect();
-        let lambda = f64::from_bits(fam.4);
-        let f = plan.config.sweep.friction[fam.2];
-        let title = format!("W / W_uncoupled against I — λ = {}, f = {f}", num(lambda));
-        let mut fig = Figure::new(&title, "interaction coefficient I (Eq. 42)", "W / W_uncoupled");
-        let mut cs = Vec::new();
-        let mut imax: f64 = 0.0;
-        for (i, (r, pts)) in members.iter().enumerate() {
-            let colour = curve_colour(i);
-            let label = if i < MAX_CURVES {
-                format!("realisation {r}")
-            } else {
-                String::new()
-            };
-            fig.series.push(
-                Series::line(
-                    &label,
-                    pts.iter().map(|p| p.0).collect(),
-                    pts.iter().map(|p| p.1).collect(),
-                )
-                .with_style(Style::LinePoints(Marker::Circle))
-                .with_colour(colour),
-            );
-            if let Some((c, _)) = fit_i2(pts) {
-                cs.push(c);
-            }
-            imax = pts.iter().map(|p| p.0).fold(imax, f64::max);
-        }
-        let mut spread = Figure::new(
-            &format!("Spread over {} realisations — λ = {}", members.len(), num(lambda)),
-            "interaction coefficient I (Eq. 42)",
-            "std. dev. of W / W_uncoupled",
-        );
-        if let Some((m, sd)) = mean_std(&cs) {
-            let xs: Vec<f64> = (0..=50).map(|k| imax * k as f64 / 50.0).collect();
-            fig.series.push(
-                Series::line(
-                    &format!("1 + c I², c = {m:.3} ± {sd:.3}"),
-                    xs.clone(),
-                    xs.iter().map(|i| 1.0 + m * i * i).collect(),
-                )
-                .with_style(Style::Dashed)
-                .with_colour((0, 0, 0)),
-            );
-            // Spread: std over realisations at each target, and the spread of the fits,
-            // sd(c) I², which it should follow if every realisation is quadratic in I.
-            let mut sx = Vec::new();
-            let mut sy = Vec::new();
-            for (ii, _t) in plan.config.sweep.interaction.iter().enumerate() {
-                let vals: Vec<(f64, f64)> = self
-                    .records
-                    .iter()
-                    .filter_map(|rec| {
-                        let g = &plan.groups[rec.group];
-                        let real = plan.realisation_of(g);
-                        (real.interaction_index == Some(ii)
-                            && (
-                                real.population,
-                                g.load,
-                                g.friction_index,
-                                rec.ensemble,
-                                rec.lambda.to_bits(),
-                            ) == fam)
-                            .then(|| {
-                                ratio(representative_w(rec), rec, &PointSummary::of(plan, rec))
-                                    .map(|q| (real.interaction, q))
-                            })
-                            .flatten()
-                    })
-                    .collect();
-                if vals.len() >= 2 {
-                    let (_, s) = mean_std(&vals.iter().map(|v| v.1).collect::<Vec<_>>()).expect("non-empty");
-                    sx.push(vals.iter().map(|v| v.0).sum::<f64>() / vals.len() as f64);
-                    sy.push(s);
-                }
-            }
-            spread.series.push(
-                Series::line("std. dev. over realisations", sx, sy)
-                    .with_style(Style::LinePoints(Marker::Square)),
-            );
-            spread.series.push(
-                Series::line(
-                    "std. dev. of c × I²",
-                    xs.clone(),
-                    xs.iter().map(|i| sd * i * i).collect(),
-                )
-                .with_style(Style::Dashed)
-                .with_colour((0, 0, 0)),
-            );
-        }
-        fit_y(&mut fig, 0.01);
-        spread.legend = LegendPos::Outside;
-        fig.legend = LegendPos::Outside;
-        fig.size = (1100, 600);
-        spread.size = (1100, 600);
-        self.save_with_companion("ratio_interaction", FigureKind::RatioInteraction, fig, spread)
     }
 }
 
