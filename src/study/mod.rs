@@ -18,6 +18,9 @@
 //!   min/max over starts, the W = 0 rule, the empirical shakedown range and the I² fit;
 //!   [`damping`] the loss factor; [`hysteresis`] the traced steady cycle (loops, crack
 //!   states, per-crack dissipation).
+//! - **Model comparison**: with `compare_models = true` every point also runs in the other
+//!   crack model ([`point::ComparedRun`]); [`compare`] gives each model's view of the
+//!   records and the side-by-side tables.
 //! - **Presets**: [`reproduce`] (the paper's Figs. 3, 5, 6).
 //!
 //! Symbols: `lambda` λ (load factor, Eq. 41), `friction`/`f` the Coulomb coefficient,

@@ -30,6 +30,15 @@
 //! the coordinates only). A realisation that cannot reach a target is reported (setup
 //! error in `points.csv`, exit status 3), never dropped.
 //!
+//! **Converged curves (fig5, fig6).** Both presets set `compare_models = true`: every
+//! point also runs the higher-order model ([`crate::galerkin`]: modes per crack, friction
+//! at points) with `modes = "auto"` and `mode_tol` = [`CONVERGED_MODE_TOL`] = 1e-2, and the
+//! figures draw its curves and I² fit beside the first-order ones. The tolerance is a
+//! measured choice (docs/perf/study.md): on the fig5 realisations at I = 0.38–0.42 it puts
+//! 2.7–3 N modes in all and changes W by ≤ 1e-4 relative from `mode_tol = 1e-6` (6–6.6 N
+//! modes, 8–13× the CPU time), a fortieth of the first-order model's own error there
+//! (4e-3), so the default runs stay at minutes on two cores.
+//!
 //! `--quick` shrinks every preset (fewer λ, starts, realisations and I values) to finish
 //! in well under a minute on two cores.
 
@@ -205,7 +214,7 @@ pub fn preset(fig: PaperFigure, quick: bool, seed: Option<u64>, friction: Option
             modes: Some(ModesConfig::Name("auto".into())),
             mode_tol: Some(CONVERGED_MODE_TOL),
             sweep: SweepConfig {
-                realisations: if quick { 3 } else { 8 },
+                realisations: if quick { 2 } else { 8 },
                 lambda: if quick {
                     vec![0.8, 1.0, 1.5, 2.0, 3.0, 5.0, 10.0, 30.0, 100.0, 1000.0]
                 } else {

@@ -229,8 +229,8 @@ impl Drawer<'_> {
         let other = InteractionData::of(plan, recs, fam, m);
         let imax = own.imax().max(other.imax());
         let (fo, ga) = Self::ordered((plan.config.model, &own), &other);
-        let mut a = fo.panel(&format!("(a) first-order model: {title}"), imax, Some(ga));
-        let mut b = ga.panel(&format!("(b) converged model: {title}"), imax, Some(fo));
+        let mut a = fo.panel(&format!("first-order model: {title}"), imax, Some(ga));
+        let mut b = ga.panel(&format!("converged model: {title}"), imax, Some(fo));
         fit_y(&mut a, 0.01);
         fit_y(&mut b, 0.01);
         let (lo, hi) = (
@@ -240,13 +240,12 @@ impl Drawer<'_> {
         a.y_range = Some((lo, hi));
         b.y_range = Some((lo, hi));
         let mut spread = spread_figure(own.members.len(), lambda);
-        spread.title = format!("(c) {}", spread.title);
         spread.series = fo.spread_series(imax, (0, 0, 0), "first-order: ");
         spread
             .series
             .extend(ga.spread_series(imax, OKABE_VERMILLION, "converged: "));
         let mut err = Figure::new(
-            &format!("(d) first-order error against I — λ = {}", num(lambda)),
+            &format!("first-order error against I — λ = {}", num(lambda)),
             "interaction coefficient I (Eq. 42)",
             ERROR_AXIS,
         );
@@ -373,9 +372,7 @@ impl Drawer<'_> {
         let Some(ga) = ga else {
             return self.save_with_companion("ratio_lambda", FigureKind::RatioLambda, lin, log);
         };
-        lin.title = format!("(a) {}", lin.title);
-        log.title = format!("(b) {}", log.title);
-        let mut err = Figure::new("(c) first-order error against λ", "log₁₀ λ", ERROR_AXIS);
+        let mut err = Figure::new("first-order error against λ", "log₁₀ λ", ERROR_AXIS);
         for c in fo {
             let Some(cg) = ga.iter().find(|g| g.group == c.group) else {
                 continue;
@@ -408,7 +405,7 @@ fn spread_figure(realisations: usize, lambda: f64) -> Figure {
 }
 
 /// Vermillion of the Okabe–Ito palette: the converged model's spread.
-const OKABE_VERMILLION: Rgb = crate::plot::OKABE_ITO[5];
+const OKABE_VERMILLION: Rgb = crate::plot::OKABE_ITO[1];
 
 /// One realisation's ratio against λ.
 struct LambdaCurve {
