@@ -88,7 +88,14 @@ fn compared_runs_equal_direct_cycle_runs() {
         let out = bin()
             .arg("cycle")
             .arg(dir.join("pair.csv"))
-            .args(["--friction", "0.6", "--s0=-1,0,-1", "--s1=0,1,0", "--model", "galerkin"])
+            .args([
+                "--friction",
+                "0.6",
+                "--s0=-1,0,-1",
+                "--s1=0,1,0",
+                "--model",
+                "galerkin",
+            ])
             .args(["--modes", "4", "--compare-models", "--json", "--lambda"])
             .arg(rec.lambda.to_string())
             .output()
@@ -121,7 +128,11 @@ fn compared_runs_equal_direct_cycle_runs() {
                 field(&h, row, &format!("{q}_galerkin")),
             );
             assert!(a.is_some() && b.is_some(), "{q}");
-            assert_eq!(field(&h, row, &format!("{q}_rel_diff")), relative_difference(a, b), "{q}");
+            assert_eq!(
+                field(&h, row, &format!("{q}_rel_diff")),
+                relative_difference(a, b),
+                "{q}"
+            );
         }
         assert_eq!(
             field(&h, row, "W_star_galerkin").map(f64::to_bits),
@@ -146,7 +157,10 @@ fn compared_runs_equal_direct_cycle_runs() {
         read(&dir.join("rev/compare.csv")),
         read(&dir.join("out/compare.csv"))
     );
-    assert_eq!(rr.records[0].compare.as_ref().unwrap().model, ModelName::FirstOrder);
+    assert_eq!(
+        rr.records[0].compare.as_ref().unwrap().model,
+        ModelName::FirstOrder
+    );
 }
 
 /// Keys of the comparison are validated naming the key: `modes` and `mode_tol` need
@@ -259,10 +273,16 @@ fn quick_presets_carry_the_converged_curves() {
             assert!(field(&fh, mean, "c_galerkin").is_some());
             let f = &o.highlights["compare"]["interaction_fits"][0];
             assert!(f["c_mean"]["galerkin"].as_f64().is_some(), "{f}");
-            assert!(svg.contains("converged (galerkin): 1 + c I²"), "no converged fit in the figure");
+            assert!(
+                svg.contains("converged (galerkin): 1 + c I²"),
+                "no converged fit in the figure"
+            );
             assert!(svg.contains("first-order: 1 + c I²"));
         } else {
-            assert!(svg.contains("dashed: converged (galerkin)"), "no converged curves in the figure");
+            assert!(
+                svg.contains("dashed: converged (galerkin)"),
+                "no converged curves in the figure"
+            );
             assert!(svg.contains("first-order error"));
         }
     }

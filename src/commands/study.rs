@@ -326,7 +326,10 @@ fn compare_summary(text: &mut String, o: &Outcome) {
     if c.is_null() {
         return;
     }
-    let pct = |v: &serde_json::Value| v.as_f64().map_or("—".to_string(), |x| format!("{:+.2} %", 100.0 * x));
+    let pct = |v: &serde_json::Value| {
+        v.as_f64()
+            .map_or("—".to_string(), |x| format!("{:+.2} %", 100.0 * x))
+    };
     let opt = |v: &serde_json::Value| v.as_f64().map_or("—".to_string(), |x| format!("{x:.4}"));
     for f in c["interaction_fits"].as_array().into_iter().flatten() {
         outln!(
@@ -354,7 +357,10 @@ fn compare_summary(text: &mut String, o: &Outcome) {
         outln!(
             text,
             "  compare models{}: λ1 = {} / {}, λ2 = {} / {}, W/W_uncoupled at the largest λ = {} / {} (first-order / converged; {})",
-            s["label"].as_str().filter(|l| !l.is_empty()).map_or(String::new(), |l| format!(" {l}")),
+            s["label"]
+                .as_str()
+                .filter(|l| !l.is_empty())
+                .map_or(String::new(), |l| format!(" {l}")),
             opt(&s["lambda1"]["first_order"]),
             opt(&s["lambda1"]["galerkin"]),
             opt(&s["lambda2"]["first_order"]),

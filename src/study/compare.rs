@@ -84,7 +84,13 @@ pub fn model_key(m: ModelName) -> &'static str {
 fn triple_header(names: &[&str]) -> Vec<String> {
     names
         .iter()
-        .flat_map(|q| [format!("{q}_first_order"), format!("{q}_galerkin"), format!("{q}_rel_diff")])
+        .flat_map(|q| {
+            [
+                format!("{q}_first_order"),
+                format!("{q}_galerkin"),
+                format!("{q}_rel_diff"),
+            ]
+        })
         .collect()
 }
 
@@ -254,14 +260,8 @@ pub fn compare_systems_table(plan: &Plan, views: &ModelViews) -> String {
                 num(g.friction),
                 e.to_string(),
             ];
-            row.extend(triple(
-                bf.and_then(|b| b.lambda1),
-                bg.and_then(|b| b.lambda1),
-            ));
-            row.extend(triple(
-                bf.and_then(|b| b.lambda2),
-                bg.and_then(|b| b.lambda2),
-            ));
+            row.extend(triple(bf.and_then(|b| b.lambda1), bg.and_then(|b| b.lambda1)));
+            row.extend(triple(bf.and_then(|b| b.lambda2), bg.and_then(|b| b.lambda2)));
             row.extend(triple(ef.lambda1, eg.lambda1));
             row.extend(triple(ef.lambda2, eg.lambda2));
             row.extend(triple(ef.lambda_unique, eg.lambda_unique));
@@ -317,7 +317,13 @@ pub fn fit_compare_table(plan: &Plan, views: &ModelViews) -> Option<String> {
     .collect();
     header.extend(triple_header(&["c"]));
     header.extend(
-        ["c_std_first_order", "c_std_galerkin", "rms_first_order", "rms_galerkin"].map(String::from),
+        [
+            "c_std_first_order",
+            "c_std_galerkin",
+            "rms_first_order",
+            "rms_galerkin",
+        ]
+        .map(String::from),
     );
     let rows: Vec<Vec<String>> = joined_fits(plan, views)
         .into_iter()
@@ -332,10 +338,7 @@ pub fn fit_compare_table(plan: &Plan, views: &ModelViews) -> Option<String> {
                 f.as_ref().map_or(String::new(), |r| r.points.to_string()),
                 g.as_ref().map_or(String::new(), |r| r.points.to_string()),
             ];
-            row.extend(triple(
-                f.as_ref().map(|r| r.c),
-                g.as_ref().map(|r| r.c),
-            ));
+            row.extend(triple(f.as_ref().map(|r| r.c), g.as_ref().map(|r| r.c)));
             row.push(opt(f.as_ref().and_then(|r| r.c_std)));
             row.push(opt(g.as_ref().and_then(|r| r.c_std)));
             row.push(opt(f.as_ref().and_then(|r| r.rms)));

@@ -4,12 +4,12 @@
 //! includes it).
 
 use super::StudyError;
+use super::compare::{ModelViews, compare_systems_table, compare_table, fit_compare_table, model_key};
 use super::plan::Plan;
 use super::point::PointRecord;
 use super::run::{RunInfo, write_file};
 use super::store::Records;
 use super::summary::{PointSummary, empirical_bounds, fit_i2, lambda_series, mean_std, ratio};
-use super::compare::{ModelViews, compare_systems_table, compare_table, fit_compare_table, model_key};
 use super::tables::{
     interaction_fits, points_table, ratio_curves, realisations_table, representative_w, starts_table,
     systems_table,
@@ -282,11 +282,9 @@ fn highlights(plan: &Plan, records: &[PointRecord]) -> serde_json::Value {
 /// system λ1, λ2 and W/W_uncoupled at the largest λ, per family the I² fit `c`, each as
 /// `{first_order, galerkin, rel_diff}` ([`crate::galerkin::relative_difference`]).
 fn add_compare_highlights(h: &mut serde_json::Value, plan: &Plan, views: &ModelViews) {
-    use crate::galerkin::relative_difference;
     use super::config::ModelName;
-    let triple = |f: Option<f64>, g: Option<f64>| {
-        json!({"first_order": f, "galerkin": g, "rel_diff": relative_difference(f, g)})
-    };
+    use crate::galerkin::relative_difference;
+    let triple = |f: Option<f64>, g: Option<f64>| json!({"first_order": f, "galerkin": g, "rel_diff": relative_difference(f, g)});
     let hf = highlights(plan, &views.first_order);
     let hg = highlights(plan, &views.galerkin);
     let own = plan.config.model;
@@ -306,7 +304,10 @@ fn add_compare_highlights(h: &mut serde_json::Value, plan: &Plan, views: &ModelV
     {
         let gi = sf["group"].as_u64().unwrap_or(0) as usize;
         let g = &plan.groups[gi];
-        let (bf, bg) = (bounds_of(g, ModelName::FirstOrder), bounds_of(g, ModelName::Galerkin));
+        let (bf, bg) = (
+            bounds_of(g, ModelName::FirstOrder),
+            bounds_of(g, ModelName::Galerkin),
+        );
         systems.push(json!({
             "group": sf["group"], "ensemble": sf["ensemble"], "label": sf["label"],
             "lambda1": triple(bf.as_ref().and_then(|b| b.lambda1), bg.as_ref().and_then(|b| b.lambda1)),

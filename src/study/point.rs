@@ -354,8 +354,14 @@ fn setup_model(
         ModelName::Galerkin => {
             let crack_model = plan.config.model_of(model).map_err(|e| e.to_string())?;
             let set = plan.realisation_of(g).cracks.as_ref().map_err(Clone::clone)?;
-            let ms = model_system(&crack_model, set, &plan.material, &plan.config.load[g.load], g.friction)
-                .map_err(|e| e.to_string())?;
+            let ms = model_system(
+                &crack_model,
+                set,
+                &plan.material,
+                &plan.config.load[g.load],
+                g.friction,
+            )
+            .map_err(|e| e.to_string())?;
             let prog = model_program(plan, g, &ms, lambda)?;
             Ok((ms, prog))
         }

@@ -55,7 +55,10 @@ impl InteractionData {
             .filter(|(k, _)| family_of(k) == fam)
             .map(|(k, v)| (k.1, v))
             .collect();
-        let cs = members.iter().filter_map(|(_, p)| fit_i2(p).map(|f| f.0)).collect();
+        let cs = members
+            .iter()
+            .filter_map(|(_, p)| fit_i2(p).map(|f| f.0))
+            .collect();
         let mut sx = Vec::new();
         let mut sy = Vec::new();
         for ii in 0..plan.config.sweep.interaction.len() {
@@ -309,8 +312,9 @@ impl Drawer<'_> {
                 (fo, Some(ga))
             }
         };
-        let curve_sets: Vec<(&Vec<LambdaCurve>, bool)> =
-            std::iter::once((fo, false)).chain(ga.map(|g| (g, true))).collect();
+        let curve_sets: Vec<(&Vec<LambdaCurve>, bool)> = std::iter::once((fo, false))
+            .chain(ga.map(|g| (g, true)))
+            .collect();
         for (curves, converged) in curve_sets {
             for c in curves {
                 let colour = curve_colour(c.slot);
@@ -330,7 +334,8 @@ impl Drawer<'_> {
                                 .with_style(Style::Dashed)
                                 .with_colour(colour),
                         );
-                        fig.series.push(Series::points("", x, y, Marker::Square).with_colour(colour));
+                        fig.series
+                            .push(Series::points("", x, y, Marker::Square).with_colour(colour));
                     } else {
                         fig.series.push(
                             Series::line(label, x, y)
