@@ -314,6 +314,15 @@ pub fn report_outcome(o: &Outcome, out: &Path, json: bool, info: Option<&study::
             st.requested - st.converged,
             st.requested
         );
+        if let Some(c) = &st.compare {
+            eprintln!(
+                "crackdamp: compared model: {} of {} requested starts did not converge or could not run, \
+                 {} unverified events (see compare.csv)",
+                c.requested - c.converged,
+                c.requested,
+                c.unverified_events
+            );
+        }
         return Ok(ExitCode::from(EXIT_SOLVER));
     }
     Ok(ExitCode::SUCCESS)
