@@ -30,6 +30,15 @@
 //! the coordinates only). A realisation that cannot reach a target is reported (setup
 //! error in `points.csv`, exit status 3), never dropped.
 //!
+//! **Converged curves (fig5, fig6).** Both presets set `compare_models = true`: every
+//! point also runs the higher-order model ([`crate::galerkin`]: modes per crack, friction
+//! at points) with `modes = "auto"` and `mode_tol` = [`CONVERGED_MODE_TOL`] = 1e-2, and the
+//! figures draw its curves and I² fit beside the first-order ones. The tolerance is a
+//! measured choice (docs/perf/study.md): on realisations 0–1 of fig5 at I = 0.2, 0.38, 0.42
+//! it puts 1.3–3.1 N modes in all and changes W by ≤ 2.2e-4 relative from
+//! `mode_tol = 1e-6` (6–6.6 N modes at I ≥ 0.38, 8–13× the CPU time), where the first-order
+//! model is off by up to 7e-3, so the default runs stay at minutes of CPU on two cores.
+//!
 //! `--quick` shrinks every preset (fewer λ, starts, realisations and I values) to finish
 //! in well under a minute on two cores.
 
@@ -38,6 +47,9 @@ use crate::population::DEFAULT_SEED;
 
 /// Default friction coefficient of the presets (module doc).
 pub const DEFAULT_FRICTION: f64 = 0.6;
+
+/// `mode_tol` of the converged curves of fig5 and fig6 (module doc, "Converged curves").
+pub const CONVERGED_MODE_TOL: f64 = 1e-2;
 
 /// Which figure.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -101,6 +113,7 @@ pub fn preset(fig: PaperFigure, quick: bool, seed: Option<u64>, friction: Option
         model: Default::default(),
         modes: None,
         mode_tol: None,
+        compare_models: false,
         material: MaterialConfig::default(),
         population: Vec::new(),
         load: vec![paper_load()],
@@ -175,6 +188,9 @@ pub fn preset(fig: PaperFigure, quick: bool, seed: Option<u64>, friction: Option
         },
         PaperFigure::Fig5 => StudyConfig {
             population: vec![population(100, 0.01, Some(0.025))],
+            compare_models: true,
+            modes: Some(ModesConfig::Name("auto".into())),
+            mode_tol: Some(CONVERGED_MODE_TOL),
             sweep: SweepConfig {
                 realisations: if quick { 4 } else { 8 },
                 lambda: vec![5.0],
@@ -194,8 +210,11 @@ pub fn preset(fig: PaperFigure, quick: bool, seed: Option<u64>, friction: Option
         },
         PaperFigure::Fig6 => StudyConfig {
             population: vec![population(100, 0.01, Some(0.025))],
+            compare_models: true,
+            modes: Some(ModesConfig::Name("auto".into())),
+            mode_tol: Some(CONVERGED_MODE_TOL),
             sweep: SweepConfig {
-                realisations: if quick { 3 } else { 8 },
+                realisations: if quick { 2 } else { 8 },
                 lambda: if quick {
                     vec![0.8, 1.0, 1.5, 2.0, 3.0, 5.0, 10.0, 30.0, 100.0, 1000.0]
                 } else {
