@@ -302,5 +302,6 @@ def study(
     shard: Optional[str] = None,
     resume: bool = False,
     area: Optional[float] = None,
+    compare_models: bool = False,
 ) -> Result:
     """Run a study (TOML file or dict) into ``out``: ``files``, ``statuses``, ``highlights``, ``info``."""

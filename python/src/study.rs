@@ -16,9 +16,10 @@ fn study_error(e: StudyError) -> PyErr {
 /// Run a study. `config` is the path of a study TOML file or a dict with the same keys;
 /// `out` defaults to the configuration's `name`. Returns `out`, `files`, `statuses`
 /// (counts; `statuses["requested"] - statuses["converged"]` starts not guaranteed),
-/// `highlights` and `info` (timings); the tables are in `out`.
+/// `highlights` and `info` (timings); the tables are in `out`. `compare_models=True` runs
+/// every point in both crack models (as the configuration's `compare_models = true`).
 #[pyfunction]
-#[pyo3(signature = (config, *, out = None, threads = None, shard = None, resume = false, area = None))]
+#[pyo3(signature = (config, *, out = None, threads = None, shard = None, resume = false, area = None, compare_models = false))]
 pub fn study(
     py: Python<'_>,
     config: &Bound<'_, PyAny>,
@@ -27,6 +28,7 @@ pub fn study(
     shard: Option<&str>,
     resume: bool,
     area: Option<f64>,
+    compare_models: bool,
 ) -> PyResult<Record> {
     let mut cfg = if let Ok(d) = config.cast::<PyDict>() {
         let value = py_to_json(d.as_any())?;
@@ -39,6 +41,9 @@ pub fn study(
     };
     if let Some(a) = area {
         cfg.output.area = Some(a);
+    }
+    if compare_models {
+        cfg.compare_models = true;
     }
     cfg.validate().map_err(study_error)?;
     if threads == Some(0) {
