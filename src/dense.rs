@@ -232,6 +232,103 @@ pub fn solve_checked(a: &Mat<f64>, b: &[f64], min_pivot: f64) -> Option<Col<f64>
     lu_checked(a, min_pivot).map(|lu| lu.solve(col(b)))
 }
 
+/// faer's LU with partial pivoting and its solve, on buffers kept between calls: the
+/// many small systems of a rate problem (one per node mode, one per Lemke clean-up) then
+/// allocate nothing. It runs faer's own in-place kernels (`lu_in_place`,
+/// `solve_in_place_with_conj`), so its results are bit-identical to [`solve_checked`]
+/// (tested below).
+pub struct LuWork {
+    lu: Mat<f64>,
+    x: Mat<f64>,
+    fwd: Vec<usize>,
+    bwd: Vec<usize>,
+    mem: faer::dyn_stack::MemBuffer,
+    mem_len: usize,
+}
+
+impl std::fmt::Debug for LuWork {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("LuWork").field("capacity", &self.lu.nrows()).finish()
+    }
+}
+
+impl Default for LuWork {
+    fn default() -> Self {
+        LuWork {
+            lu: Mat::zeros(0, 0),
+            x: Mat::zeros(0, 1),
+            fwd: Vec::new(),
+            bwd: Vec::new(),
+            mem: faer::dyn_stack::MemBuffer::new(faer::dyn_stack::StackReq::EMPTY),
+            mem_len: 0,
+        }
+    }
+}
+
+impl LuWork {
+    /// `A⁻¹ b` for the `k×k` matrix `A_ij = a(i, j)`, `None` when a pivot of its LU is NaN
+    /// or `|u_ii| ≤ min_pivot` ([`solve_checked`]'s rule and arithmetic).
+    pub fn solve_checked(
+        &mut self,
+        k: usize,
+        a: impl Fn(usize, usize) -> f64,
+        b: impl Fn(usize) -> f64,
+        min_pivot: f64,
+    ) -> Option<&[f64]> {
+        use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+        use faer::linalg::lu::partial_pivoting::{factor, solve};
+        self.x.resize_with(k, 1, |i, _| b(i));
+        if k == 0 {
+            return Some(self.x.col_as_slice(0));
+        }
+        for i in 0..k {
+            self.x[(i, 0)] = b(i);
+        }
+        self.lu.resize_with(k, k, |_, _| 0.0);
+        for j in 0..k {
+            for (i, v) in self.lu.col_as_slice_mut(j).iter_mut().enumerate() {
+                *v = a(i, j);
+            }
+        }
+        let par = faer::get_global_parallelism();
+        let req = StackReq::any_of(&[
+            factor::lu_in_place_scratch::<usize, f64>(k, k, par, Default::default()),
+            solve::solve_in_place_scratch::<usize, f64>(k, 1, par),
+        ]);
+        if req.size_bytes() > self.mem_len {
+            self.mem = MemBuffer::new(req);
+            self.mem_len = req.size_bytes();
+        }
+        self.fwd.resize(k, 0);
+        self.bwd.resize(k, 0);
+        let (_, perm) = factor::lu_in_place(
+            self.lu.as_mut(),
+            &mut self.fwd,
+            &mut self.bwd,
+            par,
+            MemStack::new(&mut self.mem),
+            Default::default(),
+        );
+        let singular = (0..k).any(|i| {
+            let d = self.lu[(i, i)];
+            d.is_nan() || d.abs() <= min_pivot
+        });
+        if singular {
+            return None;
+        }
+        solve::solve_in_place_with_conj(
+            self.lu.as_ref(),
+            self.lu.as_ref(),
+            perm,
+            faer::Conj::No,
+            self.x.as_mut(),
+            par,
+            MemStack::new(&mut self.mem),
+        );
+        Some(self.x.col_as_slice(0))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -253,5 +350,38 @@ mod tests {
             mat_iter(&a).copied().collect::<Vec<_>>(),
             vec![1.0, 4.0, 2.0, 5.0, 3.0, 6.0]
         );
+    }
+
+    /// [`LuWork`] runs faer's kernels in place: its solutions must equal
+    /// [`solve_checked`]'s bit for bit, and its singularity verdicts likewise.
+    #[test]
+    fn lu_work_is_bit_identical_to_solve_checked() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let mut work = LuWork::default();
+        for trial in 0..400 {
+            let k = 1 + trial % 13;
+            let a = Mat::from_fn(k, k, |_, _| rng.random_range(-1.0..1.0));
+            let b: Vec<f64> = (0..k).map(|_| rng.random_range(-1.0..1.0)).collect();
+            // Every fifth matrix is singular (a repeated column) or near it.
+            let mut a = a;
+            if trial % 5 == 0 && k > 1 {
+                for i in 0..k {
+                    a[(i, k - 1)] = a[(i, 0)] * if trial % 10 == 0 { 1.0 } else { 1.0 + 1e-14 };
+                }
+            }
+            let min_pivot = 1e-12;
+            let want = solve_checked(&a, &b, min_pivot);
+            let got = work.solve_checked(k, |i, j| a[(i, j)], |i| b[i], min_pivot);
+            match (want, got) {
+                (Some(w), Some(g)) => {
+                    let w: Vec<u64> = w.iter().map(|v| v.to_bits()).collect();
+                    let g: Vec<u64> = g.iter().map(|v| v.to_bits()).collect();
+                    assert_eq!(w, g, "trial {trial}");
+                }
+                (None, None) => {}
+                (w, g) => panic!("trial {trial}: {:?} vs {:?}", w.is_some(), g.is_some()),
+            }
+        }
     }
 }

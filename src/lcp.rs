@@ -50,7 +50,7 @@
 //!   the tableau), and the result must pass [`check`] with `tol`, or the status is
 //!   [`LcpStatus::CheckFailed`].
 
-use crate::dense::{Col, ColExt, Mat, amax, col_full, mat_amax, mat_iter, mat_vec};
+use crate::dense::{Col, ColExt, Mat, amax, col, mat_amax, mat_iter, mat_vec_into};
 
 /// The basis inverse is recomputed from the original columns by LU every this many
 /// pivots (and at the end).
@@ -192,26 +192,40 @@ pub fn check(m: &Mat<f64>, q: &Col<f64>, z: &Col<f64>, tol: f64) -> f64 {
     if m.nrows() != n || m.ncols() != n || z.nrows() != n {
         return f64::INFINITY;
     }
-    if mat_iter(m)
-        .chain(q.iter())
-        .chain(z.iter())
-        .any(|x| !x.is_finite())
-    {
+    if mat_iter(m).chain(q.iter()).any(|x| !x.is_finite()) {
         return f64::INFINITY;
     }
-    let w = m_z_plus_q(m, z, q);
-    let sm = if mat_amax(m) > 0.0 { mat_amax(m) } else { 1.0 };
-    let s = amax(q.as_slice())
-        .max(sm * amax(z.as_slice()))
-        .max(amax(w.as_slice()))
+    let mut w = vec![0.0; n];
+    check_with(m, q.as_slice(), z.as_slice(), tol, &mut w)
+}
+
+/// [`check`] for data of matching shapes with `M` and `q` known finite, computing
+/// `w = M z + q` into the scratch `w` (length n).
+fn check_with(m: &Mat<f64>, q: &[f64], z: &[f64], tol: f64, w: &mut [f64]) -> f64 {
+    if z.iter().any(|x| !x.is_finite()) {
+        return f64::INFINITY;
+    }
+    m_z_plus_q_into(m, z, q, w);
+    check_scaled(m, q, z, w, tol)
+}
+
+/// The residual of [`check`] from `w = M z + q` already formed (`M`, `q` finite).
+fn check_scaled(m: &Mat<f64>, q: &[f64], z: &[f64], w: &[f64], tol: f64) -> f64 {
+    if z.iter().any(|x| !x.is_finite()) {
+        return f64::INFINITY;
+    }
+    let ma = mat_amax(m);
+    let sm = if ma > 0.0 { ma } else { 1.0 };
+    let s = amax(q)
+        .max(sm * amax(z))
+        .max(amax(w))
         .max(if tol.is_finite() { tol.max(0.0) } else { 0.0 });
     if s <= 0.0 {
         return 0.0;
     }
     let mut r: f64 = 0.0;
-    for i in 0..n {
-        let u = sm * z[i];
-        let wi = w[i];
+    for (&zi, &wi) in z.iter().zip(w) {
+        let u = sm * zi;
         r = r
             .max((-u).max(0.0))
             .max((-wi).max(0.0))
@@ -220,29 +234,45 @@ pub fn check(m: &Mat<f64>, q: &Col<f64>, z: &Col<f64>, tol: f64) -> f64 {
     r / s
 }
 
-/// Dense Lemke tableau: basis, explicit `B⁻¹` and `x̄ = B⁻¹ q`.
+/// Dense Lemke tableau: basis, explicit `B⁻¹` and `x̄ = B⁻¹ q`, and the scratch vectors
+/// of one pivot (allocated once per solve, so a pivot allocates nothing).
 ///
 /// Variables are numbered `0..n` for `w`, `n..2n` for `z`, `2n` for `z0`; their
 /// original columns in `I w − M z − d z0 = q` are `e_i`, `−M_{·,j}`, `−d`.
 struct Tableau<'a> {
     m: &'a Mat<f64>,
-    q: &'a Col<f64>,
+    q: &'a [f64],
     n: usize,
     basis: Vec<usize>,
     binv: Mat<f64>,
-    xb: Col<f64>,
+    xb: Vec<f64>,
+    /// The entering column `ā = B⁻¹ a_var` of the current pivot.
+    col: Vec<f64>,
+    /// Scratch of [`Tableau::pivot`]: the update vector and the pivot row of `B⁻¹`.
+    u: Vec<f64>,
+    row: Vec<f64>,
+    /// Scratch of the ratio test: eligible rows and the rows tied at each level.
+    rows: Vec<usize>,
+    ties: Vec<usize>,
+    kept: Vec<usize>,
 }
 
 impl<'a> Tableau<'a> {
-    fn new(m: &'a Mat<f64>, q: &'a Col<f64>) -> Self {
-        let n = q.nrows();
+    fn new(m: &'a Mat<f64>, q: &'a [f64]) -> Self {
+        let n = q.len();
         Tableau {
             m,
             q,
             n,
             basis: (0..n).collect(),
             binv: Mat::identity(n, n),
-            xb: q.clone(),
+            xb: q.to_vec(),
+            col: vec![0.0; n],
+            u: vec![0.0; n],
+            row: vec![0.0; n],
+            rows: Vec::with_capacity(n),
+            ties: Vec::with_capacity(n),
+            kept: Vec::with_capacity(n),
         }
     }
 
@@ -254,58 +284,62 @@ impl<'a> Tableau<'a> {
         if var < self.n { var + self.n } else { var - self.n }
     }
 
-    /// Original column of a variable.
-    fn column(&self, var: usize) -> Col<f64> {
+    /// Write the original column of a variable into `out` (length n).
+    fn column_into(&self, var: usize, out: &mut [f64]) {
         let n = self.n;
         if var < n {
-            let mut e = Col::zeros(n);
-            e[var] = 1.0;
-            e
+            out.fill(0.0);
+            out[var] = 1.0;
         } else if var < 2 * n {
             let c = self.m.col_as_slice(var - n);
-            Col::from_fn(n, |i| -c[i])
+            for (o, v) in out.iter_mut().zip(c) {
+                *o = -v;
+            }
         } else {
-            col_full(n, -1.0)
+            out.fill(-1.0);
         }
     }
 
-    /// `ā = B⁻¹ a_var`.
-    fn entering_column(&self, var: usize) -> Col<f64> {
+    /// `ā = B⁻¹ a_var`, into `self.col`.
+    fn entering_column(&mut self, var: usize) {
         let n = self.n;
+        let col = &mut self.col;
         if var < n {
-            self.binv.col(var).to_owned()
+            col.copy_from_slice(self.binv.col_as_slice(var));
         } else if var < 2 * n {
-            let mut c = mat_vec(self.binv.as_ref(), self.m.col_as_slice(var - n));
-            c.as_mut_slice().iter_mut().for_each(|v| *v = -*v);
-            c
+            mat_vec_into(self.binv.as_ref(), self.m.col_as_slice(var - n), col);
+            col.iter_mut().for_each(|v| *v = -*v);
         } else {
             // Minus the sum of the columns, added in column order.
-            let mut s = vec![0.0; n];
+            col.fill(0.0);
             for j in 0..n {
-                for (o, v) in s.iter_mut().zip(self.binv.col_as_slice(j)) {
+                for (o, v) in col.iter_mut().zip(self.binv.col_as_slice(j)) {
                     *o += v;
                 }
             }
-            Col::from_fn(n, |i| -s[i])
+            col.iter_mut().for_each(|v| *v = -*v);
         }
     }
 
-    /// Gauss–Jordan pivot on row `r` with entering column `col = B⁻¹ a_var`:
+    /// Gauss–Jordan pivot on row `r` with the entering column `self.col = B⁻¹ a_var`:
     /// `B⁻¹ ← B⁻¹ − u B⁻¹_{r,·}`, `u = (col − e_r)/col_r` (and the same for `x̄`).
-    fn pivot(&mut self, r: usize, var: usize, col: &Col<f64>) {
-        let p = col[r];
-        let mut u: Vec<f64> = col.iter().copied().collect();
+    fn pivot(&mut self, r: usize, var: usize) {
+        let p = self.col[r];
+        let u = &mut self.u;
+        u.copy_from_slice(&self.col);
         u[r] -= 1.0;
         u.iter_mut().for_each(|v| *v /= p);
-        let row: Vec<f64> = (0..self.n).map(|j| self.binv[(r, j)]).collect();
+        for (j, rj) in self.row.iter_mut().enumerate() {
+            *rj = self.binv[(r, j)];
+        }
         // Rank-1 update B⁻¹ ← B⁻¹ − u rowᵀ, column by column.
-        for (j, &rj) in row.iter().enumerate() {
-            for (b, &ui) in self.binv.col_as_slice_mut(j).iter_mut().zip(&u) {
+        for (j, &rj) in self.row.iter().enumerate() {
+            for (b, &ui) in self.binv.col_as_slice_mut(j).iter_mut().zip(u.iter()) {
                 *b += -rj * ui;
             }
         }
         let xr = self.xb[r];
-        for (x, &ui) in self.xb.as_mut_slice().iter_mut().zip(&u) {
+        for (x, &ui) in self.xb.iter_mut().zip(u.iter()) {
             *x += -xr * ui;
         }
         self.basis[r] = var;
@@ -314,7 +348,7 @@ impl<'a> Tableau<'a> {
     fn basis_matrix(&self) -> Mat<f64> {
         let mut b = Mat::zeros(self.n, self.n);
         for (r, &var) in self.basis.iter().enumerate() {
-            b.col_as_slice_mut(r).copy_from_slice(self.column(var).as_slice());
+            self.column_into(var, b.col_as_slice_mut(r));
         }
         b
     }
@@ -324,23 +358,23 @@ impl<'a> Tableau<'a> {
     fn refactor(&mut self) {
         use faer::linalg::solvers::{DenseSolveCore, Solve};
         let lu = self.basis_matrix().partial_piv_lu();
-        let (inv, x) = (lu.inverse(), lu.solve(self.q));
+        let (inv, x) = (lu.inverse(), lu.solve(col(self.q)));
         if mat_iter(&inv).chain(x.iter()).all(|v| v.is_finite()) {
             self.binv = inv;
-            self.xb = x;
+            self.xb.copy_from_slice(x.as_slice());
         }
     }
 
     /// `x_B` by solving the current basis system from the original data.
     fn resolve(&self) -> Option<Col<f64>> {
         use faer::linalg::solvers::Solve;
-        let x = self.basis_matrix().partial_piv_lu().solve(self.q);
+        let x = self.basis_matrix().partial_piv_lu().solve(col(self.q));
         let finite = x.iter().all(|v| v.is_finite());
         finite.then_some(x)
     }
 
     /// `z` read from basic values `xb` (nonbasic z are 0; `z0` is dropped).
-    fn z_from(&self, xb: &Col<f64>) -> Col<f64> {
+    fn z_from(&self, xb: &[f64]) -> Col<f64> {
         let n = self.n;
         let mut z = Col::zeros(n);
         for (r, &var) in self.basis.iter().enumerate() {
@@ -351,76 +385,110 @@ impl<'a> Tableau<'a> {
         z
     }
 
+    /// Ratio test for the entering column `self.col`; `None` means ray termination.
+    fn ratio_test(&mut self, tol: f64) -> Option<usize> {
+        let amax = amax(&self.col);
+        if !(amax > 0.0 && amax.is_finite()) {
+            return None;
+        }
+        self.rows.clear();
+        let col = &self.col;
+        self.rows.extend((0..self.n).filter(|&i| col[i] > tol * amax));
+        if self.rows.is_empty() {
+            return None;
+        }
+        let mut lex = Lex {
+            rows: &self.rows,
+            ties: &mut self.ties,
+            kept: &mut self.kept,
+        };
+        Some(lex.min(&self.binv, &self.xb, &self.basis, self.n, &self.col, true, tol))
+    }
+}
+
+/// The scratch of one lexicographic ratio test.
+struct Lex<'s> {
+    rows: &'s [usize],
+    ties: &'s mut Vec<usize>,
+    kept: &'s mut Vec<usize>,
+}
+
+impl Lex<'_> {
     /// Lexicographic minimum ratio test over `rows` with positive denominators `den`:
     /// minimise `(x̄_i, B⁻¹_{i,·}) / den_i`. With `clamp`, `x̄_i` is replaced by
     /// `max(x̄_i, 0)` (basic values are nonnegative in exact arithmetic after the first
-    /// pivot). Returns the chosen row; prefers `z0` among first-level ties.
-    fn lex_min(&self, rows: Vec<usize>, den: &Col<f64>, clamp: bool, tol: f64) -> usize {
+    /// pivot). Returns the chosen row; prefers `z0` (variable `2n`) among first-level ties.
+    #[allow(clippy::too_many_arguments)]
+    fn min(
+        &mut self,
+        binv: &Mat<f64>,
+        xb: &[f64],
+        basis: &[usize],
+        n: usize,
+        den: &[f64],
+        clamp: bool,
+        tol: f64,
+    ) -> usize {
+        let rows = self.rows;
         let dmax = rows.iter().map(|&i| den[i]).fold(0.0, f64::max);
-        let xval = |i: usize| if clamp { self.xb[i].max(0.0) } else { self.xb[i] };
+        let xval = |i: usize| if clamp { xb[i].max(0.0) } else { xb[i] };
         let theta = rows
             .iter()
             .map(|&i| xval(i) / den[i])
             .fold(f64::INFINITY, f64::min);
-        let thr = tol * (amax(self.xb.as_slice()) + theta.abs() * dmax);
+        let thr = tol * (amax(xb) + theta.abs() * dmax);
         let fallback = rows[0];
-        let mut ties: Vec<usize> = rows
-            .into_iter()
-            .filter(|&i| xval(i) - theta * den[i] <= thr)
-            .collect();
+        let ties = &mut *self.ties;
+        ties.clear();
+        ties.extend(rows.iter().copied().filter(|&i| xval(i) - theta * den[i] <= thr));
         if ties.is_empty() {
             // Only with non-finite values (a blown-up tableau); the caller's final
             // check reports it.
             return fallback;
         }
-        if let Some(&r) = ties.iter().find(|&&i| self.basis[i] == self.z0()) {
+        if let Some(&r) = ties.iter().find(|&&i| basis[i] == 2 * n) {
             return r;
         }
         let mut k = 0;
-        while ties.len() > 1 && k < self.n {
-            let c = self.binv.col_as_slice(k);
+        while ties.len() > 1 && k < n {
+            let c = binv.col_as_slice(k);
             let mu = ties.iter().map(|&i| c[i] / den[i]).fold(f64::INFINITY, f64::min);
             let thr = tol * (amax(c) + mu.abs() * dmax);
-            let kept: Vec<usize> = ties
-                .iter()
-                .copied()
-                .filter(|&i| c[i] - mu * den[i] <= thr)
-                .collect();
-            if kept.is_empty() {
+            self.kept.clear();
+            self.kept
+                .extend(ties.iter().copied().filter(|&i| c[i] - mu * den[i] <= thr));
+            if self.kept.is_empty() {
                 break;
             }
-            ties = kept;
+            std::mem::swap(ties, self.kept);
             k += 1;
         }
         // Still tied (only possible through round-off): take the largest pivot.
-        ties.into_iter()
+        ties.iter()
+            .copied()
             .max_by(|&a, &b| den[a].total_cmp(&den[b]))
             .unwrap_or(fallback)
     }
+}
 
-    /// Ratio test for the entering column `col`; `None` means ray termination.
-    fn ratio_test(&self, col: &Col<f64>, tol: f64) -> Option<usize> {
-        let amax = amax(col.as_slice());
-        if !(amax > 0.0 && amax.is_finite()) {
-            return None;
-        }
-        let rows: Vec<usize> = (0..self.n).filter(|&i| col[i] > tol * amax).collect();
-        if rows.is_empty() {
-            return None;
-        }
-        Some(self.lex_min(rows, col, true, tol))
+/// `w = M z + q` into `w` (the product in the fixed order of [`crate::dense::mat_vec`]).
+fn m_z_plus_q_into(m: &Mat<f64>, z: &[f64], q: &[f64], w: &mut [f64]) {
+    mat_vec_into(m.as_ref(), z, w);
+    for (wi, qi) in w.iter_mut().zip(q) {
+        *wi += qi;
     }
 }
 
-/// `M z + q` (the product in the fixed order of [`mat_vec`]).
+/// `M z + q` (the product in the fixed order of [`crate::dense::mat_vec`]).
 fn m_z_plus_q(m: &Mat<f64>, z: &Col<f64>, q: &Col<f64>) -> Col<f64> {
-    let mz = mat_vec(m.as_ref(), z.as_slice());
-    Col::from_fn(q.nrows(), |i| mz[i] + q[i])
+    let mut w = Col::zeros(q.nrows());
+    m_z_plus_q_into(m, z.as_slice(), q.as_slice(), w.as_mut_slice());
+    w
 }
 
 fn finish(m: &Mat<f64>, q: &Col<f64>, status: LcpStatus, z: Col<f64>, pivots: usize) -> LcpSolution {
     let w = m_z_plus_q(m, &z, q);
-    let residual = check(m, q, &z, 0.0);
+    let residual = check_scaled(m, q.as_slice(), z.as_slice(), w.as_slice(), 0.0);
     LcpSolution {
         status,
         z,
@@ -454,17 +522,19 @@ pub fn lemke(m: &Mat<f64>, q: &Col<f64>, opts: &LemkeOptions) -> LcpSolution {
     // and tie tests compare them: work on the equilibrated `LCP(R q / b, R M C)` (row and
     // column scalings R, C and b powers of two, so exact; z = b C z', same solutions), so
     // that the pivots depend neither on the units nor on badly scaled rows or columns.
-    let r = Col::from_fn(n, |i| {
-        1.0 / pow2_near((0..n).fold(
-            0.0,
-            |a: f64, j| if m[(i, j)].abs() > a { m[(i, j)].abs() } else { a },
-        ))
-    });
-    let c = Col::from_fn(n, |j| {
-        1.0 / pow2_near((0..n).map(|i| (r[i] * m[(i, j)]).abs()).fold(0.0, f64::max))
-    });
-    let qr = Col::from_fn(n, |i| q[i] * r[i]);
-    let b = pow2_near(amax(qr.as_slice()));
+    let r: Vec<f64> = (0..n)
+        .map(|i| {
+            1.0 / pow2_near((0..n).fold(
+                0.0,
+                |a: f64, j| if m[(i, j)].abs() > a { m[(i, j)].abs() } else { a },
+            ))
+        })
+        .collect();
+    let c: Vec<f64> = (0..n)
+        .map(|j| 1.0 / pow2_near(m.col_as_slice(j).iter().zip(&r).map(|(v, ri)| (ri * v).abs()).fold(0.0, f64::max)))
+        .collect();
+    let qr: Vec<f64> = (0..n).map(|i| q[i] * r[i]).collect();
+    let b = pow2_near(amax(&qr));
     // Scalings are exact powers of two, so "all are one" is an exact test.
     #[allow(clippy::float_cmp)]
     let unscaled = r.iter().chain(c.iter()).all(|&v| v == 1.0) && b == 1.0;
@@ -492,15 +562,21 @@ fn lemke_scaled(m: &Mat<f64>, q: &Col<f64>, opts: &LemkeOptions) -> LcpSolution 
     let n = q.nrows();
     let tol = opts.tol;
     let cap = opts.pivot_cap(n);
-    let mut t = Tableau::new(m, q);
+    let mut t = Tableau::new(m, q.as_slice());
     let z0 = t.z0();
 
     // First pivot: z0 enters at the lexicographically most negative row of (q, I).
-    let ones = col_full(n, 1.0);
-    let r = t.lex_min((0..n).collect(), &ones, false, tol);
+    let ones = vec![1.0; n];
+    t.rows.extend(0..n);
+    let r = Lex {
+        rows: &t.rows,
+        ties: &mut t.ties,
+        kept: &mut t.kept,
+    }
+    .min(&t.binv, &t.xb, &t.basis, n, &ones, false, tol);
     let mut leaving = t.basis[r];
-    let col = t.entering_column(z0);
-    t.pivot(r, z0, &col);
+    t.entering_column(z0);
+    t.pivot(r, z0);
     let mut pivots = 1;
 
     loop {
@@ -512,13 +588,13 @@ fn lemke_scaled(m: &Mat<f64>, q: &Col<f64>, opts: &LemkeOptions) -> LcpSolution 
         if pivots.is_multiple_of(REFACTOR_EVERY) {
             t.refactor();
         }
-        let col = t.entering_column(entering);
-        let Some(r) = t.ratio_test(&col, tol) else {
+        t.entering_column(entering);
+        let Some(r) = t.ratio_test(tol) else {
             let z = t.z_from(&t.xb);
             return finish(m, q, LcpStatus::RayTermination, z, pivots);
         };
         leaving = t.basis[r];
-        t.pivot(r, entering, &col);
+        t.pivot(r, entering);
         pivots += 1;
         if leaving == z0 {
             break;
@@ -528,14 +604,13 @@ fn lemke_scaled(m: &Mat<f64>, q: &Col<f64>, opts: &LemkeOptions) -> LcpSolution 
     // Clean-up: candidates from the re-solved basis and from the tableau, each raw and
     // clamped to z ≥ 0; keep the one with the smallest residual.
     let mut best: Option<(f64, Col<f64>)> = None;
-    let mut sources = vec![t.z_from(&t.xb)];
-    if let Some(x) = t.resolve() {
-        sources.insert(0, t.z_from(&x));
-    }
-    for z in sources {
+    let mut w = vec![0.0; n];
+    let resolved = t.resolve().map(|x| t.z_from(x.as_slice()));
+    let tableau = t.z_from(&t.xb);
+    for z in resolved.into_iter().chain([tableau]) {
         let clamped = z.map(|v| v.max(0.0));
         for cand in [clamped, z] {
-            let r = check(m, q, &cand, 0.0);
+            let r = check_with(m, q.as_slice(), cand.as_slice(), 0.0, &mut w);
             if best.as_ref().is_none_or(|(rb, _)| r < *rb) {
                 best = Some((r, cand));
             }
@@ -646,6 +721,7 @@ pub fn enumerate(m: &Mat<f64>, q: &Col<f64>, tol: f64) -> Vec<Col<f64>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::dense::col_full;
 
     #[test]
     fn trivial_and_one_dimensional() {

@@ -12,7 +12,7 @@
 //! rebuild (LU, O(m³)) happens every `refresh_every` updates, when the set is emptied, and
 //! whenever the caller sees a residual of the equalities above its tolerance.
 
-use crate::dense::{Col, ColExt, Mat, mat_amax, mat_mul};
+use crate::dense::{Col, Mat, mat_amax};
 
 /// A row combination `c1 e_{i1} + c2 e_{i2}` of the force vector.
 #[derive(Debug, Clone, Copy)]
@@ -77,8 +77,86 @@ pub(super) struct Pair {
 #[derive(Debug, Clone)]
 pub(super) struct EqSet {
     pub(super) pairs: Vec<Pair>,
-    pub(super) inv: Mat<f64>,
+    inv: Inverse,
     pub(super) updates: usize,
+    /// Scratch of the bordering updates (grown, never shrunk).
+    work: Work,
+}
+
+/// `G⁻¹` (m×m) stored column-major in one buffer with column stride `ld ≥ m`, so that
+/// bordering (m → m + k) and downdating (m → m − k) keep every column in place; the
+/// buffer is reallocated (×1.5) only when m outgrows `ld`.
+#[derive(Debug, Clone, Default)]
+struct Inverse {
+    data: Vec<f64>,
+    ld: usize,
+    m: usize,
+}
+
+impl Inverse {
+    fn col(&self, j: usize) -> &[f64] {
+        &self.data[j * self.ld..j * self.ld + self.m]
+    }
+
+    /// Set the size to `m`, keeping the leading block; new entries are zero.
+    fn resize(&mut self, m: usize) {
+        if m > self.ld {
+            let ld = m.max(self.ld + self.ld / 2).max(8);
+            let mut data = vec![0.0; ld * ld];
+            for j in 0..self.m {
+                data[j * ld..j * ld + self.m].copy_from_slice(self.col(j));
+            }
+            self.data = data;
+            self.ld = ld;
+        } else {
+            let (old, ld) = (self.m, self.ld);
+            for j in 0..m {
+                let lo = if j < old { old.min(m) } else { 0 };
+                self.data[j * ld + lo..j * ld + m].fill(0.0);
+            }
+        }
+        self.m = m;
+    }
+
+    /// Copy a square matrix in.
+    fn set(&mut self, a: &Mat<f64>) {
+        self.m = 0;
+        self.resize(a.nrows());
+        for j in 0..a.ncols() {
+            let ld = self.ld;
+            self.data[j * ld..j * ld + a.nrows()].copy_from_slice(a.col_as_slice(j));
+        }
+    }
+
+    /// Swap rows `a, b` and columns `a, b` (a symmetric permutation).
+    fn swap_rows_and_columns(&mut self, a: usize, b: usize) {
+        let (ld, m) = (self.ld, self.m);
+        for j in 0..m {
+            self.data.swap(j * ld + a, j * ld + b);
+        }
+        for i in 0..m {
+            self.data.swap(a * ld + i, b * ld + i);
+        }
+    }
+}
+
+/// Scratch vectors of [`EqSet::add`] and [`EqSet::remove_node`], column-major.
+#[derive(Debug, Clone, Default)]
+struct Work {
+    b: Vec<f64>,
+    c: Vec<f64>,
+    inv_b: Vec<f64>,
+    c_inv: Vec<f64>,
+    left: Vec<f64>,
+    bottom: Vec<f64>,
+    qt: Vec<f64>,
+}
+
+/// Resize a scratch vector to `len` zeros.
+fn zeroed(v: &mut Vec<f64>, len: usize) -> &mut [f64] {
+    v.clear();
+    v.resize(len, 0.0);
+    v
 }
 
 /// The equality system is numerically singular.
@@ -88,19 +166,28 @@ impl EqSet {
     pub(super) fn empty() -> Self {
         EqSet {
             pairs: Vec::new(),
-            inv: Mat::zeros(0, 0),
+            inv: Inverse::default(),
             updates: 0,
+            work: Work::default(),
         }
     }
 
-    fn g(&self, ks: &Mat<f64>, r: &Pair, c: &Pair) -> f64 {
+    /// Forget every pair, keeping the buffers.
+    pub(super) fn clear(&mut self) {
+        self.pairs.clear();
+        self.inv.m = 0;
+        self.updates = 0;
+    }
+
+    fn g(ks: &Mat<f64>, r: &Pair, c: &Pair) -> f64 {
         r.row.dot_col(ks, c.col)
     }
 
     pub(super) fn rebuild(&mut self, ks: &Mat<f64>) -> Result<(), Singular> {
         let m = self.pairs.len();
-        let g = Mat::from_fn(m, m, |r, c| self.g(ks, &self.pairs[r], &self.pairs[c]));
-        self.inv = invert(g)?;
+        let g = Mat::from_fn(m, m, |r, c| Self::g(ks, &self.pairs[r], &self.pairs[c]));
+        let inv = invert(g)?;
+        self.inv.set(&inv);
         self.updates = 0;
         Ok(())
     }
@@ -118,40 +205,72 @@ impl EqSet {
             self.pairs.extend_from_slice(new);
             return self.rebuild(ks);
         }
-        let b = Mat::from_fn(m, k, |r, c| self.g(ks, &self.pairs[r], &new[c]));
-        let c = Mat::from_fn(k, m, |r, cc| self.g(ks, &new[r], &self.pairs[cc]));
-        let d = Mat::from_fn(k, k, |r, cc| self.g(ks, &new[r], &new[cc]));
-        let mut inv_b = Mat::zeros(m, k);
+        let w = &mut self.work;
+        // b (m×k) and c (k×m, stored row by row: c[t·m + j]).
+        let b = zeroed(&mut w.b, m * k);
+        let c = zeroed(&mut w.c, k * m);
         for t in 0..k {
-            let col = mat_vec(&self.inv, b.col_as_slice(t));
-            inv_b.col_as_slice_mut(t).copy_from_slice(&col);
-        }
-        let mut c_inv = Mat::zeros(k, m);
-        for t in 0..k {
-            let row: Vec<f64> = (0..m).map(|j| c[(t, j)]).collect();
-            let v = vec_mat(&row, &self.inv);
-            for (j, x) in v.into_iter().enumerate() {
-                c_inv[(t, j)] = x;
+            for (r, p) in self.pairs.iter().enumerate() {
+                b[t * m + r] = Self::g(ks, p, &new[t]);
+                c[t * m + r] = Self::g(ks, &new[t], p);
             }
         }
-        let c_inv_b = mat_mul(c.as_ref(), inv_b.as_ref());
-        let s_inv = invert(Mat::from_fn(k, k, |i, j| d[(i, j)] - c_inv_b[(i, j)]))?;
-        let left = mat_mul(inv_b.as_ref(), s_inv.as_ref()); // G⁻¹b S⁻¹, m×k
-        let bottom = mat_mul(s_inv.as_ref(), c_inv.as_ref()); // S⁻¹ cG⁻¹, k×m
+        let inv_b = zeroed(&mut w.inv_b, m * k);
         for t in 0..k {
-            rank1(&mut self.inv, 1.0, left.col_as_slice(t), |j| c_inv[(t, j)]);
+            mat_vec(&self.inv, &b[t * m..(t + 1) * m], &mut inv_b[t * m..(t + 1) * m]);
         }
-        // Grow in place (faer keeps spare capacity) and write the new border.
-        self.inv.resize_with(m + k, m + k, |_, _| 0.0);
-        for j in 0..m {
-            let col = self.inv.col_as_slice_mut(j);
+        // c G⁻¹, row t at c_inv[t·m..].
+        let c_inv = zeroed(&mut w.c_inv, k * m);
+        for t in 0..k {
+            vec_mat(&c[t * m..(t + 1) * m], &self.inv, &mut c_inv[t * m..(t + 1) * m]);
+        }
+        // S = d − c G⁻¹ b (k×k), each (c G⁻¹ b)_{ij} summed in the order of the equality set.
+        let s = Mat::from_fn(k, k, |i, j| {
+            let mut cib = 0.0;
+            for r in 0..m {
+                cib += c[i * m + r] * inv_b[j * m + r];
+            }
+            Self::g(ks, &new[i], &new[j]) - cib
+        });
+        let s_inv = invert(s)?;
+        // left = G⁻¹b S⁻¹ (m×k), bottom = S⁻¹ cG⁻¹ (k×m, row t at bottom[t·m..]).
+        let left = zeroed(&mut w.left, m * k);
+        let bottom = zeroed(&mut w.bottom, k * m);
+        for j in 0..k {
             for t in 0..k {
-                col[m + t] = -bottom[(t, j)];
+                let st = s_inv[(t, j)];
+                for (o, x) in left[j * m..(j + 1) * m].iter_mut().zip(&inv_b[t * m..(t + 1) * m]) {
+                    *o += x * st;
+                }
+            }
+        }
+        for j in 0..m {
+            for t in 0..k {
+                let ct = c_inv[t * m + j];
+                for r in 0..k {
+                    bottom[r * m + j] += s_inv[(r, t)] * ct;
+                }
+            }
+        }
+        // G⁻¹ += Σ_t left_t (cG⁻¹)_t, then grow in place and write the border.
+        self.inv.resize(m + k);
+        let ld = self.inv.ld;
+        let data = &mut self.inv.data;
+        for j in 0..m {
+            let col = &mut data[j * ld..j * ld + m + k];
+            for t in 0..k {
+                let st = 1.0 * c_inv[t * m + j];
+                for (a, x) in col[..m].iter_mut().zip(&left[t * m..(t + 1) * m]) {
+                    *a += st * x;
+                }
+            }
+            for t in 0..k {
+                col[m + t] = -bottom[t * m + j];
             }
         }
         for t in 0..k {
-            let col = self.inv.col_as_slice_mut(m + t);
-            for (o, v) in col[..m].iter_mut().zip(left.col_as_slice(t)) {
+            let col = &mut data[(m + t) * ld..(m + t) * ld + m + k];
+            for (o, v) in col[..m].iter_mut().zip(&left[t * m..(t + 1) * m]) {
                 *o = -v;
             }
             col[m..].copy_from_slice(s_inv.col_as_slice(t));
@@ -187,78 +306,69 @@ impl EqSet {
                 end -= 1;
                 if s != end {
                     self.pairs.swap(s, end);
-                    swap_rows_and_columns(&mut self.inv, s, end);
+                    self.inv.swap_rows_and_columns(s, end);
                 }
             } else {
                 s += 1;
             }
         }
         let keep = m - k;
-        let q = self.inv.submatrix(0, keep, keep, k).to_owned();
-        let r = self.inv.submatrix(keep, 0, k, keep).to_owned();
-        let t_inv = invert(self.inv.submatrix(keep, keep, k, k).to_owned())?;
-        let qt = mat_mul(q.as_ref(), t_inv.as_ref());
-        self.inv.truncate(keep, keep);
-        for t in 0..k {
-            rank1(&mut self.inv, -1.0, qt.col_as_slice(t), |j| r[(t, j)]);
+        let ld = self.inv.ld;
+        let t_inv = invert(Mat::from_fn(k, k, |i, j| self.inv.data[(keep + j) * ld + keep + i]))?;
+        // Q T⁻¹ (keep×k), Q = the old inverse's rows 0..keep of columns keep..m.
+        let qt = zeroed(&mut self.work.qt, keep * k);
+        for j in 0..k {
+            for t in 0..k {
+                let tt = t_inv[(t, j)];
+                let q = &self.inv.data[(keep + t) * ld..(keep + t) * ld + keep];
+                for (o, x) in qt[j * keep..(j + 1) * keep].iter_mut().zip(q) {
+                    *o += x * tt;
+                }
+            }
         }
+        // P −= (Q T⁻¹) R column by column; R = rows keep..m of columns 0..keep, which the
+        // update (rows 0..keep) does not touch.
+        let data = &mut self.inv.data;
+        for j in 0..keep {
+            let col = &mut data[j * ld..j * ld + m];
+            for t in 0..k {
+                let st = -1.0 * col[keep + t];
+                for (a, x) in col[..keep].iter_mut().zip(&qt[t * keep..(t + 1) * keep]) {
+                    *a += st * x;
+                }
+            }
+        }
+        self.inv.m = keep;
         self.pairs.truncate(keep);
         self.updates += 1;
         Ok(())
     }
 
-    /// `−G⁻¹ (row_r · v)_r`.
-    pub(super) fn solve_neg(&self, rhs: impl Fn(&Row) -> f64) -> Col<f64> {
-        let b: Vec<f64> = self.pairs.iter().map(|p| -rhs(&p.row)).collect();
-        let mut out = Col::zeros(b.len());
-        out.as_mut_slice().copy_from_slice(&mat_vec(&self.inv, &b));
-        out
+    /// `out = −G⁻¹ (row_r · v)_r`, with `b` as scratch.
+    pub(super) fn solve_neg_into(&self, rhs: impl Fn(&Row) -> f64, b: &mut Vec<f64>, out: &mut [f64]) {
+        b.clear();
+        b.extend(self.pairs.iter().map(|p| -rhs(&p.row)));
+        mat_vec(&self.inv, b, out);
     }
 }
 
-/// `A ← A + alpha x yᵀ` (`y_j` given by `y(j)`), one column axpy at a time.
-fn rank1(a: &mut Mat<f64>, alpha: f64, x: &[f64], y: impl Fn(usize) -> f64) {
-    for j in 0..a.ncols() {
-        let s = alpha * y(j);
-        for (aij, xi) in a.col_as_slice_mut(j).iter_mut().zip(x) {
-            *aij += s * xi;
-        }
-    }
-}
-
-/// Swap rows `a, b` and columns `a, b` of a square matrix (a symmetric permutation).
-fn swap_rows_and_columns(m: &mut Mat<f64>, a: usize, b: usize) {
-    for j in 0..m.ncols() {
-        let col = m.col_as_slice_mut(j);
-        col.swap(a, b);
-    }
-    let n = m.nrows();
-    for i in 0..n {
-        let t = m[(i, a)];
-        m[(i, a)] = m[(i, b)];
-        m[(i, b)] = t;
-    }
-}
-
-/// `A b` for square column-major `A`, as axpys over contiguous columns.
-fn mat_vec(a: &Mat<f64>, b: &[f64]) -> Vec<f64> {
-    let m = a.nrows();
-    let mut out = vec![0.0; m];
+/// `out = A b` for the inverse `A`, as axpys over contiguous columns (skipping `b_j = 0`).
+fn mat_vec(a: &Inverse, b: &[f64], out: &mut [f64]) {
+    out.fill(0.0);
     for (j, &bj) in b.iter().enumerate() {
         if bj != 0.0 {
-            for (o, x) in out.iter_mut().zip(a.col_as_slice(j)) {
+            for (o, x) in out.iter_mut().zip(a.col(j)) {
                 *o += bj * x;
             }
         }
     }
-    out
 }
 
-/// `cᵀ A` for square column-major `A`, as dot products with contiguous columns.
-fn vec_mat(c: &[f64], a: &Mat<f64>) -> Vec<f64> {
-    (0..a.ncols())
-        .map(|j| a.col_as_slice(j).iter().zip(c).map(|(x, y)| x * y).sum())
-        .collect()
+/// `out = cᵀ A` for the inverse `A`, as dot products with contiguous columns.
+fn vec_mat(c: &[f64], a: &Inverse, out: &mut [f64]) {
+    for (j, o) in out.iter_mut().enumerate() {
+        *o = a.col(j).iter().zip(c).map(|(x, y)| x * y).sum();
+    }
 }
 
 /// `G⁻¹` by LU with partial pivoting (faer); singular when a pivot is NaN or

@@ -138,6 +138,7 @@ pub struct Exact<'a> {
     max_lcp: usize,
     rebuilds: usize,
     k: f64,
+    buf: rate::Buffers,
 }
 
 impl<'a> Exact<'a> {
@@ -160,6 +161,7 @@ impl<'a> Exact<'a> {
             max_lcp: 0,
             rebuilds: 0,
             k: sys.k_scale(),
+            buf: rate::Buffers::default(),
         }
     }
 
@@ -405,14 +407,14 @@ impl Evolver for Exact<'_> {
         }
         // Fresh equality set for the segment's classification.
         let mut crit = self.classify(x, &r, tol);
-        self.eq = EqSet::empty();
+        self.eq.clear();
         let mut pairs = Vec::new();
         for j in 0..n {
             if !crit.contains(&j) {
                 pairs.extend(self.pairs_of(j, self.states[j]));
             }
         }
-        self.eq.pairs = pairs;
+        self.eq.pairs.extend(pairs);
         if self.eq.rebuild(ks).is_err() {
             return Err(self.singular(ga, Vec::new()));
         }

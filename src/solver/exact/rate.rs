@@ -30,6 +30,15 @@ use crate::dense::{Col, ColExt, Mat};
 use crate::lcp::{LcpStatus, LemkeOptions, lemke};
 use crate::solver::{NodeState, SegmentFailure};
 
+/// Scratch vectors of the rate computations, kept by [`Exact`] between events.
+#[derive(Debug, Default)]
+pub(super) struct Buffers {
+    /// Right-hand side of an equality-set solve.
+    pub(super) b: Vec<f64>,
+    /// Equality-set rates.
+    pub(super) u: Vec<f64>,
+}
+
 /// Critical-node kinds in a rate problem.
 #[derive(Debug, Clone, Copy)]
 pub(super) enum Kind {
@@ -249,12 +258,16 @@ impl Exact<'_> {
     }
 
     /// Rates `ẋ` from the equality set (stuck nodes fixed).
-    fn rates(&self, df: &Col<f64>) -> Col<f64> {
-        let u = self.eq.solve_neg(|r| r.dot(df));
+    fn rates(&mut self, df: &Col<f64>) -> Col<f64> {
+        let (mut b, mut u) = (std::mem::take(&mut self.buf.b), std::mem::take(&mut self.buf.u));
+        u.clear();
+        u.resize(self.eq.pairs.len(), 0.0);
+        self.eq.solve_neg_into(|r| r.dot(df), &mut b, &mut u);
         let mut xdot = Col::zeros(2 * self.n());
         for (p, val) in self.eq.pairs.iter().zip(u.iter()) {
             xdot[p.col] = *val;
         }
+        self.buf = Buffers { b, u };
         xdot
     }
 
@@ -363,32 +376,40 @@ impl Exact<'_> {
     fn solve_rate_lcp(&mut self, comps: &[Comp], df: &Col<f64>, g: f64) -> Result<Col<f64>, SegmentFailure> {
         let ks = &self.sys.stiffness;
         let m = comps.len();
-        let u0 = self.eq.solve_neg(|r| r.dot(df));
-        let ue: Vec<Col<f64>> = comps
-            .iter()
-            .map(|c| self.eq.solve_neg(|r| c.sign * r.dot_col(ks, c.dof)))
-            .collect();
-        // lk[l][p] = row_l · Ks[:, col_p] for the equality pairs p.
-        let lk: Vec<Vec<f64>> = comps
-            .iter()
-            .map(|l| self.eq.pairs.iter().map(|p| l.row.dot_col(ks, p.col)).collect())
-            .collect();
-        let dotv = |a: &[f64], b: &Col<f64>| a.iter().zip(b.iter()).map(|(x, y)| x * y).sum::<f64>();
-        let q = Col::from_fn(m, |l| comps[l].row.dot(df) + dotv(&lk[l], &u0));
+        let n_eq = self.eq.pairs.len();
+        let mut scratch = std::mem::take(&mut self.buf.b);
+        let mut u0 = vec![0.0; n_eq];
+        self.eq.solve_neg_into(|r| r.dot(df), &mut scratch, &mut u0);
+        // ue[e·n_eq + p]: the equality-set rates per unit of comp e's unknown.
+        let mut ue = vec![0.0; m * n_eq];
+        for (c, out) in comps.iter().zip(ue.chunks_exact_mut(n_eq.max(1))) {
+            self.eq
+                .solve_neg_into(|r| c.sign * r.dot_col(ks, c.dof), &mut scratch, &mut out[..n_eq]);
+        }
+        self.buf.b = scratch;
+        let ue_of = |e: usize| &ue[e * n_eq..(e + 1) * n_eq];
+        // lk[l·n_eq + p] = row_l · Ks[:, col_p] for the equality pairs p.
+        let couple = |rows: &mut dyn Iterator<Item = Row>| -> Vec<f64> {
+            rows.flat_map(|l| self.eq.pairs.iter().map(move |p| l.dot_col(ks, p.col)))
+                .collect()
+        };
+        let lk = couple(&mut comps.iter().map(|c| c.row));
+        let dotv = |a: &[f64], b: &[f64]| a.iter().zip(b.iter()).map(|(x, y)| x * y).sum::<f64>();
+        fn row_of(v: &[f64], l: usize, n: usize) -> &[f64] {
+            &v[l * n..(l + 1) * n]
+        }
+        let q = Col::from_fn(m, |l| comps[l].row.dot(df) + dotv(row_of(&lk, l, n_eq), &u0));
         let mm = Mat::from_fn(m, m, |l, e| {
-            dotv(&lk[l], &ue[e]) + comps[e].sign * comps[l].row.dot_col(ks, comps[e].dof)
+            dotv(row_of(&lk, l, n_eq), ue_of(e)) + comps[e].sign * comps[l].row.dot_col(ks, comps[e].dof)
         });
         // Shear-rate rows of the comps' nodes, for the apex modes of f > 1 (see [`Shear`]).
         let shear = {
             let rows: Vec<Row> = comps.iter().map(|c| Row::single(c.node)).collect();
-            let lq: Vec<Vec<f64>> = rows
-                .iter()
-                .map(|l| self.eq.pairs.iter().map(|p| l.dot_col(ks, p.col)).collect())
-                .collect();
+            let lq = couple(&mut rows.iter().copied());
             Shear {
-                q: Col::from_fn(m, |l| rows[l].dot(df) + dotv(&lq[l], &u0)),
+                q: Col::from_fn(m, |l| rows[l].dot(df) + dotv(row_of(&lq, l, n_eq), &u0)),
                 m: Mat::from_fn(m, m, |l, e| {
-                    dotv(&lq[l], &ue[e]) + comps[e].sign * rows[l].dot_col(ks, comps[e].dof)
+                    dotv(row_of(&lq, l, n_eq), ue_of(e)) + comps[e].sign * rows[l].dot_col(ks, comps[e].dof)
                 }),
                 huge: comps.iter().map(|c| self.sys.friction[c.node] > 1.0).collect(),
             }
@@ -418,9 +439,10 @@ impl Exact<'_> {
             }
         };
         // Net rate map: z ↦ ẋ on U and on the critical dofs.
-        let n_eq = self.eq.pairs.len();
         let net = |z: &Col<f64>| -> Vec<f64> {
-            let mut out: Vec<f64> = (0..n_eq).map(|p| (0..m).map(|e| ue[e][p] * z[e]).sum()).collect();
+            let mut out: Vec<f64> = (0..n_eq)
+                .map(|p| (0..m).map(|e| ue[e * n_eq + p] * z[e]).sum())
+                .collect();
             let mut crit_dofs: Vec<(usize, f64)> = Vec::new();
             for (e, c) in comps.iter().enumerate() {
                 match crit_dofs.iter_mut().find(|(d, _)| *d == c.dof) {

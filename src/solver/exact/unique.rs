@@ -125,11 +125,16 @@ pub(super) fn enumerate_modes(
     let tol_z = if ms > 0.0 { tol_y / ms } else { tol_y };
     let total: usize = modes.iter().product();
     let mut out = Vec::new();
+    // Scratch of every mode (one LU workspace for the block's small systems).
+    let mut lu = crate::dense::LuWork::default();
+    let (mut cols, mut rows, mut choice) = (Vec::new(), Vec::new(), Vec::with_capacity(block.len()));
+    let mut z = Col::zeros(m);
+    let mut y = Col::zeros(m);
     for code in 0..total {
         let mut c = code;
-        let mut cols: Vec<usize> = Vec::new();
-        let mut rows: Vec<usize> = Vec::new();
-        let mut choice = Vec::with_capacity(block.len());
+        cols.clear();
+        rows.clear();
+        choice.clear();
         for (g, &nm) in block.iter().zip(&modes) {
             let k = c % nm;
             c /= nm;
@@ -163,24 +168,27 @@ pub(super) fn enumerate_modes(
                 .zip(&choice)
                 .any(|(g, &kc)| g.len() == 3 && kc == 0 && shear.huge[g[1]] && rows[r] == g[1])
         };
-        let mut z = Col::zeros(m);
+        z.as_mut_slice().fill(0.0);
         if k > 0 {
-            let a = Mat::from_fn(k, k, |r, cc| {
+            let a = |r: usize, cc: usize| {
                 if from_shear(r) {
                     shear.m[(rows[r], cols[cc])]
                 } else {
                     mm[(rows[r], cols[cc])]
                 }
-            });
-            let b = Col::from_fn(k, |r| {
+            };
+            // The scale is max |a_rc| over the mode's system ([`MatExt::amax`]'s order).
+            let sc = (0..k)
+                .map(|cc| (0..k).fold(0.0, |m: f64, r| if a(r, cc).abs() > m { a(r, cc).abs() } else { m }))
+                .fold(0.0, f64::max);
+            let b = |r: usize| {
                 if from_shear(r) {
                     -shear.q[rows[r]]
                 } else {
                     -q[rows[r]]
                 }
-            });
-            let sc = a.amax();
-            let Some(sol) = crate::dense::solve_checked(&a, b.as_slice(), 1e-12 * sc) else {
+            };
+            let Some(sol) = lu.solve_checked(k, a, b, 1e-12 * sc) else {
                 continue;
             };
             for (r, &e) in cols.iter().enumerate() {
@@ -194,9 +202,9 @@ pub(super) fn enumerate_modes(
             }
         }
         // y = M z + q restricted to the block (other blocks do not couple).
-        let y = Col::from_fn(m, |l| {
-            q[sub[l]] + (0..m).map(|e| mm[(sub[l], sub[e])] * z[e]).sum::<f64>()
-        });
+        for l in 0..m {
+            y[l] = q[sub[l]] + (0..m).map(|e| mm[(sub[l], sub[e])] * z[e]).sum::<f64>();
+        }
         let ok = block.iter().zip(&choice).all(|(g, &kc)| {
             let p0 = pos(g[0]);
             let (p1, p2) = if g.len() == 3 {
@@ -216,7 +224,7 @@ pub(super) fn enumerate_modes(
             }
         });
         if ok {
-            out.push(z);
+            out.push(z.clone());
         }
     }
     Some(out)
@@ -249,7 +257,13 @@ impl Exact<'_> {
                 nodes.dedup();
                 nodes
             };
-            // A block whose symmetric part is positive definite is a P-matrix: unique.
+            // A block whose symmetric part is positive definite is a P-matrix: unique. (A
+            // 1×1 block is that when its entry is > 0, the test faer's Cholesky makes.)
+            if let [e] = sub[..] {
+                if (mm[(e, e)] + mm[(e, e)]) * 0.5 > 0.0 {
+                    continue;
+                }
+            }
             let ms = Mat::from_fn(sub.len(), sub.len(), |i, j| {
                 (mm[(sub[i], sub[j])] + mm[(sub[j], sub[i])]) * 0.5
             });
