@@ -240,6 +240,7 @@ pub fn solve_checked(a: &Mat<f64>, b: &[f64], min_pivot: f64) -> Option<Col<f64>
 pub struct LuWork {
     lu: Mat<f64>,
     x: Mat<f64>,
+    inv: Mat<f64>,
     fwd: Vec<usize>,
     bwd: Vec<usize>,
     mem: faer::dyn_stack::MemBuffer,
@@ -248,7 +249,9 @@ pub struct LuWork {
 
 impl std::fmt::Debug for LuWork {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("LuWork").field("capacity", &self.lu.nrows()).finish()
+        f.debug_struct("LuWork")
+            .field("capacity", &self.lu.nrows())
+            .finish()
     }
 }
 
@@ -257,6 +260,7 @@ impl Default for LuWork {
         LuWork {
             lu: Mat::zeros(0, 0),
             x: Mat::zeros(0, 1),
+            inv: Mat::zeros(0, 0),
             fwd: Vec::new(),
             bwd: Vec::new(),
             mem: faer::dyn_stack::MemBuffer::new(faer::dyn_stack::StackReq::EMPTY),
@@ -266,24 +270,12 @@ impl Default for LuWork {
 }
 
 impl LuWork {
-    /// `A⁻¹ b` for the `k×k` matrix `A_ij = a(i, j)`, `None` when a pivot of its LU is NaN
-    /// or `|u_ii| ≤ min_pivot` ([`solve_checked`]'s rule and arithmetic).
-    pub fn solve_checked(
-        &mut self,
-        k: usize,
-        a: impl Fn(usize, usize) -> f64,
-        b: impl Fn(usize) -> f64,
-        min_pivot: f64,
-    ) -> Option<&[f64]> {
+    /// Factor the `k×k` matrix `A_ij = a(i, j)` in place (faer's `lu_in_place`) with scratch
+    /// for `rhs_cols` right-hand sides or an inverse; `false` when a pivot is NaN or
+    /// `|u_ii| ≤ min_pivot`.
+    fn factor(&mut self, k: usize, a: impl Fn(usize, usize) -> f64, min_pivot: f64) -> bool {
         use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
-        use faer::linalg::lu::partial_pivoting::{factor, solve};
-        self.x.resize_with(k, 1, |i, _| b(i));
-        if k == 0 {
-            return Some(self.x.col_as_slice(0));
-        }
-        for i in 0..k {
-            self.x[(i, 0)] = b(i);
-        }
+        use faer::linalg::lu::partial_pivoting::{factor, inverse, solve};
         self.lu.resize_with(k, k, |_, _| 0.0);
         for j in 0..k {
             for (i, v) in self.lu.col_as_slice_mut(j).iter_mut().enumerate() {
@@ -294,6 +286,7 @@ impl LuWork {
         let req = StackReq::any_of(&[
             factor::lu_in_place_scratch::<usize, f64>(k, k, par, Default::default()),
             solve::solve_in_place_scratch::<usize, f64>(k, 1, par),
+            inverse::inverse_scratch::<usize, f64>(k, par),
         ]);
         if req.size_bytes() > self.mem_len {
             self.mem = MemBuffer::new(req);
@@ -301,7 +294,7 @@ impl LuWork {
         }
         self.fwd.resize(k, 0);
         self.bwd.resize(k, 0);
-        let (_, perm) = factor::lu_in_place(
+        factor::lu_in_place(
             self.lu.as_mut(),
             &mut self.fwd,
             &mut self.bwd,
@@ -309,14 +302,36 @@ impl LuWork {
             MemStack::new(&mut self.mem),
             Default::default(),
         );
-        let singular = (0..k).any(|i| {
+        !(0..k).any(|i| {
             let d = self.lu[(i, i)];
             d.is_nan() || d.abs() <= min_pivot
-        });
-        if singular {
+        })
+    }
+
+    /// `A⁻¹ b` for the `k×k` matrix `A_ij = a(i, j)`, `None` when a pivot of its LU is NaN
+    /// or `|u_ii| ≤ min_pivot` ([`solve_checked`]'s rule and arithmetic).
+    pub fn solve_checked(
+        &mut self,
+        k: usize,
+        a: impl Fn(usize, usize) -> f64,
+        b: impl Fn(usize) -> f64,
+        min_pivot: f64,
+    ) -> Option<&[f64]> {
+        use faer::dyn_stack::MemStack;
+        self.x.resize_with(k, 1, |_, _| 0.0);
+        for i in 0..k {
+            self.x[(i, 0)] = b(i);
+        }
+        if k == 0 {
+            return Some(self.x.col_as_slice(0));
+        }
+        if !self.factor(k, a, min_pivot) {
             return None;
         }
-        solve::solve_in_place_with_conj(
+        let par = faer::get_global_parallelism();
+        // SAFETY: `fwd` and `bwd` are the inverse permutations written by `lu_in_place`.
+        let perm = unsafe { faer::perm::PermRef::new_unchecked(&self.fwd, &self.bwd, k) };
+        faer::linalg::lu::partial_pivoting::solve::solve_in_place_with_conj(
             self.lu.as_ref(),
             self.lu.as_ref(),
             perm,
@@ -326,6 +341,45 @@ impl LuWork {
             MemStack::new(&mut self.mem),
         );
         Some(self.x.col_as_slice(0))
+    }
+
+    /// `A⁻¹` for the `k×k` matrix `A_ij = a(i, j)` (into a buffer of this workspace),
+    /// `None` when numerically singular ([`inverse_checked`]'s rule and arithmetic,
+    /// including its direct `1/a` for `k = 1`).
+    pub fn inverse_checked(
+        &mut self,
+        k: usize,
+        a: impl Fn(usize, usize) -> f64,
+        min_pivot: f64,
+    ) -> Option<&Mat<f64>> {
+        use faer::dyn_stack::MemStack;
+        self.inv.resize_with(k, k, |_, _| 0.0);
+        if k == 1 {
+            let d = a(0, 0);
+            if d.is_nan() || d.abs() <= min_pivot {
+                return None;
+            }
+            self.inv[(0, 0)] = 1.0 / d;
+            return Some(&self.inv);
+        }
+        if k == 0 {
+            return Some(&self.inv);
+        }
+        if !self.factor(k, a, min_pivot) {
+            return None;
+        }
+        let par = faer::get_global_parallelism();
+        // SAFETY: `fwd` and `bwd` are the inverse permutations written by `lu_in_place`.
+        let perm = unsafe { faer::perm::PermRef::new_unchecked(&self.fwd, &self.bwd, k) };
+        faer::linalg::lu::partial_pivoting::inverse::inverse(
+            self.inv.as_mut(),
+            self.lu.as_ref(),
+            self.lu.as_ref(),
+            perm,
+            par,
+            MemStack::new(&mut self.mem),
+        );
+        Some(&self.inv)
     }
 }
 
@@ -360,7 +414,11 @@ mod tests {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
         let mut work = LuWork::default();
         for trial in 0..400 {
-            let k = 1 + trial % 13;
+            let k = if trial >= 397 {
+                [40, 97, 200][trial - 397]
+            } else {
+                1 + trial % 13
+            };
             let a = Mat::from_fn(k, k, |_, _| rng.random_range(-1.0..1.0));
             let b: Vec<f64> = (0..k).map(|_| rng.random_range(-1.0..1.0)).collect();
             // Every fifth matrix is singular (a repeated column) or near it.
@@ -381,6 +439,17 @@ mod tests {
                 }
                 (None, None) => {}
                 (w, g) => panic!("trial {trial}: {:?} vs {:?}", w.is_some(), g.is_some()),
+            }
+            let want = inverse_checked(&a, min_pivot);
+            let got = work.inverse_checked(k, |i, j| a[(i, j)], min_pivot);
+            match (want, got) {
+                (Some(w), Some(g)) => {
+                    let w: Vec<u64> = mat_iter(&w).map(|v| v.to_bits()).collect();
+                    let g: Vec<u64> = mat_iter(g).map(|v| v.to_bits()).collect();
+                    assert_eq!(w, g, "inverse, trial {trial}");
+                }
+                (None, None) => {}
+                (w, g) => panic!("inverse, trial {trial}: {:?} vs {:?}", w.is_some(), g.is_some()),
             }
         }
     }

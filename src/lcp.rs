@@ -50,7 +50,7 @@
 //!   the tableau), and the result must pass [`check`] with `tol`, or the status is
 //!   [`LcpStatus::CheckFailed`].
 
-use crate::dense::{Col, ColExt, Mat, amax, col, mat_amax, mat_iter, mat_vec_into};
+use crate::dense::{Col, ColExt, LuWork, Mat, amax, col, mat_amax, mat_iter, mat_vec_into};
 
 /// The basis inverse is recomputed from the original columns by LU every this many
 /// pivots (and at the end).
@@ -258,22 +258,59 @@ struct Tableau<'a> {
 }
 
 impl<'a> Tableau<'a> {
-    fn new(m: &'a Mat<f64>, q: &'a [f64]) -> Self {
+    /// The starting tableau (basis `{w}`, `B⁻¹ = I`), on the buffers of `work`.
+    fn new(m: &'a Mat<f64>, q: &'a [f64], work: &mut LemkeWork) -> Self {
         let n = q.len();
+        let mut binv = std::mem::replace(&mut work.binv, Mat::zeros(0, 0));
+        binv.resize_with(n, n, |_, _| 0.0);
+        for j in 0..n {
+            let c = binv.col_as_slice_mut(j);
+            c.fill(0.0);
+            c[j] = 1.0;
+        }
+        let vec_n = |v: &mut Vec<f64>| {
+            let mut v = std::mem::take(v);
+            v.clear();
+            v.resize(n, 0.0);
+            v
+        };
+        let mut basis = std::mem::take(&mut work.basis);
+        basis.clear();
+        basis.extend(0..n);
+        let mut xb = vec_n(&mut work.xb);
+        xb.copy_from_slice(q);
+        let take = |v: &mut Vec<usize>| {
+            let mut v = std::mem::take(v);
+            v.clear();
+            v
+        };
         Tableau {
             m,
             q,
             n,
-            basis: (0..n).collect(),
-            binv: Mat::identity(n, n),
-            xb: q.to_vec(),
-            col: vec![0.0; n],
-            u: vec![0.0; n],
-            row: vec![0.0; n],
-            rows: Vec::with_capacity(n),
-            ties: Vec::with_capacity(n),
-            kept: Vec::with_capacity(n),
+            basis,
+            binv,
+            xb,
+            col: vec_n(&mut work.col),
+            u: vec_n(&mut work.u),
+            row: vec_n(&mut work.row),
+            rows: take(&mut work.rows),
+            ties: take(&mut work.ties),
+            kept: take(&mut work.kept),
         }
+    }
+
+    /// Return the buffers to `work` for the next solve.
+    fn give_back(self, work: &mut LemkeWork) {
+        work.binv = self.binv;
+        work.basis = self.basis;
+        work.xb = self.xb;
+        work.col = self.col;
+        work.u = self.u;
+        work.row = self.row;
+        work.rows = self.rows;
+        work.ties = self.ties;
+        work.kept = self.kept;
     }
 
     fn z0(&self) -> usize {
@@ -365,12 +402,22 @@ impl<'a> Tableau<'a> {
         }
     }
 
-    /// `x_B` by solving the current basis system from the original data.
-    fn resolve(&self) -> Option<Col<f64>> {
-        use faer::linalg::solvers::Solve;
-        let x = self.basis_matrix().partial_piv_lu().solve(col(self.q));
-        let finite = x.iter().all(|v| v.is_finite());
-        finite.then_some(x)
+    /// `x_B` by solving the current basis system from the original data (faer's LU with
+    /// partial pivoting, on the workspace `lu`).
+    fn resolve(&self, lu: &mut LuWork) -> Option<Col<f64>> {
+        let n = self.n;
+        let entry = |i: usize, r: usize| {
+            let var = self.basis[r];
+            if var < n {
+                if i == var { 1.0 } else { 0.0 }
+            } else if var < 2 * n {
+                -self.m[(i, var - n)]
+            } else {
+                -1.0
+            }
+        };
+        let x = lu.solve_checked(n, entry, |i| self.q[i], f64::NEG_INFINITY)?;
+        x.iter().all(|v| v.is_finite()).then(|| col(x))
     }
 
     /// `z` read from basic values `xb` (nonbasic z are 0; `z0` is dropped).
@@ -505,6 +552,55 @@ fn finish(m: &Mat<f64>, q: &Col<f64>, status: LcpStatus, z: Col<f64>, pivots: us
 /// never loops: every exit is an [`LcpStatus`]. Invalid input (see [`validate`]) or
 /// invalid options give [`LcpStatus::CheckFailed`] with `residual = ∞`.
 pub fn lemke(m: &Mat<f64>, q: &Col<f64>, opts: &LemkeOptions) -> LcpSolution {
+    lemke_with(&mut LemkeWork::default(), m, q, opts)
+}
+
+/// Buffers of [`lemke`] kept between solves ([`lemke_with`]): the tableau, the scaled copy
+/// of the problem and an LU workspace, so a solver that calls Lemke at every event does
+/// not allocate them each time.
+#[derive(Debug)]
+pub struct LemkeWork {
+    binv: Mat<f64>,
+    basis: Vec<usize>,
+    xb: Vec<f64>,
+    col: Vec<f64>,
+    u: Vec<f64>,
+    row: Vec<f64>,
+    rows: Vec<usize>,
+    ties: Vec<usize>,
+    kept: Vec<usize>,
+    ms: Mat<f64>,
+    r: Vec<f64>,
+    c: Vec<f64>,
+    qs: Vec<f64>,
+    w: Vec<f64>,
+    lu: LuWork,
+}
+
+impl Default for LemkeWork {
+    fn default() -> Self {
+        LemkeWork {
+            binv: Mat::zeros(0, 0),
+            basis: Vec::new(),
+            xb: Vec::new(),
+            col: Vec::new(),
+            u: Vec::new(),
+            row: Vec::new(),
+            rows: Vec::new(),
+            ties: Vec::new(),
+            kept: Vec::new(),
+            ms: Mat::zeros(0, 0),
+            r: Vec::new(),
+            c: Vec::new(),
+            qs: Vec::new(),
+            w: Vec::new(),
+            lu: LuWork::default(),
+        }
+    }
+}
+
+/// [`lemke`] on the buffers of `work` (same arithmetic, same result).
+pub fn lemke_with(work: &mut LemkeWork, m: &Mat<f64>, q: &Col<f64>, opts: &LemkeOptions) -> LcpSolution {
     let n = q.nrows();
     if validate(m, q).is_err() || opts.validate().is_err() {
         return LcpSolution {
@@ -522,29 +618,52 @@ pub fn lemke(m: &Mat<f64>, q: &Col<f64>, opts: &LemkeOptions) -> LcpSolution {
     // and tie tests compare them: work on the equilibrated `LCP(R q / b, R M C)` (row and
     // column scalings R, C and b powers of two, so exact; z = b C z', same solutions), so
     // that the pivots depend neither on the units nor on badly scaled rows or columns.
-    let r: Vec<f64> = (0..n)
-        .map(|i| {
-            1.0 / pow2_near((0..n).fold(
-                0.0,
-                |a: f64, j| if m[(i, j)].abs() > a { m[(i, j)].abs() } else { a },
-            ))
-        })
-        .collect();
-    let c: Vec<f64> = (0..n)
-        .map(|j| 1.0 / pow2_near(m.col_as_slice(j).iter().zip(&r).map(|(v, ri)| (ri * v).abs()).fold(0.0, f64::max)))
-        .collect();
-    let qr: Vec<f64> = (0..n).map(|i| q[i] * r[i]).collect();
-    let b = pow2_near(amax(&qr));
+    let (mut r, mut c, mut qs) = (
+        std::mem::take(&mut work.r),
+        std::mem::take(&mut work.c),
+        std::mem::take(&mut work.qs),
+    );
+    r.clear();
+    r.extend((0..n).map(|i| {
+        1.0 / pow2_near((0..n).fold(
+            0.0,
+            |a: f64, j| if m[(i, j)].abs() > a { m[(i, j)].abs() } else { a },
+        ))
+    }));
+    c.clear();
+    c.extend((0..n).map(|j| {
+        1.0 / pow2_near(
+            m.col_as_slice(j)
+                .iter()
+                .zip(&r)
+                .map(|(v, ri)| (ri * v).abs())
+                .fold(0.0, f64::max),
+        )
+    }));
+    qs.clear();
+    qs.extend((0..n).map(|i| q[i] * r[i]));
+    let b = pow2_near(amax(&qs));
     // Scalings are exact powers of two, so "all are one" is an exact test.
     #[allow(clippy::float_cmp)]
     let unscaled = r.iter().chain(c.iter()).all(|&v| v == 1.0) && b == 1.0;
-    if unscaled {
-        return lemke_scaled(m, q, opts);
-    }
-    let ms = Mat::from_fn(n, n, |i, j| r[i] * m[(i, j)] * c[j]);
-    let sol = lemke_scaled(&ms, &Col::from_fn(n, |i| qr[i] / b), opts);
-    let z = Col::from_fn(n, |i| sol.z[i] * c[i] * b);
-    finish(m, q, sol.status, z, sol.pivots)
+    let sol = if unscaled {
+        lemke_scaled(work, m, q.as_slice(), opts)
+    } else {
+        let mut ms = std::mem::replace(&mut work.ms, Mat::zeros(0, 0));
+        ms.resize_with(n, n, |_, _| 0.0);
+        for j in 0..n {
+            for (i, v) in ms.col_as_slice_mut(j).iter_mut().enumerate() {
+                *v = r[i] * m[(i, j)] * c[j];
+            }
+        }
+        qs.iter_mut().for_each(|v| *v /= b);
+        let sol = lemke_scaled(work, &ms, &qs, opts);
+        work.ms = ms;
+        let z = Col::from_fn(n, |i| sol.z[i] * c[i] * b);
+        finish(m, q, sol.status, z, sol.pivots)
+    };
+    (work.r, work.c, work.qs) = (r, c, qs);
+    sol
 }
 
 /// The power of two nearest to `x > 0` (1 for zero or non-finite `x`), within the normal
@@ -558,12 +677,38 @@ fn pow2_near(x: f64) -> f64 {
 }
 
 /// [`lemke`] on data already scaled to O(1) (no validation, `q` not all ≥ 0).
-fn lemke_scaled(m: &Mat<f64>, q: &Col<f64>, opts: &LemkeOptions) -> LcpSolution {
-    let n = q.nrows();
+fn lemke_scaled(work: &mut LemkeWork, m: &Mat<f64>, q: &[f64], opts: &LemkeOptions) -> LcpSolution {
+    let mut t = Tableau::new(m, q, work);
+    let (status, z, pivots) = lemke_path(&mut t, opts, work);
+    t.give_back(work);
+    let w = col(&work.w);
+    LcpSolution {
+        status,
+        z,
+        w,
+        pivots: pivots.0,
+        residual: pivots.1,
+    }
+}
+
+/// Lemke's pivot path and clean-up on the tableau `t`: the status, `z`, and
+/// `(pivots, residual)`; `w = M z + q` is left in `work.w`.
+fn lemke_path(
+    t: &mut Tableau<'_>,
+    opts: &LemkeOptions,
+    work: &mut LemkeWork,
+) -> (LcpStatus, Col<f64>, (usize, f64)) {
+    let (m, q, n) = (t.m, t.q, t.n);
     let tol = opts.tol;
     let cap = opts.pivot_cap(n);
-    let mut t = Tableau::new(m, q.as_slice());
     let z0 = t.z0();
+    work.w.clear();
+    work.w.resize(n, 0.0);
+    let done = |status: LcpStatus, z: Col<f64>, pivots: usize, w: &mut Vec<f64>| {
+        m_z_plus_q_into(m, z.as_slice(), q, w);
+        let residual = check_scaled(m, q, z.as_slice(), w, 0.0);
+        (status, z, (pivots, residual))
+    };
 
     // First pivot: z0 enters at the lexicographically most negative row of (q, I).
     let ones = vec![1.0; n];
@@ -583,7 +728,7 @@ fn lemke_scaled(m: &Mat<f64>, q: &Col<f64>, opts: &LemkeOptions) -> LcpSolution 
         let entering = t.complement(leaving);
         if pivots >= cap {
             let z = t.z_from(&t.xb);
-            return finish(m, q, LcpStatus::PivotLimit, z, pivots);
+            return done(LcpStatus::PivotLimit, z, pivots, &mut work.w);
         }
         if pivots.is_multiple_of(REFACTOR_EVERY) {
             t.refactor();
@@ -591,7 +736,7 @@ fn lemke_scaled(m: &Mat<f64>, q: &Col<f64>, opts: &LemkeOptions) -> LcpSolution 
         t.entering_column(entering);
         let Some(r) = t.ratio_test(tol) else {
             let z = t.z_from(&t.xb);
-            return finish(m, q, LcpStatus::RayTermination, z, pivots);
+            return done(LcpStatus::RayTermination, z, pivots, &mut work.w);
         };
         leaving = t.basis[r];
         t.pivot(r, entering);
@@ -604,13 +749,12 @@ fn lemke_scaled(m: &Mat<f64>, q: &Col<f64>, opts: &LemkeOptions) -> LcpSolution 
     // Clean-up: candidates from the re-solved basis and from the tableau, each raw and
     // clamped to z ≥ 0; keep the one with the smallest residual.
     let mut best: Option<(f64, Col<f64>)> = None;
-    let mut w = vec![0.0; n];
-    let resolved = t.resolve().map(|x| t.z_from(x.as_slice()));
+    let resolved = t.resolve(&mut work.lu).map(|x| t.z_from(x.as_slice()));
     let tableau = t.z_from(&t.xb);
     for z in resolved.into_iter().chain([tableau]) {
         let clamped = z.map(|v| v.max(0.0));
         for cand in [clamped, z] {
-            let r = check_with(m, q.as_slice(), cand.as_slice(), 0.0, &mut w);
+            let r = check_with(m, q, cand.as_slice(), 0.0, &mut work.w);
             if best.as_ref().is_none_or(|(rb, _)| r < *rb) {
                 best = Some((r, cand));
             }
@@ -622,7 +766,7 @@ fn lemke_scaled(m: &Mat<f64>, q: &Col<f64>, opts: &LemkeOptions) -> LcpSolution 
     } else {
         LcpStatus::CheckFailed
     };
-    finish(m, q, status, z, pivots)
+    done(status, z, pivots, &mut work.w)
 }
 
 /// Solve `LCP(q, M)` at one given complementary basis: `z` basic where `zbasic[i]`, `w`

@@ -12,7 +12,7 @@
 //! rebuild (LU, O(m³)) happens every `refresh_every` updates, when the set is emptied, and
 //! whenever the caller sees a residual of the equalities above its tolerance.
 
-use crate::dense::{Col, Mat, mat_amax};
+use crate::dense::{Col, LuWork, Mat};
 
 /// A row combination `c1 e_{i1} + c2 e_{i2}` of the force vector.
 #[derive(Debug, Clone, Copy)]
@@ -74,7 +74,7 @@ pub(super) struct Pair {
 }
 
 /// The equality set with an explicit inverse of `G[r][c] = row_r · Ks[:, col_c]`.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub(super) struct EqSet {
     pub(super) pairs: Vec<Pair>,
     inv: Inverse,
@@ -141,8 +141,11 @@ impl Inverse {
 }
 
 /// Scratch vectors of [`EqSet::add`] and [`EqSet::remove_node`], column-major.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Default)]
 struct Work {
+    g: Vec<f64>,
+    s: Vec<f64>,
+    lu: LuWork,
     b: Vec<f64>,
     c: Vec<f64>,
     inv_b: Vec<f64>,
@@ -185,9 +188,14 @@ impl EqSet {
 
     pub(super) fn rebuild(&mut self, ks: &Mat<f64>) -> Result<(), Singular> {
         let m = self.pairs.len();
-        let g = Mat::from_fn(m, m, |r, c| Self::g(ks, &self.pairs[r], &self.pairs[c]));
-        let inv = invert(g)?;
-        self.inv.set(&inv);
+        let g = zeroed(&mut self.work.g, m * m);
+        for (c, pc) in self.pairs.iter().enumerate() {
+            for (r, pr) in self.pairs.iter().enumerate() {
+                g[c * m + r] = Self::g(ks, pr, pc);
+            }
+        }
+        let inv = invert(&mut self.work.lu, m, |i, j| g[j * m + i])?;
+        self.inv.set(inv);
         self.updates = 0;
         Ok(())
     }
@@ -225,21 +233,27 @@ impl EqSet {
             vec_mat(&c[t * m..(t + 1) * m], &self.inv, &mut c_inv[t * m..(t + 1) * m]);
         }
         // S = d − c G⁻¹ b (k×k), each (c G⁻¹ b)_{ij} summed in the order of the equality set.
-        let s = Mat::from_fn(k, k, |i, j| {
-            let mut cib = 0.0;
-            for r in 0..m {
-                cib += c[i * m + r] * inv_b[j * m + r];
+        let sm = zeroed(&mut w.s, k * k);
+        for j in 0..k {
+            for i in 0..k {
+                let mut cib = 0.0;
+                for r in 0..m {
+                    cib += c[i * m + r] * inv_b[j * m + r];
+                }
+                sm[j * k + i] = Self::g(ks, &new[i], &new[j]) - cib;
             }
-            Self::g(ks, &new[i], &new[j]) - cib
-        });
-        let s_inv = invert(s)?;
+        }
+        let s_inv = invert(&mut w.lu, k, |i, j| sm[j * k + i])?;
         // left = G⁻¹b S⁻¹ (m×k), bottom = S⁻¹ cG⁻¹ (k×m, row t at bottom[t·m..]).
         let left = zeroed(&mut w.left, m * k);
         let bottom = zeroed(&mut w.bottom, k * m);
         for j in 0..k {
             for t in 0..k {
                 let st = s_inv[(t, j)];
-                for (o, x) in left[j * m..(j + 1) * m].iter_mut().zip(&inv_b[t * m..(t + 1) * m]) {
+                for (o, x) in left[j * m..(j + 1) * m]
+                    .iter_mut()
+                    .zip(&inv_b[t * m..(t + 1) * m])
+                {
                     *o += x * st;
                 }
             }
@@ -314,7 +328,8 @@ impl EqSet {
         }
         let keep = m - k;
         let ld = self.inv.ld;
-        let t_inv = invert(Mat::from_fn(k, k, |i, j| self.inv.data[(keep + j) * ld + keep + i]))?;
+        let data = &self.inv.data;
+        let t_inv = invert(&mut self.work.lu, k, |i, j| data[(keep + j) * ld + keep + i])?;
         // Q T⁻¹ (keep×k), Q = the old inverse's rows 0..keep of columns keep..m.
         let qt = zeroed(&mut self.work.qt, keep * k);
         for j in 0..k {
@@ -371,15 +386,16 @@ fn vec_mat(c: &[f64], a: &Inverse, out: &mut [f64]) {
     }
 }
 
-/// `G⁻¹` by LU with partial pivoting (faer); singular when a pivot is NaN or
-/// `|u_ii| ≤ 1e-13 max|G|`.
-fn invert(m: Mat<f64>) -> Result<Mat<f64>, Singular> {
-    if m.nrows() == 0 {
-        return Ok(m);
-    }
-    let scale = mat_amax(&m);
-    let inv = crate::dense::inverse_checked(&m, 1e-13 * scale).ok_or(Singular)?;
-    if crate::dense::mat_iter(&inv).any(|v| !v.is_finite()) {
+/// `G⁻¹` for the k×k matrix `G_ij = g(i, j)` by LU with partial pivoting (faer, on the
+/// reused workspace `lu`); singular when a pivot is NaN or `|u_ii| ≤ 1e-13 max|G|`, or the
+/// inverse is not finite.
+fn invert(lu: &mut LuWork, k: usize, g: impl Fn(usize, usize) -> f64) -> Result<&Mat<f64>, Singular> {
+    // max |g_ij| in the order of [`mat_amax`]: column maxima, then their maximum.
+    let scale = (0..k)
+        .map(|j| (0..k).fold(0.0, |m: f64, i| if g(i, j).abs() > m { g(i, j).abs() } else { m }))
+        .fold(0.0, f64::max);
+    let inv = lu.inverse_checked(k, g, 1e-13 * scale).ok_or(Singular)?;
+    if crate::dense::mat_iter(inv).any(|v| !v.is_finite()) {
         return Err(Singular);
     }
     Ok(inv)

@@ -139,6 +139,8 @@ pub struct Exact<'a> {
     rebuilds: usize,
     k: f64,
     buf: rate::Buffers,
+    lemke_work: crate::lcp::LemkeWork,
+    modes_lu: crate::dense::LuWork,
 }
 
 impl<'a> Exact<'a> {
@@ -162,6 +164,8 @@ impl<'a> Exact<'a> {
             rebuilds: 0,
             k: sys.k_scale(),
             buf: rate::Buffers::default(),
+            lemke_work: crate::lcp::LemkeWork::default(),
+            modes_lu: crate::dense::LuWork::default(),
         }
     }
 

@@ -27,7 +27,7 @@ use super::eqset::{Pair, Row};
 use super::unique::{Shear, blocks, enumerate_modes};
 use super::{Exact, Tols};
 use crate::dense::{Col, ColExt, Mat};
-use crate::lcp::{LcpStatus, LemkeOptions, lemke};
+use crate::lcp::{LcpStatus, LemkeOptions, lemke_with};
 use crate::solver::{NodeState, SegmentFailure};
 
 /// Scratch vectors of the rate computations, kept by [`Exact`] between events.
@@ -421,7 +421,7 @@ impl Exact<'_> {
             v.dedup();
             v
         };
-        let sol = lemke(&mm, &q, &LemkeOptions::default());
+        let sol = lemke_with(&mut self.lemke_work, &mm, &q, &LemkeOptions::default());
         let z = match sol.status {
             LcpStatus::Solved => sol.z,
             // Lemke is complete only for classes of M (P, copositive-plus, …) that a rate
@@ -461,10 +461,16 @@ impl Exact<'_> {
     /// A solution of the rate LCP `(M, q)` found by enumerating each independent block's
     /// node modes ([`enumerate_modes`]), or `None` when a block has no solution (then none
     /// exists) or more than `2^enumerate_max` modes (then the question stays open).
-    fn solve_by_modes(&self, mm: &Mat<f64>, q: &Col<f64>, shear: &Shear, comps: &[Comp]) -> Option<Col<f64>> {
+    fn solve_by_modes(
+        &mut self,
+        mm: &Mat<f64>,
+        q: &Col<f64>,
+        shear: &Shear,
+        comps: &[Comp],
+    ) -> Option<Col<f64>> {
         let mut z = Col::zeros(comps.len());
         for block in blocks(mm, comps) {
-            let sols = enumerate_modes(mm, q, shear, &block, self.opts.enumerate_max)?;
+            let sols = enumerate_modes(mm, q, shear, &block, self.opts.enumerate_max, &mut self.modes_lu)?;
             let zb = sols.into_iter().next()?;
             for (&e, v) in block.iter().flatten().zip(zb.iter()) {
                 z[e] = *v;

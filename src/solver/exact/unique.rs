@@ -95,7 +95,7 @@ pub(super) struct Shear {
 /// node sticks or slips; a frictionless apex node closes or opens; an apex node opens,
 /// sticks, slips forward or slips backward. Each mode fixes which rates are free and which
 /// force rates vanish; the square system is solved and the signs checked. Returns `None`
-/// when there are more than `2^max_log2` combinations. Solutions are in the block's comp
+/// when there are more than `2^max_log2` combinations; `lu` is the LU workspace of its small systems. Solutions are in the block's comp
 /// order (concatenated groups); an opening apex node's net slip rate is in its `v̇⁺` slot
 /// when it is ≥ 0, else in its `v̇⁻` slot.
 pub(super) fn enumerate_modes(
@@ -104,6 +104,7 @@ pub(super) fn enumerate_modes(
     shear: &Shear,
     block: &[Vec<usize>],
     max_log2: usize,
+    lu: &mut crate::dense::LuWork,
 ) -> Option<Vec<Col<f64>>> {
     let modes: Vec<usize> = block.iter().map(|g| if g.len() == 3 { 4 } else { 2 }).collect();
     let log2: f64 = modes.iter().map(|&m| (m as f64).log2()).sum();
@@ -125,8 +126,7 @@ pub(super) fn enumerate_modes(
     let tol_z = if ms > 0.0 { tol_y / ms } else { tol_y };
     let total: usize = modes.iter().product();
     let mut out = Vec::new();
-    // Scratch of every mode (one LU workspace for the block's small systems).
-    let mut lu = crate::dense::LuWork::default();
+    // Scratch of every mode (`lu` for the block's small systems).
     let (mut cols, mut rows, mut choice) = (Vec::new(), Vec::new(), Vec::with_capacity(block.len()));
     let mut z = Col::zeros(m);
     let mut y = Col::zeros(m);
@@ -179,7 +179,12 @@ pub(super) fn enumerate_modes(
             };
             // The scale is max |a_rc| over the mode's system ([`MatExt::amax`]'s order).
             let sc = (0..k)
-                .map(|cc| (0..k).fold(0.0, |m: f64, r| if a(r, cc).abs() > m { a(r, cc).abs() } else { m }))
+                .map(|cc| {
+                    (0..k).fold(
+                        0.0,
+                        |m: f64, r| if a(r, cc).abs() > m { a(r, cc).abs() } else { m },
+                    )
+                })
                 .fold(0.0, f64::max);
             let b = |r: usize| {
                 if from_shear(r) {
@@ -270,7 +275,7 @@ impl Exact<'_> {
             if ms.llt(faer::Side::Lower).is_ok() {
                 continue;
             }
-            match enumerate_modes(mm, q, shear, &block, self.opts.enumerate_max) {
+            match enumerate_modes(mm, q, shear, &block, self.opts.enumerate_max, &mut self.modes_lu) {
                 Some(sols) => {
                     for zb in sols {
                         let mut other = z.clone();
