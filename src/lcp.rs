@@ -402,9 +402,9 @@ impl<'a> Tableau<'a> {
         }
     }
 
-    /// `x_B` by solving the current basis system from the original data (faer's LU with
-    /// partial pivoting, on the workspace `lu`).
-    fn resolve(&self, lu: &mut LuWork) -> Option<Col<f64>> {
+    /// `z` of the basis re-solved from the original data (`B x_B = q` by faer's LU with
+    /// partial pivoting, on the workspace `lu`) into `out`; `false` if `x_B` is not finite.
+    fn resolve_z(&self, lu: &mut LuWork, out: &mut [f64]) -> bool {
         let n = self.n;
         let entry = |i: usize, r: usize| {
             let var = self.basis[r];
@@ -416,20 +416,31 @@ impl<'a> Tableau<'a> {
                 -1.0
             }
         };
-        let x = lu.solve_checked(n, entry, |i| self.q[i], f64::NEG_INFINITY)?;
-        x.iter().all(|v| v.is_finite()).then(|| col(x))
+        match lu.solve_checked(n, entry, |i| self.q[i], f64::NEG_INFINITY) {
+            Some(x) if x.iter().all(|v| v.is_finite()) => {
+                self.z_into(x, out);
+                true
+            }
+            _ => false,
+        }
     }
 
     /// `z` read from basic values `xb` (nonbasic z are 0; `z0` is dropped).
     fn z_from(&self, xb: &[f64]) -> Col<f64> {
+        let mut z = Col::zeros(self.n);
+        self.z_into(xb, z.as_mut_slice());
+        z
+    }
+
+    /// [`Tableau::z_from`] into `z` (length n).
+    fn z_into(&self, xb: &[f64], z: &mut [f64]) {
         let n = self.n;
-        let mut z = Col::zeros(n);
+        z.fill(0.0);
         for (r, &var) in self.basis.iter().enumerate() {
             if (n..2 * n).contains(&var) {
                 z[var - n] = xb[r];
             }
         }
-        z
     }
 
     /// Ratio test for the entering column `self.col`; `None` means ray termination.
@@ -748,19 +759,30 @@ fn lemke_path(
 
     // Clean-up: candidates from the re-solved basis and from the tableau, each raw and
     // clamped to z ≥ 0; keep the one with the smallest residual.
-    let mut best: Option<(f64, Col<f64>)> = None;
-    let resolved = t.resolve(&mut work.lu).map(|x| t.z_from(x.as_slice()));
-    let tableau = t.z_from(&t.xb);
-    for z in resolved.into_iter().chain([tableau]) {
-        let clamped = z.map(|v| v.max(0.0));
-        for cand in [clamped, z] {
-            let r = check_with(m, q, cand.as_slice(), 0.0, &mut work.w);
-            if best.as_ref().is_none_or(|(rb, _)| r < *rb) {
-                best = Some((r, cand));
+    let (mut raw, mut clamped) = (vec![0.0; n], vec![0.0; n]);
+    let mut best_z = vec![0.0; n];
+    let mut best: Option<f64> = None;
+    for source in 0..2 {
+        if source == 0 {
+            if !t.resolve_z(&mut work.lu, &mut raw) {
+                continue;
+            }
+        } else {
+            t.z_into(&t.xb, &mut raw);
+        }
+        for (c, v) in clamped.iter_mut().zip(&raw) {
+            *c = v.max(0.0);
+        }
+        for cand in [&clamped, &raw] {
+            let r = check_with(m, q, cand, 0.0, &mut work.w);
+            if best.is_none_or(|rb| r < rb) {
+                best = Some(r);
+                best_z.copy_from_slice(cand);
             }
         }
     }
-    let (r, z) = best.expect("at least the tableau candidate exists");
+    let r = best.expect("at least the tableau candidate exists");
+    let z = col(&best_z);
     let status = if r <= tol {
         LcpStatus::Solved
     } else {
