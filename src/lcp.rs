@@ -425,14 +425,8 @@ impl<'a> Tableau<'a> {
         }
     }
 
-    /// `z` read from basic values `xb` (nonbasic z are 0; `z0` is dropped).
-    fn z_from(&self, xb: &[f64]) -> Col<f64> {
-        let mut z = Col::zeros(self.n);
-        self.z_into(xb, z.as_mut_slice());
-        z
-    }
-
-    /// [`Tableau::z_from`] into `z` (length n).
+    /// `z` read from basic values `xb` into `z` (length n; nonbasic z are 0, `z0` is
+    /// dropped).
     fn z_into(&self, xb: &[f64], z: &mut [f64]) {
         let n = self.n;
         z.fill(0.0);
@@ -584,6 +578,7 @@ pub struct LemkeWork {
     r: Vec<f64>,
     c: Vec<f64>,
     qs: Vec<f64>,
+    z: Vec<f64>,
     w: Vec<f64>,
     lu: LuWork,
 }
@@ -604,6 +599,7 @@ impl Default for LemkeWork {
             r: Vec::new(),
             c: Vec::new(),
             qs: Vec::new(),
+            z: Vec::new(),
             w: Vec::new(),
             lu: LuWork::default(),
         }
@@ -612,18 +608,57 @@ impl Default for LemkeWork {
 
 /// [`lemke`] on the buffers of `work` (same arithmetic, same result).
 pub fn lemke_with(work: &mut LemkeWork, m: &Mat<f64>, q: &Col<f64>, opts: &LemkeOptions) -> LcpSolution {
+    let out = lemke_into(work, m, q, opts);
+    LcpSolution {
+        status: out.status,
+        z: col(&work.z),
+        w: col(&work.w),
+        pivots: out.pivots,
+        residual: out.residual,
+    }
+}
+
+/// How [`lemke_into`] ended: the fields of [`LcpSolution`] other than `z` and `w`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LemkeOutcome {
+    /// How the solve ended.
+    pub status: LcpStatus,
+    /// Number of pivots performed.
+    pub pivots: usize,
+    /// [`check`] of `z`.
+    pub residual: f64,
+}
+
+impl LemkeWork {
+    /// `z` of the last [`lemke_into`].
+    pub fn z(&self) -> &[f64] {
+        &self.z
+    }
+
+    /// `w = M z + q` of the last [`lemke_into`].
+    pub fn w(&self) -> &[f64] {
+        &self.w
+    }
+}
+
+/// [`lemke`] without allocating its result: `z` and `w` are left in `work`
+/// ([`LemkeWork::z`], [`LemkeWork::w`]); same arithmetic, same values.
+pub fn lemke_into(work: &mut LemkeWork, m: &Mat<f64>, q: &Col<f64>, opts: &LemkeOptions) -> LemkeOutcome {
     let n = q.nrows();
+    work.z.clear();
+    work.z.resize(n, 0.0);
+    work.w.clear();
+    work.w.resize(n, 0.0);
     if validate(m, q).is_err() || opts.validate().is_err() {
-        return LcpSolution {
+        work.w.copy_from_slice(q.as_slice());
+        return LemkeOutcome {
             status: LcpStatus::CheckFailed,
-            z: Col::zeros(n),
-            w: q.clone(),
             pivots: 0,
             residual: f64::INFINITY,
         };
     }
     if q.iter().all(|&x| x >= 0.0) {
-        return finish(m, q, LcpStatus::Solved, Col::zeros(n), 0);
+        return finish_into(work, m, q.as_slice(), LcpStatus::Solved, 0);
     }
     // The tableau mixes w (units of q) and z (units of q / M) in one basis, and its ratio
     // and tie tests compare them: work on the equilibrated `LCP(R q / b, R M C)` (row and
@@ -657,8 +692,9 @@ pub fn lemke_with(work: &mut LemkeWork, m: &Mat<f64>, q: &Col<f64>, opts: &Lemke
     // Scalings are exact powers of two, so "all are one" is an exact test.
     #[allow(clippy::float_cmp)]
     let unscaled = r.iter().chain(c.iter()).all(|&v| v == 1.0) && b == 1.0;
-    let sol = if unscaled {
-        lemke_scaled(work, m, q.as_slice(), opts)
+    let out = if unscaled {
+        let (status, pivots) = lemke_scaled(work, m, q.as_slice(), opts);
+        finish_into(work, m, q.as_slice(), status, pivots)
     } else {
         let mut ms = std::mem::replace(&mut work.ms, Mat::zeros(0, 0));
         ms.resize_with(n, n, |_, _| 0.0);
@@ -668,13 +704,32 @@ pub fn lemke_with(work: &mut LemkeWork, m: &Mat<f64>, q: &Col<f64>, opts: &Lemke
             }
         }
         qs.iter_mut().for_each(|v| *v /= b);
-        let sol = lemke_scaled(work, &ms, &qs, opts);
+        let (status, pivots) = lemke_scaled(work, &ms, &qs, opts);
         work.ms = ms;
-        let z = Col::from_fn(n, |i| sol.z[i] * c[i] * b);
-        finish(m, q, sol.status, z, sol.pivots)
+        for (zi, ci) in work.z.iter_mut().zip(&c) {
+            *zi = *zi * ci * b;
+        }
+        finish_into(work, m, q.as_slice(), status, pivots)
     };
     (work.r, work.c, work.qs) = (r, c, qs);
-    sol
+    out
+}
+
+/// `w = M z + q` and the residual of `z = work.z` ([`finish`] on the buffers of `work`).
+fn finish_into(
+    work: &mut LemkeWork,
+    m: &Mat<f64>,
+    q: &[f64],
+    status: LcpStatus,
+    pivots: usize,
+) -> LemkeOutcome {
+    m_z_plus_q_into(m, &work.z, q, &mut work.w);
+    let residual = check_scaled(m, q, &work.z, &work.w, 0.0);
+    LemkeOutcome {
+        status,
+        pivots,
+        residual,
+    }
 }
 
 /// The power of two nearest to `x > 0` (1 for zero or non-finite `x`), within the normal
@@ -688,38 +743,20 @@ fn pow2_near(x: f64) -> f64 {
 }
 
 /// [`lemke`] on data already scaled to O(1) (no validation, `q` not all ≥ 0).
-fn lemke_scaled(work: &mut LemkeWork, m: &Mat<f64>, q: &[f64], opts: &LemkeOptions) -> LcpSolution {
+fn lemke_scaled(work: &mut LemkeWork, m: &Mat<f64>, q: &[f64], opts: &LemkeOptions) -> (LcpStatus, usize) {
     let mut t = Tableau::new(m, q, work);
-    let (status, z, pivots) = lemke_path(&mut t, opts, work);
+    let out = lemke_path(&mut t, opts, work);
     t.give_back(work);
-    let w = col(&work.w);
-    LcpSolution {
-        status,
-        z,
-        w,
-        pivots: pivots.0,
-        residual: pivots.1,
-    }
+    out
 }
 
-/// Lemke's pivot path and clean-up on the tableau `t`: the status, `z`, and
-/// `(pivots, residual)`; `w = M z + q` is left in `work.w`.
-fn lemke_path(
-    t: &mut Tableau<'_>,
-    opts: &LemkeOptions,
-    work: &mut LemkeWork,
-) -> (LcpStatus, Col<f64>, (usize, f64)) {
+/// Lemke's pivot path and clean-up on the tableau `t`: the status and the pivot count,
+/// with `z` (of the scaled problem) left in `work.z`.
+fn lemke_path(t: &mut Tableau<'_>, opts: &LemkeOptions, work: &mut LemkeWork) -> (LcpStatus, usize) {
     let (m, q, n) = (t.m, t.q, t.n);
     let tol = opts.tol;
     let cap = opts.pivot_cap(n);
     let z0 = t.z0();
-    work.w.clear();
-    work.w.resize(n, 0.0);
-    let done = |status: LcpStatus, z: Col<f64>, pivots: usize, w: &mut Vec<f64>| {
-        m_z_plus_q_into(m, z.as_slice(), q, w);
-        let residual = check_scaled(m, q, z.as_slice(), w, 0.0);
-        (status, z, (pivots, residual))
-    };
 
     // First pivot: z0 enters at the lexicographically most negative row of (q, I).
     let ones = vec![1.0; n];
@@ -738,16 +775,16 @@ fn lemke_path(
     loop {
         let entering = t.complement(leaving);
         if pivots >= cap {
-            let z = t.z_from(&t.xb);
-            return done(LcpStatus::PivotLimit, z, pivots, &mut work.w);
+            t.z_into(&t.xb, &mut work.z);
+            return (LcpStatus::PivotLimit, pivots);
         }
         if pivots.is_multiple_of(REFACTOR_EVERY) {
             t.refactor();
         }
         t.entering_column(entering);
         let Some(r) = t.ratio_test(tol) else {
-            let z = t.z_from(&t.xb);
-            return done(LcpStatus::RayTermination, z, pivots, &mut work.w);
+            t.z_into(&t.xb, &mut work.z);
+            return (LcpStatus::RayTermination, pivots);
         };
         leaving = t.basis[r];
         t.pivot(r, entering);
@@ -760,7 +797,6 @@ fn lemke_path(
     // Clean-up: candidates from the re-solved basis and from the tableau, each raw and
     // clamped to z ≥ 0; keep the one with the smallest residual.
     let (mut raw, mut clamped) = (vec![0.0; n], vec![0.0; n]);
-    let mut best_z = vec![0.0; n];
     let mut best: Option<f64> = None;
     for source in 0..2 {
         if source == 0 {
@@ -777,18 +813,17 @@ fn lemke_path(
             let r = check_with(m, q, cand, 0.0, &mut work.w);
             if best.is_none_or(|rb| r < rb) {
                 best = Some(r);
-                best_z.copy_from_slice(cand);
+                work.z.copy_from_slice(cand);
             }
         }
     }
     let r = best.expect("at least the tableau candidate exists");
-    let z = col(&best_z);
     let status = if r <= tol {
         LcpStatus::Solved
     } else {
         LcpStatus::CheckFailed
     };
-    done(status, z, pivots, &mut work.w)
+    (status, pivots)
 }
 
 /// Solve `LCP(q, M)` at one given complementary basis: `z` basic where `zbasic[i]`, `w`

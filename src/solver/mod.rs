@@ -168,6 +168,10 @@ pub enum SegmentFailure {
 pub trait TraceSink {
     /// Record one row.
     fn record(&mut self, row: TraceRow);
+    /// Whether this sink keeps rows (`false` lets an evolver skip building them).
+    fn records(&self) -> bool {
+        true
+    }
 }
 
 /// A sink that drops everything.
@@ -175,6 +179,9 @@ pub struct NoTrace;
 
 impl TraceSink for NoTrace {
     fn record(&mut self, _row: TraceRow) {}
+    fn records(&self) -> bool {
+        false
+    }
 }
 
 impl TraceSink for Vec<TraceRow> {

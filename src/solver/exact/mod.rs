@@ -427,10 +427,10 @@ impl Evolver for Exact<'_> {
             let g_here = ga + t * (gb - ga);
             let (xdot, rdot) = self.resolve(crit, &df, x, &r, tol, g_here)?;
             let (dt, next_crit) = self.next_event(t, x, &r, &xdot, &rdot);
-            let r_start = r.clone();
             x.axpy(dt, &xdot);
+            // The piece's accounting reads the forces at its start: advance them after.
+            let d = self.account_piece(&mut report, (&xdot, &rdot, dt), &r, x);
             r.axpy(dt, &rdot);
-            let d = self.account_piece(&mut report, (&xdot, &rdot, dt), &r_start, x);
             if !(d.is_finite() && x.amax().is_finite()) {
                 return Err(overflow(g_here));
             }
@@ -438,13 +438,15 @@ impl Evolver for Exact<'_> {
             self.total_dissipation += d;
             // No crossing before the segment's end: the piece runs to t = 1 exactly.
             t = if next_crit.is_empty() { 1.0 } else { t + dt };
-            trace.record(TraceRow {
-                g: ga + t * (gb - ga),
-                states: self.states.clone(),
-                x: x.iter().copied().collect(),
-                forces: r.iter().copied().collect(),
-                dissipation: self.total_dissipation,
-            });
+            if trace.records() {
+                trace.record(TraceRow {
+                    g: ga + t * (gb - ga),
+                    states: self.states.clone(),
+                    x: x.iter().copied().collect(),
+                    forces: r.iter().copied().collect(),
+                    dissipation: self.total_dissipation,
+                });
+            }
             if t >= 1.0 {
                 break;
             }

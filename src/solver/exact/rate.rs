@@ -26,8 +26,8 @@
 use super::eqset::{Pair, Row};
 use super::unique::{Shear, blocks, enumerate_modes};
 use super::{Exact, Tols};
-use crate::dense::{Col, ColExt, Mat};
-use crate::lcp::{LcpStatus, LemkeOptions, lemke_with};
+use crate::dense::{Col, ColExt, Mat, col};
+use crate::lcp::{LcpStatus, LemkeOptions, lemke_into};
 use crate::solver::{NodeState, SegmentFailure};
 
 /// Scratch vectors of the rate computations, kept by [`Exact`] between events.
@@ -421,9 +421,9 @@ impl Exact<'_> {
             v.dedup();
             v
         };
-        let sol = lemke_with(&mut self.lemke_work, &mm, &q, &LemkeOptions::default());
+        let sol = lemke_into(&mut self.lemke_work, &mm, &q, &LemkeOptions::default());
         let z = match sol.status {
-            LcpStatus::Solved => sol.z,
+            LcpStatus::Solved => col(self.lemke_work.z()),
             // Lemke is complete only for classes of M (P, copositive-plus, …) that a rate
             // problem with an apex node need not belong to: its ray termination is no proof
             // that no rates exist. Enumerate the blocks' modes when they are few enough.
