@@ -31,12 +31,43 @@ use crate::lcp::{LcpStatus, LemkeOptions, lemke_into};
 use crate::solver::{NodeState, SegmentFailure};
 
 /// Scratch vectors of the rate computations, kept by [`Exact`] between events.
-#[derive(Debug, Default)]
 pub(super) struct Buffers {
     /// Right-hand side of an equality-set solve.
     pub(super) b: Vec<f64>,
     /// Equality-set rates.
     pub(super) u: Vec<f64>,
+    /// The last rate LCP `(M, q)` and its shear rows.
+    pub(super) lcp: (Mat<f64>, Col<f64>, Shear),
+}
+
+impl Default for Buffers {
+    fn default() -> Self {
+        Buffers {
+            b: Vec::new(),
+            u: Vec::new(),
+            lcp: (Mat::zeros(0, 0), Col::zeros(0), Shear::default()),
+        }
+    }
+}
+
+/// Resize `mm` to m×m and `q` to m and fill them: `q_l = q_of(l)`, `M_le = m_of(l, e)`.
+fn fill(
+    mm: &mut Mat<f64>,
+    q: &mut Col<f64>,
+    m: usize,
+    q_of: impl Fn(usize) -> f64,
+    m_of: impl Fn(usize, usize) -> f64,
+) {
+    q.resize_with(m, |_| 0.0);
+    for (l, v) in q.as_mut_slice().iter_mut().enumerate() {
+        *v = q_of(l);
+    }
+    mm.resize_with(m, m, |_, _| 0.0);
+    for e in 0..m {
+        for (l, v) in mm.col_as_slice_mut(e).iter_mut().enumerate() {
+            *v = m_of(l, e);
+        }
+    }
 }
 
 /// Critical-node kinds in a rate problem.
@@ -267,7 +298,7 @@ impl Exact<'_> {
         for (p, val) in self.eq.pairs.iter().zip(u.iter()) {
             xdot[p.col] = *val;
         }
-        self.buf = Buffers { b, u };
+        (self.buf.b, self.buf.u) = (b, u);
         xdot
     }
 
@@ -398,22 +429,38 @@ impl Exact<'_> {
         fn row_of(v: &[f64], l: usize, n: usize) -> &[f64] {
             &v[l * n..(l + 1) * n]
         }
-        let q = Col::from_fn(m, |l| comps[l].row.dot(df) + dotv(row_of(&lk, l, n_eq), &u0));
-        let mm = Mat::from_fn(m, m, |l, e| {
-            dotv(row_of(&lk, l, n_eq), ue_of(e)) + comps[e].sign * comps[l].row.dot_col(ks, comps[e].dof)
-        });
+        // The LCP `(M, q)` and its shear rows, in matrices kept between events.
+        let (mut mm, mut q, mut shear) = std::mem::replace(
+            &mut self.buf.lcp,
+            (Mat::zeros(0, 0), Col::zeros(0), Shear::default()),
+        );
+        fill(
+            &mut mm,
+            &mut q,
+            m,
+            |l| comps[l].row.dot(df) + dotv(row_of(&lk, l, n_eq), &u0),
+            |l, e| {
+                dotv(row_of(&lk, l, n_eq), ue_of(e)) + comps[e].sign * comps[l].row.dot_col(ks, comps[e].dof)
+            },
+        );
         // Shear-rate rows of the comps' nodes, for the apex modes of f > 1 (see [`Shear`]).
-        let shear = {
+        {
             let rows: Vec<Row> = comps.iter().map(|c| Row::single(c.node)).collect();
             let lq = couple(&mut rows.iter().copied());
-            Shear {
-                q: Col::from_fn(m, |l| rows[l].dot(df) + dotv(row_of(&lq, l, n_eq), &u0)),
-                m: Mat::from_fn(m, m, |l, e| {
+            fill(
+                &mut shear.m,
+                &mut shear.q,
+                m,
+                |l| rows[l].dot(df) + dotv(row_of(&lq, l, n_eq), &u0),
+                |l, e| {
                     dotv(row_of(&lq, l, n_eq), ue_of(e)) + comps[e].sign * rows[l].dot_col(ks, comps[e].dof)
-                }),
-                huge: comps.iter().map(|c| self.sys.friction[c.node] > 1.0).collect(),
-            }
-        };
+                },
+            );
+            shear.huge.clear();
+            shear
+                .huge
+                .extend(comps.iter().map(|c| self.sys.friction[c.node] > 1.0));
+        }
         self.lcp_solves += 1;
         self.max_lcp = self.max_lcp.max(m);
         let nodes = || {
@@ -454,8 +501,9 @@ impl Exact<'_> {
             out
         };
         let rate_tol = 1e-7 * (df.amax() / self.k).max(f64::MIN_POSITIVE);
-        self.prove_unique(&mm, &q, &shear, comps, &z, &net, rate_tol, g)?;
-        Ok(z)
+        let proof = self.prove_unique(&mm, &q, &shear, comps, &z, &net, rate_tol, g);
+        self.buf.lcp = (mm, q, shear);
+        proof.map(|()| z)
     }
 
     /// A solution of the rate LCP `(M, q)` found by enumerating each independent block's

@@ -85,10 +85,21 @@ pub(super) fn blocks(mm: &Mat<f64>, comps: &[Comp]) -> Vec<Vec<Vec<usize>>> {
 /// `Ṗ ± Q̇/f`, so `Q̇` is lost to round-off for a huge `f` (1e300). An opening apex node has
 /// `Ṗ = Q̇ = 0`: [`enumerate_modes`] solves those two rows for it instead, which is the same
 /// mode in exact arithmetic.
+#[derive(Debug)]
 pub(super) struct Shear {
     pub(super) m: Mat<f64>,
     pub(super) q: Col<f64>,
     pub(super) huge: Vec<bool>,
+}
+
+impl Default for Shear {
+    fn default() -> Self {
+        Shear {
+            m: Mat::zeros(0, 0),
+            q: Col::zeros(0),
+            huge: Vec::new(),
+        }
+    }
 }
 
 /// All solutions of one block of the rate LCP, by enumerating node modes: a slip-boundary
