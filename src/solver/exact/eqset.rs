@@ -223,14 +223,21 @@ impl EqSet {
                 c[t * m + r] = Self::g(ks, &new[t], p);
             }
         }
+        // G⁻¹b (m×k) and c G⁻¹ (row t at c_inv[t·m..]) in one pass over the columns of G⁻¹:
+        // the axpys of [`mat_vec`] and, per column, a sequential dot product with `c_t`.
         let inv_b = zeroed(&mut w.inv_b, m * k);
-        for t in 0..k {
-            mat_vec(&self.inv, &b[t * m..(t + 1) * m], &mut inv_b[t * m..(t + 1) * m]);
-        }
-        // c G⁻¹, row t at c_inv[t·m..].
         let c_inv = zeroed(&mut w.c_inv, k * m);
-        for t in 0..k {
-            vec_mat(&c[t * m..(t + 1) * m], &self.inv, &mut c_inv[t * m..(t + 1) * m]);
+        for j in 0..m {
+            let col = self.inv.col(j);
+            for t in 0..k {
+                let bj = b[t * m + j];
+                if bj != 0.0 {
+                    for (o, x) in inv_b[t * m..(t + 1) * m].iter_mut().zip(col) {
+                        *o += bj * x;
+                    }
+                }
+                c_inv[t * m + j] = col.iter().zip(&c[t * m..(t + 1) * m]).map(|(x, y)| x * y).sum();
+            }
         }
         // S = d − c G⁻¹ b (k×k), each (c G⁻¹ b)_{ij} summed in the order of the equality set.
         let sm = zeroed(&mut w.s, k * k);
@@ -359,11 +366,39 @@ impl EqSet {
         Ok(())
     }
 
+    /// `out_t = G⁻¹ b_t` for the right-hand sides `b_t` stored one after the other in `bs`
+    /// (each of length m, results likewise in `outs`), in one pass over `G⁻¹`.
+    pub(super) fn solve_many(&self, bs: &[f64], outs: &mut [f64]) {
+        mat_vec_many(&self.inv, bs, outs);
+    }
+
     /// `out = −G⁻¹ (row_r · v)_r`, with `b` as scratch.
     pub(super) fn solve_neg_into(&self, rhs: impl Fn(&Row) -> f64, b: &mut Vec<f64>, out: &mut [f64]) {
         b.clear();
         b.extend(self.pairs.iter().map(|p| -rhs(&p.row)));
         mat_vec(&self.inv, b, out);
+    }
+}
+
+/// `out_t = A b_t` for several right-hand sides (`bs` and `outs` hold them one after the
+/// other, each of length m) in one pass over the columns of `A`: each `out_t` receives
+/// exactly the axpys of [`mat_vec`], in the same order.
+fn mat_vec_many(a: &Inverse, bs: &[f64], outs: &mut [f64]) {
+    let m = a.m;
+    outs.fill(0.0);
+    if m == 0 {
+        return;
+    }
+    for j in 0..m {
+        let col = a.col(j);
+        for (b, out) in bs.chunks_exact(m).zip(outs.chunks_exact_mut(m)) {
+            let bj = b[j];
+            if bj != 0.0 {
+                for (o, x) in out.iter_mut().zip(col) {
+                    *o += bj * x;
+                }
+            }
+        }
     }
 }
 
@@ -379,12 +414,6 @@ fn mat_vec(a: &Inverse, b: &[f64], out: &mut [f64]) {
     }
 }
 
-/// `out = cᵀ A` for the inverse `A`, as dot products with contiguous columns.
-fn vec_mat(c: &[f64], a: &Inverse, out: &mut [f64]) {
-    for (j, o) in out.iter_mut().enumerate() {
-        *o = a.col(j).iter().zip(c).map(|(x, y)| x * y).sum();
-    }
-}
 
 /// `G⁻¹` for the k×k matrix `G_ij = g(i, j)` by LU with partial pivoting (faer, on the
 /// reused workspace `lu`); singular when a pivot is NaN or `|u_ii| ≤ 1e-13 max|G|`, or the

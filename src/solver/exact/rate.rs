@@ -408,16 +408,19 @@ impl Exact<'_> {
         let ks = &self.sys.stiffness;
         let m = comps.len();
         let n_eq = self.eq.pairs.len();
-        let mut scratch = std::mem::take(&mut self.buf.b);
-        let mut u0 = vec![0.0; n_eq];
-        self.eq.solve_neg_into(|r| r.dot(df), &mut scratch, &mut u0);
-        // ue[e·n_eq + p]: the equality-set rates per unit of comp e's unknown.
-        let mut ue = vec![0.0; m * n_eq];
-        for (c, out) in comps.iter().zip(ue.chunks_exact_mut(n_eq.max(1))) {
-            self.eq
-                .solve_neg_into(|r| c.sign * r.dot_col(ks, c.dof), &mut scratch, &mut out[..n_eq]);
+        // u0 = −G⁻¹ (row · ΔF) and, per comp e, ue[e·n_eq + p]: the equality-set rates per
+        // unit of comp e's unknown, all in one pass over G⁻¹.
+        let mut b = std::mem::take(&mut self.buf.b);
+        b.clear();
+        b.extend(self.eq.pairs.iter().map(|p| -p.row.dot(df)));
+        for c in comps {
+            b.extend(self.eq.pairs.iter().map(|p| -(c.sign * p.row.dot_col(ks, c.dof))));
         }
-        self.buf.b = scratch;
+        let mut all = vec![0.0; (m + 1) * n_eq];
+        self.eq.solve_many(&b, &mut all);
+        self.buf.b = b;
+        let ue = all.split_off(n_eq);
+        let u0 = all;
         let ue_of = |e: usize| &ue[e * n_eq..(e + 1) * n_eq];
         // lk[l·n_eq + p] = row_l · Ks[:, col_p] for the equality pairs p.
         let couple = |rows: &mut dyn Iterator<Item = Row>| -> Vec<f64> {
