@@ -227,7 +227,36 @@ impl EqSet {
         // the axpys of [`mat_vec`] and, per column, a sequential dot product with `c_t`.
         let inv_b = zeroed(&mut w.inv_b, m * k);
         let c_inv = zeroed(&mut w.c_inv, k * m);
-        for j in 0..m {
+        // Four columns at a time: their four dot products are independent chains (each
+        // still summed sequentially from `Sum`'s starting value, so the bits are those of
+        // `iter().sum()`), which hides the latency of the additions.
+        let start: f64 = std::iter::empty::<f64>().sum();
+        let mut j = 0;
+        while j + 4 <= m {
+            let cols = [self.inv.col(j), self.inv.col(j + 1), self.inv.col(j + 2), self.inv.col(j + 3)];
+            for t in 0..k {
+                let out = &mut inv_b[t * m..(t + 1) * m];
+                for (d, col) in cols.iter().enumerate() {
+                    let bj = b[t * m + j + d];
+                    if bj != 0.0 {
+                        for (o, x) in out.iter_mut().zip(col.iter()) {
+                            *o += bj * x;
+                        }
+                    }
+                }
+                let ct = &c[t * m..(t + 1) * m];
+                let mut acc = [start; 4];
+                for (i, y) in ct.iter().enumerate() {
+                    acc[0] = acc[0] + cols[0][i] * y;
+                    acc[1] = acc[1] + cols[1][i] * y;
+                    acc[2] = acc[2] + cols[2][i] * y;
+                    acc[3] = acc[3] + cols[3][i] * y;
+                }
+                c_inv[t * m + j..t * m + j + 4].copy_from_slice(&acc);
+            }
+            j += 4;
+        }
+        for j in j..m {
             let col = self.inv.col(j);
             for t in 0..k {
                 let bj = b[t * m + j];
