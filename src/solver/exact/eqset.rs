@@ -233,7 +233,12 @@ impl EqSet {
         let start: f64 = std::iter::empty::<f64>().sum();
         let mut j = 0;
         while j + 4 <= m {
-            let cols = [self.inv.col(j), self.inv.col(j + 1), self.inv.col(j + 2), self.inv.col(j + 3)];
+            let cols = [
+                self.inv.col(j),
+                self.inv.col(j + 1),
+                self.inv.col(j + 2),
+                self.inv.col(j + 3),
+            ];
             for t in 0..k {
                 let out = &mut inv_b[t * m..(t + 1) * m];
                 for (d, col) in cols.iter().enumerate() {
@@ -247,10 +252,10 @@ impl EqSet {
                 let ct = &c[t * m..(t + 1) * m];
                 let mut acc = [start; 4];
                 for (i, y) in ct.iter().enumerate() {
-                    acc[0] = acc[0] + cols[0][i] * y;
-                    acc[1] = acc[1] + cols[1][i] * y;
-                    acc[2] = acc[2] + cols[2][i] * y;
-                    acc[3] = acc[3] + cols[3][i] * y;
+                    acc[0] += cols[0][i] * y;
+                    acc[1] += cols[1][i] * y;
+                    acc[2] += cols[2][i] * y;
+                    acc[3] += cols[3][i] * y;
                 }
                 c_inv[t * m + j..t * m + j + 4].copy_from_slice(&acc);
             }
@@ -309,7 +314,7 @@ impl EqSet {
         for j in 0..m {
             let col = &mut data[j * ld..j * ld + m + k];
             for t in 0..k {
-                let st = 1.0 * c_inv[t * m + j];
+                let st = c_inv[t * m + j];
                 for (a, x) in col[..m].iter_mut().zip(&left[t * m..(t + 1) * m]) {
                     *a += st * x;
                 }
@@ -383,7 +388,7 @@ impl EqSet {
         for j in 0..keep {
             let col = &mut data[j * ld..j * ld + m];
             for t in 0..k {
-                let st = -1.0 * col[keep + t];
+                let st = -col[keep + t];
                 for (a, x) in col[..keep].iter_mut().zip(&qt[t * keep..(t + 1) * keep]) {
                     *a += st * x;
                 }
@@ -442,7 +447,6 @@ fn mat_vec(a: &Inverse, b: &[f64], out: &mut [f64]) {
         }
     }
 }
-
 
 /// `G⁻¹` for the k×k matrix `G_ij = g(i, j)` by LU with partial pivoting (faer, on the
 /// reused workspace `lu`); singular when a pivot is NaN or `|u_ii| ≤ 1e-13 max|G|`, or the

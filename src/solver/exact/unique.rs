@@ -275,10 +275,10 @@ impl Exact<'_> {
             };
             // A block whose symmetric part is positive definite is a P-matrix: unique. (A
             // 1×1 block is that when its entry is > 0, the test faer's Cholesky makes.)
-            if let [e] = sub[..] {
-                if (mm[(e, e)] + mm[(e, e)]) * 0.5 > 0.0 {
-                    continue;
-                }
+            if let [e] = sub[..]
+                && (mm[(e, e)] + mm[(e, e)]) * 0.5 > 0.0
+            {
+                continue;
             }
             let ms = Mat::from_fn(sub.len(), sub.len(), |i, j| {
                 (mm[(sub[i], sub[j])] + mm[(sub[j], sub[i])]) * 0.5
