@@ -452,3 +452,38 @@ fn units_do_not_change_the_pivots() {
         }
     }
 }
+
+/// One `LemkeWork` reused across problems of growing and shrinking size, scaled and
+/// unscaled, solvable and ray-terminating, must give exactly what a fresh `lemke` gives:
+/// the workspace carries buffers, never state (bit-for-bit equality is the right test: the
+/// same operations run in the same order).
+#[test]
+fn reused_workspace_is_bit_identical_to_fresh_solves() {
+    use crackdamp::lcp::{LemkeWork, lemke_with};
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let mut work = LemkeWork::default();
+    let kinds = [Kind::Spd, Kind::PdSkew, Kind::ScaledPd, Kind::Triangular];
+    let bits = |c: &Col<f64>| c.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+    for trial in 0..120 {
+        let n = [1, 7, 3, 12, 2, 9, 5][trial % 7];
+        let mut m = p_matrix(&mut rng, n, kinds[trial % 4]);
+        if trial % 5 == 0 {
+            // Badly scaled rows: the scaled path of Lemke.
+            for j in 0..n {
+                m[(0, j)] *= 1e6;
+            }
+        }
+        if trial % 11 == 0 {
+            // Copositive but infeasible for this q: a ray termination.
+            m = Mat::from_fn(n, n, |i, j| if i == j { 0.0 } else { 1.0 });
+        }
+        let q = randv(&mut rng, n);
+        let want = lemke(&m, &q, &LemkeOptions::default());
+        let got = lemke_with(&mut work, &m, &q, &LemkeOptions::default());
+        assert_eq!(got.status, want.status, "trial {trial}");
+        assert_eq!(got.pivots, want.pivots, "trial {trial}");
+        assert_eq!(got.residual.to_bits(), want.residual.to_bits(), "trial {trial}");
+        assert_eq!(bits(&got.z), bits(&want.z), "trial {trial}");
+        assert_eq!(bits(&got.w), bits(&want.w), "trial {trial}");
+    }
+}
