@@ -143,6 +143,7 @@ impl Inverse {
 /// Scratch vectors of [`EqSet::add`] and [`EqSet::remove_node`], column-major.
 #[derive(Debug, Default)]
 struct Work {
+    rhs: Vec<f64>,
     g: Vec<f64>,
     s: Vec<f64>,
     lu: LuWork,
@@ -204,14 +205,41 @@ impl EqSet {
     /// complement `S = d − c G⁻¹ b`:
     /// `G'⁻¹ = [[G⁻¹ + G⁻¹b S⁻¹ cG⁻¹, −G⁻¹b S⁻¹], [−S⁻¹ cG⁻¹, S⁻¹]]`, O(m² k) in place.
     pub(super) fn add(&mut self, ks: &Mat<f64>, new: &[Pair], refresh_every: usize) -> Result<(), Singular> {
+        self.add_then_solve(ks, new, refresh_every, None)
+    }
+
+    /// [`EqSet::add`], then `out = −G'⁻¹ (row_r · v)_r` for the new set when `solve` is
+    /// `Some((rhs, out))` (`rhs(row) = row · v`). After a bordering update the solve is done
+    /// in the update's own pass over the inverse: each column is added into `out` as soon
+    /// as it is final, in column order and skipping zero coefficients, i.e. exactly the
+    /// axpys of [`EqSet::solve_neg_into`].
+    pub(super) fn add_then_solve(
+        &mut self,
+        ks: &Mat<f64>,
+        new: &[Pair],
+        refresh_every: usize,
+        solve: Option<(&dyn Fn(&Row) -> f64, &mut Vec<f64>)>,
+    ) -> Result<(), Singular> {
+        let done = |eq: &mut EqSet, solve: Option<(&dyn Fn(&Row) -> f64, &mut Vec<f64>)>| {
+            if let Some((rhs, out)) = solve {
+                let mut b = std::mem::take(&mut eq.work.b);
+                out.clear();
+                out.resize(eq.pairs.len(), 0.0);
+                eq.solve_neg_into(rhs, &mut b, out);
+                eq.work.b = b;
+            }
+        };
         if new.is_empty() {
+            done(self, solve);
             return Ok(());
         }
         let m = self.pairs.len();
         let k = new.len();
         if m == 0 || self.updates >= refresh_every {
             self.pairs.extend_from_slice(new);
-            return self.rebuild(ks);
+            self.rebuild(ks)?;
+            done(self, solve);
+            return Ok(());
         }
         let w = &mut self.work;
         // b (m×k) and c (k×m, stored row by row: c[t·m + j]).
@@ -307,6 +335,27 @@ impl EqSet {
                 }
             }
         }
+        // The solve's right-hand side for the new set (pairs, then new), if wanted.
+        let (rhs_b, mut out) = match solve {
+            Some((rhs, out)) => {
+                w.rhs.clear();
+                w.rhs.extend(self.pairs.iter().chain(new).map(|p| -rhs(&p.row)));
+                out.clear();
+                out.resize(m + k, 0.0);
+                (Some(&w.rhs), Some(out))
+            }
+            None => (None, None),
+        };
+        let mut accumulate = |j: usize, col: &[f64]| {
+            if let (Some(b), Some(out)) = (rhs_b, out.as_deref_mut()) {
+                let bj = b[j];
+                if bj != 0.0 {
+                    for (o, x) in out.iter_mut().zip(col) {
+                        *o += bj * x;
+                    }
+                }
+            }
+        };
         // G⁻¹ += Σ_t left_t (cG⁻¹)_t, then grow in place and write the border.
         self.inv.resize(m + k);
         let ld = self.inv.ld;
@@ -322,6 +371,7 @@ impl EqSet {
             for t in 0..k {
                 col[m + t] = -bottom[t * m + j];
             }
+            accumulate(j, col);
         }
         for t in 0..k {
             let col = &mut data[(m + t) * ld..(m + t) * ld + m + k];
@@ -329,6 +379,7 @@ impl EqSet {
                 *o = -v;
             }
             col[m..].copy_from_slice(s_inv.col_as_slice(t));
+            accumulate(m + t, col);
         }
         self.pairs.extend_from_slice(new);
         self.updates += 1;

@@ -38,6 +38,8 @@ pub(super) struct Buffers {
     pub(super) u: Vec<f64>,
     /// The last rate LCP `(M, q)` and its shear rows.
     pub(super) lcp: (Mat<f64>, Col<f64>, Shear),
+    /// `u` already holds the rates `−G⁻¹ (row · ΔF)` of the current equality set.
+    pub(super) u_ready: bool,
 }
 
 impl Default for Buffers {
@@ -46,6 +48,7 @@ impl Default for Buffers {
             b: Vec::new(),
             u: Vec::new(),
             lcp: (Mat::zeros(0, 0), Col::zeros(0), Shear::default()),
+            u_ready: false,
         }
     }
 }
@@ -268,9 +271,18 @@ impl Exact<'_> {
                 self.states[j] = st_eff;
                 new_pairs.extend(self.pairs_of(j, st_eff));
             }
-            if self.eq.add(ks, &new_pairs, every).is_err() {
+            // The rates of the new set are solved in the bordering update's own pass.
+            let mut u = std::mem::take(&mut self.buf.u);
+            let rhs = |r: &Row| r.dot(df);
+            if self
+                .eq
+                .add_then_solve(ks, &new_pairs, every, Some((&rhs, &mut u)))
+                .is_err()
+            {
                 return Err(self.singular(g, crit.clone()));
             }
+            self.buf.u = u;
+            self.buf.u_ready = true;
             let (xdot, rdot) = self.checked_rates(df, rt, g, &crit)?;
             let violators = self.violators(&in_crit, x, r, (&xdot, &rdot), tol, rt);
             if violators.is_empty() {
@@ -291,9 +303,11 @@ impl Exact<'_> {
     /// Rates `ẋ` from the equality set (stuck nodes fixed).
     fn rates(&mut self, df: &Col<f64>) -> Col<f64> {
         let (mut b, mut u) = (std::mem::take(&mut self.buf.b), std::mem::take(&mut self.buf.u));
-        u.clear();
-        u.resize(self.eq.pairs.len(), 0.0);
-        self.eq.solve_neg_into(|r| r.dot(df), &mut b, &mut u);
+        if !std::mem::take(&mut self.buf.u_ready) {
+            u.clear();
+            u.resize(self.eq.pairs.len(), 0.0);
+            self.eq.solve_neg_into(|r| r.dot(df), &mut b, &mut u);
+        }
         let mut xdot = Col::zeros(2 * self.n());
         for (p, val) in self.eq.pairs.iter().zip(u.iter()) {
             xdot[p.col] = *val;
