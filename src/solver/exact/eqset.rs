@@ -163,6 +163,10 @@ fn zeroed(v: &mut Vec<f64>, len: usize) -> &mut [f64] {
     v
 }
 
+/// A solve requested from [`EqSet::add_then_solve`]: `rhs(row) = row · v` and the output
+/// `−G⁻¹ (row_r · v)_r`.
+pub(super) type Solve<'s> = (&'s dyn Fn(&Row) -> f64, &'s mut Vec<f64>);
+
 /// The equality system is numerically singular.
 pub(super) struct Singular;
 
@@ -218,9 +222,9 @@ impl EqSet {
         ks: &Mat<f64>,
         new: &[Pair],
         refresh_every: usize,
-        solve: Option<(&dyn Fn(&Row) -> f64, &mut Vec<f64>)>,
+        solve: Option<Solve<'_>>,
     ) -> Result<(), Singular> {
-        let done = |eq: &mut EqSet, solve: Option<(&dyn Fn(&Row) -> f64, &mut Vec<f64>)>| {
+        let done = |eq: &mut EqSet, solve: Option<Solve<'_>>| {
             if let Some((rhs, out)) = solve {
                 let mut b = std::mem::take(&mut eq.work.b);
                 out.clear();
