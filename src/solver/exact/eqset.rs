@@ -11,6 +11,12 @@
 //! O(m² k) for k equalities changed, instead of an O(m³) refactorisation per event. A full
 //! rebuild (LU, O(m³)) happens every `refresh_every` updates, when the set is emptied, and
 //! whenever the caller sees a residual of the equalities above its tolerance.
+//!
+//! `G⁻¹` is stored in one column-major buffer whose column stride exceeds m, so both
+//! updates work in place without copying; the bordering update reads `G⁻¹` once for
+//! `G⁻¹b` and `cG⁻¹` and once more (read-write) for the rank-k correction and the border,
+//! optionally accumulating the new set's rates in that second pass
+//! ([`EqSet::add_then_solve`]). Every kernel keeps a fixed summation order.
 
 use crate::dense::{Col, LuWork, Mat};
 
