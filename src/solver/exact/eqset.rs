@@ -11,8 +11,14 @@
 //! O(m² k) for k equalities changed, instead of an O(m³) refactorisation per event. A full
 //! rebuild (LU, O(m³)) happens every `refresh_every` updates, when the set is emptied, and
 //! whenever the caller sees a residual of the equalities above its tolerance.
+//!
+//! `G⁻¹` is stored in one column-major buffer whose column stride exceeds m, so both
+//! updates work in place without copying; the bordering update reads `G⁻¹` once for
+//! `G⁻¹b` and `cG⁻¹` and once more (read-write) for the rank-k correction and the border,
+//! optionally accumulating the new set's rates in that second pass
+//! ([`EqSet::add_then_solve`]). Every kernel keeps a fixed summation order.
 
-use crate::dense::{Col, ColExt, Mat, mat_amax, mat_mul};
+use crate::dense::{Col, LuWork, Mat};
 
 /// A row combination `c1 e_{i1} + c2 e_{i2}` of the force vector.
 #[derive(Debug, Clone, Copy)]
@@ -74,12 +80,98 @@ pub(super) struct Pair {
 }
 
 /// The equality set with an explicit inverse of `G[r][c] = row_r · Ks[:, col_c]`.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub(super) struct EqSet {
     pub(super) pairs: Vec<Pair>,
-    pub(super) inv: Mat<f64>,
+    inv: Inverse,
     pub(super) updates: usize,
+    /// Scratch of the bordering updates (grown, never shrunk).
+    work: Work,
 }
+
+/// `G⁻¹` (m×m) stored column-major in one buffer with column stride `ld ≥ m`, so that
+/// bordering (m → m + k) and downdating (m → m − k) keep every column in place; the
+/// buffer is reallocated (×1.5) only when m outgrows `ld`.
+#[derive(Debug, Clone, Default)]
+struct Inverse {
+    data: Vec<f64>,
+    ld: usize,
+    m: usize,
+}
+
+impl Inverse {
+    fn col(&self, j: usize) -> &[f64] {
+        &self.data[j * self.ld..j * self.ld + self.m]
+    }
+
+    /// Set the size to `m`, keeping the leading block; new entries are zero.
+    fn resize(&mut self, m: usize) {
+        if m > self.ld {
+            let ld = m.max(self.ld + self.ld / 2).max(8);
+            let mut data = vec![0.0; ld * ld];
+            for j in 0..self.m {
+                data[j * ld..j * ld + self.m].copy_from_slice(self.col(j));
+            }
+            self.data = data;
+            self.ld = ld;
+        } else {
+            let (old, ld) = (self.m, self.ld);
+            for j in 0..m {
+                let lo = if j < old { old.min(m) } else { 0 };
+                self.data[j * ld + lo..j * ld + m].fill(0.0);
+            }
+        }
+        self.m = m;
+    }
+
+    /// Copy a square matrix in.
+    fn set(&mut self, a: &Mat<f64>) {
+        self.m = 0;
+        self.resize(a.nrows());
+        for j in 0..a.ncols() {
+            let ld = self.ld;
+            self.data[j * ld..j * ld + a.nrows()].copy_from_slice(a.col_as_slice(j));
+        }
+    }
+
+    /// Swap rows `a, b` and columns `a, b` (a symmetric permutation).
+    fn swap_rows_and_columns(&mut self, a: usize, b: usize) {
+        let (ld, m) = (self.ld, self.m);
+        for j in 0..m {
+            self.data.swap(j * ld + a, j * ld + b);
+        }
+        for i in 0..m {
+            self.data.swap(a * ld + i, b * ld + i);
+        }
+    }
+}
+
+/// Scratch vectors of [`EqSet::add`] and [`EqSet::remove_node`], column-major.
+#[derive(Debug, Default)]
+struct Work {
+    rhs: Vec<f64>,
+    g: Vec<f64>,
+    s: Vec<f64>,
+    lu: LuWork,
+    b: Vec<f64>,
+    c: Vec<f64>,
+    inv_b: Vec<f64>,
+    c_inv: Vec<f64>,
+    left: Vec<f64>,
+    bottom: Vec<f64>,
+    qt: Vec<f64>,
+}
+
+/// Resize a scratch vector to `len` zeros.
+fn zeroed(v: &mut Vec<f64>, len: usize) -> &mut [f64] {
+    v.clear();
+    v.resize(len, 0.0);
+    v
+}
+
+/// A solve requested from [`EqSet::add_then_solve`]: `rhs(row) = row · v` and the output
+/// `−G⁻¹ (row_r · v)_r`.
+pub(super) type Solve<'s> = (&'s dyn Fn(&Row) -> f64, &'s mut Vec<f64>);
 
 /// The equality system is numerically singular.
 pub(super) struct Singular;
@@ -88,19 +180,33 @@ impl EqSet {
     pub(super) fn empty() -> Self {
         EqSet {
             pairs: Vec::new(),
-            inv: Mat::zeros(0, 0),
+            inv: Inverse::default(),
             updates: 0,
+            work: Work::default(),
         }
     }
 
-    fn g(&self, ks: &Mat<f64>, r: &Pair, c: &Pair) -> f64 {
+    /// Forget every pair, keeping the buffers.
+    pub(super) fn clear(&mut self) {
+        self.pairs.clear();
+        self.inv.m = 0;
+        self.updates = 0;
+    }
+
+    fn g(ks: &Mat<f64>, r: &Pair, c: &Pair) -> f64 {
         r.row.dot_col(ks, c.col)
     }
 
     pub(super) fn rebuild(&mut self, ks: &Mat<f64>) -> Result<(), Singular> {
         let m = self.pairs.len();
-        let g = Mat::from_fn(m, m, |r, c| self.g(ks, &self.pairs[r], &self.pairs[c]));
-        self.inv = invert(g)?;
+        let g = zeroed(&mut self.work.g, m * m);
+        for (c, pc) in self.pairs.iter().enumerate() {
+            for (r, pr) in self.pairs.iter().enumerate() {
+                g[c * m + r] = Self::g(ks, pr, pc);
+            }
+        }
+        let inv = invert(&mut self.work.lu, m, |i, j| g[j * m + i])?;
+        self.inv.set(inv);
         self.updates = 0;
         Ok(())
     }
@@ -109,52 +215,181 @@ impl EqSet {
     /// complement `S = d − c G⁻¹ b`:
     /// `G'⁻¹ = [[G⁻¹ + G⁻¹b S⁻¹ cG⁻¹, −G⁻¹b S⁻¹], [−S⁻¹ cG⁻¹, S⁻¹]]`, O(m² k) in place.
     pub(super) fn add(&mut self, ks: &Mat<f64>, new: &[Pair], refresh_every: usize) -> Result<(), Singular> {
+        self.add_then_solve(ks, new, refresh_every, None)
+    }
+
+    /// [`EqSet::add`], then `out = −G'⁻¹ (row_r · v)_r` for the new set when `solve` is
+    /// `Some((rhs, out))` (`rhs(row) = row · v`). After a bordering update the solve is done
+    /// in the update's own pass over the inverse: each column is added into `out` as soon
+    /// as it is final, in column order and skipping zero coefficients, i.e. exactly the
+    /// axpys of [`EqSet::solve_neg_into`].
+    pub(super) fn add_then_solve(
+        &mut self,
+        ks: &Mat<f64>,
+        new: &[Pair],
+        refresh_every: usize,
+        solve: Option<Solve<'_>>,
+    ) -> Result<(), Singular> {
+        let done = |eq: &mut EqSet, solve: Option<Solve<'_>>| {
+            if let Some((rhs, out)) = solve {
+                let mut b = std::mem::take(&mut eq.work.b);
+                out.clear();
+                out.resize(eq.pairs.len(), 0.0);
+                eq.solve_neg_into(rhs, &mut b, out);
+                eq.work.b = b;
+            }
+        };
         if new.is_empty() {
+            done(self, solve);
             return Ok(());
         }
         let m = self.pairs.len();
         let k = new.len();
         if m == 0 || self.updates >= refresh_every {
             self.pairs.extend_from_slice(new);
-            return self.rebuild(ks);
+            self.rebuild(ks)?;
+            done(self, solve);
+            return Ok(());
         }
-        let b = Mat::from_fn(m, k, |r, c| self.g(ks, &self.pairs[r], &new[c]));
-        let c = Mat::from_fn(k, m, |r, cc| self.g(ks, &new[r], &self.pairs[cc]));
-        let d = Mat::from_fn(k, k, |r, cc| self.g(ks, &new[r], &new[cc]));
-        let mut inv_b = Mat::zeros(m, k);
+        let w = &mut self.work;
+        // b (m×k) and c (k×m, stored row by row: c[t·m + j]).
+        let b = zeroed(&mut w.b, m * k);
+        let c = zeroed(&mut w.c, k * m);
         for t in 0..k {
-            let col = mat_vec(&self.inv, b.col_as_slice(t));
-            inv_b.col_as_slice_mut(t).copy_from_slice(&col);
-        }
-        let mut c_inv = Mat::zeros(k, m);
-        for t in 0..k {
-            let row: Vec<f64> = (0..m).map(|j| c[(t, j)]).collect();
-            let v = vec_mat(&row, &self.inv);
-            for (j, x) in v.into_iter().enumerate() {
-                c_inv[(t, j)] = x;
+            for (r, p) in self.pairs.iter().enumerate() {
+                b[t * m + r] = Self::g(ks, p, &new[t]);
+                c[t * m + r] = Self::g(ks, &new[t], p);
             }
         }
-        let c_inv_b = mat_mul(c.as_ref(), inv_b.as_ref());
-        let s_inv = invert(Mat::from_fn(k, k, |i, j| d[(i, j)] - c_inv_b[(i, j)]))?;
-        let left = mat_mul(inv_b.as_ref(), s_inv.as_ref()); // G⁻¹b S⁻¹, m×k
-        let bottom = mat_mul(s_inv.as_ref(), c_inv.as_ref()); // S⁻¹ cG⁻¹, k×m
-        for t in 0..k {
-            rank1(&mut self.inv, 1.0, left.col_as_slice(t), |j| c_inv[(t, j)]);
-        }
-        // Grow in place (faer keeps spare capacity) and write the new border.
-        self.inv.resize_with(m + k, m + k, |_, _| 0.0);
-        for j in 0..m {
-            let col = self.inv.col_as_slice_mut(j);
+        // G⁻¹b (m×k) and c G⁻¹ (row t at c_inv[t·m..]) in one pass over the columns of G⁻¹:
+        // the axpys of [`mat_vec`] and, per column, a sequential dot product with `c_t`.
+        let inv_b = zeroed(&mut w.inv_b, m * k);
+        let c_inv = zeroed(&mut w.c_inv, k * m);
+        // Four columns at a time: their four dot products are independent chains (each
+        // still summed sequentially from `Sum`'s starting value, so the bits are those of
+        // `iter().sum()`), which hides the latency of the additions.
+        let start: f64 = std::iter::empty::<f64>().sum();
+        let mut j = 0;
+        while j + 4 <= m {
+            let cols = [
+                self.inv.col(j),
+                self.inv.col(j + 1),
+                self.inv.col(j + 2),
+                self.inv.col(j + 3),
+            ];
             for t in 0..k {
-                col[m + t] = -bottom[(t, j)];
+                let out = &mut inv_b[t * m..(t + 1) * m];
+                for (d, col) in cols.iter().enumerate() {
+                    let bj = b[t * m + j + d];
+                    if bj != 0.0 {
+                        for (o, x) in out.iter_mut().zip(col.iter()) {
+                            *o += bj * x;
+                        }
+                    }
+                }
+                let ct = &c[t * m..(t + 1) * m];
+                let mut acc = [start; 4];
+                for (i, y) in ct.iter().enumerate() {
+                    acc[0] += cols[0][i] * y;
+                    acc[1] += cols[1][i] * y;
+                    acc[2] += cols[2][i] * y;
+                    acc[3] += cols[3][i] * y;
+                }
+                c_inv[t * m + j..t * m + j + 4].copy_from_slice(&acc);
+            }
+            j += 4;
+        }
+        for j in j..m {
+            let col = self.inv.col(j);
+            for t in 0..k {
+                let bj = b[t * m + j];
+                if bj != 0.0 {
+                    for (o, x) in inv_b[t * m..(t + 1) * m].iter_mut().zip(col) {
+                        *o += bj * x;
+                    }
+                }
+                c_inv[t * m + j] = col.iter().zip(&c[t * m..(t + 1) * m]).map(|(x, y)| x * y).sum();
             }
         }
+        // S = d − c G⁻¹ b (k×k), each (c G⁻¹ b)_{ij} summed in the order of the equality set.
+        let sm = zeroed(&mut w.s, k * k);
+        for j in 0..k {
+            for i in 0..k {
+                let mut cib = 0.0;
+                for r in 0..m {
+                    cib += c[i * m + r] * inv_b[j * m + r];
+                }
+                sm[j * k + i] = Self::g(ks, &new[i], &new[j]) - cib;
+            }
+        }
+        let s_inv = invert(&mut w.lu, k, |i, j| sm[j * k + i])?;
+        // left = G⁻¹b S⁻¹ (m×k), bottom = S⁻¹ cG⁻¹ (k×m, row t at bottom[t·m..]).
+        let left = zeroed(&mut w.left, m * k);
+        let bottom = zeroed(&mut w.bottom, k * m);
+        for j in 0..k {
+            for t in 0..k {
+                let st = s_inv[(t, j)];
+                for (o, x) in left[j * m..(j + 1) * m]
+                    .iter_mut()
+                    .zip(&inv_b[t * m..(t + 1) * m])
+                {
+                    *o += x * st;
+                }
+            }
+        }
+        for j in 0..m {
+            for t in 0..k {
+                let ct = c_inv[t * m + j];
+                for r in 0..k {
+                    bottom[r * m + j] += s_inv[(r, t)] * ct;
+                }
+            }
+        }
+        // The solve's right-hand side for the new set (pairs, then new), if wanted.
+        let (rhs_b, mut out) = match solve {
+            Some((rhs, out)) => {
+                w.rhs.clear();
+                w.rhs.extend(self.pairs.iter().chain(new).map(|p| -rhs(&p.row)));
+                out.clear();
+                out.resize(m + k, 0.0);
+                (Some(&w.rhs), Some(out))
+            }
+            None => (None, None),
+        };
+        let mut accumulate = |j: usize, col: &[f64]| {
+            if let (Some(b), Some(out)) = (rhs_b, out.as_deref_mut()) {
+                let bj = b[j];
+                if bj != 0.0 {
+                    for (o, x) in out.iter_mut().zip(col) {
+                        *o += bj * x;
+                    }
+                }
+            }
+        };
+        // G⁻¹ += Σ_t left_t (cG⁻¹)_t, then grow in place and write the border.
+        self.inv.resize(m + k);
+        let ld = self.inv.ld;
+        let data = &mut self.inv.data;
+        for j in 0..m {
+            let col = &mut data[j * ld..j * ld + m + k];
+            for t in 0..k {
+                let st = c_inv[t * m + j];
+                for (a, x) in col[..m].iter_mut().zip(&left[t * m..(t + 1) * m]) {
+                    *a += st * x;
+                }
+            }
+            for t in 0..k {
+                col[m + t] = -bottom[t * m + j];
+            }
+            accumulate(j, col);
+        }
         for t in 0..k {
-            let col = self.inv.col_as_slice_mut(m + t);
-            for (o, v) in col[..m].iter_mut().zip(left.col_as_slice(t)) {
+            let col = &mut data[(m + t) * ld..(m + t) * ld + m + k];
+            for (o, v) in col[..m].iter_mut().zip(&left[t * m..(t + 1) * m]) {
                 *o = -v;
             }
             col[m..].copy_from_slice(s_inv.col_as_slice(t));
+            accumulate(m + t, col);
         }
         self.pairs.extend_from_slice(new);
         self.updates += 1;
@@ -187,89 +422,103 @@ impl EqSet {
                 end -= 1;
                 if s != end {
                     self.pairs.swap(s, end);
-                    swap_rows_and_columns(&mut self.inv, s, end);
+                    self.inv.swap_rows_and_columns(s, end);
                 }
             } else {
                 s += 1;
             }
         }
         let keep = m - k;
-        let q = self.inv.submatrix(0, keep, keep, k).to_owned();
-        let r = self.inv.submatrix(keep, 0, k, keep).to_owned();
-        let t_inv = invert(self.inv.submatrix(keep, keep, k, k).to_owned())?;
-        let qt = mat_mul(q.as_ref(), t_inv.as_ref());
-        self.inv.truncate(keep, keep);
-        for t in 0..k {
-            rank1(&mut self.inv, -1.0, qt.col_as_slice(t), |j| r[(t, j)]);
+        let ld = self.inv.ld;
+        let data = &self.inv.data;
+        let t_inv = invert(&mut self.work.lu, k, |i, j| data[(keep + j) * ld + keep + i])?;
+        // Q T⁻¹ (keep×k), Q = the old inverse's rows 0..keep of columns keep..m.
+        let qt = zeroed(&mut self.work.qt, keep * k);
+        for j in 0..k {
+            for t in 0..k {
+                let tt = t_inv[(t, j)];
+                let q = &self.inv.data[(keep + t) * ld..(keep + t) * ld + keep];
+                for (o, x) in qt[j * keep..(j + 1) * keep].iter_mut().zip(q) {
+                    *o += x * tt;
+                }
+            }
         }
+        // P −= (Q T⁻¹) R column by column; R = rows keep..m of columns 0..keep, which the
+        // update (rows 0..keep) does not touch.
+        let data = &mut self.inv.data;
+        for j in 0..keep {
+            let col = &mut data[j * ld..j * ld + m];
+            for t in 0..k {
+                let st = -col[keep + t];
+                for (a, x) in col[..keep].iter_mut().zip(&qt[t * keep..(t + 1) * keep]) {
+                    *a += st * x;
+                }
+            }
+        }
+        self.inv.m = keep;
         self.pairs.truncate(keep);
         self.updates += 1;
         Ok(())
     }
 
-    /// `−G⁻¹ (row_r · v)_r`.
-    pub(super) fn solve_neg(&self, rhs: impl Fn(&Row) -> f64) -> Col<f64> {
-        let b: Vec<f64> = self.pairs.iter().map(|p| -rhs(&p.row)).collect();
-        let mut out = Col::zeros(b.len());
-        out.as_mut_slice().copy_from_slice(&mat_vec(&self.inv, &b));
-        out
+    /// `out_t = G⁻¹ b_t` for the right-hand sides `b_t` stored one after the other in `bs`
+    /// (each of length m, results likewise in `outs`), in one pass over `G⁻¹`.
+    pub(super) fn solve_many(&self, bs: &[f64], outs: &mut [f64]) {
+        mat_vec_many(&self.inv, bs, outs);
+    }
+
+    /// `out = −G⁻¹ (row_r · v)_r`, with `b` as scratch.
+    pub(super) fn solve_neg_into(&self, rhs: impl Fn(&Row) -> f64, b: &mut Vec<f64>, out: &mut [f64]) {
+        b.clear();
+        b.extend(self.pairs.iter().map(|p| -rhs(&p.row)));
+        mat_vec(&self.inv, b, out);
     }
 }
 
-/// `A ← A + alpha x yᵀ` (`y_j` given by `y(j)`), one column axpy at a time.
-fn rank1(a: &mut Mat<f64>, alpha: f64, x: &[f64], y: impl Fn(usize) -> f64) {
-    for j in 0..a.ncols() {
-        let s = alpha * y(j);
-        for (aij, xi) in a.col_as_slice_mut(j).iter_mut().zip(x) {
-            *aij += s * xi;
+/// `out_t = A b_t` for several right-hand sides (`bs` and `outs` hold them one after the
+/// other, each of length m) in one pass over the columns of `A`: each `out_t` receives
+/// exactly the axpys of [`mat_vec`], in the same order.
+fn mat_vec_many(a: &Inverse, bs: &[f64], outs: &mut [f64]) {
+    let m = a.m;
+    outs.fill(0.0);
+    if m == 0 {
+        return;
+    }
+    for j in 0..m {
+        let col = a.col(j);
+        for (b, out) in bs.chunks_exact(m).zip(outs.chunks_exact_mut(m)) {
+            let bj = b[j];
+            if bj != 0.0 {
+                for (o, x) in out.iter_mut().zip(col) {
+                    *o += bj * x;
+                }
+            }
         }
     }
 }
 
-/// Swap rows `a, b` and columns `a, b` of a square matrix (a symmetric permutation).
-fn swap_rows_and_columns(m: &mut Mat<f64>, a: usize, b: usize) {
-    for j in 0..m.ncols() {
-        let col = m.col_as_slice_mut(j);
-        col.swap(a, b);
-    }
-    let n = m.nrows();
-    for i in 0..n {
-        let t = m[(i, a)];
-        m[(i, a)] = m[(i, b)];
-        m[(i, b)] = t;
-    }
-}
-
-/// `A b` for square column-major `A`, as axpys over contiguous columns.
-fn mat_vec(a: &Mat<f64>, b: &[f64]) -> Vec<f64> {
-    let m = a.nrows();
-    let mut out = vec![0.0; m];
+/// `out = A b` for the inverse `A`, as axpys over contiguous columns (skipping `b_j = 0`).
+fn mat_vec(a: &Inverse, b: &[f64], out: &mut [f64]) {
+    out.fill(0.0);
     for (j, &bj) in b.iter().enumerate() {
         if bj != 0.0 {
-            for (o, x) in out.iter_mut().zip(a.col_as_slice(j)) {
+            for (o, x) in out.iter_mut().zip(a.col(j)) {
                 *o += bj * x;
             }
         }
     }
-    out
 }
 
-/// `cᵀ A` for square column-major `A`, as dot products with contiguous columns.
-fn vec_mat(c: &[f64], a: &Mat<f64>) -> Vec<f64> {
-    (0..a.ncols())
-        .map(|j| a.col_as_slice(j).iter().zip(c).map(|(x, y)| x * y).sum())
-        .collect()
-}
-
-/// `G⁻¹` by LU with partial pivoting (faer); singular when a pivot is NaN or
-/// `|u_ii| ≤ 1e-13 max|G|`.
-fn invert(m: Mat<f64>) -> Result<Mat<f64>, Singular> {
-    if m.nrows() == 0 {
-        return Ok(m);
-    }
-    let scale = mat_amax(&m);
-    let inv = crate::dense::inverse_checked(&m, 1e-13 * scale).ok_or(Singular)?;
-    if crate::dense::mat_iter(&inv).any(|v| !v.is_finite()) {
+/// `G⁻¹` for the k×k matrix `G_ij = g(i, j)` by LU with partial pivoting (faer, on the
+/// reused workspace `lu`); singular when a pivot is NaN or `|u_ii| ≤ 1e-13 max|G|`, or the
+/// inverse is not finite.
+fn invert(lu: &mut LuWork, k: usize, g: impl Fn(usize, usize) -> f64) -> Result<&Mat<f64>, Singular> {
+    // max |g_ij| in the order of [`mat_amax`]: column maxima, then their maximum.
+    let scale = (0..k)
+        .map(|j| (0..k).fold(0.0, |m: f64, i| if g(i, j).abs() > m { g(i, j).abs() } else { m }))
+        .fold(0.0, f64::max);
+    let inv = lu.inverse_checked(k, g, 1e-13 * scale).ok_or(Singular)?;
+    if crate::dense::mat_iter(inv).any(|v| !v.is_finite()) {
         return Err(Singular);
     }
     Ok(inv)

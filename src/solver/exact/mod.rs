@@ -138,6 +138,9 @@ pub struct Exact<'a> {
     max_lcp: usize,
     rebuilds: usize,
     k: f64,
+    buf: rate::Buffers,
+    lemke_work: crate::lcp::LemkeWork,
+    modes_lu: crate::dense::LuWork,
 }
 
 impl<'a> Exact<'a> {
@@ -160,6 +163,9 @@ impl<'a> Exact<'a> {
             max_lcp: 0,
             rebuilds: 0,
             k: sys.k_scale(),
+            buf: rate::Buffers::default(),
+            lemke_work: crate::lcp::LemkeWork::default(),
+            modes_lu: crate::dense::LuWork::default(),
         }
     }
 
@@ -405,14 +411,14 @@ impl Evolver for Exact<'_> {
         }
         // Fresh equality set for the segment's classification.
         let mut crit = self.classify(x, &r, tol);
-        self.eq = EqSet::empty();
+        self.eq.clear();
         let mut pairs = Vec::new();
         for j in 0..n {
             if !crit.contains(&j) {
                 pairs.extend(self.pairs_of(j, self.states[j]));
             }
         }
-        self.eq.pairs = pairs;
+        self.eq.pairs.extend(pairs);
         if self.eq.rebuild(ks).is_err() {
             return Err(self.singular(ga, Vec::new()));
         }
@@ -421,10 +427,10 @@ impl Evolver for Exact<'_> {
             let g_here = ga + t * (gb - ga);
             let (xdot, rdot) = self.resolve(crit, &df, x, &r, tol, g_here)?;
             let (dt, next_crit) = self.next_event(t, x, &r, &xdot, &rdot);
-            let r_start = r.clone();
             x.axpy(dt, &xdot);
+            // The piece's accounting reads the forces at its start: advance them after.
+            let d = self.account_piece(&mut report, (&xdot, &rdot, dt), &r, x);
             r.axpy(dt, &rdot);
-            let d = self.account_piece(&mut report, (&xdot, &rdot, dt), &r_start, x);
             if !(d.is_finite() && x.amax().is_finite()) {
                 return Err(overflow(g_here));
             }
@@ -432,13 +438,15 @@ impl Evolver for Exact<'_> {
             self.total_dissipation += d;
             // No crossing before the segment's end: the piece runs to t = 1 exactly.
             t = if next_crit.is_empty() { 1.0 } else { t + dt };
-            trace.record(TraceRow {
-                g: ga + t * (gb - ga),
-                states: self.states.clone(),
-                x: x.iter().copied().collect(),
-                forces: r.iter().copied().collect(),
-                dissipation: self.total_dissipation,
-            });
+            if trace.records() {
+                trace.record(TraceRow {
+                    g: ga + t * (gb - ga),
+                    states: self.states.clone(),
+                    x: x.iter().copied().collect(),
+                    forces: r.iter().copied().collect(),
+                    dissipation: self.total_dissipation,
+                });
+            }
             if t >= 1.0 {
                 break;
             }

@@ -26,9 +26,52 @@
 use super::eqset::{Pair, Row};
 use super::unique::{Shear, blocks, enumerate_modes};
 use super::{Exact, Tols};
-use crate::dense::{Col, ColExt, Mat};
-use crate::lcp::{LcpStatus, LemkeOptions, lemke};
+use crate::dense::{Col, ColExt, Mat, col};
+use crate::lcp::{LcpStatus, LemkeOptions, lemke_into};
 use crate::solver::{NodeState, SegmentFailure};
+
+/// Scratch vectors of the rate computations, kept by [`Exact`] between events.
+pub(super) struct Buffers {
+    /// Right-hand side of an equality-set solve.
+    pub(super) b: Vec<f64>,
+    /// Equality-set rates.
+    pub(super) u: Vec<f64>,
+    /// The last rate LCP `(M, q)` and its shear rows.
+    pub(super) lcp: (Mat<f64>, Col<f64>, Shear),
+    /// `u` already holds the rates `−G⁻¹ (row · ΔF)` of the current equality set.
+    pub(super) u_ready: bool,
+}
+
+impl Default for Buffers {
+    fn default() -> Self {
+        Buffers {
+            b: Vec::new(),
+            u: Vec::new(),
+            lcp: (Mat::zeros(0, 0), Col::zeros(0), Shear::default()),
+            u_ready: false,
+        }
+    }
+}
+
+/// Resize `mm` to m×m and `q` to m and fill them: `q_l = q_of(l)`, `M_le = m_of(l, e)`.
+fn fill(
+    mm: &mut Mat<f64>,
+    q: &mut Col<f64>,
+    m: usize,
+    q_of: impl Fn(usize) -> f64,
+    m_of: impl Fn(usize, usize) -> f64,
+) {
+    q.resize_with(m, |_| 0.0);
+    for (l, v) in q.as_mut_slice().iter_mut().enumerate() {
+        *v = q_of(l);
+    }
+    mm.resize_with(m, m, |_, _| 0.0);
+    for e in 0..m {
+        for (l, v) in mm.col_as_slice_mut(e).iter_mut().enumerate() {
+            *v = m_of(l, e);
+        }
+    }
+}
 
 /// Critical-node kinds in a rate problem.
 #[derive(Debug, Clone, Copy)]
@@ -228,9 +271,18 @@ impl Exact<'_> {
                 self.states[j] = st_eff;
                 new_pairs.extend(self.pairs_of(j, st_eff));
             }
-            if self.eq.add(ks, &new_pairs, every).is_err() {
+            // The rates of the new set are solved in the bordering update's own pass.
+            let mut u = std::mem::take(&mut self.buf.u);
+            let rhs = |r: &Row| r.dot(df);
+            if self
+                .eq
+                .add_then_solve(ks, &new_pairs, every, Some((&rhs, &mut u)))
+                .is_err()
+            {
                 return Err(self.singular(g, crit.clone()));
             }
+            self.buf.u = u;
+            self.buf.u_ready = true;
             let (xdot, rdot) = self.checked_rates(df, rt, g, &crit)?;
             let violators = self.violators(&in_crit, x, r, (&xdot, &rdot), tol, rt);
             if violators.is_empty() {
@@ -249,12 +301,18 @@ impl Exact<'_> {
     }
 
     /// Rates `ẋ` from the equality set (stuck nodes fixed).
-    fn rates(&self, df: &Col<f64>) -> Col<f64> {
-        let u = self.eq.solve_neg(|r| r.dot(df));
+    fn rates(&mut self, df: &Col<f64>) -> Col<f64> {
+        let (mut b, mut u) = (std::mem::take(&mut self.buf.b), std::mem::take(&mut self.buf.u));
+        if !std::mem::take(&mut self.buf.u_ready) {
+            u.clear();
+            u.resize(self.eq.pairs.len(), 0.0);
+            self.eq.solve_neg_into(|r| r.dot(df), &mut b, &mut u);
+        }
         let mut xdot = Col::zeros(2 * self.n());
         for (p, val) in self.eq.pairs.iter().zip(u.iter()) {
             xdot[p.col] = *val;
         }
+        (self.buf.b, self.buf.u) = (b, u);
         xdot
     }
 
@@ -363,36 +421,63 @@ impl Exact<'_> {
     fn solve_rate_lcp(&mut self, comps: &[Comp], df: &Col<f64>, g: f64) -> Result<Col<f64>, SegmentFailure> {
         let ks = &self.sys.stiffness;
         let m = comps.len();
-        let u0 = self.eq.solve_neg(|r| r.dot(df));
-        let ue: Vec<Col<f64>> = comps
-            .iter()
-            .map(|c| self.eq.solve_neg(|r| c.sign * r.dot_col(ks, c.dof)))
-            .collect();
-        // lk[l][p] = row_l · Ks[:, col_p] for the equality pairs p.
-        let lk: Vec<Vec<f64>> = comps
-            .iter()
-            .map(|l| self.eq.pairs.iter().map(|p| l.row.dot_col(ks, p.col)).collect())
-            .collect();
-        let dotv = |a: &[f64], b: &Col<f64>| a.iter().zip(b.iter()).map(|(x, y)| x * y).sum::<f64>();
-        let q = Col::from_fn(m, |l| comps[l].row.dot(df) + dotv(&lk[l], &u0));
-        let mm = Mat::from_fn(m, m, |l, e| {
-            dotv(&lk[l], &ue[e]) + comps[e].sign * comps[l].row.dot_col(ks, comps[e].dof)
-        });
-        // Shear-rate rows of the comps' nodes, for the apex modes of f > 1 (see [`Shear`]).
-        let shear = {
-            let rows: Vec<Row> = comps.iter().map(|c| Row::single(c.node)).collect();
-            let lq: Vec<Vec<f64>> = rows
-                .iter()
-                .map(|l| self.eq.pairs.iter().map(|p| l.dot_col(ks, p.col)).collect())
-                .collect();
-            Shear {
-                q: Col::from_fn(m, |l| rows[l].dot(df) + dotv(&lq[l], &u0)),
-                m: Mat::from_fn(m, m, |l, e| {
-                    dotv(&lq[l], &ue[e]) + comps[e].sign * rows[l].dot_col(ks, comps[e].dof)
-                }),
-                huge: comps.iter().map(|c| self.sys.friction[c.node] > 1.0).collect(),
-            }
+        let n_eq = self.eq.pairs.len();
+        // u0 = −G⁻¹ (row · ΔF) and, per comp e, ue[e·n_eq + p]: the equality-set rates per
+        // unit of comp e's unknown, all in one pass over G⁻¹.
+        let mut b = std::mem::take(&mut self.buf.b);
+        b.clear();
+        b.extend(self.eq.pairs.iter().map(|p| -p.row.dot(df)));
+        for c in comps {
+            b.extend(self.eq.pairs.iter().map(|p| -(c.sign * p.row.dot_col(ks, c.dof))));
+        }
+        let mut all = vec![0.0; (m + 1) * n_eq];
+        self.eq.solve_many(&b, &mut all);
+        self.buf.b = b;
+        let ue = all.split_off(n_eq);
+        let u0 = all;
+        let ue_of = |e: usize| &ue[e * n_eq..(e + 1) * n_eq];
+        // lk[l·n_eq + p] = row_l · Ks[:, col_p] for the equality pairs p.
+        let couple = |rows: &mut dyn Iterator<Item = Row>| -> Vec<f64> {
+            rows.flat_map(|l| self.eq.pairs.iter().map(move |p| l.dot_col(ks, p.col)))
+                .collect()
         };
+        let lk = couple(&mut comps.iter().map(|c| c.row));
+        let dotv = |a: &[f64], b: &[f64]| a.iter().zip(b.iter()).map(|(x, y)| x * y).sum::<f64>();
+        fn row_of(v: &[f64], l: usize, n: usize) -> &[f64] {
+            &v[l * n..(l + 1) * n]
+        }
+        // The LCP `(M, q)` and its shear rows, in matrices kept between events.
+        let (mut mm, mut q, mut shear) = std::mem::replace(
+            &mut self.buf.lcp,
+            (Mat::zeros(0, 0), Col::zeros(0), Shear::default()),
+        );
+        fill(
+            &mut mm,
+            &mut q,
+            m,
+            |l| comps[l].row.dot(df) + dotv(row_of(&lk, l, n_eq), &u0),
+            |l, e| {
+                dotv(row_of(&lk, l, n_eq), ue_of(e)) + comps[e].sign * comps[l].row.dot_col(ks, comps[e].dof)
+            },
+        );
+        // Shear-rate rows of the comps' nodes, for the apex modes of f > 1 (see [`Shear`]).
+        {
+            let rows: Vec<Row> = comps.iter().map(|c| Row::single(c.node)).collect();
+            let lq = couple(&mut rows.iter().copied());
+            fill(
+                &mut shear.m,
+                &mut shear.q,
+                m,
+                |l| rows[l].dot(df) + dotv(row_of(&lq, l, n_eq), &u0),
+                |l, e| {
+                    dotv(row_of(&lq, l, n_eq), ue_of(e)) + comps[e].sign * rows[l].dot_col(ks, comps[e].dof)
+                },
+            );
+            shear.huge.clear();
+            shear
+                .huge
+                .extend(comps.iter().map(|c| self.sys.friction[c.node] > 1.0));
+        }
         self.lcp_solves += 1;
         self.max_lcp = self.max_lcp.max(m);
         let nodes = || {
@@ -400,9 +485,9 @@ impl Exact<'_> {
             v.dedup();
             v
         };
-        let sol = lemke(&mm, &q, &LemkeOptions::default());
+        let sol = lemke_into(&mut self.lemke_work, &mm, &q, &LemkeOptions::default());
         let z = match sol.status {
-            LcpStatus::Solved => sol.z,
+            LcpStatus::Solved => col(self.lemke_work.z()),
             // Lemke is complete only for classes of M (P, copositive-plus, …) that a rate
             // problem with an apex node need not belong to: its ray termination is no proof
             // that no rates exist. Enumerate the blocks' modes when they are few enough.
@@ -418,9 +503,10 @@ impl Exact<'_> {
             }
         };
         // Net rate map: z ↦ ẋ on U and on the critical dofs.
-        let n_eq = self.eq.pairs.len();
         let net = |z: &Col<f64>| -> Vec<f64> {
-            let mut out: Vec<f64> = (0..n_eq).map(|p| (0..m).map(|e| ue[e][p] * z[e]).sum()).collect();
+            let mut out: Vec<f64> = (0..n_eq)
+                .map(|p| (0..m).map(|e| ue[e * n_eq + p] * z[e]).sum())
+                .collect();
             let mut crit_dofs: Vec<(usize, f64)> = Vec::new();
             for (e, c) in comps.iter().enumerate() {
                 match crit_dofs.iter_mut().find(|(d, _)| *d == c.dof) {
@@ -432,17 +518,24 @@ impl Exact<'_> {
             out
         };
         let rate_tol = 1e-7 * (df.amax() / self.k).max(f64::MIN_POSITIVE);
-        self.prove_unique(&mm, &q, &shear, comps, &z, &net, rate_tol, g)?;
-        Ok(z)
+        let proof = self.prove_unique(&mm, &q, &shear, comps, &z, &net, rate_tol, g);
+        self.buf.lcp = (mm, q, shear);
+        proof.map(|()| z)
     }
 
     /// A solution of the rate LCP `(M, q)` found by enumerating each independent block's
     /// node modes ([`enumerate_modes`]), or `None` when a block has no solution (then none
     /// exists) or more than `2^enumerate_max` modes (then the question stays open).
-    fn solve_by_modes(&self, mm: &Mat<f64>, q: &Col<f64>, shear: &Shear, comps: &[Comp]) -> Option<Col<f64>> {
+    fn solve_by_modes(
+        &mut self,
+        mm: &Mat<f64>,
+        q: &Col<f64>,
+        shear: &Shear,
+        comps: &[Comp],
+    ) -> Option<Col<f64>> {
         let mut z = Col::zeros(comps.len());
         for block in blocks(mm, comps) {
-            let sols = enumerate_modes(mm, q, shear, &block, self.opts.enumerate_max)?;
+            let sols = enumerate_modes(mm, q, shear, &block, self.opts.enumerate_max, &mut self.modes_lu)?;
             let zb = sols.into_iter().next()?;
             for (&e, v) in block.iter().flatten().zip(zb.iter()) {
                 z[e] = *v;

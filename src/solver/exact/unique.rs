@@ -87,17 +87,28 @@ pub(super) fn blocks(mm: &Mat<f64>, comps: &[Comp]) -> Vec<Vec<Vec<usize>>> {
 /// `Ṗ ± Q̇/f`, so `Q̇` is lost to round-off for a huge `f` (1e300). An opening apex node has
 /// `Ṗ = Q̇ = 0`: [`enumerate_modes`] solves those two rows for it instead, which is the same
 /// mode in exact arithmetic.
+#[derive(Debug)]
 pub(super) struct Shear {
     pub(super) m: Mat<f64>,
     pub(super) q: Col<f64>,
     pub(super) huge: Vec<bool>,
 }
 
+impl Default for Shear {
+    fn default() -> Self {
+        Shear {
+            m: Mat::zeros(0, 0),
+            q: Col::zeros(0),
+            huge: Vec::new(),
+        }
+    }
+}
+
 /// All solutions of one block of the rate LCP, by enumerating node modes: a slip-boundary
 /// node sticks or slips; a frictionless apex node closes or opens; an apex node opens,
 /// sticks, slips forward or slips backward. Each mode fixes which rates are free and which
 /// force rates vanish; the square system is solved and the signs checked. Returns `None`
-/// when there are more than `2^max_log2` combinations. Solutions are in the block's comp
+/// when there are more than `2^max_log2` combinations; `lu` is the LU workspace of its small systems. Solutions are in the block's comp
 /// order (concatenated groups); an opening apex node's net slip rate is in its `v̇⁺` slot
 /// when it is ≥ 0, else in its `v̇⁻` slot.
 pub(super) fn enumerate_modes(
@@ -106,6 +117,7 @@ pub(super) fn enumerate_modes(
     shear: &Shear,
     block: &[Vec<usize>],
     max_log2: usize,
+    lu: &mut crate::dense::LuWork,
 ) -> Option<Vec<Col<f64>>> {
     let modes: Vec<usize> = block.iter().map(|g| if g.len() == 3 { 4 } else { 2 }).collect();
     let log2: f64 = modes.iter().map(|&m| (m as f64).log2()).sum();
@@ -127,11 +139,15 @@ pub(super) fn enumerate_modes(
     let tol_z = if ms > 0.0 { tol_y / ms } else { tol_y };
     let total: usize = modes.iter().product();
     let mut out = Vec::new();
+    // Scratch of every mode (`lu` for the block's small systems).
+    let (mut cols, mut rows, mut choice) = (Vec::new(), Vec::new(), Vec::with_capacity(block.len()));
+    let mut z = Col::zeros(m);
+    let mut y = Col::zeros(m);
     for code in 0..total {
         let mut c = code;
-        let mut cols: Vec<usize> = Vec::new();
-        let mut rows: Vec<usize> = Vec::new();
-        let mut choice = Vec::with_capacity(block.len());
+        cols.clear();
+        rows.clear();
+        choice.clear();
         for (g, &nm) in block.iter().zip(&modes) {
             let k = c % nm;
             c /= nm;
@@ -165,24 +181,32 @@ pub(super) fn enumerate_modes(
                 .zip(&choice)
                 .any(|(g, &kc)| g.len() == 3 && kc == 0 && shear.huge[g[1]] && rows[r] == g[1])
         };
-        let mut z = Col::zeros(m);
+        z.as_mut_slice().fill(0.0);
         if k > 0 {
-            let a = Mat::from_fn(k, k, |r, cc| {
+            let a = |r: usize, cc: usize| {
                 if from_shear(r) {
                     shear.m[(rows[r], cols[cc])]
                 } else {
                     mm[(rows[r], cols[cc])]
                 }
-            });
-            let b = Col::from_fn(k, |r| {
+            };
+            // The scale is max |a_rc| over the mode's system ([`MatExt::amax`]'s order).
+            let sc = (0..k)
+                .map(|cc| {
+                    (0..k).fold(
+                        0.0,
+                        |m: f64, r| if a(r, cc).abs() > m { a(r, cc).abs() } else { m },
+                    )
+                })
+                .fold(0.0, f64::max);
+            let b = |r: usize| {
                 if from_shear(r) {
                     -shear.q[rows[r]]
                 } else {
                     -q[rows[r]]
                 }
-            });
-            let sc = a.amax();
-            let Some(sol) = crate::dense::solve_checked(&a, b.as_slice(), 1e-12 * sc) else {
+            };
+            let Some(sol) = lu.solve_checked(k, a, b, 1e-12 * sc) else {
                 continue;
             };
             for (r, &e) in cols.iter().enumerate() {
@@ -196,9 +220,9 @@ pub(super) fn enumerate_modes(
             }
         }
         // y = M z + q restricted to the block (other blocks do not couple).
-        let y = Col::from_fn(m, |l| {
-            q[sub[l]] + (0..m).map(|e| mm[(sub[l], sub[e])] * z[e]).sum::<f64>()
-        });
+        for l in 0..m {
+            y[l] = q[sub[l]] + (0..m).map(|e| mm[(sub[l], sub[e])] * z[e]).sum::<f64>();
+        }
         let ok = block.iter().zip(&choice).all(|(g, &kc)| {
             let p0 = pos(g[0]);
             let (p1, p2) = if g.len() == 3 {
@@ -218,7 +242,7 @@ pub(super) fn enumerate_modes(
             }
         });
         if ok {
-            out.push(z);
+            out.push(z.clone());
         }
     }
     Some(out)
@@ -427,7 +451,13 @@ impl Exact<'_> {
                 nodes.dedup();
                 nodes
             };
-            // A block whose symmetric part is positive definite is a P-matrix: unique.
+            // A block whose symmetric part is positive definite is a P-matrix: unique. (A
+            // 1×1 block is that when its entry is > 0, the test faer's Cholesky makes.)
+            if let [e] = sub[..]
+                && (mm[(e, e)] + mm[(e, e)]) * 0.5 > 0.0
+            {
+                continue;
+            }
             let ms = Mat::from_fn(sub.len(), sub.len(), |i, j| {
                 (mm[(sub[i], sub[j])] + mm[(sub[j], sub[i])]) * 0.5
             });
@@ -435,7 +465,7 @@ impl Exact<'_> {
             if ms.llt(faer::Side::Lower).is_ok() || scaled_dominance(&mb) {
                 continue;
             }
-            let sols = enumerate_modes(mm, q, shear, &block, self.opts.enumerate_max)
+            let sols = enumerate_modes(mm, q, shear, &block, self.opts.enumerate_max, &mut self.modes_lu)
                 .or_else(|| enumerate_apex_modes(mm, q, shear, &block, self.opts.enumerate_max));
             match sols {
                 Some(sols) => {
@@ -621,11 +651,12 @@ mod tests {
                 r.extend([z[ns], z[ns + 1] - z[ns + 2]]);
                 r
             };
-            let full: Vec<Vec<f64>> = enumerate_modes(&mm, &q, &shear, &block, 16)
-                .unwrap()
-                .iter()
-                .map(rates)
-                .collect();
+            let full: Vec<Vec<f64>> =
+                enumerate_modes(&mm, &q, &shear, &block, 16, &mut crate::dense::LuWork::default())
+                    .unwrap()
+                    .iter()
+                    .map(rates)
+                    .collect();
             let Some(apex) = enumerate_apex_modes(&mm, &q, &shear, &block, 16) else {
                 continue;
             };

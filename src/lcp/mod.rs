@@ -50,7 +50,10 @@
 //!   the tableau), and the result must pass [`check`] with `tol`, or the status is
 //!   [`LcpStatus::CheckFailed`].
 
-use crate::dense::{Col, ColExt, Mat, amax, col_full, mat_amax, mat_iter, mat_vec};
+mod tableau;
+
+use crate::dense::{Col, ColExt, LuWork, Mat, amax, col, mat_amax, mat_iter, mat_vec_into};
+use tableau::lemke_scaled;
 
 /// The basis inverse is recomputed from the original columns by LU every this many
 /// pivots (and at the end).
@@ -192,26 +195,40 @@ pub fn check(m: &Mat<f64>, q: &Col<f64>, z: &Col<f64>, tol: f64) -> f64 {
     if m.nrows() != n || m.ncols() != n || z.nrows() != n {
         return f64::INFINITY;
     }
-    if mat_iter(m)
-        .chain(q.iter())
-        .chain(z.iter())
-        .any(|x| !x.is_finite())
-    {
+    if mat_iter(m).chain(q.iter()).any(|x| !x.is_finite()) {
         return f64::INFINITY;
     }
-    let w = m_z_plus_q(m, z, q);
-    let sm = if mat_amax(m) > 0.0 { mat_amax(m) } else { 1.0 };
-    let s = amax(q.as_slice())
-        .max(sm * amax(z.as_slice()))
-        .max(amax(w.as_slice()))
+    let mut w = vec![0.0; n];
+    check_with(m, q.as_slice(), z.as_slice(), tol, &mut w)
+}
+
+/// [`check`] for data of matching shapes with `M` and `q` known finite, computing
+/// `w = M z + q` into the scratch `w` (length n).
+fn check_with(m: &Mat<f64>, q: &[f64], z: &[f64], tol: f64, w: &mut [f64]) -> f64 {
+    if z.iter().any(|x| !x.is_finite()) {
+        return f64::INFINITY;
+    }
+    m_z_plus_q_into(m, z, q, w);
+    check_scaled(m, q, z, w, tol)
+}
+
+/// The residual of [`check`] from `w = M z + q` already formed (`M`, `q` finite).
+fn check_scaled(m: &Mat<f64>, q: &[f64], z: &[f64], w: &[f64], tol: f64) -> f64 {
+    if z.iter().any(|x| !x.is_finite()) {
+        return f64::INFINITY;
+    }
+    let ma = mat_amax(m);
+    let sm = if ma > 0.0 { ma } else { 1.0 };
+    let s = amax(q)
+        .max(sm * amax(z))
+        .max(amax(w))
         .max(if tol.is_finite() { tol.max(0.0) } else { 0.0 });
     if s <= 0.0 {
         return 0.0;
     }
     let mut r: f64 = 0.0;
-    for i in 0..n {
-        let u = sm * z[i];
-        let wi = w[i];
+    for (&zi, &wi) in z.iter().zip(w) {
+        let u = sm * zi;
         r = r
             .max((-u).max(0.0))
             .max((-wi).max(0.0))
@@ -220,207 +237,24 @@ pub fn check(m: &Mat<f64>, q: &Col<f64>, z: &Col<f64>, tol: f64) -> f64 {
     r / s
 }
 
-/// Dense Lemke tableau: basis, explicit `B⁻¹` and `x̄ = B⁻¹ q`.
-///
-/// Variables are numbered `0..n` for `w`, `n..2n` for `z`, `2n` for `z0`; their
-/// original columns in `I w − M z − d z0 = q` are `e_i`, `−M_{·,j}`, `−d`.
-struct Tableau<'a> {
-    m: &'a Mat<f64>,
-    q: &'a Col<f64>,
-    n: usize,
-    basis: Vec<usize>,
-    binv: Mat<f64>,
-    xb: Col<f64>,
-}
-
-impl<'a> Tableau<'a> {
-    fn new(m: &'a Mat<f64>, q: &'a Col<f64>) -> Self {
-        let n = q.nrows();
-        Tableau {
-            m,
-            q,
-            n,
-            basis: (0..n).collect(),
-            binv: Mat::identity(n, n),
-            xb: q.clone(),
-        }
-    }
-
-    fn z0(&self) -> usize {
-        2 * self.n
-    }
-
-    fn complement(&self, var: usize) -> usize {
-        if var < self.n { var + self.n } else { var - self.n }
-    }
-
-    /// Original column of a variable.
-    fn column(&self, var: usize) -> Col<f64> {
-        let n = self.n;
-        if var < n {
-            let mut e = Col::zeros(n);
-            e[var] = 1.0;
-            e
-        } else if var < 2 * n {
-            let c = self.m.col_as_slice(var - n);
-            Col::from_fn(n, |i| -c[i])
-        } else {
-            col_full(n, -1.0)
-        }
-    }
-
-    /// `ā = B⁻¹ a_var`.
-    fn entering_column(&self, var: usize) -> Col<f64> {
-        let n = self.n;
-        if var < n {
-            self.binv.col(var).to_owned()
-        } else if var < 2 * n {
-            let mut c = mat_vec(self.binv.as_ref(), self.m.col_as_slice(var - n));
-            c.as_mut_slice().iter_mut().for_each(|v| *v = -*v);
-            c
-        } else {
-            // Minus the sum of the columns, added in column order.
-            let mut s = vec![0.0; n];
-            for j in 0..n {
-                for (o, v) in s.iter_mut().zip(self.binv.col_as_slice(j)) {
-                    *o += v;
-                }
-            }
-            Col::from_fn(n, |i| -s[i])
-        }
-    }
-
-    /// Gauss–Jordan pivot on row `r` with entering column `col = B⁻¹ a_var`:
-    /// `B⁻¹ ← B⁻¹ − u B⁻¹_{r,·}`, `u = (col − e_r)/col_r` (and the same for `x̄`).
-    fn pivot(&mut self, r: usize, var: usize, col: &Col<f64>) {
-        let p = col[r];
-        let mut u: Vec<f64> = col.iter().copied().collect();
-        u[r] -= 1.0;
-        u.iter_mut().for_each(|v| *v /= p);
-        let row: Vec<f64> = (0..self.n).map(|j| self.binv[(r, j)]).collect();
-        // Rank-1 update B⁻¹ ← B⁻¹ − u rowᵀ, column by column.
-        for (j, &rj) in row.iter().enumerate() {
-            for (b, &ui) in self.binv.col_as_slice_mut(j).iter_mut().zip(&u) {
-                *b += -rj * ui;
-            }
-        }
-        let xr = self.xb[r];
-        for (x, &ui) in self.xb.as_mut_slice().iter_mut().zip(&u) {
-            *x += -xr * ui;
-        }
-        self.basis[r] = var;
-    }
-
-    fn basis_matrix(&self) -> Mat<f64> {
-        let mut b = Mat::zeros(self.n, self.n);
-        for (r, &var) in self.basis.iter().enumerate() {
-            b.col_as_slice_mut(r).copy_from_slice(self.column(var).as_slice());
-        }
-        b
-    }
-
-    /// Recompute `B⁻¹` and `x̄` from the original columns (LU with partial pivoting).
-    /// Keeps the updated values if the basis matrix is numerically singular.
-    fn refactor(&mut self) {
-        use faer::linalg::solvers::{DenseSolveCore, Solve};
-        let lu = self.basis_matrix().partial_piv_lu();
-        let (inv, x) = (lu.inverse(), lu.solve(self.q));
-        if mat_iter(&inv).chain(x.iter()).all(|v| v.is_finite()) {
-            self.binv = inv;
-            self.xb = x;
-        }
-    }
-
-    /// `x_B` by solving the current basis system from the original data.
-    fn resolve(&self) -> Option<Col<f64>> {
-        use faer::linalg::solvers::Solve;
-        let x = self.basis_matrix().partial_piv_lu().solve(self.q);
-        let finite = x.iter().all(|v| v.is_finite());
-        finite.then_some(x)
-    }
-
-    /// `z` read from basic values `xb` (nonbasic z are 0; `z0` is dropped).
-    fn z_from(&self, xb: &Col<f64>) -> Col<f64> {
-        let n = self.n;
-        let mut z = Col::zeros(n);
-        for (r, &var) in self.basis.iter().enumerate() {
-            if (n..2 * n).contains(&var) {
-                z[var - n] = xb[r];
-            }
-        }
-        z
-    }
-
-    /// Lexicographic minimum ratio test over `rows` with positive denominators `den`:
-    /// minimise `(x̄_i, B⁻¹_{i,·}) / den_i`. With `clamp`, `x̄_i` is replaced by
-    /// `max(x̄_i, 0)` (basic values are nonnegative in exact arithmetic after the first
-    /// pivot). Returns the chosen row; prefers `z0` among first-level ties.
-    fn lex_min(&self, rows: Vec<usize>, den: &Col<f64>, clamp: bool, tol: f64) -> usize {
-        let dmax = rows.iter().map(|&i| den[i]).fold(0.0, f64::max);
-        let xval = |i: usize| if clamp { self.xb[i].max(0.0) } else { self.xb[i] };
-        let theta = rows
-            .iter()
-            .map(|&i| xval(i) / den[i])
-            .fold(f64::INFINITY, f64::min);
-        let thr = tol * (amax(self.xb.as_slice()) + theta.abs() * dmax);
-        let fallback = rows[0];
-        let mut ties: Vec<usize> = rows
-            .into_iter()
-            .filter(|&i| xval(i) - theta * den[i] <= thr)
-            .collect();
-        if ties.is_empty() {
-            // Only with non-finite values (a blown-up tableau); the caller's final
-            // check reports it.
-            return fallback;
-        }
-        if let Some(&r) = ties.iter().find(|&&i| self.basis[i] == self.z0()) {
-            return r;
-        }
-        let mut k = 0;
-        while ties.len() > 1 && k < self.n {
-            let c = self.binv.col_as_slice(k);
-            let mu = ties.iter().map(|&i| c[i] / den[i]).fold(f64::INFINITY, f64::min);
-            let thr = tol * (amax(c) + mu.abs() * dmax);
-            let kept: Vec<usize> = ties
-                .iter()
-                .copied()
-                .filter(|&i| c[i] - mu * den[i] <= thr)
-                .collect();
-            if kept.is_empty() {
-                break;
-            }
-            ties = kept;
-            k += 1;
-        }
-        // Still tied (only possible through round-off): take the largest pivot.
-        ties.into_iter()
-            .max_by(|&a, &b| den[a].total_cmp(&den[b]))
-            .unwrap_or(fallback)
-    }
-
-    /// Ratio test for the entering column `col`; `None` means ray termination.
-    fn ratio_test(&self, col: &Col<f64>, tol: f64) -> Option<usize> {
-        let amax = amax(col.as_slice());
-        if !(amax > 0.0 && amax.is_finite()) {
-            return None;
-        }
-        let rows: Vec<usize> = (0..self.n).filter(|&i| col[i] > tol * amax).collect();
-        if rows.is_empty() {
-            return None;
-        }
-        Some(self.lex_min(rows, col, true, tol))
+/// `w = M z + q` into `w` (the product in the fixed order of [`crate::dense::mat_vec`]).
+fn m_z_plus_q_into(m: &Mat<f64>, z: &[f64], q: &[f64], w: &mut [f64]) {
+    mat_vec_into(m.as_ref(), z, w);
+    for (wi, qi) in w.iter_mut().zip(q) {
+        *wi += qi;
     }
 }
 
-/// `M z + q` (the product in the fixed order of [`mat_vec`]).
+/// `M z + q` (the product in the fixed order of [`crate::dense::mat_vec`]).
 fn m_z_plus_q(m: &Mat<f64>, z: &Col<f64>, q: &Col<f64>) -> Col<f64> {
-    let mz = mat_vec(m.as_ref(), z.as_slice());
-    Col::from_fn(q.nrows(), |i| mz[i] + q[i])
+    let mut w = Col::zeros(q.nrows());
+    m_z_plus_q_into(m, z.as_slice(), q.as_slice(), w.as_mut_slice());
+    w
 }
 
 fn finish(m: &Mat<f64>, q: &Col<f64>, status: LcpStatus, z: Col<f64>, pivots: usize) -> LcpSolution {
     let w = m_z_plus_q(m, &z, q);
-    let residual = check(m, q, &z, 0.0);
+    let residual = check_scaled(m, q.as_slice(), z.as_slice(), w.as_slice(), 0.0);
     LcpSolution {
         status,
         z,
@@ -437,44 +271,179 @@ fn finish(m: &Mat<f64>, q: &Col<f64>, status: LcpStatus, z: Col<f64>, pivots: us
 /// never loops: every exit is an [`LcpStatus`]. Invalid input (see [`validate`]) or
 /// invalid options give [`LcpStatus::CheckFailed`] with `residual = ∞`.
 pub fn lemke(m: &Mat<f64>, q: &Col<f64>, opts: &LemkeOptions) -> LcpSolution {
+    lemke_with(&mut LemkeWork::default(), m, q, opts)
+}
+
+/// Buffers of [`lemke`] kept between solves ([`lemke_with`]): the tableau, the scaled copy
+/// of the problem and an LU workspace, so a solver that calls Lemke at every event does
+/// not allocate them each time.
+#[derive(Debug)]
+pub struct LemkeWork {
+    binv: Mat<f64>,
+    basis: Vec<usize>,
+    xb: Vec<f64>,
+    col: Vec<f64>,
+    u: Vec<f64>,
+    row: Vec<f64>,
+    rows: Vec<usize>,
+    ties: Vec<usize>,
+    kept: Vec<usize>,
+    ms: Mat<f64>,
+    r: Vec<f64>,
+    c: Vec<f64>,
+    qs: Vec<f64>,
+    z: Vec<f64>,
+    w: Vec<f64>,
+    lu: LuWork,
+}
+
+impl Default for LemkeWork {
+    fn default() -> Self {
+        LemkeWork {
+            binv: Mat::zeros(0, 0),
+            basis: Vec::new(),
+            xb: Vec::new(),
+            col: Vec::new(),
+            u: Vec::new(),
+            row: Vec::new(),
+            rows: Vec::new(),
+            ties: Vec::new(),
+            kept: Vec::new(),
+            ms: Mat::zeros(0, 0),
+            r: Vec::new(),
+            c: Vec::new(),
+            qs: Vec::new(),
+            z: Vec::new(),
+            w: Vec::new(),
+            lu: LuWork::default(),
+        }
+    }
+}
+
+/// [`lemke`] on the buffers of `work` (same arithmetic, same result).
+pub fn lemke_with(work: &mut LemkeWork, m: &Mat<f64>, q: &Col<f64>, opts: &LemkeOptions) -> LcpSolution {
+    let out = lemke_into(work, m, q, opts);
+    LcpSolution {
+        status: out.status,
+        z: col(&work.z),
+        w: col(&work.w),
+        pivots: out.pivots,
+        residual: out.residual,
+    }
+}
+
+/// How [`lemke_into`] ended: the fields of [`LcpSolution`] other than `z` and `w`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LemkeOutcome {
+    /// How the solve ended.
+    pub status: LcpStatus,
+    /// Number of pivots performed.
+    pub pivots: usize,
+    /// [`check`] of `z`.
+    pub residual: f64,
+}
+
+impl LemkeWork {
+    /// `z` of the last [`lemke_into`].
+    pub fn z(&self) -> &[f64] {
+        &self.z
+    }
+
+    /// `w = M z + q` of the last [`lemke_into`].
+    pub fn w(&self) -> &[f64] {
+        &self.w
+    }
+}
+
+/// [`lemke`] without allocating its result: `z` and `w` are left in `work`
+/// ([`LemkeWork::z`], [`LemkeWork::w`]); same arithmetic, same values.
+pub fn lemke_into(work: &mut LemkeWork, m: &Mat<f64>, q: &Col<f64>, opts: &LemkeOptions) -> LemkeOutcome {
     let n = q.nrows();
+    work.z.clear();
+    work.z.resize(n, 0.0);
+    work.w.clear();
+    work.w.resize(n, 0.0);
     if validate(m, q).is_err() || opts.validate().is_err() {
-        return LcpSolution {
+        work.w.copy_from_slice(q.as_slice());
+        return LemkeOutcome {
             status: LcpStatus::CheckFailed,
-            z: Col::zeros(n),
-            w: q.clone(),
             pivots: 0,
             residual: f64::INFINITY,
         };
     }
     if q.iter().all(|&x| x >= 0.0) {
-        return finish(m, q, LcpStatus::Solved, Col::zeros(n), 0);
+        return finish_into(work, m, q.as_slice(), LcpStatus::Solved, 0);
     }
     // The tableau mixes w (units of q) and z (units of q / M) in one basis, and its ratio
     // and tie tests compare them: work on the equilibrated `LCP(R q / b, R M C)` (row and
     // column scalings R, C and b powers of two, so exact; z = b C z', same solutions), so
     // that the pivots depend neither on the units nor on badly scaled rows or columns.
-    let r = Col::from_fn(n, |i| {
+    let (mut r, mut c, mut qs) = (
+        std::mem::take(&mut work.r),
+        std::mem::take(&mut work.c),
+        std::mem::take(&mut work.qs),
+    );
+    r.clear();
+    r.extend((0..n).map(|i| {
         1.0 / pow2_near((0..n).fold(
             0.0,
             |a: f64, j| if m[(i, j)].abs() > a { m[(i, j)].abs() } else { a },
         ))
-    });
-    let c = Col::from_fn(n, |j| {
-        1.0 / pow2_near((0..n).map(|i| (r[i] * m[(i, j)]).abs()).fold(0.0, f64::max))
-    });
-    let qr = Col::from_fn(n, |i| q[i] * r[i]);
-    let b = pow2_near(amax(qr.as_slice()));
+    }));
+    c.clear();
+    c.extend((0..n).map(|j| {
+        1.0 / pow2_near(
+            m.col_as_slice(j)
+                .iter()
+                .zip(&r)
+                .map(|(v, ri)| (ri * v).abs())
+                .fold(0.0, f64::max),
+        )
+    }));
+    qs.clear();
+    qs.extend((0..n).map(|i| q[i] * r[i]));
+    let b = pow2_near(amax(&qs));
     // Scalings are exact powers of two, so "all are one" is an exact test.
     #[allow(clippy::float_cmp)]
     let unscaled = r.iter().chain(c.iter()).all(|&v| v == 1.0) && b == 1.0;
-    if unscaled {
-        return lemke_scaled(m, q, opts);
+    let out = if unscaled {
+        let (status, pivots) = lemke_scaled(work, m, q.as_slice(), opts);
+        finish_into(work, m, q.as_slice(), status, pivots)
+    } else {
+        let mut ms = std::mem::replace(&mut work.ms, Mat::zeros(0, 0));
+        ms.resize_with(n, n, |_, _| 0.0);
+        for j in 0..n {
+            for (i, v) in ms.col_as_slice_mut(j).iter_mut().enumerate() {
+                *v = r[i] * m[(i, j)] * c[j];
+            }
+        }
+        qs.iter_mut().for_each(|v| *v /= b);
+        let (status, pivots) = lemke_scaled(work, &ms, &qs, opts);
+        work.ms = ms;
+        for (zi, ci) in work.z.iter_mut().zip(&c) {
+            *zi = *zi * ci * b;
+        }
+        finish_into(work, m, q.as_slice(), status, pivots)
+    };
+    (work.r, work.c, work.qs) = (r, c, qs);
+    out
+}
+
+/// `w = M z + q` and the residual of `z = work.z` ([`finish`] on the buffers of `work`).
+fn finish_into(
+    work: &mut LemkeWork,
+    m: &Mat<f64>,
+    q: &[f64],
+    status: LcpStatus,
+    pivots: usize,
+) -> LemkeOutcome {
+    m_z_plus_q_into(m, &work.z, q, &mut work.w);
+    let residual = check_scaled(m, q, &work.z, &work.w, 0.0);
+    LemkeOutcome {
+        status,
+        pivots,
+        residual,
     }
-    let ms = Mat::from_fn(n, n, |i, j| r[i] * m[(i, j)] * c[j]);
-    let sol = lemke_scaled(&ms, &Col::from_fn(n, |i| qr[i] / b), opts);
-    let z = Col::from_fn(n, |i| sol.z[i] * c[i] * b);
-    finish(m, q, sol.status, z, sol.pivots)
 }
 
 /// The power of two nearest to `x > 0` (1 for zero or non-finite `x`), within the normal
@@ -485,69 +454,6 @@ fn pow2_near(x: f64) -> f64 {
     }
     let e = x.log2().round().clamp(-1000.0, 1000.0) as i32;
     2f64.powi(e)
-}
-
-/// [`lemke`] on data already scaled to O(1) (no validation, `q` not all ≥ 0).
-fn lemke_scaled(m: &Mat<f64>, q: &Col<f64>, opts: &LemkeOptions) -> LcpSolution {
-    let n = q.nrows();
-    let tol = opts.tol;
-    let cap = opts.pivot_cap(n);
-    let mut t = Tableau::new(m, q);
-    let z0 = t.z0();
-
-    // First pivot: z0 enters at the lexicographically most negative row of (q, I).
-    let ones = col_full(n, 1.0);
-    let r = t.lex_min((0..n).collect(), &ones, false, tol);
-    let mut leaving = t.basis[r];
-    let col = t.entering_column(z0);
-    t.pivot(r, z0, &col);
-    let mut pivots = 1;
-
-    loop {
-        let entering = t.complement(leaving);
-        if pivots >= cap {
-            let z = t.z_from(&t.xb);
-            return finish(m, q, LcpStatus::PivotLimit, z, pivots);
-        }
-        if pivots.is_multiple_of(REFACTOR_EVERY) {
-            t.refactor();
-        }
-        let col = t.entering_column(entering);
-        let Some(r) = t.ratio_test(&col, tol) else {
-            let z = t.z_from(&t.xb);
-            return finish(m, q, LcpStatus::RayTermination, z, pivots);
-        };
-        leaving = t.basis[r];
-        t.pivot(r, entering, &col);
-        pivots += 1;
-        if leaving == z0 {
-            break;
-        }
-    }
-
-    // Clean-up: candidates from the re-solved basis and from the tableau, each raw and
-    // clamped to z ≥ 0; keep the one with the smallest residual.
-    let mut best: Option<(f64, Col<f64>)> = None;
-    let mut sources = vec![t.z_from(&t.xb)];
-    if let Some(x) = t.resolve() {
-        sources.insert(0, t.z_from(&x));
-    }
-    for z in sources {
-        let clamped = z.map(|v| v.max(0.0));
-        for cand in [clamped, z] {
-            let r = check(m, q, &cand, 0.0);
-            if best.as_ref().is_none_or(|(rb, _)| r < *rb) {
-                best = Some((r, cand));
-            }
-        }
-    }
-    let (r, z) = best.expect("at least the tableau candidate exists");
-    let status = if r <= tol {
-        LcpStatus::Solved
-    } else {
-        LcpStatus::CheckFailed
-    };
-    finish(m, q, status, z, pivots)
 }
 
 /// Solve `LCP(q, M)` at one given complementary basis: `z` basic where `zbasic[i]`, `w`
@@ -646,6 +552,7 @@ pub fn enumerate(m: &Mat<f64>, q: &Col<f64>, tol: f64) -> Vec<Col<f64>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::dense::col_full;
 
     #[test]
     fn trivial_and_one_dimensional() {
