@@ -19,6 +19,7 @@ fn study_error(e: StudyError) -> PyErr {
 /// `highlights` and `info` (timings); the tables are in `out`. `compare_models=True` runs
 /// every point in both crack models (as the configuration's `compare_models = true`).
 #[pyfunction]
+#[allow(clippy::too_many_arguments)]
 #[pyo3(signature = (config, *, out = None, threads = None, shard = None, resume = false, area = None, compare_models = false))]
 pub fn study(
     py: Python<'_>,

@@ -20,7 +20,10 @@ from test_errors import as_keywords
 
 # Keys whose value depends on the machine (the available memory quoted by `method auto`,
 # the solver timings of the shakedown bounds).
-MACHINE = {"method_reason", "stats"}
+# Machine-dependent values: timings and memory, and the λ1 search's work counters (the
+# parallel search's pruning bound tightens as threads finish nodes, so how many node LPs
+# are solved or pruned depends on thread timing; λ1, its node and slip do not).
+MACHINE = {"method_reason", "stats", "pruned_a_priori", "pruned_dual", "lps_solved", "infeasible"}
 
 
 def assert_same(ours, theirs, where="result"):

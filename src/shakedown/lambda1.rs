@@ -41,7 +41,9 @@ pub struct Lambda1Bound {
     pub reason: Option<String>,
     /// Frictional nodes considered.
     pub frictional_nodes: usize,
-    /// Nodes excluded by the a-priori enclosure bound.
+    /// Nodes excluded by the a-priori enclosure bound. This and the next three are work
+    /// counters: on more than one thread they depend on thread timing (the pruning bound
+    /// tightens as threads finish nodes), as timings do; λ1, `node` and `slip` do not.
     pub pruned_a_priori: usize,
     /// Nodes excluded by the fixed-point dual bound.
     pub pruned_dual: usize,

@@ -13,6 +13,16 @@
 //!    the state `x` at the first vertex repeats to `tol × Fs/k` in the max norm and W is
 //!    no longer decaying (below), or `max_cycles` cycles ran.
 //!
+//! *Two-cycle repeat.* A method resolves a state only to its own
+//! [`Evolver::resolution`] × `Fs/k` (the exact solver decides event boundaries to
+//! `gap_tol`, default 1e-10). With `tol` below that, a steady cycle can end in either of
+//! two states closer than the resolution, alternately (seen on a 269-node system at
+//! `tol = 1e-12`: states 2.1e-12 Fs/k apart, W of successive cycles equal to 1e-13, for
+//! 2000 cycles). So the state also counts as repeating when it equals the state two
+//! cycles back to `tol × Fs/k` and the last two end states differ by less than the
+//! resolution. For `tol ≥` the resolution (the default `tol = 1e-9` of the exact
+//! method) this adds nothing to the first test.
+//!
 //! The scales are the problem's own ([`Scales`]): `Fs` is the largest external force on
 //! the program (start and vertices), `k` the stiffness scale of the [`Operator`]; every
 //! tolerance is relative to them, so any consistent units give the same W*, β, statuses
@@ -50,7 +60,8 @@ use serde::Serialize;
 /// The protocol, as recorded in outputs.
 pub const PROTOCOL: &str = "start at g=0 with v=v0, w=0 if admissible (else ramp s*F(g=0), s:0->1, from x=0); \
 then g:0->1; then cycles 1->-1->1 (or the path's vertices) until x at the first vertex repeats to tol*Fs/k \
-and W is not decaying; beta counts nodes whose slip variation or max opening in the last cycle exceeds \
+(or repeats to tol*Fs/k after two cycles whose states differ by less than the solver's resolution) and W is not \
+decaying; beta counts nodes whose slip variation or max opening in the last cycle exceeds \
 max(1e-6, 100 tol)*Fs/k";
 
 /// "W = 0" threshold relative to `Fs²/k`, where the force scale `Fs` is the largest
@@ -604,6 +615,7 @@ pub fn run_protocol(
         x.as_mut_slice()[..n].copy_from_slice(v0);
     }
     let mut events = 0usize;
+    let resolution = ev.resolution();
     let mut go = |x: &mut Col<f64>, leg: Leg, a: (f64, &Col<f64>), b: (f64, &Col<f64>)| {
         ev.begin_leg(leg);
         ev.segment(x, a.1, b.1, a.0, b.0, trace)
@@ -640,7 +652,11 @@ pub fn run_protocol(
     let ss_tol = scales.displacement(protocol.tol);
     let w_zero = scales.w_zero();
     let m = program.vertices.len();
+    // A state the solver resolves only to `resolution × Fs/k` may alternate between two
+    // end states closer than that (module doc): the two-cycle repeat.
+    let res_tol = scales.displacement(resolution).max(ss_tol);
     let mut prev = x.clone();
+    let mut prev2: Option<Col<f64>> = None;
     for _ in 0..protocol.max_cycles {
         let mut tally = SegmentReport::zeros(n);
         for k in 0..m {
@@ -669,10 +685,16 @@ pub fn run_protocol(
         res.slip_variation = tally.slip_variation;
         res.max_opening = tally.max_opening;
         let dx = (&x - &prev).amax();
+        let two_cycle = dx <= res_tol && prev2.as_ref().is_some_and(|p| (&x - p).amax() <= ss_tol);
+        match prev2.as_mut() {
+            Some(p) => p.copy_from(&prev),
+            None if res_tol > ss_tol => prev2 = Some(prev.clone()),
+            None => {}
+        }
         prev.copy_from(&x);
         let k = res.w_per_cycle.len();
         let decaying = k >= 2 && w > w_zero && w < 0.5 * res.w_per_cycle[k - 2];
-        if dx <= ss_tol && !decaying {
+        if (dx <= ss_tol || two_cycle) && !decaying {
             res.status = RunStatus::Converged;
             res.converged = true;
             break;

@@ -239,6 +239,14 @@ pub trait Evolver {
     /// it; the default ignores it).
     fn begin_leg(&mut self, _leg: Leg) {}
 
+    /// How finely the method resolves a state, relative to the displacement scale `Fs/k`
+    /// (the exact solver decides event boundaries to its `gap_tol`); 0 (the default) for a
+    /// method that claims none. The protocol driver accepts a two-cycle repeat whose cycles
+    /// differ by less than this (module doc of [`cycle`]).
+    fn resolution(&self) -> f64 {
+        0.0
+    }
+
     /// Move the external forces from `fa` (at coordinate `ga`) to `fb` (at `gb`) along a
     /// straight line, updating `x` in place, and report dissipation, per-node slip and openings.
     #[allow(clippy::too_many_arguments)]

@@ -37,6 +37,10 @@ impl Evolver for Interruptible<'_> {
         self.inner.begin_leg(leg);
     }
 
+    fn resolution(&self) -> f64 {
+        self.inner.resolution()
+    }
+
     fn segment(
         &mut self,
         x: &mut Col<f64>,

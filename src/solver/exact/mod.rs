@@ -377,6 +377,10 @@ impl<'a> Exact<'a> {
 }
 
 impl Evolver for Exact<'_> {
+    fn resolution(&self) -> f64 {
+        self.opts.gap_tol
+    }
+
     fn segment(
         &mut self,
         x: &mut Col<f64>,
