@@ -44,30 +44,8 @@ use crackdamp::solver::cycle::{CycleOptions, LoadProgram, run_cycles};
 use crackdamp::system::{Coupling, FrictionSystem};
 use std::f64::consts::PI;
 
-/// Gauss–Legendre nodes and weights on [−1, 1] (Newton on P_n from Chebyshev guesses).
-fn gauss_legendre(n: usize) -> Vec<(f64, f64)> {
-    (1..=n)
-        .map(|i| {
-            let mut x = (PI * (i as f64 - 0.25) / (n as f64 + 0.5)).cos();
-            let mut dp = 0.0;
-            for _ in 0..100 {
-                let (mut p0, mut p1) = (1.0, x);
-                for l in 1..n {
-                    let p2 = ((2 * l + 1) as f64 * x * p1 - l as f64 * p0) / (l + 1) as f64;
-                    p0 = p1;
-                    p1 = p2;
-                }
-                dp = n as f64 * (x * p1 - p0) / (x * x - 1.0);
-                let dx = p1 / dp;
-                x -= dx;
-                if dx.abs() < 1e-16 {
-                    break;
-                }
-            }
-            (x, 2.0 / ((1.0 - x * x) * dp * dp))
-        })
-        .collect()
-}
+mod common;
+use common::westergaard::gauss_legendre;
 
 /// `(σ_xy, σ_yy)` perturbation at `(x, y)` of an isolated crack on `[−1, 1]` under unit
 /// remote stress: `.0` for slip (mode II, τ = 1), `.1` for opening (mode I, σ = 1).

@@ -437,15 +437,12 @@ fn run_dense(a: &Args, cracks: Option<CrackSet>, method: CycleMethod, reason: Op
     }
     let mut compared_failed = false;
     if let Some(other) = &compared {
-        let (fo, g) = match selection.model {
-            CrackModel::FirstOrder => (&main, other),
-            CrackModel::Galerkin(_) => (other, &main),
-        };
-        let report = g
-            .crack_level
-            .as_ref()
-            .expect("the higher-order run has its report");
-        let cmp = ModelComparison::cycle(&fo.res, &g.res, report, main.w_star_factor, &selection.model);
+        let cmp = ModelComparison::cycle_of_runs(
+            &selection.model,
+            (&main.res, main.crack_level.as_ref()),
+            (&other.res, other.crack_level.as_ref()),
+            main.w_star_factor,
+        );
         compared_failed = !cmp.compared_guaranteed();
         main.out["compare_models"] = serde_json::to_value(&cmp).expect("serialisable");
     }

@@ -156,6 +156,27 @@ impl ModelComparison {
         }
     }
 
+    /// [`ModelComparison::cycle`] of the run of the selected model `primary` (`main`) and
+    /// the run of the other model (`other`), each with its crack-level report when it is
+    /// the higher-order model's (`None` for the first-order run): the pair is put in
+    /// (first-order, higher-order) order here, so callers need not.
+    ///
+    /// # Panics
+    /// If the higher-order run of the pair has no report (a caller's bug).
+    pub fn cycle_of_runs(
+        primary: &CrackModel,
+        main: (&CycleResult, Option<&CrackLevelCycle>),
+        other: (&CycleResult, Option<&CrackLevelCycle>),
+        w_star_factor: Option<f64>,
+    ) -> Self {
+        let (fo, g) = match primary {
+            CrackModel::FirstOrder => (main, other),
+            CrackModel::Galerkin(_) => (other, main),
+        };
+        let report = g.1.expect("the higher-order run has its crack-level report");
+        Self::cycle(fo.0, g.0, report, w_star_factor, primary)
+    }
+
     /// W, W* and β of a cycle run on both models: `first_order` on the first-order system,
     /// `galerkin` on the higher-order node system with its crack-level report `report`
     /// (β at crack level); `w_star_factor` is `W*/W` of the crack set (None for none).

@@ -24,7 +24,9 @@ use super::config::ModelName;
 use super::plan::Plan;
 use super::point::PointRecord;
 use super::summary::{PointSummary, empirical_bounds, lambda_series, ratio};
-use super::tables::{FitRow, csv_text, fit_rows, num, opt, representative_w};
+use super::tables::{
+    FitRow, POINT_ID_COLUMNS, csv_text, fit_rows, num, opt, point_id_values, representative_w,
+};
 use crate::galerkin::relative_difference;
 use std::collections::BTreeMap;
 
@@ -133,25 +135,17 @@ fn point_values(plan: &Plan, r: &PointRecord) -> [Option<f64>; 6] {
 /// `compare.csv` (module doc).
 pub fn compare_table(plan: &Plan, records: &[PointRecord], views: &ModelViews) -> String {
     let quantities = ["W", "W_min", "W_max", "W_star", "beta", "ratio"];
-    let mut header: Vec<String> = [
-        "index",
-        "population",
-        "realisation",
-        "interaction_target",
-        "interaction",
-        "load",
-        "friction",
-        "lambda",
-        "ensemble",
-        "starts_requested",
-        "nodes_first_order",
-        "nodes_galerkin",
-        "converged_first_order",
-        "converged_galerkin",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
+    let mut header: Vec<String> = POINT_ID_COLUMNS
+        .iter()
+        .chain(&[
+            "starts_requested",
+            "nodes_first_order",
+            "nodes_galerkin",
+            "converged_first_order",
+            "converged_galerkin",
+        ])
+        .map(|s| s.to_string())
+        .collect();
     header.extend(triple_header(&quantities));
     header.extend(["error_first_order".to_string(), "error_galerkin".to_string()]);
     let rows: Vec<Vec<String>> = views
@@ -173,22 +167,14 @@ pub fn compare_table(plan: &Plan, records: &[PointRecord], views: &ModelViews) -
                     .or(raw.nodes),
             };
             let (sf, sg) = (PointSummary::of(plan, fo), PointSummary::of(plan, ga));
-            let mut row = vec![
-                fo.index.to_string(),
-                real.population.to_string(),
-                real.realisation.to_string(),
-                opt(real.interaction_target),
-                num(real.interaction),
-                g.load.to_string(),
-                num(g.friction),
-                num(fo.lambda),
-                fo.ensemble.to_string(),
+            let mut row = point_id_values(plan, fo);
+            row.extend([
                 sf.requested.to_string(),
                 nodes(ModelName::FirstOrder).map_or(String::new(), |n| n.to_string()),
                 nodes(ModelName::Galerkin).map_or(String::new(), |n| n.to_string()),
                 sf.converged.to_string(),
                 sg.converged.to_string(),
-            ];
+            ]);
             let (vf, vg) = (point_values(plan, fo), point_values(plan, ga));
             for (a, b) in vf.iter().zip(&vg) {
                 row.extend(triple(*a, *b));

@@ -68,18 +68,40 @@ pub fn representative_w(rec: &PointRecord) -> Option<f64> {
         .and_then(|s| s.w)
 }
 
+/// The columns that identify a point, first in `points.csv` and `compare.csv`.
+pub(crate) const POINT_ID_COLUMNS: [&str; 9] = [
+    "index",
+    "population",
+    "realisation",
+    "interaction_target",
+    "interaction",
+    "load",
+    "friction",
+    "lambda",
+    "ensemble",
+];
+
+/// The values of [`POINT_ID_COLUMNS`] for record `r`.
+pub(crate) fn point_id_values(plan: &Plan, r: &PointRecord) -> Vec<String> {
+    let g = &plan.groups[r.group];
+    let real = plan.realisation_of(g);
+    vec![
+        r.index.to_string(),
+        real.population.to_string(),
+        real.realisation.to_string(),
+        opt(real.interaction_target),
+        num(real.interaction),
+        g.load.to_string(),
+        num(g.friction),
+        num(r.lambda),
+        r.ensemble.to_string(),
+    ]
+}
+
 /// `points.csv`: one row per point (`sums` are the records' summaries, in order).
 pub fn points_table(plan: &Plan, records: &[PointRecord], sums: &[PointSummary]) -> String {
-    let header = [
-        "index",
-        "population",
-        "realisation",
-        "interaction_target",
-        "interaction",
-        "load",
-        "friction",
-        "lambda",
-        "ensemble",
+    let mut header: Vec<&str> = POINT_ID_COLUMNS.to_vec();
+    header.extend([
         "starts_requested",
         "starts_run",
         "converged",
@@ -109,7 +131,7 @@ pub fn points_table(plan: &Plan, records: &[PointRecord], sums: &[PointSummary])
         "eta_uncoupled",
         "setup_error",
         "init_error",
-    ];
+    ]);
     let rows: Vec<Vec<String>> = records
         .iter()
         .zip(sums)
@@ -124,16 +146,8 @@ pub fn points_table(plan: &Plan, records: &[PointRecord], sums: &[PointSummary])
                 .map(|a| a * peak_density(&plan.material, &load.oscillation_vertices(), r.lambda, load.p0));
             let per_area = |w: Option<f64>| w.zip(real.area).map(|(w, a)| w / a);
             let eta = |w: Option<f64>| w.zip(u_peak).and_then(|(w, u)| loss_factor(w, u));
-            vec![
-                r.index.to_string(),
-                real.population.to_string(),
-                real.realisation.to_string(),
-                opt(real.interaction_target),
-                num(real.interaction),
-                g.load.to_string(),
-                num(g.friction),
-                num(r.lambda),
-                r.ensemble.to_string(),
+            let mut row = point_id_values(plan, r);
+            row.extend([
                 s.requested.to_string(),
                 s.starts.to_string(),
                 s.converged.to_string(),
@@ -163,7 +177,8 @@ pub fn points_table(plan: &Plan, records: &[PointRecord], sums: &[PointSummary])
                 opt(eta(r.w_uncoupled)),
                 r.setup_error.clone().unwrap_or_default(),
                 r.init_error.clone().unwrap_or_default(),
-            ]
+            ]);
+            row
         })
         .collect();
     csv_text(&header, &rows)

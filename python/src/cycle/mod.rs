@@ -314,15 +314,12 @@ fn run_selection(
     };
     let mut main = run_model(py, a, ci, coupling, sel.model, method, a.trace)?;
     if let Some(other) = &compared {
-        let (fo, g) = match sel.model {
-            CrackModel::FirstOrder => (&main, other),
-            CrackModel::Galerkin(_) => (other, &main),
-        };
-        let report = g
-            .crack_level
-            .as_ref()
-            .expect("the higher-order run has its report");
-        let cmp = ModelComparison::cycle(&fo.res, &g.res, report, main.w_star_factor, &sel.model);
+        let cmp = ModelComparison::cycle_of_runs(
+            &sel.model,
+            (&main.res, main.crack_level.as_ref()),
+            (&other.res, other.crack_level.as_ref()),
+            main.w_star_factor,
+        );
         main.compare_models = Some(cmp);
     }
     Ok(main)
