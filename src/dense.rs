@@ -269,6 +269,76 @@ impl Default for LuWork {
     }
 }
 
+/// Reused buffers for the positive-definiteness test of small symmetric matrices by faer's
+/// in-place Cholesky (the kernel and default regularisation of `faer::Llt::new`, so the
+/// same decision), without an allocation per test.
+pub struct LltWork {
+    l: Mat<f64>,
+    mem: faer::dyn_stack::MemBuffer,
+    mem_len: usize,
+}
+
+impl std::fmt::Debug for LltWork {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("LltWork")
+            .field("capacity", &self.l.nrows())
+            .finish()
+    }
+}
+
+impl Default for LltWork {
+    fn default() -> Self {
+        LltWork {
+            l: Mat::zeros(0, 0),
+            mem: faer::dyn_stack::MemBuffer::new(faer::dyn_stack::StackReq::EMPTY),
+            mem_len: 0,
+        }
+    }
+}
+
+impl LltWork {
+    /// True if the `k×k` symmetric matrix whose lower triangle is `A_ij = a(i, j)`
+    /// (`i ≥ j`) has a Cholesky factor `L Lᵀ` (faer's LLᵀ succeeds).
+    pub fn is_positive_definite(&mut self, k: usize, a: impl Fn(usize, usize) -> f64) -> bool {
+        use faer::dyn_stack::{MemStack, StackReq};
+        use faer::linalg::cholesky::llt::factor::{cholesky_in_place, cholesky_in_place_scratch};
+        self.l.resize_with(k, k, |_, _| 0.0);
+        for j in 0..k {
+            for (i, v) in self.l.col_as_slice_mut(j).iter_mut().enumerate() {
+                *v = if i >= j { a(i, j) } else { 0.0 };
+            }
+        }
+        let par = lu_parallelism(k);
+        let req: StackReq = cholesky_in_place_scratch::<f64>(k, par, Default::default());
+        if req.size_bytes() > self.mem_len {
+            self.mem = faer::dyn_stack::MemBuffer::new(req);
+            self.mem_len = req.size_bytes();
+        }
+        cholesky_in_place(
+            self.l.as_mut(),
+            Default::default(),
+            par,
+            MemStack::new(&mut self.mem),
+            Default::default(),
+        )
+        .is_ok()
+    }
+}
+
+/// Below this order an LU runs on the calling thread: the exact solver factors many tiny
+/// matrices (Schur complements of 1–4 rows, rate blocks), where handing work to the rayon
+/// pool costs more than the factorisation (measured: 25 % of a 10-crack steady cycle).
+const LU_PARALLEL_MIN: usize = 192;
+
+/// faer's global parallelism for an LU of order `k` ≥ [`LU_PARALLEL_MIN`], sequential below.
+fn lu_parallelism(k: usize) -> faer::Par {
+    if k >= LU_PARALLEL_MIN {
+        faer::get_global_parallelism()
+    } else {
+        faer::Par::Seq
+    }
+}
+
 impl LuWork {
     /// Factor the `k×k` matrix `A_ij = a(i, j)` in place (faer's `lu_in_place`) with scratch
     /// for `rhs_cols` right-hand sides or an inverse; `false` when a pivot is NaN or
@@ -282,7 +352,7 @@ impl LuWork {
                 *v = a(i, j);
             }
         }
-        let par = faer::get_global_parallelism();
+        let par = lu_parallelism(k);
         let req = StackReq::any_of(&[
             factor::lu_in_place_scratch::<usize, f64>(k, k, par, Default::default()),
             solve::solve_in_place_scratch::<usize, f64>(k, 1, par),
@@ -328,7 +398,7 @@ impl LuWork {
         if !self.factor(k, a, min_pivot) {
             return None;
         }
-        let par = faer::get_global_parallelism();
+        let par = lu_parallelism(k);
         // SAFETY: `fwd` and `bwd` are the inverse permutations written by `lu_in_place`.
         let perm = unsafe { faer::perm::PermRef::new_unchecked(&self.fwd, &self.bwd, k) };
         faer::linalg::lu::partial_pivoting::solve::solve_in_place_with_conj(
@@ -368,7 +438,7 @@ impl LuWork {
         if !self.factor(k, a, min_pivot) {
             return None;
         }
-        let par = faer::get_global_parallelism();
+        let par = lu_parallelism(k);
         // SAFETY: `fwd` and `bwd` are the inverse permutations written by `lu_in_place`.
         let perm = unsafe { faer::perm::PermRef::new_unchecked(&self.fwd, &self.bwd, k) };
         faer::linalg::lu::partial_pivoting::inverse::inverse(

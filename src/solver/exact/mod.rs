@@ -141,6 +141,8 @@ pub struct Exact<'a> {
     buf: rate::Buffers,
     lemke_work: crate::lcp::LemkeWork,
     modes_lu: crate::dense::LuWork,
+    /// Buffers of the positive-definiteness test of rate blocks.
+    llt_work: crate::dense::LltWork,
 }
 
 impl<'a> Exact<'a> {
@@ -166,6 +168,7 @@ impl<'a> Exact<'a> {
             buf: rate::Buffers::default(),
             lemke_work: crate::lcp::LemkeWork::default(),
             modes_lu: crate::dense::LuWork::default(),
+            llt_work: crate::dense::LltWork::default(),
         }
     }
 

@@ -458,15 +458,21 @@ impl Exact<'_> {
             {
                 continue;
             }
-            let ms = Mat::from_fn(sub.len(), sub.len(), |i, j| {
+            if self.llt_work.is_positive_definite(sub.len(), |i, j| {
                 (mm[(sub[i], sub[j])] + mm[(sub[j], sub[i])]) * 0.5
-            });
-            let mb = Mat::from_fn(sub.len(), sub.len(), |i, j| mm[(sub[i], sub[j])]);
-            if ms.llt(faer::Side::Lower).is_ok() || scaled_dominance(&mb) {
+            }) {
                 continue;
             }
-            let sols = enumerate_modes(mm, q, shear, &block, self.opts.enumerate_max, &mut self.modes_lu)
-                .or_else(|| enumerate_apex_modes(mm, q, shear, &block, self.opts.enumerate_max));
+            // Enumerable blocks are decided by enumeration (cheap at their size); larger ones
+            // by scaled diagonal dominance, then by enumerating their apex modes only.
+            let mut sols = enumerate_modes(mm, q, shear, &block, self.opts.enumerate_max, &mut self.modes_lu);
+            if sols.is_none() {
+                let mb = Mat::from_fn(sub.len(), sub.len(), |i, j| mm[(sub[i], sub[j])]);
+                if scaled_dominance(&mb) {
+                    continue;
+                }
+                sols = enumerate_apex_modes(mm, q, shear, &block, self.opts.enumerate_max);
+            }
             match sols {
                 Some(sols) => {
                     for zb in sols {
