@@ -25,7 +25,7 @@ use super::plan::Plan;
 use super::point::PointRecord;
 use super::summary::{PointSummary, empirical_bounds, lambda_series, ratio};
 use super::tables::{
-    FitRow, POINT_ID_COLUMNS, csv_text, fit_rows, num, opt, point_id_values, representative_w,
+    FitRow, POINT_ID_COLUMNS, csv_text, fit_rows, num, opt, point_id_values, representative_w, w_star_scales,
 };
 use crate::galerkin::relative_difference;
 use std::collections::BTreeMap;
@@ -109,13 +109,7 @@ fn triple(first: Option<f64>, converged: Option<f64>) -> [String; 3] {
 /// W*, β (first start), W/W_uncoupled.
 fn point_values(plan: &Plan, r: &PointRecord) -> [Option<f64>; 6] {
     let s = PointSummary::of(plan, r);
-    let g = &plan.groups[r.group];
-    let abar = plan
-        .realisation_of(g)
-        .cracks
-        .as_ref()
-        .map_or(f64::NAN, |c| c.mean_a());
-    let p0 = plan.config.load[g.load].p0;
+    let (abar, p0) = w_star_scales(plan, r);
     let w = representative_w(r);
     let beta = r
         .starts

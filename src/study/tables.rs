@@ -68,6 +68,18 @@ pub fn representative_w(rec: &PointRecord) -> Option<f64> {
         .and_then(|s| s.w)
 }
 
+/// The mean half-length ā of a record's realisation (NaN without cracks) and its load's
+/// p0: the scales of W* = W μ / ((κ+1) p0² ā²).
+pub(crate) fn w_star_scales(plan: &Plan, r: &PointRecord) -> (f64, f64) {
+    let g = &plan.groups[r.group];
+    let abar = plan
+        .realisation_of(g)
+        .cracks
+        .as_ref()
+        .map_or(f64::NAN, |c| c.mean_a());
+    (abar, plan.config.load[g.load].p0)
+}
+
 /// The columns that identify a point, first in `points.csv` and `compare.csv`.
 pub(crate) const POINT_ID_COLUMNS: [&str; 9] = [
     "index",
@@ -202,13 +214,7 @@ pub fn starts_table(plan: &Plan, records: &[PointRecord]) -> String {
     ];
     let mut rows = Vec::new();
     for r in records {
-        let g = &plan.groups[r.group];
-        let abar = plan
-            .realisation_of(g)
-            .cracks
-            .as_ref()
-            .map_or(f64::NAN, |c| c.mean_a());
-        let p0 = plan.config.load[g.load].p0;
+        let (abar, p0) = w_star_scales(plan, r);
         for s in &r.starts {
             rows.push(vec![
                 r.index.to_string(),
