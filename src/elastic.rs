@@ -119,8 +119,8 @@ pub enum OpenCracksError {
 /// The first-order elastic solver, open or closed frictionless faces ([`Faces`]):
 /// factorises K (open) or its slip block (closed) once, solves for many stresses.
 pub struct OpenCracks<'a> {
-    set: &'a CrackSet,
-    k: f64,
+    pub(crate) set: &'a CrackSet,
+    pub(crate) k: f64,
     faces: Faces,
     /// The power-of-two length unit of the factorised K (module doc).
     unit: f64,
@@ -312,20 +312,6 @@ impl<'a> OpenCracks<'a> {
             out[2][col] = e[2];
         }
         out
-    }
-}
-
-impl OpenCracks<'_> {
-    /// The first-order model's average-traction estimate of the stress intensity factors
-    /// per crack, from mean jumps `v`, `w` ([`crate::galerkin::sif`] with the mode-1
-    /// amplitudes only: `K ≈ (k c_1/(2a)) √(πa)`).
-    pub fn sif_estimate(&self, v: &[f64], w: &[f64]) -> Vec<crate::galerkin::Sif> {
-        self.set
-            .cracks()
-            .iter()
-            .enumerate()
-            .map(|(j, c)| crate::galerkin::sif(c, self.k, &v[j..j + 1], &w[j..j + 1]))
-            .collect()
     }
 }
 

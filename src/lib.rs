@@ -21,7 +21,9 @@
 //!   [`uncoupled::UncoupledResult`], [`ensemble::EnsembleStats`].
 //! - **Beyond first order**: [`galerkin`], a converging model with modes per crack and
 //!   friction at points, producing a [`system::FrictionSystem`] with `Σ M_j` nodes that
-//!   every solver above runs unchanged.
+//!   every solver above runs unchanged; [`models`] runs both models side by side (the
+//!   model selection, the first-order model's error on each result, elastic and shakedown
+//!   results of either model).
 //! - **Around them**: [`population`] (random crack sets, Eq. 42), [`solver::init`]
 //!   (admissible initial slips by hit-and-run), [`plot`] (figures).
 //!
@@ -93,6 +95,7 @@ pub mod large_n;
 pub mod lcp;
 pub mod loading;
 pub mod material;
+pub mod models;
 pub mod numerics;
 pub mod plot;
 pub mod population;

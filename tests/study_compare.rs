@@ -4,7 +4,7 @@
 //! merge into the tables of a single run, and the fig5/fig6 presets carry the converged
 //! curves.
 
-use crackdamp::galerkin::relative_difference;
+use crackdamp::models::relative_difference;
 use crackdamp::study::config::{ModelName, StudyConfig};
 use crackdamp::study::reproduce::{PaperFigure, preset};
 use crackdamp::study::run::{RunOptions, Shard};
@@ -72,7 +72,7 @@ fn pair_study(dir: &Path, modes: &str) -> StudyConfig {
 /// --model galerkin --modes 4 --compare-models --json` on the same crack file and load:
 /// the same computation, so W (both models), β and the cycle and event counts agree bit
 /// for bit, and so does the relative difference of `compare.csv`, recomputed here with
-/// `galerkin::relative_difference` from the table's own first-order and converged values
+/// `models::relative_difference` from the table's own first-order and converged values
 /// (which read back exactly: the tables print round-trip floats). W* and the ratio's
 /// relative differences are recomputed the same way. The compared record equals the
 /// record of a `model = "galerkin"` study of the same configuration (timing aside).

@@ -7,11 +7,9 @@ use crate::errors::{OrPy, check_positive, error, input_error, invalid};
 use crate::model::{ModesArg, no_compare, selection_from};
 use crate::record::Record;
 use crackdamp::elastic::{MatrixKind, OpenCracksError};
-use crackdamp::galerkin::{
-    CrackModel, ElasticReport, ElasticSettings, Faces, choose_layout, mode_stiffness_for,
-    nodes::node_stiffness,
-};
+use crackdamp::galerkin::{CrackModel, Faces, choose_layout, mode_stiffness_for, nodes::node_stiffness};
 use crackdamp::influence::{stiffness_raw_checked, symmetric_part};
+use crackdamp::models::{ElasticReport, ElasticSettings};
 use crackdamp::system::Coupling;
 use numpy::PyArray2;
 use pyo3::prelude::*;

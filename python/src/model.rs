@@ -3,7 +3,8 @@
 //! the library's [`ModelSelection`].
 
 use crate::errors::{OrPy, error, invalid};
-use crackdamp::galerkin::{CrackModel, GalerkinOptions, ModeChoice, ModelSelection, parse_modes};
+use crackdamp::galerkin::{CrackModel, GalerkinOptions, ModeChoice};
+use crackdamp::models::{ModelSelection, parse_modes};
 use pyo3::prelude::*;
 
 /// The default of `modes` (the CLI's `--modes auto`).

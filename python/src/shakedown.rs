@@ -10,10 +10,8 @@ use crate::model::{ModesArg, selection_from};
 use crate::record::Record;
 use crate::system::{PySystem, coupling_from};
 use crackdamp::error::InputError;
-use crackdamp::shakedown::{
-    BoundsProblem, CrackBoundsProblem, CrackModelBounds, ModelChoice, StiffnessSettings, bounds,
-    crack_model_bounds, verify_checks,
-};
+use crackdamp::models::{CrackBoundsProblem, CrackModelBounds, StiffnessSettings, crack_model_bounds};
+use crackdamp::shakedown::{BoundsProblem, ModelChoice, bounds, verify_checks};
 use crackdamp::solver::auto::BoundsModel;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;

@@ -7,13 +7,12 @@ use super::{
 };
 use super::{CouplingArg, ModelArgs};
 use crackdamp::error::InputError;
-use crackdamp::galerkin::{
-    CrackLevelCycle, CrackModel, GalerkinOptions, GalerkinSystem, ModelComparison, choose_layout,
-};
+use crackdamp::galerkin::{CrackLevelCycle, CrackModel, GalerkinOptions, GalerkinSystem, choose_layout};
 use crackdamp::geometry::CrackSet;
 use crackdamp::large_n::{LargeOptions, LargeSettings, run_large_case};
 use crackdamp::loading::{LoadCase, Stress};
 use crackdamp::material::Material;
+use crackdamp::models::ModelComparison;
 use crackdamp::solver::auto::{CycleInput, CycleMethod, available_bytes, resolve_cycle_method};
 use crackdamp::solver::cycle::{
     CycleOptions, CycleResult, LoadProgram, Method, PROTOCOL, Scales, StressPath, run_cycles,

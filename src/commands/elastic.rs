@@ -6,8 +6,9 @@ use super::{
     CliError, CmdResult, MaterialArgs, ModelArgs, check_scalar, flag_error, print_json, read_cracks, stress,
 };
 use crackdamp::elastic::{MatrixKind, OpenCracksError};
-use crackdamp::galerkin::{CrackModel, ElasticReport, ElasticSettings, Faces};
+use crackdamp::galerkin::{CrackModel, Faces};
 use crackdamp::geometry::CrackSet;
+use crackdamp::models::{ElasticReport, ElasticSettings};
 use serde_json::Value;
 use std::path::PathBuf;
 use std::process::ExitCode;

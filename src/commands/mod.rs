@@ -449,8 +449,8 @@ impl ModelArgs {
     }
 
     /// The model reported, the compared one, and the higher-order settings (validated).
-    pub fn selection(&self) -> Result<crackdamp::galerkin::ModelSelection, CliError> {
-        Ok(crackdamp::galerkin::ModelSelection {
+    pub fn selection(&self) -> Result<crackdamp::models::ModelSelection, CliError> {
+        Ok(crackdamp::models::ModelSelection {
             model: self.model()?,
             galerkin: self.galerkin_options()?,
             compare_models: self.compare_models,
@@ -476,7 +476,7 @@ impl ModelArgs {
     /// also for `--compare-models` with `--model first-order`).
     pub fn galerkin_options(&self) -> Result<crackdamp::galerkin::GalerkinOptions, CliError> {
         use crackdamp::galerkin::GalerkinOptions;
-        let modes = crackdamp::galerkin::parse_modes(&self.modes, self.mode_tol).ok_or_else(|| {
+        let modes = crackdamp::models::parse_modes(&self.modes, self.mode_tol).ok_or_else(|| {
             CliError::input(format!(
                 "--modes: expected a whole number ≥ 1 or `auto`, got `{}`",
                 self.modes

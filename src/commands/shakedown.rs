@@ -10,9 +10,9 @@ use super::{
 use super::{CouplingArg, ModelArgs};
 use crackdamp::error::InputError;
 use crackdamp::loading::LoadCase;
+use crackdamp::models::{CrackBoundsProblem, CrackModelBounds, StiffnessSettings, crack_model_bounds};
 use crackdamp::shakedown::{
-    BoundsProblem, CrackBoundsProblem, CrackModelBounds, ModelChoice, ShakedownBounds, ShakedownStatus,
-    StiffnessSettings, bounds, crack_model_bounds, verify_checks,
+    BoundsProblem, ModelChoice, ShakedownBounds, ShakedownStatus, bounds, verify_checks,
 };
 use crackdamp::solver::auto::BoundsModel;
 use crackdamp::system::FrictionSystem;

@@ -291,3 +291,17 @@ impl<'a> FirstOrderElastic<'a> {
         &self.0
     }
 }
+
+impl crate::elastic::OpenCracks<'_> {
+    /// The first-order model's average-traction estimate of the stress intensity factors
+    /// per crack, from mean jumps `v`, `w` ([`sif`] with the mode-1
+    /// amplitudes only: `K ≈ (k c_1/(2a)) √(πa)`).
+    pub fn sif_estimate(&self, v: &[f64], w: &[f64]) -> Vec<Sif> {
+        self.set
+            .cracks()
+            .iter()
+            .enumerate()
+            .map(|(j, c)| sif(c, self.k, &v[j..j + 1], &w[j..j + 1]))
+            .collect()
+    }
+}

@@ -21,7 +21,6 @@
 
 mod auto;
 pub mod basis;
-mod compare;
 mod elastic;
 pub mod kernel;
 mod layout;
@@ -32,7 +31,6 @@ mod stiffness;
 mod system;
 
 pub use auto::*;
-pub use compare::*;
 pub use elastic::*;
 pub use layout::*;
 pub use options::*;

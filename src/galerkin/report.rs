@@ -25,9 +25,6 @@
 //! the keys of a first-order run, the node values under `per_node`. The elastic solve's
 //! report of either model is [`ElasticReport`].
 
-mod elastic_report;
-pub use elastic_report::*;
-
 use super::{GalerkinSystem, ModeChoice, Projection};
 use crate::solver::cycle::{CycleResult, LoadProgram};
 use crate::solver::exact::{Exact, ExactOptions};

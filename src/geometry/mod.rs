@@ -301,7 +301,7 @@ impl CrackSet {
     }
 
     /// [`CrackSet::to_csv`] written to `out`, the same bytes: rows are formatted in
-    /// chunks of [`CSV_CHUNK`] on all threads and written in order, so memory is a few
+    /// chunks of `CSV_CHUNK` on all threads and written in order, so memory is a few
     /// chunks of text instead of the whole file.
     pub fn write_csv_to<W: std::io::Write>(&self, out: &mut W, comments: &[String]) -> std::io::Result<()> {
         use rayon::prelude::*;

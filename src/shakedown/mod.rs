@@ -175,7 +175,6 @@ use std::time::Instant;
 
 mod bounds;
 mod clarabel;
-mod crack_models;
 mod crash;
 mod enclosure;
 mod ipm;
@@ -194,7 +193,6 @@ mod tests;
 mod verify;
 
 pub use bounds::*;
-pub use crack_models::*;
 pub use enclosure::*;
 pub use lambda1::*;
 pub use lambda2::*;

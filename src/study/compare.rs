@@ -27,7 +27,7 @@ use super::summary::{PointSummary, empirical_bounds, lambda_series, ratio};
 use super::tables::{
     FitRow, POINT_ID_COLUMNS, csv_text, fit_rows, num, opt, point_id_values, representative_w, w_star_scales,
 };
-use crate::galerkin::relative_difference;
+use crate::models::relative_difference;
 use std::collections::BTreeMap;
 
 /// The records of a comparing study, once per model.

@@ -280,10 +280,10 @@ fn highlights(plan: &Plan, records: &[PointRecord]) -> serde_json::Value {
 
 /// The other model's headline numbers beside the study's own (`highlights.compare`): per
 /// system λ1, λ2 and W/W_uncoupled at the largest λ, per family the I² fit `c`, each as
-/// `{first_order, galerkin, rel_diff}` ([`crate::galerkin::relative_difference`]).
+/// `{first_order, galerkin, rel_diff}` ([`crate::models::relative_difference`]).
 fn add_compare_highlights(h: &mut serde_json::Value, plan: &Plan, views: &ModelViews) {
     use super::config::ModelName;
-    use crate::galerkin::relative_difference;
+    use crate::models::relative_difference;
     let triple = |f: Option<f64>, g: Option<f64>| json!({"first_order": f, "galerkin": g, "rel_diff": relative_difference(f, g)});
     let hf = highlights(plan, &views.first_order);
     let hg = highlights(plan, &views.galerkin);

@@ -13,13 +13,12 @@ use crate::cracks::{PyLoadCase, PyMaterial, case_from, cracks_from, material_fro
 use crate::errors::{OrPy, error, invalid};
 use crate::model::{ModesArg, selection_from};
 use crate::system::{PySystem, coupling_from};
-use crackdamp::galerkin::{
-    CrackLevelCycle, CrackModel, GalerkinSystem, ModeChoice, ModelComparison, ModelSelection, choose_layout,
-};
+use crackdamp::galerkin::{CrackLevelCycle, CrackModel, GalerkinSystem, ModeChoice, choose_layout};
 use crackdamp::geometry::CrackSet;
 use crackdamp::large_n::{LargeOptions, LargeSettings, run_large_case};
 use crackdamp::loading::{LoadCase, Stress};
 use crackdamp::material::Material;
+use crackdamp::models::{ModelComparison, ModelSelection};
 use crackdamp::solver::auto::{CycleInput, CycleMethod, available_bytes, resolve_cycle_method};
 use crackdamp::solver::cycle::{CycleOptions, CycleResult, LoadProgram, Method, Scales, StressPath};
 use crackdamp::solver::init::{SlipSampler, read_initial_slips};

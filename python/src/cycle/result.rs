@@ -1,7 +1,8 @@
 //! `CycleResult`: the result object of `cycle`, its fields as attributes.
 
 use crate::convert::{json_to_py, slice_to_py, trace_to_py};
-use crackdamp::galerkin::{CrackLevelCycle, ModelComparison};
+use crackdamp::galerkin::CrackLevelCycle;
+use crackdamp::models::ModelComparison;
 use crackdamp::solver::TraceRow;
 use crackdamp::solver::cycle::{CycleResult, PROTOCOL};
 use numpy::PyArray1;

@@ -63,7 +63,7 @@ pub struct StudyConfig {
     /// (the higher-order model with `modes`, `mode_tol`; [`super::point::ComparedRun`]).
     /// The tables, the summary and the figures then carry the first-order value, the
     /// converged value and their relative difference
-    /// ([`crate::galerkin::relative_difference`]). Default `false`.
+    /// ([`crate::models::relative_difference`]). Default `false`.
     #[serde(default, skip_serializing_if = "is_false")]
     pub compare_models: bool,
     /// Material. Default μ = 1, ν = 0.25, plane strain.

@@ -6,8 +6,8 @@
 //! | `w_lambda` | `w_lambda` | W* against λ: △ min and ○ max over the starts with the band between, the uncoupled Eq. (44) curve, λ1, λ2 (Fig. 3a) |
 //! | `zoom` | `w_lambda_zoom` | the same on `[λ1, λ2]` widened by the refine margin (Fig. 3c) |
 //! | `beta` | `beta_lambda` | β min/max against λ, and the uncoupled fraction of active cracks (Fig. 3b) |
-//! | `ratio_lambda` | `ratio_lambda` | W/W_uncoupled against λ per realisation; (b) against log₁₀ λ (Fig. 6); with `compare_models` both models and (c) the first-order error ([`ratios`]) |
-//! | `ratio_interaction` | `ratio_interaction` | W/W_uncoupled against I per realisation with `1 + c I²`; (b) its spread (Fig. 5); with `compare_models` (a) first-order, (b) converged, (c) spread of both, (d) the first-order error ([`ratios`]) |
+//! | `ratio_lambda` | `ratio_lambda` | W/W_uncoupled against λ per realisation; (b) against log₁₀ λ (Fig. 6); with `compare_models` both models and (c) the first-order error (`ratios.rs`) |
+//! | `ratio_interaction` | `ratio_interaction` | W/W_uncoupled against I per realisation with `1 + c I²`; (b) its spread (Fig. 5); with `compare_models` (a) first-order, (b) converged, (c) spread of both, (d) the first-order error (`ratios.rs`) |
 //! | `crack_map` | `crack_map_p<k>` | the cracks of realisation 0 (Figs. 2, 4) |
 //! | `state_maps` | `crack_states_<k>` | crack states (stick, slip±, open) at chosen λ, g, leg |
 //! | `dissipation_map` | `crack_dissipation` | each crack's W per cycle |

@@ -10,7 +10,7 @@
 //! (●) and converged ones dashed (■) in the realisation's colour, (c) the relative error.
 
 use super::{Drawer, MAX_CURVES, curve_colour, fit_y, nlen};
-use crate::galerkin::relative_difference;
+use crate::models::relative_difference;
 use crate::plot::{Figure, LegendPos, Marker, Rgb, Series, Style};
 use crate::study::config::{FigureKind, ModelName};
 use crate::study::plan::Plan;

@@ -12,7 +12,8 @@
 //!
 //! Cost: the comparison itself is O(N); the compared run costs what a run of that model costs.
 
-use super::{CrackFraction, CrackLevelCycle, CrackModel, ElasticReport, GalerkinOptions, ModeChoice};
+use super::ElasticReport;
+use crate::galerkin::{CrackFraction, CrackLevelCycle, CrackModel, GalerkinOptions, ModeChoice};
 use crate::geometry::CrackSet;
 use crate::loading::Stress;
 use crate::material::Material;

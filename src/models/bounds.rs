@@ -5,14 +5,15 @@
 //! carries no modes, so it is refused), and [`ModelComparison::shakedown`] when both run.
 //! The CLI's `shakedown` and the Python package call [`crack_model_bounds`] and print.
 
-use super::{
-    BoundsOptions, BoundsProblem, ModelChoice, ShakedownBounds, bounds, check_dense_memory, choose_model,
-};
 use crate::error::InputError;
-use crate::galerkin::{CrackModel, GalerkinSystem, ModelComparison, ModelSelection};
+use crate::galerkin::{CrackModel, GalerkinSystem};
 use crate::geometry::CrackSet;
 use crate::loading::LoadCase;
 use crate::material::Material;
+use crate::models::{ModelComparison, ModelSelection};
+use crate::shakedown::{
+    BoundsOptions, BoundsProblem, ModelChoice, ShakedownBounds, bounds, check_dense_memory, choose_model,
+};
 use crate::solver::auto::BoundsModel;
 use crate::system::{Coupling, FrictionSystem};
 use serde::Serialize;
@@ -33,7 +34,7 @@ impl StiffnessSettings {
     /// The options of [`bounds`] on stiffness model `model`. `eps` and `gap` belong to the
     /// sparse operator: given with the dense model they are refused (field `eps` or `gap`
     /// against `method`); `eps` must be finite and > 0, and both pass
-    /// [`super::large_n::Lambda2Options::validate`].
+    /// [`crate::shakedown::large_n::Lambda2Options::validate`].
     pub fn options(&self, model: BoundsModel) -> Result<BoundsOptions, InputError> {
         let mut opts = BoundsOptions {
             model: self.choice,
@@ -186,7 +187,7 @@ fn higher_order(
 
 /// Shakedown bounds λ1 ≤ λ2 of the crack-set problem `p` on the crack model of `sel`, with
 /// the other model's bounds and the comparison when `sel.compare_models`; `verify` asks for
-/// the dense system the empirical check ([`super::verify_checks`]) runs on. A bound the
+/// the dense system the empirical check ([`crate::shakedown::verify_checks`]) runs on. A bound the
 /// solver could not certify is in the status of its [`ShakedownBounds`], not an error.
 pub fn crack_model_bounds(
     p: &CrackBoundsProblem<'_>,

@@ -11,12 +11,12 @@
 //! Cost: one dense factorisation of the model's stiffness (`2N` or `2T`, `N` or `T` for
 //! closed faces), `O(n³/3)`, then `O(n²)` per stress (three more for the compliance).
 
-use super::super::{
-    CrackModel, ElasticComparison, Faces, FirstOrderElastic, GalerkinOptions, ModeElastic, ModelSelection,
-    Sif, capped_cracks, choose_modes, sif,
-};
+use super::{ElasticComparison, ModelSelection};
 use crate::elastic::{MatrixKind, OpenCracks, OpenCracksError};
 use crate::error::InputError;
+use crate::galerkin::{
+    CrackModel, Faces, FirstOrderElastic, GalerkinOptions, ModeElastic, Sif, capped_cracks, choose_modes, sif,
+};
 use crate::geometry::CrackSet;
 use crate::influence::Progress;
 use crate::loading::Stress;
