@@ -138,33 +138,18 @@ fn read_path(path: &Path, p0: f64) -> Result<StressPath, CliError> {
     ))
 }
 
-/// Reject options that do not apply to the method that will run (naming both options).
+/// Reject options that do not apply to the method that will run (the library's rule,
+/// [`crackdamp::solver::auto::check_cycle_options`]; the error names both options).
 fn check_applicable(a: &Args, method: CycleMethod, reason: Option<&str>) -> Result<(), CliError> {
-    let how = match reason {
-        Some(r) => format!("--method auto chose exact: {r}"),
-        None => "--method exact".to_string(),
+    let given = crackdamp::solver::auto::GivenCycleOptions {
+        steps: a.steps.is_some(),
+        eps: a.eps.is_some(),
+        seed: a.seed.is_some(),
+        init_random: a.init == "random",
     };
-    if method == CycleMethod::Exact {
-        for (given, name) in [(a.steps.is_some(), "--steps"), (a.eps.is_some(), "--eps")] {
-            if given {
-                return Err(CliError::input(format!(
-                    "{name} does not apply to the exact solver ({how}); use --method incremental or large-n"
-                )));
-            }
-        }
-    }
-    if method == CycleMethod::Incremental && a.eps.is_some() {
-        return Err(CliError::input(
-            "--eps does not apply to --method incremental (it sets the sparse operator of --method large-n)",
-        ));
-    }
-    if a.seed.is_some() && a.init != "random" {
-        return Err(CliError::input(format!(
-            "--seed does not apply to --init {} (it seeds --init random)",
-            a.init
-        )));
-    }
-    Ok(())
+    Ok(crackdamp::solver::auto::check_cycle_options(
+        method, reason, given,
+    )?)
 }
 
 /// The crack-set inputs: set, material, load case, and the stress path if any.

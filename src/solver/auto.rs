@@ -305,3 +305,68 @@ mod tests {
         assert!("fast".parse::<CycleMethod>().is_err());
     }
 }
+
+/// Which method-specific options a cycle run was given (`steps`, `eps`, `seed`) and
+/// whether its initial slips are random (`init = random`, the one that `seed` seeds).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct GivenCycleOptions {
+    /// `steps` (incremental / large-N steps per segment) was given.
+    pub steps: bool,
+    /// `eps` (the sparse operator's accuracy) was given.
+    pub eps: bool,
+    /// `seed` was given.
+    pub seed: bool,
+    /// The initial slips are random (`init = random`).
+    pub init_random: bool,
+}
+
+/// Refuse options that do not apply to the method that will run: `steps` and `eps` with
+/// the exact solver, `eps` with the incremental one, `seed` without random initial slips.
+/// `reason` is why `auto` chose `method` (`None` when it was requested). The error names
+/// both fields (`steps`/`eps`/`seed` against `method`/`init`).
+pub fn check_cycle_options(
+    method: CycleMethod,
+    reason: Option<&str>,
+    given: GivenCycleOptions,
+) -> Result<(), InputError> {
+    let conflict = |name: &str, other: &str, reason: String| InputError::Conflict {
+        name: name.into(),
+        other: other.into(),
+        reason,
+    };
+    let how = match reason {
+        Some(r) => format!("auto chose exact: {r}"),
+        None => "exact".to_string(),
+    };
+    if method == CycleMethod::Exact {
+        if given.steps {
+            return Err(conflict(
+                "steps",
+                "method",
+                format!("the exact solver ({how}) has no steps; use incremental or large-n"),
+            ));
+        }
+        if given.eps {
+            return Err(conflict(
+                "eps",
+                "method",
+                format!("eps sets the sparse operator of large-n, not the exact solver ({how})"),
+            ));
+        }
+    }
+    if method == CycleMethod::Incremental && given.eps {
+        return Err(conflict(
+            "eps",
+            "method",
+            "eps sets the sparse operator of large-n, not the incremental solver".into(),
+        ));
+    }
+    if given.seed && !given.init_random {
+        return Err(conflict(
+            "seed",
+            "init",
+            "the seed seeds random initial slips (init random) only".into(),
+        ));
+    }
+    Ok(())
+}

@@ -55,17 +55,6 @@ enum Init {
     File(PathBuf),
 }
 
-impl Init {
-    fn name(&self) -> String {
-        match self {
-            Init::Zero => "zero".into(),
-            Init::Random => "random".into(),
-            Init::Given(_) => "<array>".into(),
-            Init::File(p) => p.display().to_string(),
-        }
-    }
-}
-
 fn init_from(v: Option<&Bound<'_, PyAny>>) -> PyResult<Init> {
     let Some(v) = v else { return Ok(Init::Zero) };
     if let Ok(s) = v.extract::<String>() {
@@ -87,33 +76,16 @@ fn init_from(v: Option<&Bound<'_, PyAny>>) -> PyResult<Init> {
     ))
 }
 
-/// Refuse options that do not apply to the method that will run (naming both).
+/// Reject options that do not apply to the method that will run (the library's rule,
+/// [`crackdamp::solver::auto::check_cycle_options`]).
 fn check_applicable(a: &CycleArgs, method: CycleMethod, reason: Option<&str>) -> PyResult<()> {
-    let how = match reason {
-        Some(r) => format!("method auto chose exact: {r}"),
-        None => "method exact".to_string(),
+    let given = crackdamp::solver::auto::GivenCycleOptions {
+        steps: a.steps.is_some(),
+        eps: a.eps.is_some(),
+        seed: a.seed.is_some(),
+        init_random: matches!(a.init, Init::Random),
     };
-    if method == CycleMethod::Exact {
-        for (given, name) in [(a.steps.is_some(), "steps"), (a.eps.is_some(), "eps")] {
-            if given {
-                return Err(error(format!(
-                    "{name} does not apply to the exact solver ({how}); use method incremental or large-n"
-                )));
-            }
-        }
-    }
-    if method == CycleMethod::Incremental && a.eps.is_some() {
-        return Err(error(
-            "eps does not apply to method incremental (it sets the sparse operator of method large-n)",
-        ));
-    }
-    if a.seed.is_some() && !matches!(a.init, Init::Random) {
-        return Err(error(format!(
-            "seed does not apply to init {} (it seeds init random)",
-            a.init.name()
-        )));
-    }
-    Ok(())
+    crackdamp::solver::auto::check_cycle_options(method, reason, given).py()
 }
 
 /// A crack-set problem: set, material, load case and the stress path if any.
