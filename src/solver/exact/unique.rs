@@ -104,6 +104,68 @@ impl Default for Shear {
     }
 }
 
+/// The tolerances of a block's sign checks: `y` is in force-rate units and `z` in
+/// displacement-rate units, so one tolerance for each, relative to the block's data
+/// (`1e-10 ‖q‖` and that over `‖M‖`, max norms over the block `sub`), never one mixing the two.
+fn block_tolerances(mm: &Mat<f64>, q: &Col<f64>, sub: &[usize]) -> (f64, f64) {
+    let qs = sub.iter().map(|&e| q[e].abs()).fold(0.0, f64::max);
+    let ms = sub
+        .iter()
+        .flat_map(|&l| sub.iter().map(move |&e| (l, e)))
+        .map(|(l, e)| mm[(l, e)].abs())
+        .fold(0.0, f64::max);
+    let tol_y = (1e-10 * qs).max(f64::MIN_POSITIVE);
+    let tol_z = if ms > 0.0 { tol_y / ms } else { tol_y };
+    (tol_y, tol_z)
+}
+
+/// The columns and rows that mode `k` of an apex node `g = [ẇ, v̇⁺, v̇⁻]` frees: 0 open
+/// (ẇ and net v̇ free; Ṗ = 0 and Q̇ + fṖ = 0, so Q̇ = 0), 1 stuck (none), 2 slipping
+/// forward (v̇⁺), 3 slipping backward (v̇⁻).
+fn push_apex_mode(g: &[usize], k: usize, cols: &mut Vec<usize>, rows: &mut Vec<usize>) {
+    match k {
+        0 => {
+            cols.extend([g[0], g[1]]);
+            rows.extend([g[0], g[1]]);
+        }
+        2 => {
+            cols.push(g[1]);
+            rows.push(g[1]);
+        }
+        3 => {
+            cols.push(g[2]);
+            rows.push(g[2]);
+        }
+        _ => {}
+    }
+}
+
+/// An opening apex node's net slip rate, solved in its `v̇⁺` slot `plus`, moves to its `v̇⁻`
+/// slot `minus` when negative (the solutions' convention).
+fn net_slip_to_its_slot(z: &mut Col<f64>, plus: usize, minus: usize) {
+    if z[plus] < 0.0 {
+        z[minus] = -z[plus];
+        z[plus] = 0.0;
+    }
+}
+
+/// The sign conditions of mode `kc` of an apex node at block positions `p = [ẇ, v̇⁺, v̇⁻]`
+/// (`yok`: force rate ≥ −tol, `zok`: rate ≥ −tol; modes as in [`push_apex_mode`]).
+fn apex_mode_signs_hold(
+    kc: usize,
+    p: [usize; 3],
+    yok: impl Fn(usize) -> bool,
+    zok: impl Fn(usize) -> bool,
+) -> bool {
+    let [p0, p1, p2] = p;
+    match kc {
+        0 => zok(p0),
+        1 => yok(p0) && yok(p1) && yok(p2),
+        2 => zok(p1) && yok(p0) && yok(p2),
+        _ => zok(p2) && yok(p0) && yok(p1),
+    }
+}
+
 /// All solutions of one block of the rate LCP, by enumerating node modes: a slip-boundary
 /// node sticks or slips; a frictionless apex node closes or opens; an apex node opens,
 /// sticks, slips forward or slips backward. Each mode fixes which rates are free and which
@@ -127,16 +189,7 @@ pub(super) fn enumerate_modes(
     let sub: Vec<usize> = block.iter().flat_map(|g| g.clone()).collect();
     let pos = |e: usize| sub.iter().position(|&s| s == e).expect("in block");
     let m = sub.len();
-    // y is in force-rate units and z in displacement-rate units: one tolerance for each,
-    // relative to the block's data (‖q‖ and ‖q‖/‖M‖), never one mixing the two.
-    let qs = sub.iter().map(|&e| q[e].abs()).fold(0.0, f64::max);
-    let ms = sub
-        .iter()
-        .flat_map(|&l| sub.iter().map(move |&e| (l, e)))
-        .map(|(l, e)| mm[(l, e)].abs())
-        .fold(0.0, f64::max);
-    let tol_y = (1e-10 * qs).max(f64::MIN_POSITIVE);
-    let tol_z = if ms > 0.0 { tol_y / ms } else { tol_y };
+    let (tol_y, tol_z) = block_tolerances(mm, q, &sub);
     let total: usize = modes.iter().product();
     let mut out = Vec::new();
     // Scratch of every mode (`lu` for the block's small systems).
@@ -157,19 +210,7 @@ pub(super) fn enumerate_modes(
                     cols.push(g[0]);
                     rows.push(g[0]);
                 }
-                (3, 0) => {
-                    // open: ẇ and net v̇ free; Ṗ = 0 and Q̇ + fṖ = 0 (so Q̇ = 0).
-                    cols.extend([g[0], g[1]]);
-                    rows.extend([g[0], g[1]]);
-                }
-                (3, 2) => {
-                    cols.push(g[1]);
-                    rows.push(g[1]);
-                }
-                (3, 3) => {
-                    cols.push(g[2]);
-                    rows.push(g[2]);
-                }
+                (3, k) => push_apex_mode(g, k, &mut cols, &mut rows),
                 _ => {}
             }
         }
@@ -213,9 +254,8 @@ pub(super) fn enumerate_modes(
                 z[pos(e)] = sol[r];
             }
             for (g, &kc) in block.iter().zip(&choice) {
-                if g.len() == 3 && kc == 0 && z[pos(g[1])] < 0.0 {
-                    z[pos(g[2])] = -z[pos(g[1])];
-                    z[pos(g[1])] = 0.0;
+                if g.len() == 3 && kc == 0 {
+                    net_slip_to_its_slot(&mut z, pos(g[1]), pos(g[2]));
                 }
             }
         }
@@ -234,10 +274,7 @@ pub(super) fn enumerate_modes(
             match (g.len(), kc) {
                 (1, 0) => yok(p0),
                 (1, 1) => zok(p0),
-                (3, 0) => zok(p0),
-                (3, 1) => yok(p0) && yok(p1) && yok(p2),
-                (3, 2) => zok(p1) && yok(p0) && yok(p2),
-                (3, 3) => zok(p2) && yok(p0) && yok(p1),
+                (3, kc) => apex_mode_signs_hold(kc, [p0, p1, p2], yok, zok),
                 _ => false,
             }
         });
@@ -322,14 +359,7 @@ pub(super) fn enumerate_apex_modes(
     let pos = |e: usize| sub.iter().position(|&s| s == e).expect("in block");
     let slip: Vec<usize> = block.iter().filter(|g| g.len() == 1).map(|g| g[0]).collect();
     let m = sub.len();
-    let qs = sub.iter().map(|&e| q[e].abs()).fold(0.0, f64::max);
-    let ms = sub
-        .iter()
-        .flat_map(|&l| sub.iter().map(move |&e| (l, e)))
-        .map(|(l, e)| mm[(l, e)].abs())
-        .fold(0.0, f64::max);
-    let tol_y = (1e-10 * qs).max(f64::MIN_POSITIVE);
-    let tol_z = if ms > 0.0 { tol_y / ms } else { tol_y };
+    let (tol_y, tol_z) = block_tolerances(mm, q, &sub);
     let mut out = Vec::new();
     for code in 0..4usize.pow(apex.len() as u32) {
         let (mut c, mut cols, mut rows, mut choice) = (code, Vec::new(), Vec::new(), Vec::new());
@@ -337,21 +367,7 @@ pub(super) fn enumerate_apex_modes(
             let k = c % 4;
             c /= 4;
             choice.push(k);
-            match k {
-                0 => {
-                    cols.extend([g[0], g[1]]);
-                    rows.extend([g[0], g[1]]);
-                }
-                2 => {
-                    cols.push(g[1]);
-                    rows.push(g[1]);
-                }
-                3 => {
-                    cols.push(g[2]);
-                    rows.push(g[2]);
-                }
-                _ => {}
-            }
+            push_apex_mode(g, k, &mut cols, &mut rows);
         }
         let (k, ns) = (cols.len(), slip.len());
         // z_C = −X⁻¹ (q_R + M_RS z_S): the columns [q_R, M_RS] solved at once.
@@ -395,9 +411,8 @@ pub(super) fn enumerate_apex_modes(
                 -elim[(r, 0)] - (0..ns).map(|j| elim[(r, j + 1)] * z[pos(slip[j])]).sum::<f64>();
         }
         for (g, &kc) in apex.iter().zip(&choice) {
-            if kc == 0 && z[pos(g[1])] < 0.0 {
-                z[pos(g[2])] = -z[pos(g[1])];
-                z[pos(g[1])] = 0.0;
+            if kc == 0 {
+                net_slip_to_its_slot(&mut z, pos(g[1]), pos(g[2]));
             }
         }
         let y = Col::from_fn(m, |l| {
@@ -408,15 +423,10 @@ pub(super) fn enumerate_apex_modes(
             let p = pos(e);
             yok(p) && zok(p)
         });
-        let apex_ok = apex.iter().zip(&choice).all(|(g, &kc)| {
-            let (p0, p1, p2) = (pos(g[0]), pos(g[1]), pos(g[2]));
-            match kc {
-                0 => zok(p0),
-                1 => yok(p0) && yok(p1) && yok(p2),
-                2 => zok(p1) && yok(p0) && yok(p2),
-                _ => zok(p2) && yok(p0) && yok(p1),
-            }
-        });
+        let apex_ok = apex
+            .iter()
+            .zip(&choice)
+            .all(|(g, &kc)| apex_mode_signs_hold(kc, [pos(g[0]), pos(g[1]), pos(g[2])], yok, zok));
         if slip_ok && apex_ok {
             out.push(z);
         }
