@@ -308,7 +308,7 @@ impl LltWork {
                 *v = if i >= j { a(i, j) } else { 0.0 };
             }
         }
-        let par = lu_parallelism(k);
+        let par = factor_parallelism(k);
         let req: StackReq = cholesky_in_place_scratch::<f64>(k, par, Default::default());
         if req.size_bytes() > self.mem_len {
             self.mem = faer::dyn_stack::MemBuffer::new(req);
@@ -325,13 +325,13 @@ impl LltWork {
     }
 }
 
-/// Below this order an LU runs on the calling thread: the exact solver factors many tiny
+/// Below this order a factorisation (LU, Cholesky) runs on the calling thread: the exact solver factors many tiny
 /// matrices (Schur complements of 1–4 rows, rate blocks), where handing work to the rayon
 /// pool costs more than the factorisation (measured: 25 % of a 10-crack steady cycle).
 const LU_PARALLEL_MIN: usize = 192;
 
-/// faer's global parallelism for an LU of order `k` ≥ [`LU_PARALLEL_MIN`], sequential below.
-fn lu_parallelism(k: usize) -> faer::Par {
+/// faer's global parallelism for a factorisation of order `k` ≥ [`LU_PARALLEL_MIN`], sequential below.
+fn factor_parallelism(k: usize) -> faer::Par {
     if k >= LU_PARALLEL_MIN {
         faer::get_global_parallelism()
     } else {
@@ -352,7 +352,7 @@ impl LuWork {
                 *v = a(i, j);
             }
         }
-        let par = lu_parallelism(k);
+        let par = factor_parallelism(k);
         let req = StackReq::any_of(&[
             factor::lu_in_place_scratch::<usize, f64>(k, k, par, Default::default()),
             solve::solve_in_place_scratch::<usize, f64>(k, 1, par),
@@ -398,7 +398,7 @@ impl LuWork {
         if !self.factor(k, a, min_pivot) {
             return None;
         }
-        let par = lu_parallelism(k);
+        let par = factor_parallelism(k);
         // SAFETY: `fwd` and `bwd` are the inverse permutations written by `lu_in_place`.
         let perm = unsafe { faer::perm::PermRef::new_unchecked(&self.fwd, &self.bwd, k) };
         faer::linalg::lu::partial_pivoting::solve::solve_in_place_with_conj(
@@ -438,7 +438,7 @@ impl LuWork {
         if !self.factor(k, a, min_pivot) {
             return None;
         }
-        let par = lu_parallelism(k);
+        let par = factor_parallelism(k);
         // SAFETY: `fwd` and `bwd` are the inverse permutations written by `lu_in_place`.
         let perm = unsafe { faer::perm::PermRef::new_unchecked(&self.fwd, &self.bwd, k) };
         faer::linalg::lu::partial_pivoting::inverse::inverse(
@@ -474,6 +474,34 @@ mod tests {
             mat_iter(&a).copied().collect::<Vec<_>>(),
             vec![1.0, 4.0, 2.0, 5.0, 3.0, 6.0]
         );
+    }
+
+    /// [`LltWork`] must decide positive definiteness as faer's allocating `Llt::new` does
+    /// (the second route): random symmetric matrices around the definiteness boundary
+    /// (`B Bᵀ + s I` with `s` from clearly negative to clearly positive), sizes 1–12 and 200.
+    #[test]
+    fn llt_work_decides_as_faer_llt() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let mut work = LltWork::default();
+        let (mut yes, mut no) = (0, 0);
+        for trial in 0..300 {
+            let k = if trial == 299 { 200 } else { 1 + trial % 12 };
+            let b = Mat::from_fn(k, k, |_, _| rng.random_range(-1.0..1.0));
+            let shift = rng.random_range(-0.5..0.5);
+            let a = Mat::from_fn(k, k, |i, j| {
+                (0..k).map(|l| b[(i, l)] * b[(j, l)]).sum::<f64>() + if i == j { shift } else { 0.0 }
+            });
+            let want = a.llt(faer::Side::Lower).is_ok();
+            assert_eq!(
+                work.is_positive_definite(k, |i, j| a[(i, j)]),
+                want,
+                "trial {trial}"
+            );
+            if want { yes += 1 } else { no += 1 }
+        }
+        // Both verdicts occur, so the comparison tests both branches.
+        assert!(yes > 20 && no > 20, "{yes} definite, {no} not");
     }
 
     /// [`LuWork`] runs faer's kernels in place: its solutions must equal
