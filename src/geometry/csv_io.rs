@@ -244,9 +244,11 @@ impl FastCracks {
         }
         if self.cracks.is_empty() {
             // Rows are about this long: reserve for the whole file at once (pages that
-            // are never written cost no memory).
+            // are never written cost no memory), in huge pages where the system allows
+            // (the intersection sweep reads the cracks in cell order, i.e. at random).
             let est = self.size_hint / raw.len().max(8) * 5 / 4 + 16;
             self.cracks.reserve(est);
+            crate::numerics::advise_huge_pages(&mut self.cracks);
         }
         self.lines.push(self.cracks.len(), k);
         self.cracks.push(Crack::new(x[0], x[1], x[2], x[3]));
