@@ -34,21 +34,29 @@ impl Grid {
     /// Build a grid with cell size about `h` (> 0) over the bounding box of `pts`.
     /// The cell count is capped at ~4 per point so memory stays O(N).
     pub fn new(pts: &[(f64, f64)], h: f64) -> Self {
+        Self::from_points(pts.len(), |k| pts[k], h)
+    }
+
+    /// [`Grid::new`] over the `n` points `point(0), …, point(n − 1)`, computed on the fly
+    /// (e.g. from a crack vector) instead of collected first: the same grid, without the
+    /// 16 bytes per point of a coordinate array beside the grid's own copy. `point` is
+    /// called three times per point and must return the same value each time.
+    pub fn from_points(n: usize, point: impl Fn(usize) -> (f64, f64), h: f64) -> Self {
         let (mut xmin, mut ymin, mut xmax, mut ymax) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
-        for &(x, y) in pts {
+        for (x, y) in (0..n).map(&point) {
             xmin = xmin.min(x);
             ymin = ymin.min(y);
             xmax = xmax.max(x);
             ymax = ymax.max(y);
         }
-        if pts.is_empty() {
+        if n == 0 {
             (xmin, ymin, xmax, ymax) = (0.0, 0.0, 1.0, 1.0);
         }
         let w = (xmax - xmin).max(f64::MIN_POSITIVE);
         let hh = (ymax - ymin).max(f64::MIN_POSITIVE);
         let mut h = if h.is_finite() && h > 0.0 { h } else { w.max(hh) };
         // Cap the number of cells at 4 N + 16 to bound memory.
-        let cap = 4.0 * pts.len() as f64 + 16.0;
+        let cap = 4.0 * n as f64 + 16.0;
         while (w / h + 1.0) * (hh / h + 1.0) > cap {
             h *= 1.5;
         }
@@ -65,16 +73,17 @@ impl Grid {
             xy: Vec::new(),
             slot: Vec::new(),
         };
-        let cell: Vec<u32> = pts
-            .iter()
-            .map(|&(x, y)| {
+        let cell: Vec<u32> = (0..n)
+            .map(|k| {
+                let (x, y) = point(k);
                 let (cx, cy) = g.cell_of(x, y);
                 (cy * nx + cx) as u32
             })
             .collect();
         let (start, order) = counting_sort(&cell, nx * ny);
-        g.xy = order.iter().map(|&k| pts[k as usize]).collect();
-        let mut slot = vec![0u32; pts.len()];
+        drop(cell);
+        g.xy = order.iter().map(|&k| point(k as usize)).collect();
+        let mut slot = vec![0u32; n];
         for (s, &k) in order.iter().enumerate() {
             slot[k as usize] = s as u32;
         }

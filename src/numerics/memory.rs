@@ -87,6 +87,15 @@ pub fn advise_huge_pages<T>(v: &mut Vec<T>) {
     }
 }
 
+/// `vec![value; n]` in huge pages where the system allows ([`advise_huge_pages`] before
+/// the elements are written): for large arrays read or written at random.
+pub fn vec_in_huge_pages<T: Clone>(value: T, n: usize) -> Vec<T> {
+    let mut v = Vec::with_capacity(n);
+    advise_huge_pages(&mut v);
+    v.resize(n, value);
+    v
+}
+
 #[cfg(all(target_os = "linux", any(target_arch = "x86_64", target_arch = "aarch64")))]
 mod huge {
     use std::ffi::{c_int, c_void};
@@ -156,5 +165,7 @@ mod tests {
         let mut small = vec![7u8; 100];
         advise_huge_pages(&mut small);
         assert_eq!(small, vec![7u8; 100]);
+        assert_eq!(vec_in_huge_pages(3u32, 5 << 20), vec![3u32; 5 << 20]);
+        assert!(vec_in_huge_pages(0u8, 0).is_empty());
     }
 }

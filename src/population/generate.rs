@@ -6,6 +6,7 @@ use super::{
 };
 use crate::error::InputError;
 use crate::geometry::{Crack, CrackSet, too_close};
+use crate::numerics::{advise_huge_pages, vec_in_huge_pages};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
@@ -41,13 +42,17 @@ impl SegmentGrid {
         }
         let nx = ((width / h).ceil() as usize).max(1);
         let ny = ((height / h).ceil() as usize).max(1);
+        // Huge pages for the arrays read at random (as are `placed` and `boxes`): each
+        // query reads a random cell's list, its cracks and their boxes.
+        let mut entries = Vec::with_capacity(2 * n);
+        advise_huge_pages(&mut entries);
         SegmentGrid {
             h,
             nx,
             ny,
-            head: vec![NONE; nx * ny],
-            entries: Vec::with_capacity(n),
-            stamp: vec![0; n],
+            head: vec_in_huge_pages(NONE, nx * ny),
+            entries,
+            stamp: vec_in_huge_pages(0, n),
             query: 0,
         }
     }
@@ -226,8 +231,8 @@ pub fn generate(spec: &PopulationSpec, seed: u64) -> Result<GeneratedPopulation,
     keyed.sort_unstable();
     let order: Vec<usize> = keyed.into_iter().map(|(_, i)| i as usize).collect();
     let mut grid = SegmentGrid::new(w, h, 2.0 * spec.mean_a + spec.gap, n);
-    let mut placed = vec![Crack::new(0.0, 0.0, 1.0, 0.0); n];
-    let mut boxes = vec![[0.0; 4]; n];
+    let mut placed = vec_in_huge_pages(Crack::new(0.0, 0.0, 1.0, 0.0), n);
+    let mut boxes = vec_in_huge_pages([0.0; 4], n);
     let mut parent_of = vec![0usize; if k_parents > 0 { n } else { 0 }];
     let mut attempts: u64 = 0;
     for (count, &k) in order.iter().enumerate() {

@@ -20,20 +20,23 @@ fn nearest_scaled(set: &CrackSet) -> (Vec<f64>, f64) {
         return (Vec::new(), l);
     }
     let inv = 1.0 / l;
-    let pts: Vec<(f64, f64)> = set.cracks().iter().map(|c| (c.x * inv, c.y * inv)).collect();
-    let (xmin, ymin, xmax, ymax) = pts.iter().fold((f64::MAX, f64::MAX, f64::MIN, f64::MIN), |b, p| {
-        (b.0.min(p.0), b.1.min(p.1), b.2.max(p.0), b.3.max(p.1))
-    });
+    let cracks = set.cracks();
+    // The scaled centres, computed where they are read (no coordinate array beside the
+    // grid's own slot-ordered copy).
+    let point = |k: usize| (cracks[k].x * inv, cracks[k].y * inv);
+    let (xmin, ymin, xmax, ymax) = (0..cracks.len()).map(point).fold(
+        (f64::MAX, f64::MAX, f64::MIN, f64::MIN),
+        |b, p| (b.0.min(p.0), b.1.min(p.1), b.2.max(p.0), b.3.max(p.1)),
+    );
     let (w, h) = (xmax - xmin, ymax - ymin);
-    let n = pts.len() as f64;
+    let n = cracks.len() as f64;
     // About one point per cell; for collinear centres (zero area) a 1-D spacing.
     let cell = if w * h > 0.0 {
         (w * h / n).sqrt()
     } else {
         w.max(h) / n
     };
-    let grid = Grid::new(&pts, cell);
-    drop(pts);
+    let grid = Grid::from_points(cracks.len(), point, cell);
     // One search for all points, in the grid's slot order (row-major cells).
     (grid.nearest_distances(), l)
 }
