@@ -30,6 +30,30 @@ pub enum Which {
     Study(StudyArgs),
     /// λ2 (complete-contact shakedown LP) with the sparse model, optionally against the dense LP.
     Lambda2(Lambda2Args),
+    /// Reading and validating a crack CSV, Eq. (44) and Eq. (42) on it, generating a
+    /// population: each case's time and peak memory.
+    Input(InputArgs),
+}
+
+/// Options of `input`.
+#[derive(clap::Args, Debug)]
+pub struct InputArgs {
+    /// Crack CSV to read (the read, `uncoupled` and `info` cases).
+    #[arg(long)]
+    pub cracks: Option<PathBuf>,
+    /// Also generate a population of this many cracks (sizes uniform on [ā/2, 3ā/2],
+    /// ā = --mean-a, default 0.1) in a square of side --box, validate it, compute I and
+    /// write its CSV to a sink.
+    #[arg(long)]
+    pub generate: Option<usize>,
+    /// Side of the square of the generated population.
+    #[arg(long = "box", default_value_t = 1000.0)]
+    pub box_side: f64,
+    #[command(flatten)]
+    pub load: Load,
+    /// Print one JSON object.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Options of `lambda2`.

@@ -1,5 +1,12 @@
 //! Measurements of the machine and of this process, from `/proc` (Linux; `None` or
 //! "unknown" elsewhere): peak resident memory, CPU time, the CPU model and load.
+//!
+//! Peak memory per case: a benchmark that runs several cases in one process resets the
+//! kernel's peak (VmHWM) to the current resident size before each case (`5` written to
+//! `/proc/self/clear_refs`, Linux ≥ 4.0) and reads VmHWM after it ([`CasePeak`]), so each
+//! case reports its own peak (which includes what the process already held at its
+//! start, reported beside it). Where the reset is refused, the figure is the process
+//! peak so far, and `peak_scope` says so.
 
 use serde_json::{Value, json};
 use std::time::Instant;
@@ -13,6 +20,68 @@ fn proc_field(file: &str, key: &str) -> Option<u64> {
 /// Peak resident set size (VmHWM), bytes.
 pub fn peak_rss_bytes() -> Option<u64> {
     proc_field("/proc/self/status", "VmHWM:").map(|kb| kb * 1024)
+}
+
+/// Current resident set size (VmRSS), bytes.
+pub fn rss_bytes() -> Option<u64> {
+    proc_field("/proc/self/status", "VmRSS:").map(|kb| kb * 1024)
+}
+
+/// Reset VmHWM to the current resident size; false where the system refuses.
+fn reset_peak_rss() -> bool {
+    std::fs::write("/proc/self/clear_refs", "5").is_ok()
+}
+
+/// The peak memory of one case of a benchmark, and of the whole process across cases.
+pub struct CasePeak {
+    reset: bool,
+    rss_at_start: Option<u64>,
+}
+
+/// The largest VmHWM seen before any reset: the process peak once the cases reset it.
+static PROCESS_PEAK: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+
+fn note_process_peak() {
+    if let Some(b) = peak_rss_bytes() {
+        PROCESS_PEAK.fetch_max(b, std::sync::atomic::Ordering::Relaxed);
+    }
+}
+
+/// Peak resident memory of the whole process so far, bytes: the largest VmHWM seen
+/// across the per-case resets.
+pub fn process_peak_rss_bytes() -> Option<u64> {
+    note_process_peak();
+    match PROCESS_PEAK.load(std::sync::atomic::Ordering::Relaxed) {
+        0 => None,
+        b => Some(b),
+    }
+}
+
+impl CasePeak {
+    /// Start a case: remember the process peak so far, reset VmHWM.
+    pub fn start() -> Self {
+        note_process_peak();
+        let reset = reset_peak_rss();
+        CasePeak {
+            reset,
+            rss_at_start: rss_bytes(),
+        }
+    }
+
+    /// The case's peak resident size so far, bytes.
+    pub fn peak_bytes(&self) -> Option<u64> {
+        note_process_peak();
+        peak_rss_bytes()
+    }
+
+    /// `{"peak_rss_bytes", "rss_at_start_bytes", "peak_scope"}` of the case so far.
+    pub fn json(&self) -> Value {
+        json!({
+            "peak_rss_bytes": self.peak_bytes(),
+            "rss_at_start_bytes": self.rss_at_start,
+            "peak_scope": if self.reset { "case" } else { "process" },
+        })
+    }
 }
 
 /// User + system CPU time of this process, seconds (from /proc/self/stat, 100 ticks/s).
@@ -47,6 +116,7 @@ pub fn machine() -> Value {
         "rayon_threads": rayon::current_num_threads(),
         "load_average": load,
         "mem_available_bytes": crackdamp::solver::auto::available_bytes(),
+        "allocator": "system (the crackdamp command uses mimalloc)",
     })
 }
 

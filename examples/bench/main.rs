@@ -13,11 +13,19 @@
 //! * `study`: the realisation spread of W/W_uncoupled at λ for several N (Section 5.1).
 //! * `lambda2`: λ2 (complete-contact shakedown LP) with the sparse model, optionally
 //!   against the dense LP.
+//! * `input`: reading and validating a crack CSV, Eq. (44) and Eq. (42) on it, and
+//!   generating a population, case by case.
+//!
+//! Every benchmark reports the peak resident memory of each case it runs
+//! (`memory.peak_rss_bytes`, VmHWM reset before the case, with the resident size at the
+//! case's start) and of the whole process (`peak_rss_bytes`). The benchmarks run with
+//! the system allocator; the `crackdamp` command uses mimalloc.
 //!
 //! Exit statuses as for `crackdamp`: 1 when the output cannot be written, 2 for bad
 //! input, 3 when a solver result is not guaranteed.
 
 mod args;
+mod input;
 mod machine;
 mod runs;
 

@@ -5,7 +5,7 @@ use crate::args::{
     Args, CompareArgs, Lambda2Args, Load, MethodArg, PopulationArgs, ScaleArgs, StudyArgs, UncoupledArgs,
     Which,
 };
-use crate::machine::{Clock, machine, peak_rss_bytes};
+use crate::machine::{CasePeak, Clock, machine, process_peak_rss_bytes};
 use crate::{BenchError, BenchResult, EXIT_SOLVER, emit, print_json};
 use crackdamp::geometry::CrackSet;
 use crackdamp::large_n::{LargeOptions, LargeResult, Method, choose_method, run_large};
@@ -37,13 +37,17 @@ fn parse_list<T: std::str::FromStr>(s: &str, name: &str) -> Result<Vec<T>, Bench
 /// The material, the load case and the load factor of a benchmark. The material is
 /// [`Material::default`] (μ = 1, ν = 0.25, plane strain): the timings do not depend on it
 /// and W* does not depend on the units, so the benchmarks take no material options.
-struct Loads {
-    mat: Material,
-    case: LoadCase,
-    lambda: f64,
+pub struct Loads {
+    /// The material.
+    pub mat: Material,
+    /// The load case.
+    pub case: LoadCase,
+    /// The load factor λ.
+    pub lambda: f64,
 }
 
-fn loads(l: &Load) -> Result<Loads, BenchError> {
+/// The benchmark's [`Loads`] from its options, validated.
+pub fn loads(l: &Load) -> Result<Loads, BenchError> {
     let mat = Material::default();
     let s0 = Stress::parse(&l.s0, "s0")?;
     let s1 = Stress::parse(&l.s1, "s1")?;
@@ -158,6 +162,7 @@ pub fn run(a: &Args) -> BenchResult {
         Which::Population(p) => population_bench(p),
         Which::Study(s) => study(s),
         Which::Lambda2(l) => lambda2_bench(l),
+        Which::Input(i) => crate::input::input_bench(i),
     }
 }
 
@@ -171,6 +176,7 @@ fn lambda2_bench(a: &Lambda2Args) -> BenchResult {
     }
     opts.gap = a.gap;
     opts.max_iter = a.max_iter;
+    let peak = CasePeak::start();
     let clock = Clock::start();
     let r = lambda2_sparse(
         &set,
@@ -192,12 +198,15 @@ fn lambda2_bench(a: &Lambda2Args) -> BenchResult {
         "lps": r.lambda_history.len(), "lp_iterations": r.lp_iterations, "lambda_history": r.lambda_history, "bracket_history": r.bracket_history,
         "far_change": r.far_change, "note": r.note,
         "lp_seconds": r.lp_seconds, "wall_seconds": w, "cpu_seconds": c,
+        "memory": peak.json(),
     });
     if a.dense {
+        let peak = CasePeak::start();
         let sys = FrictionSystem::from_load_case(&set, &ld.mat, &ld.case, Coupling::Full)?;
         let clock = Clock::start();
         let rd = lambda2_dense(&sys)?;
         let (dw, dc) = clock.read();
+        out["dense_memory"] = peak.json();
         out["lambda2_dense"] = json!(rd.lambda2);
         out["dense_status"] = json!(rd.status);
         out["dense_wall_seconds"] = json!(dw);
@@ -207,7 +216,7 @@ fn lambda2_bench(a: &Lambda2Args) -> BenchResult {
             _ => None,
         });
     }
-    out["peak_rss_bytes"] = json!(peak_rss_bytes());
+    out["peak_rss_bytes"] = json!(process_peak_rss_bytes());
     out["machine"] = machine();
     emit(&out, a.json)?;
     if matches!(r.status, Lambda2Status::MaxIterations | Lambda2Status::LpFailed) {
@@ -223,6 +232,7 @@ fn lambda2_bench(a: &Lambda2Args) -> BenchResult {
 fn scale(a: &ScaleArgs) -> BenchResult {
     let ld = loads(&a.solve.load)?;
     let opts = a.solve.large.options()?;
+    let gen_peak = CasePeak::start();
     let clock = Clock::start();
     let (set, interaction) = match &a.cracks {
         Some(p) => {
@@ -233,15 +243,18 @@ fn scale(a: &ScaleArgs) -> BenchResult {
         None => population(a.n, a.solve.load.mean_a, a.solve.load.seed)?,
     };
     let (gen_wall, gen_cpu) = clock.read();
+    let gen_memory = gen_peak.json();
     let n = set.len();
     let (method, reason) = pick(a.solve.method, n);
     eprintln!(
         "crackdamp bench scale: N = {n}, I = {interaction:.4}, method {} ({reason})",
         method_name(method)
     );
+    let solve_peak = CasePeak::start();
     let clock = Clock::start();
     let run = run_one(&set, &ld, method, &opts)?;
     let (wall, cpu) = clock.read();
+    let solve_memory = solve_peak.json();
     let wu = w_uncoupled(&set, &ld)?;
     let w = run.cycle.w;
     let w_star = w.map(|w| ld.mat.w_star(w, ld.case.p0, set.mean_a()));
@@ -268,7 +281,9 @@ fn scale(a: &ScaleArgs) -> BenchResult {
         "generate_cpu_seconds": gen_cpu,
         "solve_wall_seconds": wall,
         "solve_cpu_seconds": cpu,
-        "peak_rss_bytes": peak_rss_bytes(),
+        "generate_memory": gen_memory,
+        "solve_memory": solve_memory,
+        "peak_rss_bytes": process_peak_rss_bytes(),
         "machine": machine(),
     });
     if a.solve.json {
@@ -290,9 +305,15 @@ fn scale(a: &ScaleArgs) -> BenchResult {
             None => println!("W = (none), W_uncoupled = {wu:.9e}"),
         }
         println!("time: solve {wall:.2} s wall / {cpu:.2} s CPU (generate {gen_wall:.2} s)");
-        if let Some(b) = peak_rss_bytes() {
-            println!("peak RSS: {:.1} MB", b as f64 / 1e6);
-        }
+        let mb = |v: &Value| v.as_f64().map_or("unknown".into(), |b| format!("{:.1} MB", b / 1e6));
+        println!(
+            "peak RSS: solve {} ({} at its start; scope: {}), generate {}, process {}",
+            mb(&out["solve_memory"]["peak_rss_bytes"]),
+            mb(&out["solve_memory"]["rss_at_start_bytes"]),
+            out["solve_memory"]["peak_scope"].as_str().unwrap_or("unknown"),
+            mb(&out["generate_memory"]["peak_rss_bytes"]),
+            mb(&out["peak_rss_bytes"]),
+        );
         println!("machine: {}", out["machine"]);
     }
     if !run.cycle.converged {
@@ -308,9 +329,11 @@ fn compare(a: &CompareArgs) -> BenchResult {
     let (set, interaction) = population(a.n, a.load.mean_a, a.load.seed)?;
     let n = set.len();
     eprintln!("crackdamp bench compare: N = {n}, I = {interaction:.4}; dense exact first");
+    let peak = CasePeak::start();
     let clock = Clock::start();
     let exact = run_one(&set, &ld, Method::DenseExact, &LargeOptions::default())?;
     let (ew, ec) = clock.read();
+    let exact_memory = peak.json();
     let we = exact.cycle.w.ok_or_else(|| BenchError {
         code: EXIT_SOLVER,
         message: format!(
@@ -321,9 +344,11 @@ fn compare(a: &CompareArgs) -> BenchResult {
     eprintln!("dense exact: W = {we:.12e} ({ew:.1} s wall, {ec:.1} s CPU)");
     let mut rows = Vec::new();
     let mut one = |label: &str, o: LargeOptions| -> Result<(), BenchError> {
+        let peak = CasePeak::start();
         let clock = Clock::start();
         let r = run_one(&set, &ld, Method::LargeN, &o)?;
         let (w, c) = clock.read();
+        let memory = peak.json();
         let wl = r.cycle.w;
         let rel = wl.map(|x| x / we - 1.0);
         eprintln!(
@@ -332,7 +357,8 @@ fn compare(a: &CompareArgs) -> BenchResult {
         );
         rows.push(
             json!({"sweep": label, "eps": o.eps, "steps": o.steps, "W": wl, "rel_error": rel,
-            "converged": r.cycle.converged, "wall_seconds": w, "cpu_seconds": c, "details": r.details}),
+            "converged": r.cycle.converged, "wall_seconds": w, "cpu_seconds": c, "memory": memory,
+            "details": r.details}),
         );
         Ok(())
     };
@@ -358,7 +384,8 @@ fn compare(a: &CompareArgs) -> BenchResult {
         "n": n, "interaction": interaction, "lambda": ld.lambda,
         "W_dense_exact": we, "dense_exact_wall_seconds": ew, "dense_exact_cpu_seconds": ec,
         "dense_exact_cycles": exact.cycle.cycles, "dense_exact_details": exact.details,
-        "runs": rows, "peak_rss_bytes": peak_rss_bytes(), "machine": machine(),
+        "dense_exact_memory": exact_memory,
+        "runs": rows, "peak_rss_bytes": process_peak_rss_bytes(), "machine": machine(),
     });
     emit(&out, a.json)
 }
@@ -371,6 +398,7 @@ fn uncoupled_bench(a: &UncoupledArgs) -> BenchResult {
     let ld_ref = &ld;
     let mut out = json!({"lambda": ld.lambda, "machine": machine()});
     if let Some(path) = &a.csv {
+        let peak = CasePeak::start();
         let clock = Clock::start();
         let stream = uncoupled::csv_stream(path)?;
         let r = uncoupled::dissipation_streaming(stream, &ld.mat, &ld.case, ld.lambda)?;
@@ -382,6 +410,7 @@ fn uncoupled_bench(a: &UncoupledArgs) -> BenchResult {
         out["slipping"] = json!(r.slipping);
         out["stream_wall_seconds"] = json!(w);
         out["stream_cpu_seconds"] = json!(c);
+        out["stream_memory"] = peak.json();
     } else {
         let mean_a = a.load.mean_a.unwrap_or(0.1 / (a.n as f64).sqrt());
         let clock = Clock::start();
@@ -422,11 +451,12 @@ fn uncoupled_bench(a: &UncoupledArgs) -> BenchResult {
         out["sum_wall_seconds_all"] = json!(times.iter().map(|t| t.0).collect::<Vec<_>>());
         out["input_bytes"] = json!(pairs.len() * 16);
     }
-    out["peak_rss_bytes"] = json!(peak_rss_bytes());
+    out["peak_rss_bytes"] = json!(process_peak_rss_bytes());
     emit(&out, a.json)
 }
 
 fn population_bench(a: &PopulationArgs) -> BenchResult {
+    let gen_peak = CasePeak::start();
     let clock = Clock::start();
     let spec = PopulationSpec {
         n: a.n,
@@ -435,14 +465,18 @@ fn population_bench(a: &PopulationArgs) -> BenchResult {
     };
     let p = generate(&spec, a.seed)?;
     let (gw, gc) = clock.read();
+    let gen_memory = gen_peak.json();
+    let i_peak = CasePeak::start();
     let clock = Clock::start();
     let i = interaction_coefficient(&p.set);
     let (iw, ic) = clock.read();
+    let i_memory = i_peak.json();
     let out = json!({
         "n": p.set.len(), "mean_a": p.set.mean_a(), "interaction": i, "attempts": p.attempts,
         "generate_wall_seconds": gw, "generate_cpu_seconds": gc,
         "interaction_wall_seconds": iw, "interaction_cpu_seconds": ic,
-        "peak_rss_bytes": peak_rss_bytes(), "machine": machine(),
+        "generate_memory": gen_memory, "interaction_memory": i_memory,
+        "peak_rss_bytes": process_peak_rss_bytes(), "machine": machine(),
     });
     emit(&out, a.json)
 }
@@ -458,6 +492,7 @@ fn study(a: &StudyArgs) -> BenchResult {
     let total = Clock::start();
     for &n in &ns {
         let (method, reason) = pick(a.solve.method, n);
+        let peak = CasePeak::start();
         let clock = Clock::start();
         let mut ratios = Vec::new();
         let mut per = Vec::new();
@@ -490,12 +525,12 @@ fn study(a: &StudyArgs) -> BenchResult {
             json!({"n": n, "method": method_name(method), "method_reason": reason,
             "realisations": a.realisations, "converged": ratios.len(),
             "ratio_mean": mean, "ratio_sd": sd, "ratio_min": lo, "ratio_max": hi,
-            "wall_seconds": w, "cpu_seconds": c, "runs": per}),
+            "wall_seconds": w, "cpu_seconds": c, "memory": peak.json(), "runs": per}),
         );
     }
     let (tw, tc) = total.read();
     let out = json!({"lambda": ld.lambda, "sizes": rows, "wall_seconds": tw, "cpu_seconds": tc,
-        "peak_rss_bytes": peak_rss_bytes(), "machine": machine()});
+        "peak_rss_bytes": process_peak_rss_bytes(), "machine": machine()});
     if a.solve.json {
         print_json(&out);
     } else {
