@@ -2,7 +2,10 @@
 //! check), `crackdamp uncoupled`'s work on it (read + Eq. 44 summed with per-crack
 //! output), `crackdamp info`'s (read + interaction coefficient Eq. 42 and minimum
 //! centre distance from one nearest-neighbour search) and `crackdamp generate`'s (draw,
-//! validate, Eq. 42, the CSV text written to a sink).
+//! validate, Eq. 42, the CSV text written to a sink); and, to split those totals, the
+//! parts on the set in memory: the intersection check alone (`intersection_check`),
+//! the nearest-neighbour search alone (`neighbour_summary`) and Eq. (44) alone
+//! (`eq44`). Reading alone is `read_validate` minus `intersection_check`.
 //!
 //! The file is made in the setup by `population::generate` (N = 10⁶ cracks in the
 //! 1000 × 1000 box, sizes uniform on [ā/2, 3ā/2], ā = 0.1, I ≈ 0.27, the same
@@ -10,9 +13,11 @@
 //! written to a temporary directory, removed at the end. Loading for `uncoupled`:
 //! S0 = {−1, 0, −1}, S1 = {0, 1, 0}, p0 = 1, f = 0.3, λ = 1. Run:
 //! `cargo bench --bench input`. Whole-process time and peak memory of the same three
-//! commands are in docs/perf/input.md (`/usr/bin/time -v`).
+//! commands are in docs/performance.md, "Crack input at file speed" (`/usr/bin/time`);
+//! `cargo run --release --example bench -- input --cracks FILE --generate 1000000`
+//! reports each case's time and peak memory in one run.
 
-use crackdamp::geometry::CrackSet;
+use crackdamp::geometry::{CrackSet, first_close_pair};
 use crackdamp::loading::{LoadCase, Stress};
 use crackdamp::material::Material;
 use crackdamp::population::{PopulationSpec, generate, neighbour_summary};
@@ -68,6 +73,17 @@ fn bench_input(c: &mut Criterion) {
             neighbour_summary(&set)
         })
     });
+    let set = CrackSet::read_csv(&path).unwrap();
+    g.bench_function("intersection_check", |b| {
+        b.iter(|| first_close_pair(black_box(set.cracks()), 0.0))
+    });
+    g.bench_function("neighbour_summary", |b| {
+        b.iter(|| neighbour_summary(black_box(&set)))
+    });
+    g.bench_function("eq44", |b| {
+        b.iter(|| dissipation(black_box(&set), &mat, &case, 1.0).unwrap().w_total)
+    });
+    drop(set);
     g.bench_function("generate", |b| {
         b.iter(|| {
             let pop = generate(black_box(&spec()), 1).unwrap();
