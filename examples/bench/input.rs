@@ -21,7 +21,10 @@ fn case<T>(f: impl FnOnce() -> Result<T, BenchError>) -> Result<(T, Value), Benc
     let clock = Clock::start();
     let r = f()?;
     let (w, c) = clock.read();
-    Ok((r, json!({"wall_seconds": w, "cpu_seconds": c, "memory": peak.json()})))
+    Ok((
+        r,
+        json!({"wall_seconds": w, "cpu_seconds": c, "memory": peak.json()}),
+    ))
 }
 
 /// Run the `input` benchmark.
@@ -63,7 +66,9 @@ pub fn input_bench(a: &crate::args::InputArgs) -> BenchResult {
         out["generate"] = g;
     }
     if a.cracks.is_none() && a.generate.is_none() {
-        return Err(BenchError::input("input: give --cracks FILE, --generate N, or both"));
+        return Err(BenchError::input(
+            "input: give --cracks FILE, --generate N, or both",
+        ));
     }
     out["peak_rss_bytes"] = json!(process_peak_rss_bytes());
     emit(&out, a.json)

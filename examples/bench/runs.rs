@@ -305,7 +305,10 @@ fn scale(a: &ScaleArgs) -> BenchResult {
             None => println!("W = (none), W_uncoupled = {wu:.9e}"),
         }
         println!("time: solve {wall:.2} s wall / {cpu:.2} s CPU (generate {gen_wall:.2} s)");
-        let mb = |v: &Value| v.as_f64().map_or("unknown".into(), |b| format!("{:.1} MB", b / 1e6));
+        let mb = |v: &Value| {
+            v.as_f64()
+                .map_or("unknown".into(), |b| format!("{:.1} MB", b / 1e6))
+        };
         println!(
             "peak RSS: solve {} ({} at its start; scope: {}), generate {}, process {}",
             mb(&out["solve_memory"]["peak_rss_bytes"]),

@@ -24,10 +24,11 @@ fn nearest_scaled(set: &CrackSet) -> (Vec<f64>, f64) {
     // The scaled centres, computed where they are read (no coordinate array beside the
     // grid's own slot-ordered copy).
     let point = |k: usize| (cracks[k].x * inv, cracks[k].y * inv);
-    let (xmin, ymin, xmax, ymax) = (0..cracks.len()).map(point).fold(
-        (f64::MAX, f64::MAX, f64::MIN, f64::MIN),
-        |b, p| (b.0.min(p.0), b.1.min(p.1), b.2.max(p.0), b.3.max(p.1)),
-    );
+    let (xmin, ymin, xmax, ymax) = (0..cracks.len())
+        .map(point)
+        .fold((f64::MAX, f64::MAX, f64::MIN, f64::MIN), |b, p| {
+            (b.0.min(p.0), b.1.min(p.1), b.2.max(p.0), b.3.max(p.1))
+        });
     let (w, h) = (xmax - xmin, ymax - ymin);
     let n = cracks.len() as f64;
     // About one point per cell; for collinear centres (zero area) a 1-D spacing.
