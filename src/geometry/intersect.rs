@@ -26,6 +26,26 @@ use crate::spatial::counting_sort;
 /// Sets at least this large sweep their small pairs on two threads.
 const PAR_MIN_CRACKS: usize = 1 << 15;
 
+/// Cells ahead, in the row above, whose cracks the sweep asks the processor to fetch
+/// while it works on the current cell (the first read of each crack is a cache miss: the
+/// sweep is in cell order, the cracks in file order).
+const PREFETCH_CELLS: usize = 8;
+
+/// Ask the processor to bring `c` into the cache (a hint; no effect on results).
+#[inline(always)]
+fn prefetch(c: &Crack) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: `_mm_prefetch` only hints the cache hierarchy; it neither reads into the
+    // program nor faults, for any address, and the address is a live reference. It is
+    // `unsafe` only as a `target_feature` function: SSE is part of the x86-64 baseline.
+    unsafe {
+        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+        _mm_prefetch::<_MM_HINT_T0>((c as *const Crack).cast::<i8>());
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = c;
+}
+
 /// Relative margin on the cell size and the large-crack reach: covers the rounding of
 /// the cell coordinates `(x − x0) / h` (relative error ~1e-16 per cell, with at most
 /// ~N cells along a side), so a pair within reach is never in non-adjacent cells.
@@ -119,6 +139,12 @@ fn close_pair_sweep(cracks: &[Crack], gap: f64, par_min: usize) -> Option<(usize
         let mut best = None;
         for cy in rows {
             for cx in 0..nx {
+                // The row above is first read `PREFETCH_CELLS` cells from here.
+                if cy + 1 < ny && cx + PREFETCH_CELLS < nx {
+                    for &j in range(cx + PREFETCH_CELLS, cy + 1) {
+                        prefetch(&cracks[j as usize]);
+                    }
+                }
                 let own = range(cx, cy);
                 if own.is_empty() {
                     continue;
