@@ -9,7 +9,9 @@
 //! touch within one cell or two adjacent ones; they are swept once each with a half
 //! stencil (the cell itself and 4 of its 8 neighbours) in row-major cell order, which
 //! keeps the working set to about three rows of cells (from 2^15 cracks on, as two
-//! bands of rows on two threads). Each "large" crack scans the
+//! bands of rows on two threads); the cracks of the row above are prefetched a few cells
+//! ahead, since their first read, in cell order over a vector in file order, is a cache
+//! miss. Each "large" crack scans the
 //! cells within its own reach `a + a_max + touch` instead. No allocation per pair or per
 //! cell: a counting sort gives every cell its contiguous range of crack indices.
 //!
