@@ -9,7 +9,9 @@ use super::{CouplingArg, ModelArgs};
 use crackdamp::error::InputError;
 use crackdamp::galerkin::{CrackLevelCycle, CrackModel, GalerkinOptions, GalerkinSystem, choose_layout};
 use crackdamp::geometry::CrackSet;
-use crackdamp::large_n::{LargeOptions, LargeSettings, run_large_case};
+use crackdamp::large_n::{
+    LargeOptions, LargeSettings, galerkin_dense_operator, run_galerkin_large, run_large_case,
+};
 use crackdamp::loading::{LoadCase, Stress};
 use crackdamp::material::Material;
 use crackdamp::models::ModelComparison;
@@ -474,6 +476,47 @@ fn run_large_n(a: &Args, set: CrackSet, reason: Option<String>) -> CmdResult {
     report(a, &res.cycle, &out, &label)
 }
 
+/// The higher-order model by the large-N method on its dense node operator
+/// ([`crackdamp::large_n::run_galerkin_large`]).
+fn run_large_galerkin(a: &Args, set: CrackSet, galerkin: GalerkinOptions, reason: Option<String>) -> CmdResult {
+    if a.eps.is_some() {
+        return Err(CliError::input(
+            "--eps sets the first-order sparse operator; the higher-order model's node operator is exact (dense)",
+        ));
+    }
+    let opts = LargeOptions::with_settings(&LargeSettings {
+        max_cycles: a.max_cycles,
+        steps: a.steps,
+        eps: None,
+        ss_tol: a.tol,
+    })
+    .map_err(flag_error)?;
+    let prob = build_dense(a, Some(set), Some(galerkin))?;
+    check_scales(&prob.sys, &prob.program)?;
+    let gs = prob.galerkin.as_ref().expect("a higher-order problem");
+    let v0 = initial_slips(a, &prob.sys)?;
+    let op = galerkin_dense_operator(gs).map_err(flag_error)?;
+    let run = run_galerkin_large(gs, &op, &prob.program, v0.as_deref(), &opts, galerkin.modes).map_err(|f| {
+        CliError {
+            code: EXIT_SOLVER,
+            message: format!("the replay of the steady cycle for partial slip failed: {f:?}"),
+        }
+    })?;
+    let label = format!("{} on the dense node operator", opts.label());
+    let mut out = result_json(&run.large.cycle, prob.sys.n(), prob.w_star_factor, &label);
+    out["method_reason"] = serde_json::json!(reason);
+    out["large_n"] = serde_json::to_value(run.large.options).expect("serialisable");
+    if !run.crack_level.modes_capped.is_empty() {
+        eprintln!(
+            "note: cracks {:?} reached {} modes, the cap of --modes auto: their truncation error may exceed --mode-tol",
+            run.crack_level.modes_capped,
+            crackdamp::galerkin::MAX_MODES
+        );
+    }
+    run.crack_level.write_into(&mut out);
+    report(a, &run.large.cycle, &out, &label)
+}
+
 /// Print the result and choose the exit status: 2 for input the driver refused, 3 for a
 /// run without a guaranteed steady state or with unproven rate problems.
 fn report(a: &Args, res: &CycleResult, out: &serde_json::Value, label: &str) -> CmdResult {
@@ -619,11 +662,15 @@ pub fn run(a: &Args) -> CmdResult {
         random_init: a.init == "random",
         trace: a.trace.is_some(),
         higher_order: a.model.needs_galerkin(),
+        compare_models: a.model.compare_models,
     };
     let choice = resolve_cycle_method(a.method.into(), &input, available_bytes()).map_err(flag_error)?;
     check_applicable(a, choice.method, choice.reason.as_deref())?;
     match (choice.method, cracks) {
-        (CycleMethod::LargeN, Some(set)) => run_large_n(a, set, choice.reason),
+        (CycleMethod::LargeN, Some(set)) => match model {
+            CrackModel::Galerkin(opts) => run_large_galerkin(a, set, opts, choice.reason),
+            CrackModel::FirstOrder => run_large_n(a, set, choice.reason),
+        },
         (method, cracks) => run_dense(a, cracks, method, choice.reason),
     }
 }

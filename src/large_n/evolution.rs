@@ -6,154 +6,16 @@
 
 use super::LargeOptions;
 use super::far_history::FarHistory;
+use super::groups::NodeGroups;
+use super::node_operator::NodeOperator;
 use super::operator::SparseStiffness;
 use crate::dense::{Col, ColExt};
-use crate::solver::{Evolver, Leg, SegmentFailure, SegmentReport, TraceSink};
+use crate::solver::{Evolver, Leg, NodeState, SegmentFailure, SegmentReport, TraceRow, TraceSink};
+
+pub use super::node_step::{NodeEnv, NodeLaw, NodeStep, node_step};
 
 /// Length (steps) of the first far-field block of a segment (at most `far_every`).
 pub const FIRST_BLOCK: usize = 2;
-
-/// A node's own law: diagonal stiffness `k` (`A_jj = C_jj = k`, Eq. 34) and friction `f ≥ 0`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct NodeLaw {
-    /// Diagonal stiffness `k > 0`.
-    pub k: f64,
-    /// Friction coefficient `f ≥ 0`.
-    pub friction: f64,
-}
-
-/// The environment of a node over a step: `q̃, p̃` (the node's forces without its own
-/// diagonal term) at the step start and end, taken linear in between.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct NodeEnv {
-    /// `q̃` at the start and the end of the step.
-    pub q: [f64; 2],
-    /// `p̃` at the start and the end of the step.
-    pub p: [f64; 2],
-}
-
-/// What [`node_step`] did over one step.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct NodeStep {
-    /// Slip at the step end.
-    pub v: f64,
-    /// Opening at the step end.
-    pub w: f64,
-    /// Frictional dissipation `∫ f P |dv|` of the step (Eq. 12).
-    pub dissipation: f64,
-    /// Slip total variation `∫ |dv|` of the step.
-    pub slip_variation: f64,
-    /// True if the node is open (`p̃ < 0`) somewhere in the step.
-    pub opened: bool,
-}
-
-/// The exact evolution of one node over a step with a linear environment (module doc).
-///
-/// Node forces `Q = q̃(t) + k v`, `P = p̃(t) + k w`, `t ∈ [0, 1]`, with
-/// `q̃(t) = qa + t (qb − qa)`, `p̃(t) = pa + t (pb − pa)` (`env`), slip `va` at `t = 0`,
-/// laws (15)–(20). A start state slightly outside the friction cone (round-off, solver
-/// tolerance) is projected onto it first without dissipation (that projection counts in
-/// the slip variation). A friction coefficient so large that `f P` overflows means
-/// "always stick".
-pub fn node_step(law: NodeLaw, va: f64, env: NodeEnv) -> NodeStep {
-    let (k, f) = (law.k, law.friction);
-    let ([qa, qb], [pa, pb]) = (env.q, env.p);
-    let (dq, dp) = (qb - qa, pb - pa);
-    let q_at = |t: f64| qa + t * dq;
-    let p_at = |t: f64| pa + t * dp;
-    // Pieces of constant sign of p̃.
-    let mut cuts = [0.0, 1.0, 1.0];
-    let mut np = 1;
-    if (pa > 0.0 && pb < 0.0) || (pa < 0.0 && pb > 0.0) {
-        cuts[1] = (pa / (pa - pb)).clamp(0.0, 1.0);
-        np = 2;
-    }
-    let mut v = va;
-    let mut diss = 0.0;
-    let mut tv = 0.0;
-    let mut opened = false;
-    for piece in 0..np {
-        let (t1, t2) = (cuts[piece], cuts[piece + 1]);
-        if t2 <= t1 {
-            continue; // empty piece (p̃ changes sign exactly at an end)
-        }
-        if p_at(0.5 * (t1 + t2)) < 0.0 {
-            // Open: Q = 0.
-            opened = true;
-            let v2 = -q_at(t2) / k;
-            tv += (v2 - v).abs();
-            v = v2;
-            continue;
-        }
-        if f == 0.0 {
-            let v2 = -q_at(t2) / k;
-            tv += (v2 - v).abs();
-            v = v2;
-            continue;
-        }
-        let p1 = p_at(t1).max(0.0);
-        let q1 = q_at(t1) + k * v;
-        // φ+ = Q + fP ≥ 0 (forward slip when 0), φ− = fP − Q ≥ 0 (backward slip).
-        if !(f * pa.abs().max(pb.abs())).is_finite() {
-            continue; // f P overflows: the node sticks through the piece
-        }
-        let cone = f * p1;
-        let (mut fp1, mut fm1) = (q1 + cone, cone - q1);
-        if fp1 < 0.0 {
-            let v1 = (-cone - q_at(t1)) / k;
-            tv += (v1 - v).abs();
-            v = v1;
-            fp1 = 0.0;
-            fm1 = 2.0 * cone;
-        } else if fm1 < 0.0 {
-            let v1 = (cone - q_at(t1)) / k;
-            tv += (v1 - v).abs();
-            v = v1;
-            fm1 = 0.0;
-            fp1 = 2.0 * cone;
-        }
-        let (sp, sm) = (dq + f * dp, f * dp - dq);
-        // Earliest t* in [t1, t2) where a cone side is reached while moving outwards.
-        let hit = |phi: f64, slope: f64| -> Option<f64> {
-            if slope < 0.0 {
-                let t = t1 + phi / -slope;
-                (t < t2).then_some(t)
-            } else {
-                None
-            }
-        };
-        let (hp, hm) = (hit(fp1, sp), hit(fm1, sm));
-        let (ts, forward) = match (hp, hm) {
-            (Some(a), Some(b)) => {
-                if a <= b {
-                    (a, true)
-                } else {
-                    (b, false)
-                }
-            }
-            (Some(a), None) => (a, true),
-            (None, Some(b)) => (b, false),
-            (None, None) => continue, // stick through the piece
-        };
-        let p_s = p_at(ts).max(0.0);
-        let p_2 = p_at(t2).max(0.0);
-        let v2 = if forward {
-            (-f * p_2 - q_at(t2)) / k
-        } else {
-            (f * p_2 - q_at(t2)) / k
-        };
-        diss += f * (v2 - v).abs() * 0.5 * (p_s + p_2);
-        tv += (v2 - v).abs();
-        v = v2;
-    }
-    NodeStep {
-        v,
-        w: (-pb / k).max(0.0),
-        dissipation: diss,
-        slip_variation: tv,
-        opened,
-    }
-}
 
 /// Work counters of a run.
 #[derive(Debug, Default, Clone)]
@@ -168,12 +30,15 @@ pub(crate) struct Counters {
 }
 
 /// The evolution state and scratch of one run.
-struct Evolution<'a> {
-    op: &'a SparseStiffness,
+struct Evolution<'a, O: NodeOperator + ?Sized> {
+    op: &'a O,
     friction: &'a [f64],
     opts: LargeOptions,
     n: usize,
-    k: f64,
+    /// `k_j = A_jj = C_jj` of every node.
+    k: Vec<f64>,
+    /// Nodes solved together in a sweep (`None`: node by node).
+    groups: Option<&'a NodeGroups>,
     /// `x = [v; w]`.
     x: Vec<f64>,
     /// `k x + N_exact x`, kept up to date by every node update.
@@ -188,6 +53,9 @@ struct Evolution<'a> {
     flag: Vec<bool>,
     /// The far field's change over each block of recent segments (first estimates).
     history: FarHistory,
+    /// The state at the start of the previous step of the current segment (group sweeps
+    /// only): a cold step starts from the extrapolation `2 x_n − x_{n−1}`.
+    prev_start: Option<Vec<f64>>,
 }
 
 /// A saved state for repeating a block.
@@ -197,8 +65,14 @@ struct Snapshot {
     env: Vec<f64>,
 }
 
-impl<'a> Evolution<'a> {
-    fn new(op: &'a SparseStiffness, friction: &'a [f64], opts: LargeOptions, x: Vec<f64>) -> Self {
+impl<'a, O: NodeOperator + ?Sized> Evolution<'a, O> {
+    fn new(
+        op: &'a O,
+        friction: &'a [f64],
+        opts: LargeOptions,
+        groups: Option<&'a NodeGroups>,
+        x: Vec<f64>,
+    ) -> Self {
         let n = op.n();
         let mut near = vec![0.0; 2 * n];
         op.add_near(&x, &mut near);
@@ -208,7 +82,8 @@ impl<'a> Evolution<'a> {
             friction,
             opts,
             n,
-            k: op.k(),
+            k: (0..n).map(|j| op.diag(j)).collect(),
+            groups,
             x,
             near,
             far0,
@@ -216,6 +91,7 @@ impl<'a> Evolution<'a> {
             counters: Counters::default(),
             flag: vec![false; n],
             history: FarHistory::default(),
+            prev_start: None,
         };
         e.counters.fmm = 1;
         e
@@ -248,14 +124,15 @@ impl<'a> Evolution<'a> {
 
     /// Set the environment from the external load `f` and the exact far field.
     fn set_env(&mut self, f: &[f64]) {
-        let k = self.k;
-        for ((((e, fc), far), near), x) in self
+        let k = self.k.iter().chain(&self.k);
+        for (((((e, fc), far), near), x), k) in self
             .env
             .iter_mut()
             .zip(f)
             .zip(&self.far0)
             .zip(&self.near)
             .zip(&self.x)
+            .zip(k)
         {
             *e = fc + far + near - k * x;
         }
@@ -264,7 +141,8 @@ impl<'a> Evolution<'a> {
     /// Solve one implicit step at external forces `f` plus far field `far` (both 2N),
     /// adding the step's dissipation, per-node dissipation, slip variation and openings
     /// to `rep`. The Gauss–Seidel iteration starts from `guess` (length 2N) if given,
-    /// else from the state at the step start.
+    /// else from the state at the step start. With `states` the node states of the step
+    /// (a step is one piece of a trace) are written there.
     #[allow(clippy::too_many_arguments)]
     fn step(
         &mut self,
@@ -274,9 +152,9 @@ impl<'a> Evolution<'a> {
         rep: &mut SegmentReport,
         g: f64,
         guess: Option<&[f32]>,
+        states: Option<&mut Vec<NodeState>>,
     ) -> Result<(), SegmentFailure> {
         let n = self.n;
-        let k = self.k;
         let v_start: Vec<f64> = self.x[..n].to_vec();
         if let Some(guess) = guess {
             for (x, &g) in self.x.iter_mut().zip(guess) {
@@ -284,75 +162,33 @@ impl<'a> Evolution<'a> {
             }
             self.near.fill(0.0);
             self.op.add_near(&self.x, &mut self.near);
-        }
-        let move_tol = self.opts.tol * fscale / k;
-        let mut list: Vec<u32> = (0..n as u32).collect();
-        let mut next: Vec<u32> = Vec::new();
-        let mut sweeps = 0;
-        while !list.is_empty() {
-            sweeps += 1;
-            if sweeps > self.opts.max_sweeps {
-                return Err(SegmentFailure::LcpFailed {
-                    g,
-                    message: format!(
-                        "projected Gauss–Seidel did not converge in {} sweeps ({} nodes still moving by more \
-                         than tol = {:e} × force scale); the population may be too strongly interacting for \
-                         this method",
-                        self.opts.max_sweeps,
-                        list.len(),
-                        self.opts.tol
-                    ),
-                });
-            }
-            for &jj in &list {
-                self.flag[jj as usize] = false;
-            }
-            for &jj in &list {
-                let j = jj as usize;
-                self.counters.node_solves += 1;
-                let (v, w) = (self.x[j], self.x[n + j]);
-                let qb = f[j] + far[j] + self.near[j] - k * v;
-                let pb = f[n + j] + far[n + j] + self.near[n + j] - k * w;
-                let law = NodeLaw {
-                    k,
-                    friction: self.friction[j],
-                };
-                let env = NodeEnv {
-                    q: [self.env[j], qb],
-                    p: [self.env[n + j], pb],
-                };
-                let NodeStep {
-                    v: v_new, w: w_new, ..
-                } = node_step(law, v_start[j], env);
-                let (dv, dw) = (v_new - v, w_new - w);
-                if dv == 0.0 && dw == 0.0 {
-                    continue;
+        } else if self.groups.is_some() {
+            // A cold step of a group sweep starts from the linear extrapolation of the
+            // last two step starts of the segment (the iterate only: every node is still
+            // solved from its state at the step start).
+            let start = self.x.clone();
+            if let Some(prev) = self.prev_start.take() {
+                for (x, p) in self.x.iter_mut().zip(&prev) {
+                    *x += *x - p;
                 }
-                self.x[j] = v_new;
-                self.x[n + j] = w_new;
-                self.near[j] += k * dv;
-                self.near[n + j] += k * dw;
-                let (cols, blocks) = self.op.near_row(j);
-                let mark = dv.abs().max(dw.abs()) > move_tol;
-                for (&i, b) in cols.iter().zip(blocks) {
-                    let i = i as usize;
-                    // Block (i, j) is the transpose of (j, i): [A, D; B, C].
-                    self.near[i] += b[0] * dv + b[2] * dw;
-                    self.near[n + i] += b[1] * dv + b[3] * dw;
-                    if mark && !self.flag[i] {
-                        self.flag[i] = true;
-                        next.push(i as u32);
-                    }
-                }
+                self.near.fill(0.0);
+                self.op.add_near(&self.x, &mut self.near);
             }
-            std::mem::swap(&mut list, &mut next);
-            next.clear();
-            list.sort_unstable();
+            self.prev_start = Some(start);
         }
+        let sweeps = match self.groups {
+            None => self.sweep_nodes(f, far, fscale, g, &v_start)?,
+            Some(groups) => self.sweep_groups(groups, f, far, fscale, g, &v_start)?,
+        };
         self.counters.sweeps += sweeps;
         self.counters.steps += 1;
         // Dissipation and activity from the converged environment; new environment.
+        let mut states = states;
+        if let Some(s) = states.as_deref_mut() {
+            s.clear();
+        }
         for j in 0..n {
+            let k = self.k[j];
             let qb = f[j] + far[j] + self.near[j] - k * self.x[j];
             let pb = f[n + j] + far[n + j] + self.near[n + j] - k * self.x[n + j];
             let law = NodeLaw {
@@ -369,10 +205,212 @@ impl<'a> Evolution<'a> {
             rep.slip_variation[j] += s.slip_variation;
             self.env[j] = qb;
             self.env[n + j] = pb;
+            if let Some(st) = states.as_deref_mut() {
+                let dv = self.x[j] - v_start[j];
+                st.push(if self.x[n + j] > 0.0 {
+                    NodeState::Open
+                } else if dv.abs() <= self.opts.tol * fscale / k {
+                    NodeState::Stick
+                } else if dv > 0.0 {
+                    NodeState::SlipPos
+                } else {
+                    NodeState::SlipNeg
+                });
+            }
         }
         rep.note_opening(&self.x);
         rep.events += 1;
         Ok(())
+    }
+
+    /// The end state of node `j` in the step for the current environment (the node's
+    /// forces without its own diagonal term from `f + far + near`), by [`node_step`]
+    /// from its slip `va` at the step start.
+    #[inline]
+    fn solve_node(&self, j: usize, f: &[f64], far: &[f64], va: f64) -> (f64, f64) {
+        let n = self.n;
+        let k = self.k[j];
+        let (v, w) = (self.x[j], self.x[n + j]);
+        let qb = f[j] + far[j] + self.near[j] - k * v;
+        let pb = f[n + j] + far[n + j] + self.near[n + j] - k * w;
+        let law = NodeLaw {
+            k,
+            friction: self.friction[j],
+        };
+        let env = NodeEnv {
+            q: [self.env[j], qb],
+            p: [self.env[n + j], pb],
+        };
+        let s = node_step(law, va, env);
+        (s.v, s.w)
+    }
+
+    fn not_converged(&self, g: f64, moving: usize, what: &str) -> SegmentFailure {
+        SegmentFailure::LcpFailed {
+            g,
+            message: format!(
+                "projected Gauss–Seidel did not converge in {} sweeps ({moving} {what} still moving by more \
+                 than tol = {:e} × force scale); the population may be too strongly interacting for \
+                 this method",
+                self.opts.max_sweeps, self.opts.tol
+            ),
+        }
+    }
+
+    /// Point Gauss–Seidel over the nodes with a work list (module doc); returns the
+    /// number of sweeps.
+    fn sweep_nodes(
+        &mut self,
+        f: &[f64],
+        far: &[f64],
+        fscale: f64,
+        g: f64,
+        v_start: &[f64],
+    ) -> Result<usize, SegmentFailure> {
+        let n = self.n;
+        let mut list: Vec<u32> = (0..n as u32).collect();
+        let mut next: Vec<u32> = Vec::new();
+        let mut sweeps = 0;
+        while !list.is_empty() {
+            sweeps += 1;
+            if sweeps > self.opts.max_sweeps {
+                return Err(self.not_converged(g, list.len(), "nodes"));
+            }
+            for &jj in &list {
+                self.flag[jj as usize] = false;
+            }
+            for &jj in &list {
+                let j = jj as usize;
+                self.counters.node_solves += 1;
+                let (v_new, w_new) = self.solve_node(j, f, far, v_start[j]);
+                let (dv, dw) = (v_new - self.x[j], w_new - self.x[n + j]);
+                if dv == 0.0 && dw == 0.0 {
+                    continue;
+                }
+                let k = self.k[j];
+                self.x[j] = v_new;
+                self.x[n + j] = w_new;
+                self.near[j] += k * dv;
+                self.near[n + j] += k * dw;
+                let (cols, blocks) = self.op.near_row(j);
+                let mark = dv.abs().max(dw.abs()) > self.opts.tol * fscale / k;
+                for (&i, b) in cols.iter().zip(blocks) {
+                    let i = i as usize;
+                    // Block (i, j) is the transpose of (j, i): [A, D; B, C].
+                    self.near[i] += b[0] * dv + b[2] * dw;
+                    self.near[n + i] += b[1] * dv + b[3] * dw;
+                    if mark && !self.flag[i] {
+                        self.flag[i] = true;
+                        next.push(i as u32);
+                    }
+                }
+            }
+            std::mem::swap(&mut list, &mut next);
+            next.clear();
+            list.sort_unstable();
+        }
+        Ok(sweeps)
+    }
+
+    /// Block Gauss–Seidel over the node groups with a work list of groups (module doc of
+    /// [`super::groups`]): each visited group is iterated node by node, updating only the
+    /// couplings inside the group, until none of its nodes moves by more than the
+    /// tolerance; then its net change is passed to the other groups' forces. Returns the
+    /// number of (outer) sweeps.
+    #[allow(clippy::too_many_arguments)]
+    fn sweep_groups(
+        &mut self,
+        groups: &NodeGroups,
+        f: &[f64],
+        far: &[f64],
+        fscale: f64,
+        g: f64,
+        v_start: &[f64],
+    ) -> Result<usize, SegmentFailure> {
+        let n = self.n;
+        let ng = groups.len();
+        let mut gflag = vec![false; ng];
+        let mut acc = vec![0.0; 2 * n];
+        // Force change on each node since its group was last solved (|ΔQ| + |ΔP|).
+        let mut pending = vec![0.0; n];
+        let force_tol = self.opts.tol * fscale;
+        let mut list: Vec<u32> = (0..ng as u32).collect();
+        let mut next: Vec<u32> = Vec::new();
+        let mut sweeps = 0;
+        while !list.is_empty() {
+            sweeps += 1;
+            if sweeps > self.opts.max_sweeps {
+                return Err(self.not_converged(g, list.len(), "node groups"));
+            }
+            for &gg in &list {
+                gflag[gg as usize] = false;
+            }
+            for &gg in &list {
+                let range = groups.range(gg as usize);
+                pending[range.clone()].fill(0.0);
+                let mut inner = 0;
+                loop {
+                    inner += 1;
+                    if inner > self.opts.max_sweeps {
+                        return Err(self.not_converged(g, range.len(), "nodes of a group"));
+                    }
+                    let mut moved = false;
+                    for j in range.clone() {
+                        self.counters.node_solves += 1;
+                        let (v_new, w_new) = self.solve_node(j, f, far, v_start[j]);
+                        let (dv, dw) = (v_new - self.x[j], w_new - self.x[n + j]);
+                        if dv == 0.0 && dw == 0.0 {
+                            continue;
+                        }
+                        let k = self.k[j];
+                        self.x[j] = v_new;
+                        self.x[n + j] = w_new;
+                        self.near[j] += k * dv;
+                        self.near[n + j] += k * dw;
+                        acc[j] += dv;
+                        acc[n + j] += dw;
+                        let (cols, blocks) = groups.inner_row(j);
+                        for (&i, b) in cols.iter().zip(blocks) {
+                            let i = i as usize;
+                            self.near[i] += b[0] * dv + b[2] * dw;
+                            self.near[n + i] += b[1] * dv + b[3] * dw;
+                        }
+                        moved |= dv.abs().max(dw.abs()) > self.opts.tol * fscale / k;
+                    }
+                    if !moved {
+                        break;
+                    }
+                }
+                for j in range.clone() {
+                    let (dv, dw) = (acc[j], acc[n + j]);
+                    if dv == 0.0 && dw == 0.0 {
+                        continue;
+                    }
+                    acc[j] = 0.0;
+                    acc[n + j] = 0.0;
+                    let (cols, blocks) = self.op.near_row(j);
+                    for (&i, b) in cols.iter().zip(blocks) {
+                        let i = i as usize;
+                        let gi = groups.group_of(i);
+                        if gi == gg as usize {
+                            continue;
+                        }
+                        let (dq, dp) = (b[0] * dv + b[2] * dw, b[1] * dv + b[3] * dw);
+                        self.near[i] += dq;
+                        self.near[n + i] += dp;
+                        pending[i] += dq.abs() + dp.abs();
+                        if pending[i] > force_tol && !gflag[gi] {
+                            gflag[gi] = true;
+                            next.push(gi as u32);
+                        }
+                    }
+                }
+            }
+            std::mem::swap(&mut list, &mut next);
+            next.clear();
+            list.sort_unstable();
+        }
+        Ok(sweeps)
     }
 
     /// Move the external forces from `fa` (at `g = ga`) to `fb` (at `gb`) in `steps`
@@ -386,8 +424,12 @@ impl<'a> Evolution<'a> {
         (ga, gb): (f64, f64),
         fscale: f64,
         rep: &mut SegmentReport,
+        trace: &mut dyn TraceSink,
     ) -> Result<(), SegmentFailure> {
         let g_of = |t: f64| ga + (gb - ga) * t;
+        let tracing = trace.records();
+        let mut states: Vec<NodeState> = Vec::new();
+        let mut rows: Vec<TraceRow> = Vec::new();
         let n2 = 2 * self.n;
         let far_abs_tol = self.opts.far_tol * fscale;
         let m = self.opts.far_every;
@@ -396,6 +438,7 @@ impl<'a> Evolution<'a> {
         self.op.add_near(&self.x, &mut near);
         self.near = near;
         self.set_env(fa);
+        self.prev_start = None;
         let mut done = 0;
         // Exact far field at the previous block start and that block's length (same
         // segment only): with it the far field inside a block is interpolated
@@ -427,6 +470,7 @@ impl<'a> Evolution<'a> {
             loop {
                 iter += 1;
                 let mut block = SegmentReport::zeros(self.n);
+                rows.clear();
                 for s in 1..=nb {
                     let t = (done + s) as f64 / steps as f64;
                     for c in 0..n2 {
@@ -453,8 +497,12 @@ impl<'a> Evolution<'a> {
                     }
                     let index = done + s - 1;
                     let guess = record.state(index, n2);
-                    self.step(&f, &far, fscale, &mut block, g_of(t), guess)?;
+                    let st = tracing.then_some(&mut states);
+                    self.step(&f, &far, fscale, &mut block, g_of(t), guess, st)?;
                     record.set_state(index, &self.x);
+                    if tracing {
+                        rows.push(self.trace_row(&f, &far, g_of(t), &states, block.dissipation));
+                    }
                 }
                 let exact_end = self.op.far_lagged(&self.x);
                 self.counters.fmm += 1;
@@ -473,7 +521,12 @@ impl<'a> Evolution<'a> {
                     prev = Some((far_start, nb));
                     self.far0 = exact_end;
                     self.set_env(&f);
+                    let base = rep.dissipation;
                     rep.absorb(&block);
+                    for mut row in rows.drain(..) {
+                        row.dissipation += base;
+                        trace.record(row);
+                    }
                     break;
                 }
                 // The repeated block's steps count as work done.
@@ -488,34 +541,59 @@ impl<'a> Evolution<'a> {
         self.history.finish(record);
         Ok(())
     }
+
+    /// The trace row of the step just solved: node `states`, the state, the forces
+    /// `f + far + K̃_near x` and `dissipation`, that of the block so far (the caller adds
+    /// that of the segment before the block).
+    fn trace_row(&self, f: &[f64], far: &[f64], g: f64, states: &[NodeState], dissipation: f64) -> TraceRow {
+        TraceRow {
+            g,
+            states: states.to_vec(),
+            x: self.x.clone(),
+            forces: f.iter().zip(far).zip(&self.near).map(|((a, b), c)| a + b + c).collect(),
+            dissipation,
+        }
+    }
 }
 
 /// The large-N method as an [`Evolver`]: `steps` implicit steps per cycle segment, half
 /// as many on the initial ramp and the first leg ([`LargeOptions::steps`]). Tolerances
-/// are relative to the program's force scale `fscale`, given at construction. Records no
-/// trace rows. The state is kept between segments; a state changed by the caller is
-/// re-synchronised (one FMM evaluation).
-pub struct LargeEvolver<'a> {
-    op: &'a SparseStiffness,
+/// are relative to the program's force scale `fscale`, given at construction. With a
+/// recording trace sink every step is a row (the node states of the step, see
+/// [`LargeEvolver::segment`]). The state is kept between segments; a state changed by the
+/// caller is re-synchronised (one far-field evaluation).
+pub struct LargeEvolver<'a, O: NodeOperator + ?Sized = SparseStiffness> {
+    op: &'a O,
     friction: &'a [f64],
     opts: LargeOptions,
     fscale: f64,
     leg: Leg,
-    evo: Option<Evolution<'a>>,
+    groups: Option<&'a NodeGroups>,
+    evo: Option<Evolution<'a, O>>,
 }
 
-impl<'a> LargeEvolver<'a> {
+impl<'a, O: NodeOperator + ?Sized> LargeEvolver<'a, O> {
     /// An evolver over `op` with per-node `friction` (length N) and force scale
-    /// `fscale > 0` ([`crate::solver::cycle::LoadProgram::force_scale`]).
-    pub fn new(op: &'a SparseStiffness, friction: &'a [f64], opts: LargeOptions, fscale: f64) -> Self {
+    /// `fscale > 0` ([`crate::solver::cycle::LoadProgram::force_scale`]), sweeping node
+    /// by node.
+    pub fn new(op: &'a O, friction: &'a [f64], opts: LargeOptions, fscale: f64) -> Self {
         LargeEvolver {
             op,
             friction,
             opts,
             fscale: fscale.max(f64::MIN_POSITIVE),
             leg: Leg::Cycle,
+            groups: None,
             evo: None,
         }
+    }
+
+    /// The same evolver sweeping the node `groups` as blocks ([`super::groups`]; built
+    /// for this `op`).
+    pub fn with_groups(mut self, groups: &'a NodeGroups) -> Self {
+        assert_eq!(groups.n(), self.op.n(), "groups of another operator");
+        self.groups = Some(groups);
+        self
     }
 
     /// Work counters so far.
@@ -532,7 +610,7 @@ impl<'a> LargeEvolver<'a> {
     }
 }
 
-impl Evolver for LargeEvolver<'_> {
+impl<O: NodeOperator + ?Sized> Evolver for LargeEvolver<'_, O> {
     fn begin_leg(&mut self, leg: Leg) {
         self.leg = leg;
     }
@@ -540,7 +618,10 @@ impl Evolver for LargeEvolver<'_> {
     /// Advance over the segment in [`LargeEvolver`]'s step count. `events` counts the
     /// implicit steps taken, those of far-field blocks solved again included; a segment
     /// with `fa = fb` takes no step. Fails with [`SegmentFailure::LcpFailed`] when a
-    /// step's Gauss–Seidel iteration does not converge in `max_sweeps` sweeps.
+    /// step's Gauss–Seidel iteration does not converge in `max_sweeps` sweeps. A
+    /// recording `trace` gets one row per accepted step: the node states over the step
+    /// (open if open at its end; slipping in the direction of its net slip if that
+    /// exceeds the Gauss–Seidel tolerance; else stuck), at the resolution of the steps.
     fn segment(
         &mut self,
         x: &mut Col<f64>,
@@ -548,7 +629,7 @@ impl Evolver for LargeEvolver<'_> {
         fb: &Col<f64>,
         ga: f64,
         gb: f64,
-        _trace: &mut dyn TraceSink,
+        trace: &mut dyn TraceSink,
     ) -> Result<SegmentReport, SegmentFailure> {
         let n = self.op.n();
         let mut rep = SegmentReport::zeros(n);
@@ -568,6 +649,7 @@ impl Evolver for LargeEvolver<'_> {
                 self.op,
                 self.friction,
                 self.opts,
+                self.groups,
                 x.as_slice().to_vec(),
             )),
         };
@@ -578,85 +660,9 @@ impl Evolver for LargeEvolver<'_> {
             (ga, gb),
             self.fscale,
             &mut rep,
+            trace,
         );
         x.as_mut_slice().copy_from_slice(&evo.x);
         result.map(|_| rep)
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use rand::{Rng, SeedableRng};
-
-    /// Return mapping with many tiny backward-Euler steps: the reference evolution of one
-    /// node in a linear environment (first-order accurate in the substep).
-    #[allow(clippy::too_many_arguments)]
-    fn fine(k: f64, f: f64, va: f64, qa: f64, pa: f64, qb: f64, pb: f64, m: usize) -> (f64, f64) {
-        let (mut v, mut diss) = (va, 0.0);
-        let mut p_prev = (pa + k * (-pa / k).max(0.0)).max(0.0);
-        for s in 1..=m {
-            let t = s as f64 / m as f64;
-            let (q, p) = (qa + t * (qb - qa), pa + t * (pb - pa));
-            let pp = p.max(0.0);
-            let qt = q + k * v;
-            let v_new = if qt.abs() <= f * pp {
-                v
-            } else {
-                v - (qt - (f * pp).copysign(qt)) / k
-            };
-            diss += f * 0.5 * (p_prev + pp) * (v_new - v).abs();
-            v = v_new;
-            p_prev = pp;
-        }
-        (v, diss)
-    }
-
-    /// The closed-form single-node step equals a fine return-mapping integration, and is
-    /// exactly additive: two half steps of the same linear environment give the same
-    /// state and dissipation as one step.
-    #[test]
-    fn node_step_is_exact_and_additive() {
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(12);
-        let k = 1.3;
-        for case in 0..3000 {
-            let f = if case % 10 == 0 {
-                0.0
-            } else {
-                rng.random_range(0.05..1.0)
-            };
-            let (pa, pb): (f64, f64) = (rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
-            let (qa, qb): (f64, f64) = (rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
-            // A start state inside the cone (or open).
-            let pa_c = pa.max(0.0);
-            let va = if pa < 0.0 {
-                -qa / k
-            } else {
-                (rng.random_range(-1.0..1.0) * f * pa_c - qa) / k
-            };
-            let law = NodeLaw { k, friction: f };
-            let step = |va: f64, q: [f64; 2], p: [f64; 2]| {
-                let s = node_step(law, va, NodeEnv { q, p });
-                (s.v, s.w, s.dissipation, s.slip_variation)
-            };
-            let (v1, w1, d1, tv1) = step(va, [qa, qb], [pa, pb]);
-            let (qm, pm) = (0.5 * (qa + qb), 0.5 * (pa + pb));
-            let (vh, _, dh, tvh) = step(va, [qa, qm], [pa, pm]);
-            let (v2, w2, d2, tv2) = step(vh, [qm, qb], [pm, pb]);
-            assert!(
-                (tv1 - (tvh + tv2)).abs() < 1e-12,
-                "case {case}: slip variation not additive"
-            );
-            assert!(tv1 >= (v1 - va).abs() - 1e-15);
-            assert!((v1 - v2).abs() < 1e-12, "case {case}: {v1} vs {v2}");
-            assert!(
-                (w1 - w2).abs() < 1e-15 && (d1 - (dh + d2)).abs() < 1e-12,
-                "case {case}"
-            );
-            let (vf, df) = fine(k, f, va, qa, pa, qb, pb, 20_000);
-            assert!((v1 - vf).abs() < 2e-4, "case {case}: {v1} vs fine {vf}");
-            assert!((d1 - df).abs() < 2e-4, "case {case}: {d1} vs fine {df}");
-            assert!(d1 >= 0.0 && (w1 - (-pb / k).max(0.0)).abs() < 1e-15);
-        }
     }
 }

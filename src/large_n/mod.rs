@@ -69,9 +69,16 @@
 pub mod evolution;
 mod far_history;
 pub mod fmm;
+mod galerkin;
+pub mod groups;
+pub mod node_operator;
+mod node_step;
 pub mod operator;
 
 pub use evolution::{FIRST_BLOCK, LargeEvolver, NodeEnv, NodeLaw, NodeStep, node_step};
+pub use galerkin::*;
+pub use groups::NodeGroups;
+pub use node_operator::{DIAGONAL_FORM_TOL, DenseNodeOperator, NodeOperator};
 pub use fmm::error_bound::{
     KERNEL_ERROR_SAFETY, MAX_ORDER, fmm_order, kernel_error_bound, kernel_error_sampled,
 };
@@ -83,7 +90,7 @@ use crate::geometry::CrackSet;
 use crate::loading::{LoadCase, nodal_forces};
 use crate::material::Material;
 use crate::solver::cycle::{CycleResult, LoadProgram, Protocol, StressPath, check_lambda, run_protocol};
-use crate::solver::{NoTrace, Operator, SegmentFailure};
+use crate::solver::{NoTrace, Operator, SegmentFailure, TraceSink};
 use serde::Serialize;
 use std::time::Instant;
 
@@ -487,54 +494,113 @@ pub fn run_large_program(
     v0: Option<&[f64]>,
     opts: &LargeOptions,
 ) -> LargeResult {
-    let op = &prob.op;
-    let n = op.n();
-    if let Err(e) = opts.validate() {
-        return failed_result(n, opts, e.to_string());
-    }
-    let t0 = Instant::now();
+    let n = prob.op.n();
     // v0 in internal order (a wrong length is reported by the driver).
     let v0_internal: Option<Vec<f64>> = v0.map(|v| match &prob.perm {
         Some(p) if v.len() == n => p.iter().map(|&i| v[i as usize]).collect(),
         _ => v.to_vec(),
     });
-    let protocol = Protocol {
-        max_cycles: opts.max_cycles,
-        tol: opts.ss_tol,
+    let run = NodeRun {
+        op: &prob.op,
+        friction: &prob.friction,
+        groups: None,
     };
-    let mut ev = LargeEvolver::new(op, &prob.friction, *opts, program.force_scale());
-    let mut cycle = run_protocol(
-        prob,
-        program,
-        v0_internal.as_deref(),
-        &protocol,
-        &mut ev,
-        &mut NoTrace,
-    );
+    let mut res = run.program(program, v0_internal.as_deref(), opts, &mut NoTrace);
+    res.build_seconds = prob.build_seconds;
     if let Some(p) = &prob.perm {
-        cycle.unpermute(p);
+        res.cycle.unpermute(p);
     }
-    let c = ev.counters();
-    LargeResult {
-        cycle,
-        options: *opts,
-        fmm_order: op.order(),
-        fmm_levels: op.levels(),
-        near_pairs_per_crack: op.near_pairs() as f64 / n.max(1) as f64,
-        steps: c.steps,
-        sweeps: c.sweeps,
-        node_solves: c.node_solves,
-        fmm_evaluations: c.fmm,
-        far_iterations_extra: c.far_extra,
-        far_unconverged_blocks: c.far_unconverged,
-        max_far_discrepancy: c.max_far_disc,
-        // Operator, state and scratch vectors, and the far-field record of the two
-        // segments of a cycle (one 2N f32 vector per step and per block).
-        memory_bytes: op.memory_bytes()
-            + 2 * n * 8 * 12
-            + n * 8 * 4
-            + 2 * (opts.steps + opts.steps / opts.far_every + 1) * 2 * n * 4,
-        build_seconds: prob.build_seconds,
-        solve_seconds: t0.elapsed().as_secs_f64(),
+    res
+}
+
+/// A cyclic run of the large-N method on any [`NodeOperator`]: the operator, the friction
+/// of every node and optionally node groups swept as blocks ([`NodeGroups`]).
+pub struct NodeRun<'a, O: NodeOperator + ?Sized> {
+    /// The node operator.
+    pub op: &'a O,
+    /// Friction coefficient of every node (length N).
+    pub friction: &'a [f64],
+    /// Groups solved together in a sweep (`None`: node by node).
+    pub groups: Option<&'a NodeGroups>,
+}
+
+impl<O: NodeOperator + ?Sized> Operator for NodeRun<'_, O> {
+    fn n(&self) -> usize {
+        self.op.n()
+    }
+    fn k(&self) -> f64 {
+        self.op.k_scale()
+    }
+    fn friction(&self) -> &[f64] {
+        self.friction
+    }
+    fn apply(&self, x: &[f64]) -> Vec<f64> {
+        self.op.apply(x)
+    }
+}
+
+impl<O: NodeOperator + ?Sized> NodeRun<'_, O> {
+    /// Run the protocol along `program` (in the operator's node order) from initial slips
+    /// `v0` (`None` = 0), giving `trace` one row per step. `build_seconds` is 0 (the
+    /// caller sets it).
+    pub fn program(
+        &self,
+        program: &LoadProgram,
+        v0: Option<&[f64]>,
+        opts: &LargeOptions,
+        trace: &mut dyn TraceSink,
+    ) -> LargeResult {
+        self.program_with(program, v0, opts, trace).0
+    }
+
+    /// [`NodeRun::program`], also returning the evolver (at the final state, with its
+    /// far-field history) for a replay of the steady cycle.
+    pub fn program_with(
+        &self,
+        program: &LoadProgram,
+        v0: Option<&[f64]>,
+        opts: &LargeOptions,
+        trace: &mut dyn TraceSink,
+    ) -> (LargeResult, Option<LargeEvolver<'_, O>>) {
+        let op = self.op;
+        let n = op.n();
+        if let Err(e) = opts.validate() {
+            return (failed_result(n, opts, e.to_string()), None);
+        }
+        let t0 = Instant::now();
+        let protocol = Protocol {
+            max_cycles: opts.max_cycles,
+            tol: opts.ss_tol,
+        };
+        let mut ev = LargeEvolver::new(op, self.friction, *opts, program.force_scale());
+        if let Some(g) = self.groups {
+            ev = ev.with_groups(g);
+        }
+        let cycle = run_protocol(self, program, v0, &protocol, &mut ev, trace);
+        let c = ev.counters();
+        let res = LargeResult {
+            cycle,
+            options: *opts,
+            fmm_order: op.fmm_order(),
+            fmm_levels: op.fmm_levels(),
+            near_pairs_per_crack: op.near_pairs() as f64 / n.max(1) as f64,
+            steps: c.steps,
+            sweeps: c.sweeps,
+            node_solves: c.node_solves,
+            fmm_evaluations: c.fmm,
+            far_iterations_extra: c.far_extra,
+            far_unconverged_blocks: c.far_unconverged,
+            max_far_discrepancy: c.max_far_disc,
+            // Operator, state and scratch vectors, and the far-field record of the two
+            // segments of a cycle (one 2N f32 vector per step and per block).
+            memory_bytes: op.memory_bytes()
+                + self.groups.map_or(0, NodeGroups::memory_bytes)
+                + 2 * n * 8 * 12
+                + n * 8 * 4
+                + 2 * (opts.steps + opts.steps / opts.far_every + 1) * 2 * n * 4,
+            build_seconds: 0.0,
+            solve_seconds: t0.elapsed().as_secs_f64(),
+        };
+        (res, Some(ev))
     }
 }

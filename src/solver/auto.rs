@@ -12,7 +12,11 @@
 //! A cyclic run's requested method (`auto` included) is resolved by
 //! [`resolve_cycle_method`]: inputs only the dense system can take (a bare system, no
 //! coupling, random initial slips, an event trace) use the dense exact solver; otherwise
-//! [`choose_method`] decides.
+//! [`choose_method`] decides on the number of nodes: the cracks of the first-order model,
+//! the `T = Σ M_j` friction nodes of the higher-order model (whose exact solver costs the
+//! same per node: events × O(T²)), so a higher-order system of more than
+//! [`DENSE_MAX_N`] nodes runs the large-N method on its node operator
+//! ([`crate::large_n::run_galerkin_large`]).
 //!
 //! The available memory is read from the operating system ([`available_bytes`]); where it
 //! cannot be read the memory condition is taken as met.
@@ -171,9 +175,12 @@ pub struct CycleInput {
     pub random_init: bool,
     /// An event trace is requested (only the dense methods record one).
     pub trace: bool,
-    /// The higher-order crack model ([`crate::galerkin`]): the large-N operator carries one
-    /// node per crack, so its node system is dense.
+    /// The higher-order crack model ([`crate::galerkin`]); `n` is then its number of
+    /// friction nodes `T = Σ M_j`.
     pub higher_order: bool,
+    /// Both crack models are run and compared (`compare_models`); only the dense
+    /// methods run the comparison.
+    pub compare_models: bool,
 }
 
 impl CycleInput {
@@ -187,8 +194,8 @@ impl CycleInput {
             Some("random initial slips (init = random)")
         } else if self.trace {
             Some("an event trace")
-        } else if self.higher_order {
-            Some("the higher-order model (model = galerkin; the large-N operator carries one node per crack)")
+        } else if self.compare_models {
+            Some("a model comparison (compare_models)")
         } else {
             None
         }
@@ -227,9 +234,14 @@ pub fn resolve_cycle_method(
                 Method::DenseExact => CycleMethod::Exact,
                 Method::LargeN => CycleMethod::LargeN,
             };
+            let reason = if input.higher_order {
+                format!("higher-order model, counted in friction nodes: {}", c.reason)
+            } else {
+                c.reason
+            };
             Ok(CycleMethodChoice {
                 method,
-                reason: Some(c.reason),
+                reason: Some(reason),
             })
         }
         CycleMethod::LargeN => match input.needs_dense() {
@@ -282,15 +294,21 @@ mod tests {
         assert!(r.reason.unwrap().contains("trace"));
         let e = resolve_cycle_method(CycleMethod::LargeN, &traced, gb).unwrap_err();
         assert!(e.to_string().contains("method"), "{e}");
-        // The higher-order model runs dense whatever its node count.
+        // The higher-order model follows the same rule in friction nodes.
         let modes = CycleInput {
             higher_order: true,
             ..big
         };
         let r = resolve_cycle_method(CycleMethod::Auto, &modes, gb).unwrap();
+        assert_eq!(r.method, CycleMethod::LargeN);
+        assert!(r.reason.unwrap().contains("friction nodes"));
+        assert!(resolve_cycle_method(CycleMethod::LargeN, &modes, gb).is_ok());
+        let few_nodes = CycleInput {
+            n: DENSE_MAX_N,
+            ..modes
+        };
+        let r = resolve_cycle_method(CycleMethod::Auto, &few_nodes, gb).unwrap();
         assert_eq!(r.method, CycleMethod::Exact);
-        assert!(r.reason.unwrap().contains("higher-order"));
-        assert!(resolve_cycle_method(CycleMethod::LargeN, &modes, gb).is_err());
         let small = CycleInput {
             n: 10,
             ..Default::default()

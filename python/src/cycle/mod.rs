@@ -435,6 +435,7 @@ pub fn cycle(
             random_init: matches!(a.init, Init::Random),
             trace,
             higher_order: false,
+            compare_models: false,
         };
         let choice = resolve_cycle_method(requested, &input, memory(requested)).py()?;
         check_applicable(&a, choice.method, choice.reason.as_deref())?;
@@ -504,8 +505,17 @@ pub fn cycle(
         random_init: matches!(a.init, Init::Random),
         trace,
         higher_order: sel.needs_galerkin(),
+        compare_models: sel.compare_models,
     };
-    let choice = resolve_cycle_method(requested, &input, memory(requested)).py()?;
+    let mut choice = resolve_cycle_method(requested, &input, memory(requested)).py()?;
+    if sel.needs_galerkin() && choice.method == CycleMethod::LargeN {
+        // The package runs the higher-order model on the dense solvers only.
+        if requested == CycleMethod::LargeN {
+            return Err(invalid("method", "large-n runs the higher-order model from the command line only; use exact"));
+        }
+        choice.method = CycleMethod::Exact;
+        choice.reason = Some("dense exact: the package runs the higher-order model on the dense solvers".into());
+    }
     check_applicable(&a, choice.method, choice.reason.as_deref())?;
     if choice.method == CycleMethod::LargeN {
         return run_large_n(py, &a, ci, choice.reason);

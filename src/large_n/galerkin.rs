@@ -1,0 +1,117 @@
+//! The large-N method on the node system of the higher-order model ([`crate::galerkin`]).
+//!
+//! The node stiffness of the higher-order model has the diagonal form the evolution needs
+//! (`A_jj = C_jj = k_j`, `B_jj = D_jj = 0`: the self block of a straight crack decouples
+//! shear and normal, so its node transform does too), with `k_j` varying from node to
+//! node. [`run_galerkin_large`] runs the protocol on any [`NodeOperator`] of such a
+//! system with the nodes of each crack swept as one block ([`NodeGroups`]): the dense
+//! node operator ([`DenseNodeOperator`], up to a few thousand nodes) or a sparse one.
+//!
+//! The crack-level report ([`CrackLevelCycle`]: `W_j` per crack, β at crack level, modes,
+//! the fraction of active nodes, partial slip and partial contact) is the dense path's,
+//! with one difference: the steady cycle is replayed by the large-N evolver (one more
+//! cycle from the converged state at the first vertex, warm-started from the last), so
+//! the fractions of partial slip and contact are resolved to the steps, a step counting
+//! as partial slip when some node of the crack slips over it by more than the
+//! Gauss–Seidel tolerance while another stays closed and stuck.
+
+use super::{DenseNodeOperator, LargeOptions, LargeResult, NodeGroups, NodeOperator, NodeRun};
+use crate::error::InputError;
+use crate::galerkin::{CrackLevelCycle, GalerkinSystem, ModeChoice, SegmentTrace, partial_fractions};
+use crate::solver::cycle::LoadProgram;
+use crate::solver::exact::ExactOptions;
+use crate::solver::{Evolver, Leg, SegmentFailure, TraceRow};
+
+/// A large-N run on a higher-order node system: the method's result (node level) and
+/// the crack-level report.
+#[derive(Debug, Clone)]
+pub struct GalerkinLarge {
+    /// The run on the nodes.
+    pub large: LargeResult,
+    /// The crack-level fields of the run (module doc).
+    pub crack_level: CrackLevelCycle,
+}
+
+/// The dense node operator of a higher-order system ([`DenseNodeOperator::from_dense`]
+/// on its node stiffness). Errors if the stiffness lacks the diagonal form.
+pub fn galerkin_dense_operator(gs: &GalerkinSystem) -> Result<DenseNodeOperator, InputError> {
+    DenseNodeOperator::from_dense(&gs.system.stiffness)
+}
+
+/// Run the large-N method on `op`, the node operator of `gs` (same node order: the mode
+/// layout's), along `program` (node forces, e.g. [`crate::solver::cycle::LoadProgram::proportional`]
+/// of `gs.system` or [`GalerkinSystem::stress_path`]) from initial node slips `v0`
+/// (`None` = 0), the nodes of each crack swept as a block; `modes` is the mode choice
+/// the layout came from (for `modes_capped`). The replay of the steady cycle for the
+/// partial slip is the large-N evolver's (module doc); its failure is returned.
+pub fn run_galerkin_large<O: NodeOperator + ?Sized>(
+    gs: &GalerkinSystem,
+    op: &O,
+    program: &LoadProgram,
+    v0: Option<&[f64]>,
+    opts: &LargeOptions,
+    modes: ModeChoice,
+) -> Result<GalerkinLarge, SegmentFailure> {
+    assert_eq!(op.n(), gs.n_nodes(), "the operator of another node system");
+    let groups = NodeGroups::contiguous(op, gs.layout.all_modes());
+    let run = NodeRun {
+        op,
+        friction: &gs.system.friction,
+        groups: Some(&groups),
+    };
+    let (large, ev) = run.program_with(program, v0, opts, &mut crate::solver::NoTrace);
+    // The report without the exact solver's replay (an unconverged view skips it), then
+    // the partial fractions from the large-N replay.
+    let mut view = large.cycle.clone();
+    view.converged = false;
+    let mut crack_level = CrackLevelCycle::new(gs, program, &view, &ExactOptions::default(), modes)?;
+    if let (true, Some(mut ev)) = (large.cycle.converged, ev) {
+        let trace = replay(&mut ev, program, &large.cycle.state_at_g1)?;
+        let (slip, contact) = partial_fractions(gs, &trace, &large.cycle.active_last_cycle);
+        crack_level.partial_slip_cracks = nonzero(&slip);
+        crack_level.partial_contact_cracks = nonzero(&contact);
+        crack_level.steady_cycle_replayed = true;
+    }
+    Ok(GalerkinLarge { large, crack_level })
+}
+
+/// One cycle of `program` from `x` (the state at the first vertex) with the evolver `ev`,
+/// one trace row per step.
+fn replay(
+    ev: &mut dyn Evolver,
+    program: &LoadProgram,
+    x: &[f64],
+) -> Result<Vec<SegmentTrace>, SegmentFailure> {
+    ev.begin_leg(Leg::Cycle);
+    let mut x = crate::dense::col(x);
+    let m = program.vertices.len();
+    let mut out = Vec::with_capacity(m);
+    for k in 0..m {
+        let (ga, fa) = &program.vertices[k];
+        let (gb, fb) = &program.vertices[(k + 1) % m];
+        let start: Vec<f64> = x.iter().copied().collect();
+        let mut rows: Vec<TraceRow> = Vec::new();
+        ev.segment(&mut x, fa, fb, *ga, *gb, &mut rows)?;
+        out.push(SegmentTrace {
+            ga: *ga,
+            gb: *gb,
+            fa: fa.iter().copied().collect(),
+            fb: fb.iter().copied().collect(),
+            start,
+            rows,
+        });
+    }
+    Ok(out)
+}
+
+/// The cracks with a positive fraction (fractions capped at 1).
+fn nonzero(frac: &[f64]) -> Vec<crate::galerkin::CrackFraction> {
+    frac.iter()
+        .enumerate()
+        .filter(|(_, f)| **f > 0.0)
+        .map(|(crack, f)| crate::galerkin::CrackFraction {
+            crack,
+            fraction: f.min(1.0),
+        })
+        .collect()
+}
