@@ -8,7 +8,8 @@ mod common;
 use crackdamp::galerkin::{GalerkinOptions, GalerkinSystem, ModeChoice, Projection};
 use crackdamp::geometry::{Crack, CrackSet};
 use crackdamp::large_n::{
-    DenseNodeOperator, GalerkinLarge, LargeOptions, galerkin_dense_operator, run_galerkin_large,
+    DenseNodeOperator, GALERKIN_NEAR_FACTOR, GalerkinLarge, LargeOptions, galerkin_dense_operator,
+    run_galerkin_large,
 };
 use crackdamp::loading::{LoadCase, Stress};
 use crackdamp::material::Material;
@@ -30,8 +31,14 @@ fn system(set: &CrackSet, modes: ModeChoice, case: &LoadCase) -> GalerkinSystem 
     GalerkinSystem::from_load_case(set, &Material::default(), case, &opts, Coupling::Full).unwrap()
 }
 
-fn large(gs: &GalerkinSystem, lambda: f64, opts: &LargeOptions, modes: ModeChoice) -> GalerkinLarge {
-    let op = galerkin_dense_operator(gs).unwrap();
+fn large(
+    set: &CrackSet,
+    gs: &GalerkinSystem,
+    lambda: f64,
+    opts: &LargeOptions,
+    modes: ModeChoice,
+) -> GalerkinLarge {
+    let op = galerkin_dense_operator(gs, set, GALERKIN_NEAR_FACTOR).unwrap();
     let program = LoadProgram::proportional(&gs.system, lambda);
     let r = run_galerkin_large(gs, &op, &program, None, opts, modes).unwrap();
     assert!(r.large.cycle.converged, "{:?}", r.large.cycle.failure);
@@ -59,7 +66,11 @@ fn galerkin_node_stiffness_has_the_diagonal_form() {
     let op = DenseNodeOperator::from_dense(&gs.system.stiffness).unwrap();
     let k0 = op.diag(0);
     for j in 0..op.n() {
-        assert!((op.diag(j) / k0 - 1.0).abs() < 1e-13, "node {j}: {} vs {k0}", op.diag(j));
+        assert!(
+            (op.diag(j) / k0 - 1.0).abs() < 1e-13,
+            "node {j}: {} vs {k0}",
+            op.diag(j)
+        );
     }
     assert!(gs.layout.all_modes().iter().any(|&m| m > 1));
 }
@@ -90,7 +101,7 @@ fn single_crack_any_modes_matches_exact() {
                 steps,
                 ..Default::default()
             };
-            let r = large(&gs, 1.5, &opts, modes);
+            let r = large(&set, &gs, 1.5, &opts, modes);
             let w = r.large.cycle.w.unwrap();
             let wj: f64 = r.crack_level.per_crack.w.iter().sum();
             assert!((wj / w - 1.0).abs() < 1e-12);
@@ -129,10 +140,13 @@ fn small_sets_match_the_exact_solver() {
         let exact = run_cycles(&gs.system, &program, None, &CycleOptions::default(), &mut NoTrace);
         assert!(exact.converged);
         let we = exact.w.unwrap();
-        let r = large(&gs, 5.0, &opts, modes);
+        let r = large(&set, &gs, 5.0, &opts, modes);
         let w = r.large.cycle.w.unwrap();
         let rel = w / we - 1.0;
-        eprintln!("N = {n}, {} nodes: large-N W = {w}, exact {we}, relative {rel:e}", gs.n_nodes());
+        eprintln!(
+            "N = {n}, {} nodes: large-N W = {w}, exact {we}, relative {rel:e}",
+            gs.n_nodes()
+        );
         assert!(rel.abs() < 2e-3, "N = {n}: relative error {rel:e}");
         // Per-crack W sums to W (0-tolerance up to the summation order: 1e-12).
         let wj: f64 = r.crack_level.per_crack.w.iter().sum();
@@ -151,9 +165,16 @@ fn probe_n100() {
     let gs = system(&set, modes, &case());
     let tb = t.elapsed().as_secs_f64();
     let t = Instant::now();
-    let op = galerkin_dense_operator(&gs).unwrap();
+    let nf: f64 = std::env::var("NEAR")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(GALERKIN_NEAR_FACTOR);
+    let op = galerkin_dense_operator(&gs, &set, nf).unwrap();
     let to = t.elapsed().as_secs_f64();
-    let steps: usize = std::env::var("STEPS").ok().and_then(|s| s.parse().ok()).unwrap_or(16);
+    let steps: usize = std::env::var("STEPS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(16);
     let opts = LargeOptions {
         steps,
         ..Default::default()
@@ -172,5 +193,13 @@ fn probe_n100() {
         l.steps,
         l.sweeps,
         l.node_solves
+    );
+    eprintln!(
+        "near pairs/node {} fmm evals {} far extra {} unconverged {} max disc {:e}",
+        l.near_pairs_per_crack,
+        l.fmm_evaluations,
+        l.far_iterations_extra,
+        l.far_unconverged_blocks,
+        l.max_far_discrepancy
     );
 }

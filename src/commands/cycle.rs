@@ -10,7 +10,8 @@ use crackdamp::error::InputError;
 use crackdamp::galerkin::{CrackLevelCycle, CrackModel, GalerkinOptions, GalerkinSystem, choose_layout};
 use crackdamp::geometry::CrackSet;
 use crackdamp::large_n::{
-    LargeOptions, LargeSettings, galerkin_dense_operator, run_galerkin_large, run_large_case,
+    GALERKIN_NEAR_FACTOR, LargeOptions, LargeSettings, galerkin_dense_operator, run_galerkin_large,
+    run_large_case,
 };
 use crackdamp::loading::{LoadCase, Stress};
 use crackdamp::material::Material;
@@ -478,7 +479,12 @@ fn run_large_n(a: &Args, set: CrackSet, reason: Option<String>) -> CmdResult {
 
 /// The higher-order model by the large-N method on its dense node operator
 /// ([`crackdamp::large_n::run_galerkin_large`]).
-fn run_large_galerkin(a: &Args, set: CrackSet, galerkin: GalerkinOptions, reason: Option<String>) -> CmdResult {
+fn run_large_galerkin(
+    a: &Args,
+    set: CrackSet,
+    galerkin: GalerkinOptions,
+    reason: Option<String>,
+) -> CmdResult {
     if a.eps.is_some() {
         return Err(CliError::input(
             "--eps sets the first-order sparse operator; the higher-order model's node operator is exact (dense)",
@@ -491,17 +497,18 @@ fn run_large_galerkin(a: &Args, set: CrackSet, galerkin: GalerkinOptions, reason
         ss_tol: a.tol,
     })
     .map_err(flag_error)?;
-    let prob = build_dense(a, Some(set), Some(galerkin))?;
+    let prob = build_dense(a, Some(set.clone()), Some(galerkin))?;
     check_scales(&prob.sys, &prob.program)?;
     let gs = prob.galerkin.as_ref().expect("a higher-order problem");
     let v0 = initial_slips(a, &prob.sys)?;
-    let op = galerkin_dense_operator(gs).map_err(flag_error)?;
-    let run = run_galerkin_large(gs, &op, &prob.program, v0.as_deref(), &opts, galerkin.modes).map_err(|f| {
-        CliError {
-            code: EXIT_SOLVER,
-            message: format!("the replay of the steady cycle for partial slip failed: {f:?}"),
-        }
-    })?;
+    let op = galerkin_dense_operator(gs, &set, GALERKIN_NEAR_FACTOR).map_err(flag_error)?;
+    let run =
+        run_galerkin_large(gs, &op, &prob.program, v0.as_deref(), &opts, galerkin.modes).map_err(|f| {
+            CliError {
+                code: EXIT_SOLVER,
+                message: format!("the replay of the steady cycle for partial slip failed: {f:?}"),
+            }
+        })?;
     let label = format!("{} on the dense node operator", opts.label());
     let mut out = result_json(&run.large.cycle, prob.sys.n(), prob.w_star_factor, &label);
     out["method_reason"] = serde_json::json!(reason);

@@ -313,10 +313,12 @@ impl<'a, O: NodeOperator + ?Sized> Evolution<'a, O> {
     }
 
     /// Block Gauss–Seidel over the node groups with a work list of groups (module doc of
-    /// [`super::groups`]): each visited group is iterated node by node, updating only the
-    /// couplings inside the group, until none of its nodes moves by more than the
-    /// tolerance; then its net change is passed to the other groups' forces. Returns the
-    /// number of (outer) sweeps.
+    /// [`super::groups`]): each visited group is iterated node by node (over-relaxed by
+    /// [`LargeOptions::group_omega`]), updating only the couplings inside the group, until
+    /// none of its nodes moves by more than the tolerance; then its net change is passed
+    /// to the other groups' forces, and a group is visited again when the forces on one
+    /// of its nodes changed by more than `tol ×` force scale since it was solved. Returns
+    /// the number of (outer) sweeps.
     #[allow(clippy::too_many_arguments)]
     fn sweep_groups(
         &mut self,
@@ -348,6 +350,12 @@ impl<'a, O: NodeOperator + ?Sized> Evolution<'a, O> {
             for &gg in &list {
                 let range = groups.range(gg as usize);
                 pending[range.clone()].fill(0.0);
+                // A node alone is solved exactly: no over-relaxation.
+                let omega = if range.len() > 1 {
+                    self.opts.group_omega
+                } else {
+                    1.0
+                };
                 let mut inner = 0;
                 loop {
                     inner += 1;
@@ -357,7 +365,17 @@ impl<'a, O: NodeOperator + ?Sized> Evolution<'a, O> {
                     let mut moved = false;
                     for j in range.clone() {
                         self.counters.node_solves += 1;
-                        let (v_new, w_new) = self.solve_node(j, f, far, v_start[j]);
+                        let (mut v_new, mut w_new) = self.solve_node(j, f, far, v_start[j]);
+                        // Over-relaxation of the moves that depend on the environment
+                        // (a stuck node's end slip, a closed node's zero opening do not).
+                        if omega != 1.0 {
+                            if v_new != v_start[j] {
+                                v_new = self.x[j] + omega * (v_new - self.x[j]);
+                            }
+                            if w_new > 0.0 {
+                                w_new = self.x[n + j] + omega * (w_new - self.x[n + j]);
+                            }
+                        }
                         let (dv, dw) = (v_new - self.x[j], w_new - self.x[n + j]);
                         if dv == 0.0 && dw == 0.0 {
                             continue;
@@ -550,7 +568,12 @@ impl<'a, O: NodeOperator + ?Sized> Evolution<'a, O> {
             g,
             states: states.to_vec(),
             x: self.x.clone(),
-            forces: f.iter().zip(far).zip(&self.near).map(|((a, b), c)| a + b + c).collect(),
+            forces: f
+                .iter()
+                .zip(far)
+                .zip(&self.near)
+                .map(|((a, b), c)| a + b + c)
+                .collect(),
             dissipation,
         }
     }

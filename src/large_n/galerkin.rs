@@ -18,6 +18,7 @@
 use super::{DenseNodeOperator, LargeOptions, LargeResult, NodeGroups, NodeOperator, NodeRun};
 use crate::error::InputError;
 use crate::galerkin::{CrackLevelCycle, GalerkinSystem, ModeChoice, SegmentTrace, partial_fractions};
+use crate::geometry::CrackSet;
 use crate::solver::cycle::LoadProgram;
 use crate::solver::exact::ExactOptions;
 use crate::solver::{Evolver, Leg, SegmentFailure, TraceRow};
@@ -32,10 +33,37 @@ pub struct GalerkinLarge {
     pub crack_level: CrackLevelCycle,
 }
 
-/// The dense node operator of a higher-order system ([`DenseNodeOperator::from_dense`]
-/// on its node stiffness). Errors if the stiffness lacks the diagonal form.
-pub fn galerkin_dense_operator(gs: &GalerkinSystem) -> Result<DenseNodeOperator, InputError> {
-    DenseNodeOperator::from_dense(&gs.system.stiffness)
+/// Default [`galerkin_dense_operator`] near factor: crack pairs closer than this many
+/// times the sum of their half-lengths are near.
+pub const GALERKIN_NEAR_FACTOR: f64 = 2.0;
+
+/// The dense node operator of a higher-order system `gs` of crack set `set`
+/// ([`DenseNodeOperator::from_dense_split`] on its node stiffness): the node pairs of one
+/// crack, and of two cracks whose centres are closer than `near_factor (a_i + a_j)`, are
+/// near; the others far (`f64::INFINITY`: all near). Errors if the stiffness lacks the
+/// diagonal form, or `near_factor` is not positive (naming `near_factor`).
+pub fn galerkin_dense_operator(
+    gs: &GalerkinSystem,
+    set: &CrackSet,
+    near_factor: f64,
+) -> Result<DenseNodeOperator, InputError> {
+    if !(near_factor > 0.0) {
+        return Err(InputError::invalid(
+            "near_factor",
+            format!("must be > 0, got {near_factor}"),
+        ));
+    }
+    let cracks = set.cracks();
+    let near = |j: usize, i: usize| {
+        let (cj, ci) = (gs.node_crack[j], gs.node_crack[i]);
+        if ci == cj {
+            return true;
+        }
+        let (a, b) = (&cracks[ci], &cracks[cj]);
+        let r = near_factor * (a.a + b.a);
+        (a.x - b.x).powi(2) + (a.y - b.y).powi(2) < r * r
+    };
+    DenseNodeOperator::from_dense_split(&gs.system.stiffness, &near)
 }
 
 /// Run the large-N method on `op`, the node operator of `gs` (same node order: the mode

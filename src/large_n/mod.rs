@@ -76,12 +76,12 @@ mod node_step;
 pub mod operator;
 
 pub use evolution::{FIRST_BLOCK, LargeEvolver, NodeEnv, NodeLaw, NodeStep, node_step};
-pub use galerkin::*;
-pub use groups::NodeGroups;
-pub use node_operator::{DIAGONAL_FORM_TOL, DenseNodeOperator, NodeOperator};
 pub use fmm::error_bound::{
     KERNEL_ERROR_SAFETY, MAX_ORDER, fmm_order, kernel_error_bound, kernel_error_sampled,
 };
+pub use galerkin::*;
+pub use groups::NodeGroups;
+pub use node_operator::{DIAGONAL_FORM_TOL, DenseNodeOperator, NodeOperator};
 pub use operator::*;
 
 use crate::dense::ColExt;
@@ -125,6 +125,11 @@ pub struct LargeOptions {
     pub ss_tol: f64,
     /// FMM leaf size (performance only), as [`SparseOptions::leaf_target`]. Default 32.
     pub leaf_target: usize,
+    /// Over-relaxation factor ω of the node moves inside a node group (the nodes of a
+    /// crack of the higher-order model, [`NodeGroups`]; performance only: the converged
+    /// step is the same fixed point). Default 1.5 (measured fastest of 1, 1.3, 1.5, 1.7
+    /// on an N = 100 set with 937 nodes); valid `1 ≤ ω < 2`. Not used node by node.
+    pub group_omega: f64,
 }
 
 impl Default for LargeOptions {
@@ -140,6 +145,7 @@ impl Default for LargeOptions {
             max_cycles: 200,
             ss_tol: 1e-5,
             leaf_target: 32,
+            group_omega: 1.5,
         }
     }
 }
@@ -178,6 +184,12 @@ impl LargeOptions {
             return bad(
                 "max_cycles",
                 "max_far_iter, max_sweeps and max_cycles must be ≥ 1".into(),
+            );
+        }
+        if !(1.0..2.0).contains(&self.group_omega) {
+            return bad(
+                "group_omega",
+                format!("must satisfy 1 ≤ group_omega < 2, got {}", self.group_omega),
             );
         }
         if !(self.ss_tol >= self.far_tol && self.ss_tol <= 1e-2) {

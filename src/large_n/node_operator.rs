@@ -14,8 +14,11 @@
 //!
 //! The first-order sparse operator [`SparseStiffness`] (uniform `k_j = k`, FMM far
 //! field) and [`DenseNodeOperator`] (every nonzero off-diagonal block near, no far field)
-//! implement it. Cost of the dense form: memory `32 N²` bytes of blocks (plus the
-//! column indices), a product `O(N²)`.
+//! implement it. [`DenseNodeOperator`] can also split its pairs by a predicate into near
+//! and far (for the higher-order model: the node pairs of nearby cracks near), so that a
+//! node move updates only its near neighbours and the weak far couplings are applied
+//! once per far-field block. Cost of the dense form: memory `36 N²` bytes of blocks and
+//! column indices, a product `O(N²)`.
 
 use super::operator::{Block, SparseStiffness};
 use crate::dense::Mat;
@@ -107,23 +110,92 @@ impl NodeOperator for SparseStiffness {
     }
 }
 
-/// A dense symmetric node stiffness as a [`NodeOperator`]: every nonzero off-diagonal
-/// block is a near coupling (CSR, columns ascending), no far field.
+/// A dense symmetric node stiffness as a [`NodeOperator`]: the off-diagonal blocks of
+/// the pairs a predicate calls near are the near couplings (CSR, columns ascending), the
+/// other nonzero blocks the far part (a second CSR, applied whole by
+/// [`NodeOperator::far_lagged`]).
 #[derive(Debug, Clone)]
 pub struct DenseNodeOperator {
     n: usize,
     diag: Vec<f64>,
+    near: Csr,
+    far: Csr,
+}
+
+/// Rows of blocks.
+#[derive(Debug, Clone, Default)]
+struct Csr {
     row_ptr: Vec<usize>,
     col: Vec<u32>,
     blocks: Vec<Block>,
 }
 
+impl Csr {
+    fn from_rows(rows: Vec<Vec<(u32, Block)>>) -> Self {
+        let mut row_ptr = Vec::with_capacity(rows.len() + 1);
+        row_ptr.push(0);
+        let total = rows.iter().map(Vec::len).sum();
+        let (mut col, mut blocks) = (Vec::with_capacity(total), Vec::with_capacity(total));
+        for row in rows {
+            for (i, b) in row {
+                col.push(i);
+                blocks.push(b);
+            }
+            row_ptr.push(col.len());
+        }
+        Csr { row_ptr, col, blocks }
+    }
+
+    fn row(&self, j: usize) -> (&[u32], &[Block]) {
+        let (s, e) = (self.row_ptr[j], self.row_ptr[j + 1]);
+        (&self.col[s..e], &self.blocks[s..e])
+    }
+
+    /// `y_j += Σ_i B_ji x_i` (no diagonal), rows in parallel.
+    fn add_product(&self, x: &[f64], y: &mut [f64], diag: Option<&[f64]>) {
+        let n = self.row_ptr.len() - 1;
+        let (yq, yp) = y.split_at_mut(n);
+        yq.par_iter_mut()
+            .zip(yp.par_iter_mut())
+            .enumerate()
+            .with_min_len(64)
+            .for_each(|(j, (q, p))| {
+                let (mut sq, mut sp) = match diag {
+                    Some(d) => (d[j] * x[j], d[j] * x[n + j]),
+                    None => (0.0, 0.0),
+                };
+                let (cols, blocks) = self.row(j);
+                for (&i, b) in cols.iter().zip(blocks) {
+                    let (v, w) = (x[i as usize], x[n + i as usize]);
+                    sq += b[0] * v + b[1] * w;
+                    sp += b[2] * v + b[3] * w;
+                }
+                *q += sq;
+                *p += sp;
+            });
+    }
+
+    fn bytes(&self) -> usize {
+        self.row_ptr.len() * 8 + self.col.len() * (4 + 32)
+    }
+}
+
 impl DenseNodeOperator {
     /// The operator of a dense symmetric stiffness `ks` (2N×2N, rows `[Q; P]`, columns
-    /// `[v; w]`). `k_j` is the mean of `A_jj` and `C_jj`. Errors (naming `stiffness` and
-    /// the node) unless every node has the form `A_jj = C_jj = k_j > 0`,
-    /// `B_jj = D_jj = 0` to [`DIAGONAL_FORM_TOL`] relative.
+    /// `[v; w]`) with every nonzero off-diagonal block near and no far part.
+    /// `k_j` is the mean of `A_jj` and `C_jj`. Errors (naming `stiffness` and the node)
+    /// unless every node has the form `A_jj = C_jj = k_j > 0`, `B_jj = D_jj = 0` to
+    /// [`DIAGONAL_FORM_TOL`] relative.
     pub fn from_dense(ks: &Mat<f64>) -> Result<Self, InputError> {
+        Self::from_dense_split(ks, &|_, _| true)
+    }
+
+    /// As [`Self::from_dense`], with the pairs `(j, i)` for which `near(j, i)` is false
+    /// (a symmetric predicate) in the far part.
+    pub fn from_dense_split(
+        ks: &Mat<f64>,
+        near: &(dyn Fn(usize, usize) -> bool + Sync),
+    ) -> Result<Self, InputError> {
         let m = ks.nrows();
         if m == 0 || m != ks.ncols() || !m.is_multiple_of(2) {
             return Err(InputError::invalid("stiffness", "must be square 2N×2N"));
@@ -147,36 +219,35 @@ impl DenseNodeOperator {
             }
             diag.push(k);
         }
-        let rows: Vec<Vec<(u32, Block)>> = (0..n)
+        type Rows = Vec<Vec<(u32, Block)>>;
+        let (near_rows, far_rows): (Rows, Rows) = (0..n)
             .into_par_iter()
             .map(|j| {
-                (0..n)
-                    .filter(|&i| i != j)
-                    .filter_map(|i| {
-                        let b = [ks[(j, i)], ks[(j, n + i)], ks[(n + j, i)], ks[(n + j, n + i)]];
-                        b.iter().any(|x| *x != 0.0).then_some((i as u32, b))
-                    })
-                    .collect()
+                let (mut nr, mut fr) = (Vec::new(), Vec::new());
+                for i in (0..n).filter(|&i| i != j) {
+                    let b = [ks[(j, i)], ks[(j, n + i)], ks[(n + j, i)], ks[(n + j, n + i)]];
+                    if b.iter().any(|x| *x != 0.0) {
+                        if near(j, i) {
+                            nr.push((i as u32, b));
+                        } else {
+                            fr.push((i as u32, b));
+                        }
+                    }
+                }
+                (nr, fr)
             })
-            .collect();
-        let mut row_ptr = Vec::with_capacity(n + 1);
-        row_ptr.push(0);
-        let total = rows.iter().map(Vec::len).sum();
-        let (mut col, mut blocks) = (Vec::with_capacity(total), Vec::with_capacity(total));
-        for row in rows {
-            for (i, b) in row {
-                col.push(i);
-                blocks.push(b);
-            }
-            row_ptr.push(col.len());
-        }
+            .unzip();
         Ok(DenseNodeOperator {
             n,
             diag,
-            row_ptr,
-            col,
-            blocks,
+            near: Csr::from_rows(near_rows),
+            far: Csr::from_rows(far_rows),
         })
+    }
+
+    /// Number of stored (directed) far pairs.
+    pub fn far_pairs(&self) -> usize {
+        self.far.col.len()
     }
 }
 
@@ -188,36 +259,23 @@ impl NodeOperator for DenseNodeOperator {
         self.diag[j]
     }
     fn near_row(&self, j: usize) -> (&[u32], &[Block]) {
-        let (s, e) = (self.row_ptr[j], self.row_ptr[j + 1]);
-        (&self.col[s..e], &self.blocks[s..e])
+        self.near.row(j)
     }
     fn add_near(&self, x: &[f64], y: &mut [f64]) {
-        let n = self.n;
-        let (yq, yp) = y.split_at_mut(n);
-        yq.par_iter_mut()
-            .zip(yp.par_iter_mut())
-            .enumerate()
-            .with_min_len(64)
-            .for_each(|(j, (q, p))| {
-                let (mut sq, mut sp) = (self.diag[j] * x[j], self.diag[j] * x[n + j]);
-                let (cols, blocks) = self.near_row(j);
-                for (&i, b) in cols.iter().zip(blocks) {
-                    let (v, w) = (x[i as usize], x[n + i as usize]);
-                    sq += b[0] * v + b[1] * w;
-                    sp += b[2] * v + b[3] * w;
-                }
-                *q += sq;
-                *p += sp;
-            });
+        self.near.add_product(x, y, Some(&self.diag));
     }
     fn far_lagged(&self, x: &[f64]) -> Vec<f64> {
-        vec![0.0; x.len()]
+        let mut y = vec![0.0; x.len()];
+        if !self.far.col.is_empty() {
+            self.far.add_product(x, &mut y, None);
+        }
+        y
     }
     fn memory_bytes(&self) -> usize {
-        self.row_ptr.len() * 8 + self.col.len() * (4 + 32) + self.n * 8
+        self.near.bytes() + self.far.bytes() + self.n * 8
     }
     fn near_pairs(&self) -> usize {
-        self.col.len()
+        self.near.col.len()
     }
 }
 
@@ -253,6 +311,13 @@ mod tests {
             assert!((y[r] - want).abs() < 1e-13 * 10.0, "row {r}");
         }
         assert_eq!(op.diag(3), 6.0);
+        // Split into near (|i − j| ≤ 2) and far: the same product.
+        let split = DenseNodeOperator::from_dense_split(&a, &|j, i| j.abs_diff(i) <= 2).unwrap();
+        assert!(split.far_pairs() > 0 && split.near_pairs() > 0);
+        let y2 = split.apply(&x);
+        for r in 0..m {
+            assert!((y2[r] - y[r]).abs() < 1e-13 * 10.0, "row {r}");
+        }
         a[(n + 2, 2)] = 0.5;
         let e = DenseNodeOperator::from_dense(&a).unwrap_err().to_string();
         assert!(e.contains("stiffness") && e.contains("node 2"), "{e}");

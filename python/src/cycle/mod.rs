@@ -511,10 +511,14 @@ pub fn cycle(
     if sel.needs_galerkin() && choice.method == CycleMethod::LargeN {
         // The package runs the higher-order model on the dense solvers only.
         if requested == CycleMethod::LargeN {
-            return Err(invalid("method", "large-n runs the higher-order model from the command line only; use exact"));
+            return Err(invalid(
+                "method",
+                "large-n runs the higher-order model from the command line only; use exact",
+            ));
         }
         choice.method = CycleMethod::Exact;
-        choice.reason = Some("dense exact: the package runs the higher-order model on the dense solvers".into());
+        choice.reason =
+            Some("dense exact: the package runs the higher-order model on the dense solvers".into());
     }
     check_applicable(&a, choice.method, choice.reason.as_deref())?;
     if choice.method == CycleMethod::LargeN {
