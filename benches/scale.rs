@@ -1,7 +1,10 @@
 //! Large-N benchmarks: the sparse operator (build, one FMM far-field
 //! evaluation, near part), the large-N steady cycle (N = 10³, 10⁴ and, in its own group
 //! `large_n_steady_cycle_100k`, 10⁵), the uncoupled sum and the certified
-//! λ2 bracket at N = 10⁴ (`cargo bench --bench scale -- lambda2` alone).
+//! λ2 bracket at N = 10⁴ (`cargo bench --bench scale -- lambda2` alone), and the
+//! higher-order model's steady cycle by the large-N method at N = 100 (`--modes auto`;
+//! `cargo bench --bench scale -- galerkin` alone; population ā = 0.02, seed 1, I ≈ 0.52,
+//! 937 friction nodes).
 //!
 //! Populations: `population::generate`, N cracks in the unit square, sizes uniform on
 //! [ā/2, 3ā/2], ā = 0.1/√N (I ≈ 0.27–0.31). Loading S0 = {−1, 0, −1}, S1 = {0, 1, 0},
@@ -128,9 +131,46 @@ fn bench_lambda2(c: &mut Criterion) {
     g.finish();
 }
 
+/// The higher-order model at N = 100, `modes = auto`, λ = 5: the node system build
+/// (mode and node stiffness) and the large-N run on the split dense node operator.
+fn bench_galerkin(c: &mut Criterion) {
+    use crackdamp::galerkin::{GalerkinOptions, GalerkinSystem, ModeChoice, Projection};
+    use crackdamp::large_n::{GALERKIN_NEAR_FACTOR, galerkin_dense_operator, run_galerkin_large};
+    use crackdamp::solver::cycle::LoadProgram;
+    use crackdamp::system::Coupling;
+    let mat = Material::default();
+    let spec = PopulationSpec {
+        n: 100,
+        mean_a: 0.02,
+        ..Default::default()
+    };
+    let set = generate(&spec, 1).expect("places").set;
+    let case = LoadCase::new(0.6, Stress::new(-1.0, 0.0, -1.0), Stress::new(0.0, 1.0, 0.0));
+    let modes = ModeChoice::Auto { tol: 1e-6 };
+    let opts = GalerkinOptions {
+        modes,
+        projection: Projection::Galerkin,
+    };
+    let build = || GalerkinSystem::from_load_case(&set, &mat, &case, &opts, Coupling::Full).unwrap();
+    let mut g = c.benchmark_group("galerkin_large_n");
+    g.sample_size(10).measurement_time(Duration::from_secs(20));
+    g.bench_function("build_n100", |b| b.iter(|| black_box(build())));
+    let gs = build();
+    let program = LoadProgram::proportional(&gs.system, 5.0);
+    g.bench_function("steady_cycle_n100", |b| {
+        b.iter(|| {
+            let op = galerkin_dense_operator(&gs, &set, GALERKIN_NEAR_FACTOR).unwrap();
+            let r = run_galerkin_large(&gs, &op, &program, None, &LargeOptions::default(), modes).unwrap();
+            assert!(r.large.cycle.converged);
+            r.large.cycle.w
+        })
+    });
+    g.finish();
+}
+
 criterion_group! {
     name = benches;
     config = Criterion::default().without_plots();
-    targets = bench_operator, bench_cycle, bench_uncoupled, bench_lambda2
+    targets = bench_operator, bench_cycle, bench_uncoupled, bench_lambda2, bench_galerkin
 }
 criterion_main!(benches);

@@ -10,7 +10,7 @@ use crackdamp::error::InputError;
 use crackdamp::galerkin::{CrackLevelCycle, CrackModel, GalerkinOptions, GalerkinSystem, choose_layout};
 use crackdamp::geometry::CrackSet;
 use crackdamp::large_n::{
-    GALERKIN_NEAR_FACTOR, LargeOptions, LargeSettings, galerkin_dense_operator, run_galerkin_large,
+    GALERKIN_NEAR_FACTOR, LargeOptions, LargeSettings, galerkin_dense_operator, galerkin_label, run_galerkin_large,
     run_large_case,
 };
 use crackdamp::loading::{LoadCase, Stress};
@@ -509,7 +509,7 @@ fn run_large_galerkin(
                 message: format!("the replay of the steady cycle for partial slip failed: {f:?}"),
             }
         })?;
-    let label = format!("{} on the dense node operator", opts.label());
+    let label = galerkin_label(&opts, GALERKIN_NEAR_FACTOR);
     let mut out = result_json(&run.large.cycle, prob.sys.n(), prob.w_star_factor, &label);
     out["method_reason"] = serde_json::json!(reason);
     out["large_n"] = serde_json::to_value(run.large.options).expect("serialisable");

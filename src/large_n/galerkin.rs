@@ -66,6 +66,15 @@ pub fn galerkin_dense_operator(
     DenseNodeOperator::from_dense_split(&gs.system.stiffness, &near)
 }
 
+/// How a result of [`run_galerkin_large`] on [`galerkin_dense_operator`] names the
+/// method: `large-n (… steps per cycle segment) on the dense node operator (near factor …)`.
+pub fn galerkin_label(opts: &LargeOptions, near_factor: f64) -> String {
+    format!(
+        "large-n ({} steps per cycle segment) on the dense node operator (near factor {near_factor})",
+        opts.steps
+    )
+}
+
 /// Run the large-N method on `op`, the node operator of `gs` (same node order: the mode
 /// layout's), along `program` (node forces, e.g. [`crate::solver::cycle::LoadProgram::proportional`]
 /// of `gs.system` or [`GalerkinSystem::stress_path`]) from initial node slips `v0`

@@ -4,6 +4,12 @@
 //! ([`evolution`]). Memory O(N); the protocol is the one driver of
 //! [`crate::solver::cycle`].
 //!
+//! The evolution runs on any [`NodeOperator`] (a diagonal `k_j` per node, near couplings,
+//! a far part): the first-order [`SparseStiffness`], or the node system of the
+//! higher-order model ([`run_galerkin_large`], on [`DenseNodeOperator`] or a sparse node
+//! operator), whose nodes of one crack are swept together as a block ([`groups`]);
+//! [`NodeRun`] runs a cycle on any operator.
+//!
 //! # The step problem
 //! Each straight load segment (external forces `F` linear from `fa` to `fb`) is cut into
 //! equal steps. Step `n → n+1` is the backward-Euler (Klarbring) step of
@@ -14,8 +20,9 @@
 //! ```
 //!
 //! (laws (15)–(20) over one step), refined so that a single node is integrated exactly
-//! within the step. Since `A_jj = C_jj = k` and `B_jj = D_jj = 0` (Eq. 34), node `j`
-//! sees `Q_j = q̃_j + k v_j`, `P_j = p̃_j + k w_j`, where the *environment* `q̃_j, p̃_j`
+//! within the step. Since `A_jj = C_jj = k_j` and `B_jj = D_jj = 0` (Eq. 34; `k_j = k`
+//! in the first-order model), node `j` sees `Q_j = q̃_j + k_j v_j`, `P_j = p̃_j + k_j w_j`,
+//! where the *environment* `q̃_j, p̃_j`
 //! (external forces plus the other nodes) is known at the step start and, given the other
 //! nodes' end states, at the step end. Taking the environment linear in between, the
 //! node's evolution over the step has a closed form ([`evolution::node_step`]): `w = max(0, −p̃/k)`,
