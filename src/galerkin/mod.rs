@@ -27,6 +27,7 @@ mod layout;
 pub mod nodes;
 mod options;
 mod report;
+pub mod sparse;
 mod stiffness;
 mod system;
 
@@ -35,5 +36,6 @@ pub use elastic::*;
 pub use layout::*;
 pub use options::*;
 pub use report::*;
+pub use sparse::{GalerkinSparse, GalerkinSparseOptions};
 pub use stiffness::*;
 pub use system::*;

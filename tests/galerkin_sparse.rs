@@ -1,0 +1,345 @@
+//! The sparse higher-order operator (`galerkin::sparse`) against the dense node stiffness of
+//! `GalerkinSystem` built with the same layout, on random populations.
+//!
+//! The bound under test (module doc of `galerkin::sparse`): every mode coefficient of a pair
+//! of distinct cracks is within `eps c_ij`, `c_ij = k a_i a_j / r²`, so node entry `(q, p)`
+//! is within `eps c_ij σ_j(q) σ_i(p)`, `σ(q) = Σ_m |S⁻¹_qm|`; near pairs and each crack's own
+//! block are the dense entries.
+
+use crackdamp::galerkin::nodes::inverse_jump_matrix;
+use crackdamp::galerkin::sparse::GalerkinSparse;
+use crackdamp::galerkin::{
+    GalerkinOptions, GalerkinSparseOptions, GalerkinSystem, ModeChoice, ModeLayout, Projection, choose_layout,
+};
+use crackdamp::geometry::{Crack, CrackSet};
+use crackdamp::material::{Material, Plane};
+use crackdamp::population::{PopulationSpec, generate};
+use crackdamp::samples::standard_load;
+use crackdamp::system::Coupling;
+use rand::{Rng, SeedableRng};
+
+fn mat() -> Material {
+    Material::new(1.0, 0.25, Plane::Strain).unwrap()
+}
+
+/// `n` cracks in the unit square at interaction coefficient about `i` (mean semi-length
+/// `0.4 i / √n`, the ratio measured for the generator's default sizes and gap).
+fn population(n: usize, i: f64, seed: u64) -> CrackSet {
+    let spec = PopulationSpec {
+        n,
+        mean_a: 0.4 * i / (n as f64).sqrt(),
+        ..Default::default()
+    };
+    generate(&spec, seed).unwrap().set
+}
+
+/// The dense node stiffness of the model with `modes`, and its layout.
+fn dense(set: &CrackSet, modes: ModeChoice) -> (faer::Mat<f64>, ModeLayout) {
+    let o = GalerkinOptions {
+        modes,
+        projection: Projection::Galerkin,
+    };
+    let gs = GalerkinSystem::from_load_case(set, &mat(), &standard_load(), &o, Coupling::Full).unwrap();
+    (gs.system.stiffness, gs.layout)
+}
+
+/// Per node: its crack, index within the crack and `σ(q) = Σ_m |S⁻¹_qm|`.
+fn node_info(layout: &ModeLayout) -> (Vec<usize>, Vec<f64>) {
+    let mut crack = Vec::new();
+    let mut sigma = Vec::new();
+    for j in 0..layout.n_cracks() {
+        let m = layout.modes(j);
+        let s = inverse_jump_matrix(m);
+        for q in 0..m {
+            crack.push(j);
+            sigma.push((0..m).map(|l| s[q * m + l].abs()).sum());
+        }
+    }
+    (crack, sigma)
+}
+
+fn c_ij(set: &CrackSet, i: usize, j: usize, k: f64) -> f64 {
+    let (ci, cj) = (&set.cracks()[i], &set.cracks()[j]);
+    k * ci.a * cj.a / ((ci.x - cj.x).powi(2) + (ci.y - cj.y).powi(2))
+}
+
+/// Every entry of the materialised operator within the stated bound of the dense one; the
+/// near rows (own block and near pairs) equal to the dense entries bit for bit; returns the
+/// largest error/bound ratio.
+fn check_entries(set: &CrackSet, kd: &faer::Mat<f64>, op: &GalerkinSparse, eps: f64) -> f64 {
+    let k = mat().k();
+    let t = op.n();
+    let (crack, sigma) = node_info(op.layout());
+    let m = op.to_dense();
+    let mut worst: f64 = 0.0;
+    for r in 0..2 * t {
+        let (rn, rh) = (r % t, r / t);
+        for c in 0..2 * t {
+            let cn = c % t;
+            let err = (m[(r, c)] - kd[(r, c)]).abs();
+            if crack[rn] == crack[cn] {
+                // Own block: the exact arithmetic of the dense assembly, and its far part
+                // zero (the far part of a crack's own modes vanishes), so to round-off of
+                // the far sum, 1e-14 k.
+                assert!(err <= 1e-14 * k, "own block ({r}, {c}): {err}");
+                continue;
+            }
+            let bound = eps * c_ij(set, crack[rn], crack[cn], k) * sigma[rn] * sigma[cn];
+            assert!(
+                err <= bound + 1e-15 * k,
+                "({r}, {c}): error {err} > bound {bound}"
+            );
+            worst = worst.max(err / bound);
+        }
+        // The stored near row equals the dense entries exactly.
+        if rh == 0 {
+            assert_eq!(m[(r, r)].to_bits(), kd[(r, r)].to_bits(), "diagonal {r}");
+            assert_eq!(op.diag(rn).to_bits(), kd[(r, r)].to_bits());
+            let (cols, blocks) = op.near_row(rn);
+            for (&i, b) in cols.iter().zip(blocks) {
+                let i = i as usize;
+                let want = [kd[(rn, i)], kd[(rn, t + i)], kd[(t + rn, i)], kd[(t + rn, t + i)]];
+                for s in 0..4 {
+                    assert_eq!(b[s].to_bits(), want[s].to_bits(), "near row {rn} col {i} [{s}]");
+                }
+            }
+        }
+    }
+    worst
+}
+
+/// Auto and fixed layouts at I = 0.2 and 0.5, two accuracies: every entry within the bound
+/// (this also checks the calibrated coupling estimate of the truncation), near blocks
+/// bit-equal to the dense ones.
+#[test]
+fn entries_within_bound_and_near_blocks_exact() {
+    for (n, i, seed, modes) in [
+        (60, 0.5, 1, ModeChoice::Auto { tol: 1e-6 }),
+        (80, 0.2, 2, ModeChoice::Fixed(4)),
+        (50, 0.6, 3, ModeChoice::Auto { tol: 1e-4 }),
+    ] {
+        let set = population(n, i, seed);
+        let (kd, layout) = dense(&set, modes);
+        for eps in [0.3, 0.02] {
+            for near_coupling in [0.04, 0.0] {
+                let opts = GalerkinSparseOptions {
+                    eps,
+                    near_coupling,
+                    leaf_target: 4,
+                };
+                let op = GalerkinSparse::new(&set, &mat(), &layout, &opts).unwrap();
+                let worst = check_entries(&set, &kd, &op, eps);
+                println!(
+                    "n {n} I {i} {modes:?} T {} eps {eps} nc {near_coupling}: near {} middle {} worst error/bound {worst:.3e}",
+                    op.n(),
+                    op.near_pairs(),
+                    op.middle_pairs()
+                );
+            }
+        }
+    }
+}
+
+/// `K̃ x` against the dense `Ks x` for random `x` on larger sets (N = 300, FMM tree in use):
+/// every component within the row sum of the per-entry bound.
+#[test]
+fn apply_matches_dense_within_bound() {
+    let k = mat().k();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    for (n, i, seed, modes) in [
+        (300, 0.4, 11, ModeChoice::Fixed(3)),
+        (200, 0.3, 12, ModeChoice::Auto { tol: 1e-6 }),
+    ] {
+        let set = population(n, i, seed);
+        let (kd, layout) = dense(&set, modes);
+        let t = layout.total();
+        let (crack, sigma) = node_info(&layout);
+        for eps in [0.1, 0.01] {
+            let op =
+                GalerkinSparse::new(&set, &mat(), &layout, &GalerkinSparseOptions::with_eps(eps)).unwrap();
+            let x: Vec<f64> = (0..2 * t).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let y = op.apply(&x);
+            let yd = &kd * faer::ColRef::from_slice(&x);
+            // Row bound Σ_p eps c_ij σ(q) σ(p) (|v_p| + |w_p|) over nodes of other cracks.
+            let mut worst: f64 = 0.0;
+            let mut worst_abs: f64 = 0.0;
+            for r in 0..2 * t {
+                let q = r % t;
+                let bound: f64 = (0..t)
+                    .filter(|&p| crack[p] != crack[q])
+                    .map(|p| {
+                        eps * c_ij(&set, crack[p], crack[q], k)
+                            * sigma[q]
+                            * sigma[p]
+                            * (x[p].abs() + x[t + p].abs())
+                    })
+                    .sum();
+                let err = (y[r] - yd[r]).abs();
+                assert!(err <= bound + 1e-13 * k, "row {r}: {err} > {bound}");
+                worst = worst.max(err / bound);
+                worst_abs = worst_abs.max(err / k);
+            }
+            println!("n {n} T {t} eps {eps}: worst error/bound {worst:.3e}, worst error/k {worst_abs:.3e}");
+        }
+    }
+}
+
+/// The operator is symmetric to the bound (twice the per-entry bound: each side within it
+/// of the symmetric dense matrix); exactly so except for the FMM part, checked against a
+/// direct symmetric reading of the near rows.
+#[test]
+fn symmetric_to_the_bound() {
+    let set = population(120, 0.4, 5);
+    let layout = choose_layout(&set, &mat(), ModeChoice::Fixed(3), Coupling::Full).unwrap();
+    let eps = 0.1;
+    let op = GalerkinSparse::new(
+        &set,
+        &mat(),
+        &layout,
+        &GalerkinSparseOptions {
+            eps,
+            near_coupling: 0.04,
+            leaf_target: 4,
+        },
+    )
+    .unwrap();
+    let k = mat().k();
+    let t = op.n();
+    let (crack, sigma) = node_info(&layout);
+    let m = op.to_dense();
+    for r in 0..2 * t {
+        for c in 0..r {
+            let (rn, cn) = (r % t, c % t);
+            let asym = (m[(r, c)] - m[(c, r)]).abs();
+            let bound = if crack[rn] == crack[cn] {
+                1e-14 * k
+            } else {
+                2.0 * eps * c_ij(&set, crack[rn], crack[cn], k) * sigma[rn] * sigma[cn]
+            };
+            assert!(asym <= bound + 1e-15 * k, "({r}, {c}): {asym}");
+        }
+    }
+    // Near rows: row i holds the transposed couplings of row j exactly.
+    for j in 0..t {
+        let (cols, blocks) = op.near_row(j);
+        for (&i, b) in cols.iter().zip(blocks) {
+            let (ci, bi) = op.near_row(i as usize);
+            let at = ci
+                .iter()
+                .position(|&c| c as usize == j)
+                .expect("the transposed coupling");
+            let e = bi[at];
+            assert_eq!([e[0], e[2], e[1], e[3]].map(f64::to_bits), b.map(f64::to_bits));
+        }
+    }
+}
+
+/// Rotating the whole set, scaling its lengths by 3.7 and the shear modulus by 2.5 gives the
+/// same operator (times 2.5): node forces in crack frames, homogeneous of degree 0 in length.
+/// Zones and near blocks depend on ratios only; the FMM error is not invariant, so the
+/// comparison allows twice the bound of the apply test.
+#[test]
+fn rotation_and_scaling_invariance() {
+    let set = population(150, 0.4, 21);
+    let (th, s, g) = (0.7f64, 3.7, 2.5);
+    let moved: Vec<Crack> = set
+        .cracks()
+        .iter()
+        .map(|c| {
+            let (x, y) = (c.x * th.cos() - c.y * th.sin(), c.x * th.sin() + c.y * th.cos());
+            Crack::new(s * x + 1.3, s * y - 0.4, s * c.a, c.phi + th)
+        })
+        .collect();
+    let moved = CrackSet::new(moved).unwrap();
+    let m2 = Material::new(g, 0.25, Plane::Strain).unwrap();
+    let layout = ModeLayout::new((0..150).map(|j| 1 + j % 4).collect());
+    let eps = 0.05;
+    let opts = GalerkinSparseOptions::with_eps(eps);
+    let a = GalerkinSparse::new(&set, &mat(), &layout, &opts).unwrap();
+    let b = GalerkinSparse::new(&moved, &m2, &layout, &opts).unwrap();
+    assert_eq!(a.near_pairs(), b.near_pairs());
+    assert_eq!(a.middle_pairs(), b.middle_pairs());
+    let t = layout.total();
+    let (crack, sigma) = node_info(&layout);
+    let k = mat().k();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(8);
+    let x: Vec<f64> = (0..2 * t).map(|_| rng.random_range(-1.0..1.0)).collect();
+    let (ya, yb) = (a.apply(&x), b.apply(&x));
+    for r in 0..2 * t {
+        let q = r % t;
+        let bound: f64 = (0..t)
+            .filter(|&p| crack[p] != crack[q])
+            .map(|p| {
+                eps * c_ij(&set, crack[p], crack[q], k) * sigma[q] * sigma[p] * (x[p].abs() + x[t + p].abs())
+            })
+            .sum();
+        let err = (yb[r] / g - ya[r]).abs();
+        assert!(err <= 2.0 * bound + 1e-12 * k, "row {r}: {err} > 2 × {bound}");
+    }
+    // Near rows (own blocks and near pairs) to round-off.
+    for j in 0..t {
+        let (ca, ba) = a.near_row(j);
+        let (cb, bb) = b.near_row(j);
+        assert_eq!(ca, cb);
+        for (u, v) in ba.iter().zip(bb) {
+            for s in 0..4 {
+                assert!((v[s] / g - u[s]).abs() <= 1e-12 * k, "near row {j}");
+            }
+        }
+    }
+}
+
+/// Memory per crack stays flat as N grows at fixed density and modes (O(N) memory).
+#[test]
+fn memory_is_linear_in_n() {
+    let mut per_crack = Vec::new();
+    for n in [250, 1000, 4000] {
+        let set = population(n, 0.35, 31);
+        let layout = ModeLayout::uniform(n, 4);
+        let op = GalerkinSparse::new(&set, &mat(), &layout, &GalerkinSparseOptions::default()).unwrap();
+        per_crack.push(op.memory_bytes() as f64 / n as f64);
+    }
+    println!("bytes per crack: {per_crack:?}");
+    // Boundary cracks have fewer neighbours, so small sets use a little less per crack;
+    // growth by more than 1.5 from N = 1000 to 4000 (most cracks interior at both) would
+    // be super-linear.
+    assert!(per_crack[2] <= 1.5 * per_crack[1], "{per_crack:?}");
+}
+
+/// Bad options and a layout for another set are errors naming the field.
+#[test]
+fn errors_name_the_field() {
+    let set = population(10, 0.3, 1);
+    let layout = ModeLayout::uniform(10, 2);
+    let name = |r: Result<GalerkinSparse, crackdamp::error::InputError>| match r {
+        Err(crackdamp::error::InputError::Invalid { name, .. }) => name,
+        other => panic!("expected an invalid-field error, got {:?}", other.map(|_| ())),
+    };
+    let bad = |o: GalerkinSparseOptions| name(GalerkinSparse::new(&set, &mat(), &layout, &o));
+    assert_eq!(bad(GalerkinSparseOptions::with_eps(0.0)), "eps");
+    assert_eq!(bad(GalerkinSparseOptions::with_eps(f64::NAN)), "eps");
+    assert_eq!(
+        bad(GalerkinSparseOptions {
+            near_coupling: -1.0,
+            ..Default::default()
+        }),
+        "near_coupling"
+    );
+    assert_eq!(
+        bad(GalerkinSparseOptions {
+            leaf_target: 0,
+            ..Default::default()
+        }),
+        "leaf_target"
+    );
+    let wrong = ModeLayout::uniform(9, 2);
+    assert_eq!(
+        name(GalerkinSparse::new(
+            &set,
+            &mat(),
+            &wrong,
+            &GalerkinSparseOptions::default()
+        )),
+        "modes"
+    );
+}
