@@ -121,7 +121,7 @@ fn entries_within_bound_and_near_blocks_exact() {
         let set = population(n, i, seed);
         let (kd, layout) = dense(&set, modes);
         for eps in [0.3, 0.02] {
-            for near_coupling in [0.04, 0.0] {
+            for near_coupling in [0.04, 1.0] {
                 let opts = GalerkinSparseOptions {
                     eps,
                     near_coupling,
@@ -320,7 +320,7 @@ fn errors_name_the_field() {
     assert_eq!(bad(GalerkinSparseOptions::with_eps(f64::NAN)), "eps");
     assert_eq!(
         bad(GalerkinSparseOptions {
-            near_coupling: -1.0,
+            near_coupling: 0.0,
             ..Default::default()
         }),
         "near_coupling"
@@ -342,4 +342,145 @@ fn errors_name_the_field() {
         )),
         "modes"
     );
+}
+
+/// Build time, apply time and memory at `GKFAR_N` cracks (default 1000), I ≈ 0.37, for the
+/// automatic layouts at mode_tol 1e-6 and 1e-3 and eps in `GKFAR_EPS` (default 0.1,0.01)
+/// (for docs/perf; run with
+/// `cargo test --release --test galerkin_sparse measure -- --ignored --nocapture`).
+#[test]
+#[ignore]
+fn measure() {
+    use std::time::Instant;
+    let n: usize = std::env::var("GKFAR_N")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1000);
+    let spec = PopulationSpec {
+        n,
+        mean_a: 0.149 / (n as f64).sqrt(),
+        ..Default::default()
+    };
+    let set = generate(&spec, 20110101).unwrap().set;
+    println!(
+        "N {n}, I {:.3}",
+        crackdamp::population::interaction_coefficient(&set)
+    );
+    for tol in [1e-6, 1e-3] {
+        let t0 = Instant::now();
+        let layout = choose_layout(&set, &mat(), ModeChoice::Auto { tol }, Coupling::Full).unwrap();
+        let tl = t0.elapsed().as_secs_f64();
+        let t = layout.total();
+        let mmax = layout.all_modes().iter().max().unwrap();
+        println!("mode_tol {tol}: T {t}, max M {mmax}, layout {tl:.2} s");
+        let eps_list: Vec<f64> = std::env::var("GKFAR_EPS")
+            .ok()
+            .map(|s| s.split(',').filter_map(|e| e.parse().ok()).collect())
+            .unwrap_or(vec![0.1, 0.01]);
+        for &eps in &eps_list {
+            let t0 = Instant::now();
+            let op =
+                GalerkinSparse::new(&set, &mat(), &layout, &GalerkinSparseOptions::with_eps(eps)).unwrap();
+            let tb = t0.elapsed().as_secs_f64();
+            let x: Vec<f64> = (0..2 * t)
+                .map(|i| ((i * 7919) % 1000) as f64 / 500.0 - 1.0)
+                .collect();
+            let t0 = Instant::now();
+            let reps = 5;
+            for _ in 0..reps {
+                std::hint::black_box(op.apply(&x));
+            }
+            let ta = t0.elapsed().as_secs_f64() / reps as f64;
+            let t0 = Instant::now();
+            let mut y = vec![0.0; 2 * t];
+            for _ in 0..reps {
+                op.add_near(&x, &mut y);
+            }
+            let tn = t0.elapsed().as_secs_f64() / reps as f64;
+            let near_entries: usize = (0..t).map(|j| op.near_row(j).0.len()).sum();
+            println!(
+                "  eps {eps}: build {tb:.2} s, apply {:.1} ms (add_near {:.1} ms), memory {:.1} MB ({:.0} B/crack), near pairs {}, middle pairs {}, near entries {near_entries}, FMM order {}",
+                ta * 1e3,
+                tn * 1e3,
+                op.memory_bytes() as f64 / 1e6,
+                op.memory_bytes() as f64 / n as f64,
+                op.near_pairs(),
+                op.middle_pairs(),
+                op.order()
+            );
+        }
+    }
+}
+
+/// The two constants of the zones, on pairs drawn independently of their calibration (other
+/// seed, wider size ratio): every mode coefficient (m, n ≤ 10) within
+/// `E_mn k a_i a_j / r²` (coupling estimate, `G` = `COUPLING_G`) above the quadrature's
+/// round-off floor (1e-14 k: the projections are accurate to about 1e-16 of their scale),
+/// and the Galerkin mode-1 coefficients within `C_G k a_i a_j (a_i² + a_j²) / r⁴` of Eq. (39)
+/// for `r ≥ 2 (a_i + a_j)`. The calibration found ratios up to 0.5 of both constants.
+#[test]
+fn coupling_estimate_and_far_field_constant() {
+    use crackdamp::galerkin::kernel::bernstein_rho;
+    use crackdamp::galerkin::pair_block;
+    use crackdamp::galerkin::sparse::zones::{COUPLING_G, GALERKIN_FAR_FIELD_C};
+    use faer::c64;
+    let inv_rho = |ci: &Crack, cj: &Crack| {
+        let ei = c64::new(ci.phi.cos(), ci.phi.sin());
+        let ej = c64::new(cj.phi.cos(), cj.phi.sin());
+        let to_i = ei.conj() / ci.a;
+        let zj = c64::new(cj.x - ci.x, cj.y - ci.y);
+        1.0 / bernstein_rho((zj + ej * cj.a) * to_i, (zj - ej * cj.a) * to_i)
+    };
+    let fact = |n: usize| (1..=n).map(|v| v as f64).product::<f64>();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(99);
+    let mm = 10;
+    let (mut worst_g, mut worst_c): (f64, f64) = (0.0, 0.0);
+    let mut tested = 0;
+    while tested < 1500 {
+        let ai: f64 = rng.random_range(0.1..3.0);
+        let aj: f64 = rng.random_range(0.1..3.0);
+        let s: f64 = rng.random_range(1.05f64.ln()..200f64.ln()).exp();
+        let th: f64 = rng.random_range(0.0..6.3);
+        let r = s * (ai + aj);
+        let ci = Crack::new(0.3, -0.2, ai, rng.random_range(0.0..3.2));
+        let cj = Crack::new(
+            0.3 + r * th.cos(),
+            -0.2 + r * th.sin(),
+            aj,
+            rng.random_range(0.0..3.2),
+        );
+        if crackdamp::geometry::segment_distance(&ci, &cj) < 0.05 * (ai + aj) {
+            continue;
+        }
+        tested += 1;
+        let blk = pair_block(&ci, &cj, mm, mm, 1.0, Projection::Galerkin).unwrap();
+        let (x, y) = (inv_rho(&ci, &cj), inv_rho(&cj, &ci));
+        let cij = ai * aj / (r * r);
+        for m in 1..=mm {
+            for n in 1..=mm {
+                let at = (m - 1) * mm + n - 1;
+                let v = [blk.a[at], blk.b[at], blk.c[at], blk.d[at]]
+                    .iter()
+                    .fold(0.0f64, |u, w| u.max(w.abs()));
+                let e = COUPLING_G * (m + n) as f64 * fact(m + n - 1) / (fact(m - 1) * fact(n - 1))
+                    * x.powi(n as i32 - 1)
+                    * y.powi(m as i32 - 1)
+                    * cij;
+                assert!(v <= e + 1e-14, "s {s}: ({m}, {n}) {v} > {e}");
+                if v > 1e-14 {
+                    worst_g = worst_g.max(v / e);
+                }
+            }
+        }
+        if s >= 2.0 {
+            let f = crackdamp::influence::pair_far_field(&ci, &cj, 1.0);
+            let d = [f.a - blk.a[0], f.b - blk.b[0], f.c - blk.c[0], f.d - blk.d[0]]
+                .iter()
+                .fold(0.0f64, |u, w| u.max(w.abs()));
+            let bound = GALERKIN_FAR_FIELD_C * ai * aj * (ai * ai + aj * aj) / r.powi(4);
+            assert!(d <= bound + 1e-15, "s {s}: Eq. (39) off by {d} > {bound}");
+            worst_c = worst_c.max(d / bound);
+        }
+    }
+    println!("largest |K_mn| / estimate {worst_g:.3}, largest Eq. (39) error / bound {worst_c:.3}");
 }

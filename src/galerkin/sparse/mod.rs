@@ -12,13 +12,14 @@
 //!
 //! * `D + N` (node CSR, [`GalerkinSparse::near_row`]): every crack's own node block
 //!   `S⁻¹ diag(k n) S⁻¹` (diagonal `D` in [`GalerkinSparse::diag`]) and the exact node blocks
-//!   of the *near* pairs: pairs with `a_i a_j / r² ≥ near_coupling`, or for which the
-//!   truncation rule below keeps every mode of both cracks. They are computed with the
+//!   of the *near* pairs, those with `a_i a_j / r² ≥ near_coupling` (the strongly coupled
+//!   pairs a Gauss–Seidel sweep should see at once). They are computed with the
 //!   arithmetic of the dense assembly (the pair mode blocks of [`super::pair_block`], the node
 //!   transform and symmetrisation of [`super::nodes::node_stiffness`]) and equal the dense
 //!   entries bit for bit (tested).
 //! * `M` (mode space, *middle* pairs): the symmetrised mode blocks of modes
-//!   `1..=L_i` × `1..=L_j` only, with `(L_i, L_j)` chosen per pair so that every dropped
+//!   `1..=L_i` × `1..=L_j` only (all modes where needed: still exact, to round-off, not
+//!   as node couplings), with `(L_i, L_j)` chosen per pair so that every dropped
 //!   mode coefficient is below `eps k a_i a_j / r²` by the coupling estimate of
 //!   [`zones`] (`|K_mn| ≤ E_mn k a_i a_j / r²`: source mode `n` has no multipole moment
 //!   below order `n`, receiver mode `m` is orthogonal to tractions of degree below `m − 1`,
@@ -90,10 +91,10 @@ pub struct GalerkinSparseOptions {
     /// Per-coefficient accuracy `eps` relative to `k a_i a_j / r²` (module doc). Default
     /// [`DEFAULT_EPS`]; valid `1e-6 ≤ eps ≤ 0.5`.
     pub eps: f64,
-    /// Pairs with `a_i a_j / r² ≥ near_coupling` are near (exact, all modes) whatever the
-    /// truncation rule says, so that the strongly coupled pairs are in
-    /// [`GalerkinSparse::near_row`]. Default [`DEFAULT_NEAR_COUPLING`]; valid `0 ≤ … ≤ 1`
-    /// (0: only pairs that need all their modes).
+    /// Pairs with `a_i a_j / r² ≥ near_coupling` are near: exact, all modes, as node
+    /// couplings in [`GalerkinSparse::near_row`] (performance and the consumer's iteration
+    /// only; the error bound does not depend on it). Default [`DEFAULT_NEAR_COUPLING`];
+    /// valid `0 < near_coupling ≤ 1`.
     pub near_coupling: f64,
     /// Target number of cracks per FMM leaf (performance only). Default 32; valid 1 ..= 1024.
     pub leaf_target: usize,
@@ -126,10 +127,10 @@ impl GalerkinSparseOptions {
                 format!("must satisfy 1e-6 ≤ eps ≤ 0.5, got {}", self.eps),
             ));
         }
-        if !(self.near_coupling.is_finite() && (0.0..=1.0).contains(&self.near_coupling)) {
+        if !(self.near_coupling.is_finite() && self.near_coupling > 0.0 && self.near_coupling <= 1.0) {
             return Err(InputError::invalid(
                 "near_coupling",
-                format!("must satisfy 0 ≤ near_coupling ≤ 1, got {}", self.near_coupling),
+                format!("must satisfy 0 < near_coupling ≤ 1, got {}", self.near_coupling),
             ));
         }
         if !(1..=1024).contains(&self.leaf_target) {
@@ -257,7 +258,9 @@ impl GalerkinSparse {
                         zones::inv_rho_bound(r - ci.a, cj.a),
                     );
                     let zone = match zones::classify(xb, yb, (ci.a, cj.a), r2, (mi, mj), eps, nc) {
-                        Zone::Far => Zone::Far,
+                        // Beyond 4 (a_i + a_j) the bounds are within about 15 % of the exact
+                        // values: they decide (conservatively) without the two searches.
+                        z if z == Zone::Far || r > 4.0 * (ci.a + cj.a) => z,
                         _ => {
                             let (x, y) = (zones::inv_rho(ci, cj), zones::inv_rho(cj, ci));
                             zones::classify(x, y, (ci.a, cj.a), r2, (mi, mj), eps, nc)

@@ -1,5 +1,9 @@
 //! Which zone a crack pair falls in, and how many of its modes the middle zone keeps.
 //!
+//! Every estimate below only grows with `x` and `y`, so upper bounds of them give a
+//! conservative zone: the build uses the cheap bound [`inv_rho_bound`] for pairs farther apart
+//! than `4 (a_i + a_j)` and the exact [`inv_rho`] for closer ones.
+//!
 //! Coupling estimate (module doc of [`super`]): for a pair, source `i` and receiver `j`, at
 //! centre distance `r`, with `x = 1/ρ_i` (`ρ_i` the Bernstein parameter of `j`'s nearest
 //! point in `i`'s scaled frame) and `y = 1/ρ_j` (the same for `i` in `j`'s frame), every
@@ -38,7 +42,8 @@ pub const GALERKIN_FAR_FIELD_C: f64 = 4.0;
 pub(super) enum Zone {
     /// All modes exactly, as node blocks.
     Near,
-    /// Modes `1..=li` of the source side `i` and `1..=lj` of `j`, as mode blocks.
+    /// Modes `1..=li` of the source side `i` and `1..=lj` of `j`, as mode blocks (all modes
+    /// of both where the truncation rule keeps them all).
     Middle {
         /// Modes kept of crack `i`.
         li: usize,
@@ -122,13 +127,11 @@ pub(super) fn classify(
     eps: f64,
     near_coupling: f64,
 ) -> Zone {
-    if near_coupling > 0.0 && ai * aj >= near_coupling * r2 {
+    if ai * aj >= near_coupling * r2 {
         return Zone::Near;
     }
     let (li, lj) = keep_modes(x, y, mi, mj, eps);
-    if li == mi && lj == mj {
-        Zone::Near
-    } else if li == 1 && lj == 1 && eq39_ok(ai, aj, r2, eps) {
+    if li == 1 && lj == 1 && eq39_ok(ai, aj, r2, eps) {
         Zone::Far
     } else {
         Zone::Middle { li, lj }
