@@ -354,7 +354,7 @@ impl GalerkinSparse {
         row_ptr.push(0);
         let mut col = Vec::new();
         let mut near = Vec::new();
-        for j in 0..n {
+        for (j, partners_j) in partners.iter().enumerate() {
             let mj = layout.modes(j);
             let own = blocks::self_node_block(self.k, mj, self.sinv[mj].as_deref().expect("S⁻¹"));
             let base_j = layout.range(j).start;
@@ -380,7 +380,7 @@ impl GalerkinSparse {
                         near.push(e);
                     }
                 };
-                for e in partners[j].iter().filter(|e| e.0 < j) {
+                for e in partners_j.iter().filter(|e| e.0 < j) {
                     push_partner(e, &mut col, &mut near);
                 }
                 for p in 0..mj {
@@ -390,7 +390,7 @@ impl GalerkinSparse {
                         near.push([v, 0.0, 0.0, v]);
                     }
                 }
-                for e in partners[j].iter().filter(|e| e.0 > j) {
+                for e in partners_j.iter().filter(|e| e.0 > j) {
                     push_partner(e, &mut col, &mut near);
                 }
                 row_ptr.push(col.len());
