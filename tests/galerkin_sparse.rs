@@ -484,3 +484,31 @@ fn coupling_estimate_and_far_field_constant() {
     }
     println!("largest |K_mn| / estimate {worst_g:.3}, largest Eq. (39) error / bound {worst_c:.3}");
 }
+
+/// Small sets: one crack (no pairs, the operator is its own node block), a collinear pair
+/// with a gap of 0.05 a and a stacked pair at a (near, all 24 modes), and the same pairs
+/// pulled apart to 30 a (middle zone; the truncation of the bound). The materialised
+/// operator against the dense one: own blocks and near pairs to round-off of the far sum
+/// (1e-14 k), middle pairs within the bound.
+#[test]
+fn single_crack_and_pairs() {
+    use crackdamp::samples::{collinear_pair, stacked_pair};
+    let one = CrackSet::new(vec![Crack::new(0.2, 0.1, 0.5, 0.4)]).unwrap();
+    for (set, m, eps) in [
+        (one, 5, 0.1),
+        (collinear_pair(1.0, 2.05), 24, 0.1),
+        (stacked_pair(1.0, 1.0), 24, 0.01),
+        (collinear_pair(1.0, 30.0), 6, 0.1),
+        (stacked_pair(1.0, 30.0), 6, 1e-3),
+    ] {
+        let (kd, layout) = dense(&set, ModeChoice::Fixed(m));
+        let op = GalerkinSparse::new(&set, &mat(), &layout, &GalerkinSparseOptions::with_eps(eps)).unwrap();
+        let worst = check_entries(&set, &kd, &op, eps);
+        println!(
+            "N {} M {m} eps {eps}: near {} middle {} worst error/bound {worst:.3e}",
+            set.len(),
+            op.near_pairs(),
+            op.middle_pairs()
+        );
+    }
+}
