@@ -58,9 +58,13 @@
 //! Building: `O(N)` pair classifications (a grid search to the far radius), `O(Q M_i M_j)`
 //! per near pair for the mode blocks and `O(M_i M_j (M_i + M_j))` for the node transform,
 //! `O(Q L_i L_j)` per middle pair, and the FMM tree. Memory: `36` bytes per near node
-//! coupling (both directions), `32 (L_i L_j + 1)` bytes per middle pair, `32` per near
-//! crack pair, and `O(N p)` for the FMM. One application: the near CSR, one FMM
-//! evaluation, and `O(T)` sine-transform work for the low modes.
+//! coupling (both directions), `32 L_i L_j + 24` bytes per middle pair (stored once),
+//! `56` per near crack pair (its Eq. (39) entry), and `O(N p)` for the FMM. The middle zone
+//! ends where the receiver-mode-2 × source-mode-1 coupling (about `(a/r)` of the mode-1 one)
+//! falls below the bound, a radius growing like `1/eps`: the pair count is `O(N)` once the
+//! set is much wider than that radius (at `eps = 0.1` about 45 mean semi-lengths). One
+//! application: the near CSR, the middle pairs, one FMM evaluation, and `O(Σ_j M_j L_j)`
+//! sine-transform work for the low modes.
 
 mod blocks;
 pub mod zones;
