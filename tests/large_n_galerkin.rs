@@ -203,3 +203,95 @@ fn probe_n100() {
         l.max_far_discrepancy
     );
 }
+
+/// The sparse node operator (`galerkin::sparse`, default eps 0.1) on a coupled set:
+/// the large-N W against the dense exact solver. Beyond the step error of the dense
+/// node operator runs above, the sparse operator's coefficients are within
+/// `eps k a_i a_j / r²` of the dense ones; the test requires the same 2e-3 at 64 steps
+/// (the measured difference is printed).
+#[test]
+fn sparse_operator_matches_the_exact_solver() {
+    use crackdamp::galerkin::sparse::GalerkinSparseOptions;
+    use crackdamp::large_n::galerkin_sparse_system;
+    let opts = LargeOptions {
+        steps: 64,
+        ..Default::default()
+    };
+    let modes = ModeChoice::Auto { tol: 1e-6 };
+    let set = population(30, 0.05, 3);
+    let gs = system(&set, modes, &case());
+    let program = LoadProgram::proportional(&gs.system, 5.0);
+    let exact = run_cycles(&gs.system, &program, None, &CycleOptions::default(), &mut NoTrace);
+    let we = exact.w.unwrap();
+    let gopts = GalerkinOptions {
+        modes,
+        projection: Projection::Galerkin,
+    };
+    let (light, op) = galerkin_sparse_system(
+        &set,
+        &Material::default(),
+        &case(),
+        &gopts,
+        &GalerkinSparseOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(light.layout, gs.layout);
+    let program = LoadProgram::proportional(&light.system, 5.0);
+    let r = run_galerkin_large(&light, &op, &program, None, &opts, modes).unwrap();
+    assert!(r.large.cycle.converged);
+    let w = r.large.cycle.w.unwrap();
+    let rel = w / we - 1.0;
+    eprintln!(
+        "sparse node operator, {} nodes: W = {w}, exact {we}, relative {rel:e}",
+        gs.n_nodes()
+    );
+    assert!(rel.abs() < 2e-3, "relative error {rel:e}");
+}
+
+/// Timing probe at N = 1000 (I ≈ 0.47, ā = 0.00632, seed 1) on the sparse node operator
+/// (not a test of truth).
+#[test]
+#[ignore]
+fn probe_sparse_n1000() {
+    use crackdamp::galerkin::sparse::GalerkinSparseOptions;
+    use crackdamp::large_n::galerkin_sparse_system;
+    let n: usize = std::env::var("GKLN_N")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1000);
+    let set = population(n, 0.02 * (100.0 / n as f64).sqrt(), 1);
+    let modes = ModeChoice::Auto { tol: 1e-6 };
+    let gopts = GalerkinOptions {
+        modes,
+        projection: Projection::Galerkin,
+    };
+    let t = Instant::now();
+    let (gs, op) = galerkin_sparse_system(
+        &set,
+        &Material::default(),
+        &case(),
+        &gopts,
+        &GalerkinSparseOptions::default(),
+    )
+    .unwrap();
+    let tb = t.elapsed().as_secs_f64();
+    let program = LoadProgram::proportional(&gs.system, 5.0);
+    let t = Instant::now();
+    let r = run_galerkin_large(&gs, &op, &program, None, &LargeOptions::default(), modes).unwrap();
+    let ts = t.elapsed().as_secs_f64();
+    let l = &r.large;
+    eprintln!(
+        "N {n} nodes {} build {tb:.2}s run {ts:.2}s (solve {:.2}s) W {:?} converged {} cycles {} steps {} sweeps {} node_solves {} far evals {} extra {} memory {} MB",
+        gs.n_nodes(),
+        l.solve_seconds,
+        l.cycle.w,
+        l.cycle.converged,
+        l.cycle.cycles,
+        l.steps,
+        l.sweeps,
+        l.node_solves,
+        l.fmm_evaluations,
+        l.far_iterations_extra,
+        l.memory_bytes >> 20
+    );
+}

@@ -10,8 +10,8 @@ use crackdamp::error::InputError;
 use crackdamp::galerkin::{CrackLevelCycle, CrackModel, GalerkinOptions, GalerkinSystem, choose_layout};
 use crackdamp::geometry::CrackSet;
 use crackdamp::large_n::{
-    GALERKIN_NEAR_FACTOR, LargeOptions, LargeSettings, galerkin_dense_operator, galerkin_label, run_galerkin_large,
-    run_large_case,
+    GALERKIN_NEAR_FACTOR, LargeOptions, LargeSettings, galerkin_dense_operator, galerkin_label,
+    run_galerkin_large, run_large_case,
 };
 use crackdamp::loading::{LoadCase, Stress};
 use crackdamp::material::Material;

@@ -77,6 +77,7 @@ pub mod evolution;
 mod far_history;
 pub mod fmm;
 mod galerkin;
+mod galerkin_sparse;
 pub mod groups;
 pub mod node_operator;
 mod node_step;
@@ -87,6 +88,7 @@ pub use fmm::error_bound::{
     KERNEL_ERROR_SAFETY, MAX_ORDER, fmm_order, kernel_error_bound, kernel_error_sampled,
 };
 pub use galerkin::*;
+pub use galerkin_sparse::galerkin_sparse_system;
 pub use groups::NodeGroups;
 pub use node_operator::{DIAGONAL_FORM_TOL, DenseNodeOperator, NodeOperator};
 pub use operator::*;
