@@ -368,8 +368,8 @@ impl<'a, O: NodeOperator + ?Sized> Evolution<'a, O> {
                         let (mut v_new, mut w_new) = self.solve_node(j, f, far, v_start[j]);
                         // Over-relaxation of the moves that depend on the environment
                         // (a stuck node's end slip, a closed node's zero opening do not).
-                        if omega != 1.0 {
-                            if v_new != v_start[j] {
+                        if omega > 1.0 {
+                            if v_new - v_start[j] != 0.0 {
                                 v_new = self.x[j] + omega * (v_new - self.x[j]);
                             }
                             if w_new > 0.0 {

@@ -47,7 +47,7 @@ pub fn galerkin_dense_operator(
     set: &CrackSet,
     near_factor: f64,
 ) -> Result<DenseNodeOperator, InputError> {
-    if !(near_factor > 0.0) {
+    if near_factor.is_nan() || near_factor <= 0.0 {
         return Err(InputError::invalid(
             "near_factor",
             format!("must be > 0, got {near_factor}"),

@@ -310,7 +310,7 @@ mod tests {
             let want: f64 = (0..m).map(|c| a[(r, c)] * x[c]).sum();
             assert!((y[r] - want).abs() < 1e-13 * 10.0, "row {r}");
         }
-        assert_eq!(op.diag(3), 6.0);
+        assert!((op.diag(3) - 6.0).abs() < 1e-15);
         // Split into near (|i − j| ≤ 2) and far: the same product.
         let split = DenseNodeOperator::from_dense_split(&a, &|j, i| j.abs_diff(i) <= 2).unwrap();
         assert!(split.far_pairs() > 0 && split.near_pairs() > 0);
