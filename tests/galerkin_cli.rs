@@ -155,7 +155,7 @@ fn compare_models() {
     assert!(c["relative_difference"]["lambda1"].is_number());
 }
 
-/// Errors name the options: the large-N method with modes (both options), `--modes 0`,
+/// Errors name the options: the large-N method with a model comparison, `--modes 0`,
 /// `--compare-models` on a single-model command, `--model galerkin` with a bare system.
 #[test]
 fn option_errors() {
@@ -164,11 +164,19 @@ fn option_errors() {
             [
                 vec!["cycle"],
                 args(&[
-                    "--lambda", "1", "--model", "galerkin", "--modes", "2", "--method", "large-n",
+                    "--lambda",
+                    "1",
+                    "--model",
+                    "galerkin",
+                    "--compare-models",
+                    "--modes",
+                    "2",
+                    "--method",
+                    "large-n",
                 ]),
             ]
             .concat(),
-            &["--method", "large-n", "higher-order model", "galerkin"],
+            &["--method", "large-n", "comparison"],
         ),
         (
             [
