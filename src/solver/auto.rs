@@ -93,6 +93,50 @@ pub fn choose_method(n: usize, available_bytes: u64) -> MethodChoice {
     }
 }
 
+/// Largest number of friction nodes `T` for which a large-N run of the higher-order model
+/// uses the dense node operator ([`choose_node_operator`]): its build holds three dense
+/// `2T × 2T` matrices (`96 T²` bytes, 1.5 GB at T = 4000) and costs `O(T² M)`.
+pub const GALERKIN_DENSE_NODES_MAX: usize = 4000;
+
+/// The node operator of a large-N run of the higher-order model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum NodeOperatorKind {
+    /// The dense node stiffness, split near/far ([`crate::large_n::galerkin_dense_operator`]).
+    Dense,
+    /// The sparse node operator ([`crate::galerkin::sparse::GalerkinSparse`]).
+    Sparse,
+}
+
+/// The outcome of [`choose_node_operator`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct NodeOperatorChoice {
+    /// The operator.
+    pub operator: NodeOperatorKind,
+    /// Why (one sentence, for the output).
+    pub reason: String,
+}
+
+/// The node operator of a large-N run of the higher-order model with `nodes` friction
+/// nodes: dense iff `nodes ≤ GALERKIN_DENSE_NODES_MAX` and its build (`96 T²` bytes)
+/// fits in half of `available_bytes`; sparse otherwise.
+pub fn choose_node_operator(nodes: usize, available_bytes: u64) -> NodeOperatorChoice {
+    let dense = 96 * (nodes as u64).pow(2);
+    if nodes <= GALERKIN_DENSE_NODES_MAX && dense <= available_bytes / 2 {
+        NodeOperatorChoice {
+            operator: NodeOperatorKind::Dense,
+            reason: format!("dense node operator: T = {nodes} ≤ {GALERKIN_DENSE_NODES_MAX} nodes"),
+        }
+    } else {
+        NodeOperatorChoice {
+            operator: NodeOperatorKind::Sparse,
+            reason: format!(
+                "sparse node operator: T = {nodes} nodes (dense up to {GALERKIN_DENSE_NODES_MAX} nodes and half the available memory)"
+            ),
+        }
+    }
+}
+
 /// Which model [`choose_bounds_model`] picked for the shakedown bounds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "kebab-case")]
@@ -270,6 +314,19 @@ mod tests {
         let gb = 1u64 << 30;
         assert_eq!(choose_method(100, 8 * gb).method, Method::DenseExact);
         assert_eq!(choose_method(DENSE_MAX_N + 1, 64 * gb).method, Method::LargeN);
+        let dense = NodeOperatorKind::Dense;
+        assert_eq!(
+            choose_node_operator(GALERKIN_DENSE_NODES_MAX, 64 * gb).operator,
+            dense
+        );
+        assert_eq!(
+            choose_node_operator(GALERKIN_DENSE_NODES_MAX + 1, 64 * gb).operator,
+            NodeOperatorKind::Sparse
+        );
+        assert_eq!(
+            choose_node_operator(1000, 1 << 20).operator,
+            NodeOperatorKind::Sparse
+        );
         assert_eq!(choose_bounds_model(BOUNDS_DENSE_MAX_N).model, BoundsModel::Dense);
         assert_eq!(
             choose_bounds_model(BOUNDS_DENSE_MAX_N + 1).model,
