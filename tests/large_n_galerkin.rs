@@ -295,3 +295,53 @@ fn probe_sparse_n1000() {
         l.memory_bytes >> 20
     );
 }
+
+/// Energy balance of the steady cycle: with `[Q; P] = F + K̃ x`, `K̃` symmetric and
+/// `P dw = 0`, the dissipation of a closed cycle is `W = −∮ Q·dv = ∮ x · dF`
+/// (`= λ ∮ x · F1 dg` for proportional loading). The step states of the last cycle
+/// (trace rows, one per step) give that integral by the trapezoidal rule, second order in
+/// the step: at 64 steps per segment it must match the evolver's own dissipation (the
+/// exact node integral of each step) to 5e-4 relative (measured −6.2e-5).
+#[test]
+fn steady_cycle_energy_balance() {
+    use crackdamp::dense::ColExt;
+    use crackdamp::large_n::{NodeGroups, NodeRun};
+    use crackdamp::solver::TraceRow;
+    let set = population(10, 0.08, 1);
+    let modes = ModeChoice::Auto { tol: 1e-6 };
+    let gs = system(&set, modes, &case());
+    let op = galerkin_dense_operator(&gs, &set, GALERKIN_NEAR_FACTOR).unwrap();
+    let groups = NodeGroups::contiguous(&op, gs.layout.all_modes());
+    let run = NodeRun {
+        op: &op,
+        friction: &gs.system.friction,
+        groups: Some(&groups),
+    };
+    let steps = 64;
+    let opts = LargeOptions {
+        steps,
+        ..Default::default()
+    };
+    let lambda = 5.0;
+    let program = LoadProgram::proportional(&gs.system, lambda);
+    let mut rows: Vec<TraceRow> = Vec::new();
+    let r = run.program(&program, None, &opts, &mut rows);
+    assert!(r.cycle.converged);
+    let w = r.cycle.w.unwrap();
+    let f1 = gs.system.amplitude.as_slice();
+    let last = &rows[rows.len() - 2 * steps - 1..];
+    let mut balance = 0.0;
+    for pair in last.windows(2) {
+        let (a, b) = (&pair[0], &pair[1]);
+        let x_dot_f1: f64 =
+            a.x.iter()
+                .zip(&b.x)
+                .zip(f1)
+                .map(|((xa, xb), f)| 0.5 * (xa + xb) * f)
+                .sum();
+        balance += lambda * x_dot_f1 * (b.g - a.g);
+    }
+    let rel = balance / w - 1.0;
+    eprintln!("W = {w}, ∮ x·dF = {balance}, relative {rel:e}");
+    assert!(rel.abs() < 5e-4, "energy balance off by {rel:e}");
+}
