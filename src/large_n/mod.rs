@@ -4,6 +4,12 @@
 //! ([`evolution`]). Memory O(N); the protocol is the one driver of
 //! [`crate::solver::cycle`].
 //!
+//! The evolution runs on any [`NodeOperator`] (a diagonal `k_j` per node, near couplings,
+//! a far part): the first-order [`SparseStiffness`], or the node system of the
+//! higher-order model ([`run_galerkin_large`], on [`DenseNodeOperator`] or a sparse node
+//! operator), whose nodes of one crack are swept together as a block ([`groups`]);
+//! [`NodeRun`] runs a cycle on any operator.
+//!
 //! # The step problem
 //! Each straight load segment (external forces `F` linear from `fa` to `fb`) is cut into
 //! equal steps. Step `n → n+1` is the backward-Euler (Klarbring) step of
@@ -14,8 +20,9 @@
 //! ```
 //!
 //! (laws (15)–(20) over one step), refined so that a single node is integrated exactly
-//! within the step. Since `A_jj = C_jj = k` and `B_jj = D_jj = 0` (Eq. 34), node `j`
-//! sees `Q_j = q̃_j + k v_j`, `P_j = p̃_j + k w_j`, where the *environment* `q̃_j, p̃_j`
+//! within the step. Since `A_jj = C_jj = k_j` and `B_jj = D_jj = 0` (Eq. 34; `k_j = k`
+//! in the first-order model), node `j` sees `Q_j = q̃_j + k_j v_j`, `P_j = p̃_j + k_j w_j`,
+//! where the *environment* `q̃_j, p̃_j`
 //! (external forces plus the other nodes) is known at the step start and, given the other
 //! nodes' end states, at the step end. Taking the environment linear in between, the
 //! node's evolution over the step has a closed form ([`evolution::node_step`]): `w = max(0, −p̃/k)`,
@@ -69,12 +76,21 @@
 pub mod evolution;
 mod far_history;
 pub mod fmm;
+mod galerkin;
+mod galerkin_sparse;
+pub mod groups;
+pub mod node_operator;
+mod node_step;
 pub mod operator;
 
 pub use evolution::{FIRST_BLOCK, LargeEvolver, NodeEnv, NodeLaw, NodeStep, node_step};
 pub use fmm::error_bound::{
     KERNEL_ERROR_SAFETY, MAX_ORDER, fmm_order, kernel_error_bound, kernel_error_sampled,
 };
+pub use galerkin::*;
+pub use galerkin_sparse::galerkin_sparse_system;
+pub use groups::NodeGroups;
+pub use node_operator::{DIAGONAL_FORM_TOL, DenseNodeOperator, NodeOperator};
 pub use operator::*;
 
 use crate::dense::ColExt;
@@ -83,7 +99,7 @@ use crate::geometry::CrackSet;
 use crate::loading::{LoadCase, nodal_forces};
 use crate::material::Material;
 use crate::solver::cycle::{CycleResult, LoadProgram, Protocol, StressPath, check_lambda, run_protocol};
-use crate::solver::{NoTrace, Operator, SegmentFailure};
+use crate::solver::{NoTrace, Operator, SegmentFailure, TraceSink};
 use serde::Serialize;
 use std::time::Instant;
 
@@ -118,6 +134,11 @@ pub struct LargeOptions {
     pub ss_tol: f64,
     /// FMM leaf size (performance only), as [`SparseOptions::leaf_target`]. Default 32.
     pub leaf_target: usize,
+    /// Over-relaxation factor ω of the node moves inside a node group (the nodes of a
+    /// crack of the higher-order model, [`NodeGroups`]; performance only: the converged
+    /// step is the same fixed point). Default 1.5 (measured fastest of 1, 1.3, 1.5, 1.7
+    /// on an N = 100 set with 937 nodes); valid `1 ≤ ω < 2`. Not used node by node.
+    pub group_omega: f64,
 }
 
 impl Default for LargeOptions {
@@ -133,6 +154,7 @@ impl Default for LargeOptions {
             max_cycles: 200,
             ss_tol: 1e-5,
             leaf_target: 32,
+            group_omega: 1.5,
         }
     }
 }
@@ -171,6 +193,12 @@ impl LargeOptions {
             return bad(
                 "max_cycles",
                 "max_far_iter, max_sweeps and max_cycles must be ≥ 1".into(),
+            );
+        }
+        if !(1.0..2.0).contains(&self.group_omega) {
+            return bad(
+                "group_omega",
+                format!("must satisfy 1 ≤ group_omega < 2, got {}", self.group_omega),
             );
         }
         if !(self.ss_tol >= self.far_tol && self.ss_tol <= 1e-2) {
@@ -487,54 +515,113 @@ pub fn run_large_program(
     v0: Option<&[f64]>,
     opts: &LargeOptions,
 ) -> LargeResult {
-    let op = &prob.op;
-    let n = op.n();
-    if let Err(e) = opts.validate() {
-        return failed_result(n, opts, e.to_string());
-    }
-    let t0 = Instant::now();
+    let n = prob.op.n();
     // v0 in internal order (a wrong length is reported by the driver).
     let v0_internal: Option<Vec<f64>> = v0.map(|v| match &prob.perm {
         Some(p) if v.len() == n => p.iter().map(|&i| v[i as usize]).collect(),
         _ => v.to_vec(),
     });
-    let protocol = Protocol {
-        max_cycles: opts.max_cycles,
-        tol: opts.ss_tol,
+    let run = NodeRun {
+        op: &prob.op,
+        friction: &prob.friction,
+        groups: None,
     };
-    let mut ev = LargeEvolver::new(op, &prob.friction, *opts, program.force_scale());
-    let mut cycle = run_protocol(
-        prob,
-        program,
-        v0_internal.as_deref(),
-        &protocol,
-        &mut ev,
-        &mut NoTrace,
-    );
+    let mut res = run.program(program, v0_internal.as_deref(), opts, &mut NoTrace);
+    res.build_seconds = prob.build_seconds;
     if let Some(p) = &prob.perm {
-        cycle.unpermute(p);
+        res.cycle.unpermute(p);
     }
-    let c = ev.counters();
-    LargeResult {
-        cycle,
-        options: *opts,
-        fmm_order: op.order(),
-        fmm_levels: op.levels(),
-        near_pairs_per_crack: op.near_pairs() as f64 / n.max(1) as f64,
-        steps: c.steps,
-        sweeps: c.sweeps,
-        node_solves: c.node_solves,
-        fmm_evaluations: c.fmm,
-        far_iterations_extra: c.far_extra,
-        far_unconverged_blocks: c.far_unconverged,
-        max_far_discrepancy: c.max_far_disc,
-        // Operator, state and scratch vectors, and the far-field record of the two
-        // segments of a cycle (one 2N f32 vector per step and per block).
-        memory_bytes: op.memory_bytes()
-            + 2 * n * 8 * 12
-            + n * 8 * 4
-            + 2 * (opts.steps + opts.steps / opts.far_every + 1) * 2 * n * 4,
-        build_seconds: prob.build_seconds,
-        solve_seconds: t0.elapsed().as_secs_f64(),
+    res
+}
+
+/// A cyclic run of the large-N method on any [`NodeOperator`]: the operator, the friction
+/// of every node and optionally node groups swept as blocks ([`NodeGroups`]).
+pub struct NodeRun<'a, O: NodeOperator + ?Sized> {
+    /// The node operator.
+    pub op: &'a O,
+    /// Friction coefficient of every node (length N).
+    pub friction: &'a [f64],
+    /// Groups solved together in a sweep (`None`: node by node).
+    pub groups: Option<&'a NodeGroups>,
+}
+
+impl<O: NodeOperator + ?Sized> Operator for NodeRun<'_, O> {
+    fn n(&self) -> usize {
+        self.op.n()
+    }
+    fn k(&self) -> f64 {
+        self.op.k_scale()
+    }
+    fn friction(&self) -> &[f64] {
+        self.friction
+    }
+    fn apply(&self, x: &[f64]) -> Vec<f64> {
+        self.op.apply(x)
+    }
+}
+
+impl<O: NodeOperator + ?Sized> NodeRun<'_, O> {
+    /// Run the protocol along `program` (in the operator's node order) from initial slips
+    /// `v0` (`None` = 0), giving `trace` one row per step. `build_seconds` is 0 (the
+    /// caller sets it).
+    pub fn program(
+        &self,
+        program: &LoadProgram,
+        v0: Option<&[f64]>,
+        opts: &LargeOptions,
+        trace: &mut dyn TraceSink,
+    ) -> LargeResult {
+        self.program_with(program, v0, opts, trace).0
+    }
+
+    /// [`NodeRun::program`], also returning the evolver (at the final state, with its
+    /// far-field history) for a replay of the steady cycle.
+    pub fn program_with(
+        &self,
+        program: &LoadProgram,
+        v0: Option<&[f64]>,
+        opts: &LargeOptions,
+        trace: &mut dyn TraceSink,
+    ) -> (LargeResult, Option<LargeEvolver<'_, O>>) {
+        let op = self.op;
+        let n = op.n();
+        if let Err(e) = opts.validate() {
+            return (failed_result(n, opts, e.to_string()), None);
+        }
+        let t0 = Instant::now();
+        let protocol = Protocol {
+            max_cycles: opts.max_cycles,
+            tol: opts.ss_tol,
+        };
+        let mut ev = LargeEvolver::new(op, self.friction, *opts, program.force_scale());
+        if let Some(g) = self.groups {
+            ev = ev.with_groups(g);
+        }
+        let cycle = run_protocol(self, program, v0, &protocol, &mut ev, trace);
+        let c = ev.counters();
+        let res = LargeResult {
+            cycle,
+            options: *opts,
+            fmm_order: op.fmm_order(),
+            fmm_levels: op.fmm_levels(),
+            near_pairs_per_crack: op.near_pairs() as f64 / n.max(1) as f64,
+            steps: c.steps,
+            sweeps: c.sweeps,
+            node_solves: c.node_solves,
+            fmm_evaluations: c.fmm,
+            far_iterations_extra: c.far_extra,
+            far_unconverged_blocks: c.far_unconverged,
+            max_far_discrepancy: c.max_far_disc,
+            // Operator, state and scratch vectors, and the far-field record of the two
+            // segments of a cycle (one 2N f32 vector per step and per block).
+            memory_bytes: op.memory_bytes()
+                + self.groups.map_or(0, NodeGroups::memory_bytes)
+                + 2 * n * 8 * 12
+                + n * 8 * 4
+                + 2 * (opts.steps + opts.steps / opts.far_every + 1) * 2 * n * 4,
+            build_seconds: 0.0,
+            solve_seconds: t0.elapsed().as_secs_f64(),
+        };
+        (res, Some(ev))
     }
 }

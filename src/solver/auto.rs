@@ -12,7 +12,11 @@
 //! A cyclic run's requested method (`auto` included) is resolved by
 //! [`resolve_cycle_method`]: inputs only the dense system can take (a bare system, no
 //! coupling, random initial slips, an event trace) use the dense exact solver; otherwise
-//! [`choose_method`] decides.
+//! [`choose_method`] decides on the number of nodes: the cracks of the first-order model,
+//! the `T = Σ M_j` friction nodes of the higher-order model (whose exact solver costs the
+//! same per node: events × O(T²)), so a higher-order system of more than
+//! [`DENSE_MAX_N`] nodes runs the large-N method on its node operator
+//! ([`crate::large_n::run_galerkin_large`]).
 //!
 //! The available memory is read from the operating system ([`available_bytes`]); where it
 //! cannot be read the memory condition is taken as met.
@@ -85,6 +89,50 @@ pub fn choose_method(n: usize, available_bytes: u64) -> MethodChoice {
             method: Method::LargeN,
             dense_bytes: dense,
             reason: why,
+        }
+    }
+}
+
+/// Largest number of friction nodes `T` for which a large-N run of the higher-order model
+/// uses the dense node operator ([`choose_node_operator`]): its build holds three dense
+/// `2T × 2T` matrices (`96 T²` bytes, 1.5 GB at T = 4000) and costs `O(T² M)`.
+pub const GALERKIN_DENSE_NODES_MAX: usize = 4000;
+
+/// The node operator of a large-N run of the higher-order model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum NodeOperatorKind {
+    /// The dense node stiffness, split near/far ([`crate::large_n::galerkin_dense_operator`]).
+    Dense,
+    /// The sparse node operator ([`crate::galerkin::sparse::GalerkinSparse`]).
+    Sparse,
+}
+
+/// The outcome of [`choose_node_operator`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct NodeOperatorChoice {
+    /// The operator.
+    pub operator: NodeOperatorKind,
+    /// Why (one sentence, for the output).
+    pub reason: String,
+}
+
+/// The node operator of a large-N run of the higher-order model with `nodes` friction
+/// nodes: dense iff `nodes ≤ GALERKIN_DENSE_NODES_MAX` and its build (`96 T²` bytes)
+/// fits in half of `available_bytes`; sparse otherwise.
+pub fn choose_node_operator(nodes: usize, available_bytes: u64) -> NodeOperatorChoice {
+    let dense = 96 * (nodes as u64).pow(2);
+    if nodes <= GALERKIN_DENSE_NODES_MAX && dense <= available_bytes / 2 {
+        NodeOperatorChoice {
+            operator: NodeOperatorKind::Dense,
+            reason: format!("dense node operator: T = {nodes} ≤ {GALERKIN_DENSE_NODES_MAX} nodes"),
+        }
+    } else {
+        NodeOperatorChoice {
+            operator: NodeOperatorKind::Sparse,
+            reason: format!(
+                "sparse node operator: T = {nodes} nodes (dense up to {GALERKIN_DENSE_NODES_MAX} nodes and half the available memory)"
+            ),
         }
     }
 }
@@ -171,9 +219,12 @@ pub struct CycleInput {
     pub random_init: bool,
     /// An event trace is requested (only the dense methods record one).
     pub trace: bool,
-    /// The higher-order crack model ([`crate::galerkin`]): the large-N operator carries one
-    /// node per crack, so its node system is dense.
+    /// The higher-order crack model ([`crate::galerkin`]); `n` is then its number of
+    /// friction nodes `T = Σ M_j`.
     pub higher_order: bool,
+    /// Both crack models are run and compared (`compare_models`); only the dense
+    /// methods run the comparison.
+    pub compare_models: bool,
 }
 
 impl CycleInput {
@@ -187,8 +238,8 @@ impl CycleInput {
             Some("random initial slips (init = random)")
         } else if self.trace {
             Some("an event trace")
-        } else if self.higher_order {
-            Some("the higher-order model (model = galerkin; the large-N operator carries one node per crack)")
+        } else if self.compare_models {
+            Some("a model comparison (compare_models)")
         } else {
             None
         }
@@ -227,9 +278,14 @@ pub fn resolve_cycle_method(
                 Method::DenseExact => CycleMethod::Exact,
                 Method::LargeN => CycleMethod::LargeN,
             };
+            let reason = if input.higher_order {
+                format!("higher-order model, counted in friction nodes: {}", c.reason)
+            } else {
+                c.reason
+            };
             Ok(CycleMethodChoice {
                 method,
-                reason: Some(c.reason),
+                reason: Some(reason),
             })
         }
         CycleMethod::LargeN => match input.needs_dense() {
@@ -258,6 +314,19 @@ mod tests {
         let gb = 1u64 << 30;
         assert_eq!(choose_method(100, 8 * gb).method, Method::DenseExact);
         assert_eq!(choose_method(DENSE_MAX_N + 1, 64 * gb).method, Method::LargeN);
+        let dense = NodeOperatorKind::Dense;
+        assert_eq!(
+            choose_node_operator(GALERKIN_DENSE_NODES_MAX, 64 * gb).operator,
+            dense
+        );
+        assert_eq!(
+            choose_node_operator(GALERKIN_DENSE_NODES_MAX + 1, 64 * gb).operator,
+            NodeOperatorKind::Sparse
+        );
+        assert_eq!(
+            choose_node_operator(1000, 1 << 20).operator,
+            NodeOperatorKind::Sparse
+        );
         assert_eq!(choose_bounds_model(BOUNDS_DENSE_MAX_N).model, BoundsModel::Dense);
         assert_eq!(
             choose_bounds_model(BOUNDS_DENSE_MAX_N + 1).model,
@@ -282,15 +351,21 @@ mod tests {
         assert!(r.reason.unwrap().contains("trace"));
         let e = resolve_cycle_method(CycleMethod::LargeN, &traced, gb).unwrap_err();
         assert!(e.to_string().contains("method"), "{e}");
-        // The higher-order model runs dense whatever its node count.
+        // The higher-order model follows the same rule in friction nodes.
         let modes = CycleInput {
             higher_order: true,
             ..big
         };
         let r = resolve_cycle_method(CycleMethod::Auto, &modes, gb).unwrap();
+        assert_eq!(r.method, CycleMethod::LargeN);
+        assert!(r.reason.unwrap().contains("friction nodes"));
+        assert!(resolve_cycle_method(CycleMethod::LargeN, &modes, gb).is_ok());
+        let few_nodes = CycleInput {
+            n: DENSE_MAX_N,
+            ..modes
+        };
+        let r = resolve_cycle_method(CycleMethod::Auto, &few_nodes, gb).unwrap();
         assert_eq!(r.method, CycleMethod::Exact);
-        assert!(r.reason.unwrap().contains("higher-order"));
-        assert!(resolve_cycle_method(CycleMethod::LargeN, &modes, gb).is_err());
         let small = CycleInput {
             n: 10,
             ..Default::default()
