@@ -58,8 +58,8 @@
 //! Building: `O(N)` pair classifications (a grid search to the far radius), `O(Q M_i M_j)`
 //! per near pair for the mode blocks and `O(M_i M_j (M_i + M_j))` for the node transform,
 //! `O(Q L_i L_j)` per middle pair, and the FMM tree. Memory: `36` bytes per near node
-//! coupling (both directions), `32 L_i L_j + 28` bytes per middle pair (stored once),
-//! `60` per near crack pair (its Eq. (39) entry), and `O(N p)` for the FMM. The middle zone
+//! coupling (both directions), `32 L_i L_j + 24` bytes per middle pair (stored once),
+//! `56` per near crack pair (its Eq. (39) entry), and `O(N p)` for the FMM. The middle zone
 //! ends where the receiver-mode-2 × source-mode-1 coupling (about `(a/r)` of the mode-1 one)
 //! falls below the bound, a radius growing like `1/eps`: the pair count is `O(N)` once the
 //! set is much wider than that radius (at `eps = 0.1` about 45 mean semi-lengths). One
@@ -174,11 +174,6 @@ pub struct GalerkinSparse {
     near_pairs: usize,
     pairs: Vec<ModePair>,
     pair_vals: Vec<[f64; 4]>,
-    /// Pairs with receiver `j`: `pairs[recv_ptr[j]..recv_ptr[j + 1]]`; with source `i`:
-    /// `by_src[by_src_ptr[i]..by_src_ptr[i + 1]]` (indices into `pairs`).
-    recv_ptr: Vec<usize>,
-    by_src_ptr: Vec<usize>,
-    by_src: Vec<u32>,
     middle_pairs: usize,
     /// Low modes carried by the far part per crack (1 + the largest middle `L`), and the
     /// offsets of each crack's low modes in the low-mode vectors.
@@ -316,9 +311,6 @@ impl GalerkinSparse {
             near: Vec::new(),
             near_pairs: 0,
             pairs: Vec::new(),
-            recv_ptr: Vec::new(),
-            by_src_ptr: Vec::new(),
-            by_src: Vec::new(),
             pair_vals: Vec::new(),
             middle_pairs: 0,
             low: vec![1; n],
@@ -452,27 +444,6 @@ impl GalerkinSparse {
         self.row_ptr = row_ptr;
         self.col = col;
         self.near = near;
-        // Pairs are in receiver order; index them by receiver and by source.
-        let mut recv_ptr = vec![0usize; n + 1];
-        let mut by_src_ptr = vec![0usize; n + 1];
-        for pr in &pairs {
-            recv_ptr[pr.j as usize + 1] += 1;
-            by_src_ptr[pr.i as usize + 1] += 1;
-        }
-        for j in 0..n {
-            recv_ptr[j + 1] += recv_ptr[j];
-            by_src_ptr[j + 1] += by_src_ptr[j];
-        }
-        let mut fill = by_src_ptr.clone();
-        let mut by_src = vec![0u32; pairs.len()];
-        for (k, pr) in pairs.iter().enumerate() {
-            let i = pr.i as usize;
-            by_src[fill[i]] = k as u32;
-            fill[i] += 1;
-        }
-        self.recv_ptr = recv_ptr;
-        self.by_src_ptr = by_src_ptr;
-        self.by_src = by_src;
         self.pairs = pairs;
         self.pair_vals = vals;
         self.middle_pairs = middle;
@@ -588,17 +559,26 @@ impl GalerkinSparse {
             f[o] = z.re;
             f[nl + o] = z.im;
         }
-        // M − N₃₉ on the near and middle pairs, both directions, per crack in parallel.
-        let contrib: Vec<Vec<f64>> = (0..n)
-            .into_par_iter()
-            .with_min_len(64)
-            .map(|j| self.pair_forces(j, &c, nl))
-            .collect();
-        for (j, out) in contrib.iter().enumerate() {
-            let (o, l) = (self.low_off[j], self.low[j] as usize);
-            for s in 0..l {
-                f[o + s] += out[s];
-                f[nl + o + s] += out[l + s];
+        // M − N₃₉ on the near and middle pairs, both directions.
+        for pr in &self.pairs {
+            let (i, j) = (pr.i as usize, pr.j as usize);
+            let (li, lj) = (pr.li as usize, pr.lj as usize);
+            let (oi, oj) = (self.low_off[i], self.low_off[j]);
+            let b = &self.pair_vals[pr.at..pr.at + li * lj];
+            for m in 0..lj {
+                let (mut q, mut p) = (0.0, 0.0);
+                let (vj, wj) = (c[oj + m], c[nl + oj + m]);
+                for nn in 0..li {
+                    let e = &b[m * li + nn];
+                    let (vi, wi) = (c[oi + nn], c[nl + oi + nn]);
+                    q += e[0] * vi + e[1] * wi;
+                    p += e[2] * vi + e[3] * wi;
+                    // Transposed: row i mode nn from column j mode m ([A, D, B, C]).
+                    f[oi + nn] += e[0] * vj + e[2] * wj;
+                    f[nl + oi + nn] += e[1] * vj + e[3] * wj;
+                }
+                f[oj + m] += q;
+                f[nl + oj + m] += p;
             }
         }
         // Node forces S⁻ᵀ F = S⁻¹ F from the low modes.
@@ -630,45 +610,6 @@ impl GalerkinSparse {
         y
     }
 
-    /// The low-mode forces `[Q; P]` (modes `1..=low_j`) on crack `j` of the near and middle
-    /// pairs' mode blocks for low-mode amplitudes `c` (`nl` per half): row `j` of each pair it
-    /// receives, and the transposed blocks (`[A, D, B, C]`) of each pair it is the source of.
-    fn pair_forces(&self, j: usize, c: &[f64], nl: usize) -> Vec<f64> {
-        let l = self.low[j] as usize;
-        let mut out = vec![0.0; 2 * l];
-        for pr in &self.pairs[self.recv_ptr[j]..self.recv_ptr[j + 1]] {
-            let (li, lj) = (pr.li as usize, pr.lj as usize);
-            let oi = self.low_off[pr.i as usize];
-            let b = &self.pair_vals[pr.at..pr.at + li * lj];
-            for m in 0..lj {
-                let (mut q, mut p) = (0.0, 0.0);
-                for nn in 0..li {
-                    let e = &b[m * li + nn];
-                    let (vi, wi) = (c[oi + nn], c[nl + oi + nn]);
-                    q += e[0] * vi + e[1] * wi;
-                    p += e[2] * vi + e[3] * wi;
-                }
-                out[m] += q;
-                out[l + m] += p;
-            }
-        }
-        for &k in &self.by_src[self.by_src_ptr[j]..self.by_src_ptr[j + 1]] {
-            let pr = &self.pairs[k as usize];
-            let (li, lj) = (pr.li as usize, pr.lj as usize);
-            let or = self.low_off[pr.j as usize];
-            let b = &self.pair_vals[pr.at..pr.at + li * lj];
-            for m in 0..lj {
-                let (vr, wr) = (c[or + m], c[nl + or + m]);
-                for nn in 0..li {
-                    let e = &b[m * li + nn];
-                    out[nn] += e[0] * vr + e[2] * wr;
-                    out[l + nn] += e[1] * vr + e[3] * wr;
-                }
-            }
-        }
-        out
-    }
-
     /// `K̃ x` (module doc).
     pub fn apply(&self, x: &[f64]) -> Vec<f64> {
         let mut y = self.far_lagged(x);
@@ -686,8 +627,6 @@ impl GalerkinSparse {
             + self.diag.len() * 8
             + self.pairs.len() * std::mem::size_of::<ModePair>()
             + self.pair_vals.len() * 32
-            + (self.recv_ptr.len() + self.by_src_ptr.len()) * 8
-            + self.by_src.len() * 4
             + (self.low.len() * 4 + self.low_off.len() * 8)
             + self.a.len() * (8 + 16)
             + self.layout.n_cracks() * 16
