@@ -512,3 +512,66 @@ fn single_crack_and_pairs() {
         );
     }
 }
+
+/// What the bound means for a result: the open-crack elastic solution (traction-free faces,
+/// `K̃ Δ = −f` for the node loads `f` of a remote stress) by conjugate gradients on `K̃`,
+/// against the dense Cholesky solution, N = 300 at I = 0.4. The mean jumps (mode-1
+/// amplitudes) differ from the dense ones by far less than `eps` of each crack's isolated
+/// response `2 a_j |S|/k` (asserted: the operator's error is at most `eps` of the
+/// interaction terms, which are below the self term in a set that the dense solve can
+/// factor); the measured values are printed for docs/perf.
+#[test]
+fn open_crack_solution_error() {
+    use faer::linalg::solvers::Solve;
+    use crackdamp::loading::Stress;
+    let set = population(300, 0.4, 41);
+    let o = GalerkinOptions {
+        modes: ModeChoice::Auto { tol: 1e-4 },
+        projection: Projection::Galerkin,
+    };
+    let gs = GalerkinSystem::from_load_case(&set, &mat(), &standard_load(), &o, Coupling::Full).unwrap();
+    let s = Stress::new(1.0, 0.3, 0.8);
+    let f: Vec<f64> = gs.stress_forces(&set, &s).iter().map(|v| -v).collect();
+    let t = gs.n_nodes();
+    let ch = gs.system.stiffness.llt(faer::Side::Lower).unwrap();
+    let mut xd = faer::Mat::<f64>::from_fn(2 * t, 1, |i, _| f[i]);
+    ch.solve_in_place(xd.as_mut());
+    let xd: Vec<f64> = (0..2 * t).map(|i| xd[(i, 0)]).collect();
+    let (vd, wd) = gs.mean_jumps(&xd);
+    let k = mat().k();
+    for eps in [0.3, 0.1, 0.01] {
+        let op = GalerkinSparse::new(&set, &mat(), &gs.layout, &GalerkinSparseOptions::with_eps(eps)).unwrap();
+        // Conjugate gradients to a relative residual of 1e-13.
+        let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+        let mut x = vec![0.0; 2 * t];
+        let mut r = f.clone();
+        let mut p = r.clone();
+        let mut rr = dot(&r, &r);
+        let stop = 1e-26 * rr;
+        let mut iters = 0;
+        while rr > stop && iters < 4 * t {
+            let ap = op.apply(&p);
+            let alpha = rr / dot(&p, &ap);
+            for i in 0..2 * t {
+                x[i] += alpha * p[i];
+                r[i] -= alpha * ap[i];
+            }
+            let rn = dot(&r, &r);
+            for i in 0..2 * t {
+                p[i] = r[i] + (rn / rr) * p[i];
+            }
+            rr = rn;
+            iters += 1;
+        }
+        let (v, w) = gs.mean_jumps(&x);
+        let smax = 1.0;
+        let worst = (0..set.len())
+            .map(|j| {
+                let u = 2.0 * set.cracks()[j].a * smax / k;
+                ((v[j] - vd[j]).abs()).max((w[j] - wd[j]).abs()) / u
+            })
+            .fold(0.0f64, f64::max);
+        println!("T {t} eps {eps}: CG {iters} iterations, largest mean-jump error {worst:.3e} of the isolated response");
+        assert!(worst < eps, "eps {eps}: {worst}");
+    }
+}
