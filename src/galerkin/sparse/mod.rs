@@ -54,6 +54,11 @@
 //! [`crate::large_n::fmm_order`], which rests on sampling, see
 //! [`crate::large_n::operator`]). `K̃` is exactly symmetric except for the FMM part.
 //!
+//! Measured, the entries are within 0.1 of the bound; for results the dropped higher-mode
+//! couplings dominate: open-crack mean jumps within about `2e-3` (eps 0.1) and `1e-4`
+//! (eps 0.01) of each crack's isolated response on a set with I = 0.4, against `6e-6` and
+//! `5e-7` when every pair in reach is held exactly (tests/galerkin_sparse.rs).
+//!
 //! # Cost
 //! Building: `O(N)` pair classifications (a grid search to the far radius), `O(Q M_i M_j)`
 //! per near pair for the mode blocks and `O(M_i M_j (M_i + M_j))` for the node transform,
