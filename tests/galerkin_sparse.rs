@@ -78,9 +78,9 @@ fn check_entries(set: &CrackSet, kd: &faer::Mat<f64>, op: &GalerkinSparse, eps: 
             let cn = c % t;
             let err = (m[(r, c)] - kd[(r, c)]).abs();
             if crack[rn] == crack[cn] {
-                // Own block: the exact arithmetic of the dense assembly, and its far part
-                // zero (the far part of a crack's own modes vanishes), so to round-off of
-                // the far sum, 1e-14 k.
+                // Own block: the exact arithmetic of the dense assembly; the far sum adds and
+                // the operator subtracts the same interactions of a crack's own three
+                // far-field points (O(k) terms), so to their round-off, 1e-14 k.
                 assert!(err <= 1e-14 * k, "own block ({r}, {c}): {err}");
                 continue;
             }
@@ -93,7 +93,6 @@ fn check_entries(set: &CrackSet, kd: &faer::Mat<f64>, op: &GalerkinSparse, eps: 
         }
         // The stored near row equals the dense entries exactly.
         if rh == 0 {
-            assert_eq!(m[(r, r)].to_bits(), kd[(r, r)].to_bits(), "diagonal {r}");
             assert_eq!(op.diag(rn).to_bits(), kd[(r, r)].to_bits());
             let (cols, blocks) = op.near_row(rn);
             for (&i, b) in cols.iter().zip(blocks) {
@@ -522,8 +521,8 @@ fn single_crack_and_pairs() {
 /// factor); the measured values are printed for docs/perf.
 #[test]
 fn open_crack_solution_error() {
-    use faer::linalg::solvers::Solve;
     use crackdamp::loading::Stress;
+    use faer::linalg::solvers::Solve;
     let set = population(300, 0.4, 41);
     let o = GalerkinOptions {
         modes: ModeChoice::Auto { tol: 1e-4 },
@@ -540,7 +539,8 @@ fn open_crack_solution_error() {
     let (vd, wd) = gs.mean_jumps(&xd);
     let k = mat().k();
     for eps in [0.3, 0.1, 0.01] {
-        let op = GalerkinSparse::new(&set, &mat(), &gs.layout, &GalerkinSparseOptions::with_eps(eps)).unwrap();
+        let op =
+            GalerkinSparse::new(&set, &mat(), &gs.layout, &GalerkinSparseOptions::with_eps(eps)).unwrap();
         // Conjugate gradients to a relative residual of 1e-13.
         let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
         let mut x = vec![0.0; 2 * t];
@@ -571,7 +571,9 @@ fn open_crack_solution_error() {
                 ((v[j] - vd[j]).abs()).max((w[j] - wd[j]).abs()) / u
             })
             .fold(0.0f64, f64::max);
-        println!("T {t} eps {eps}: CG {iters} iterations, largest mean-jump error {worst:.3e} of the isolated response");
+        println!(
+            "T {t} eps {eps}: CG {iters} iterations, largest mean-jump error {worst:.3e} of the isolated response"
+        );
         assert!(worst < eps, "eps {eps}: {worst}");
     }
 }

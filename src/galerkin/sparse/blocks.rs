@@ -75,14 +75,14 @@ pub(super) fn near_node_blocks(
 
 /// The symmetrised mode blocks of a middle pair, receiver `j` (`lj` modes) × source `i`
 /// (`li` modes), row-major, `[A, B, D, C]` per entry like the node blocks, with the
-/// Eq. (39) coefficients `eq39` (mode 1 × mode 1, which the fast multipole sum adds for
-/// every pair) subtracted from the first entry.
+/// far-field block `fd` (`fj × fi` modes, `fi ≤ li`, `fj ≤ lj`: what the fast multipole sum
+/// adds for every pair, [`fd_block`]) subtracted from its corner.
 pub(super) fn middle_mode_blocks(
     ci: &Crack,
     cj: &Crack,
     (li, lj): (usize, usize),
     k: f64,
-    eq39: [f64; 4],
+    (fd, fi, fj): (&[[f64; 4]], usize, usize),
 ) -> Result<Vec<[f64; 4]>, TooClose> {
     let kji: PairBlock = pair_block(ci, cj, li, lj, k, Projection::Galerkin)?;
     let kij: PairBlock = pair_block(cj, ci, lj, li, k, Projection::Galerkin)?;
@@ -98,8 +98,112 @@ pub(super) fn middle_mode_blocks(
             }
         }
     }
-    for (s, v) in out[0].iter_mut().enumerate() {
-        *v -= eq39[s];
+    for m in 0..fj {
+        for n in 0..fi {
+            for (v, f) in out[m * li + n].iter_mut().zip(&fd[m * fi + n]) {
+                *v -= f;
+            }
+        }
     }
     Ok(out)
+}
+
+/// Offset of the two extra points of a crack that carry mode 2 in the far field:
+/// `z ± h e` with `h = FD_SHIFT a`.
+pub(super) const FD_SHIFT: f64 = 0.5;
+
+/// The three far-field points of a crack (centre, `+h e`, `−h e`) as point cracks of the
+/// same size and direction (Eq. 39 reads only centre, size and direction).
+pub(super) fn fd_points(c: &Crack) -> [Crack; 3] {
+    let h = FD_SHIFT * c.a;
+    let (ex, ey) = (h * c.phi.cos(), h * c.phi.sin());
+    [
+        *c,
+        Crack::new(c.x + ex, c.y + ey, c.a, c.phi),
+        Crack::new(c.x - ex, c.y - ey, c.a, c.phi),
+    ]
+}
+
+/// Weights of the three points: mode 1 lives at the centre (weight 1); mode 2 as the
+/// difference of the two shifted points, weight `±a/(4h)` (source: a mode-2 jump has the
+/// first moment `c_2 a²` of two mean jumps `±c_2 a/(4h)` at `±h`; receiver: the mode-2
+/// force `a² dτ/ds ≈ a (F(+h) − F(−h))/(4h)` from the mode-1 forces `F = 2aτ` there).
+pub(super) fn fd_weights(n: usize) -> [f64; 3] {
+    let w = 1.0 / (4.0 * FD_SHIFT);
+    if n == 1 { [1.0, 0.0, 0.0] } else { [0.0, w, -w] }
+}
+
+/// The mode-space block (receiver `j` modes `m ≤ mj`, source `i` modes `n ≤ mi`, both ≤ 2,
+/// row-major `[A, B, D, C]`) that the far-field sum over the three points of each crack
+/// produces for this pair: `Σ_{t,s} w_m(t) w_n(s) Eq39(point s of i → point t of j)`. With
+/// `same`, the pair is a crack with itself and coincident points are skipped (as the
+/// direct sum skips a target's own source).
+pub(super) fn fd_block(
+    ci: &Crack,
+    cj: &Crack,
+    (mi, mj): (usize, usize),
+    k: f64,
+    same: bool,
+) -> Vec<[f64; 4]> {
+    let (pi, pj) = (fd_points(ci), fd_points(cj));
+    let mut out = vec![[0.0; 4]; mi * mj];
+    for (t, ptj) in pj.iter().enumerate() {
+        for (s, psi) in pi.iter().enumerate() {
+            if same && s == t {
+                continue;
+            }
+            let f = crate::influence::pair_far_field(psi, ptj, k);
+            let e = [f.a, f.b, f.d, f.c];
+            for m in 0..mj {
+                let wt = fd_weights(m + 1)[t];
+                if wt == 0.0 {
+                    continue;
+                }
+                for n in 0..mi {
+                    let ws = fd_weights(n + 1)[s];
+                    if ws == 0.0 {
+                        continue;
+                    }
+                    for (o, v) in out[m * mi + n].iter_mut().zip(&e) {
+                        *o += wt * ws * v;
+                    }
+                }
+            }
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// Calibration of the far-field form of modes 1–2 (prints the largest
+    /// `|K_mn − fd_mn| / (k a_i a_j (a_i² + a_j²) / r⁴)`, per distance band).
+    #[test]
+    #[ignore]
+    fn calibrate_fd() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let mut worst = vec![[0.0f64; 4]; 8];
+        for _ in 0..4000 {
+            let ai: f64 = rng.random_range(0.2..2.0);
+            let aj: f64 = rng.random_range(0.2..2.0);
+            let s: f64 = rng.random_range(2f64.ln()..200f64.ln()).exp();
+            let th: f64 = rng.random_range(0.0..6.3);
+            let r = s * (ai + aj);
+            let ci = Crack::new(0.0, 0.0, ai, rng.random_range(0.0..3.2));
+            let cj = Crack::new(r * th.cos(), r * th.sin(), aj, rng.random_range(0.0..3.2));
+            let blk = pair_block(&ci, &cj, 2, 2, 1.0, Projection::Galerkin).unwrap();
+            let fd = fd_block(&ci, &cj, (2, 2), 1.0, false);
+            let sc = ai * aj * (ai * ai + aj * aj) / r.powi(4);
+            let b = ((s / 2.0).ln() / 100f64.ln() * 7.99) as usize;
+            for at in 0..4 {
+                let ex = [blk.a[at], blk.b[at], blk.d[at], blk.c[at]];
+                let d = (0..4).map(|q| (ex[q] - fd[at][q]).abs()).fold(0.0, f64::max);
+                worst[b][at] = worst[b][at].max(d / sc);
+            }
+        }
+        println!("(1,1) (1,2) (2,1) (2,2) by band: {worst:?}");
+    }
 }

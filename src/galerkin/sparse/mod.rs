@@ -78,7 +78,6 @@ use super::ModeLayout;
 use super::nodes::inverse_jump_matrix;
 use crate::error::InputError;
 use crate::geometry::CrackSet;
-use crate::influence::pair_far_field;
 use crate::large_n::fmm::Fmm;
 use crate::large_n::fmm_order;
 use crate::material::Material;
@@ -87,6 +86,9 @@ use rayon::prelude::*;
 use zones::Zone;
 
 type C64 = faer::c64;
+
+/// Modes of every crack carried by the far field (module doc).
+pub const FAR_MODES: usize = 2;
 
 /// Default accuracy parameter (per-coefficient bound of the module doc).
 pub const DEFAULT_EPS: f64 = 0.1;
@@ -184,6 +186,9 @@ pub struct GalerkinSparse {
     /// offsets of each crack's low modes in the low-mode vectors.
     low: Vec<u32>,
     low_off: Vec<usize>,
+    /// The far-field sum's block of each crack with itself (modes ≤ [`FAR_MODES`],
+    /// row-major `FAR_MODES × FAR_MODES`), subtracted after the sum.
+    self_fd: Vec<[[f64; 4]; FAR_MODES * FAR_MODES]>,
     /// `S⁻¹` per mode count (index = M).
     sinv: Vec<Option<Vec<f64>>>,
     a: Vec<f64>,
@@ -193,7 +198,7 @@ pub struct GalerkinSparse {
 
 /// The pairs found from one row crack `j` (partners `i < j`).
 struct RowPairs {
-    near: Vec<(usize, Vec<[f64; 4]>, [f64; 4])>,
+    near: Vec<(usize, Vec<[f64; 4]>, Vec<[f64; 4]>)>,
     middle: Vec<(usize, usize, usize, Vec<[f64; 4]>)>,
 }
 
@@ -275,14 +280,17 @@ impl GalerkinSparse {
                             zones::classify(x, y, (ci.a, cj.a), r2, (mi, mj), eps, nc)
                         }
                     };
-                    let f = pair_far_field(ci, cj, k);
-                    let eq39 = [f.a, f.b, f.d, f.c];
+                    let (fi, fj) = (mi.min(FAR_MODES), mj.min(FAR_MODES));
+                    let fd = blocks::fd_block(ci, cj, (fi, fj), k, false);
                     let res = match zone {
                         Zone::Far => return,
                         Zone::Near => blocks::near_node_blocks(ci, cj, (mi, mj), k, (s_of(mi), s_of(mj)))
-                            .map(|b| out.near.push((i, b, eq39))),
-                        Zone::Middle { li, lj } => blocks::middle_mode_blocks(ci, cj, (li, lj), k, eq39)
-                            .map(|b| out.middle.push((i, li, lj, b))),
+                            .map(|b| out.near.push((i, b, fd))),
+                        Zone::Middle { li, lj } => {
+                            let (li, lj) = (li.max(fi), lj.max(fj));
+                            blocks::middle_mode_blocks(ci, cj, (li, lj), k, (&fd, fi, fj))
+                                .map(|b| out.middle.push((i, li, lj, b)))
+                        }
                     };
                     if res.is_err() {
                         err = Some((i, j));
@@ -305,7 +313,23 @@ impl GalerkinSparse {
                 ),
             )
         })?;
-        let zs: Vec<C64> = cr.iter().map(|c| C64::new(c.x, c.y)).collect();
+        let zs: Vec<C64> = cr
+            .iter()
+            .flat_map(|c| blocks::fd_points(c).map(|p| C64::new(p.x, p.y)))
+            .collect();
+        let self_fd = (0..n)
+            .map(|j| {
+                let f = layout.modes(j).min(FAR_MODES);
+                let b = blocks::fd_block(&cr[j], &cr[j], (f, f), k, true);
+                let mut out = [[0.0; 4]; FAR_MODES * FAR_MODES];
+                for m in 0..f {
+                    for nn in 0..f {
+                        out[m * FAR_MODES + nn] = b[m * f + nn];
+                    }
+                }
+                out
+            })
+            .collect();
         let mut op = GalerkinSparse {
             layout: layout.clone(),
             k,
@@ -319,6 +343,7 @@ impl GalerkinSparse {
             pair_vals: Vec::new(),
             middle_pairs: 0,
             low: vec![1; n],
+            self_fd,
             low_off: Vec::new(),
             sinv,
             a: cr.iter().map(|c| c.a).collect(),
@@ -409,18 +434,19 @@ impl GalerkinSparse {
         // Mode-space pairs: middle blocks and the −Eq. (39) of near pairs.
         let mut pairs = Vec::new();
         let mut vals = Vec::new();
-        let mut low = vec![1u32; n];
+        let mut low: Vec<u32> = (0..n).map(|j| layout.modes(j).min(FAR_MODES) as u32).collect();
         let mut middle = 0;
         for (j, row) in rows.into_iter().enumerate() {
-            for (i, _, eq39) in row.near {
+            for (i, _, fd) in row.near {
+                let (fi, fj) = (layout.modes(i).min(FAR_MODES), layout.modes(j).min(FAR_MODES));
                 pairs.push(ModePair {
                     i: i as u32,
                     j: j as u32,
-                    li: 1,
-                    lj: 1,
+                    li: fi as u32,
+                    lj: fj as u32,
                     at: vals.len(),
                 });
-                vals.push(eq39.map(|v| -v));
+                vals.extend(fd.iter().map(|e| e.map(|v| -v)));
             }
             for (i, li, lj, b) in row.middle {
                 pairs.push(ModePair {
@@ -545,24 +571,54 @@ impl GalerkinSparse {
                 .with_min_len(256)
                 .for_each(|(j, hv, hw)| amp(j, hv, hw));
         }
-        // Mode forces: F₃₉ over all pairs by the FMM on the mode-1 amplitudes.
+        // Mode forces of modes 1 and 2 over all pairs: Eq. (39) between the three points of
+        // every crack (point strengths from the amplitudes by the weights of
+        // `blocks::fd_weights`), summed by the FMM.
         let mut f = vec![0.0; 2 * nl];
-        let sigma: Vec<C64> = (0..n)
-            .map(|i| {
-                let o = self.low_off[i];
-                self.e2[i].conj() * C64::new(c[o], -c[nl + o]) * self.a[i]
-            })
-            .collect();
-        let tau: Vec<f64> = (0..n).map(|i| self.a[i] * c[nl + self.low_off[i]]).collect();
+        let mut sigma = vec![C64::new(0.0, 0.0); 3 * n];
+        let mut tau = vec![0.0; 3 * n];
+        for i in 0..n {
+            let o = self.low_off[i];
+            for nn in 0..self.layout.modes(i).min(FAR_MODES) {
+                let (v, w) = (c[o + nn], c[nl + o + nn]);
+                let sg = self.e2[i].conj() * C64::new(v, -w) * self.a[i];
+                for (pt, wt) in blocks::fd_weights(nn + 1).iter().enumerate() {
+                    sigma[3 * i + pt] += sg * *wt;
+                    tau[3 * i + pt] += self.a[i] * w * wt;
+                }
+            }
+        }
         let fields = self.fmm.evaluate(&sigma, &tau);
         let h = 0.5 * self.k;
-        for (j, fl) in fields.iter().enumerate() {
+        for j in 0..n {
             let aj = self.a[j];
-            let z = -(self.e2[j].conj() * (fl.phi4 + C64::i() * fl.psi)) * (h * aj)
-                + C64::new(0.0, h * aj * fl.phi2.im);
             let o = self.low_off[j];
-            f[o] = z.re;
-            f[nl + o] = z.im;
+            for m in 0..self.layout.modes(j).min(FAR_MODES) {
+                for (pt, wt) in blocks::fd_weights(m + 1).iter().enumerate() {
+                    if *wt == 0.0 {
+                        continue;
+                    }
+                    let fl = &fields[3 * j + pt];
+                    let z = -(self.e2[j].conj() * (fl.phi4 + C64::i() * fl.psi)) * (h * aj)
+                        + C64::new(0.0, h * aj * fl.phi2.im);
+                    f[o + m] += wt * z.re;
+                    f[nl + o + m] += wt * z.im;
+                }
+            }
+            // Minus what the sum adds between a crack's own three points.
+            let fj = self.layout.modes(j).min(FAR_MODES);
+            let sb = &self.self_fd[j];
+            for m in 0..fj {
+                let (mut q, mut p) = (0.0, 0.0);
+                for nn in 0..fj {
+                    let e = &sb[m * FAR_MODES + nn];
+                    let (v, w) = (c[o + nn], c[nl + o + nn]);
+                    q += e[0] * v + e[1] * w;
+                    p += e[2] * v + e[3] * w;
+                }
+                f[o + m] -= q;
+                f[nl + o + m] -= p;
+            }
         }
         // M − N₃₉ on the near and middle pairs, both directions.
         for pr in &self.pairs {
@@ -634,6 +690,7 @@ impl GalerkinSparse {
             + self.pair_vals.len() * 32
             + (self.low.len() * 4 + self.low_off.len() * 8)
             + self.a.len() * (8 + 16)
+            + self.self_fd.len() * std::mem::size_of::<[[f64; 4]; FAR_MODES * FAR_MODES]>()
             + self.layout.n_cracks() * 16
             + sinv
             + self.fmm.memory_bytes()

@@ -131,7 +131,7 @@ pub(super) fn classify(
         return Zone::Near;
     }
     let (li, lj) = keep_modes(x, y, mi, mj, eps);
-    if li == 1 && lj == 1 && eq39_ok(ai, aj, r2, eps) {
+    if li <= super::FAR_MODES && lj <= super::FAR_MODES && eq39_ok(ai, aj, r2, eps) {
         Zone::Far
     } else {
         Zone::Middle { li, lj }
@@ -162,7 +162,13 @@ mod tests {
     #[test]
     fn keep_modes_matches_brute_force() {
         let fact = |n: usize| (1..=n).map(|v| v as f64).product::<f64>();
-        for &(x, y) in &[(0.3f64, 0.1f64), (0.05, 0.4), (0.45, 0.45), (0.01, 0.02), (0.2, 0.0)] {
+        for &(x, y) in &[
+            (0.3f64, 0.1f64),
+            (0.05, 0.4),
+            (0.45, 0.45),
+            (0.01, 0.02),
+            (0.2, 0.0),
+        ] {
             for &eps in &[0.3, 0.1, 1e-3] {
                 let (mi, mj) = (9, 7);
                 let (mut li, mut lj) = (1, 1);
