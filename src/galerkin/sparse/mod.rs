@@ -196,10 +196,14 @@ pub struct GalerkinSparse {
     fmm: Fmm,
 }
 
-/// The pairs found from one row crack `j` (partners `i < j`).
+/// Row-major `[A, B, D, C]` entries of a block.
+type Entries = Vec<[f64; 4]>;
+
+/// The pairs found from one row crack `j` (partners `i < j`): near pairs with their node
+/// blocks and far-field blocks, middle pairs with the modes kept and their mode blocks.
 struct RowPairs {
-    near: Vec<(usize, Vec<[f64; 4]>, Vec<[f64; 4]>)>,
-    middle: Vec<(usize, usize, usize, Vec<[f64; 4]>)>,
+    near: Vec<(usize, Entries, Entries)>,
+    middle: Vec<(usize, usize, usize, Entries)>,
 }
 
 impl GalerkinSparse {
