@@ -416,7 +416,8 @@ fn measure() {
 /// `E_mn k a_i a_j / r²` (coupling estimate, `G` = `COUPLING_G`) above the quadrature's
 /// round-off floor (1e-14 k: the projections are accurate to about 1e-16 of their scale),
 /// and the Galerkin mode-1 coefficients within `C_G k a_i a_j (a_i² + a_j²) / r⁴` of Eq. (39)
-/// for `r ≥ 2 (a_i + a_j)`. The calibration found ratios up to 0.5 of both constants.
+/// for `r ≥ 2 (a_i + a_j)` (modes 1–2 of the three-point far field: the unit test of
+/// `galerkin::sparse::blocks`). The calibration found ratios up to 0.5 of both constants.
 #[test]
 fn coupling_estimate_and_far_field_constant() {
     use crackdamp::galerkin::kernel::bernstein_rho;

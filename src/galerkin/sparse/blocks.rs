@@ -179,14 +179,16 @@ mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
 
-    /// Calibration of the far-field form of modes 1–2 (prints the largest
-    /// `|K_mn − fd_mn| / (k a_i a_j (a_i² + a_j²) / r⁴)`, per distance band).
+    /// The far-field point form of modes 1–2 against the Galerkin pair blocks, for
+    /// `r ≥ 2 (a_i + a_j)`: `|K_mn − fd_mn| ≤ C_G k a_i a_j (a_i² + a_j²) / r⁴` (the zones'
+    /// constant; a wrong mode-2 weight would leave an `O(a/r)` relative error and break it
+    /// at large distances). Prints the largest ratio per distance band (seed 5 calibrated
+    /// the constant: 1.87 for 1 × 1, 0.51 for 1 × 2 and 2 × 1, 0.16 for 2 × 2).
     #[test]
-    #[ignore]
-    fn calibrate_fd() {
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+    fn far_field_point_form_within_its_constant() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(6);
         let mut worst = vec![[0.0f64; 4]; 8];
-        for _ in 0..4000 {
+        for _ in 0..1000 {
             let ai: f64 = rng.random_range(0.2..2.0);
             let aj: f64 = rng.random_range(0.2..2.0);
             let s: f64 = rng.random_range(2f64.ln()..200f64.ln()).exp();
@@ -201,6 +203,10 @@ mod tests {
             for at in 0..4 {
                 let ex = [blk.a[at], blk.b[at], blk.d[at], blk.c[at]];
                 let d = (0..4).map(|q| (ex[q] - fd[at][q]).abs()).fold(0.0, f64::max);
+                assert!(
+                    d <= super::super::zones::GALERKIN_FAR_FIELD_C * sc,
+                    "s {s} entry {at}: {d} vs {sc}"
+                );
                 worst[b][at] = worst[b][at].max(d / sc);
             }
         }

@@ -1,5 +1,5 @@
 //! The node stiffness of the higher-order model as an O(N)-memory operator: near pairs
-//! exactly with all their modes, low modes farther away, mode 1 by the fast multipole
+//! exactly with all their modes, low modes farther away, modes 1 and 2 by the fast multipole
 //! method beyond.
 //!
 //! [`GalerkinSparse`] represents the dense symmetric node stiffness `Ks` of
@@ -7,7 +7,7 @@
 //! the node order of [`ModeLayout`], Galerkin projection, full coupling) as
 //!
 //! ```text
-//! K̃ = D + N + S⁻ᵀ (M + F₃₉ − N₃₉) S⁻¹
+//! K̃ = D + N + S⁻ᵀ (M + F − N_F) S⁻¹
 //! ```
 //!
 //! * `D + N` (node CSR, [`GalerkinSparse::near_row`]): every crack's own node block
@@ -24,14 +24,19 @@
 //!   [`zones`] (`|K_mn| ≤ E_mn k a_i a_j / r²`: source mode `n` has no multipole moment
 //!   below order `n`, receiver mode `m` is orthogonal to tractions of degree below `m − 1`,
 //!   so `E_mn` falls like `(a_i/2r)^{n−1} (a_j/2r)^{m−1}` times a binomial factor).
-//! * `F₃₉` (mode 1 × mode 1, all pairs): the first-order far field Eq. (39) applied to the
-//!   cracks' mode-1 amplitudes (mean jumps; the mode-1 force of the Galerkin projection
-//!   has the same leading term as the first-order average traction, so Eq. (39) carries
-//!   over with its normalisation) summed by the fast multipole method of
-//!   [`crate::large_n::fmm`], minus `N₃₉`, its values on the near and middle pairs (stored),
-//!   so that those pairs are counted once, exactly. *Far* pairs are those whose truncation
-//!   keeps mode 1 only and for which Eq. (39) is within `(eps/2) k a_i a_j / r²` of the
-//!   Galerkin mode-1 coefficients ([`zones::GALERKIN_FAR_FIELD_C`]).
+//! * `F` (modes 1 and 2 of every crack, all pairs): each crack is three points, its centre
+//!   and `z ± h e` (`h = a/2`, along the crack), and Eq. (39), the first-order far field, acts
+//!   between the points of different cracks, summed by the fast multipole method of
+//!   [`crate::large_n::fmm`]. Mode 1 lives at the centre (the Galerkin mode-1 force has the
+//!   leading term of the first-order average traction, so Eq. (39) carries over with its
+//!   normalisation); mode 2 is the difference of the two shifted points with weights
+//!   `±a/(4h)` (as a source: a mode-2 jump has the first moment of two mean jumps
+//!   `±c_2 a/(4h)` there; as a receiver: the mode-2 force is `a² dτ/ds`). `N_F` is the same
+//!   point sum on the near and middle pairs and between each crack's own points (stored),
+//!   so that those are counted once, exactly. *Far* pairs are those whose truncation keeps
+//!   at most modes 1–2 of each crack and for which this point form is within
+//!   `(eps/2) k a_i a_j / r²` of the Galerkin coefficients of modes 1–2
+//!   ([`zones::GALERKIN_FAR_FIELD_C`]).
 //!
 //! `S⁻¹` is the per-crack inverse sine transform of [`super::nodes`] (mode amplitudes from
 //! node jumps; node forces from mode forces, `S⁻ᵀ = S⁻¹`).
@@ -49,27 +54,31 @@
 //! (at most `eps c_ij π²/4`). Near pairs and each crack's own block are exact. The dropped
 //! higher modes of middle and far pairs are below the bound by the coupling estimate (a
 //! calibrated asymptote with a factor-2 margin, [`zones`], not a proof; the tests check it
-//! entry by entry against dense matrices). The mode-1 coefficient of a far pair carries
-//! the Eq. (39) truncation (`≤ (eps/2) c_ij`) and the FMM's error (`≤ (eps/2) c_ij`, from
-//! [`crate::large_n::fmm_order`], which rests on sampling, see
-//! [`crate::large_n::operator`]). `K̃` is exactly symmetric except for the FMM part.
+//! entry by entry against dense matrices). The modes 1–2 coefficients of a far pair carry
+//! the point form's truncation (`≤ (eps/2) c_ij`) and the FMM's error (`≤ (eps/2) c_ij` for
+//! mode 1 from [`crate::large_n::fmm_order`], which rests on sampling, see
+//! [`crate::large_n::operator`]; for mode 2 the difference of two such errors times
+//! `a/(4h) = 1/2`, the same bound up to the shifted points' distances, `r ± a`). `K̃` is
+//! exactly symmetric except for the FMM part.
 //!
 //! Measured, the entries are within 0.1 of the bound; for results the dropped higher-mode
-//! couplings dominate: open-crack mean jumps within about `2e-3` (eps 0.1) and `1e-4`
+//! couplings dominate: open-crack mean jumps within about `5e-4` (eps 0.1) and `1.4e-4`
 //! (eps 0.01) of each crack's isolated response on a set with I = 0.4, against `6e-6` and
 //! `5e-7` when every pair in reach is held exactly (tests/galerkin_sparse.rs).
 //!
 //! # Cost
 //! Building: `O(N)` pair classifications (a grid search to the far radius), `O(Q M_i M_j)`
 //! per near pair for the mode blocks and `O(M_i M_j (M_i + M_j))` for the node transform,
-//! `O(Q L_i L_j)` per middle pair, and the FMM tree. Memory: `36` bytes per near node
-//! coupling (both directions), `32 L_i L_j + 24` bytes per middle pair (stored once),
-//! `56` per near crack pair (its Eq. (39) entry), and `O(N p)` for the FMM. The middle zone
-//! ends where the receiver-mode-2 × source-mode-1 coupling (about `(a/r)` of the mode-1 one)
-//! falls below the bound, a radius growing like `1/eps`: the pair count is `O(N)` once the
-//! set is much wider than that radius (at `eps = 0.1` about 45 mean semi-lengths). One
-//! application: the near CSR, the middle pairs, one FMM evaluation, and `O(Σ_j M_j L_j)`
-//! sine-transform work for the low modes.
+//! `O(Q L_i L_j)` per middle pair, and the FMM tree over `3N` points. Memory: `36` bytes per
+//! near node coupling (both directions), `32 L_i L_j + 24` bytes per middle pair (stored
+//! once, `L ≥ min(M, 2)`), `32 min(M_i, 2) min(M_j, 2) + 24` per near crack pair (its
+//! far-field block), 128 per crack for its own far-field block, and `O(N p)` for the FMM.
+//! The middle zone ends where the couplings of modes 3 × 1 and 2 × 2 (about `(a/r)²` of the
+//! mode-1 one) fall below the bound, a radius growing like `eps^{−1/2}`: the pair count is
+//! `O(N)` once the set is much wider than that radius (at `eps = 0.1` about 10 mean
+//! semi-lengths, at `0.01` about 35). One application: the near CSR, the middle pairs, one
+//! FMM evaluation over `3N` points, and `O(Σ_j M_j L_j)` sine-transform work for the low
+//! modes.
 
 mod blocks;
 pub mod zones;

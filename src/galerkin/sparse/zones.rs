@@ -20,11 +20,12 @@
 //! `a_i + a_j`, segment gaps ≥ 0.05 (a_i + a_j), all `m, n ≤ 12` above the quadrature's
 //! round-off floor; the largest ratio, 0.75, is at `m = n = 1`), re-checked by the tests.
 //!
-//! The mode-1 × mode-1 coefficient of the Galerkin projection differs from the first-order
-//! far field Eq. (39) by at most `C_G k a_i a_j (a_i² + a_j²) / r⁴`, `C_G` =
-//! [`GALERKIN_FAR_FIELD_C`] (the same next term of the multipole expansion as
-//! [`crate::influence::FAR_FIELD_C`], with the receiver's weighted projection: measured
-//! ≤ 1.87 for `r ≥ 2 (a_i + a_j)`, used with a factor of about 2).
+//! The coefficients of modes 1–2 of the Galerkin projection differ from the far-field point
+//! form of [`super`] (Eq. (39) between three points per crack) by at most
+//! `C_G k a_i a_j (a_i² + a_j²) / r⁴`, `C_G` = [`GALERKIN_FAR_FIELD_C`] (the next term of the
+//! multipole expansion, as [`crate::influence::FAR_FIELD_C`] for the first-order model;
+//! measured over 4000 random pairs with `r ≥ 2 (a_i + a_j)`: ≤ 1.87 for mode 1 × mode 1,
+//! ≤ 0.51 for 1 × 2 and 2 × 1, ≤ 0.16 for 2 × 2; used with a factor of about 2).
 
 use super::super::kernel::bernstein_rho;
 use crate::geometry::Crack;
@@ -33,8 +34,8 @@ use faer::c64;
 /// Safety-scaled constant `G` of the mode coupling estimate (module doc).
 pub const COUPLING_G: f64 = 1.5;
 
-/// `C_G`: `|K_11 − Eq. (39)| ≤ C_G k a_i a_j (a_i² + a_j²) / r⁴` for the Galerkin mode-1
-/// coefficients (module doc).
+/// `C_G`: `|K_mn − far-field point form| ≤ C_G k a_i a_j (a_i² + a_j²) / r⁴` for the
+/// Galerkin coefficients of modes `m, n ≤ 2` (module doc).
 pub const GALERKIN_FAR_FIELD_C: f64 = 4.0;
 
 /// The zone of a crack pair (module doc of [`super`]).
@@ -50,7 +51,8 @@ pub(super) enum Zone {
         /// Modes kept of crack `j`.
         lj: usize,
     },
-    /// Mode 1 × mode 1 through Eq. (39) and the fast multipole method.
+    /// Modes 1–2 of each crack through the far-field point form and the fast multipole
+    /// method.
     Far,
 }
 
@@ -110,7 +112,8 @@ pub(super) fn keep_modes(x: f64, y: f64, mi: usize, mj: usize, eps: f64) -> (usi
     (li, lj)
 }
 
-/// Whether Eq. (39) is within `(eps/2) c_ij` of the Galerkin mode-1 coefficients.
+/// Whether the far-field point form is within `(eps/2) c_ij` of the Galerkin coefficients
+/// of modes 1–2.
 pub(super) fn eq39_ok(ai: f64, aj: f64, r2: f64, eps: f64) -> bool {
     r2 * eps >= 2.0 * GALERKIN_FAR_FIELD_C * (ai * ai + aj * aj)
 }
