@@ -165,8 +165,8 @@ impl GalerkinSparseOptions {
 
 /// One near or middle crack pair in mode space: receiver `j` (the row it is stored in is
 /// `j`), source `i`, the modes kept and where its blocks start in the value array
-/// (`[A, B, D, C]` per entry, row-major `lj × li`, Eq. (39) already subtracted from the
-/// mode-1 entry; a near pair stores only that `−Eq. (39)` entry).
+/// (`[A, B, D, C]` per entry, row-major `lj × li`, the far-field point sum of modes 1–2
+/// already subtracted from its corner; a near pair stores only that `−` far-field block).
 #[derive(Debug, Clone, Copy)]
 struct ModePair {
     i: u32,
@@ -444,7 +444,7 @@ impl GalerkinSparse {
             }
         }
         drop(near_store);
-        // Mode-space pairs: middle blocks and the −Eq. (39) of near pairs.
+        // Mode-space pairs: middle blocks and the negated far-field blocks of near pairs.
         let mut pairs = Vec::new();
         let mut vals = Vec::new();
         let mut low: Vec<u32> = (0..n).map(|j| layout.modes(j).min(FAR_MODES) as u32).collect();
@@ -542,7 +542,7 @@ impl GalerkinSparse {
             });
     }
 
-    /// Everything but [`Self::add_near`]: `S⁻ᵀ (M + F₃₉ − N₃₉) S⁻¹ x` (module doc), the part a
+    /// Everything but [`Self::add_near`]: `S⁻ᵀ (M + F − N_F) S⁻¹ x` (module doc), the part a
     /// Gauss–Seidel sweep over the near couplings holds frozen.
     pub fn far_lagged(&self, x: &[f64]) -> Vec<f64> {
         let t = self.n();
@@ -633,7 +633,7 @@ impl GalerkinSparse {
                 f[nl + o + m] -= p;
             }
         }
-        // M − N₃₉ on the near and middle pairs, both directions.
+        // M − N_F on the near and middle pairs, both directions.
         for pr in &self.pairs {
             let (i, j) = (pr.i as usize, pr.j as usize);
             let (li, lj) = (pr.li as usize, pr.lj as usize);
