@@ -1,5 +1,5 @@
 //! The node stiffness of the higher-order model as an O(N)-memory operator: near pairs
-//! exactly with all their modes, low modes farther away, mode 1 by the fast multipole
+//! exactly with all their modes, low modes farther away, modes 1 and 2 by the fast multipole
 //! method beyond.
 //!
 //! [`GalerkinSparse`] represents the dense symmetric node stiffness `Ks` of
@@ -7,7 +7,7 @@
 //! the node order of [`ModeLayout`], Galerkin projection, full coupling) as
 //!
 //! ```text
-//! K̃ = D + N + S⁻ᵀ (M + F₃₉ − N₃₉) S⁻¹
+//! K̃ = D + N + S⁻ᵀ (M + F − N_F) S⁻¹
 //! ```
 //!
 //! * `D + N` (node CSR, [`GalerkinSparse::near_row`]): every crack's own node block
@@ -24,14 +24,19 @@
 //!   [`zones`] (`|K_mn| ≤ E_mn k a_i a_j / r²`: source mode `n` has no multipole moment
 //!   below order `n`, receiver mode `m` is orthogonal to tractions of degree below `m − 1`,
 //!   so `E_mn` falls like `(a_i/2r)^{n−1} (a_j/2r)^{m−1}` times a binomial factor).
-//! * `F₃₉` (mode 1 × mode 1, all pairs): the first-order far field Eq. (39) applied to the
-//!   cracks' mode-1 amplitudes (mean jumps; the mode-1 force of the Galerkin projection
-//!   has the same leading term as the first-order average traction, so Eq. (39) carries
-//!   over with its normalisation) summed by the fast multipole method of
-//!   [`crate::large_n::fmm`], minus `N₃₉`, its values on the near and middle pairs (stored),
-//!   so that those pairs are counted once, exactly. *Far* pairs are those whose truncation
-//!   keeps mode 1 only and for which Eq. (39) is within `(eps/2) k a_i a_j / r²` of the
-//!   Galerkin mode-1 coefficients ([`zones::GALERKIN_FAR_FIELD_C`]).
+//! * `F` (modes 1 and 2 of every crack, all pairs): each crack is three points, its centre
+//!   and `z ± h e` (`h = a/2`, along the crack), and Eq. (39), the first-order far field, acts
+//!   between the points of different cracks, summed by the fast multipole method of
+//!   [`crate::large_n::fmm`]. Mode 1 lives at the centre (the Galerkin mode-1 force has the
+//!   leading term of the first-order average traction, so Eq. (39) carries over with its
+//!   normalisation); mode 2 is the difference of the two shifted points with weights
+//!   `±a/(4h)` (as a source: a mode-2 jump has the first moment of two mean jumps
+//!   `±c_2 a/(4h)` there; as a receiver: the mode-2 force is `a² dτ/ds`). `N_F` is the same
+//!   point sum on the near and middle pairs and between each crack's own points (stored),
+//!   so that those are counted once, exactly. *Far* pairs are those whose truncation keeps
+//!   at most modes 1–2 of each crack and for which this point form is within
+//!   `(eps/2) k a_i a_j / r²` of the Galerkin coefficients of modes 1–2
+//!   ([`zones::GALERKIN_FAR_FIELD_C`]).
 //!
 //! `S⁻¹` is the per-crack inverse sine transform of [`super::nodes`] (mode amplitudes from
 //! node jumps; node forces from mode forces, `S⁻ᵀ = S⁻¹`).
@@ -49,22 +54,31 @@
 //! (at most `eps c_ij π²/4`). Near pairs and each crack's own block are exact. The dropped
 //! higher modes of middle and far pairs are below the bound by the coupling estimate (a
 //! calibrated asymptote with a factor-2 margin, [`zones`], not a proof; the tests check it
-//! entry by entry against dense matrices). The mode-1 coefficient of a far pair carries
-//! the Eq. (39) truncation (`≤ (eps/2) c_ij`) and the FMM's error (`≤ (eps/2) c_ij`, from
-//! [`crate::large_n::fmm_order`], which rests on sampling, see
-//! [`crate::large_n::operator`]). `K̃` is exactly symmetric except for the FMM part.
+//! entry by entry against dense matrices). The modes 1–2 coefficients of a far pair carry
+//! the point form's truncation (`≤ (eps/2) c_ij`) and the FMM's error (`≤ (eps/2) c_ij` for
+//! mode 1 from [`crate::large_n::fmm_order`], which rests on sampling, see
+//! [`crate::large_n::operator`]; for mode 2 the difference of two such errors times
+//! `a/(4h) = 1/2`, the same bound up to the shifted points' distances, `r ± a`). `K̃` is
+//! exactly symmetric except for the FMM part.
+//!
+//! Measured, the entries are within 0.1 of the bound; for results the dropped higher-mode
+//! couplings dominate: open-crack mean jumps within about `5e-4` (eps 0.1) and `1.4e-4`
+//! (eps 0.01) of each crack's isolated response on a set with I = 0.4, against `6e-6` and
+//! `5e-7` when every pair in reach is held exactly (tests/galerkin_sparse.rs).
 //!
 //! # Cost
 //! Building: `O(N)` pair classifications (a grid search to the far radius), `O(Q M_i M_j)`
 //! per near pair for the mode blocks and `O(M_i M_j (M_i + M_j))` for the node transform,
-//! `O(Q L_i L_j)` per middle pair, and the FMM tree. Memory: `36` bytes per near node
-//! coupling (both directions), `32 L_i L_j + 24` bytes per middle pair (stored once),
-//! `56` per near crack pair (its Eq. (39) entry), and `O(N p)` for the FMM. The middle zone
-//! ends where the receiver-mode-2 × source-mode-1 coupling (about `(a/r)` of the mode-1 one)
-//! falls below the bound, a radius growing like `1/eps`: the pair count is `O(N)` once the
-//! set is much wider than that radius (at `eps = 0.1` about 45 mean semi-lengths). One
-//! application: the near CSR, the middle pairs, one FMM evaluation, and `O(Σ_j M_j L_j)`
-//! sine-transform work for the low modes.
+//! `O(Q L_i L_j)` per middle pair, and the FMM tree over `3N` points. Memory: `36` bytes per
+//! near node coupling (both directions), `32 L_i L_j + 24` bytes per middle pair (stored
+//! once, `L ≥ min(M, 2)`), `32 min(M_i, 2) min(M_j, 2) + 24` per near crack pair (its
+//! far-field block), 128 per crack for its own far-field block, and `O(N p)` for the FMM.
+//! The middle zone ends where the couplings of modes 3 × 1 and 2 × 2 (about `(a/r)²` of the
+//! mode-1 one) fall below the bound, a radius growing like `eps^{−1/2}`: the pair count is
+//! `O(N)` once the set is much wider than that radius (at `eps = 0.1` about 10 mean
+//! semi-lengths, at `0.01` about 35). One application: the near CSR, the middle pairs, one
+//! FMM evaluation over `3N` points, and `O(Σ_j M_j L_j)` sine-transform work for the low
+//! modes.
 
 mod blocks;
 pub mod zones;
@@ -73,7 +87,6 @@ use super::ModeLayout;
 use super::nodes::inverse_jump_matrix;
 use crate::error::InputError;
 use crate::geometry::CrackSet;
-use crate::influence::pair_far_field;
 use crate::large_n::fmm::Fmm;
 use crate::large_n::fmm_order;
 use crate::material::Material;
@@ -82,6 +95,9 @@ use rayon::prelude::*;
 use zones::Zone;
 
 type C64 = faer::c64;
+
+/// Modes of every crack carried by the far field (module doc).
+pub const FAR_MODES: usize = 2;
 
 /// Default accuracy parameter (per-coefficient bound of the module doc).
 pub const DEFAULT_EPS: f64 = 0.1;
@@ -149,8 +165,8 @@ impl GalerkinSparseOptions {
 
 /// One near or middle crack pair in mode space: receiver `j` (the row it is stored in is
 /// `j`), source `i`, the modes kept and where its blocks start in the value array
-/// (`[A, B, D, C]` per entry, row-major `lj × li`, Eq. (39) already subtracted from the
-/// mode-1 entry; a near pair stores only that `−Eq. (39)` entry).
+/// (`[A, B, D, C]` per entry, row-major `lj × li`, the far-field point sum of modes 1–2
+/// already subtracted from its corner; a near pair stores only that `−` far-field block).
 #[derive(Debug, Clone, Copy)]
 struct ModePair {
     i: u32,
@@ -179,6 +195,9 @@ pub struct GalerkinSparse {
     /// offsets of each crack's low modes in the low-mode vectors.
     low: Vec<u32>,
     low_off: Vec<usize>,
+    /// The far-field sum's block of each crack with itself (modes ≤ [`FAR_MODES`],
+    /// row-major `FAR_MODES × FAR_MODES`), subtracted after the sum.
+    self_fd: Vec<[[f64; 4]; FAR_MODES * FAR_MODES]>,
     /// `S⁻¹` per mode count (index = M).
     sinv: Vec<Option<Vec<f64>>>,
     a: Vec<f64>,
@@ -186,10 +205,14 @@ pub struct GalerkinSparse {
     fmm: Fmm,
 }
 
-/// The pairs found from one row crack `j` (partners `i < j`).
+/// Row-major `[A, B, D, C]` entries of a block.
+type Entries = Vec<[f64; 4]>;
+
+/// The pairs found from one row crack `j` (partners `i < j`): near pairs with their node
+/// blocks and far-field blocks, middle pairs with the modes kept and their mode blocks.
 struct RowPairs {
-    near: Vec<(usize, Vec<[f64; 4]>, [f64; 4])>,
-    middle: Vec<(usize, usize, usize, Vec<[f64; 4]>)>,
+    near: Vec<(usize, Entries, Entries)>,
+    middle: Vec<(usize, usize, usize, Entries)>,
 }
 
 impl GalerkinSparse {
@@ -270,14 +293,17 @@ impl GalerkinSparse {
                             zones::classify(x, y, (ci.a, cj.a), r2, (mi, mj), eps, nc)
                         }
                     };
-                    let f = pair_far_field(ci, cj, k);
-                    let eq39 = [f.a, f.b, f.d, f.c];
+                    let (fi, fj) = (mi.min(FAR_MODES), mj.min(FAR_MODES));
+                    let fd = blocks::fd_block(ci, cj, (fi, fj), k, false);
                     let res = match zone {
                         Zone::Far => return,
                         Zone::Near => blocks::near_node_blocks(ci, cj, (mi, mj), k, (s_of(mi), s_of(mj)))
-                            .map(|b| out.near.push((i, b, eq39))),
-                        Zone::Middle { li, lj } => blocks::middle_mode_blocks(ci, cj, (li, lj), k, eq39)
-                            .map(|b| out.middle.push((i, li, lj, b))),
+                            .map(|b| out.near.push((i, b, fd))),
+                        Zone::Middle { li, lj } => {
+                            let (li, lj) = (li.max(fi), lj.max(fj));
+                            blocks::middle_mode_blocks(ci, cj, (li, lj), k, (&fd, fi, fj))
+                                .map(|b| out.middle.push((i, li, lj, b)))
+                        }
                     };
                     if res.is_err() {
                         err = Some((i, j));
@@ -300,7 +326,23 @@ impl GalerkinSparse {
                 ),
             )
         })?;
-        let zs: Vec<C64> = cr.iter().map(|c| C64::new(c.x, c.y)).collect();
+        let zs: Vec<C64> = cr
+            .iter()
+            .flat_map(|c| blocks::fd_points(c).map(|p| C64::new(p.x, p.y)))
+            .collect();
+        let self_fd = (0..n)
+            .map(|j| {
+                let f = layout.modes(j).min(FAR_MODES);
+                let b = blocks::fd_block(&cr[j], &cr[j], (f, f), k, true);
+                let mut out = [[0.0; 4]; FAR_MODES * FAR_MODES];
+                for m in 0..f {
+                    for nn in 0..f {
+                        out[m * FAR_MODES + nn] = b[m * f + nn];
+                    }
+                }
+                out
+            })
+            .collect();
         let mut op = GalerkinSparse {
             layout: layout.clone(),
             k,
@@ -314,6 +356,7 @@ impl GalerkinSparse {
             pair_vals: Vec::new(),
             middle_pairs: 0,
             low: vec![1; n],
+            self_fd,
             low_off: Vec::new(),
             sinv,
             a: cr.iter().map(|c| c.a).collect(),
@@ -401,21 +444,22 @@ impl GalerkinSparse {
             }
         }
         drop(near_store);
-        // Mode-space pairs: middle blocks and the −Eq. (39) of near pairs.
+        // Mode-space pairs: middle blocks and the negated far-field blocks of near pairs.
         let mut pairs = Vec::new();
         let mut vals = Vec::new();
-        let mut low = vec![1u32; n];
+        let mut low: Vec<u32> = (0..n).map(|j| layout.modes(j).min(FAR_MODES) as u32).collect();
         let mut middle = 0;
         for (j, row) in rows.into_iter().enumerate() {
-            for (i, _, eq39) in row.near {
+            for (i, _, fd) in row.near {
+                let (fi, fj) = (layout.modes(i).min(FAR_MODES), layout.modes(j).min(FAR_MODES));
                 pairs.push(ModePair {
                     i: i as u32,
                     j: j as u32,
-                    li: 1,
-                    lj: 1,
+                    li: fi as u32,
+                    lj: fj as u32,
                     at: vals.len(),
                 });
-                vals.push(eq39.map(|v| -v));
+                vals.extend(fd.iter().map(|e| e.map(|v| -v)));
             }
             for (i, li, lj, b) in row.middle {
                 pairs.push(ModePair {
@@ -498,7 +542,7 @@ impl GalerkinSparse {
             });
     }
 
-    /// Everything but [`Self::add_near`]: `S⁻ᵀ (M + F₃₉ − N₃₉) S⁻¹ x` (module doc), the part a
+    /// Everything but [`Self::add_near`]: `S⁻ᵀ (M + F − N_F) S⁻¹ x` (module doc), the part a
     /// Gauss–Seidel sweep over the near couplings holds frozen.
     pub fn far_lagged(&self, x: &[f64]) -> Vec<f64> {
         let t = self.n();
@@ -540,26 +584,56 @@ impl GalerkinSparse {
                 .with_min_len(256)
                 .for_each(|(j, hv, hw)| amp(j, hv, hw));
         }
-        // Mode forces: F₃₉ over all pairs by the FMM on the mode-1 amplitudes.
+        // Mode forces of modes 1 and 2 over all pairs: Eq. (39) between the three points of
+        // every crack (point strengths from the amplitudes by the weights of
+        // `blocks::fd_weights`), summed by the FMM.
         let mut f = vec![0.0; 2 * nl];
-        let sigma: Vec<C64> = (0..n)
-            .map(|i| {
-                let o = self.low_off[i];
-                self.e2[i].conj() * C64::new(c[o], -c[nl + o]) * self.a[i]
-            })
-            .collect();
-        let tau: Vec<f64> = (0..n).map(|i| self.a[i] * c[nl + self.low_off[i]]).collect();
+        let mut sigma = vec![C64::new(0.0, 0.0); 3 * n];
+        let mut tau = vec![0.0; 3 * n];
+        for i in 0..n {
+            let o = self.low_off[i];
+            for nn in 0..self.layout.modes(i).min(FAR_MODES) {
+                let (v, w) = (c[o + nn], c[nl + o + nn]);
+                let sg = self.e2[i].conj() * C64::new(v, -w) * self.a[i];
+                for (pt, wt) in blocks::fd_weights(nn + 1).iter().enumerate() {
+                    sigma[3 * i + pt] += sg * *wt;
+                    tau[3 * i + pt] += self.a[i] * w * wt;
+                }
+            }
+        }
         let fields = self.fmm.evaluate(&sigma, &tau);
         let h = 0.5 * self.k;
-        for (j, fl) in fields.iter().enumerate() {
+        for j in 0..n {
             let aj = self.a[j];
-            let z = -(self.e2[j].conj() * (fl.phi4 + C64::i() * fl.psi)) * (h * aj)
-                + C64::new(0.0, h * aj * fl.phi2.im);
             let o = self.low_off[j];
-            f[o] = z.re;
-            f[nl + o] = z.im;
+            for m in 0..self.layout.modes(j).min(FAR_MODES) {
+                for (pt, wt) in blocks::fd_weights(m + 1).iter().enumerate() {
+                    if *wt == 0.0 {
+                        continue;
+                    }
+                    let fl = &fields[3 * j + pt];
+                    let z = -(self.e2[j].conj() * (fl.phi4 + C64::i() * fl.psi)) * (h * aj)
+                        + C64::new(0.0, h * aj * fl.phi2.im);
+                    f[o + m] += wt * z.re;
+                    f[nl + o + m] += wt * z.im;
+                }
+            }
+            // Minus what the sum adds between a crack's own three points.
+            let fj = self.layout.modes(j).min(FAR_MODES);
+            let sb = &self.self_fd[j];
+            for m in 0..fj {
+                let (mut q, mut p) = (0.0, 0.0);
+                for nn in 0..fj {
+                    let e = &sb[m * FAR_MODES + nn];
+                    let (v, w) = (c[o + nn], c[nl + o + nn]);
+                    q += e[0] * v + e[1] * w;
+                    p += e[2] * v + e[3] * w;
+                }
+                f[o + m] -= q;
+                f[nl + o + m] -= p;
+            }
         }
-        // M − N₃₉ on the near and middle pairs, both directions.
+        // M − N_F on the near and middle pairs, both directions.
         for pr in &self.pairs {
             let (i, j) = (pr.i as usize, pr.j as usize);
             let (li, lj) = (pr.li as usize, pr.lj as usize);
@@ -629,6 +703,7 @@ impl GalerkinSparse {
             + self.pair_vals.len() * 32
             + (self.low.len() * 4 + self.low_off.len() * 8)
             + self.a.len() * (8 + 16)
+            + self.self_fd.len() * std::mem::size_of::<[[f64; 4]; FAR_MODES * FAR_MODES]>()
             + self.layout.n_cracks() * 16
             + sinv
             + self.fmm.memory_bytes()
