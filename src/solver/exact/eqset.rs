@@ -261,56 +261,51 @@ impl EqSet {
                 c[t * m + r] = Self::g(ks, &new[t], p);
             }
         }
-        // G⁻¹b (m×k) and c G⁻¹ (row t at c_inv[t·m..]) in one pass over the columns of G⁻¹:
-        // the axpys of [`mat_vec`] and, per column, a sequential dot product with `c_t`.
+        // G⁻¹b (m×k) and c G⁻¹ (row t at c_inv[t·m..]) in one pass over the columns of G⁻¹.
         let inv_b = zeroed(&mut w.inv_b, m * k);
         let c_inv = zeroed(&mut w.c_inv, k * m);
-        // Four columns at a time: their four dot products are independent chains (each
-        // still summed sequentially from `Sum`'s starting value, so the bits are those of
-        // `iter().sum()`), which hides the latency of the additions.
-        let start: f64 = std::iter::empty::<f64>().sum();
-        let mut j = 0;
-        while j + 4 <= m {
-            let cols = [
-                self.inv.col(j),
-                self.inv.col(j + 1),
-                self.inv.col(j + 2),
-                self.inv.col(j + 3),
-            ];
-            for t in 0..k {
-                let out = &mut inv_b[t * m..(t + 1) * m];
-                for (d, col) in cols.iter().enumerate() {
-                    let bj = b[t * m + j + d];
-                    if bj != 0.0 {
-                        for (o, x) in out.iter_mut().zip(col.iter()) {
-                            *o += bj * x;
-                        }
-                    }
-                }
-                let ct = &c[t * m..(t + 1) * m];
-                let mut acc = [start; 4];
-                for (i, y) in ct.iter().enumerate() {
-                    acc[0] += cols[0][i] * y;
-                    acc[1] += cols[1][i] * y;
-                    acc[2] += cols[2][i] * y;
-                    acc[3] += cols[3][i] * y;
-                }
-                c_inv[t * m + j..t * m + j + 4].copy_from_slice(&acc);
-            }
-            j += 4;
+        solve_and_left(&self.inv, b, inv_b, c, c_inv);
+        self.border(ks, new, solve)
+    }
+
+    /// [`EqSet::add_then_solve`] with `G⁻¹b` and `cG⁻¹` of the new pairs already known
+    /// (from the rate problem's pass over the same inverse, [`EqSet::solve_and_left`]):
+    /// `prepared(t, inv_b_t, c_inv_t)` writes column `t` of `G⁻¹b` and row `t` of `cG⁻¹`,
+    /// each length m. The update then reads `G⁻¹` once (read-write) instead of twice.
+    pub(super) fn add_prepared(
+        &mut self,
+        ks: &Mat<f64>,
+        new: &[Pair],
+        refresh_every: usize,
+        prepared: &dyn Fn(usize, &mut [f64], &mut [f64]),
+        solve: Option<Solve<'_>>,
+    ) -> Result<(), Singular> {
+        let (m, k) = (self.pairs.len(), new.len());
+        if k == 0 || m == 0 || self.updates >= refresh_every {
+            return self.add_then_solve(ks, new, refresh_every, solve);
         }
-        for j in j..m {
-            let col = self.inv.col(j);
-            for t in 0..k {
-                let bj = b[t * m + j];
-                if bj != 0.0 {
-                    for (o, x) in inv_b[t * m..(t + 1) * m].iter_mut().zip(col) {
-                        *o += bj * x;
-                    }
-                }
-                c_inv[t * m + j] = col.iter().zip(&c[t * m..(t + 1) * m]).map(|(x, y)| x * y).sum();
+        let w = &mut self.work;
+        let c = zeroed(&mut w.c, k * m);
+        for t in 0..k {
+            for (r, p) in self.pairs.iter().enumerate() {
+                c[t * m + r] = Self::g(ks, &new[t], p);
             }
         }
+        let inv_b = zeroed(&mut w.inv_b, m * k);
+        let c_inv = zeroed(&mut w.c_inv, k * m);
+        for t in 0..k {
+            prepared(t, &mut inv_b[t * m..(t + 1) * m], &mut c_inv[t * m..(t + 1) * m]);
+        }
+        self.border(ks, new, solve)
+    }
+
+    /// The bordering update from `c`, `G⁻¹b` and `cG⁻¹` in the work buffers: the Schur
+    /// complement, then one read-write pass over `G⁻¹` (rank-k update, border, and the
+    /// optional solve).
+    fn border(&mut self, ks: &Mat<f64>, new: &[Pair], solve: Option<Solve<'_>>) -> Result<(), Singular> {
+        let (m, k) = (self.pairs.len(), new.len());
+        let w = &mut self.work;
+        let (c, inv_b, c_inv) = (&w.c[..k * m], &w.inv_b[..m * k], &w.c_inv[..k * m]);
         // S = d − c G⁻¹ b (k×k), each (c G⁻¹ b)_{ij} summed in the order of the equality set.
         let sm = zeroed(&mut w.s, k * k);
         for j in 0..k {
@@ -462,9 +457,10 @@ impl EqSet {
     }
 
     /// `out_t = G⁻¹ b_t` for the right-hand sides `b_t` stored one after the other in `bs`
-    /// (each of length m, results likewise in `outs`), in one pass over `G⁻¹`.
-    pub(super) fn solve_many(&self, bs: &[f64], outs: &mut [f64]) {
-        mat_vec_many(&self.inv, bs, outs);
+    /// (each of length m, results likewise in `outs`) and `left_out_t = l_t G⁻¹` for the
+    /// rows `l_t` stored likewise in `lefts`, in one pass over `G⁻¹`.
+    pub(super) fn solve_and_left(&self, bs: &[f64], outs: &mut [f64], lefts: &[f64], left_outs: &mut [f64]) {
+        solve_and_left(&self.inv, bs, outs, lefts, left_outs);
     }
 
     /// `out = −G⁻¹ (row_r · v)_r`, with `b` as scratch.
@@ -476,23 +472,54 @@ impl EqSet {
 }
 
 /// `out_t = A b_t` for several right-hand sides (`bs` and `outs` hold them one after the
-/// other, each of length m) in one pass over the columns of `A`: each `out_t` receives
-/// exactly the axpys of [`mat_vec`], in the same order.
-fn mat_vec_many(a: &Inverse, bs: &[f64], outs: &mut [f64]) {
+/// other, each of length m) and `left_out_t[j] = l_t · A[:, j]` for several rows (`lefts`,
+/// `left_outs` likewise), in one pass over the columns of `A`. Each `out_t` receives
+/// exactly the axpys of [`mat_vec`], in the same order; each left product is a sequential
+/// sum over the rows, four columns at a time (four independent chains, each summed from
+/// `Sum`'s starting value, so the bits are those of `iter().sum()`), which hides the
+/// latency of the additions.
+fn solve_and_left(a: &Inverse, bs: &[f64], outs: &mut [f64], lefts: &[f64], left_outs: &mut [f64]) {
     let m = a.m;
     outs.fill(0.0);
+    left_outs.fill(0.0);
     if m == 0 {
         return;
     }
-    for j in 0..m {
+    let axpy = |out: &mut [f64], bj: f64, col: &[f64]| {
+        if bj != 0.0 {
+            for (o, x) in out.iter_mut().zip(col) {
+                *o += bj * x;
+            }
+        }
+    };
+    let start: f64 = std::iter::empty::<f64>().sum();
+    let mut j = 0;
+    while j + 4 <= m {
+        let cols = [a.col(j), a.col(j + 1), a.col(j + 2), a.col(j + 3)];
+        for (b, out) in bs.chunks_exact(m).zip(outs.chunks_exact_mut(m)) {
+            for (d, col) in cols.iter().enumerate() {
+                axpy(out, b[j + d], col);
+            }
+        }
+        for (l, out) in lefts.chunks_exact(m).zip(left_outs.chunks_exact_mut(m)) {
+            let mut acc = [start; 4];
+            for (i, y) in l.iter().enumerate() {
+                acc[0] += cols[0][i] * y;
+                acc[1] += cols[1][i] * y;
+                acc[2] += cols[2][i] * y;
+                acc[3] += cols[3][i] * y;
+            }
+            out[j..j + 4].copy_from_slice(&acc);
+        }
+        j += 4;
+    }
+    for j in j..m {
         let col = a.col(j);
         for (b, out) in bs.chunks_exact(m).zip(outs.chunks_exact_mut(m)) {
-            let bj = b[j];
-            if bj != 0.0 {
-                for (o, x) in out.iter_mut().zip(col) {
-                    *o += bj * x;
-                }
-            }
+            axpy(out, b[j], col);
+        }
+        for (l, out) in lefts.chunks_exact(m).zip(left_outs.chunks_exact_mut(m)) {
+            out[j] = col.iter().zip(l).map(|(x, y)| x * y).sum();
         }
     }
 }

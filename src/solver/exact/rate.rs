@@ -40,6 +40,36 @@ pub(super) struct Buffers {
     pub(super) lcp: (Mat<f64>, Col<f64>, Shear),
     /// `u` already holds the rates `−G⁻¹ (row · ΔF)` of the current equality set.
     pub(super) u_ready: bool,
+    /// The last rate LCP's pass over `G⁻¹`, reused by the bordering update that follows it.
+    pub(super) prep: Prepared,
+}
+
+/// What the rate LCP's pass over `G⁻¹` computed for its comps `e`: `ue_e = G⁻¹ b_e`
+/// (`b_e = −sign_e (row_p · Ks[:, dof_e])_p`) and `left_e = (row_e · Ks[:, col_p])_p G⁻¹`.
+/// A new pair whose column is a comp's dof and whose row is `sign_e row_e` (bit for bit)
+/// has `G⁻¹b = −sign_e ue_e` and `cG⁻¹ = sign_e left_e`, so its bordering update needs no
+/// pass of its own ([`super::eqset::EqSet::add_prepared`]).
+#[derive(Default)]
+pub(super) struct Prepared {
+    comps: Vec<Comp>,
+    ue: Vec<f64>,
+    left: Vec<f64>,
+    /// The equality set is still the one the pass ran on.
+    valid: bool,
+}
+
+impl Prepared {
+    /// The comp whose dof and signed row are those of pair `p`, if any.
+    fn comp_of(&self, p: &Pair) -> Option<usize> {
+        self.comps.iter().position(|c| {
+            c.node == p.node
+                && c.dof == p.col
+                && c.row.i1 == p.row.i1
+                && c.row.i2 == p.row.i2
+                && (c.sign * c.row.c1).to_bits() == p.row.c1.to_bits()
+                && (c.sign * c.row.c2).to_bits() == p.row.c2.to_bits()
+        })
+    }
 }
 
 impl Default for Buffers {
@@ -49,6 +79,7 @@ impl Default for Buffers {
             u: Vec::new(),
             lcp: (Mat::zeros(0, 0), Col::zeros(0), Shear::default()),
             u_ready: false,
+            prep: Prepared::default(),
         }
     }
 }
@@ -229,6 +260,9 @@ impl Exact<'_> {
                 self.solve_rate_lcp(&c.comps, df, g)
             };
             // Remove the temporary frictionless shear pairs, then install the new states.
+            if !c.extra_eq.is_empty() || c.comps.is_empty() {
+                self.buf.prep.valid = false;
+            }
             for p in &c.extra_eq {
                 if self.eq.remove_node(ks, p.node, every).is_err() {
                     return Err(self.singular(g, vec![p.node]));
@@ -274,11 +308,33 @@ impl Exact<'_> {
             // The rates of the new set are solved in the bordering update's own pass.
             let mut u = std::mem::take(&mut self.buf.u);
             let rhs = |r: &Row| r.dot(df);
-            if self
-                .eq
-                .add_then_solve(ks, &new_pairs, every, Some((&rhs, &mut u)))
-                .is_err()
-            {
+            let prep = std::mem::take(&mut self.buf.prep);
+            let from_lcp: Option<Vec<usize>> = if prep.valid {
+                new_pairs.iter().map(|p| prep.comp_of(p)).collect()
+            } else {
+                None
+            };
+            let added = match from_lcp {
+                Some(es) => {
+                    let n_eq = self.eq.pairs.len();
+                    let fill = |t: usize, inv_b: &mut [f64], c_inv: &mut [f64]| {
+                        let (e, sign) = (es[t], prep.comps[es[t]].sign);
+                        for (o, v) in inv_b.iter_mut().zip(&prep.ue[e * n_eq..(e + 1) * n_eq]) {
+                            *o = -(sign * v);
+                        }
+                        for (o, v) in c_inv.iter_mut().zip(&prep.left[e * n_eq..(e + 1) * n_eq]) {
+                            *o = sign * v;
+                        }
+                    };
+                    self.eq
+                        .add_prepared(ks, &new_pairs, every, &fill, Some((&rhs, &mut u)))
+                }
+                None => self
+                    .eq
+                    .add_then_solve(ks, &new_pairs, every, Some((&rhs, &mut u))),
+            };
+            self.buf.prep = Prepared { valid: false, ..prep };
+            if added.is_err() {
                 return Err(self.singular(g, crit.clone()));
             }
             self.buf.u = u;
@@ -422,8 +478,15 @@ impl Exact<'_> {
         let ks = &self.sys.stiffness;
         let m = comps.len();
         let n_eq = self.eq.pairs.len();
-        // u0 = −G⁻¹ (row · ΔF) and, per comp e, ue[e·n_eq + p]: the equality-set rates per
-        // unit of comp e's unknown, all in one pass over G⁻¹.
+        // lk[l·n_eq + p] = row_l · Ks[:, col_p] for the equality pairs p.
+        let couple = |rows: &mut dyn Iterator<Item = Row>| -> Vec<f64> {
+            rows.flat_map(|l| self.eq.pairs.iter().map(move |p| l.dot_col(ks, p.col)))
+                .collect()
+        };
+        let lk = couple(&mut comps.iter().map(|c| c.row));
+        // u0 = −G⁻¹ (row · ΔF), per comp e ue[e·n_eq + p], the equality-set rates per unit
+        // of comp e's unknown, and the left products lk_e G⁻¹ that a bordering update by
+        // comp e's pair needs ([`Prepared`]), all in one pass over G⁻¹.
         let mut b = std::mem::take(&mut self.buf.b);
         b.clear();
         b.extend(self.eq.pairs.iter().map(|p| -p.row.dot(df)));
@@ -431,17 +494,14 @@ impl Exact<'_> {
             b.extend(self.eq.pairs.iter().map(|p| -(c.sign * p.row.dot_col(ks, c.dof))));
         }
         let mut all = vec![0.0; (m + 1) * n_eq];
-        self.eq.solve_many(&b, &mut all);
+        let mut prep = std::mem::take(&mut self.buf.prep);
+        prep.left.clear();
+        prep.left.resize(m * n_eq, 0.0);
+        self.eq.solve_and_left(&b, &mut all, &lk, &mut prep.left);
         self.buf.b = b;
         let ue = all.split_off(n_eq);
         let u0 = all;
         let ue_of = |e: usize| &ue[e * n_eq..(e + 1) * n_eq];
-        // lk[l·n_eq + p] = row_l · Ks[:, col_p] for the equality pairs p.
-        let couple = |rows: &mut dyn Iterator<Item = Row>| -> Vec<f64> {
-            rows.flat_map(|l| self.eq.pairs.iter().map(move |p| l.dot_col(ks, p.col)))
-                .collect()
-        };
-        let lk = couple(&mut comps.iter().map(|c| c.row));
         let dotv = |a: &[f64], b: &[f64]| a.iter().zip(b.iter()).map(|(x, y)| x * y).sum::<f64>();
         fn row_of(v: &[f64], l: usize, n: usize) -> &[f64] {
             &v[l * n..(l + 1) * n]
@@ -520,6 +580,11 @@ impl Exact<'_> {
         let rate_tol = 1e-7 * (df.amax() / self.k).max(f64::MIN_POSITIVE);
         let proof = self.prove_unique(&mm, &q, &shear, comps, &z, &net, rate_tol, g);
         self.buf.lcp = (mm, q, shear);
+        prep.comps.clear();
+        prep.comps.extend_from_slice(comps);
+        prep.ue = ue;
+        prep.valid = true;
+        self.buf.prep = prep;
         proof.map(|()| z)
     }
 
