@@ -18,6 +18,7 @@
 //! optionally accumulating the new set's rates in that second pass
 //! ([`EqSet::add_then_solve`]). Every kernel keeps a fixed summation order.
 
+use super::simd::{axpy, dot4};
 use crate::dense::{Col, LuWork, Mat};
 
 /// A row combination `c1 e_{i1} + c2 e_{i2}` of the force vector.
@@ -324,12 +325,7 @@ impl EqSet {
         for j in 0..k {
             for t in 0..k {
                 let st = s_inv[(t, j)];
-                for (o, x) in left[j * m..(j + 1) * m]
-                    .iter_mut()
-                    .zip(&inv_b[t * m..(t + 1) * m])
-                {
-                    *o += x * st;
-                }
+                axpy(&mut left[j * m..(j + 1) * m], st, &inv_b[t * m..(t + 1) * m]);
             }
         }
         for j in 0..m {
@@ -355,9 +351,7 @@ impl EqSet {
             if let (Some(b), Some(out)) = (rhs_b, out.as_deref_mut()) {
                 let bj = b[j];
                 if bj != 0.0 {
-                    for (o, x) in out.iter_mut().zip(col) {
-                        *o += bj * x;
-                    }
+                    axpy(out, bj, col);
                 }
             }
         };
@@ -368,10 +362,7 @@ impl EqSet {
         for j in 0..m {
             let col = &mut data[j * ld..j * ld + m + k];
             for t in 0..k {
-                let st = c_inv[t * m + j];
-                for (a, x) in col[..m].iter_mut().zip(&left[t * m..(t + 1) * m]) {
-                    *a += st * x;
-                }
+                axpy(&mut col[..m], c_inv[t * m + j], &left[t * m..(t + 1) * m]);
             }
             for t in 0..k {
                 col[m + t] = -bottom[t * m + j];
@@ -433,9 +424,7 @@ impl EqSet {
             for t in 0..k {
                 let tt = t_inv[(t, j)];
                 let q = &self.inv.data[(keep + t) * ld..(keep + t) * ld + keep];
-                for (o, x) in qt[j * keep..(j + 1) * keep].iter_mut().zip(q) {
-                    *o += x * tt;
-                }
+                axpy(&mut qt[j * keep..(j + 1) * keep], tt, q);
             }
         }
         // P −= (Q T⁻¹) R column by column; R = rows keep..m of columns 0..keep, which the
@@ -445,9 +434,7 @@ impl EqSet {
             let col = &mut data[j * ld..j * ld + m];
             for t in 0..k {
                 let st = -col[keep + t];
-                for (a, x) in col[..keep].iter_mut().zip(&qt[t * keep..(t + 1) * keep]) {
-                    *a += st * x;
-                }
+                axpy(&mut col[..keep], st, &qt[t * keep..(t + 1) * keep]);
             }
         }
         self.inv.m = keep;
@@ -487,12 +474,9 @@ fn solve_and_left(a: &Inverse, bs: &[f64], outs: &mut [f64], lefts: &[f64], left
     }
     let axpy = |out: &mut [f64], bj: f64, col: &[f64]| {
         if bj != 0.0 {
-            for (o, x) in out.iter_mut().zip(col) {
-                *o += bj * x;
-            }
+            axpy(out, bj, col);
         }
     };
-    let start: f64 = std::iter::empty::<f64>().sum();
     let mut j = 0;
     while j + 4 <= m {
         let cols = [a.col(j), a.col(j + 1), a.col(j + 2), a.col(j + 3)];
@@ -502,14 +486,7 @@ fn solve_and_left(a: &Inverse, bs: &[f64], outs: &mut [f64], lefts: &[f64], left
             }
         }
         for (l, out) in lefts.chunks_exact(m).zip(left_outs.chunks_exact_mut(m)) {
-            let mut acc = [start; 4];
-            for (i, y) in l.iter().enumerate() {
-                acc[0] += cols[0][i] * y;
-                acc[1] += cols[1][i] * y;
-                acc[2] += cols[2][i] * y;
-                acc[3] += cols[3][i] * y;
-            }
-            out[j..j + 4].copy_from_slice(&acc);
+            out[j..j + 4].copy_from_slice(&dot4(cols, l));
         }
         j += 4;
     }
@@ -529,9 +506,7 @@ fn mat_vec(a: &Inverse, b: &[f64], out: &mut [f64]) {
     out.fill(0.0);
     for (j, &bj) in b.iter().enumerate() {
         if bj != 0.0 {
-            for (o, x) in out.iter_mut().zip(a.col(j)) {
-                *o += bj * x;
-            }
+            axpy(out, bj, a.col(j));
         }
     }
 }

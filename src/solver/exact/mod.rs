@@ -38,6 +38,7 @@
 
 mod eqset;
 mod rate;
+mod simd;
 mod unique;
 
 use super::{Evolver, NodeState, SegmentFailure, SegmentReport, TraceRow, TraceSink};

@@ -378,9 +378,7 @@ impl Exact<'_> {
         let rs = r.as_mut_slice();
         for (c, &xd) in xdot.iter().enumerate() {
             if xd != 0.0 {
-                for (ri, k) in rs.iter_mut().zip(self.sys.stiffness.col_as_slice(c)) {
-                    *ri += xd * k;
-                }
+                super::simd::axpy(rs, xd, self.sys.stiffness.col_as_slice(c));
             }
         }
         r

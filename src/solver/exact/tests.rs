@@ -145,3 +145,44 @@ fn segment_records_per_node() {
         "the leg opens some crack"
     );
 }
+
+/// The AVX2 copies of the kernels give the bits of the plain loops (same rounded products
+/// and sums in the same order), on lengths around the vector widths and on values of
+/// mixed signs and magnitudes, with zeros, subnormals and huge values among them.
+#[test]
+fn simd_matches_scalar() {
+    use super::simd::{axpy, dot4};
+    let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+    let mut next = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        let u = (seed >> 11) as f64 / (1u64 << 53) as f64;
+        match seed % 17 {
+            0 => 0.0,
+            1 => 5e-324,
+            2 => 1e300,
+            _ => (u - 0.5) * 10f64.powi((seed % 40) as i32 - 20),
+        }
+    };
+    for len in [0, 1, 2, 3, 4, 5, 7, 8, 9, 15, 16, 17, 31, 64, 97, 300] {
+        for _ in 0..20 {
+            let x: Vec<f64> = (0..len).map(|_| next()).collect();
+            let mut out: Vec<f64> = (0..len).map(|_| next()).collect();
+            let a = next();
+            let mut want = out.clone();
+            for (o, v) in want.iter_mut().zip(&x) {
+                *o += a * v;
+            }
+            axpy(&mut out, a, &x);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&out), bits(&want), "axpy, length {len}");
+            let cols: Vec<Vec<f64>> = (0..4).map(|_| (0..len).map(|_| next()).collect()).collect();
+            let got = dot4([&cols[0], &cols[1], &cols[2], &cols[3]], &x);
+            for (c, g) in cols.iter().zip(got) {
+                let w: f64 = c.iter().zip(&x).map(|(p, q)| p * q).sum();
+                assert_eq!(g.to_bits(), w.to_bits(), "dot4, length {len}");
+            }
+        }
+    }
+}
