@@ -9,7 +9,8 @@
 //! [`EqSet`] keeps `G⁻¹` explicitly: nodes joining the set are appended by a bordering
 //! (Schur-complement) update and nodes leaving it are removed by the inverse downdate, each
 //! O(m² k) for k equalities changed, instead of an O(m³) refactorisation per event. A full
-//! rebuild (LU, O(m³)) happens every `refresh_every` updates, when the set is emptied, and
+//! rebuild (LU, O(m³)) happens every `max(refresh_every, m)` updates (so the rebuilds cost
+//! at most about as much as the updates between them, for any m), when the set is emptied, and
 //! whenever the caller sees a residual of the equalities above its tolerance.
 //!
 //! `G⁻¹` is stored in one column-major buffer whose column stride exceeds m, so both
@@ -88,6 +89,10 @@ pub(super) struct EqSet {
     pub(super) updates: usize,
     /// Scratch of the bordering updates (grown, never shrunk).
     work: Work,
+    /// Size k of a downdate whose column updates are deferred to the next pass over the
+    /// inverse (0: none): columns `0..m` still need `col[..m] −= Σ_t col[m + t] · qt_t`, with
+    /// `qt = Q T⁻¹` in `work.qt` and the rows `m..m + k` of each column holding `R`.
+    pending: usize,
 }
 
 /// `G⁻¹` (m×m) stored column-major in one buffer with column stride `ld ≥ m`, so that
@@ -184,6 +189,7 @@ impl EqSet {
             inv: Inverse::default(),
             updates: 0,
             work: Work::default(),
+            pending: 0,
         }
     }
 
@@ -192,6 +198,23 @@ impl EqSet {
         self.pairs.clear();
         self.inv.m = 0;
         self.updates = 0;
+        self.pending = 0;
+    }
+
+    /// Apply a deferred downdate (see [`EqSet::remove_node`]).
+    fn flush(&mut self) {
+        let k = std::mem::take(&mut self.pending);
+        let (keep, ld) = (self.inv.m, self.inv.ld);
+        for j in 0..keep {
+            downdate_column(&mut self.inv.data[j * ld..j * ld + keep + k], keep, &self.work.qt);
+        }
+    }
+
+    /// A scheduled rebuild is due: `max(refresh_every, m)` updates since the last one. A
+    /// rebuild costs O(m³) and an update O(m²), so counting in units of m keeps the
+    /// rebuilds' share of the work bounded as the set grows.
+    fn refresh_due(&self, refresh_every: usize) -> bool {
+        self.updates >= refresh_every.max(self.pairs.len())
     }
 
     fn g(ks: &Mat<f64>, r: &Pair, c: &Pair) -> f64 {
@@ -199,6 +222,7 @@ impl EqSet {
     }
 
     pub(super) fn rebuild(&mut self, ks: &Mat<f64>) -> Result<(), Singular> {
+        self.pending = 0;
         let m = self.pairs.len();
         let g = zeroed(&mut self.work.g, m * m);
         for (c, pc) in self.pairs.iter().enumerate() {
@@ -244,9 +268,10 @@ impl EqSet {
             done(self, solve);
             return Ok(());
         }
+        self.flush();
         let m = self.pairs.len();
         let k = new.len();
-        if m == 0 || self.updates >= refresh_every {
+        if m == 0 || self.refresh_due(refresh_every) {
             self.pairs.extend_from_slice(new);
             self.rebuild(ks)?;
             done(self, solve);
@@ -265,26 +290,29 @@ impl EqSet {
         // G⁻¹b (m×k) and c G⁻¹ (row t at c_inv[t·m..]) in one pass over the columns of G⁻¹.
         let inv_b = zeroed(&mut w.inv_b, m * k);
         let c_inv = zeroed(&mut w.c_inv, k * m);
-        solve_and_left(&self.inv, b, inv_b, c, c_inv);
-        self.border(ks, new, solve)
+        solve_and_left(&mut self.inv, None, b, inv_b, c, c_inv);
+        self.border(ks, new, solve, None)
     }
 
     /// [`EqSet::add_then_solve`] with `G⁻¹b` and `cG⁻¹` of the new pairs already known
     /// (from the rate problem's pass over the same inverse, [`EqSet::solve_and_left`]):
     /// `prepared(t, inv_b_t, c_inv_t)` writes column `t` of `G⁻¹b` and row `t` of `cG⁻¹`,
-    /// each length m. The update then reads `G⁻¹` once (read-write) instead of twice.
+    /// each length m. The update then reads `G⁻¹` once (read-write) instead of twice, and
+    /// the solve is not accumulated in it but corrected from `u0 = −G⁻¹ (row_r · v)_r` of the
+    /// old set (O(mk), see [`EqSet::border`]).
     pub(super) fn add_prepared(
         &mut self,
         ks: &Mat<f64>,
         new: &[Pair],
         refresh_every: usize,
         prepared: &dyn Fn(usize, &mut [f64], &mut [f64]),
-        solve: Option<Solve<'_>>,
+        solve: Option<(Solve<'_>, &[f64])>,
     ) -> Result<(), Singular> {
         let (m, k) = (self.pairs.len(), new.len());
-        if k == 0 || m == 0 || self.updates >= refresh_every {
-            return self.add_then_solve(ks, new, refresh_every, solve);
+        if k == 0 || m == 0 || self.refresh_due(refresh_every) {
+            return self.add_then_solve(ks, new, refresh_every, solve.map(|s| s.0));
         }
+        self.flush();
         let w = &mut self.work;
         let c = zeroed(&mut w.c, k * m);
         for t in 0..k {
@@ -297,13 +325,23 @@ impl EqSet {
         for t in 0..k {
             prepared(t, &mut inv_b[t * m..(t + 1) * m], &mut c_inv[t * m..(t + 1) * m]);
         }
-        self.border(ks, new, solve)
+        match solve {
+            Some((solve, u0)) => self.border(ks, new, Some(solve), Some(u0)),
+            None => self.border(ks, new, None, None),
+        }
     }
 
     /// The bordering update from `c`, `G⁻¹b` and `cG⁻¹` in the work buffers: the Schur
     /// complement, then one read-write pass over `G⁻¹` (rank-k update, border, and the
-    /// optional solve).
-    fn border(&mut self, ks: &Mat<f64>, new: &[Pair], solve: Option<Solve<'_>>) -> Result<(), Singular> {
+    /// optional solve: accumulated in that pass, or, given `u0 = −G⁻¹ r₁` of the old set,
+    /// corrected in O(mk): `y = S⁻¹ (r₂ − c u0)`, `out = [u0 − G⁻¹b y; y]`).
+    fn border(
+        &mut self,
+        ks: &Mat<f64>,
+        new: &[Pair],
+        solve: Option<Solve<'_>>,
+        u0: Option<&[f64]>,
+    ) -> Result<(), Singular> {
         let (m, k) = (self.pairs.len(), new.len());
         let w = &mut self.work;
         let (c, inv_b, c_inv) = (&w.c[..k * m], &w.inv_b[..m * k], &w.c_inv[..k * m]);
@@ -336,16 +374,37 @@ impl EqSet {
                 }
             }
         }
-        // The solve's right-hand side for the new set (pairs, then new), if wanted.
-        let (rhs_b, mut out) = match solve {
-            Some((rhs, out)) => {
+        // The solve for the new set (pairs, then new), if wanted: corrected from `u0` here,
+        // or accumulated in the pass below.
+        let (rhs_b, mut out) = match (solve, u0) {
+            (Some((rhs, out)), Some(u0)) => {
+                // y = S⁻¹ (r₂ − c u0), r₂ = −(row · v) of the new pairs; x = u0 − G⁻¹b y.
+                let r2c: Vec<f64> = (0..k)
+                    .map(|t| {
+                        let cu: f64 = c[t * m..(t + 1) * m].iter().zip(u0).map(|(x, y)| x * y).sum();
+                        -rhs(&new[t].row) - cu
+                    })
+                    .collect();
+                out.clear();
+                out.extend_from_slice(&u0[..m]);
+                out.resize(m + k, 0.0);
+                for t in 0..k {
+                    out[m + t] = (0..k).map(|r| s_inv[(t, r)] * r2c[r]).sum();
+                }
+                for t in 0..k {
+                    let yt = out[m + t];
+                    axpy(&mut out[..m], -yt, &inv_b[t * m..(t + 1) * m]);
+                }
+                (None, None)
+            }
+            (Some((rhs, out)), None) => {
                 w.rhs.clear();
                 w.rhs.extend(self.pairs.iter().chain(new).map(|p| -rhs(&p.row)));
                 out.clear();
                 out.resize(m + k, 0.0);
                 (Some(&w.rhs), Some(out))
             }
-            None => (None, None),
+            (None, _) => (None, None),
         };
         let mut accumulate = |j: usize, col: &[f64]| {
             if let (Some(b), Some(out)) = (rhs_b, out.as_deref_mut()) {
@@ -385,21 +444,28 @@ impl EqSet {
     /// Schur-complement downdate: drop every pair of `node`. The dropped slots are swapped
     /// to the end (rows and columns of the inverse together), then the inverse of the kept
     /// block is `P − Q T⁻¹ R` with the blocks of the old inverse, O(m² k) in place.
+    ///
+    /// If `u` holds a solution `G⁻¹ r` of the old set, it becomes that of the kept set for
+    /// the kept right-hand side, `u_keep − Q T⁻¹ u_drop` (O(mk)), and the result is `true`;
+    /// `false` when the set was rebuilt instead (then `u` is stale).
     pub(super) fn remove_node(
         &mut self,
         ks: &Mat<f64>,
         node: usize,
         refresh_every: usize,
-    ) -> Result<(), Singular> {
+        u: Option<&mut Vec<f64>>,
+    ) -> Result<bool, Singular> {
         let k = self.pairs.iter().filter(|p| p.node == node).count();
         if k == 0 {
-            return Ok(());
+            return Ok(true);
         }
+        self.flush();
         let m = self.pairs.len();
-        if m == k || self.updates >= refresh_every {
+        if m == k || self.refresh_due(refresh_every) {
             self.pairs.retain(|p| p.node != node);
-            return self.rebuild(ks);
+            return self.rebuild(ks).map(|()| false);
         }
+        let mut u = u.filter(|u| u.len() == m);
         // Move the dropped slots to positions m-k..m.
         let mut end = m;
         let mut s = 0;
@@ -409,6 +475,9 @@ impl EqSet {
                 if s != end {
                     self.pairs.swap(s, end);
                     self.inv.swap_rows_and_columns(s, end);
+                    if let Some(u) = u.as_deref_mut() {
+                        u.swap(s, end);
+                    }
                 }
             } else {
                 s += 1;
@@ -427,31 +496,39 @@ impl EqSet {
                 axpy(&mut qt[j * keep..(j + 1) * keep], tt, q);
             }
         }
-        // P −= (Q T⁻¹) R column by column; R = rows keep..m of columns 0..keep, which the
-        // update (rows 0..keep) does not touch.
-        let data = &mut self.inv.data;
-        for j in 0..keep {
-            let col = &mut data[j * ld..j * ld + m];
-            for t in 0..k {
-                let st = -col[keep + t];
-                axpy(&mut col[..keep], st, &qt[t * keep..(t + 1) * keep]);
+        // P −= (Q T⁻¹) R column by column (R = rows keep..m of columns 0..keep, which the
+        // update of rows 0..keep does not touch), deferred to the next pass over the
+        // inverse, which applies it to each column just before reading it.
+        self.pending = k;
+        let tracked = match u {
+            Some(u) => {
+                for t in 0..k {
+                    let (kept, dropped) = u.split_at_mut(keep);
+                    axpy(kept, -dropped[t], &qt[t * keep..(t + 1) * keep]);
+                }
+                u.truncate(keep);
+                true
             }
-        }
+            None => false,
+        };
         self.inv.m = keep;
         self.pairs.truncate(keep);
         self.updates += 1;
-        Ok(())
+        Ok(tracked)
     }
 
     /// `out_t = G⁻¹ b_t` for the right-hand sides `b_t` stored one after the other in `bs`
     /// (each of length m, results likewise in `outs`) and `left_out_t = l_t G⁻¹` for the
     /// rows `l_t` stored likewise in `lefts`, in one pass over `G⁻¹`.
-    pub(super) fn solve_and_left(&self, bs: &[f64], outs: &mut [f64], lefts: &[f64], left_outs: &mut [f64]) {
-        solve_and_left(&self.inv, bs, outs, lefts, left_outs);
+    pub(super) fn solve_and_left(&mut self, bs: &[f64], outs: &mut [f64], lefts: &[f64], left_outs: &mut [f64]) {
+        let k = std::mem::take(&mut self.pending);
+        let pending = (k > 0).then_some((k, &self.work.qt[..]));
+        solve_and_left(&mut self.inv, pending, bs, outs, lefts, left_outs);
     }
 
     /// `out = −G⁻¹ (row_r · v)_r`, with `b` as scratch.
-    pub(super) fn solve_neg_into(&self, rhs: impl Fn(&Row) -> f64, b: &mut Vec<f64>, out: &mut [f64]) {
+    pub(super) fn solve_neg_into(&mut self, rhs: impl Fn(&Row) -> f64, b: &mut Vec<f64>, out: &mut [f64]) {
+        self.flush();
         b.clear();
         b.extend(self.pairs.iter().map(|p| -rhs(&p.row)));
         mat_vec(&self.inv, b, out);
@@ -465,13 +542,32 @@ impl EqSet {
 /// sum over the rows, four columns at a time (four independent chains, each summed from
 /// `Sum`'s starting value, so the bits are those of `iter().sum()`), which hides the
 /// latency of the additions.
-fn solve_and_left(a: &Inverse, bs: &[f64], outs: &mut [f64], lefts: &[f64], left_outs: &mut [f64]) {
+///
+/// `pending = Some((k, qt))`: a deferred downdate ([`EqSet::remove_node`]) is applied to
+/// each column just before the column is read.
+fn solve_and_left(
+    a: &mut Inverse,
+    pending: Option<(usize, &[f64])>,
+    bs: &[f64],
+    outs: &mut [f64],
+    lefts: &[f64],
+    left_outs: &mut [f64],
+) {
     let m = a.m;
     outs.fill(0.0);
     left_outs.fill(0.0);
     if m == 0 {
         return;
     }
+    let ld = a.ld;
+    // Apply the deferred downdate to columns lo..hi, just before they are read.
+    let downdate = |a: &mut Inverse, lo: usize, hi: usize| {
+        if let Some((k, qt)) = pending {
+            for j in lo..hi {
+                downdate_column(&mut a.data[j * ld..j * ld + m + k], m, qt);
+            }
+        }
+    };
     let axpy = |out: &mut [f64], bj: f64, col: &[f64]| {
         if bj != 0.0 {
             axpy(out, bj, col);
@@ -479,6 +575,7 @@ fn solve_and_left(a: &Inverse, bs: &[f64], outs: &mut [f64], lefts: &[f64], left
     };
     let mut j = 0;
     while j + 4 <= m {
+        downdate(a, j, j + 4);
         let cols = [a.col(j), a.col(j + 1), a.col(j + 2), a.col(j + 3)];
         for (b, out) in bs.chunks_exact(m).zip(outs.chunks_exact_mut(m)) {
             for (d, col) in cols.iter().enumerate() {
@@ -491,6 +588,7 @@ fn solve_and_left(a: &Inverse, bs: &[f64], outs: &mut [f64], lefts: &[f64], left
         j += 4;
     }
     for j in j..m {
+        downdate(a, j, j + 1);
         let col = a.col(j);
         for (b, out) in bs.chunks_exact(m).zip(outs.chunks_exact_mut(m)) {
             axpy(out, b[j], col);
@@ -498,6 +596,15 @@ fn solve_and_left(a: &Inverse, bs: &[f64], outs: &mut [f64], lefts: &[f64], left
         for (l, out) in lefts.chunks_exact(m).zip(left_outs.chunks_exact_mut(m)) {
             out[j] = col.iter().zip(l).map(|(x, y)| x * y).sum();
         }
+    }
+}
+
+/// One column of the downdate `P − (Q T⁻¹) R`: `col[..keep] −= Σ_t col[keep + t] · qt_t`
+/// (`col` of length keep + k, `qt` keep×k column-major).
+fn downdate_column(col: &mut [f64], keep: usize, qt: &[f64]) {
+    let (top, r) = col.split_at_mut(keep);
+    for (t, &rt) in r.iter().enumerate() {
+        axpy(top, -rt, &qt[t * keep..(t + 1) * keep]);
     }
 }
 

@@ -62,9 +62,10 @@ pub struct ExactOptions {
     /// [`unique`](self) and count as unverified only if that fails too.
     /// Default 12; valid 0 ..= 16.
     pub enumerate_max: usize,
-    /// Rebuild the equality-set inverse from scratch after this many updates (it is also
-    /// rebuilt whenever the equalities it solves show a residual above 1e-10 of the rate
-    /// scale). Default 400; must be ≥ 1.
+    /// Rebuild the equality-set inverse from scratch after `max(refresh_every, m)` updates,
+    /// m the number of equalities in the set (a rebuild costs O(m³), an update O(m²)); it
+    /// is also rebuilt whenever the equalities it solves show a residual above 1e-10 of the
+    /// rate scale after a fresh solve. Default 400; must be ≥ 1.
     pub refresh_every: usize,
 }
 
@@ -420,6 +421,7 @@ impl Evolver for Exact<'_> {
         // Fresh equality set for the segment's classification.
         let mut crit = self.classify(x, &r, tol);
         self.eq.clear();
+        self.buf.u_current = false;
         let mut pairs = Vec::new();
         for j in 0..n {
             if !crit.contains(&j) {

@@ -23,7 +23,7 @@
 //! the LCP (O(|C|³) per Lemke pivot sequence in practice; the enumeration only after a
 //! ray termination, at most `2^enumerate_max` small solves per block).
 
-use super::eqset::{Pair, Row};
+use super::eqset::{Pair, Row, Singular};
 use super::unique::{Shear, blocks, enumerate_modes};
 use super::{Exact, Tols};
 use crate::dense::{Col, ColExt, Mat, col};
@@ -40,6 +40,10 @@ pub(super) struct Buffers {
     pub(super) lcp: (Mat<f64>, Col<f64>, Shear),
     /// `u` already holds the rates `−G⁻¹ (row · ΔF)` of the current equality set.
     pub(super) u_ready: bool,
+    /// `u` holds the rates `−G⁻¹ (row · ΔF)` of the current equality set, kept through
+    /// its downdates and updates by O(mk) corrections (the rate LCP then needs no solve
+    /// for them); stale after a rebuild or an update without a solve.
+    pub(super) u_current: bool,
     /// The last rate LCP's pass over `G⁻¹`, reused by the bordering update that follows it.
     pub(super) prep: Prepared,
 }
@@ -54,6 +58,8 @@ pub(super) struct Prepared {
     comps: Vec<Comp>,
     ue: Vec<f64>,
     left: Vec<f64>,
+    /// `u0 = −G⁻¹ (row · ΔF)` of the set the pass ran on.
+    u0: Vec<f64>,
     /// The equality set is still the one the pass ran on.
     valid: bool,
 }
@@ -79,6 +85,7 @@ impl Default for Buffers {
             u: Vec::new(),
             lcp: (Mat::zeros(0, 0), Col::zeros(0), Shear::default()),
             u_ready: false,
+            u_current: false,
             prep: Prepared::default(),
         }
     }
@@ -246,11 +253,16 @@ impl Exact<'_> {
             crit.dedup();
             for &j in &crit {
                 in_crit[j] = true;
-                if self.eq.remove_node(ks, j, every).is_err() {
-                    return Err(self.singular(g, vec![j]));
+                let u = self.buf.u_current.then_some(&mut self.buf.u);
+                match self.eq.remove_node(ks, j, every, u) {
+                    Ok(tracked) => self.buf.u_current &= tracked,
+                    Err(Singular) => return Err(self.singular(g, vec![j])),
                 }
             }
             let mut c = self.critical(&crit, x, r, tol);
+            if !c.extra_eq.is_empty() {
+                self.buf.u_current = false;
+            }
             if self.eq.add(ks, &c.extra_eq, every).is_err() {
                 return Err(self.singular(g, crit.clone()));
             }
@@ -264,7 +276,7 @@ impl Exact<'_> {
                 self.buf.prep.valid = false;
             }
             for p in &c.extra_eq {
-                if self.eq.remove_node(ks, p.node, every).is_err() {
+                if self.eq.remove_node(ks, p.node, every, None).is_err() {
                     return Err(self.singular(g, vec![p.node]));
                 }
             }
@@ -326,8 +338,13 @@ impl Exact<'_> {
                             *o = sign * v;
                         }
                     };
-                    self.eq
-                        .add_prepared(ks, &new_pairs, every, &fill, Some((&rhs, &mut u)))
+                    self.eq.add_prepared(
+                        ks,
+                        &new_pairs,
+                        every,
+                        &fill,
+                        Some(((&rhs, &mut u), &prep.u0)),
+                    )
                 }
                 None => self
                     .eq
@@ -339,6 +356,7 @@ impl Exact<'_> {
             }
             self.buf.u = u;
             self.buf.u_ready = true;
+            self.buf.u_current = true;
             let (xdot, rdot) = self.checked_rates(df, rt, g, &crit)?;
             let violators = self.violators(&in_crit, x, r, (&xdot, &rdot), tol, rt);
             if violators.is_empty() {
@@ -397,13 +415,16 @@ impl Exact<'_> {
         let n = self.n();
         let mut xdot = self.rates(df);
         let mut rdot = self.force_rates(df, &xdot);
-        let eq_res = self
-            .eq
-            .pairs
-            .iter()
-            .map(|p| p.row.dot(&rdot).abs())
-            .fold(0.0, f64::max);
-        if eq_res > 1e-10 * rt.scale || eq_res.is_nan() {
+        let residual = |eq: &super::eqset::EqSet, rdot: &Col<f64>| {
+            eq.pairs.iter().map(|p| p.row.dot(rdot).abs()).fold(0.0, f64::max)
+        };
+        let drifted = |res: f64| res > 1e-10 * rt.scale || res.is_nan();
+        if drifted(residual(&self.eq, &rdot)) {
+            // The rates are corrections of earlier ones: solve them afresh first.
+            xdot = self.rates(df);
+            rdot = self.force_rates(df, &xdot);
+        }
+        if drifted(residual(&self.eq, &rdot)) {
             if self.eq.rebuild(&self.sys.stiffness).is_err() {
                 return Err(self.singular(g, crit.to_vec()));
             }
@@ -477,28 +498,36 @@ impl Exact<'_> {
         let m = comps.len();
         let n_eq = self.eq.pairs.len();
         // lk[l·n_eq + p] = row_l · Ks[:, col_p] for the equality pairs p.
-        let couple = |rows: &mut dyn Iterator<Item = Row>| -> Vec<f64> {
-            rows.flat_map(|l| self.eq.pairs.iter().map(move |p| l.dot_col(ks, p.col)))
+        fn couple(pairs: &[Pair], ks: &Mat<f64>, rows: &mut dyn Iterator<Item = Row>) -> Vec<f64> {
+            rows.flat_map(|l| pairs.iter().map(move |p| l.dot_col(ks, p.col)))
                 .collect()
-        };
-        let lk = couple(&mut comps.iter().map(|c| c.row));
+        }
+        let lk = couple(&self.eq.pairs, ks, &mut comps.iter().map(|c| c.row));
         // u0 = −G⁻¹ (row · ΔF), per comp e ue[e·n_eq + p], the equality-set rates per unit
         // of comp e's unknown, and the left products lk_e G⁻¹ that a bordering update by
         // comp e's pair needs ([`Prepared`]), all in one pass over G⁻¹.
+        // u0 is known when the rates of the set have been tracked since its last solve.
+        let known = self.buf.u_current && self.buf.u.len() == n_eq;
         let mut b = std::mem::take(&mut self.buf.b);
         b.clear();
-        b.extend(self.eq.pairs.iter().map(|p| -p.row.dot(df)));
+        if !known {
+            b.extend(self.eq.pairs.iter().map(|p| -p.row.dot(df)));
+        }
         for c in comps {
             b.extend(self.eq.pairs.iter().map(|p| -(c.sign * p.row.dot_col(ks, c.dof))));
         }
-        let mut all = vec![0.0; (m + 1) * n_eq];
+        let mut all = vec![0.0; b.len()];
         let mut prep = std::mem::take(&mut self.buf.prep);
         prep.left.clear();
         prep.left.resize(m * n_eq, 0.0);
         self.eq.solve_and_left(&b, &mut all, &lk, &mut prep.left);
         self.buf.b = b;
-        let ue = all.split_off(n_eq);
-        let u0 = all;
+        let (u0, ue) = if known {
+            (self.buf.u.clone(), all)
+        } else {
+            let ue = all.split_off(n_eq);
+            (all, ue)
+        };
         let ue_of = |e: usize| &ue[e * n_eq..(e + 1) * n_eq];
         let dotv = |a: &[f64], b: &[f64]| a.iter().zip(b.iter()).map(|(x, y)| x * y).sum::<f64>();
         fn row_of(v: &[f64], l: usize, n: usize) -> &[f64] {
@@ -521,7 +550,7 @@ impl Exact<'_> {
         // Shear-rate rows of the comps' nodes, for the apex modes of f > 1 (see [`Shear`]).
         {
             let rows: Vec<Row> = comps.iter().map(|c| Row::single(c.node)).collect();
-            let lq = couple(&mut rows.iter().copied());
+            let lq = couple(&self.eq.pairs, ks, &mut rows.iter().copied());
             fill(
                 &mut shear.m,
                 &mut shear.q,
@@ -581,6 +610,7 @@ impl Exact<'_> {
         prep.comps.clear();
         prep.comps.extend_from_slice(comps);
         prep.ue = ue;
+        prep.u0 = u0;
         prep.valid = true;
         self.buf.prep = prep;
         proof.map(|()| z)
