@@ -1,10 +1,10 @@
 //! Steady-state cycle benchmarks (exact event-driven solver): N = 10 (Section 5's size)
 //! and N = 100 at λ = 5 (cracks open and close every cycle, Section 5.1), and N = 400 at
-//! λ = 5 with the density of the N = 100 case of the docs (`N ā² = 0.25`), where the cost
-//! per event is dominated by the O(m²) equality-set updates.
+//! λ = 5 with the density of the N = 100 case of the docs (`N ā² = 0.25`), and N = 800 at
+//! the same density, where the cost per event is dominated by the O(m²) passes over the
+//! equality-set inverse (m ≈ 1000–1400, 8–16 MB: out of the caches) and the force rates.
 //!
-//! `CRACKDAMP_BENCH_LARGE=1` adds N = 800 and N = 1000 (same density; about a minute per
-//! run each, 10 samples).
+//! `CRACKDAMP_BENCH_LARGE=1` adds N = 1000 (same density; about 20 s per run, 10 samples).
 
 use crackdamp::material::Material;
 use crackdamp::samples::{rejection_set, standard_load};
@@ -41,9 +41,9 @@ fn bench(c: &mut Criterion) {
     g.finish();
     let mut g = c.benchmark_group("steady_cycle_large");
     g.sample_size(10);
-    let mut cases = vec![(400usize, 0.025)];
+    let mut cases = vec![(400usize, 0.025), (800, 0.05 / 8f64.sqrt())];
     if std::env::var_os("CRACKDAMP_BENCH_LARGE").is_some() {
-        cases.extend([(800, 0.05 / 8f64.sqrt()), (1000, 0.05 / 10f64.sqrt())]);
+        cases.push((1000, 0.05 / 10f64.sqrt()));
     }
     for (n, abar) in cases {
         case(&mut g, n, abar, 5.0);

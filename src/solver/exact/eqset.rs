@@ -19,7 +19,7 @@
 //! optionally accumulating the new set's rates in that second pass
 //! ([`EqSet::add_then_solve`]). Every kernel keeps a fixed summation order.
 
-use super::simd::{axpy, dot4};
+use super::simd::{axpy, dot, dot4};
 use crate::dense::{Col, LuWork, Mat};
 
 /// A row combination `c1 e_{i1} + c2 e_{i2}` of the force vector.
@@ -381,7 +381,7 @@ impl EqSet {
                 // y = S⁻¹ (r₂ − c u0), r₂ = −(row · v) of the new pairs; x = u0 − G⁻¹b y.
                 let r2c: Vec<f64> = (0..k)
                     .map(|t| {
-                        let cu: f64 = c[t * m..(t + 1) * m].iter().zip(u0).map(|(x, y)| x * y).sum();
+                        let cu = dot(&c[t * m..(t + 1) * m], u0);
                         -rhs(&new[t].row) - cu
                     })
                     .collect();
@@ -520,7 +520,13 @@ impl EqSet {
     /// `out_t = G⁻¹ b_t` for the right-hand sides `b_t` stored one after the other in `bs`
     /// (each of length m, results likewise in `outs`) and `left_out_t = l_t G⁻¹` for the
     /// rows `l_t` stored likewise in `lefts`, in one pass over `G⁻¹`.
-    pub(super) fn solve_and_left(&mut self, bs: &[f64], outs: &mut [f64], lefts: &[f64], left_outs: &mut [f64]) {
+    pub(super) fn solve_and_left(
+        &mut self,
+        bs: &[f64],
+        outs: &mut [f64],
+        lefts: &[f64],
+        left_outs: &mut [f64],
+    ) {
         let k = std::mem::take(&mut self.pending);
         let pending = (k > 0).then_some((k, &self.work.qt[..]));
         solve_and_left(&mut self.inv, pending, bs, outs, lefts, left_outs);
@@ -538,10 +544,8 @@ impl EqSet {
 /// `out_t = A b_t` for several right-hand sides (`bs` and `outs` hold them one after the
 /// other, each of length m) and `left_out_t[j] = l_t · A[:, j]` for several rows (`lefts`,
 /// `left_outs` likewise), in one pass over the columns of `A`. Each `out_t` receives
-/// exactly the axpys of [`mat_vec`], in the same order; each left product is a sequential
-/// sum over the rows, four columns at a time (four independent chains, each summed from
-/// `Sum`'s starting value, so the bits are those of `iter().sum()`), which hides the
-/// latency of the additions.
+/// exactly the axpys of [`mat_vec`], in the same order; the left products are taken four
+/// columns at a time ([`dot4`]; the remaining columns by [`dot`]).
 ///
 /// `pending = Some((k, qt))`: a deferred downdate ([`EqSet::remove_node`]) is applied to
 /// each column just before the column is read.
@@ -594,7 +598,7 @@ fn solve_and_left(
             axpy(out, b[j], col);
         }
         for (l, out) in lefts.chunks_exact(m).zip(left_outs.chunks_exact_mut(m)) {
-            out[j] = col.iter().zip(l).map(|(x, y)| x * y).sum();
+            out[j] = dot(col, l);
         }
     }
 }

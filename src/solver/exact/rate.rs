@@ -338,13 +338,8 @@ impl Exact<'_> {
                             *o = sign * v;
                         }
                     };
-                    self.eq.add_prepared(
-                        ks,
-                        &new_pairs,
-                        every,
-                        &fill,
-                        Some(((&rhs, &mut u), &prep.u0)),
-                    )
+                    self.eq
+                        .add_prepared(ks, &new_pairs, every, &fill, Some(((&rhs, &mut u), &prep.u0)))
                 }
                 None => self
                     .eq
@@ -529,7 +524,7 @@ impl Exact<'_> {
             (all, ue)
         };
         let ue_of = |e: usize| &ue[e * n_eq..(e + 1) * n_eq];
-        let dotv = |a: &[f64], b: &[f64]| a.iter().zip(b.iter()).map(|(x, y)| x * y).sum::<f64>();
+        let dotv = super::simd::dot;
         fn row_of(v: &[f64], l: usize, n: usize) -> &[f64] {
             &v[l * n..(l + 1) * n]
         }

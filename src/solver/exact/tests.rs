@@ -146,12 +146,12 @@ fn segment_records_per_node() {
     );
 }
 
-/// The AVX2 copies of the kernels give the bits of the plain loops (same rounded products
-/// and sums in the same order), on lengths around the vector widths and on values of
+/// The AVX2 copies of the kernels give the bits of plain scalar loops in the same order
+/// (same rounded products and sums), on lengths around the vector widths and on values of
 /// mixed signs and magnitudes, with zeros, subnormals and huge values among them.
 #[test]
 fn simd_matches_scalar() {
-    use super::simd::{axpy, dot4};
+    use super::simd::{axpy, dot, dot_ref, dot4};
     let mut seed = 0x9e37_79b9_7f4a_7c15u64;
     let mut next = move || {
         seed ^= seed << 13;
@@ -180,9 +180,14 @@ fn simd_matches_scalar() {
             let cols: Vec<Vec<f64>> = (0..4).map(|_| (0..len).map(|_| next()).collect()).collect();
             let got = dot4([&cols[0], &cols[1], &cols[2], &cols[3]], &x);
             for (c, g) in cols.iter().zip(got) {
-                let w: f64 = c.iter().zip(&x).map(|(p, q)| p * q).sum();
-                assert_eq!(g.to_bits(), w.to_bits(), "dot4, length {len}");
+                assert_eq!(g.to_bits(), dot_ref(c, &x, 4).to_bits(), "dot4, length {len}");
             }
+            let d = dot(&cols[0], &x);
+            assert_eq!(
+                d.to_bits(),
+                dot_ref(&cols[0], &x, 8).to_bits(),
+                "dot, length {len}"
+            );
         }
     }
 }
