@@ -327,6 +327,8 @@ impl Exact<'_> {
                 None
             };
             let added = match from_lcp {
+                // Nothing joins the set and `u` holds its rates, tracked through the downdates.
+                _ if new_pairs.is_empty() && self.buf.u_current && u.len() == self.eq.pairs.len() => Ok(()),
                 Some(es) => {
                     let n_eq = self.eq.pairs.len();
                     let fill = |t: usize, inv_b: &mut [f64], c_inv: &mut [f64]| {

@@ -63,34 +63,79 @@ dispatch! {
     }
 }
 
-dispatch! {
-    /// The dot products of four columns with `y`, each in the order of [`dot_ref`] with
-    /// four partial sums per column (four four-lane vectors, independent chains).
-    fn dot4(cols: [&[f64]; 4], y: &[f64]) -> [f64; 4] {
-        let len = y.len().min(cols[0].len()).min(cols[1].len()).min(cols[2].len()).min(cols[3].len());
-        let y = &y[..len];
-        let body = len / 4 * 4;
-        let mut acc = [[0.0f64; 4]; 4];
-        for (c, col) in cols.iter().enumerate() {
-            let col = &col[..len];
-            let a = &mut acc[c];
-            for (xs, ys) in col[..body].chunks_exact(4).zip(y[..body].chunks_exact(4)) {
-                for l in 0..4 {
-                    a[l] += xs[l] * ys[l];
-                }
-            }
+/// The dot products of four columns with `y`, each in the order of [`dot_ref`] with four
+/// partial sums per column (one four-lane vector per column, four independent chains).
+pub(super) fn dot4(cols: [&[f64]; 4], y: &[f64]) -> [f64; 4] {
+    let len = y
+        .len()
+        .min(cols[0].len())
+        .min(cols[1].len())
+        .min(cols[2].len())
+        .min(cols[3].len());
+    let (y, body) = (&y[..len], len / 4 * 4);
+    let cols = cols.map(|c| &c[..len]);
+    #[cfg(target_arch = "x86_64")]
+    let acc = if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2 (checked just above).
+        unsafe { dot4_body_avx2(cols, &y[..body]) }
+    } else {
+        dot4_body(cols, &y[..body])
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let acc = dot4_body(cols, &y[..body]);
+    let mut out = [0.0; 4];
+    for (c, col) in cols.iter().enumerate() {
+        let a = acc[c];
+        let mut s = (a[0] + a[1]) + (a[2] + a[3]);
+        for i in body..len {
+            s += col[i] * y[i];
         }
-        let mut out = [0.0; 4];
-        for (c, col) in cols.iter().enumerate() {
-            let a = acc[c];
-            let mut s = (a[0] + a[1]) + (a[2] + a[3]);
-            for i in body..len {
-                s += col[i] * y[i];
-            }
-            out[c] = s;
-        }
-        out
+        out[c] = s;
     }
+    out
+}
+
+/// The lane sums of [`dot4`] over `y` (a multiple of 4 long), plain code.
+fn dot4_body(cols: [&[f64]; 4], y: &[f64]) -> [[f64; 4]; 4] {
+    let mut acc = [[0.0f64; 4]; 4];
+    for (i, ys) in y.chunks_exact(4).enumerate() {
+        for (c, col) in cols.iter().enumerate() {
+            for l in 0..4 {
+                acc[c][l] += col[4 * i + l] * ys[l];
+            }
+        }
+    }
+    acc
+}
+
+/// [`dot4_body`] with AVX2 vectors: per column one vector of the four lane sums, each step a
+/// rounded multiply then a rounded add per lane (no FMA), so the bits are those of
+/// [`dot4_body`].
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn dot4_body_avx2(cols: [&[f64]; 4], y: &[f64]) -> [[f64; 4]; 4] {
+    use std::arch::x86_64::*;
+    let n = y.len();
+    assert!(cols.iter().all(|c| c.len() >= n) && n % 4 == 0);
+    let mut acc = [_mm256_setzero_pd(); 4];
+    let mut i = 0;
+    while i < n {
+        // SAFETY: i + 4 ≤ n ≤ the length of `y` and of every column (asserted above).
+        unsafe {
+            let yv = _mm256_loadu_pd(y.as_ptr().add(i));
+            for c in 0..4 {
+                let xv = _mm256_loadu_pd(cols[c].as_ptr().add(i));
+                acc[c] = _mm256_add_pd(acc[c], _mm256_mul_pd(xv, yv));
+            }
+        }
+        i += 4;
+    }
+    let mut out = [[0.0f64; 4]; 4];
+    for c in 0..4 {
+        // SAFETY: `out[c]` has room for the four lanes.
+        unsafe { _mm256_storeu_pd(out[c].as_mut_ptr(), acc[c]) };
+    }
+    out
 }
 
 /// The summation order of [`dot`] and [`dot4`], written out as plain scalar code: partial
