@@ -14,10 +14,14 @@
 //! whenever the caller sees a residual of the equalities above its tolerance.
 //!
 //! `G⁻¹` is stored in one column-major buffer whose column stride exceeds m, so both
-//! updates work in place without copying; the bordering update reads `G⁻¹` once for
-//! `G⁻¹b` and `cG⁻¹` and once more (read-write) for the rank-k correction and the border,
-//! optionally accumulating the new set's rates in that second pass
-//! ([`EqSet::add_then_solve`]). Every kernel keeps a fixed summation order.
+//! updates work in place without copying. An event of the solver costs two passes over
+//! it: the downdate of the nodes leaving the set is deferred and applied column by column
+//! inside the rate problem's read pass ([`EqSet::solve_and_left`], which also forms the
+//! products `G⁻¹b` and `cG⁻¹` that the following bordering needs), and the bordering
+//! update is one read-write pass ([`EqSet::add_prepared`]; [`EqSet::add_then_solve`] forms
+//! `G⁻¹b` and `cG⁻¹` in a pass of its own when they are not known). The rates of the set
+//! are carried through both by O(mk) corrections instead of solves. Every kernel keeps a
+//! fixed summation order (`simd`).
 
 use super::simd::{axpy, dot, dot4};
 use crate::dense::{Col, LuWork, Mat};
@@ -179,6 +183,9 @@ fn zeroed(v: &mut Vec<f64>, len: usize) -> &mut [f64] {
 /// `−G⁻¹ (row_r · v)_r`.
 pub(super) type Solve<'s> = (&'s dyn Fn(&Row) -> f64, &'s mut Vec<f64>);
 
+/// Writes column `t` of `G⁻¹b` and row `t` of `cG⁻¹` for [`EqSet::add_prepared`].
+pub(super) type Prepare<'p> = &'p dyn Fn(usize, &mut [f64], &mut [f64]);
+
 /// The equality system is numerically singular.
 pub(super) struct Singular;
 
@@ -305,7 +312,7 @@ impl EqSet {
         ks: &Mat<f64>,
         new: &[Pair],
         refresh_every: usize,
-        prepared: &dyn Fn(usize, &mut [f64], &mut [f64]),
+        prepared: Prepare<'_>,
         solve: Option<(Solve<'_>, &[f64])>,
     ) -> Result<(), Singular> {
         let (m, k) = (self.pairs.len(), new.len());

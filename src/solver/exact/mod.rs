@@ -31,8 +31,11 @@
 //! divided by `max(1, f)`; Lemke works on a power-of-two scaled copy of its LCP. So any
 //! consistent units give the same states, events and statuses as `μ = p0 = 1`.
 //!
-//! Cost: O(|U|²) per event for the rates and the inverse update, O(|C| |U|²) for the
-//! condensed rate LCP of |C| critical nodes, plus, only for a rate problem that neither
+//! Cost per event: one read pass over the equality-set inverse for the condensed rate LCP
+//! of |C| critical nodes (O(|C| |U|²), the downdate of the nodes leaving the set fused in),
+//! one read-write pass for the nodes joining it (O(k |U|²)), the force rates (O(N |U|)),
+//! and an O(|U|³) rebuild every `max(refresh_every, |U|)` updates and at each segment
+//! start (`eqset`), plus, only for a rate problem that neither
 //! the symmetric-part test nor mode enumeration settles, one O((2N)³) Cholesky for the
 //! small-friction uniqueness test (`unique`).
 

@@ -116,7 +116,7 @@ fn dot4_body(cols: [&[f64]; 4], y: &[f64]) -> [[f64; 4]; 4] {
 fn dot4_body_avx2(cols: [&[f64]; 4], y: &[f64]) -> [[f64; 4]; 4] {
     use std::arch::x86_64::*;
     let n = y.len();
-    assert!(cols.iter().all(|c| c.len() >= n) && n % 4 == 0);
+    assert!(cols.iter().all(|c| c.len() >= n) && n.is_multiple_of(4));
     let mut acc = [_mm256_setzero_pd(); 4];
     let mut i = 0;
     while i < n {
