@@ -69,8 +69,10 @@ impl Material {
 }
 
 impl Material {
-    /// Normalised dissipation `W* = W mu / ((kappa + 1) p0² ā²)` (Section 5).
+    /// Normalised dissipation `W* = W mu / ((kappa + 1) p0² ā²)` (Section 5), as `W` times
+    /// the factor `w_star(1, p0, ā)`, so that a caller scaling by that factor gets the same
+    /// bits.
     pub fn w_star(&self, w: f64, p0: f64, abar: f64) -> f64 {
-        w * self.mu / ((self.kappa() + 1.0) * p0 * p0 * abar * abar)
+        w * (self.mu / ((self.kappa() + 1.0) * p0 * p0 * abar * abar))
     }
 }
