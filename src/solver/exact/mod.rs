@@ -31,13 +31,17 @@
 //! divided by `max(1, f)`; Lemke works on a power-of-two scaled copy of its LCP. So any
 //! consistent units give the same states, events and statuses as `μ = p0 = 1`.
 //!
-//! Cost: O(|U|²) per event for the rates and the inverse update, O(|C| |U|²) for the
-//! condensed rate LCP of |C| critical nodes, plus, only for a rate problem that neither
+//! Cost per event: one read pass over the equality-set inverse for the condensed rate LCP
+//! of |C| critical nodes (O(|C| |U|²), the downdate of the nodes leaving the set fused in),
+//! one read-write pass for the nodes joining it (O(k |U|²)), the force rates (O(N |U|)),
+//! and an O(|U|³) rebuild every `max(refresh_every, |U|)` updates and at each segment
+//! start (`eqset`), plus, only for a rate problem that neither
 //! the symmetric-part test nor mode enumeration settles, one O((2N)³) Cholesky for the
 //! small-friction uniqueness test (`unique`).
 
 mod eqset;
 mod rate;
+mod simd;
 mod unique;
 
 use super::{Evolver, NodeState, SegmentFailure, SegmentReport, TraceRow, TraceSink};
@@ -61,9 +65,10 @@ pub struct ExactOptions {
     /// [`unique`](self) and count as unverified only if that fails too.
     /// Default 12; valid 0 ..= 16.
     pub enumerate_max: usize,
-    /// Rebuild the equality-set inverse from scratch after this many updates (it is also
-    /// rebuilt whenever the equalities it solves show a residual above 1e-10 of the rate
-    /// scale). Default 400; must be ≥ 1.
+    /// Rebuild the equality-set inverse from scratch after `max(refresh_every, m)` updates,
+    /// m the number of equalities in the set (a rebuild costs O(m³), an update O(m²)); it
+    /// is also rebuilt whenever the equalities it solves show a residual above 1e-10 of the
+    /// rate scale after a fresh solve. Default 400; must be ≥ 1.
     pub refresh_every: usize,
 }
 
@@ -419,6 +424,7 @@ impl Evolver for Exact<'_> {
         // Fresh equality set for the segment's classification.
         let mut crit = self.classify(x, &r, tol);
         self.eq.clear();
+        self.buf.u_current = false;
         let mut pairs = Vec::new();
         for j in 0..n {
             if !crit.contains(&j) {

@@ -23,7 +23,7 @@
 //! the LCP (O(|C|³) per Lemke pivot sequence in practice; the enumeration only after a
 //! ray termination, at most `2^enumerate_max` small solves per block).
 
-use super::eqset::{Pair, Row};
+use super::eqset::{Pair, Row, Singular};
 use super::unique::{Shear, blocks, enumerate_modes};
 use super::{Exact, Tols};
 use crate::dense::{Col, ColExt, Mat, col};
@@ -40,6 +40,42 @@ pub(super) struct Buffers {
     pub(super) lcp: (Mat<f64>, Col<f64>, Shear),
     /// `u` already holds the rates `−G⁻¹ (row · ΔF)` of the current equality set.
     pub(super) u_ready: bool,
+    /// `u` holds the rates `−G⁻¹ (row · ΔF)` of the current equality set, kept through
+    /// its downdates and updates by O(mk) corrections (the rate LCP then needs no solve
+    /// for them); stale after a rebuild or an update without a solve.
+    pub(super) u_current: bool,
+    /// The last rate LCP's pass over `G⁻¹`, reused by the bordering update that follows it.
+    pub(super) prep: Prepared,
+}
+
+/// What the rate LCP's pass over `G⁻¹` computed for its comps `e`: `ue_e = G⁻¹ b_e`
+/// (`b_e = −sign_e (row_p · Ks[:, dof_e])_p`) and `left_e = (row_e · Ks[:, col_p])_p G⁻¹`.
+/// A new pair whose column is a comp's dof and whose row is `sign_e row_e` (bit for bit)
+/// has `G⁻¹b = −sign_e ue_e` and `cG⁻¹ = sign_e left_e`, so its bordering update needs no
+/// pass of its own ([`super::eqset::EqSet::add_prepared`]).
+#[derive(Default)]
+pub(super) struct Prepared {
+    comps: Vec<Comp>,
+    ue: Vec<f64>,
+    left: Vec<f64>,
+    /// `u0 = −G⁻¹ (row · ΔF)` of the set the pass ran on.
+    u0: Vec<f64>,
+    /// The equality set is still the one the pass ran on.
+    valid: bool,
+}
+
+impl Prepared {
+    /// The comp whose dof and signed row are those of pair `p`, if any.
+    fn comp_of(&self, p: &Pair) -> Option<usize> {
+        self.comps.iter().position(|c| {
+            c.node == p.node
+                && c.dof == p.col
+                && c.row.i1 == p.row.i1
+                && c.row.i2 == p.row.i2
+                && (c.sign * c.row.c1).to_bits() == p.row.c1.to_bits()
+                && (c.sign * c.row.c2).to_bits() == p.row.c2.to_bits()
+        })
+    }
 }
 
 impl Default for Buffers {
@@ -49,6 +85,8 @@ impl Default for Buffers {
             u: Vec::new(),
             lcp: (Mat::zeros(0, 0), Col::zeros(0), Shear::default()),
             u_ready: false,
+            u_current: false,
+            prep: Prepared::default(),
         }
     }
 }
@@ -215,11 +253,16 @@ impl Exact<'_> {
             crit.dedup();
             for &j in &crit {
                 in_crit[j] = true;
-                if self.eq.remove_node(ks, j, every).is_err() {
-                    return Err(self.singular(g, vec![j]));
+                let u = self.buf.u_current.then_some(&mut self.buf.u);
+                match self.eq.remove_node(ks, j, every, u) {
+                    Ok(tracked) => self.buf.u_current &= tracked,
+                    Err(Singular) => return Err(self.singular(g, vec![j])),
                 }
             }
             let mut c = self.critical(&crit, x, r, tol);
+            if !c.extra_eq.is_empty() {
+                self.buf.u_current = false;
+            }
             if self.eq.add(ks, &c.extra_eq, every).is_err() {
                 return Err(self.singular(g, crit.clone()));
             }
@@ -229,8 +272,11 @@ impl Exact<'_> {
                 self.solve_rate_lcp(&c.comps, df, g)
             };
             // Remove the temporary frictionless shear pairs, then install the new states.
+            if !c.extra_eq.is_empty() || c.comps.is_empty() {
+                self.buf.prep.valid = false;
+            }
             for p in &c.extra_eq {
-                if self.eq.remove_node(ks, p.node, every).is_err() {
+                if self.eq.remove_node(ks, p.node, every, None).is_err() {
                     return Err(self.singular(g, vec![p.node]));
                 }
             }
@@ -274,15 +320,40 @@ impl Exact<'_> {
             // The rates of the new set are solved in the bordering update's own pass.
             let mut u = std::mem::take(&mut self.buf.u);
             let rhs = |r: &Row| r.dot(df);
-            if self
-                .eq
-                .add_then_solve(ks, &new_pairs, every, Some((&rhs, &mut u)))
-                .is_err()
-            {
+            let prep = std::mem::take(&mut self.buf.prep);
+            let from_lcp: Option<Vec<usize>> = if prep.valid {
+                new_pairs.iter().map(|p| prep.comp_of(p)).collect()
+            } else {
+                None
+            };
+            let added = match from_lcp {
+                // Nothing joins the set and `u` holds its rates, tracked through the downdates.
+                _ if new_pairs.is_empty() && self.buf.u_current && u.len() == self.eq.pairs.len() => Ok(()),
+                Some(es) => {
+                    let n_eq = self.eq.pairs.len();
+                    let fill = |t: usize, inv_b: &mut [f64], c_inv: &mut [f64]| {
+                        let (e, sign) = (es[t], prep.comps[es[t]].sign);
+                        for (o, v) in inv_b.iter_mut().zip(&prep.ue[e * n_eq..(e + 1) * n_eq]) {
+                            *o = -(sign * v);
+                        }
+                        for (o, v) in c_inv.iter_mut().zip(&prep.left[e * n_eq..(e + 1) * n_eq]) {
+                            *o = sign * v;
+                        }
+                    };
+                    self.eq
+                        .add_prepared(ks, &new_pairs, every, &fill, Some(((&rhs, &mut u), &prep.u0)))
+                }
+                None => self
+                    .eq
+                    .add_then_solve(ks, &new_pairs, every, Some((&rhs, &mut u))),
+            };
+            self.buf.prep = Prepared { valid: false, ..prep };
+            if added.is_err() {
                 return Err(self.singular(g, crit.clone()));
             }
             self.buf.u = u;
             self.buf.u_ready = true;
+            self.buf.u_current = true;
             let (xdot, rdot) = self.checked_rates(df, rt, g, &crit)?;
             let violators = self.violators(&in_crit, x, r, (&xdot, &rdot), tol, rt);
             if violators.is_empty() {
@@ -322,9 +393,7 @@ impl Exact<'_> {
         let rs = r.as_mut_slice();
         for (c, &xd) in xdot.iter().enumerate() {
             if xd != 0.0 {
-                for (ri, k) in rs.iter_mut().zip(self.sys.stiffness.col_as_slice(c)) {
-                    *ri += xd * k;
-                }
+                super::simd::axpy(rs, xd, self.sys.stiffness.col_as_slice(c));
             }
         }
         r
@@ -343,13 +412,16 @@ impl Exact<'_> {
         let n = self.n();
         let mut xdot = self.rates(df);
         let mut rdot = self.force_rates(df, &xdot);
-        let eq_res = self
-            .eq
-            .pairs
-            .iter()
-            .map(|p| p.row.dot(&rdot).abs())
-            .fold(0.0, f64::max);
-        if eq_res > 1e-10 * rt.scale || eq_res.is_nan() {
+        let residual = |eq: &super::eqset::EqSet, rdot: &Col<f64>| {
+            eq.pairs.iter().map(|p| p.row.dot(rdot).abs()).fold(0.0, f64::max)
+        };
+        let drifted = |res: f64| res > 1e-10 * rt.scale || res.is_nan();
+        if drifted(residual(&self.eq, &rdot)) {
+            // The rates are corrections of earlier ones: solve them afresh first.
+            xdot = self.rates(df);
+            rdot = self.force_rates(df, &xdot);
+        }
+        if drifted(residual(&self.eq, &rdot)) {
             if self.eq.rebuild(&self.sys.stiffness).is_err() {
                 return Err(self.singular(g, crit.to_vec()));
             }
@@ -422,27 +494,39 @@ impl Exact<'_> {
         let ks = &self.sys.stiffness;
         let m = comps.len();
         let n_eq = self.eq.pairs.len();
-        // u0 = −G⁻¹ (row · ΔF) and, per comp e, ue[e·n_eq + p]: the equality-set rates per
-        // unit of comp e's unknown, all in one pass over G⁻¹.
+        // lk[l·n_eq + p] = row_l · Ks[:, col_p] for the equality pairs p.
+        fn couple(pairs: &[Pair], ks: &Mat<f64>, rows: &mut dyn Iterator<Item = Row>) -> Vec<f64> {
+            rows.flat_map(|l| pairs.iter().map(move |p| l.dot_col(ks, p.col)))
+                .collect()
+        }
+        let lk = couple(&self.eq.pairs, ks, &mut comps.iter().map(|c| c.row));
+        // u0 = −G⁻¹ (row · ΔF), per comp e ue[e·n_eq + p], the equality-set rates per unit
+        // of comp e's unknown, and the left products lk_e G⁻¹ that a bordering update by
+        // comp e's pair needs ([`Prepared`]), all in one pass over G⁻¹.
+        // u0 is known when the rates of the set have been tracked since its last solve.
+        let known = self.buf.u_current && self.buf.u.len() == n_eq;
         let mut b = std::mem::take(&mut self.buf.b);
         b.clear();
-        b.extend(self.eq.pairs.iter().map(|p| -p.row.dot(df)));
+        if !known {
+            b.extend(self.eq.pairs.iter().map(|p| -p.row.dot(df)));
+        }
         for c in comps {
             b.extend(self.eq.pairs.iter().map(|p| -(c.sign * p.row.dot_col(ks, c.dof))));
         }
-        let mut all = vec![0.0; (m + 1) * n_eq];
-        self.eq.solve_many(&b, &mut all);
+        let mut all = vec![0.0; b.len()];
+        let mut prep = std::mem::take(&mut self.buf.prep);
+        prep.left.clear();
+        prep.left.resize(m * n_eq, 0.0);
+        self.eq.solve_and_left(&b, &mut all, &lk, &mut prep.left);
         self.buf.b = b;
-        let ue = all.split_off(n_eq);
-        let u0 = all;
-        let ue_of = |e: usize| &ue[e * n_eq..(e + 1) * n_eq];
-        // lk[l·n_eq + p] = row_l · Ks[:, col_p] for the equality pairs p.
-        let couple = |rows: &mut dyn Iterator<Item = Row>| -> Vec<f64> {
-            rows.flat_map(|l| self.eq.pairs.iter().map(move |p| l.dot_col(ks, p.col)))
-                .collect()
+        let (u0, ue) = if known {
+            (self.buf.u.clone(), all)
+        } else {
+            let ue = all.split_off(n_eq);
+            (all, ue)
         };
-        let lk = couple(&mut comps.iter().map(|c| c.row));
-        let dotv = |a: &[f64], b: &[f64]| a.iter().zip(b.iter()).map(|(x, y)| x * y).sum::<f64>();
+        let ue_of = |e: usize| &ue[e * n_eq..(e + 1) * n_eq];
+        let dotv = super::simd::dot;
         fn row_of(v: &[f64], l: usize, n: usize) -> &[f64] {
             &v[l * n..(l + 1) * n]
         }
@@ -463,7 +547,7 @@ impl Exact<'_> {
         // Shear-rate rows of the comps' nodes, for the apex modes of f > 1 (see [`Shear`]).
         {
             let rows: Vec<Row> = comps.iter().map(|c| Row::single(c.node)).collect();
-            let lq = couple(&mut rows.iter().copied());
+            let lq = couple(&self.eq.pairs, ks, &mut rows.iter().copied());
             fill(
                 &mut shear.m,
                 &mut shear.q,
@@ -520,6 +604,12 @@ impl Exact<'_> {
         let rate_tol = 1e-7 * (df.amax() / self.k).max(f64::MIN_POSITIVE);
         let proof = self.prove_unique(&mm, &q, &shear, comps, &z, &net, rate_tol, g);
         self.buf.lcp = (mm, q, shear);
+        prep.comps.clear();
+        prep.comps.extend_from_slice(comps);
+        prep.ue = ue;
+        prep.u0 = u0;
+        prep.valid = true;
+        self.buf.prep = prep;
         proof.map(|()| z)
     }
 
