@@ -73,6 +73,7 @@ use crate::error::InputError;
 use crate::geometry::CrackSet;
 use crate::influence::{FAR_FIELD_C, pair, pair_far_field};
 use crate::material::Material;
+use crate::numerics::advise_huge_pages;
 use crate::spatial::Grid;
 use rayon::prelude::*;
 
@@ -205,6 +206,10 @@ impl SparseStiffness {
         let mut col = Vec::with_capacity(total);
         let mut exact = Vec::with_capacity(total);
         let mut model = Vec::with_capacity(total);
+        // The Gauss–Seidel sweeps read these at random: huge pages keep the TLB's reach.
+        advise_huge_pages(&mut col);
+        advise_huge_pages(&mut exact);
+        advise_huge_pages(&mut model);
         for row in rows {
             for (i, e, m) in row {
                 col.push(i);
