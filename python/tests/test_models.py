@@ -218,3 +218,19 @@ def test_model_option_errors(worked_csv, cli):
 def test_mode_tol_default_is_the_library_default():
     for name in ("cycle", "elastic", "shakedown", "stiffness", "uncoupled"):
         assert inspect.signature(getattr(cd, name)).parameters["mode_tol"].default == cd.DEFAULT_MODE_TOL
+
+
+def test_galerkin_large_n_equals_cli(cli_json, tmp_path):
+    # Six cracks with 84 modes each: 504 friction nodes > 500, so `auto` runs the large-N
+    # method on the node operator in both (one library call, GalerkinLargeCase::run).
+    csv = tmp_path / "six.csv"
+    csv.write_text(
+        "x,y,a,phi\n0,0,0.1,0.3\n0.25,0.05,0.08,1.2\n0.1,0.3,0.12,2.0\n"
+        "-0.3,0.1,0.09,0.7\n0.4,-0.3,0.1,2.6\n-0.1,-0.3,0.11,1.6\n"
+    )
+    j = cli_json("cycle", csv, *CLI_LOAD, "--lambda", 5, "--model", "galerkin", "--modes", 84)
+    r = cd.cycle(csv, lambda_=5, model="galerkin", modes=84, **LOAD)
+    assert j["method"].startswith("large-n") and r.method == j["method"]
+    assert_same(cycle_dict(r), j)
+    with pytest.raises(ValueError, match="eps"):
+        cd.cycle(csv, lambda_=5, model="galerkin", modes=84, eps=0.1, **LOAD)

@@ -7,19 +7,15 @@ use super::{
 };
 use super::{CouplingArg, ModelArgs};
 use crackdamp::error::InputError;
-use crackdamp::galerkin::sparse::GalerkinSparseOptions;
 use crackdamp::galerkin::{CrackLevelCycle, CrackModel, GalerkinOptions, GalerkinSystem, choose_layout};
 use crackdamp::geometry::CrackSet;
 use crackdamp::large_n::{
-    GALERKIN_NEAR_FACTOR, LargeOptions, LargeSettings, NodeOperator, NodeRun, galerkin_dense_operator,
-    galerkin_label, galerkin_sparse_system, run_galerkin_large, run_large_case,
+    GalerkinLargeCase, GalerkinLargeError, LargeOptions, LargeSettings, run_large_case,
 };
 use crackdamp::loading::{LoadCase, Stress};
 use crackdamp::material::Material;
 use crackdamp::models::ModelComparison;
-use crackdamp::solver::auto::{
-    CycleInput, CycleMethod, NodeOperatorKind, available_bytes, choose_node_operator, resolve_cycle_method,
-};
+use crackdamp::solver::auto::{CycleInput, CycleMethod, available_bytes, resolve_cycle_method};
 use crackdamp::solver::cycle::{
     CycleOptions, CycleResult, LoadProgram, Method, PROTOCOL, Scales, StressPath, run_cycles,
 };
@@ -480,9 +476,8 @@ fn run_large_n(a: &Args, set: CrackSet, reason: Option<String>) -> CmdResult {
     report(a, &res.cycle, &out, &label)
 }
 
-/// The higher-order model by the large-N method ([`crackdamp::large_n::run_galerkin_large`])
-/// on the dense node operator, or on the sparse one above the node count of
-/// [`choose_node_operator`].
+/// The higher-order model by the large-N method ([`GalerkinLargeCase::run`]: the node
+/// operator is the library's choice).
 fn run_large_galerkin(
     a: &Args,
     set: CrackSet,
@@ -501,100 +496,54 @@ fn run_large_galerkin(
         ss_tol: a.tol,
     })
     .map_err(flag_error)?;
-    let mat = a.material.material()?;
-    let nodes = choose_layout(&set, &mat, galerkin.modes, a.coupling.into())
-        .map_err(flag_error)?
-        .total();
-    let choice = choose_node_operator(nodes, available_bytes().unwrap_or(u64::MAX));
-    let reason = Some(match reason {
-        Some(r) => format!("{r}; {}", choice.reason),
-        None => choice.reason,
-    });
-    if choice.operator == NodeOperatorKind::Dense {
-        let prob = build_dense(a, Some(set.clone()), Some(galerkin))?;
-        let gs = prob.galerkin.as_ref().expect("a higher-order problem");
-        let op = galerkin_dense_operator(gs, &set, GALERKIN_NEAR_FACTOR).map_err(flag_error)?;
-        let label = galerkin_label(&opts, GALERKIN_NEAR_FACTOR);
-        let run = LargeGalerkin {
-            gs,
-            program: &prob.program,
-            opts: &opts,
-            modes: galerkin.modes,
-            w_star_factor: prob.w_star_factor,
-        };
-        return run.finish(a, &op, &label, reason);
-    }
     let ci = crack_input(a, set)?;
-    let (gs, op) = galerkin_sparse_system(
-        &ci.set,
-        &ci.mat,
-        &ci.case,
-        &galerkin,
-        &GalerkinSparseOptions::default(),
-    )
-    .map_err(flag_error)?;
-    let program = match &ci.path {
-        Some(path) => gs.stress_path(&ci.set, path, a.lambda).map_err(flag_error)?,
-        None => LoadProgram::proportional(&gs.system, a.lambda),
-    };
-    let label = format!(
-        "large-n ({} steps per cycle segment) on the sparse node operator (eps = {})",
-        opts.steps,
-        op.eps()
-    );
-    let run = LargeGalerkin {
-        gs: &gs,
-        program: &program,
+    let case = GalerkinLargeCase {
+        set: &ci.set,
+        mat: &ci.mat,
+        case: &ci.case,
+        path: ci.path.as_ref(),
+        lambda: a.lambda,
+        galerkin: &galerkin,
         opts: &opts,
-        modes: galerkin.modes,
-        w_star_factor: Some(ci.mat.w_star(1.0, ci.case.p0, ci.set.mean_a())),
     };
-    run.finish(a, &op, &label, reason)
-}
-
-/// A large-N run of the higher-order model, built.
-struct LargeGalerkin<'a> {
-    gs: &'a GalerkinSystem,
-    program: &'a LoadProgram,
-    opts: &'a LargeOptions,
-    modes: crackdamp::galerkin::ModeChoice,
-    w_star_factor: Option<f64>,
-}
-
-impl LargeGalerkin<'_> {
-    /// Check the scales, read the initial slips, run on `op` and report.
-    fn finish<O: NodeOperator>(&self, a: &Args, op: &O, label: &str, reason: Option<String>) -> CmdResult {
-        let gs = self.gs;
-        let node_run = NodeRun {
-            op,
-            friction: &gs.system.friction,
-            groups: None,
-        };
-        check_scales(&node_run, self.program)?;
-        let v0 = match a.init.as_str() {
-            "zero" => None,
-            file => Some(read_initial_slips(Path::new(file), gs.n_nodes())?),
-        };
-        let run =
-            run_galerkin_large(gs, op, self.program, v0.as_deref(), self.opts, self.modes).map_err(|f| {
-                CliError {
-                    code: EXIT_SOLVER,
-                    message: format!("the replay of the steady cycle for partial slip failed: {f:?}"),
-                }
-            })?;
-        let mut out = result_json(&run.large.cycle, gs.n_nodes(), self.w_star_factor, label);
-        out["method_reason"] = serde_json::json!(reason);
-        out["large_n"] = serde_json::to_value(run.large.options).expect("serialisable");
-        if !run.crack_level.modes_capped.is_empty() {
-            eprintln!(
-                "note: cracks {:?} reached {} modes, the cap of --modes auto: their truncation error may exceed --mode-tol",
-                run.crack_level.modes_capped,
-                crackdamp::galerkin::MAX_MODES
-            );
-        }
-        run.crack_level.write_into(&mut out);
-        report(a, &run.large.cycle, &out, label)
+    let v0 = match a.init.as_str() {
+        "zero" => None,
+        file => Some(read_initial_slips(
+            Path::new(file),
+            case.nodes().map_err(flag_error)?,
+        )?),
+    };
+    let done = case
+        .run(v0.as_deref(), available_bytes().unwrap_or(u64::MAX))
+        .map_err(|e| match e {
+            GalerkinLargeError::Input(e) => flag_error(e),
+            GalerkinLargeError::Replay(f) => CliError {
+                code: EXIT_SOLVER,
+                message: format!("the replay of the steady cycle for partial slip failed: {f:?}"),
+            },
+        })?;
+    let reason = Some(match reason {
+        Some(r) => format!("{r}; {}", done.operator_reason),
+        None => done.operator_reason.clone(),
+    });
+    let run = &done.run;
+    let mut out = result_json(
+        &run.large.cycle,
+        done.nodes,
+        Some(done.w_star_factor),
+        &done.label,
+    );
+    out["method_reason"] = serde_json::json!(reason);
+    out["large_n"] = serde_json::to_value(run.large.options).expect("serialisable");
+    if !run.crack_level.modes_capped.is_empty() {
+        eprintln!(
+            "note: cracks {:?} reached {} modes, the cap of --modes auto: their truncation error may exceed --mode-tol",
+            run.crack_level.modes_capped,
+            crackdamp::galerkin::MAX_MODES
+        );
     }
+    run.crack_level.write_into(&mut out);
+    report(a, &run.large.cycle, &out, &done.label)
 }
 
 /// Print the result and choose the exit status: 2 for input the driver refused, 3 for a

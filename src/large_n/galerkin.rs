@@ -15,13 +15,19 @@
 //! as partial slip when some node of the crack slips over it by more than the
 //! Gauss–Seidel tolerance while another stays closed and stuck.
 
+use super::galerkin_sparse_system;
 use super::{DenseNodeOperator, LargeOptions, LargeResult, NodeGroups, NodeOperator, NodeRun};
 use crate::error::InputError;
 use crate::galerkin::{CrackLevelCycle, GalerkinSystem, ModeChoice, SegmentTrace, partial_fractions};
+use crate::galerkin::{GalerkinOptions, GalerkinSparseOptions, choose_layout};
 use crate::geometry::CrackSet;
-use crate::solver::cycle::LoadProgram;
+use crate::loading::LoadCase;
+use crate::material::Material;
+use crate::solver::auto::{NodeOperatorKind, choose_node_operator};
+use crate::solver::cycle::{LoadProgram, Scales, StressPath};
 use crate::solver::exact::ExactOptions;
 use crate::solver::{Evolver, Leg, SegmentFailure, TraceRow};
+use crate::system::Coupling;
 
 /// A large-N run on a higher-order node system: the method's result (node level) and
 /// the crack-level report.
@@ -151,4 +157,135 @@ fn nonzero(frac: &[f64]) -> Vec<crate::galerkin::CrackFraction> {
             fraction: f.min(1.0),
         })
         .collect()
+}
+
+/// A higher-order problem for the large-N method as a user states it: the crack set,
+/// material, load case (with an optional closed stress path, whose centre is the case's
+/// mean load), λ, the model's options and the large-N settings.
+#[derive(Debug, Clone, Copy)]
+pub struct GalerkinLargeCase<'a> {
+    /// The cracks.
+    pub set: &'a CrackSet,
+    /// The material.
+    pub mat: &'a Material,
+    /// Friction, mean load and amplitude (`p0 (S0 + λ S1 g)`).
+    pub case: &'a LoadCase,
+    /// A closed stress path instead of proportional loading, if any.
+    pub path: Option<&'a StressPath>,
+    /// The load factor λ.
+    pub lambda: f64,
+    /// Modes, mode tolerance and projection of the higher-order model.
+    pub galerkin: &'a GalerkinOptions,
+    /// The large-N method's settings.
+    pub opts: &'a LargeOptions,
+}
+
+/// A finished [`GalerkinLargeCase::run`]: the run, the operator it ran on and why.
+#[derive(Debug, Clone)]
+pub struct GalerkinLargeRun {
+    /// The node-level result and the crack-level report.
+    pub run: GalerkinLarge,
+    /// The friction nodes `T = Σ M_j`.
+    pub nodes: usize,
+    /// The method and operator, for the output (`large-n (… steps …) on the … node operator`).
+    pub label: String,
+    /// Why this node operator ([`choose_node_operator`]).
+    pub operator_reason: String,
+    /// `W* / W` of this problem ([`Material::w_star`] with W = 1).
+    pub w_star_factor: f64,
+}
+
+/// Why a [`GalerkinLargeCase::run`] returned no result.
+#[derive(Debug)]
+pub enum GalerkinLargeError {
+    /// The input (a field, the scales of the problem) was refused.
+    Input(InputError),
+    /// The replay of the steady cycle for the partial-slip report failed.
+    Replay(SegmentFailure),
+}
+
+impl From<InputError> for GalerkinLargeError {
+    fn from(e: InputError) -> Self {
+        GalerkinLargeError::Input(e)
+    }
+}
+
+impl GalerkinLargeCase<'_> {
+    /// The number of friction nodes the mode layout gives (`T = Σ M_j`): the length of
+    /// the initial slips a run takes.
+    pub fn nodes(&self) -> Result<usize, InputError> {
+        Ok(choose_layout(self.set, self.mat, self.galerkin.modes, Coupling::Full)?.total())
+    }
+
+    /// Run the case on the node operator [`choose_node_operator`] picks for its node count
+    /// and `available_bytes`: the dense node operator ([`galerkin_dense_operator`] at
+    /// [`GALERKIN_NEAR_FACTOR`]) or the sparse one ([`galerkin_sparse_system`], default
+    /// accuracy), from initial node slips `v0` (`None` = 0), by [`run_galerkin_large`].
+    pub fn run(
+        &self,
+        v0: Option<&[f64]>,
+        available_bytes: u64,
+    ) -> Result<GalerkinLargeRun, GalerkinLargeError> {
+        self.case.validate()?;
+        self.opts.validate()?;
+        let nodes = self.nodes()?;
+        if let Some(v0) = v0
+            && v0.len() != nodes
+        {
+            return Err(InputError::invalid(
+                "v0",
+                format!(
+                    "has {} slips, the higher-order model has {nodes} friction nodes",
+                    v0.len()
+                ),
+            )
+            .into());
+        }
+        let choice = choose_node_operator(nodes, available_bytes);
+        let w_star_factor = self.mat.w_star(1.0, self.case.p0, self.set.mean_a());
+        let program_of = |gs: &GalerkinSystem| -> Result<LoadProgram, InputError> {
+            match self.path {
+                Some(path) => gs.stress_path(self.set, path, self.lambda),
+                None => Ok(LoadProgram::proportional(&gs.system, self.lambda)),
+            }
+        };
+        let finish = |gs: &GalerkinSystem, op: &dyn NodeOperator, label: String| {
+            let program = program_of(gs)?;
+            let node_run = NodeRun {
+                op,
+                friction: &gs.system.friction,
+                groups: None,
+            };
+            Scales::new(&node_run, &program)?;
+            let run = run_galerkin_large(gs, op, &program, v0, self.opts, self.galerkin.modes)
+                .map_err(GalerkinLargeError::Replay)?;
+            Ok(GalerkinLargeRun {
+                run,
+                nodes,
+                label,
+                operator_reason: choice.reason.clone(),
+                w_star_factor,
+            })
+        };
+        if choice.operator == NodeOperatorKind::Dense {
+            let gs =
+                GalerkinSystem::from_load_case(self.set, self.mat, self.case, self.galerkin, Coupling::Full)?;
+            let op = galerkin_dense_operator(&gs, self.set, GALERKIN_NEAR_FACTOR)?;
+            finish(&gs, &op, galerkin_label(self.opts, GALERKIN_NEAR_FACTOR))
+        } else {
+            let (gs, op) = galerkin_sparse_system(
+                self.set,
+                self.mat,
+                self.case,
+                self.galerkin,
+                &GalerkinSparseOptions::default(),
+            )?;
+            let label = format!(
+                "large-n ({} steps per cycle segment) on the sparse node operator (eps = {})",
+                self.opts.steps,
+                op.eps()
+            );
+            finish(&gs, &op, label)
+        }
+    }
 }

@@ -10,12 +10,16 @@ pub use result::PyCycleResult;
 
 use crate::convert::{Matrix, Vector, fixed_rows, vec_from};
 use crate::cracks::{PyLoadCase, PyMaterial, case_from, cracks_from, material_from};
-use crate::errors::{OrPy, error, invalid};
+use crate::errors::{OrPy, error, input_error, invalid};
 use crate::model::{ModesArg, selection_from};
 use crate::system::{PySystem, coupling_from};
-use crackdamp::galerkin::{CrackLevelCycle, CrackModel, GalerkinSystem, ModeChoice, choose_layout};
+use crackdamp::galerkin::{
+    CrackLevelCycle, CrackModel, GalerkinOptions, GalerkinSystem, ModeChoice, choose_layout,
+};
 use crackdamp::geometry::CrackSet;
-use crackdamp::large_n::{LargeOptions, LargeSettings, run_large_case};
+use crackdamp::large_n::{
+    GalerkinLargeCase, GalerkinLargeError, LargeOptions, LargeSettings, run_large_case,
+};
 use crackdamp::loading::{LoadCase, Stress};
 use crackdamp::material::Material;
 use crackdamp::models::{ModelComparison, ModelSelection};
@@ -336,6 +340,68 @@ fn run_large_n(
     Ok(out)
 }
 
+/// The higher-order model by the large-N method (the library's [`GalerkinLargeCase::run`],
+/// as the CLI's `cycle --model galerkin` above the dense solver's size).
+fn run_large_galerkin(
+    py: Python<'_>,
+    a: &CycleArgs,
+    ci: &CrackInput,
+    galerkin: &GalerkinOptions,
+    reason: Option<String>,
+) -> PyResult<PyCycleResult> {
+    if a.eps.is_some() {
+        return Err(invalid(
+            "eps",
+            "sets the first-order sparse operator; the higher-order model's node operators have their own accuracy",
+        ));
+    }
+    let opts = LargeOptions::with_settings(&LargeSettings {
+        max_cycles: a.max_cycles,
+        steps: a.steps,
+        eps: None,
+        ss_tol: a.tol,
+    })
+    .py()?;
+    let case = GalerkinLargeCase {
+        set: &ci.set,
+        mat: &ci.mat,
+        case: &ci.case,
+        path: ci.path.as_ref(),
+        lambda: a.lambda,
+        galerkin,
+        opts: &opts,
+    };
+    let v0 = match &a.init {
+        Init::Zero => None,
+        Init::Given(v) => Some(v.clone()),
+        Init::File(p) => Some(read_initial_slips(p, case.nodes().py()?).py()?),
+        Init::Random => unreachable!("resolve_cycle_method refuses large-n with init random"),
+    };
+    let done = py
+        .detach(|| case.run(v0.as_deref(), available_bytes().unwrap_or(u64::MAX)))
+        .map_err(|e| match e {
+            GalerkinLargeError::Input(e) => input_error(e),
+            GalerkinLargeError::Replay(f) => PyRuntimeError::new_err(format!(
+                "the replay of the steady cycle for partial slip failed: {f:?}"
+            )),
+        })?;
+    let reason = Some(match reason {
+        Some(r) => format!("{r}; {}", done.operator_reason),
+        None => done.operator_reason.clone(),
+    });
+    let large = done.run.large;
+    let mut out = finish(
+        large.cycle,
+        None,
+        (done.nodes, Some(done.w_star_factor), done.label, reason),
+        None,
+    )?;
+    out.large_n = Some(serde_json::to_value(large.options).expect("serialisable"));
+    crate::model::warn_capped(py, &done.run.crack_level.modes_capped)?;
+    out.crack_level = Some(done.run.crack_level);
+    Ok(out)
+}
+
 /// The available memory for the method choice: read only for `auto` (an explicit method
 /// is resolved without it).
 fn memory(requested: CycleMethod) -> Option<u64> {
@@ -507,21 +573,12 @@ pub fn cycle(
         higher_order: sel.needs_galerkin(),
         compare_models: sel.compare_models,
     };
-    let mut choice = resolve_cycle_method(requested, &input, memory(requested)).py()?;
-    if sel.needs_galerkin() && choice.method == CycleMethod::LargeN {
-        // The package runs the higher-order model on the dense solvers only.
-        if requested == CycleMethod::LargeN {
-            return Err(invalid(
-                "method",
-                "large-n runs the higher-order model from the command line only; use exact",
-            ));
-        }
-        choice.method = CycleMethod::Exact;
-        choice.reason =
-            Some("dense exact: the package runs the higher-order model on the dense solvers".into());
-    }
+    let choice = resolve_cycle_method(requested, &input, memory(requested)).py()?;
     check_applicable(&a, choice.method, choice.reason.as_deref())?;
     if choice.method == CycleMethod::LargeN {
+        if sel.needs_galerkin() {
+            return run_large_galerkin(py, &a, &ci, &sel.galerkin_options(), choice.reason);
+        }
         return run_large_n(py, &a, ci, choice.reason);
     }
     run_selection(py, &a, &ci, coupling, &sel, (choice.method, choice.reason))
