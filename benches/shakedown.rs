@@ -117,9 +117,47 @@ fn bench(c: &mut Criterion) {
 }
 
 // No plots: the plotters backend needs fonts the benchmark machines may not have.
+/// λ2 of the large-N model at N = 10⁴ (`lambda2_large_n`, default options: eps 0.1, certified
+/// bracket to `gap = 1e-4`) on a population with I ≈ 0.3 (ā = 0.1/√N in the unit square),
+/// f = 0.6, S0 = {−1,0,−1}, S1 = {0,1,0}. Minutes per sample on the 2-core machine, so ten
+/// samples with a one-sample warm-up; run alone with `cargo bench --bench shakedown --
+/// lambda2_large_n`. λ1 of the large-N model is not computed (no large-N λ1 exists yet).
+fn bench_large_n(c: &mut Criterion) {
+    use crackdamp::loading::LoadCase;
+    use crackdamp::population::{PopulationSpec, generate};
+    use crackdamp::shakedown::large_n::{Lambda2Options, lambda2_large_n};
+    let n = 10_000;
+    let spec = PopulationSpec {
+        n,
+        mean_a: 0.1 / (n as f64).sqrt(),
+        ..Default::default()
+    };
+    let set = generate(&spec, 1).expect("population").set;
+    let mat = Material::default();
+    let case = LoadCase::new(0.6, Stress::new(-1.0, 0.0, -1.0), Stress::new(0.0, 1.0, 0.0));
+    let opts = Lambda2Options {
+        gap: 1e-4,
+        ..Default::default()
+    };
+    let mut g = c.benchmark_group("lambda2_large_n");
+    g.sample_size(10)
+        .warm_up_time(Duration::from_millis(1))
+        .measurement_time(Duration::from_secs(60));
+    g.bench_function(BenchmarkId::from_parameter(n), |bch| {
+        bch.iter(|| black_box(lambda2_large_n(&set, &mat, &case, &opts).expect("valid input")))
+    });
+    g.finish();
+}
+
+criterion_group! {
+    name = large_n;
+    config = Criterion::default().without_plots();
+    targets = bench_large_n
+}
+
 criterion_group! {
     name = benches;
     config = Criterion::default().without_plots();
     targets = bench
 }
-criterion_main!(benches);
+criterion_main!(benches, large_n);

@@ -1,0 +1,70 @@
+//! The large-N λ2 (sparse operator, working-set LP, certified bracket) against the dense
+//! model's vertex-exact λ2 (dense simplex on the same crack set) at N = 1000, the size at
+//! which both are affordable in a test. Loading of Section 5.1: S0 = {−1, 0, −1},
+//! S1 = {0, 1, 0}, p0 = 1, f = 0.6; population with I ≈ 0.3 (ā = 0.1/√N, unit square).
+
+use crackdamp::geometry::CrackSet;
+use crackdamp::loading::{LoadCase, Stress};
+use crackdamp::material::Material;
+use crackdamp::population::{PopulationSpec, generate};
+use crackdamp::shakedown::large_n::{Lambda2Options, Lambda2Status, lambda2_large_n};
+use crackdamp::shakedown::{LpMethod, ShakedownStatus, lambda2_bound};
+use crackdamp::system::{Coupling, FrictionSystem};
+
+fn case() -> LoadCase {
+    LoadCase::new(0.6, Stress::new(-1.0, 0.0, -1.0), Stress::new(0.0, 1.0, 0.0))
+}
+
+fn population(n: usize, seed: u64) -> CrackSet {
+    let spec = PopulationSpec {
+        n,
+        mean_a: 0.1 / (n as f64).sqrt(),
+        ..Default::default()
+    };
+    generate(&spec, seed).unwrap().set
+}
+
+/// At N = 1000 the certified bracket of the large-N λ2 (stopped at `gap = 1e-4`) contains
+/// the dense simplex's λ2 up to the sparse model's own error, and the reported λ2 (the
+/// bracket's lower end) is within the gap plus that error of it.
+///
+/// Tolerance: the bracket bounds λ2 of the *sparse model* (exact near pairs, Eq. 39 for the
+/// rest, eps = 0.1), which differs from the dense model's λ2 by the operator error: measured
+/// 4.5e-6 relative at N = 1000 run to convergence (docs/performance.md), 3.7e-6 at N = 120
+/// (tests/scale.rs). `MODEL` = 2e-5 allows four times that; a wrong bracket (a slip that is
+/// not admissible, a dual that is not stationary) is off by the far-field lag, 1e-3 and more.
+#[test]
+fn large_n_bracket_contains_the_dense_lambda2_at_n1000() {
+    const MODEL: f64 = 2e-5;
+    let set = population(1000, 1);
+    let mat = Material::default();
+    let sys = FrictionSystem::from_load_case(&set, &mat, &case(), Coupling::Full).unwrap();
+    let dense = lambda2_bound(&sys, LpMethod::Simplex);
+    assert_eq!(dense.status, ShakedownStatus::Ok);
+    let dense = dense.lambda2.unwrap();
+    let gap = 1e-4;
+    let opts = Lambda2Options {
+        gap,
+        ..Default::default()
+    };
+    let r = lambda2_large_n(&set, &mat, &case(), &opts).unwrap();
+    let (lo, up) = (r.lambda_certified.unwrap(), r.lambda_upper.unwrap());
+    eprintln!(
+        "N = 1000: {:?} after {} LPs ({} interior-point iterations, {:.1} s), [{lo}, {up}] ({:.1e}), dense {dense}",
+        r.status,
+        r.lambda_history.len(),
+        r.lp_iterations,
+        r.total_seconds,
+        (up - lo) / up
+    );
+    assert_eq!(r.status, Lambda2Status::Bracketed);
+    assert_eq!(r.bound_status(), ShakedownStatus::Ok);
+    assert!(up - lo <= gap * up, "[{lo}, {up}]");
+    assert!(lo <= dense * (1.0 + MODEL), "lower {lo} above dense {dense}");
+    assert!(up >= dense * (1.0 - MODEL), "upper {up} below dense {dense}");
+    let l2 = r.lambda2.unwrap();
+    assert_eq!(l2, lo);
+    assert!((l2 / dense - 1.0).abs() <= gap + MODEL, "{l2} vs {dense}");
+    assert!(r.dual_residual.unwrap() <= 1e-12);
+    assert_eq!(r.v.len(), 1000);
+}
