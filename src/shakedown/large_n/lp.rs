@@ -73,40 +73,16 @@ impl LpData<'_> {
     }
 
     /// Solve the LP with exact rows for `work` (with their far rows `far_rows`) and the
-    /// far forces `far` (`[Q; P]`) as data for the other nodes, to clarabel's gap and
-    /// feasibility tolerance `lp_tol`. Variables (scaled): `ṽ = v k / fs` (N), λ, then
-    /// `F̃_Q, F̃_P` (force / fs) per working node.
-    ///
-    /// The contact row `P ≥ λ |P1|` of a node with `f > 0` is implied by its two friction
-    /// rows (their half sum is `f P − λ (|c_0| + |c_1|)/2 ≥ 0` with `(|c_0| + |c_1|)/2 ≥ f |P1|`)
-    /// and is left out of the LP: the same optimum with a third fewer rows in the KKT
-    /// factorisation. Its multiplier is reported as 0 and its slack from the other two.
-    pub(crate) fn solve(
-        &self,
-        work: &[usize],
-        far_rows: &[FarRow],
-        far: &[f64],
-        qv: &[f64],
-        lp_tol: f64,
-    ) -> LpOutcome {
+    /// far forces `far` (`[Q; P]`) as data for the other nodes. Variables (scaled):
+    /// `ṽ = v k / fs` (N), λ, then `F̃_Q, F̃_P` (force / fs) per working node.
+    pub(crate) fn solve(&self, work: &[usize], far_rows: &[FarRow], far: &[f64], qv: &[f64]) -> LpOutcome {
         let n = self.n;
         let fs = self.fscale();
         let nw = work.len();
         let nv = n + 1 + 2 * nw;
         let meq = 2 * nw;
-        // LP row of node row `3 j + t` (`usize::MAX`: implied contact row, left out).
-        let mut lp_row = vec![usize::MAX; 3 * n];
-        let mut nrows = 0;
-        for j in 0..n {
-            for t in 0..3 {
-                if t < 2 || self.f[j] == 0.0 {
-                    lp_row[3 * j + t] = meq + nrows;
-                    nrows += 1;
-                }
-            }
-        }
         // Node rows, then λ ≥ 0 (the collapsed rows assume it), then λ ≤ LAMBDA_CAP.
-        let m = meq + nrows + 2;
+        let m = meq + 3 * n + 2;
         let mut pos = vec![usize::MAX; n];
         for (w, &j) in work.iter().enumerate() {
             pos[j] = w;
@@ -128,10 +104,7 @@ impl LpData<'_> {
         let mut b = vec![0.0; m];
         for j in 0..n {
             for t in 0..3 {
-                let r = lp_row[3 * j + t];
-                if r == usize::MAX {
-                    continue;
-                }
+                let r = meq + 3 * j + t;
                 let (cq, cp) = coefficients(self.f[j], t);
                 for &(i, a, d) in &self.rows[j] {
                     let val = (cq * a + cp * d) / self.k;
@@ -177,9 +150,9 @@ impl LpData<'_> {
         q[n] = -1.0;
         let settings = match DefaultSettingsBuilder::default()
             .verbose(false)
-            .tol_gap_abs(lp_tol)
-            .tol_gap_rel(lp_tol)
-            .tol_feas(lp_tol)
+            .tol_gap_abs(1e-10)
+            .tol_gap_rel(1e-10)
+            .tol_feas(1e-10)
             .max_iter(200)
             .build()
         {
@@ -187,9 +160,9 @@ impl LpData<'_> {
             Err(e) => return LpOutcome::Failed(format!("clarabel settings: {e:?}")),
         };
         let cones = if meq > 0 {
-            vec![ZeroConeT(meq), NonnegativeConeT(nrows + 2)]
+            vec![ZeroConeT(meq), NonnegativeConeT(3 * n + 2)]
         } else {
-            vec![NonnegativeConeT(nrows + 2)]
+            vec![NonnegativeConeT(3 * n + 2)]
         };
         let t = Instant::now();
         let mut solver = match DefaultSolver::new(&p, &q, &a, &b, &cones, settings) {
@@ -209,35 +182,11 @@ impl LpData<'_> {
         for (xi, si) in x.iter_mut().zip(&sol.x[..n]) {
             *xi = si * fs / self.k;
         }
-        let lambda = sol.x[n];
-        let mut z = vec![0.0; 3 * n];
-        let mut sl = vec![0.0; 3 * n];
-        for j in 0..n {
-            for t in 0..3 {
-                let r = lp_row[3 * j + t];
-                if r != usize::MAX {
-                    z[3 * j + t] = sol.z[r];
-                    sl[3 * j + t] = sol.s[r];
-                }
-            }
-            if lp_row[3 * j + 2] == usize::MAX {
-                // P / fs from the half sum of the friction rows, then P − λ |P1|.
-                let f = self.f[j];
-                let c: f64 = (0..2)
-                    .map(|t| {
-                        let (cq, cp) = coefficients(f, t);
-                        (cq * self.f1[j] + cp * self.f1[n + j]).abs()
-                    })
-                    .sum();
-                let p = (sl[3 * j] + sl[3 * j + 1] + lambda * c / fs) / (2.0 * f);
-                sl[3 * j + 2] = p - lambda * self.f1[n + j].abs() / fs;
-            }
-        }
         LpOutcome::Solved(LpSolution {
-            lambda,
+            lambda: sol.x[n],
             x,
-            z,
-            s: sl,
+            z: sol.z[meq..meq + 3 * n].to_vec(),
+            s: sol.s[meq..meq + 3 * n].to_vec(),
             iterations: sol.iterations,
             seconds: t.elapsed().as_secs_f64(),
         })

@@ -87,13 +87,10 @@
 //! dominated by the |W| dense far rows (|W| ≈ 0.1 N at convergence), roughly
 //! O(|W|² N) per LP, so iterating to convergence is practical to N ≈ 10³; with an empty
 //! working set it is the near field's (about 20 coefficients per row at eps = 0.1),
-//! already seconds per LP at N = 10⁴. The implied contact rows of frictional nodes are
-//! left out (two rows per node instead of three), and with `gap > 0` the LPs are solved to
-//! `1e-3 gap` only (clamped to `[1e-10, 1e-7]`), since the bracket certifies whatever they
-//! return. The certified bracket's upper end is sharp after a few LPs; the lower end
-//! follows the far-field lag, which contracts slowly (tens of LPs at N = 2000 for
-//! `gap = 1e-4`). Direct evaluation of the model is O(N²) time and O(N) memory.
-//! Measurements: `docs/performance.md` (shakedown section).
+//! already seconds per LP at N = 10⁴. The certified bracket's upper end is sharp after a
+//! few LPs; the lower end follows the far-field lag, which contracts slowly (tens of LPs
+//! at N = 2000 for `gap = 1e-4`). Direct evaluation of the model is O(N²) time and O(N)
+//! memory. Measurements: `docs/performance.md` (shakedown section).
 
 use crate::dense::ColExt;
 use crate::error::InputError;
@@ -335,18 +332,6 @@ fn empty_result(status: Lambda2Status, n: usize, note: String) -> Lambda2Result 
     }
 }
 
-/// Gap and feasibility tolerance of each working-set LP: 1e-10 when iterating to
-/// convergence (`gap = 0`); with a bracket target `gap > 0` the LPs only supply the slip
-/// and the multipliers that the certificates then check, so `1e-3 gap` suffices (clamped
-/// to `[1e-10, 1e-7]`; the bracket's ends do not depend on it being met).
-pub(crate) fn lp_tolerance(gap: f64) -> f64 {
-    if gap > 0.0 {
-        (1e-3 * gap).clamp(1e-10, 1e-7)
-    } else {
-        1e-10
-    }
-}
-
 /// The working-set iteration of the module doc (`op = None`: dense, one LP).
 ///
 /// One algorithm, kept whole (about 170 lines): each pass is one LP, the far-field update,
@@ -365,7 +350,7 @@ fn run(d: &LpData, op: Option<&SparseStiffness>, ops: &Ops, opts: &Lambda2Option
     let mut last: Option<(LpSolution, Option<Vec<f64>>)> = None;
     let mut lower = Lower::new(n);
     for _ in 0..opts.max_iter {
-        let sol = match d.solve(&work, &far_rows, &far, &qv, lp_tolerance(opts.gap)) {
+        let sol = match d.solve(&work, &far_rows, &far, &qv) {
             LpOutcome::Solved(s) => s,
             LpOutcome::Infeasible => {
                 res.status = Lambda2Status::Infeasible;
