@@ -82,12 +82,15 @@
 //! distance to the dense model is the operator error controlled by `eps` (measured below).
 //!
 //! # Cost
-//! Each LP is a fresh interior-point solve whose KKT factorisation is dominated by the
-//! |W| dense far rows (|W| ≈ 0.1 N at convergence), so iterating to convergence costs
-//! roughly O(|W|² N) per LP and is practical to N ≈ 10³; the certified bracket is not
-//! limited that way: its upper end is sharp after a few LPs and, stopped at
-//! `gap = 1e-4`, N = 10⁴ takes a few LPs and about 100 MB. Direct evaluation of the model
-//! is O(N²) time and O(N) memory. Measurements: `docs/performance.md` (shakedown section).
+//! Each LP is a fresh interior-point solve (clarabel, 30–35 iterations, each one sparse
+//! LDLᵀ factorisation of the KKT system: about 90 % of the time). The factorisation is
+//! dominated by the |W| dense far rows (|W| ≈ 0.1 N at convergence), roughly
+//! O(|W|² N) per LP, so iterating to convergence is practical to N ≈ 10³; with an empty
+//! working set it is the near field's (about 20 coefficients per row at eps = 0.1),
+//! already seconds per LP at N = 10⁴. The certified bracket's upper end is sharp after a
+//! few LPs; the lower end follows the far-field lag, which contracts slowly (tens of LPs
+//! at N = 2000 for `gap = 1e-4`). Direct evaluation of the model is O(N²) time and O(N)
+//! memory. Measurements: `docs/performance.md` (shakedown section).
 
 use crate::dense::ColExt;
 use crate::error::InputError;
