@@ -3,7 +3,7 @@
 //! 12–22 slip-boundary nodes plus one apex node, too many for the enumeration of all node
 //! modes. These runs used to end unverified (exit 3) although each such block has exactly
 //! one solution (a full enumeration of all its `2^b · 4` modes finds one, checked once
-//! while diagnosing: `docs/perf/galerkin.md`). The apex-mode enumeration with a P-matrix
+//! while diagnosing: docs/performance.md, "Higher-order model: correctness and mode economy"). The apex-mode enumeration with a P-matrix
 //! Schur complement (`solver::exact::unique`) proves them.
 //!
 //! Sets: `examples/model_error.sh`'s I = 0.6 population of seed 20 (seed 7 at λ = 5 is the same case, slower)

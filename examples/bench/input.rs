@@ -5,7 +5,7 @@
 //! nearest-neighbour search, and (with `--generate N`) drawing, validating and writing a
 //! population of N cracks to a sink. Peak memory per case is VmHWM after a reset (see
 //! `machine`); the whole-process figures of the commands themselves are
-//! `/usr/bin/time -f "%e %U %S %M" crackdamp …` (docs/perf/input4.md).
+//! `/usr/bin/time -f "%e %U %S %M" crackdamp …` (docs/performance.md, "Crack input: memory and per-case peaks").
 
 use crate::machine::{CasePeak, Clock, machine, process_peak_rss_bytes};
 use crate::{BenchError, BenchResult, emit};

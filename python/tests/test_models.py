@@ -203,11 +203,11 @@ def test_model_option_errors(worked_csv, cli):
         with pytest.raises(cd.CrackdampError) as e:
             fn(system=sys, model="galerkin")
         assert str(e.value) == as_keywords(p.stderr).replace("crack CSV", "crack set")
-    # The large-N method carries one node per crack: refused with the higher-order model.
-    p = cli("cycle", worked_csv, *CLI_LOAD, "--lambda", 1, "--model", "galerkin", "--modes", 2, "--method", "large-n")
-    assert p.returncode == 2
+    # A model comparison runs both models dense: refused with the large-N method.
+    p = cli("cycle", worked_csv, *CLI_LOAD, "--lambda", 1, "--modes", 2, "--compare-models", "--method", "large-n")
+    assert p.returncode == 2 and "comparison" in p.stderr
     with pytest.raises(cd.CrackdampError) as e:
-        cd.cycle(worked_csv, lambda_=1.0, model="galerkin", modes=2, method="large-n", **LOAD)
+        cd.cycle(worked_csv, lambda_=1.0, modes=2, compare_models=True, method="large-n", **LOAD)
     assert str(e.value) == as_keywords(p.stderr)
     p = cli("shakedown", worked_csv, *CLI_LOAD, "--model", "galerkin", "--modes", 2, "--method", "large-n")
     with pytest.raises(cd.CrackdampError) as e:

@@ -34,7 +34,7 @@
 //! point also runs the higher-order model ([`crate::galerkin`]: modes per crack, friction
 //! at points) with `modes = "auto"` and `mode_tol` = [`CONVERGED_MODE_TOL`] = 1e-2, and the
 //! figures draw its curves and I² fit beside the first-order ones. The tolerance is a
-//! measured choice (docs/perf/study.md): on realisations 0–1 of fig5 at I = 0.2, 0.38, 0.42
+//! measured choice (docs/performance.md, "Higher-order model in studies (fig5/fig6)"): on realisations 0–1 of fig5 at I = 0.2, 0.38, 0.42
 //! it puts 1.3–3.1 N modes in all and changes W by ≤ 2.2e-4 relative from
 //! `mode_tol = 1e-6` (6–6.6 N modes at I ≥ 0.38, 8–13× the CPU time), where the first-order
 //! model is off by up to 7e-3, so the default runs stay at minutes of CPU on two cores.

@@ -1,8 +1,8 @@
 //! Which zone a crack pair falls in, and how many of its modes the middle zone keeps.
 //!
 //! Every estimate below only grows with `x` and `y`, so upper bounds of them give a
-//! conservative zone: the build uses the cheap bound [`inv_rho_bound`] for pairs farther apart
-//! than `4 (a_i + a_j)` and the exact [`inv_rho`] for closer ones.
+//! conservative zone: the build uses the cheap bound `inv_rho_bound` for pairs farther apart
+//! than `4 (a_i + a_j)` and the exact `inv_rho` for closer ones.
 //!
 //! Coupling estimate (module doc of [`super`]): for a pair, source `i` and receiver `j`, at
 //! centre distance `r`, with `x = 1/ρ_i` (`ρ_i` the Bernstein parameter of `j`'s nearest
