@@ -134,8 +134,8 @@ fn bench_lambda2(c: &mut Criterion) {
 /// The higher-order model at N = 100, `modes = auto`, λ = 5: the node system build
 /// (mode and node stiffness) and the large-N run on the split dense node operator.
 fn bench_galerkin(c: &mut Criterion) {
+    use crackdamp::galerkin::{GALERKIN_NEAR_FACTOR, galerkin_dense_operator, run_galerkin_large};
     use crackdamp::galerkin::{GalerkinOptions, GalerkinSystem, ModeChoice, Projection};
-    use crackdamp::large_n::{GALERKIN_NEAR_FACTOR, galerkin_dense_operator, run_galerkin_large};
     use crackdamp::solver::cycle::LoadProgram;
     use crackdamp::system::Coupling;
     let mat = Material::default();

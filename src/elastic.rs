@@ -25,11 +25,11 @@
 
 use crate::dense::Col;
 use crate::error::InputError;
-use crate::geometry::CrackSet;
+use crate::geometry::{CrackSet, length_scale};
 use crate::influence::{Progress, stiffness_raw_with, symmetric_part};
 use crate::loading::{Stress, nodal_forces};
 use crate::material::Material;
-use crate::numerics::{check_dense, dense_matrix_bytes, length_scale};
+use crate::numerics::{check_dense, dense_matrix_bytes};
 use faer::linalg::solvers::Solve;
 use serde::{Deserialize, Serialize};
 

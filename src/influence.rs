@@ -247,7 +247,7 @@ pub fn stiffness_raw_with(set: &CrackSet, mat: &Material, progress: Option<&Prog
     // The coefficients are k times functions of ratios of lengths: dividing every length
     // by a power of two is exact, gives the same bits, and keeps squares of distances
     // finite for any length unit (a = 1e300 works).
-    let inv = 1.0 / crate::numerics::length_scale(set.cracks());
+    let inv = 1.0 / crate::geometry::length_scale(set.cracks());
     let cracks: Vec<Crack> = set
         .cracks()
         .iter()

@@ -1,16 +1,14 @@
 //! The large-N method on the higher-order model's node system
-//! (`large_n::run_galerkin_large`) against independent truth: the dense exact event
+//! (`galerkin::run_galerkin_large`) against independent truth: the dense exact event
 //! solver on the same node system, Eq. (44) for a single crack at any number of modes,
 //! and the energy balance of the steady cycle.
 
 mod common;
 
+use crackdamp::galerkin::{GALERKIN_NEAR_FACTOR, GalerkinLarge, galerkin_dense_operator, run_galerkin_large};
 use crackdamp::galerkin::{GalerkinOptions, GalerkinSystem, ModeChoice, Projection};
 use crackdamp::geometry::{Crack, CrackSet};
-use crackdamp::large_n::{
-    DenseNodeOperator, GALERKIN_NEAR_FACTOR, GalerkinLarge, LargeOptions, galerkin_dense_operator,
-    run_galerkin_large,
-};
+use crackdamp::large_n::{DenseNodeOperator, LargeOptions};
 use crackdamp::loading::{LoadCase, Stress};
 use crackdamp::material::Material;
 use crackdamp::population::{PopulationSpec, generate};
@@ -211,8 +209,8 @@ fn probe_n100() {
 /// (the measured difference is printed).
 #[test]
 fn sparse_operator_matches_the_exact_solver() {
+    use crackdamp::galerkin::galerkin_sparse_system;
     use crackdamp::galerkin::sparse::GalerkinSparseOptions;
-    use crackdamp::large_n::galerkin_sparse_system;
     let opts = LargeOptions {
         steps: 64,
         ..Default::default()
@@ -253,8 +251,8 @@ fn sparse_operator_matches_the_exact_solver() {
 #[test]
 #[ignore]
 fn probe_sparse_n1000() {
+    use crackdamp::galerkin::galerkin_sparse_system;
     use crackdamp::galerkin::sparse::GalerkinSparseOptions;
-    use crackdamp::large_n::galerkin_sparse_system;
     let n: usize = std::env::var("GKLN_N")
         .ok()
         .and_then(|s| s.parse().ok())

@@ -8,10 +8,9 @@ use super::{
 use super::{CouplingArg, ModelArgs};
 use crackdamp::error::InputError;
 use crackdamp::galerkin::{CrackLevelCycle, CrackModel, GalerkinOptions, GalerkinSystem, choose_layout};
+use crackdamp::galerkin::{GalerkinLargeCase, GalerkinLargeError};
 use crackdamp::geometry::CrackSet;
-use crackdamp::large_n::{
-    GalerkinLargeCase, GalerkinLargeError, LargeOptions, LargeSettings, run_large_case,
-};
+use crackdamp::large_n::{LargeOptions, LargeSettings, run_large_case};
 use crackdamp::loading::{LoadCase, Stress};
 use crackdamp::material::Material;
 use crackdamp::models::ModelComparison;

@@ -23,6 +23,7 @@ mod auto;
 pub mod basis;
 mod elastic;
 pub mod kernel;
+mod large_n;
 mod layout;
 pub mod nodes;
 mod options;
@@ -33,6 +34,7 @@ mod system;
 
 pub use auto::*;
 pub use elastic::*;
+pub use large_n::*;
 pub use layout::*;
 pub use options::*;
 pub use report::*;

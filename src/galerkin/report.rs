@@ -222,6 +222,16 @@ pub fn replay_steady_cycle(
     exact: &ExactOptions,
 ) -> Result<Vec<SegmentTrace>, SegmentFailure> {
     let mut ev = Exact::with_options(sys, exact.clone());
+    replay_cycle_with(&mut ev, program, x)
+}
+
+/// Run one cycle of `program` from state `x` (at the first vertex) with the evolver `ev`,
+/// recording the rows it reports for every segment.
+pub fn replay_cycle_with(
+    ev: &mut dyn Evolver,
+    program: &LoadProgram,
+    x: &[f64],
+) -> Result<Vec<SegmentTrace>, SegmentFailure> {
     let mut x = crate::dense::col(x);
     let m = program.vertices.len();
     let mut out = Vec::with_capacity(m);

@@ -97,7 +97,7 @@ pub fn pair_block_refined(
     projection: Projection,
     refine: usize,
 ) -> Result<PairBlock, TooClose> {
-    let inv = 1.0 / crate::numerics::length_scale(&[*ci, *cj]);
+    let inv = 1.0 / crate::geometry::length_scale(&[*ci, *cj]);
     pair_frames(
         &Frame::new(ci, inv),
         &Frame::new(cj, inv),
@@ -273,7 +273,7 @@ pub fn mode_stiffness(
         crate::numerics::dense_matrix_bytes(2 * t, 2 * t, 1),
     )?;
     let k = mat.k();
-    let inv = 1.0 / crate::numerics::length_scale(set.cracks());
+    let inv = 1.0 / crate::geometry::length_scale(set.cracks());
     let frames: Vec<Frame> = set.cracks().iter().map(|c| Frame::new(c, inv)).collect();
     let mut kmat = faer::Mat::<f64>::zeros(2 * t, 2 * t);
     // One block of slip columns and one of opening columns per source crack.

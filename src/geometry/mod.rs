@@ -64,6 +64,16 @@ impl Crack {
     }
 }
 
+/// The largest of `|x|`, `|y|` and `a` over a set of cracks, as
+/// [`crate::numerics::pow2_scale`]: the length unit in which every coordinate is at most 2
+/// in magnitude.
+pub fn length_scale(cracks: &[Crack]) -> f64 {
+    let m = cracks
+        .iter()
+        .fold(0.0f64, |m, c| m.max(c.x.abs()).max(c.y.abs()).max(c.a));
+    crate::numerics::pow2_scale(m)
+}
+
 /// Smallest distance between the segments of two cracks (0 if they cross or touch).
 ///
 /// Computed in coordinates relative to `p`'s centre and scaled by `L = a_p + a_q`, then

@@ -6,7 +6,7 @@
 //!
 //! The evolution runs on any [`NodeOperator`] (a diagonal `k_j` per node, near couplings,
 //! a far part): the first-order [`SparseStiffness`], or the node system of the
-//! higher-order model ([`run_galerkin_large`], on [`DenseNodeOperator`] or a sparse node
+//! higher-order model ([`crate::galerkin::run_galerkin_large`], on [`DenseNodeOperator`] or a sparse node
 //! operator), whose nodes of one crack are swept together as a block ([`groups`]);
 //! [`NodeRun`] runs a cycle on any operator.
 //!
@@ -76,8 +76,6 @@
 pub mod evolution;
 mod far_history;
 pub mod fmm;
-mod galerkin;
-mod galerkin_sparse;
 pub mod groups;
 pub mod node_operator;
 mod node_step;
@@ -87,8 +85,6 @@ pub use evolution::{FIRST_BLOCK, LargeEvolver, NodeEnv, NodeLaw, NodeStep, node_
 pub use fmm::error_bound::{
     KERNEL_ERROR_SAFETY, MAX_ORDER, fmm_order, kernel_error_bound, kernel_error_sampled,
 };
-pub use galerkin::*;
-pub use galerkin_sparse::galerkin_sparse_system;
 pub use groups::NodeGroups;
 pub use node_operator::{DIAGONAL_FORM_TOL, DenseNodeOperator, NodeOperator};
 pub use operator::*;

@@ -43,15 +43,6 @@ pub fn pow2_scale(x: f64) -> f64 {
     f64::from_bits((e as u64) << 52)
 }
 
-/// The largest of `|x|`, `|y|` and `a` over a set of cracks, as [`pow2_scale`]: the
-/// length unit in which every coordinate is at most 2 in magnitude.
-pub fn length_scale(cracks: &[crate::geometry::Crack]) -> f64 {
-    let m = cracks
-        .iter()
-        .fold(0.0f64, |m, c| m.max(c.x.abs()).max(c.y.abs()).max(c.a));
-    pow2_scale(m)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

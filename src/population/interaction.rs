@@ -1,6 +1,6 @@
 //! The interaction coefficient of Eq. (42) and nearest-neighbour distances of centres,
 //! expected O(N) by a bucket grid, computed on coordinates divided by a power of two
-//! ([`crate::numerics::length_scale`]) so that any units give the same bits and no square
+//! ([`crate::geometry::length_scale`]) so that any units give the same bits and no square
 //! overflows.
 
 use crate::geometry::CrackSet;
@@ -15,7 +15,7 @@ pub fn nearest_neighbour_distances(set: &CrackSet) -> Vec<f64> {
 
 /// `r_j^min / L` and the length unit `L` (a power of two, so the scaling is exact).
 fn nearest_scaled(set: &CrackSet) -> (Vec<f64>, f64) {
-    let l = crate::numerics::length_scale(set.cracks());
+    let l = crate::geometry::length_scale(set.cracks());
     if set.len() < 2 {
         return (Vec::new(), l);
     }

@@ -16,7 +16,7 @@
 //! the `T = Σ M_j` friction nodes of the higher-order model (whose exact solver costs the
 //! same per node: events × O(T²)), so a higher-order system of more than
 //! [`DENSE_MAX_N`] nodes runs the large-N method on its node operator
-//! ([`crate::large_n::run_galerkin_large`]).
+//! ([`crate::galerkin::run_galerkin_large`]).
 //!
 //! The available memory is read from the operating system ([`available_bytes`]); where it
 //! cannot be read the memory condition is taken as met.
@@ -102,7 +102,7 @@ pub const GALERKIN_DENSE_NODES_MAX: usize = 4000;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum NodeOperatorKind {
-    /// The dense node stiffness, split near/far ([`crate::large_n::galerkin_dense_operator`]).
+    /// The dense node stiffness, split near/far ([`crate::galerkin::galerkin_dense_operator`]).
     Dense,
     /// The sparse node operator ([`crate::galerkin::sparse::GalerkinSparse`]).
     Sparse,

@@ -16,10 +16,9 @@ use crate::system::{PySystem, coupling_from};
 use crackdamp::galerkin::{
     CrackLevelCycle, CrackModel, GalerkinOptions, GalerkinSystem, ModeChoice, choose_layout,
 };
+use crackdamp::galerkin::{GalerkinLargeCase, GalerkinLargeError};
 use crackdamp::geometry::CrackSet;
-use crackdamp::large_n::{
-    GalerkinLargeCase, GalerkinLargeError, LargeOptions, LargeSettings, run_large_case,
-};
+use crackdamp::large_n::{LargeOptions, LargeSettings, run_large_case};
 use crackdamp::loading::{LoadCase, Stress};
 use crackdamp::material::Material;
 use crackdamp::models::{ModelComparison, ModelSelection};

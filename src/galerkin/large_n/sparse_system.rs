@@ -3,13 +3,12 @@
 //! ([`galerkin_sparse_system`]), so that [`super::run_galerkin_large`] runs in O(N)
 //! memory.
 
-use super::node_operator::NodeOperator;
-use super::operator::Block;
 use crate::error::InputError;
 use crate::galerkin::nodes::node_forces;
 use crate::galerkin::sparse::{GalerkinSparse, GalerkinSparseOptions};
 use crate::galerkin::{GalerkinOptions, GalerkinSystem, Projection, choose_layout, mode_loads};
 use crate::geometry::CrackSet;
+use crate::large_n::{Block, NodeOperator};
 use crate::loading::LoadCase;
 use crate::material::Material;
 use crate::system::{Coupling, FrictionSystem};

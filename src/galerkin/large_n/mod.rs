@@ -15,18 +15,22 @@
 //! as partial slip when some node of the crack slips over it by more than the
 //! Gauss–Seidel tolerance while another stays closed and stuck.
 
-use super::galerkin_sparse_system;
-use super::{DenseNodeOperator, LargeOptions, LargeResult, NodeGroups, NodeOperator, NodeRun};
+mod sparse_system;
+pub use sparse_system::galerkin_sparse_system;
+
 use crate::error::InputError;
-use crate::galerkin::{CrackLevelCycle, GalerkinSystem, ModeChoice, SegmentTrace, partial_fractions};
+use crate::galerkin::{
+    CrackLevelCycle, GalerkinSystem, ModeChoice, SegmentTrace, partial_fractions, replay_cycle_with,
+};
 use crate::galerkin::{GalerkinOptions, GalerkinSparseOptions, choose_layout};
 use crate::geometry::CrackSet;
+use crate::large_n::{DenseNodeOperator, LargeOptions, LargeResult, NodeGroups, NodeOperator, NodeRun};
 use crate::loading::LoadCase;
 use crate::material::Material;
 use crate::solver::auto::{NodeOperatorKind, choose_node_operator};
 use crate::solver::cycle::{LoadProgram, Scales, StressPath};
 use crate::solver::exact::ExactOptions;
-use crate::solver::{Evolver, Leg, SegmentFailure, TraceRow};
+use crate::solver::{Evolver, Leg, SegmentFailure};
 use crate::system::Coupling;
 
 /// A large-N run on a higher-order node system: the method's result (node level) and
@@ -126,25 +130,7 @@ fn replay(
     x: &[f64],
 ) -> Result<Vec<SegmentTrace>, SegmentFailure> {
     ev.begin_leg(Leg::Cycle);
-    let mut x = crate::dense::col(x);
-    let m = program.vertices.len();
-    let mut out = Vec::with_capacity(m);
-    for k in 0..m {
-        let (ga, fa) = &program.vertices[k];
-        let (gb, fb) = &program.vertices[(k + 1) % m];
-        let start: Vec<f64> = x.iter().copied().collect();
-        let mut rows: Vec<TraceRow> = Vec::new();
-        ev.segment(&mut x, fa, fb, *ga, *gb, &mut rows)?;
-        out.push(SegmentTrace {
-            ga: *ga,
-            gb: *gb,
-            fa: fa.iter().copied().collect(),
-            fb: fb.iter().copied().collect(),
-            start,
-            rows,
-        });
-    }
-    Ok(out)
+    replay_cycle_with(ev, program, x)
 }
 
 /// The cracks with a positive fraction (fractions capped at 1).
