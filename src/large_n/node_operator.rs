@@ -151,28 +151,13 @@ impl Csr {
         (&self.col[s..e], &self.blocks[s..e])
     }
 
-    /// `y_j += Σ_i B_ji x_i` (no diagonal), rows in parallel.
+    /// `y_j += Σ_i B_ji x_i` (plus `diag_j x_j` if given), rows in parallel.
     fn add_product(&self, x: &[f64], y: &mut [f64], diag: Option<&[f64]>) {
-        let n = self.row_ptr.len() - 1;
-        let (yq, yp) = y.split_at_mut(n);
-        yq.par_iter_mut()
-            .zip(yp.par_iter_mut())
-            .enumerate()
-            .with_min_len(64)
-            .for_each(|(j, (q, p))| {
-                let (mut sq, mut sp) = match diag {
-                    Some(d) => (d[j] * x[j], d[j] * x[n + j]),
-                    None => (0.0, 0.0),
-                };
-                let (cols, blocks) = self.row(j);
-                for (&i, b) in cols.iter().zip(blocks) {
-                    let (v, w) = (x[i as usize], x[n + i as usize]);
-                    sq += b[0] * v + b[1] * w;
-                    sp += b[2] * v + b[3] * w;
-                }
-                *q += sq;
-                *p += sp;
-            });
+        let diag = match diag {
+            Some(d) => Diagonal::PerNode(d),
+            None => Diagonal::None,
+        };
+        add_block_rows(&self.row_ptr, &self.col, &self.blocks, diag, x, y, 64);
     }
 
     fn bytes(&self) -> usize {
@@ -322,4 +307,51 @@ mod tests {
         let e = DenseNodeOperator::from_dense(&a).unwrap_err().to_string();
         assert!(e.contains("stiffness") && e.contains("node 2"), "{e}");
     }
+}
+
+/// The diagonal added by [`add_block_rows`].
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Diagonal<'a> {
+    /// No diagonal.
+    None,
+    /// The same `k` on every node.
+    Uniform(f64),
+    /// `k_j` per node.
+    PerNode(&'a [f64]),
+}
+
+/// `y_j += d_j x_j + Σ_i B_ji x_i` for the block rows `row_ptr`, `col`, `blocks` (CSR,
+/// `x = [v; w]`, `y = [Q; P]`), rows in parallel with at least `min_len` rows a task. Each
+/// row's sum runs in column order from the diagonal term, so the result does not depend on
+/// the split or the thread count.
+pub(crate) fn add_block_rows(
+    row_ptr: &[usize],
+    col: &[u32],
+    blocks: &[Block],
+    diag: Diagonal<'_>,
+    x: &[f64],
+    y: &mut [f64],
+    min_len: usize,
+) {
+    let n = row_ptr.len() - 1;
+    let (yq, yp) = y.split_at_mut(n);
+    yq.par_iter_mut()
+        .zip(yp.par_iter_mut())
+        .enumerate()
+        .with_min_len(min_len)
+        .for_each(|(j, (q, p))| {
+            let (mut sq, mut sp) = match diag {
+                Diagonal::None => (0.0, 0.0),
+                Diagonal::Uniform(k) => (k * x[j], k * x[n + j]),
+                Diagonal::PerNode(d) => (d[j] * x[j], d[j] * x[n + j]),
+            };
+            let (s, e) = (row_ptr[j], row_ptr[j + 1]);
+            for (&i, b) in col[s..e].iter().zip(&blocks[s..e]) {
+                let (v, w) = (x[i as usize], x[n + i as usize]);
+                sq += b[0] * v + b[1] * w;
+                sp += b[2] * v + b[3] * w;
+            }
+            *q += sq;
+            *p += sp;
+        });
 }

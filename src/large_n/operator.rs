@@ -68,6 +68,7 @@
 
 use super::fmm::Fmm;
 use super::fmm::error_bound::fmm_order;
+use super::node_operator::{Diagonal, add_block_rows};
 use crate::dense::Mat;
 use crate::error::InputError;
 use crate::geometry::CrackSet;
@@ -343,23 +344,8 @@ impl SparseStiffness {
 
     /// `y += k x + N_exact x` (diagonal and exact near pairs).
     pub fn add_near(&self, x: &[f64], y: &mut [f64]) {
-        let n = self.n;
-        let (yq, yp) = y.split_at_mut(n);
-        yq.par_iter_mut()
-            .zip(yp.par_iter_mut())
-            .enumerate()
-            .with_min_len(1024)
-            .for_each(|(j, (q, p))| {
-                let (mut sq, mut sp) = (self.k * x[j], self.k * x[n + j]);
-                let (s, e) = (self.row_ptr[j], self.row_ptr[j + 1]);
-                for (&i, b) in self.col[s..e].iter().zip(&self.exact[s..e]) {
-                    let (v, w) = (x[i as usize], x[n + i as usize]);
-                    sq += b[0] * v + b[1] * w;
-                    sp += b[2] * v + b[3] * w;
-                }
-                *q += sq;
-                *p += sp;
-            });
+        let diag = Diagonal::Uniform(self.k);
+        add_block_rows(&self.row_ptr, &self.col, &self.exact, diag, x, y, 1024);
     }
 
     /// The far part `(F_39 − N_39) x` (everything but the diagonal and the exact near

@@ -89,6 +89,7 @@ use crate::error::InputError;
 use crate::geometry::CrackSet;
 use crate::large_n::fmm::Fmm;
 use crate::large_n::fmm_order;
+use crate::large_n::node_operator::{Diagonal, add_block_rows};
 use crate::material::Material;
 use crate::spatial::Grid;
 use rayon::prelude::*;
@@ -523,23 +524,8 @@ impl GalerkinSparse {
             "x and y of length 2T = {}",
             2 * t
         );
-        let (yq, yp) = y.split_at_mut(t);
-        yq.par_iter_mut()
-            .zip(yp.par_iter_mut())
-            .enumerate()
-            .with_min_len(1024)
-            .for_each(|(j, (q, p))| {
-                let d = self.diag[j];
-                let (mut sq, mut sp) = (d * x[j], d * x[t + j]);
-                let (s, e) = (self.row_ptr[j], self.row_ptr[j + 1]);
-                for (&i, b) in self.col[s..e].iter().zip(&self.near[s..e]) {
-                    let (v, w) = (x[i as usize], x[t + i as usize]);
-                    sq += b[0] * v + b[1] * w;
-                    sp += b[2] * v + b[3] * w;
-                }
-                *q += sq;
-                *p += sp;
-            });
+        let diag = Diagonal::PerNode(&self.diag);
+        add_block_rows(&self.row_ptr, &self.col, &self.near, diag, x, y, 1024);
     }
 
     /// Everything but [`Self::add_near`]: `S⁻ᵀ (M + F − N_F) S⁻¹ x` (module doc), the part a
