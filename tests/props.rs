@@ -111,8 +111,10 @@ proptest! {
     /// β, status, cycles and events when μ, p0 and all lengths are scaled independently by
     /// 1e-9…1e12. Every tolerance of the protocol and the solver is relative to the
     /// problem's scales, so only round-off of the scaled inputs (a few ulp, amplified by the
-    /// event sequence to ~1e-13) differs; 1e-9 relative is the brief's bar. A W* below
-    /// 1e-10 is round-off of a zero W (the shakedown threshold is 1e-12 Fs²/k).
+    /// event sequence to ~1e-13) differs; 1e-9 relative is the brief's bar. A W that both
+    /// runs report as shaken down (`|W| ≤ w_tol`, the solver's force resolution times the
+    /// slip travelled) is round-off of a zero W, whose digits carry no units relation (seen:
+    /// n = 3, seed = 73, W* = −1.81473e-10 in both, equal to only 1.3e-6).
     #[test]
     fn steady_cycle_w_star_and_beta_are_unit_free(
         n in 2usize..6, seed in 0u64..1000,
@@ -141,8 +143,9 @@ proptest! {
         prop_assert_eq!(a.cycles, b.cycles);
         prop_assert_eq!(a.events, b.events);
         prop_assert_eq!(a.beta, b.beta);
+        prop_assert_eq!(a.shakes_down, b.shakes_down);
         if let (Some(x), Some(y)) = (wa, wb) {
-            let zero = x.abs() < 1e-10 && y.abs() < 1e-10;
+            let zero = a.shakes_down && b.shakes_down;
             prop_assert!(zero || (x - y).abs() <= 1e-9 * x.abs().max(y.abs()), "W* {} vs {}", x, y);
         } else {
             prop_assert_eq!(wa.is_some(), wb.is_some());

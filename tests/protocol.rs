@@ -291,6 +291,37 @@ fn large_n_takes_stress_paths() {
     assert!(z.converged && z.shakes_down);
 }
 
+/// Three cracks that open in every cycle and slip freely while open (P = 0) dissipate
+/// nothing, but the exact solver's forces at the events are resolved only to `gap_tol × Fs`,
+/// so W of the steady cycle is a round-off of −1.8e-12 (Fs = 0.57, slip travelled 0.28),
+/// above `W_ZERO_REL Fs²/k`. The run's threshold `w_tol` (force resolution × slip
+/// travelled) covers it, so the run shakes down. The dissipating first cycle (9.5e-4) is
+/// 6e7 times `w_tol`, so the threshold cannot hide real friction work.
+#[test]
+fn round_off_of_freely_slipping_open_cracks_is_a_zero_w() {
+    let set = crackdamp::samples::rejection_set(3, 0.08, 73);
+    let case = LoadCase::new(0.773, Stress::new(-1.0, 0.3, -0.8), Stress::new(0.2, 1.0, -0.1));
+    let sys = FrictionSystem::from_load_case(&set, &Material::default(), &case, Coupling::Full).unwrap();
+    let r = run_cycles(
+        &sys,
+        &LoadProgram::proportional(&sys, 2.83),
+        None,
+        &CycleOptions::default(),
+        &mut NoTrace,
+    );
+    let w = r.w.unwrap();
+    let slip: f64 = r.slip_variation.iter().sum();
+    assert!(r.converged && r.shakes_down, "W = {w:e}, w_tol = {:e}", r.w_tol);
+    assert!(w.abs() <= r.w_tol && w.abs() > 1e-13, "W = {w:e}");
+    // w_tol is the force resolution (gap_tol = 1e-10 of Fs) times the slip travelled.
+    assert!(
+        r.w_tol > 1e-11 * slip && r.w_tol < 1e-9 * slip,
+        "w_tol = {:e}, slip {slip}",
+        r.w_tol
+    );
+    assert!(r.w_per_cycle[0] > 1e7 * r.w_tol, "{:?}", r.w_per_cycle);
+}
+
 /// f = 1e300 means "always stick": the start is admissible (f P does not break the
 /// admissibility test) and the large-N method converges with W = 0 (closed nodes stick,
 /// opening nodes release their shear with P = 0, no dissipation).

@@ -142,6 +142,7 @@ class CycleResult:
     unverified: List[Dict[str, Any]]
     failure: Optional[Dict[str, Any]]
     shakes_down: bool
+    w_tol: float
     method: str
     method_reason: Optional[str]
     protocol: str

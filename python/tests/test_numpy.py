@@ -81,3 +81,12 @@ def test_per_crack_sums_to_w():
     assert r.per_crack["W"].sum() == pytest.approx(r.W, rel=1e-13)
     d = r.to_dict()
     assert d["W"] == r.W and np.array_equal(d["per_crack"]["W"], r.per_crack["W"])
+
+
+def test_w_tol_is_the_zero_threshold():
+    c = cd.generate(n=10, mean_a=0.1)
+    r = cd.cycle(c, lambda_=1.5, **LOAD)
+    # A dissipating cycle lies far above the threshold; a tiny load shakes down below it.
+    assert r.w_tol > 0 and r.W > 1e6 * r.w_tol and not r.shakes_down
+    small = cd.cycle(c, lambda_=0.01, **LOAD)
+    assert small.shakes_down and abs(small.W) <= small.w_tol

@@ -33,7 +33,15 @@
 //! the last cycle, cycling continues, so a system that shakes down reports W = 0.
 //!
 //! *W and β.* W is the dissipation of the last cycle; "W = 0" (shakedown) means
-//! `|W| ≤ W_ZERO_REL × Fs²/k`. A node counts as active in the steady cycle iff its slip
+//! `|W| ≤ W_tol` ([`CycleResult::w_tol`]) with
+//! `W_tol = max(W_ZERO_REL × Fs²/k, resolution × Fs × Σ_j ∫|dv_j|)`: W is the sum of
+//! `|Q_j| |dv_j|` over the slipping pieces, and a method that resolves forces only to
+//! `resolution × Fs` (the exact solver's `gap_tol`; event boundaries and the forces at them
+//! are decided to that) leaves up to that force times the slip travelled in the
+//! cycle. Seen (three cracks that open in every cycle and slip freely while open, P = 0):
+//! W = −1.8e-12 with Fs = 0.57 and Σ_j ∫|dv_j| = 0.28, a force of 1.1e-11 Fs along the
+//! slip, above `W_ZERO_REL Fs²/k` and a tenth of `W_tol`. The decay
+//! rule below keeps the stricter `W_ZERO_REL × Fs²/k`, so it never stops cycling earlier. A node counts as active in the steady cycle iff its slip
 //! total variation `∫|dv_j|` over the last cycle or its largest opening `w_j` in it
 //! exceeds the activity margin `max(ACTIVE_MARGIN_REL, ACTIVE_TOL_FACTOR × tol) × Fs/k`.
 //! A node still creeping towards its steady state moves by at most `tol × Fs/k` in the
@@ -432,7 +440,10 @@ pub struct CycleResult {
     pub unverified_events: usize,
     /// Each of those rate problems: its load coordinate and the nodes of the undecided block.
     pub unverified: Vec<super::exact::UnverifiedEvent>,
-    /// Converged with W of the last cycle below [`W_ZERO_REL`] `Fs²/k`.
+    /// The "W = 0" threshold of this run (module doc: `max(W_ZERO_REL Fs²/k, resolution ×
+    /// Fs × Σ_j ∫|dv_j|)` over the last cycle), in the units of W.
+    pub w_tol: f64,
+    /// Converged with `|W| ≤` [`CycleResult::w_tol`] in the last cycle.
     pub shakes_down: bool,
 }
 
@@ -459,6 +470,7 @@ impl CycleResult {
             events: 0,
             unverified_events: 0,
             unverified: Vec::new(),
+            w_tol: 0.0,
             shakes_down: false,
         }
     }
@@ -710,7 +722,8 @@ pub fn run_protocol(
         });
         res.w = None;
     }
-    res.shakes_down = res.converged && res.w.is_some_and(|w| w.abs() <= w_zero);
+    res.w_tol = w_zero.max(resolution * scales.force * res.slip_variation.iter().sum::<f64>());
+    res.shakes_down = res.converged && res.w.is_some_and(|w| w.abs() <= res.w_tol);
     let margin = res.active_margin;
     res.active_last_cycle = res
         .slip_variation

@@ -200,7 +200,7 @@ pub fn finalize(
         "definitions": {
             "protocol": PROTOCOL,
             "W": "dissipation of the last (steady) cycle; min/max over converged starts",
-            "W_zero": "W counts as zero when W <= 1e-12 F^2/k (solver::cycle::W_ZERO_REL; F the force scale of the load program, k the mean self-stiffness); column W_tol",
+            "W_zero": "W counts as zero when W <= max(1e-12 F^2/k, r F S) (solver::cycle::W_ZERO_REL; F the force scale of the load program, k the mean self-stiffness, r the solver's force resolution relative to F (gap_tol for the exact method), S the summed slip variation of the start's last cycle: results.jsonl w_tol); column W_tol is the first term",
             "W_star": "W mu / ((kappa + 1) p0^2 abar^2) (Section 5)",
             "ratio": "W / W_uncoupled (Eq. 44 summed over cracks); empty when W_uncoupled is zero",
             "beta": "fraction of cracks that slip or open in the steady cycle",

@@ -76,6 +76,10 @@ pub struct StartRecord {
     pub status: StartStatus,
     /// Dissipation of the last cycle (`None` if none completed).
     pub w: Option<f64>,
+    /// The run's "W = 0" threshold ([`crate::solver::cycle::CycleResult::w_tol`]; absent in
+    /// records written before it was recorded, which then use the point's `W_tol`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub w_tol: Option<f64>,
     /// Fraction of cracks that slipped or opened in the last cycle.
     pub beta: f64,
     /// Completed cycles.
@@ -388,6 +392,7 @@ fn run_starts(
             zero: *zero,
             status: r.status.into(),
             w: r.w,
+            w_tol: Some(r.w_tol),
             beta: ms.crack_beta(&r.active_last_cycle, r.beta),
             cycles: r.cycles,
             ramp_used: r.initial_ramp_used,

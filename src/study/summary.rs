@@ -2,9 +2,12 @@
 //! empirical shakedown range of a λ grid, and the I² fit of Section 5.1.
 //!
 //! # W = 0
-//! W counts as zero when `W ≤ W_ZERO_REL F²/k` ([`crate::solver::cycle::W_ZERO_REL`] =
-//! 1e-12, F the force scale of the load program, k the mean self-stiffness): the library's
-//! rule, also behind [`crate::solver::cycle::CycleResult::shakes_down`]. It relies on the
+//! W counts as zero when `W ≤ W_tol`, the start's own threshold
+//! [`crate::solver::cycle::CycleResult::w_tol`] (`max(W_ZERO_REL F²/k, resolution × F ×
+//! Σ_j ∫|dv_j|)`, [`crate::solver::cycle::W_ZERO_REL`] = 1e-12, F the force scale of the
+//! load program, k the mean self-stiffness: the library's rule, also behind
+//! [`crate::solver::cycle::CycleResult::shakes_down`]; a negative W is round-off of a zero
+//! W). The point's `W_tol` column is the first term. It relies on the
 //! protocol cycling on while W still decays geometrically (an asymptotic approach to
 //! shakedown otherwise stops at the state tolerance with a residual W proportional to
 //! `tol`: measured on the fig3 realisation before that change, the largest W* of 20
@@ -44,9 +47,9 @@ pub struct PointSummary {
     pub beta_min: Option<f64>,
     /// Maximum β over converged starts.
     pub beta_max: Option<f64>,
-    /// Converged starts with W ≤ `w_tol`.
+    /// Converged starts with W ≤ their own threshold (at least `w_tol`; module doc).
     pub zero_count: usize,
-    /// The zero tolerance `W_tol`.
+    /// The zero tolerance `W_ZERO_REL F²/k` of the point (module doc).
     pub w_tol: f64,
     /// Rate problems whose uniqueness was not proven (all starts).
     pub unverified_events: usize,
@@ -76,7 +79,7 @@ impl PointSummary {
             {
                 ws.push(w);
                 bs.push(st.beta);
-                if w <= w_tol {
+                if w <= st.w_tol.map_or(w_tol, |t| t.max(w_tol)) {
                     s.zero_count += 1;
                 }
                 if st.zero {

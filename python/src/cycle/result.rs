@@ -176,10 +176,16 @@ impl PyCycleResult {
             &serde_json::to_value(&self.res.failure).expect("serialisable"),
         )
     }
-    /// Converged with W of the last cycle below the shakedown tolerance.
+    /// Converged with |W| of the last cycle at most `w_tol`.
     #[getter]
     fn shakes_down(&self) -> bool {
         self.res.shakes_down
+    }
+    /// The run's "W = 0" threshold: max(1e-12 Fs²/k, the solver's force resolution × Fs ×
+    /// the slip travelled in the last cycle), in the units of W.
+    #[getter]
+    fn w_tol(&self) -> f64 {
+        self.res.w_tol
     }
     /// The method that ran ("exact", "incremental (S steps per segment)", "large-n (...)").
     #[getter]
