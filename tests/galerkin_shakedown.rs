@@ -19,7 +19,13 @@ use crackdamp::system::Coupling;
 use std::path::Path;
 
 fn system() -> GalerkinSystem {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/galerkin/set-I0.6-s11.txt");
+    system_of("set-I0.6-s11.txt")
+}
+
+fn system_of(file: &str) -> GalerkinSystem {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/galerkin")
+        .join(file);
     let set = CrackSet::read_csv(&p).unwrap();
     let case = LoadCase::new(0.6, Stress::new(-1.0, 0.0, -1.0), Stress::new(0.0, 1.0, 0.0));
     GalerkinSystem::from_load_case(
@@ -66,4 +72,29 @@ fn lambda1_is_certified_on_nearly_dependent_node_rows() {
     let ipm = node_lambda1(&gs.system, b.lambda1_node.unwrap(), LpMethod::InteriorPoint).unwrap();
     let l1_ipm = ipm.lambda1.unwrap();
     assert!((l1_ipm / l1 - 1.0).abs() < 1e-6, "{l1_ipm} vs {l1}");
+}
+
+/// The I = 0.6 set of seed 9 (169 nodes): node 74 (crack 6, 78 modes) reaches both slip
+/// limits at λ = 0 with P = 0, by either LP method, so λ1 = 0, separation-limited at node
+/// 74. The LPs of nodes 73 and 78 (same crack) fail in both methods (the simplex stalls,
+/// clarabel stops without a status), but every node LP has λ ≥ 0, so they can at most tie
+/// with λ1 = 0: the value is certified, not `solver_failed`.
+#[test]
+fn failed_node_lps_that_can_only_tie_do_not_uncertify_lambda1() {
+    let gs = system_of("set-I0.6-s9.txt");
+    assert_eq!(gs.n_nodes(), 169);
+    for method in [LpMethod::Simplex, LpMethod::InteriorPoint] {
+        let r = node_lambda1(&gs.system, 74, method).unwrap();
+        assert_eq!(r.status, ShakedownStatus::SeparationLimited, "{method:?}");
+        assert_eq!(r.lambda1, Some(0.0), "{method:?}");
+    }
+    let b = shakedown_bounds(&gs.system, &ShakedownOptions::default());
+    assert_eq!(
+        b.lambda1_status,
+        ShakedownStatus::SeparationLimited,
+        "{:?}",
+        b.lambda1_detail
+    );
+    assert_eq!((b.lambda1, b.lambda1_node), (Some(0.0), Some(74)));
+    assert!(b.lambda2.unwrap() > 0.6, "{:?}", b.lambda2);
 }

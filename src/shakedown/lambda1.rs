@@ -51,7 +51,10 @@ pub struct Lambda1Bound {
     pub lps_solved: usize,
     /// Of those, infeasible (node cannot reach both limits).
     pub infeasible: usize,
-    /// Nodes whose LP failed and could not be excluded by a bound.
+    /// Nodes whose LP failed and could not be excluded by a bound. A failed node whose lower
+    /// bound is λ1 (to the pruning margin), e.g. any node when λ1 = 0, can at most tie with
+    /// the minimiser and is not listed: the value is certified, and `node` is the least
+    /// certified minimiser.
     pub failed_nodes: Vec<usize>,
     /// Certificate of the minimiser's LP.
     pub certificate: LpCertificate,
@@ -304,12 +307,16 @@ impl Ctx {
         let failed = c.failed;
         let best = best.into_inner().expect("lock");
         let final_level = best.as_ref().map_or(threshold, |b| b.0);
-        // A failed node matters only if its lower bound does not exclude it.
-        out.failed_nodes = failed
-            .iter()
-            .filter(|(_, lb)| *lb <= slack(final_level))
-            .map(|x| x.0)
-            .collect();
+        // A failed node matters only if its lower bound does not exclude it. Once a certified
+        // node gives λ1, a failed node whose bound is at least λ1 less the pruning margin can
+        // only tie with it (every node LP has λ ≥ 0, so at λ1 = 0 every failed node ties at
+        // most): the value is certified whatever that LP's answer. Without a value the rule
+        // stays the candidates' (bound within the margin of λ2).
+        let cut = |lb: f64| match best {
+            Some(_) => lb < final_level - (slack(final_level) - final_level),
+            None => lb <= slack(final_level),
+        };
+        out.failed_nodes = failed.iter().filter(|(_, lb)| cut(*lb)).map(|x| x.0).collect();
         self.conclude_search(&mut out, best, threshold);
         out
     }
