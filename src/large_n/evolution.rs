@@ -6,6 +6,7 @@
 
 use super::LargeOptions;
 use super::far_history::FarHistory;
+use super::group_newton::{GroupFactor, GroupState, GroupStep, newton_group};
 use super::groups::NodeGroups;
 use super::node_operator::NodeOperator;
 use super::operator::SparseStiffness;
@@ -56,6 +57,8 @@ struct Evolution<'a, O: NodeOperator + ?Sized> {
     /// The state at the start of the previous step of the current segment (group sweeps
     /// only): a cold step starts from the extrapolation `2 x_n − x_{n−1}`.
     prev_start: Option<Vec<f64>>,
+    /// The last Newton factorisation of each node group (group sweeps only).
+    factors: Vec<GroupFactor>,
 }
 
 /// A saved state for repeating a block.
@@ -92,6 +95,7 @@ impl<'a, O: NodeOperator + ?Sized> Evolution<'a, O> {
             flag: vec![false; n],
             history: FarHistory::default(),
             prev_start: None,
+            factors: Vec::new(),
         };
         e.counters.fmm = 1;
         e
@@ -335,6 +339,10 @@ impl<'a, O: NodeOperator + ?Sized> Evolution<'a, O> {
         let mut acc = vec![0.0; 2 * n];
         // Force change on each node since its group was last solved (|ΔQ| + |ΔP|).
         let mut pending = vec![0.0; n];
+        let mut local = vec![u32::MAX; n];
+        if self.factors.len() != ng {
+            self.factors = vec![GroupFactor::default(); ng];
+        }
         let force_tol = self.opts.tol * fscale;
         let mut list: Vec<u32> = (0..ng as u32).collect();
         let mut next: Vec<u32> = Vec::new();
@@ -348,22 +356,48 @@ impl<'a, O: NodeOperator + ?Sized> Evolution<'a, O> {
                 gflag[gg as usize] = false;
             }
             for &gg in &list {
-                let range = groups.range(gg as usize);
-                pending[range.clone()].fill(0.0);
+                let members = groups.nodes(gg as usize);
+                for &j in members {
+                    pending[j as usize] = 0.0;
+                }
                 // A node alone is solved exactly: no over-relaxation.
-                let omega = if range.len() > 1 {
+                let omega = if members.len() > 1 {
                     self.opts.group_omega
                 } else {
                     1.0
                 };
                 let mut inner = 0;
-                loop {
+                let mut solved = false;
+                if members.len() >= self.opts.newton_min_nodes {
+                    let step = GroupStep {
+                        groups,
+                        group: gg as usize,
+                        k: &self.k,
+                        friction: self.friction,
+                        f,
+                        far,
+                        env: &self.env,
+                        v_start,
+                        force_tol,
+                    };
+                    let mut state = GroupState {
+                        x: &mut self.x,
+                        near: &mut self.near,
+                        acc: &mut acc,
+                    };
+                    let out = newton_group(&step, &mut state, &mut local, &mut self.factors[gg as usize]);
+                    self.counters.node_solves += out.node_solves;
+                    solved = out.converged;
+                }
+                // The point sweep (over-relaxed), also where the Newton iteration gave up.
+                while !solved {
                     inner += 1;
                     if inner > self.opts.max_sweeps {
-                        return Err(self.not_converged(g, range.len(), "nodes of a group"));
+                        return Err(self.not_converged(g, members.len(), "nodes of a group"));
                     }
                     let mut moved = false;
-                    for j in range.clone() {
+                    for &j in members {
+                        let j = j as usize;
                         self.counters.node_solves += 1;
                         let (mut v_new, mut w_new) = self.solve_node(j, f, far, v_start[j]);
                         // Over-relaxation of the moves that depend on the environment
@@ -399,7 +433,8 @@ impl<'a, O: NodeOperator + ?Sized> Evolution<'a, O> {
                         break;
                     }
                 }
-                for j in range.clone() {
+                for &j in members {
+                    let j = j as usize;
                     let (dv, dw) = (acc[j], acc[n + j]);
                     if dv == 0.0 && dw == 0.0 {
                         continue;

@@ -1,28 +1,31 @@
 //! Groups of nodes solved together in a Gauss–Seidel sweep: the nodes of one crack of the
-//! higher-order model ([`crate::galerkin`]).
+//! higher-order model ([`crate::galerkin`]), or of a cluster of strongly coupled cracks
+//! ([`super::clusters`]).
 //!
 //! The nodes of a crack are strongly coupled (their stiffness is the discretised
 //! hypersingular operator `S⁻ᵀ diag(k n) S⁻¹`, whose eigenvalues run from `k` to `k M`),
 //! so point Gauss–Seidel needs many sweeps, and every node move of a sweep pays for the
-//! update of all its near neighbours. A block sweep instead iterates one crack's nodes
-//! among themselves (updating only the couplings inside the crack, `O(M)` per node solve)
-//! until none moves by more than the tolerance, then passes the crack's net change to
-//! the other cracks once (`O(row)` per node). Every node is still solved by
+//! update of all its near neighbours. A block sweep instead iterates one group's nodes
+//! among themselves (updating only the couplings inside the group, `O(group row)` per
+//! node solve) until none moves by more than the tolerance, then passes the group's net
+//! change to the other groups once (`O(row)` per node). Every node is still solved by
 //! [`super::node_step`] against its environment, so the converged step is the same fixed
 //! point as node by node, with the same exactness for a single uncoupled node; only the
 //! order of the node solves differs. The outer work list holds groups: a group is
-//! visited again when a node of another group that it is coupled to moved by more than
-//! the tolerance.
+//! visited again when the forces on one of its nodes changed by more than the tolerance
+//! since it was solved.
 //!
-//! Memory: a copy of the couplings inside the groups (`36 Σ M_j²` bytes).
+//! Memory: the node lists and a copy of the couplings inside the groups
+//! (`36 Σ_g (group row nonzeros)` bytes).
 
 use super::node_operator::NodeOperator;
 use super::operator::Block;
 
-/// Contiguous groups of nodes and the couplings inside each group (module doc).
+/// Groups of nodes and the couplings inside each group (module doc).
 #[derive(Debug, Clone)]
 pub struct NodeGroups {
     starts: Vec<usize>,
+    members: Vec<u32>,
     group_of: Vec<u32>,
     inner_ptr: Vec<usize>,
     inner_col: Vec<u32>,
@@ -37,16 +40,40 @@ impl NodeGroups {
     /// If the sizes do not cover the operator's nodes or one is zero (a programming
     /// error: the sizes are a mode layout's).
     pub fn contiguous(op: &(impl NodeOperator + ?Sized), sizes: &[usize]) -> Self {
-        let n = op.n();
         assert!(sizes.iter().all(|&s| s >= 1), "every group holds a node");
-        assert_eq!(sizes.iter().sum::<usize>(), n, "groups cover the nodes");
-        let mut starts = Vec::with_capacity(sizes.len() + 1);
-        let mut group_of = Vec::with_capacity(n);
-        starts.push(0);
-        for (g, &s) in sizes.iter().enumerate() {
-            group_of.extend(std::iter::repeat_n(g as u32, s));
-            starts.push(starts[g] + s);
+        assert_eq!(sizes.iter().sum::<usize>(), op.n(), "groups cover the nodes");
+        let mut groups = Vec::with_capacity(sizes.len());
+        let mut start = 0;
+        for &s in sizes {
+            groups.push((start..start + s).collect::<Vec<usize>>());
+            start += s;
         }
+        Self::from_lists(op, &groups)
+    }
+
+    /// Groups given as node lists (every node of `op` in exactly one list, each list
+    /// non-empty; a list is swept in its order) with the couplings of `op` inside each.
+    ///
+    /// # Panics
+    /// If the lists do not partition the operator's nodes (a programming error: the
+    /// lists are built from a mode layout).
+    pub fn from_lists(op: &(impl NodeOperator + ?Sized), groups: &[Vec<usize>]) -> Self {
+        let n = op.n();
+        const NONE: u32 = u32::MAX;
+        let mut group_of = vec![NONE; n];
+        let mut starts = Vec::with_capacity(groups.len() + 1);
+        let mut members = Vec::with_capacity(n);
+        starts.push(0);
+        for (g, list) in groups.iter().enumerate() {
+            assert!(!list.is_empty(), "every group holds a node");
+            for &j in list {
+                assert!(j < n && group_of[j] == NONE, "groups partition the nodes");
+                group_of[j] = g as u32;
+                members.push(j as u32);
+            }
+            starts.push(members.len());
+        }
+        assert_eq!(members.len(), n, "groups cover the nodes");
         let mut inner_ptr = Vec::with_capacity(n + 1);
         inner_ptr.push(0);
         let (mut inner_col, mut inner_blk) = (Vec::new(), Vec::new());
@@ -62,6 +89,7 @@ impl NodeGroups {
         }
         NodeGroups {
             starts,
+            members,
             group_of,
             inner_ptr,
             inner_col,
@@ -84,9 +112,15 @@ impl NodeGroups {
         self.group_of.len()
     }
 
-    /// The nodes of group `g`.
-    pub fn range(&self, g: usize) -> std::ops::Range<usize> {
-        self.starts[g]..self.starts[g + 1]
+    /// The nodes of group `g`, in sweep order.
+    #[inline]
+    pub fn nodes(&self, g: usize) -> &[u32] {
+        &self.members[self.starts[g]..self.starts[g + 1]]
+    }
+
+    /// The largest group's node count.
+    pub fn max_size(&self) -> usize {
+        self.starts.windows(2).map(|w| w[1] - w[0]).max().unwrap_or(0)
     }
 
     /// The group of node `j`.
@@ -102,8 +136,23 @@ impl NodeGroups {
         (&self.inner_col[s..e], &self.inner_blk[s..e])
     }
 
+    /// Bytes at most held by the Newton factorisations of the groups of at least
+    /// `min_nodes` nodes ([`super::group_newton`]: one `2m × 2m` LU per group of `m` nodes).
+    pub fn newton_bytes(&self, min_nodes: usize) -> usize {
+        self.starts
+            .windows(2)
+            .map(|w| w[1] - w[0])
+            .filter(|&m| m >= min_nodes)
+            .map(|m| 32 * m * m + 40 * m)
+            .sum()
+    }
+
     /// Bytes held.
     pub fn memory_bytes(&self) -> usize {
-        self.starts.len() * 8 + self.group_of.len() * 4 + self.inner_ptr.len() * 8 + self.inner_col.len() * 36
+        self.starts.len() * 8
+            + self.members.len() * 4
+            + self.group_of.len() * 4
+            + self.inner_ptr.len() * 8
+            + self.inner_col.len() * 36
     }
 }

@@ -73,14 +73,18 @@
 //! loading and closed stress paths ([`crate::solver::cycle::StressPath`]) are both
 //! programs of the driver.
 
+pub mod clusters;
+mod dense_lu;
 pub mod evolution;
 mod far_history;
 pub mod fmm;
+pub mod group_newton;
 pub mod groups;
 pub mod node_operator;
 mod node_step;
 pub mod operator;
 
+pub use clusters::{ClusterOptions, crack_clusters, crack_couplings};
 pub use evolution::{FIRST_BLOCK, LargeEvolver, NodeEnv, NodeLaw, NodeStep, node_step};
 pub use fmm::error_bound::{
     KERNEL_ERROR_SAFETY, MAX_ORDER, fmm_order, kernel_error_bound, kernel_error_sampled,
@@ -135,7 +139,24 @@ pub struct LargeOptions {
     /// step is the same fixed point). Default 1.5 (measured fastest of 1, 1.3, 1.5, 1.7
     /// on an N = 100 set with 937 nodes); valid `1 ≤ ω < 2`. Not used node by node.
     pub group_omega: f64,
+    /// Crack clusters swept as one node group: two cracks of the higher-order model whose
+    /// coupling measure ([`clusters`]) is at least this are merged (performance only: the
+    /// converged step is the same fixed point). Default [`DEFAULT_CLUSTER_THRESHOLD`];
+    /// valid `> 0`. Not used node by node.
+    pub cluster_threshold: f64,
+    /// Largest node count of a merged crack cluster ([`clusters`]). Default
+    /// [`DEFAULT_CLUSTER_MAX_NODES`]; valid `≥ 1` (1: every crack its own group).
+    pub cluster_max_nodes: usize,
+    /// Node groups of at least this many nodes are solved by an active-set Newton
+    /// iteration ([`group_newton`]) before any point sweep (performance only). Default
+    /// [`group_newton::NEWTON_MIN_NODES`]; `usize::MAX` never.
+    pub newton_min_nodes: usize,
 }
+
+/// Default [`LargeOptions::cluster_threshold`].
+pub const DEFAULT_CLUSTER_THRESHOLD: f64 = 0.03;
+/// Default [`LargeOptions::cluster_max_nodes`].
+pub const DEFAULT_CLUSTER_MAX_NODES: usize = 1024;
 
 impl Default for LargeOptions {
     fn default() -> Self {
@@ -151,6 +172,9 @@ impl Default for LargeOptions {
             ss_tol: 1e-5,
             leaf_target: 32,
             group_omega: 1.5,
+            cluster_threshold: DEFAULT_CLUSTER_THRESHOLD,
+            cluster_max_nodes: DEFAULT_CLUSTER_MAX_NODES,
+            newton_min_nodes: group_newton::NEWTON_MIN_NODES,
         }
     }
 }
@@ -197,6 +221,7 @@ impl LargeOptions {
                 format!("must satisfy 1 ≤ group_omega < 2, got {}", self.group_omega),
             );
         }
+        self.clusters().validate()?;
         if !(self.ss_tol >= self.far_tol && self.ss_tol <= 1e-2) {
             return bad(
                 "ss_tol",
@@ -207,6 +232,14 @@ impl LargeOptions {
             );
         }
         Ok(())
+    }
+
+    /// The crack clustering settings ([`clusters::crack_clusters`]).
+    pub fn clusters(&self) -> ClusterOptions {
+        ClusterOptions {
+            threshold: self.cluster_threshold,
+            max_nodes: self.cluster_max_nodes,
+        }
     }
 }
 
@@ -611,7 +644,9 @@ impl<O: NodeOperator + ?Sized> NodeRun<'_, O> {
             // Operator, state and scratch vectors, and the far-field record of the two
             // segments of a cycle (one 2N f32 vector per step and per block).
             memory_bytes: op.memory_bytes()
-                + self.groups.map_or(0, NodeGroups::memory_bytes)
+                + self
+                    .groups
+                    .map_or(0, |g| g.memory_bytes() + g.newton_bytes(opts.newton_min_nodes))
                 + 2 * n * 8 * 12
                 + n * 8 * 4
                 + 2 * (opts.steps + opts.steps / opts.far_every + 1) * 2 * n * 4,

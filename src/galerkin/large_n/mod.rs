@@ -24,7 +24,9 @@ use crate::galerkin::{
 };
 use crate::galerkin::{GalerkinOptions, GalerkinSparseOptions, choose_layout};
 use crate::geometry::CrackSet;
-use crate::large_n::{DenseNodeOperator, LargeOptions, LargeResult, NodeGroups, NodeOperator, NodeRun};
+use crate::large_n::{
+    DenseNodeOperator, LargeOptions, LargeResult, NodeGroups, NodeOperator, NodeRun, crack_clusters,
+};
 use crate::loading::LoadCase;
 use crate::material::Material;
 use crate::solver::auto::{NodeOperatorKind, choose_node_operator};
@@ -100,7 +102,8 @@ pub fn run_galerkin_large<O: NodeOperator + ?Sized>(
     modes: ModeChoice,
 ) -> Result<GalerkinLarge, SegmentFailure> {
     assert_eq!(op.n(), gs.n_nodes(), "the operator of another node system");
-    let groups = NodeGroups::contiguous(op, gs.layout.all_modes());
+    let sizes = gs.layout.all_modes();
+    let groups = NodeGroups::from_lists(op, &crack_clusters(op, sizes, &opts.clusters()));
     let run = NodeRun {
         op,
         friction: &gs.system.friction,
