@@ -4,7 +4,8 @@
 //! λ2 bracket at N = 10⁴ (`cargo bench --bench scale -- lambda2` alone), and the
 //! higher-order model's steady cycle by the large-N method at N = 100 (`--modes auto`;
 //! `cargo bench --bench scale -- galerkin` alone; population ā = 0.02, seed 1, I ≈ 0.52,
-//! 937 friction nodes).
+//! 937 friction nodes) and at N = 1000 on the sparse node operator (ā = 0.00632,
+//! ~10⁴ nodes; `-- steady_cycle_n1000_sparse` alone).
 //!
 //! Populations: `population::generate`, N cracks in the unit square, sizes uniform on
 //! [ā/2, 3ā/2], ā = 0.1/√N (I ≈ 0.27–0.31). Loading S0 = {−1, 0, −1}, S1 = {0, 1, 0},
@@ -160,6 +161,44 @@ fn bench_galerkin(c: &mut Criterion) {
     g.bench_function("steady_cycle_n100", |b| {
         b.iter(|| {
             let op = galerkin_dense_operator(&gs, &set, GALERKIN_NEAR_FACTOR).unwrap();
+            let r = run_galerkin_large(&gs, &op, &program, None, &LargeOptions::default(), modes).unwrap();
+            assert!(r.large.cycle.converged);
+            r.large.cycle.w
+        })
+    });
+    g.finish();
+    bench_galerkin_sparse_n1000(c, &mat, &case, modes);
+}
+
+/// The higher-order model at N = 1000 (ā = 0.00632, seed 1, I ≈ 0.47, `modes = auto`,
+/// ~10⁴ friction nodes) by the large-N method on the sparse node operator
+/// (`galerkin_sparse_system`, the CLI's choice above 4000 nodes): one steady cycle at
+/// λ = 5, build excluded (~30 s per sample: sample size 10).
+fn bench_galerkin_sparse_n1000(
+    c: &mut Criterion,
+    mat: &Material,
+    case: &LoadCase,
+    modes: crackdamp::galerkin::ModeChoice,
+) {
+    use crackdamp::galerkin::sparse::GalerkinSparseOptions;
+    use crackdamp::galerkin::{GalerkinOptions, Projection, galerkin_sparse_system, run_galerkin_large};
+    use crackdamp::solver::cycle::LoadProgram;
+    let spec = PopulationSpec {
+        n: 1000,
+        mean_a: 0.2 / 1000f64.sqrt(),
+        ..Default::default()
+    };
+    let set = generate(&spec, 1).expect("places").set;
+    let opts = GalerkinOptions {
+        modes,
+        projection: Projection::Galerkin,
+    };
+    let (gs, op) = galerkin_sparse_system(&set, mat, case, &opts, &GalerkinSparseOptions::default()).unwrap();
+    let program = LoadProgram::proportional(&gs.system, 5.0);
+    let mut g = c.benchmark_group("galerkin_large_n");
+    g.sample_size(10).measurement_time(Duration::from_secs(300));
+    g.bench_function("steady_cycle_n1000_sparse", |b| {
+        b.iter(|| {
             let r = run_galerkin_large(&gs, &op, &program, None, &LargeOptions::default(), modes).unwrap();
             assert!(r.large.cycle.converged);
             r.large.cycle.w
