@@ -317,7 +317,9 @@ impl<'a, O: NodeOperator + ?Sized> Evolution<'a, O> {
     }
 
     /// Block Gauss–Seidel over the node groups with a work list of groups (module doc of
-    /// [`super::groups`]): each visited group is iterated node by node (over-relaxed by
+    /// [`super::groups`]): each visited group is solved by the Newton iteration of
+    /// [`super::group_newton`] if it has at least [`LargeOptions::newton_min_nodes`]
+    /// nodes, else (or if that gives up) iterated node by node (over-relaxed by
     /// [`LargeOptions::group_omega`]), updating only the couplings inside the group, until
     /// none of its nodes moves by more than the tolerance; then its net change is passed
     /// to the other groups' forces, and a group is visited again when the forces on one

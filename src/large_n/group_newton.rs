@@ -27,11 +27,11 @@ use super::dense_lu::DenseLu;
 use super::groups::NodeGroups;
 use super::node_step::{NodeEnv, NodeLaw, node_step};
 
-/// Groups with at least this many nodes are solved by [`newton_group`] (smaller ones,
+/// Groups with at least this many nodes are solved by the Newton iteration (smaller ones,
 /// where point over-relaxation converges in a few sweeps, by the point sweep).
 pub const NEWTON_MIN_NODES: usize = 8;
 
-/// Newton iterations before [`newton_group`] gives the iterate to the point sweep.
+/// Newton iterations before the iteration gives the iterate to the point sweep.
 pub const NEWTON_MAX_ITER: usize = 30;
 
 /// The fixed data of one group's step problem (all global arrays, length 2N or N).

@@ -11,9 +11,12 @@
 //! change to the other groups once (`O(row)` per node). Every node is still solved by
 //! [`super::node_step`] against its environment, so the converged step is the same fixed
 //! point as node by node, with the same exactness for a single uncoupled node; only the
-//! order of the node solves differs. The outer work list holds groups: a group is
-//! visited again when the forces on one of its nodes changed by more than the tolerance
-//! since it was solved.
+//! order of the node solves differs. A group of at least
+//! [`super::LargeOptions::newton_min_nodes`] nodes is solved first by the active-set
+//! Newton iteration of [`super::group_newton`] (exact linear solves per set of regimes),
+//! the point sweep then only where that iteration gives up. The outer work list holds
+//! groups: a group is visited again when the forces on one of its nodes changed by more
+//! than the tolerance since it was solved.
 //!
 //! Memory: the node lists and a copy of the couplings inside the groups
 //! (`36 Σ_g (group row nonzeros)` bytes).

@@ -7,8 +7,10 @@
 //! The evolution runs on any [`NodeOperator`] (a diagonal `k_j` per node, near couplings,
 //! a far part): the first-order [`SparseStiffness`], or the node system of the
 //! higher-order model ([`crate::galerkin::run_galerkin_large`], on [`DenseNodeOperator`] or a sparse node
-//! operator), whose nodes of one crack are swept together as a block ([`groups`]);
-//! [`NodeRun`] runs a cycle on any operator.
+//! operator), whose nodes of one crack, or of a cluster of strongly coupled cracks
+//! ([`clusters`]), are solved together as a block ([`groups`]; by an active-set Newton
+//! iteration, [`group_newton`], for groups of several nodes); [`NodeRun`] runs a cycle
+//! on any operator.
 //!
 //! # The step problem
 //! Each straight load segment (external forces `F` linear from `fa` to `fb`) is cut into

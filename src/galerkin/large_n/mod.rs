@@ -4,8 +4,11 @@
 //! (`A_jj = C_jj = k_j`, `B_jj = D_jj = 0`: the self block of a straight crack decouples
 //! shear and normal, so its node transform does too), with `k_j` varying from node to
 //! node. [`run_galerkin_large`] runs the protocol on any [`NodeOperator`] of such a
-//! system with the nodes of each crack swept as one block ([`NodeGroups`]): the dense
-//! node operator ([`DenseNodeOperator`], up to a few thousand nodes) or a sparse one.
+//! system with the nodes of each crack, or of each cluster of strongly coupled cracks
+//! ([`crate::large_n::clusters`], merged by [`LargeOptions::cluster_threshold`]), solved
+//! as one block ([`NodeGroups`], by the Newton iteration of
+//! [`crate::large_n::group_newton`]): on the dense node operator ([`DenseNodeOperator`],
+//! up to a few thousand nodes) or a sparse one.
 //!
 //! The crack-level report ([`CrackLevelCycle`]: `W_j` per crack, β at crack level, modes,
 //! the fraction of active nodes, partial slip and partial contact) is the dense path's,
@@ -90,7 +93,8 @@ pub fn galerkin_label(opts: &LargeOptions, near_factor: f64) -> String {
 /// Run the large-N method on `op`, the node operator of `gs` (same node order: the mode
 /// layout's), along `program` (node forces, e.g. [`crate::solver::cycle::LoadProgram::proportional`]
 /// of `gs.system` or [`GalerkinSystem::stress_path`]) from initial node slips `v0`
-/// (`None` = 0), the nodes of each crack swept as a block; `modes` is the mode choice
+/// (`None` = 0), the nodes of each crack or crack cluster solved as a block (module
+/// doc); `modes` is the mode choice
 /// the layout came from (for `modes_capped`). The replay of the steady cycle for the
 /// partial slip is the large-N evolver's (module doc); its failure is returned.
 pub fn run_galerkin_large<O: NodeOperator + ?Sized>(
