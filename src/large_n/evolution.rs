@@ -431,9 +431,7 @@ impl<'a, O: NodeOperator + ?Sized> Evolution<'a, O> {
                         }
                         moved |= dv.abs().max(dw.abs()) > self.opts.tol * fscale / k;
                     }
-                    if !moved {
-                        break;
-                    }
+                    solved = !moved;
                 }
                 for &j in members {
                     let j = j as usize;

@@ -132,7 +132,7 @@ pub(super) fn newton_group(
             moved |= (st.v - s.x[j]).abs().max((st.w - s.x[n + j]).abs()) * k > p.force_tol;
             regime[l] = if st.w > 0.0 {
                 Regime::Open
-            } else if st.v != p.v_start[j] {
+            } else if st.v - p.v_start[j] != 0.0 {
                 let (q, pp) = (qb + k * st.v, pb.max(0.0));
                 let fp = p.friction[j] * pp;
                 let (fwd, bwd) = ((q + fp).abs(), (q - fp).abs());
