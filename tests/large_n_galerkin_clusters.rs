@@ -161,3 +161,47 @@ fn clustered_newton_steps_satisfy_the_coulomb_laws() {
     assert!(slipping > 0 && open > 0, "the run exercises slip and opening");
     assert!(worst <= 10.0 * opts.tol, "law residual {worst:e} × force scale");
 }
+
+/// The clustering merges the most strongly coupled pair first, respects the node cap,
+/// and with `max_nodes = 1` (or a threshold above every coupling) gives the cracks'
+/// contiguous groups; the groups always partition the nodes.
+#[test]
+fn crack_clusters_respect_threshold_and_cap() {
+    use crackdamp::large_n::ClusterOptions;
+    let set = cluster_set();
+    let gs = system(&set, ModeChoice::Fixed(6));
+    let op = galerkin_dense_operator(&gs, &set, GALERKIN_NEAR_FACTOR).unwrap();
+    let sizes = gs.layout.all_modes();
+    let contiguous: Vec<Vec<usize>> = (0..set.len()).map(|c| (6 * c..6 * c + 6).collect()).collect();
+    let rho = crack_couplings(&op, sizes);
+    let strongest = rho
+        .iter()
+        .cloned()
+        .fold((0, 0, 0.0), |a, b| if b.2 > a.2 { b } else { a });
+    let opts = |threshold, max_nodes| ClusterOptions { threshold, max_nodes };
+    assert_eq!(crack_clusters(&op, sizes, &opts(1e-6, 1)), contiguous);
+    assert_eq!(
+        crack_clusters(&op, sizes, &opts(2.0 * strongest.2, 1024)),
+        contiguous
+    );
+    // Only the strongest pair passes a threshold just below its coupling.
+    let second = rho
+        .iter()
+        .map(|p| p.2)
+        .filter(|&r| r < strongest.2)
+        .fold(0.0, f64::max);
+    let g = crack_clusters(&op, sizes, &opts(0.5 * (second + strongest.2), 1024));
+    assert_eq!(g.len(), set.len() - 1);
+    let merged = g.iter().find(|l| l.len() == 12).expect("one merged pair");
+    assert_eq!(merged[0], 6 * strongest.0);
+    assert_eq!(merged[6], 6 * strongest.1);
+    // A cap below two cracks merges nothing; every grouping partitions the nodes.
+    assert_eq!(crack_clusters(&op, sizes, &opts(1e-6, 11)), contiguous);
+    for cap in [12, 18, 1024] {
+        let g = crack_clusters(&op, sizes, &opts(1e-6, cap));
+        assert!(g.iter().all(|l| l.len() <= cap));
+        let mut all: Vec<usize> = g.concat();
+        all.sort_unstable();
+        assert_eq!(all, (0..gs.n_nodes()).collect::<Vec<_>>());
+    }
+}
