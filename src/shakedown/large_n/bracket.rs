@@ -170,6 +170,15 @@ pub(crate) fn admissible_on_segment(d: &LpData, kv: &[f64], kc: &[f64]) -> Optio
 /// Jacobi sweeps of [`repair_slip`] at most.
 pub(crate) const REPAIR_SWEEPS: usize = 30;
 
+/// Exact evaluations between the sweeps of [`repair_slip`] at most (each removes the
+/// FMM error of the increments before it).
+pub(crate) const REPAIR_EXACT_ROUNDS: usize = 4;
+
+/// A friction band narrower than `−BAND_ROUNDING ×` force scale is empty; above, a
+/// negative width is the rounding of the node that sets the repair's λ (its band has zero
+/// width there), and the node is centred in it. A few hundred ulps of the forces.
+pub(crate) const BAND_ROUNDING: f64 = 1e-12;
+
 /// Repair of an LP slip whose rows are violated by the far-field lag: Jacobi sweeps, each
 /// moving every violated node's own slip (which shifts its `Q` by `k_jj δ` and leaves its
 /// `P`, `D_jj = 0`) back inside its friction band at `lambda` (lowered, per sweep, to where
@@ -179,6 +188,7 @@ pub(crate) fn repair_slip(d: &LpData, v: &[f64], kv: &[f64], lambda: f64, ops: &
     let (apply, approx) = (ops.apply, ops.approx);
     let n = d.n;
     let tau_max = 1e-9 * d.fscale();
+    let band_tol = BAND_ROUNDING * d.fscale();
     let mut x = vec![0.0; 2 * n];
     x[..n].copy_from_slice(v);
     let mut kv = kv.to_vec();
@@ -211,10 +221,11 @@ pub(crate) fn repair_slip(d: &LpData, v: &[f64], kv: &[f64], lambda: f64, ops: &
                 h - lambda * g
             });
             let width = s[0] + s[1];
-            if (s[0] >= 0.0 && s[1] >= 0.0) || width < 0.0 || k <= 0.0 {
+            if (s[0] >= 0.0 && s[1] >= 0.0) || width < -band_tol || k <= 0.0 {
                 continue;
             }
-            // Row 0 is fP − Q (falls by k δ), row 1 fP + Q (rises by k δ).
+            // Row 0 is fP − Q (falls by k δ), row 1 fP + Q (rises by k δ). A band of
+            // width within rounding of zero gets the node at its centre.
             let tau = (0.5 * width).min(tau_max);
             let delta = if s[0] < tau {
                 (s[0] - tau) / k
@@ -225,7 +236,7 @@ pub(crate) fn repair_slip(d: &LpData, v: &[f64], kv: &[f64], lambda: f64, ops: &
             moved = true;
         }
         if !moved {
-            if x == x_ref || exact_rounds == 2 {
+            if x == x_ref || exact_rounds == REPAIR_EXACT_ROUNDS {
                 break;
             }
             kv = apply(&x);

@@ -73,10 +73,17 @@
 //!   gives a valid bound (tested with random multipliers against the dense simplex); the
 //!   LP's give a sharp one.
 //!
-//! With [`Lambda2Options::gap`] > 0 the bracket is updated after every LP and the iteration
-//! stops ([`Lambda2Status::Bracketed`]) once `upper − lower ≤ gap · upper`; `lambda2` is then
-//! the lower end. Both ends are certified up to the floating-point rounding of the direct
-//! sums (the dual's residual is reported) — above [`DIRECT_MAX`] cracks the evaluations are
+//! With [`Lambda2Options::gap`] > 0 the lower end is updated after every LP and the
+//! iteration stops ([`Lambda2Status::Bracketed`]) once `upper − lower ≤ gap · upper`;
+//! `lambda2` is then the lower end. The upper end (the dearer certificate) is evaluated
+//! after the first LP, then only when the lower end comes within [`CERTIFY_WINDOW`] gaps
+//! of it or it was skipped at the previous LP (so a loose upper end is still tightened).
+//! The first LP's certificates are evaluated on the calling thread while the second LP is
+//! solved on another (the interior point uses one core); should they close the bracket,
+//! that LP is not used. None of this changes a bound, only when it is evaluated.
+//! Both ends are certified up to the floating-point rounding of the direct sums (a
+//! vectorised all-pairs evaluation of the model, `direct.rs`; the dual's residual is
+//! reported) — above [`DIRECT_MAX`] cracks the evaluations are
 //! the FMM's and the ends hold only to its accuracy (relative 7e-6 at eps 0.1, measured at
 //! N = 10⁴), a note says so; they bound λ2 of the *sparse model*, whose
 //! distance to the dense model is the operator error controlled by `eps` (measured below).
@@ -90,7 +97,10 @@
 //! already seconds per LP at N = 10⁴. The certified bracket's upper end is sharp after a
 //! few LPs; the lower end follows the far-field lag, which contracts slowly (tens of LPs
 //! at N = 2000 for `gap = 1e-4`). Direct evaluation of the model is O(N²) time and O(N)
-//! memory. Measurements: `docs/performance.md` (shakedown section).
+//! memory (about 0.3 s at N = 10⁴ on the shared two-core machine; one per LP for the slacks, one to three
+//! for the lower end, two to four for the upper end). At N = 10⁴ (I ≈ 0.3, `gap = 1e-4`)
+//! three LPs close the bracket and they are about 80 % of the time. Measurements:
+//! `docs/performance.md` (shakedown section).
 
 use crate::dense::ColExt;
 use crate::error::InputError;
@@ -111,10 +121,12 @@ use serde::Serialize;
 use std::time::Instant;
 
 mod bracket;
+mod direct;
 mod lp;
 
 pub use bracket::DUAL_RESIDUAL_TOL;
 use bracket::*;
+use direct::DirectModel;
 use lp::*;
 
 /// Largest N for which [`lambda2_sparse`] evaluates slacks and the certificate with
@@ -332,6 +344,38 @@ fn empty_result(status: Lambda2Status, n: usize, note: String) -> Lambda2Result 
     }
 }
 
+/// Relative distance, in bracket widths, from the best upper end within which a new
+/// lower end makes the upper end worth evaluating (module doc, *Certified bracket*).
+pub const CERTIFY_WINDOW: f64 = 10.0;
+
+/// Offer an LP's slip (with `kv = K x`) to the lower end of the bracket and, with
+/// `gap > 0`, its multipliers to the upper end (the smallest bound is kept) when there is
+/// none yet, when the lower end is within [`CERTIFY_WINDOW`] gaps of it (the bracket may
+/// close), or when `force` (it was skipped at the previous LP: an upper end that is
+/// loose by more than the window is thereby still tightened every other LP). Skipping
+/// is performance only: it delays the stop by an LP at most and cannot make a bound
+/// wrong. Returns whether the upper end was evaluated.
+fn enter_bracket(
+    d: &LpData,
+    (sol, kv): (&LpSolution, &[f64]),
+    (gap, force): (f64, bool),
+    lower: &mut Lower,
+    res: &mut Lambda2Result,
+    ops: &Ops,
+) -> bool {
+    lower.offer(d, (&sol.x[..d.n], kv), sol.lambda, ops);
+    let near = |u: f64| lower.lambda.is_some_and(|l| l >= (1.0 - CERTIFY_WINDOW * gap) * u);
+    let upper = gap > 0.0 && (force || res.lambda_upper.is_none_or(near));
+    if upper
+        && let Some(b) = dual_upper_bound(d, &sol.z, ops)
+        && res.lambda_upper.is_none_or(|u| b.upper < u)
+    {
+        res.lambda_upper = Some(b.upper);
+        res.dual_residual = Some(b.residual);
+    }
+    upper
+}
+
 /// The working-set iteration of the module doc (`op = None`: dense, one LP).
 ///
 /// One algorithm, kept whole (about 170 lines): each pass is one LP, the far-field update,
@@ -345,12 +389,46 @@ fn run(d: &LpData, op: Option<&SparseStiffness>, ops: &Ops, opts: &Lambda2Option
     let mut far_rows: Vec<FarRow> = Vec::new();
     let mut far = vec![0.0; 2 * n];
     let mut qv = vec![0.0; n];
-    // The last LP, with `K x` of its slip when that slip (and, with `gap > 0`, its
-    // multipliers) already entered the bracket.
-    let mut last: Option<(LpSolution, Option<Vec<f64>>)> = None;
+    // The last LP, with `K x` of its slip when that slip already entered the lower end,
+    // and whether its multipliers entered the upper end.
+    let mut last: Option<(LpSolution, Option<Vec<f64>>, bool)> = None;
     let mut lower = Lower::new(n);
+    // `K x` of the last LP's slip when its certificates are deferred: they are then
+    // evaluated while the next LP is solved (the interior point uses one core).
+    let mut deferred: Option<Vec<f64>> = None;
+    // Whether the last LP's multipliers entered (or will enter) the upper end.
+    let mut upper_last = true;
     for _ in 0..opts.max_iter {
-        let sol = match d.solve(&work, &far_rows, &far, &qv) {
+        let outcome = match (deferred.take(), last.take()) {
+            (Some(kv), Some((prev, _, _))) => {
+                let (outcome, upper_done) = std::thread::scope(|s| {
+                    let lp = s.spawn(|| d.solve(&work, &far_rows, &far, &qv));
+                    let up = enter_bracket(d, (&prev, &kv), (opts.gap, false), &mut lower, &mut res, ops);
+                    (lp.join().unwrap_or_else(|e| std::panic::resume_unwind(e)), up)
+                });
+                if let Some(b) = res.bracket_history.last_mut() {
+                    *b = [lower.lambda, res.lambda_upper];
+                }
+                last = Some((prev, Some(kv), upper_done));
+                if let (Some(lo), Some(up)) = (lower.lambda, res.lambda_upper)
+                    && up - lo <= opts.gap * up
+                {
+                    // Closed by the previous LP: the one solved meanwhile is not used.
+                    if let LpOutcome::Solved(s) = &outcome {
+                        res.lp_iterations += s.iterations;
+                        res.lp_seconds += s.seconds;
+                    }
+                    res.status = Lambda2Status::Bracketed;
+                    break;
+                }
+                outcome
+            }
+            (_, prev) => {
+                last = prev;
+                d.solve(&work, &far_rows, &far, &qv)
+            }
+        };
+        let sol = match outcome {
             LpOutcome::Solved(s) => s,
             LpOutcome::Infeasible => {
                 res.status = Lambda2Status::Infeasible;
@@ -373,12 +451,12 @@ fn run(d: &LpData, op: Option<&SparseStiffness>, ops: &Ops, opts: &Lambda2Option
         if sol.lambda >= 0.999 * LAMBDA_CAP {
             res.status = Lambda2Status::Unbounded;
             res.note = "no constraint depends on λ (S1 induces no force that matters): λ2 = ∞".into();
-            last = Some((sol, None));
+            last = Some((sol, None, false));
             break;
         }
         let Some(op) = op else {
             res.status = Lambda2Status::Converged;
-            last = Some((sol, None));
+            last = Some((sol, None, false));
             break;
         };
         // True slacks with the far forces at the new v.
@@ -399,20 +477,30 @@ fn run(d: &LpData, op: Option<&SparseStiffness>, ops: &Ops, opts: &Lambda2Option
         }
         let kv = apply(&sol.x);
         let slack = d.slacks(sol.lambda, &kv);
-        lower.offer(d, (&sol.x[..n], &kv), sol.lambda, ops);
-        if opts.gap > 0.0
-            && let Some(b) = dual_upper_bound(d, &sol.z, ops)
-            && res.lambda_upper.is_none_or(|u| b.upper < u)
-        {
-            res.lambda_upper = Some(b.upper);
-            res.dual_residual = Some(b.residual);
-        }
+        // With `gap > 0` the first certificates are evaluated while the next LP is solved.
+        let defer = opts.gap > 0.0 && res.lambda_upper.is_none();
+        let upper_done = !defer
+            && enter_bracket(
+                d,
+                (&sol, &kv),
+                (opts.gap, opts.gap > 0.0 && !upper_last),
+                &mut lower,
+                &mut res,
+                ops,
+            );
+        upper_last = upper_done || defer;
         res.bracket_history.push([lower.lambda, res.lambda_upper]);
+        let kv = if defer {
+            deferred = Some(kv);
+            None
+        } else {
+            Some(kv)
+        };
         if let (Some(lo), Some(up)) = (lower.lambda, res.lambda_upper)
             && up - lo <= opts.gap * up
         {
             res.status = Lambda2Status::Bracketed;
-            last = Some((sol, Some(kv)));
+            last = Some((sol, kv, upper_done));
             break;
         }
         // While the lagged far forces still move, only iterate them (joining nodes on
@@ -451,7 +539,7 @@ fn run(d: &LpData, op: Option<&SparseStiffness>, ops: &Ops, opts: &Lambda2Option
             joined = cand.into_iter().take(GROW_ON_STALL).map(|e| e.1).collect();
             joined.sort_unstable();
         }
-        last = Some((sol, Some(kv)));
+        last = Some((sol, kv, upper_done));
         if !settling && joined.is_empty() && steady {
             res.status = Lambda2Status::Converged;
             break;
@@ -469,13 +557,12 @@ fn run(d: &LpData, op: Option<&SparseStiffness>, ops: &Ops, opts: &Lambda2Option
             far_rows.push(r);
         }
     }
-    if let Some((sol, offered)) = last
+    if let Some((sol, offered, upper_done)) = last
         && !matches!(res.status, Lambda2Status::Infeasible | Lambda2Status::LpFailed)
     {
         if res.status != Lambda2Status::Unbounded {
             res.lambda2 = Some(sol.lambda);
         }
-        let offered_last = offered.is_some();
         let kv = offered.unwrap_or_else(|| {
             let kv = apply(&sol.x);
             lower.offer(d, (&sol.x[..n], &kv), sol.lambda, ops);
@@ -483,7 +570,7 @@ fn run(d: &LpData, op: Option<&SparseStiffness>, ops: &Ops, opts: &Lambda2Option
         });
         res.lambda_certified = lower.lambda;
         if res.status != Lambda2Status::Unbounded
-            && !(offered_last && opts.gap > 0.0)
+            && !upper_done
             && let Some(b) = dual_upper_bound(d, &sol.z, ops)
             && res.lambda_upper.is_none_or(|u| b.upper < u)
         {
@@ -568,9 +655,10 @@ pub fn lambda2_large_n(
     };
     // Slacks and the certificate with the model's exact far field (direct O(N²) sums,
     // O(N) memory) up to DIRECT_MAX cracks, with the FMM beyond.
+    let direct = (n <= DIRECT_MAX).then(|| DirectModel::new(set, &op));
     let apply = |x: &[f64]| {
-        if n <= DIRECT_MAX {
-            op.apply_direct(x)
+        if let Some(dm) = &direct {
+            dm.apply(x)
         } else {
             op.apply(x)
         }
