@@ -119,8 +119,7 @@ impl DirectModel {
                 let nt = e - s;
                 for t in 0..nt {
                     let j = s + t;
-                    let [p2i, psr, psi, p4r, p4i] =
-                        [1, 2, 3, 4, 5].map(|c| acc[c * TARGET_BLOCK + t]);
+                    let [p2i, psr, psi, p4r, p4i] = [1, 2, 3, 4, 5].map(|c| acc[c * TARGET_BLOCK + t]);
                     // Ē_j (Φ4 + iΨ)
                     let (xr, xi) = (p4r - psi, p4i + psr);
                     let (er, ei) = (self.er[j], self.ei[j]);

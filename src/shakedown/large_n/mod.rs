@@ -364,7 +364,11 @@ fn enter_bracket(
     ops: &Ops,
 ) -> bool {
     lower.offer(d, (&sol.x[..d.n], kv), sol.lambda, ops);
-    let near = |u: f64| lower.lambda.is_some_and(|l| l >= (1.0 - CERTIFY_WINDOW * gap) * u);
+    let near = |u: f64| {
+        lower
+            .lambda
+            .is_some_and(|l| l >= (1.0 - CERTIFY_WINDOW * gap) * u)
+    };
     let upper = gap > 0.0 && (force || res.lambda_upper.is_none_or(near));
     if upper
         && let Some(b) = dual_upper_bound(d, &sol.z, ops)
