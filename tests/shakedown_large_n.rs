@@ -68,3 +68,40 @@ fn large_n_bracket_contains_the_dense_lambda2_at_n1000() {
     assert!(r.dual_residual.unwrap() <= 1e-12);
     assert_eq!(r.v.len(), 1000);
 }
+
+/// A dilute population (I ≈ 5e-5): the far field of the first LP's slips is so small that
+/// its certificates, evaluated while the second LP is solved, already close the bracket.
+/// The run then stops on the first LP (the second is solved but not used: one λ in the
+/// history) with a bracket that contains the dense simplex's λ2. Tolerance as above: the
+/// sparse model differs from the dense one by its operator error, far below the 2e-5
+/// allowed (the far field itself is of relative size I here).
+#[test]
+fn first_lp_certificates_close_the_bracket_while_the_second_lp_runs() {
+    const MODEL: f64 = 2e-5;
+    let spec = PopulationSpec {
+        n: 200,
+        mean_a: 0.0005,
+        ..Default::default()
+    };
+    let set = generate(&spec, 4).unwrap().set;
+    let mat = Material::default();
+    let sys = FrictionSystem::from_load_case(&set, &mat, &case(), Coupling::Full).unwrap();
+    let dense = lambda2_bound(&sys, LpMethod::Simplex).lambda2.unwrap();
+    let gap = 1e-4;
+    let opts = Lambda2Options {
+        gap,
+        ..Default::default()
+    };
+    let r = lambda2_large_n(&set, &mat, &case(), &opts).unwrap();
+    let (lo, up) = (r.lambda_certified.unwrap(), r.lambda_upper.unwrap());
+    assert_eq!(r.status, Lambda2Status::Bracketed);
+    assert_eq!(r.lambda_history.len(), 1, "{:?}", r.lambda_history);
+    assert_eq!(r.bracket_history, vec![[Some(lo), Some(up)]]);
+    assert!(up - lo <= gap * up, "[{lo}, {up}]");
+    assert!(
+        lo <= dense * (1.0 + MODEL) && up >= dense * (1.0 - MODEL),
+        "[{lo}, {up}] vs {dense}"
+    );
+    assert_eq!(r.lambda2, Some(lo));
+    assert_eq!(r.v.len(), 200);
+}
