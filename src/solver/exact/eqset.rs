@@ -77,6 +77,30 @@ impl Row {
     }
 }
 
+/// True if `ks` is square and bitwise symmetric (`ks[(i, j)]` and `ks[(j, i)]` have the same
+/// bits), so that a row of it can be read as the contiguous column of the same index.
+pub(super) fn bitwise_symmetric(ks: &Mat<f64>) -> bool {
+    let n = ks.nrows();
+    n == ks.ncols()
+        && (0..n).all(|j| {
+            let col = ks.col_as_slice(j);
+            (0..j).all(|i| col[i].to_bits() == ks[(j, i)].to_bits())
+        })
+}
+
+/// Append `row · Ks[:, p.col]` for every pair `p` to `out`, each as [`Row::dot_col`] computes
+/// it (same products, same sum). For a bitwise symmetric `Ks` (`sym`) the entries
+/// `Ks[i, col]` are read as `Ks[col, i]` from the two contiguous columns `i1`, `i2` instead
+/// of along the rows `i1`, `i2` (one cache line per entry).
+pub(super) fn row_times_cols(ks: &Mat<f64>, sym: bool, row: &Row, pairs: &[Pair], out: &mut Vec<f64>) {
+    if sym {
+        let (a, b) = (ks.col_as_slice(row.i1), ks.col_as_slice(row.i2));
+        out.extend(pairs.iter().map(|p| row.c1 * a[p.col] + row.c2 * b[p.col]));
+    } else {
+        out.extend(pairs.iter().map(|p| row.dot_col(ks, p.col)));
+    }
+}
+
 /// One equality of the equality set: unknown dof `col`, equation `row · Ṙ = 0`.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Pair {
@@ -89,6 +113,8 @@ pub(super) struct Pair {
 #[derive(Debug)]
 pub(super) struct EqSet {
     pub(super) pairs: Vec<Pair>,
+    /// `Ks` is bitwise symmetric ([`bitwise_symmetric`]): rows are read as columns.
+    sym: bool,
     inv: Inverse,
     pub(super) updates: usize,
     /// Scratch of the bordering updates (grown, never shrunk).
@@ -190,9 +216,11 @@ pub(super) type Prepare<'p> = &'p dyn Fn(usize, &mut [f64], &mut [f64]);
 pub(super) struct Singular;
 
 impl EqSet {
-    pub(super) fn empty() -> Self {
+    /// An empty set for the stiffness `ks` (checked once for bitwise symmetry).
+    pub(super) fn new(ks: &Mat<f64>) -> Self {
         EqSet {
             pairs: Vec::new(),
+            sym: bitwise_symmetric(ks),
             inv: Inverse::default(),
             updates: 0,
             work: Work::default(),
@@ -220,6 +248,11 @@ impl EqSet {
     /// A scheduled rebuild is due: `max(refresh_every, m)` updates since the last one. A
     /// rebuild costs O(m³) and an update O(m²), so counting in units of m keeps the
     /// rebuilds' share of the work bounded as the set grows.
+    /// `Ks` is bitwise symmetric.
+    pub(super) fn symmetric(&self) -> bool {
+        self.sym
+    }
+
     fn refresh_due(&self, refresh_every: usize) -> bool {
         self.updates >= refresh_every.max(self.pairs.len())
     }
@@ -287,13 +320,16 @@ impl EqSet {
         let w = &mut self.work;
         // b (m×k) and c (k×m, stored row by row: c[t·m + j]).
         let b = zeroed(&mut w.b, m * k);
-        let c = zeroed(&mut w.c, k * m);
         for t in 0..k {
             for (r, p) in self.pairs.iter().enumerate() {
                 b[t * m + r] = Self::g(ks, p, &new[t]);
-                c[t * m + r] = Self::g(ks, &new[t], p);
             }
         }
+        w.c.clear();
+        for p in new {
+            row_times_cols(ks, self.sym, &p.row, &self.pairs, &mut w.c);
+        }
+        let c = &w.c[..];
         // G⁻¹b (m×k) and c G⁻¹ (row t at c_inv[t·m..]) in one pass over the columns of G⁻¹.
         let inv_b = zeroed(&mut w.inv_b, m * k);
         let c_inv = zeroed(&mut w.c_inv, k * m);
@@ -321,11 +357,9 @@ impl EqSet {
         }
         self.flush();
         let w = &mut self.work;
-        let c = zeroed(&mut w.c, k * m);
-        for t in 0..k {
-            for (r, p) in self.pairs.iter().enumerate() {
-                c[t * m + r] = Self::g(ks, &new[t], p);
-            }
+        w.c.clear();
+        for p in new {
+            row_times_cols(ks, self.sym, &p.row, &self.pairs, &mut w.c);
         }
         let inv_b = zeroed(&mut w.inv_b, m * k);
         let c_inv = zeroed(&mut w.c_inv, k * m);

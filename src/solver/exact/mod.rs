@@ -162,7 +162,7 @@ impl<'a> Exact<'a> {
             sys,
             opts,
             states: vec![NodeState::Stick; sys.n()],
-            eq: EqSet::empty(),
+            eq: EqSet::new(&sys.stiffness),
             total_dissipation: 0.0,
             events: 0,
             lcp_solves: 0,

@@ -23,7 +23,7 @@
 //! the LCP (O(|C|³) per Lemke pivot sequence in practice; the enumeration only after a
 //! ray termination, at most `2^enumerate_max` small solves per block).
 
-use super::eqset::{Pair, Row, Singular};
+use super::eqset::{Pair, Row, Singular, row_times_cols};
 use super::unique::{Shear, blocks, enumerate_modes};
 use super::{Exact, Tols};
 use crate::dense::{Col, ColExt, Mat, col};
@@ -53,9 +53,15 @@ pub(super) struct Buffers {
 /// A new pair whose column is a comp's dof and whose row is `sign_e row_e` (bit for bit)
 /// has `G⁻¹b = −sign_e ue_e` and `cG⁻¹ = sign_e left_e`, so its bordering update needs no
 /// pass of its own ([`super::eqset::EqSet::add_prepared`]).
+///
+/// An apex node that opens joins with the pair `(v̇_j, Q̇_j = 0)`, whose row is none of its
+/// comps' rows: the pass also forms that row's left product (`left` row `comps.len() + i`
+/// for the `i`-th apex node, `apex[i]` its first comp), and `G⁻¹b` is its slip comps' `ue`.
 #[derive(Default)]
 pub(super) struct Prepared {
     comps: Vec<Comp>,
+    /// First comp of each apex node, in the order of the extra left rows.
+    apex: Vec<usize>,
     ue: Vec<f64>,
     left: Vec<f64>,
     /// `u0 = −G⁻¹ (row · ΔF)` of the set the pass ran on.
@@ -64,16 +70,54 @@ pub(super) struct Prepared {
     valid: bool,
 }
 
+/// Where the pass left `G⁻¹b` and `cG⁻¹` of a joining pair: `G⁻¹b = −ue_sign · ue[ue]`,
+/// `cG⁻¹ = left_sign · left[left]`.
+#[derive(Debug, Clone, Copy)]
+struct Source {
+    ue: usize,
+    ue_sign: f64,
+    left: usize,
+    left_sign: f64,
+}
+
 impl Prepared {
-    /// The comp whose dof and signed row are those of pair `p`, if any.
-    fn comp_of(&self, p: &Pair) -> Option<usize> {
-        self.comps.iter().position(|c| {
-            c.node == p.node
-                && c.dof == p.col
+    /// Where `G⁻¹b` and `cG⁻¹` of pair `p` are: a comp whose dof and signed row are those
+    /// of `p`, or an apex node's shear pair `(j, Q_j)` (its dof is that of the node's slip
+    /// comp `e`, `b_e` exactly `∓` the pair's column, and its row is an extra left row).
+    fn source_of(&self, p: &Pair) -> Option<Source> {
+        let same_dof = |c: &Comp| c.node == p.node && c.dof == p.col;
+        let comp = self.comps.iter().position(|c| {
+            same_dof(c)
                 && c.row.i1 == p.row.i1
                 && c.row.i2 == p.row.i2
                 && (c.sign * c.row.c1).to_bits() == p.row.c1.to_bits()
                 && (c.sign * c.row.c2).to_bits() == p.row.c2.to_bits()
+        });
+        if let Some(e) = comp {
+            let sign = self.comps[e].sign;
+            return Some(Source {
+                ue: e,
+                ue_sign: sign,
+                left: e,
+                left_sign: sign,
+            });
+        }
+        let shear = Row::single(p.node);
+        let is_shear = p.col == p.node
+            && p.row.i1 == shear.i1
+            && p.row.i2 == shear.i2
+            && p.row.c1.to_bits() == shear.c1.to_bits()
+            && p.row.c2.to_bits() == shear.c2.to_bits();
+        if !is_shear {
+            return None;
+        }
+        let i = self.apex.iter().position(|&c0| self.comps[c0].node == p.node)?;
+        let e = self.comps.iter().position(same_dof)?;
+        Some(Source {
+            ue: e,
+            ue_sign: self.comps[e].sign,
+            left: self.comps.len() + i,
+            left_sign: 1.0,
         })
     }
 }
@@ -269,7 +313,7 @@ impl Exact<'_> {
             let z = if c.comps.is_empty() {
                 Ok(Col::zeros(0))
             } else {
-                self.solve_rate_lcp(&c.comps, df, g)
+                self.solve_rate_lcp(&c.comps, &c.kinds, df, g)
             };
             // Remove the temporary frictionless shear pairs, then install the new states.
             if !c.extra_eq.is_empty() || c.comps.is_empty() {
@@ -321,8 +365,8 @@ impl Exact<'_> {
             let mut u = std::mem::take(&mut self.buf.u);
             let rhs = |r: &Row| r.dot(df);
             let prep = std::mem::take(&mut self.buf.prep);
-            let from_lcp: Option<Vec<usize>> = if prep.valid {
-                new_pairs.iter().map(|p| prep.comp_of(p)).collect()
+            let from_lcp: Option<Vec<Source>> = if prep.valid {
+                new_pairs.iter().map(|p| prep.source_of(p)).collect()
             } else {
                 None
             };
@@ -332,12 +376,15 @@ impl Exact<'_> {
                 Some(es) => {
                     let n_eq = self.eq.pairs.len();
                     let fill = |t: usize, inv_b: &mut [f64], c_inv: &mut [f64]| {
-                        let (e, sign) = (es[t], prep.comps[es[t]].sign);
-                        for (o, v) in inv_b.iter_mut().zip(&prep.ue[e * n_eq..(e + 1) * n_eq]) {
-                            *o = -(sign * v);
+                        let s = es[t];
+                        for (o, v) in inv_b.iter_mut().zip(&prep.ue[s.ue * n_eq..(s.ue + 1) * n_eq]) {
+                            *o = -(s.ue_sign * v);
                         }
-                        for (o, v) in c_inv.iter_mut().zip(&prep.left[e * n_eq..(e + 1) * n_eq]) {
-                            *o = sign * v;
+                        for (o, v) in c_inv
+                            .iter_mut()
+                            .zip(&prep.left[s.left * n_eq..(s.left + 1) * n_eq])
+                        {
+                            *o = s.left_sign * v;
                         }
                     };
                     self.eq
@@ -490,16 +537,38 @@ impl Exact<'_> {
 
     /// Build and solve the condensed rate LCP for `comps`; prove uniqueness of the
     /// resulting rates ([`Exact::prove_unique`]).
-    fn solve_rate_lcp(&mut self, comps: &[Comp], df: &Col<f64>, g: f64) -> Result<Col<f64>, SegmentFailure> {
+    fn solve_rate_lcp(
+        &mut self,
+        comps: &[Comp],
+        kinds: &[(usize, Kind, usize)],
+        df: &Col<f64>,
+        g: f64,
+    ) -> Result<Col<f64>, SegmentFailure> {
         let ks = &self.sys.stiffness;
         let m = comps.len();
         let n_eq = self.eq.pairs.len();
         // lk[l·n_eq + p] = row_l · Ks[:, col_p] for the equality pairs p.
-        fn couple(pairs: &[Pair], ks: &Mat<f64>, rows: &mut dyn Iterator<Item = Row>) -> Vec<f64> {
-            rows.flat_map(|l| pairs.iter().map(move |p| l.dot_col(ks, p.col)))
-                .collect()
+        let sym = self.eq.symmetric();
+        let couple = |pairs: &[Pair], rows: &mut dyn Iterator<Item = Row>| -> Vec<f64> {
+            let mut out = Vec::new();
+            for l in rows {
+                row_times_cols(ks, sym, &l, pairs, &mut out);
+            }
+            out
+        };
+        // The shear rows `Q_j` of the comps' nodes (for [`Shear`]).
+        let shear_rows: Vec<Row> = comps.iter().map(|c| Row::single(c.node)).collect();
+        let lq = couple(&self.eq.pairs, &mut shear_rows.iter().copied());
+        // The comps' rows, then the shear row of each apex node (an opening apex node
+        // joins the set with it, see [`Prepared`]).
+        let mut prep = std::mem::take(&mut self.buf.prep);
+        prep.apex.clear();
+        prep.apex
+            .extend(kinds.iter().filter(|k| matches!(k.1, Kind::Apex)).map(|k| k.2));
+        let mut lk = couple(&self.eq.pairs, &mut comps.iter().map(|c| c.row));
+        for &c0 in &prep.apex {
+            lk.extend_from_slice(&lq[c0 * n_eq..(c0 + 1) * n_eq]);
         }
-        let lk = couple(&self.eq.pairs, ks, &mut comps.iter().map(|c| c.row));
         // u0 = −G⁻¹ (row · ΔF), per comp e ue[e·n_eq + p], the equality-set rates per unit
         // of comp e's unknown, and the left products lk_e G⁻¹ that a bordering update by
         // comp e's pair needs ([`Prepared`]), all in one pass over G⁻¹.
@@ -514,9 +583,8 @@ impl Exact<'_> {
             b.extend(self.eq.pairs.iter().map(|p| -(c.sign * p.row.dot_col(ks, c.dof))));
         }
         let mut all = vec![0.0; b.len()];
-        let mut prep = std::mem::take(&mut self.buf.prep);
         prep.left.clear();
-        prep.left.resize(m * n_eq, 0.0);
+        prep.left.resize(lk.len(), 0.0);
         self.eq.solve_and_left(&b, &mut all, &lk, &mut prep.left);
         self.buf.b = b;
         let (u0, ue) = if known {
@@ -546,8 +614,7 @@ impl Exact<'_> {
         );
         // Shear-rate rows of the comps' nodes, for the apex modes of f > 1 (see [`Shear`]).
         {
-            let rows: Vec<Row> = comps.iter().map(|c| Row::single(c.node)).collect();
-            let lq = couple(&self.eq.pairs, ks, &mut rows.iter().copied());
+            let rows = &shear_rows;
             fill(
                 &mut shear.m,
                 &mut shear.q,
