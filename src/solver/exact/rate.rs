@@ -49,19 +49,24 @@ pub(super) struct Buffers {
 }
 
 /// What the rate LCP's pass over `G⁻¹` computed for its comps `e`: `ue_e = G⁻¹ b_e`
-/// (`b_e = −sign_e (row_p · Ks[:, dof_e])_p`) and `left_e = (row_e · Ks[:, col_p])_p G⁻¹`.
-/// A new pair whose column is a comp's dof and whose row is `sign_e row_e` (bit for bit)
-/// has `G⁻¹b = −sign_e ue_e` and `cG⁻¹ = sign_e left_e`, so its bordering update needs no
-/// pass of its own ([`super::eqset::EqSet::add_prepared`]).
+/// (`b_e = −sign_e (row_p · Ks[:, dof_e])_p`) and the left products
+/// `left_l = (row_l · Ks[:, col_p])_p G⁻¹` of a set of rows `l`. A new pair whose column is
+/// a comp's dof has `G⁻¹b = −sign_e ue_e`, and its `cG⁻¹` is its row's left product, so its
+/// bordering update needs no pass of its own ([`super::eqset::EqSet::add_prepared`]).
 ///
-/// An apex node that opens joins with the pair `(v̇_j, Q̇_j = 0)`, whose row is none of its
-/// comps' rows: the pass also forms that row's left product (`left` row `comps.len() + i`
-/// for the `i`-th apex node, `apex[i]` its first comp), and `G⁻¹b` is its slip comps' `ue`.
+/// The rows are the comps' rows, except at an apex node: its three comps (`ẇ`, `v̇⁺`,
+/// `v̇⁻`) have the dofs `w_j`, `v_j`, `v_j` (so `ue` of `v̇⁻` is `−ue` of `v̇⁺`, exactly)
+/// and the rows `P_j`, `(±Q_j + f P_j)/φ`, while the node joins the set with rows that
+/// combine `Q_j` and `P_j` (open: `Q_j` and `P_j`; slipping: `(Q_j ± f P_j)/φ`). For an
+/// apex node the pass forms the left products of `P_j` and `Q_j`, and a joining pair's
+/// `cG⁻¹` is its row's combination of the two.
 #[derive(Default)]
 pub(super) struct Prepared {
     comps: Vec<Comp>,
-    /// First comp of each apex node, in the order of the extra left rows.
-    apex: Vec<usize>,
+    /// Left row of each comp whose own row was formed (`None` for an apex node's `v̇±`).
+    left_of: Vec<Option<usize>>,
+    /// `(node, first comp, left row of Q_j)` of each apex node.
+    apex: Vec<(usize, usize, usize)>,
     ue: Vec<f64>,
     left: Vec<f64>,
     /// `u0 = −G⁻¹ (row · ΔF)` of the set the pass ran on.
@@ -71,54 +76,75 @@ pub(super) struct Prepared {
 }
 
 /// Where the pass left `G⁻¹b` and `cG⁻¹` of a joining pair: `G⁻¹b = −ue_sign · ue[ue]`,
-/// `cG⁻¹ = left_sign · left[left]`.
+/// `cG⁻¹ = Σ coef · left[row]` over `left` (one or two terms).
 #[derive(Debug, Clone, Copy)]
 struct Source {
     ue: usize,
     ue_sign: f64,
-    left: usize,
-    left_sign: f64,
+    left: [(usize, f64); 2],
+    terms: usize,
 }
 
 impl Prepared {
     /// Where `G⁻¹b` and `cG⁻¹` of pair `p` are: a comp whose dof and signed row are those
-    /// of `p`, or an apex node's shear pair `(j, Q_j)` (its dof is that of the node's slip
-    /// comp `e`, `b_e` exactly `∓` the pair's column, and its row is an extra left row).
+    /// of `p`, or any pair of an apex node (see [`Prepared`]).
     fn source_of(&self, p: &Pair) -> Option<Source> {
-        let same_dof = |c: &Comp| c.node == p.node && c.dof == p.col;
-        let comp = self.comps.iter().position(|c| {
-            same_dof(c)
+        if let Some(&(_, c0, q_row)) = self.apex.iter().find(|a| a.0 == p.node) {
+            let e = (c0..c0 + 2).find(|&e| self.comps[e].dof == p.col)?;
+            let basis = |i: usize| {
+                if i == p.node {
+                    Some(q_row)
+                } else if i == self.comps[c0].dof {
+                    self.left_of[c0]
+                } else {
+                    None
+                }
+            };
+            let first = (basis(p.row.i1)?, p.row.c1);
+            let single = p.row.i2 == p.row.i1 && p.row.c2 == 0.0;
+            let second = if single {
+                (0, 0.0)
+            } else {
+                (basis(p.row.i2)?, p.row.c2)
+            };
+            return Some(Source {
+                ue: e,
+                ue_sign: self.comps[e].sign,
+                left: [first, second],
+                terms: if single { 1 } else { 2 },
+            });
+        }
+        let e = self.comps.iter().position(|c| {
+            c.node == p.node
+                && c.dof == p.col
                 && c.row.i1 == p.row.i1
                 && c.row.i2 == p.row.i2
                 && (c.sign * c.row.c1).to_bits() == p.row.c1.to_bits()
                 && (c.sign * c.row.c2).to_bits() == p.row.c2.to_bits()
-        });
-        if let Some(e) = comp {
-            let sign = self.comps[e].sign;
-            return Some(Source {
-                ue: e,
-                ue_sign: sign,
-                left: e,
-                left_sign: sign,
-            });
-        }
-        let shear = Row::single(p.node);
-        let is_shear = p.col == p.node
-            && p.row.i1 == shear.i1
-            && p.row.i2 == shear.i2
-            && p.row.c1.to_bits() == shear.c1.to_bits()
-            && p.row.c2.to_bits() == shear.c2.to_bits();
-        if !is_shear {
-            return None;
-        }
-        let i = self.apex.iter().position(|&c0| self.comps[c0].node == p.node)?;
-        let e = self.comps.iter().position(same_dof)?;
+        })?;
+        let sign = self.comps[e].sign;
         Some(Source {
             ue: e,
-            ue_sign: self.comps[e].sign,
-            left: self.comps.len() + i,
-            left_sign: 1.0,
+            ue_sign: sign,
+            left: [(self.left_of[e]?, sign), (0, 0.0)],
+            terms: 1,
         })
+    }
+
+    /// `cG⁻¹` of the pair at `s` into `out` (length `n_eq`).
+    fn left_into(&self, s: &Source, n_eq: usize, out: &mut [f64]) {
+        let row = |l: usize| &self.left[l * n_eq..(l + 1) * n_eq];
+        let (a, ca) = s.left[0];
+        if s.terms == 1 {
+            for (o, v) in out.iter_mut().zip(row(a)) {
+                *o = ca * v;
+            }
+        } else {
+            let (b, cb) = s.left[1];
+            for ((o, va), vb) in out.iter_mut().zip(row(a)).zip(row(b)) {
+                *o = ca * va + cb * vb;
+            }
+        }
     }
 }
 
@@ -380,12 +406,7 @@ impl Exact<'_> {
                         for (o, v) in inv_b.iter_mut().zip(&prep.ue[s.ue * n_eq..(s.ue + 1) * n_eq]) {
                             *o = -(s.ue_sign * v);
                         }
-                        for (o, v) in c_inv
-                            .iter_mut()
-                            .zip(&prep.left[s.left * n_eq..(s.left + 1) * n_eq])
-                        {
-                            *o = s.left_sign * v;
-                        }
+                        prep.left_into(&s, n_eq, c_inv);
                     };
                     self.eq
                         .add_prepared(ks, &new_pairs, every, &fill, Some(((&rhs, &mut u), &prep.u0)))
@@ -559,19 +580,41 @@ impl Exact<'_> {
         // The shear rows `Q_j` of the comps' nodes (for [`Shear`]).
         let shear_rows: Vec<Row> = comps.iter().map(|c| Row::single(c.node)).collect();
         let lq = couple(&self.eq.pairs, &mut shear_rows.iter().copied());
-        // The comps' rows, then the shear row of each apex node (an opening apex node
-        // joins the set with it, see [`Prepared`]).
+        let lk = couple(&self.eq.pairs, &mut comps.iter().map(|c| c.row));
+        // The rows and right-hand sides of the pass (see [`Prepared`]): every comp's own,
+        // except an apex node's `v̇±` (`b` of `v̇⁻` is `−b` of `v̇⁺`; their rows combine
+        // `Q_j` and `P_j`), whose node contributes the row `Q_j` instead.
         let mut prep = std::mem::take(&mut self.buf.prep);
+        let mut twin = vec![false; m];
         prep.apex.clear();
-        prep.apex
-            .extend(kinds.iter().filter(|k| matches!(k.1, Kind::Apex)).map(|k| k.2));
-        let mut lk = couple(&self.eq.pairs, &mut comps.iter().map(|c| c.row));
-        for &c0 in &prep.apex {
-            lk.extend_from_slice(&lq[c0 * n_eq..(c0 + 1) * n_eq]);
+        for &(j, kind, c0) in kinds {
+            if matches!(kind, Kind::Apex) {
+                twin[c0 + 1] = true;
+                twin[c0 + 2] = true;
+                prep.apex.push((j, c0, 0));
+            }
+        }
+        let mut lefts = std::mem::take(&mut prep.left);
+        lefts.clear();
+        prep.left_of.clear();
+        let mut rows = 0;
+        for e in 0..m {
+            if twin[e] {
+                prep.left_of.push(None);
+            } else {
+                lefts.extend_from_slice(&lk[e * n_eq..(e + 1) * n_eq]);
+                prep.left_of.push(Some(rows));
+                rows += 1;
+            }
+        }
+        for a in &mut prep.apex {
+            lefts.extend_from_slice(&lq[a.1 * n_eq..(a.1 + 1) * n_eq]);
+            a.2 = rows;
+            rows += 1;
         }
         // u0 = −G⁻¹ (row · ΔF), per comp e ue[e·n_eq + p], the equality-set rates per unit
-        // of comp e's unknown, and the left products lk_e G⁻¹ that a bordering update by
-        // comp e's pair needs ([`Prepared`]), all in one pass over G⁻¹.
+        // of comp e's unknown, and the left products that a bordering update by the comps'
+        // nodes needs ([`Prepared`]), all in one pass over G⁻¹.
         // u0 is known when the rates of the set have been tracked since its last solve.
         let known = self.buf.u_current && self.buf.u.len() == n_eq;
         let mut b = std::mem::take(&mut self.buf.b);
@@ -579,20 +622,39 @@ impl Exact<'_> {
         if !known {
             b.extend(self.eq.pairs.iter().map(|p| -p.row.dot(df)));
         }
-        for c in comps {
-            b.extend(self.eq.pairs.iter().map(|p| -(c.sign * p.row.dot_col(ks, c.dof))));
+        // The v̇⁻ comp of an apex node is solved as its v̇⁺ comp (slot `e − 1`), negated.
+        let solved = |e: usize| !(twin[e] && e > 0 && twin[e - 1] && comps[e - 1].node == comps[e].node);
+        for (e, c) in comps.iter().enumerate() {
+            if solved(e) {
+                b.extend(self.eq.pairs.iter().map(|p| -(c.sign * p.row.dot_col(ks, c.dof))));
+            }
         }
         let mut all = vec![0.0; b.len()];
-        prep.left.clear();
-        prep.left.resize(lk.len(), 0.0);
-        self.eq.solve_and_left(&b, &mut all, &lk, &mut prep.left);
+        let mut left_out = vec![0.0; lefts.len()];
+        self.eq.solve_and_left(&b, &mut all, &lefts, &mut left_out);
+        prep.left = left_out;
         self.buf.b = b;
-        let (u0, ue) = if known {
+        let (u0, solves) = if known {
             (self.buf.u.clone(), all)
         } else {
             let ue = all.split_off(n_eq);
             (all, ue)
         };
+        let mut ue = std::mem::take(&mut prep.ue);
+        ue.clear();
+        let mut slot = 0;
+        for e in 0..m {
+            if solved(e) {
+                ue.extend_from_slice(&solves[slot * n_eq..(slot + 1) * n_eq]);
+                slot += 1;
+            } else {
+                let prev = (e - 1) * n_eq;
+                for p in 0..n_eq {
+                    let v = -ue[prev + p];
+                    ue.push(v);
+                }
+            }
+        }
         let ue_of = |e: usize| &ue[e * n_eq..(e + 1) * n_eq];
         let dotv = super::simd::dot;
         fn row_of(v: &[f64], l: usize, n: usize) -> &[f64] {
