@@ -123,6 +123,47 @@ pub(super) struct EqSet {
     /// inverse (0: none): columns `0..m` still need `col[..m] −= Σ_t col[m + t] · qt_t`, with
     /// `qt = Q T⁻¹` in `work.qt` and the rows `m..m + k` of each column holding `R`.
     pending: usize,
+    /// A bordering update whose column updates are deferred to the next pass over the
+    /// inverse (see [`Border`]); applied to a column before a pending downdate.
+    border: Border,
+}
+
+/// A deferred bordering update: the inverse is `stored + L C` with `L` (`size × k`,
+/// column `t` at `l[t·size..]`) and `C` (`k × size`, column `j` at `c[j·k..]`), `size`
+/// the set's size when it was bordered. `L = [G⁻¹b S⁻¹; −S⁻¹]`, `C = [cG⁻¹, −I]`, and the
+/// stored inverse is the old `G⁻¹` padded with zeros, so `stored + L C` is the bordered
+/// inverse of [`EqSet::add`]; applying it to a column is the same axpys in the same order
+/// as the immediate update, so the bits are those of the immediate update. A symmetric
+/// permutation of the set permutes the rows of `L` and the columns of `C` with the stored
+/// inverse; a column whose update has been applied has its column of `C` zeroed.
+#[derive(Debug, Default)]
+struct Border {
+    k: usize,
+    size: usize,
+    l: Vec<f64>,
+    c: Vec<f64>,
+}
+
+impl Border {
+    /// Apply the deferred update to column `j` (`col` of length at least `size`).
+    fn apply(&self, j: usize, col: &mut [f64]) {
+        let (k, size) = (self.k, self.size);
+        for t in 0..k {
+            let c = self.c[j * k + t];
+            if c != 0.0 {
+                axpy(&mut col[..size], c, &self.l[t * size..(t + 1) * size]);
+            }
+        }
+    }
+
+    /// Swap rows `a`, `b` of `L` and columns `a`, `b` of `C`.
+    fn swap(&mut self, a: usize, b: usize) {
+        let (k, size) = (self.k, self.size);
+        for t in 0..k {
+            self.l.swap(t * size + a, t * size + b);
+            self.c.swap(a * k + t, b * k + t);
+        }
+    }
 }
 
 /// `G⁻¹` (m×m) stored column-major in one buffer with column stride `ld ≥ m`, so that
@@ -221,6 +262,7 @@ impl EqSet {
         EqSet {
             pairs: Vec::new(),
             sym: bitwise_symmetric(ks),
+            border: Border::default(),
             inv: Inverse::default(),
             updates: 0,
             work: Work::default(),
@@ -234,15 +276,27 @@ impl EqSet {
         self.inv.m = 0;
         self.updates = 0;
         self.pending = 0;
+        self.border.k = 0;
     }
 
-    /// Apply a deferred downdate (see [`EqSet::remove_node`]).
+    /// Apply a deferred bordering and downdate (see [`EqSet::remove_node`], [`Border`]).
     fn flush(&mut self) {
         let k = std::mem::take(&mut self.pending);
+        let border = (self.border.k > 0).then_some(&self.border);
+        if k == 0 && border.is_none() {
+            return;
+        }
         let (keep, ld) = (self.inv.m, self.inv.ld);
         for j in 0..keep {
-            downdate_column(&mut self.inv.data[j * ld..j * ld + keep + k], keep, &self.work.qt);
+            let col = &mut self.inv.data[j * ld..j * ld + keep + k];
+            if let Some(b) = border {
+                b.apply(j, col);
+            }
+            if k > 0 {
+                downdate_column(col, keep, &self.work.qt);
+            }
         }
+        self.border.k = 0;
     }
 
     /// A scheduled rebuild is due: `max(refresh_every, m)` updates since the last one. A
@@ -263,6 +317,7 @@ impl EqSet {
 
     pub(super) fn rebuild(&mut self, ks: &Mat<f64>) -> Result<(), Singular> {
         self.pending = 0;
+        self.border.k = 0;
         let m = self.pairs.len();
         let g = zeroed(&mut self.work.g, m * m);
         for (c, pc) in self.pairs.iter().enumerate() {
@@ -333,7 +388,7 @@ impl EqSet {
         // G⁻¹b (m×k) and c G⁻¹ (row t at c_inv[t·m..]) in one pass over the columns of G⁻¹.
         let inv_b = zeroed(&mut w.inv_b, m * k);
         let c_inv = zeroed(&mut w.c_inv, k * m);
-        solve_and_left(&mut self.inv, None, b, inv_b, c, c_inv);
+        solve_and_left(&mut self.inv, None, None, b, inv_b, c, c_inv);
         self.border(ks, new, solve, None)
     }
 
@@ -400,13 +455,43 @@ impl EqSet {
         let s_inv = invert(&mut w.lu, k, |i, j| sm[j * k + i])?;
         // left = G⁻¹b S⁻¹ (m×k), bottom = S⁻¹ cG⁻¹ (k×m, row t at bottom[t·m..]).
         let left = zeroed(&mut w.left, m * k);
-        let bottom = zeroed(&mut w.bottom, k * m);
         for j in 0..k {
             for t in 0..k {
                 let st = s_inv[(t, j)];
                 axpy(&mut left[j * m..(j + 1) * m], st, &inv_b[t * m..(t + 1) * m]);
             }
         }
+        let solve = match (solve, u0) {
+            (Some((rhs, out)), Some(u0)) => {
+                // Nothing to accumulate in a pass: the update is deferred to the next pass
+                // ([`Border`]), and the rates are corrected from `u0`.
+                let size = m + k;
+                let b = &mut self.border;
+                b.k = k;
+                b.size = size;
+                b.l.clear();
+                b.l.resize(size * k, 0.0);
+                b.c.clear();
+                b.c.resize(size * k, 0.0);
+                for t in 0..k {
+                    b.l[t * size..t * size + m].copy_from_slice(&left[t * m..(t + 1) * m]);
+                    for r in 0..k {
+                        b.l[t * size + m + r] = -s_inv[(r, t)];
+                    }
+                    for j in 0..m {
+                        b.c[j * k + t] = c_inv[t * m + j];
+                    }
+                    b.c[(m + t) * k + t] = -1.0;
+                }
+                correct_solve(&new[..], &c[..], inv_b, s_inv, rhs, out, u0);
+                self.inv.resize(m + k);
+                self.pairs.extend_from_slice(new);
+                self.updates += 1;
+                return Ok(());
+            }
+            (solve, _) => solve,
+        };
+        let bottom = zeroed(&mut w.bottom, k * m);
         for j in 0..m {
             for t in 0..k {
                 let ct = c_inv[t * m + j];
@@ -417,35 +502,15 @@ impl EqSet {
         }
         // The solve for the new set (pairs, then new), if wanted: corrected from `u0` here,
         // or accumulated in the pass below.
-        let (rhs_b, mut out) = match (solve, u0) {
-            (Some((rhs, out)), Some(u0)) => {
-                // y = S⁻¹ (r₂ − c u0), r₂ = −(row · v) of the new pairs; x = u0 − G⁻¹b y.
-                let r2c: Vec<f64> = (0..k)
-                    .map(|t| {
-                        let cu = dot(&c[t * m..(t + 1) * m], u0);
-                        -rhs(&new[t].row) - cu
-                    })
-                    .collect();
-                out.clear();
-                out.extend_from_slice(&u0[..m]);
-                out.resize(m + k, 0.0);
-                for t in 0..k {
-                    out[m + t] = (0..k).map(|r| s_inv[(t, r)] * r2c[r]).sum();
-                }
-                for t in 0..k {
-                    let yt = out[m + t];
-                    axpy(&mut out[..m], -yt, &inv_b[t * m..(t + 1) * m]);
-                }
-                (None, None)
-            }
-            (Some((rhs, out)), None) => {
+        let (rhs_b, mut out) = match solve {
+            Some((rhs, out)) => {
                 w.rhs.clear();
                 w.rhs.extend(self.pairs.iter().chain(new).map(|p| -rhs(&p.row)));
                 out.clear();
                 out.resize(m + k, 0.0);
                 (Some(&w.rhs), Some(out))
             }
-            (None, _) => (None, None),
+            None => (None, None),
         };
         let mut accumulate = |j: usize, col: &[f64]| {
             if let (Some(b), Some(out)) = (rhs_b, out.as_deref_mut()) {
@@ -500,7 +565,9 @@ impl EqSet {
         if k == 0 {
             return Ok(true);
         }
-        self.flush();
+        if self.pending > 0 {
+            self.flush();
+        }
         let m = self.pairs.len();
         if m == k || self.refresh_due(refresh_every) {
             self.pairs.retain(|p| p.node != node);
@@ -516,6 +583,9 @@ impl EqSet {
                 if s != end {
                     self.pairs.swap(s, end);
                     self.inv.swap_rows_and_columns(s, end);
+                    if self.border.k > 0 {
+                        self.border.swap(s, end);
+                    }
                     if let Some(u) = u.as_deref_mut() {
                         u.swap(s, end);
                     }
@@ -526,6 +596,15 @@ impl EqSet {
         }
         let keep = m - k;
         let ld = self.inv.ld;
+        if self.border.k > 0 {
+            // The dropped columns are read now (T and Q): apply the deferred bordering to
+            // them; the kept columns get it in the next pass, before the downdate.
+            let kb = self.border.k;
+            for j in keep..m {
+                self.border.apply(j, &mut self.inv.data[j * ld..j * ld + m]);
+                self.border.c[j * kb..(j + 1) * kb].fill(0.0);
+            }
+        }
         let data = &self.inv.data;
         let t_inv = invert(&mut self.work.lu, k, |i, j| data[(keep + j) * ld + keep + i])?;
         // Q T⁻¹ (keep×k), Q = the old inverse's rows 0..keep of columns keep..m.
@@ -570,7 +649,9 @@ impl EqSet {
     ) {
         let k = std::mem::take(&mut self.pending);
         let pending = (k > 0).then_some((k, &self.work.qt[..]));
-        solve_and_left(&mut self.inv, pending, bs, outs, lefts, left_outs);
+        let border = (self.border.k > 0).then_some(&self.border);
+        solve_and_left(&mut self.inv, pending, border, bs, outs, lefts, left_outs);
+        self.border.k = 0;
     }
 
     /// `out = −G⁻¹ (row_r · v)_r`, with `b` as scratch.
@@ -589,10 +670,11 @@ impl EqSet {
 /// columns at a time ([`dot4`]; the remaining columns by [`dot`]).
 ///
 /// `pending = Some((k, qt))`: a deferred downdate ([`EqSet::remove_node`]) is applied to
-/// each column just before the column is read.
+/// each column just before the column is read; `border`, a deferred bordering, before that.
 fn solve_and_left(
     a: &mut Inverse,
     pending: Option<(usize, &[f64])>,
+    border: Option<&Border>,
     bs: &[f64],
     outs: &mut [f64],
     lefts: &[f64],
@@ -606,10 +688,16 @@ fn solve_and_left(
     }
     let ld = a.ld;
     // Apply the deferred downdate to columns lo..hi, just before they are read.
+    let k = pending.map_or(0, |p| p.0);
     let downdate = |a: &mut Inverse, lo: usize, hi: usize| {
-        if let Some((k, qt)) = pending {
-            for j in lo..hi {
-                downdate_column(&mut a.data[j * ld..j * ld + m + k], m, qt);
+        for j in lo..hi {
+            let col = &mut a.data[j * ld..j * ld + m + k];
+            if let Some(b) = border {
+                b.apply(j, col);
+            }
+            if let Some((k, qt)) = pending {
+                downdate_column(col, m, qt);
+                let _ = k;
             }
         }
     };
@@ -676,4 +764,35 @@ fn invert(lu: &mut LuWork, k: usize, g: impl Fn(usize, usize) -> f64) -> Result<
         return Err(Singular);
     }
     Ok(inv)
+}
+
+/// The rates of the bordered set corrected from `u0 = −G⁻¹ r₁` of the old one, O(mk):
+/// `y = S⁻¹ (r₂ − c u0)` with `r₂ = −(row · v)` of the new pairs, `out = [u0 − G⁻¹b y; y]`.
+fn correct_solve(
+    new: &[Pair],
+    c: &[f64],
+    inv_b: &[f64],
+    s_inv: &Mat<f64>,
+    rhs: &dyn Fn(&Row) -> f64,
+    out: &mut Vec<f64>,
+    u0: &[f64],
+) {
+    let k = new.len();
+    let m = inv_b.len() / k.max(1);
+    let r2c: Vec<f64> = (0..k)
+        .map(|t| {
+            let cu = dot(&c[t * m..(t + 1) * m], u0);
+            -rhs(&new[t].row) - cu
+        })
+        .collect();
+    out.clear();
+    out.extend_from_slice(&u0[..m]);
+    out.resize(m + k, 0.0);
+    for t in 0..k {
+        out[m + t] = (0..k).map(|r| s_inv[(t, r)] * r2c[r]).sum();
+    }
+    for t in 0..k {
+        let yt = out[m + t];
+        axpy(&mut out[..m], -yt, &inv_b[t * m..(t + 1) * m]);
+    }
 }
