@@ -23,7 +23,7 @@
 //! are carried through both by O(mk) corrections instead of solves. Every kernel keeps a
 //! fixed summation order (`simd`).
 
-use super::simd::{axpy, dot, dot4};
+use super::simd::{axpy, axpy_terms, dot, dot4};
 use crate::dense::{Col, LuWork, Mat};
 
 /// A row combination `c1 e_{i1} + c2 e_{i2}` of the force vector.
@@ -148,12 +148,8 @@ impl Border {
     /// Apply the deferred update to column `j` (`col` of length at least `size`).
     fn apply(&self, j: usize, col: &mut [f64]) {
         let (k, size) = (self.k, self.size);
-        for t in 0..k {
-            let c = self.c[j * k + t];
-            if c != 0.0 {
-                axpy(&mut col[..size], c, &self.l[t * size..(t + 1) * size]);
-            }
-        }
+        let terms = (0..k).map(|t| (self.c[j * k + t], &self.l[t * size..(t + 1) * size]));
+        axpy_terms(&mut col[..size], true, terms);
     }
 
     /// Swap rows `a`, `b` of `L` and columns `a`, `b` of `C`.
@@ -526,9 +522,8 @@ impl EqSet {
         let data = &mut self.inv.data;
         for j in 0..m {
             let col = &mut data[j * ld..j * ld + m + k];
-            for t in 0..k {
-                axpy(&mut col[..m], c_inv[t * m + j], &left[t * m..(t + 1) * m]);
-            }
+            let terms = (0..k).map(|t| (c_inv[t * m + j], &left[t * m..(t + 1) * m]));
+            axpy_terms(&mut col[..m], false, terms);
             for t in 0..k {
                 col[m + t] = -bottom[t * m + j];
             }
@@ -711,9 +706,7 @@ fn solve_and_left(
         downdate(a, j, j + 4);
         let cols = [a.col(j), a.col(j + 1), a.col(j + 2), a.col(j + 3)];
         for (b, out) in bs.chunks_exact(m).zip(outs.chunks_exact_mut(m)) {
-            for (d, col) in cols.iter().enumerate() {
-                axpy(out, b[j + d], col);
-            }
+            axpy_terms(out, true, (0..4).map(|d| (b[j + d], cols[d])));
         }
         for (l, out) in lefts.chunks_exact(m).zip(left_outs.chunks_exact_mut(m)) {
             out[j..j + 4].copy_from_slice(&dot4(cols, l));
@@ -736,9 +729,11 @@ fn solve_and_left(
 /// (`col` of length keep + k, `qt` keep×k column-major).
 fn downdate_column(col: &mut [f64], keep: usize, qt: &[f64]) {
     let (top, r) = col.split_at_mut(keep);
-    for (t, &rt) in r.iter().enumerate() {
-        axpy(top, -rt, &qt[t * keep..(t + 1) * keep]);
-    }
+    let terms = r
+        .iter()
+        .enumerate()
+        .map(|(t, &rt)| (-rt, &qt[t * keep..(t + 1) * keep]));
+    axpy_terms(top, false, terms);
 }
 
 /// `out = A b` for the inverse `A`, as axpys over contiguous columns (skipping `b_j = 0`).

@@ -458,12 +458,9 @@ impl Exact<'_> {
     /// `Ṙ = df + Ks ẋ` using the sparsity of `ẋ`.
     fn force_rates(&self, df: &Col<f64>, xdot: &Col<f64>) -> Col<f64> {
         let mut r = df.clone();
-        let rs = r.as_mut_slice();
-        for (c, &xd) in xdot.iter().enumerate() {
-            if xd != 0.0 {
-                super::simd::axpy(rs, xd, self.sys.stiffness.col_as_slice(c));
-            }
-        }
+        let ks = &self.sys.stiffness;
+        let terms = xdot.iter().enumerate().map(|(c, &xd)| (xd, ks.col_as_slice(c)));
+        super::simd::axpy_terms(r.as_mut_slice(), true, terms);
         r
     }
 

@@ -43,6 +43,84 @@ dispatch! {
 }
 
 dispatch! {
+    /// `out[i] += a[0] x[0][i]`, then `+= a[1] x[1][i]`: the bits of two [`axpy`] calls in
+    /// that order, with `out` read and written once (each `x` at least as long as `out`).
+    fn axpy2(out: &mut [f64], a: [f64; 2], x: [&[f64]; 2]) {
+        let n = out.len();
+        let (x0, x1) = (&x[0][..n], &x[1][..n]);
+        for i in 0..n {
+            let mut o = out[i];
+            o += a[0] * x0[i];
+            o += a[1] * x1[i];
+            out[i] = o;
+        }
+    }
+}
+
+dispatch! {
+    /// Three [`axpy`] calls in order, `out` read and written once (see [`axpy2`]).
+    fn axpy3(out: &mut [f64], a: [f64; 3], x: [&[f64]; 3]) {
+        let n = out.len();
+        let (x0, x1, x2) = (&x[0][..n], &x[1][..n], &x[2][..n]);
+        for i in 0..n {
+            let mut o = out[i];
+            o += a[0] * x0[i];
+            o += a[1] * x1[i];
+            o += a[2] * x2[i];
+            out[i] = o;
+        }
+    }
+}
+
+dispatch! {
+    /// Four [`axpy`] calls in order, `out` read and written once (see [`axpy2`]).
+    fn axpy4(out: &mut [f64], a: [f64; 4], x: [&[f64]; 4]) {
+        let n = out.len();
+        let (x0, x1, x2, x3) = (&x[0][..n], &x[1][..n], &x[2][..n], &x[3][..n]);
+        for i in 0..n {
+            let mut o = out[i];
+            o += a[0] * x0[i];
+            o += a[1] * x1[i];
+            o += a[2] * x2[i];
+            o += a[3] * x3[i];
+            out[i] = o;
+        }
+    }
+}
+
+/// `out += Σ_t a_t x_t` with the bits of one [`axpy`] per term in the order given (each
+/// entry gets the same rounded products and sums), four terms per pass over `out`; terms
+/// with `a_t = 0` are skipped when `skip_zero` (as a caller's `if a != 0.0 { axpy }` does).
+/// Every `x_t` is at least as long as `out`.
+pub(super) fn axpy_terms<'a>(
+    out: &mut [f64],
+    skip_zero: bool,
+    terms: impl IntoIterator<Item = (f64, &'a [f64])>,
+) {
+    let mut a = [0.0; 4];
+    let mut x: [&[f64]; 4] = [&[]; 4];
+    let mut n = 0;
+    for (at, xt) in terms {
+        if skip_zero && at == 0.0 {
+            continue;
+        }
+        a[n] = at;
+        x[n] = xt;
+        n += 1;
+        if n == 4 {
+            axpy4(out, a, x);
+            n = 0;
+        }
+    }
+    match n {
+        1 => axpy(out, a[0], &x[0][..out.len()]),
+        2 => axpy2(out, [a[0], a[1]], [x[0], x[1]]),
+        3 => axpy3(out, [a[0], a[1], a[2]], [x[0], x[1], x[2]]),
+        _ => {}
+    }
+}
+
+dispatch! {
     /// `x · y` over the common length, in the order of [`dot_ref`]: eight interleaved
     /// partial sums (two four-lane vectors) so that the additions pipeline.
     fn dot(x: &[f64], y: &[f64]) -> f64 {
