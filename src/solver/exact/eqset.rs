@@ -147,9 +147,25 @@ struct Border {
 impl Border {
     /// Apply the deferred update to column `j` (`col` of length at least `size`).
     fn apply(&self, j: usize, col: &mut [f64]) {
+        self.apply_rows(j, col, 0..self.size);
+    }
+
+    /// The terms `(C[t, j], L_t[rows])` of column `j`'s update with `C[t, j] ≠ 0`.
+    fn terms(&self, j: usize, rows: std::ops::Range<usize>) -> impl Iterator<Item = (f64, &[f64])> {
         let (k, size) = (self.k, self.size);
-        let terms = (0..k).map(|t| (self.c[j * k + t], &self.l[t * size..(t + 1) * size]));
-        axpy_terms(&mut col[..size], true, terms);
+        (0..k)
+            .map(move |t| {
+                (
+                    self.c[j * k + t],
+                    &self.l[t * size + rows.start..t * size + rows.end],
+                )
+            })
+            .filter(|t| t.0 != 0.0)
+    }
+
+    /// Apply the deferred update to the rows `rows` of column `j`.
+    fn apply_rows(&self, j: usize, col: &mut [f64], rows: std::ops::Range<usize>) {
+        axpy_terms(&mut col[rows.clone()], self.terms(j, rows));
     }
 
     /// Swap rows `a`, `b` of `L` and columns `a`, `b` of `C`.
@@ -285,12 +301,7 @@ impl EqSet {
         let (keep, ld) = (self.inv.m, self.inv.ld);
         for j in 0..keep {
             let col = &mut self.inv.data[j * ld..j * ld + keep + k];
-            if let Some(b) = border {
-                b.apply(j, col);
-            }
-            if k > 0 {
-                downdate_column(col, keep, &self.work.qt);
-            }
+            update_column(col, j, keep, border, (k > 0).then_some(&self.work.qt[..]));
         }
         self.border.k = 0;
     }
@@ -523,7 +534,7 @@ impl EqSet {
         for j in 0..m {
             let col = &mut data[j * ld..j * ld + m + k];
             let terms = (0..k).map(|t| (c_inv[t * m + j], &left[t * m..(t + 1) * m]));
-            axpy_terms(&mut col[..m], false, terms);
+            axpy_terms(&mut col[..m], terms);
             for t in 0..k {
                 col[m + t] = -bottom[t * m + j];
             }
@@ -687,13 +698,7 @@ fn solve_and_left(
     let downdate = |a: &mut Inverse, lo: usize, hi: usize| {
         for j in lo..hi {
             let col = &mut a.data[j * ld..j * ld + m + k];
-            if let Some(b) = border {
-                b.apply(j, col);
-            }
-            if let Some((k, qt)) = pending {
-                downdate_column(col, m, qt);
-                let _ = k;
-            }
+            update_column(col, j, m, border, pending.map(|p| p.1));
         }
     };
     let axpy = |out: &mut [f64], bj: f64, col: &[f64]| {
@@ -706,7 +711,7 @@ fn solve_and_left(
         downdate(a, j, j + 4);
         let cols = [a.col(j), a.col(j + 1), a.col(j + 2), a.col(j + 3)];
         for (b, out) in bs.chunks_exact(m).zip(outs.chunks_exact_mut(m)) {
-            axpy_terms(out, true, (0..4).map(|d| (b[j + d], cols[d])));
+            axpy_terms(out, (0..4).map(|d| (b[j + d], cols[d])).filter(|t| t.0 != 0.0));
         }
         for (l, out) in lefts.chunks_exact(m).zip(left_outs.chunks_exact_mut(m)) {
             out[j..j + 4].copy_from_slice(&dot4(cols, l));
@@ -725,6 +730,28 @@ fn solve_and_left(
     }
 }
 
+/// The deferred updates of column `j` (`col` of length `keep + k`): the bordering (if any),
+/// then the downdate `col[..keep] −= Σ_t col[keep + t] · qt_t` (if `qt`). The rows
+/// `keep..` (the downdate's `R`) are bordered first, then each entry of `col[..keep]` gets
+/// the bordering's terms and the downdate's in one pass: per entry the sums of the two
+/// updates applied one after the other, in the same order.
+fn update_column(col: &mut [f64], j: usize, keep: usize, border: Option<&Border>, qt: Option<&[f64]>) {
+    match (border, qt) {
+        (Some(b), None) => b.apply(j, col),
+        (None, Some(qt)) => downdate_column(col, keep, qt),
+        (Some(b), Some(qt)) => {
+            b.apply_rows(j, col, keep..col.len());
+            let (top, r) = col.split_at_mut(keep);
+            let down = r
+                .iter()
+                .enumerate()
+                .map(|(t, &rt)| (-rt, &qt[t * keep..(t + 1) * keep]));
+            axpy_terms(top, b.terms(j, 0..keep).chain(down));
+        }
+        (None, None) => {}
+    }
+}
+
 /// One column of the downdate `P − (Q T⁻¹) R`: `col[..keep] −= Σ_t col[keep + t] · qt_t`
 /// (`col` of length keep + k, `qt` keep×k column-major).
 fn downdate_column(col: &mut [f64], keep: usize, qt: &[f64]) {
@@ -733,7 +760,7 @@ fn downdate_column(col: &mut [f64], keep: usize, qt: &[f64]) {
         .iter()
         .enumerate()
         .map(|(t, &rt)| (-rt, &qt[t * keep..(t + 1) * keep]));
-    axpy_terms(top, false, terms);
+    axpy_terms(top, terms);
 }
 
 /// `out = A b` for the inverse `A`, as axpys over contiguous columns (skipping `b_j = 0`).

@@ -460,7 +460,7 @@ impl Exact<'_> {
         let mut r = df.clone();
         let ks = &self.sys.stiffness;
         let terms = xdot.iter().enumerate().map(|(c, &xd)| (xd, ks.col_as_slice(c)));
-        super::simd::axpy_terms(r.as_mut_slice(), true, terms);
+        super::simd::axpy_terms(r.as_mut_slice(), terms.filter(|t| t.0 != 0.0));
         r
     }
 

@@ -89,21 +89,14 @@ dispatch! {
 }
 
 /// `out += Σ_t a_t x_t` with the bits of one [`axpy`] per term in the order given (each
-/// entry gets the same rounded products and sums), four terms per pass over `out`; terms
-/// with `a_t = 0` are skipped when `skip_zero` (as a caller's `if a != 0.0 { axpy }` does).
-/// Every `x_t` is at least as long as `out`.
-pub(super) fn axpy_terms<'a>(
-    out: &mut [f64],
-    skip_zero: bool,
-    terms: impl IntoIterator<Item = (f64, &'a [f64])>,
-) {
+/// entry gets the same rounded products and sums), four terms per pass over `out` (a caller
+/// that skips zero coefficients filters them out of `terms`). Every `x_t` is at least as
+/// long as `out`.
+pub(super) fn axpy_terms<'a>(out: &mut [f64], terms: impl IntoIterator<Item = (f64, &'a [f64])>) {
     let mut a = [0.0; 4];
     let mut x: [&[f64]; 4] = [&[]; 4];
     let mut n = 0;
     for (at, xt) in terms {
-        if skip_zero && at == 0.0 {
-            continue;
-        }
         a[n] = at;
         x[n] = xt;
         n += 1;
