@@ -818,3 +818,7 @@ fn correct_solve(
         axpy(&mut out[..m], -yt, &inv_b[t * m..(t + 1) * m]);
     }
 }
+
+#[cfg(test)]
+#[path = "eqset_tests.rs"]
+mod tests;

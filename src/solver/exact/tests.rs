@@ -151,7 +151,7 @@ fn segment_records_per_node() {
 /// mixed signs and magnitudes, with zeros, subnormals and huge values among them.
 #[test]
 fn simd_matches_scalar() {
-    use super::simd::{axpy, dot, dot_ref, dot4};
+    use super::simd::{axpy, axpy_terms, dot, dot_ref, dot4};
     let mut seed = 0x9e37_79b9_7f4a_7c15u64;
     let mut next = move || {
         seed ^= seed << 13;
@@ -177,10 +177,21 @@ fn simd_matches_scalar() {
             axpy(&mut out, a, &x);
             let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
             assert_eq!(bits(&out), bits(&want), "axpy, length {len}");
-            let cols: Vec<Vec<f64>> = (0..4).map(|_| (0..len).map(|_| next()).collect()).collect();
+            let cols: Vec<Vec<f64>> = (0..9).map(|_| (0..len).map(|_| next()).collect()).collect();
             let got = dot4([&cols[0], &cols[1], &cols[2], &cols[3]], &x);
             for (c, g) in cols.iter().zip(got) {
                 assert_eq!(g.to_bits(), dot_ref(c, &x, 4).to_bits(), "dot4, length {len}");
+            }
+            // Several columns into one vector, four at a time: the bits of one axpy each.
+            for terms in 1..=cols.len() {
+                let coef: Vec<f64> = (0..terms).map(|_| next()).collect();
+                let mut want = out.clone();
+                for (c, col) in coef.iter().zip(&cols) {
+                    axpy(&mut want, *c, col);
+                }
+                let mut got = out.clone();
+                axpy_terms(&mut got, coef.iter().zip(&cols).map(|(c, col)| (*c, &col[..])));
+                assert_eq!(bits(&got), bits(&want), "axpy_terms, {terms} terms, length {len}");
             }
             let d = dot(&cols[0], &x);
             assert_eq!(
