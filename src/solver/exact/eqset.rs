@@ -14,15 +14,20 @@
 //! whenever the caller sees a residual of the equalities above its tolerance.
 //!
 //! `G⁻¹` is stored in one column-major buffer whose column stride exceeds m, so both
-//! updates work in place without copying. An event of the solver costs two passes over
-//! it: the downdate of the nodes leaving the set is deferred and applied column by column
-//! inside the rate problem's read pass ([`EqSet::solve_and_left`], which also forms the
-//! products `G⁻¹b` and `cG⁻¹` that the following bordering needs), and the bordering
-//! update is one read-write pass ([`EqSet::add_prepared`]; [`EqSet::add_then_solve`] forms
-//! `G⁻¹b` and `cG⁻¹` in a pass of its own when they are not known). The rates of the set
-//! are carried through both by O(mk) corrections instead of solves. Every kernel keeps a
-//! fixed summation order (`simd`).
+//! updates work in place without copying. An event of the solver costs one read-write pass
+//! over it: the bordering of the nodes joining the set ([`EqSet::add_prepared`], with
+//! `G⁻¹b` and `cG⁻¹` from the rate problem's pass) and the downdate of the nodes leaving it
+//! ([`EqSet::remove_node`]) are both deferred (`deferred`) and applied column by column
+//! inside the next rate problem's pass ([`EqSet::solve_and_left`]), which also forms the
+//! products `G⁻¹b` and `cG⁻¹` that the following bordering needs. A downdate with a
+//! bordering pending permutes the bordering's factors with the set and applies it only to
+//! the columns it drops. [`EqSet::add_then_solve`] borders at once, in a pass of its own,
+//! when `G⁻¹b` and `cG⁻¹` are not known. The rates of the set are carried through both
+//! updates by O(mk) corrections instead of solves. Every kernel keeps a fixed summation
+//! order (`simd`), and a deferred update is the same axpys in the same order as the
+//! immediate one, so when an update is applied does not change a bit.
 
+use super::deferred::{Border, update_column};
 use super::simd::{axpy, axpy_terms, dot, dot4};
 use crate::dense::{Col, LuWork, Mat};
 
@@ -126,56 +131,6 @@ pub(super) struct EqSet {
     /// A bordering update whose column updates are deferred to the next pass over the
     /// inverse (see [`Border`]); applied to a column before a pending downdate.
     border: Border,
-}
-
-/// A deferred bordering update: the inverse is `stored + L C` with `L` (`size × k`,
-/// column `t` at `l[t·size..]`) and `C` (`k × size`, column `j` at `c[j·k..]`), `size`
-/// the set's size when it was bordered. `L = [G⁻¹b S⁻¹; −S⁻¹]`, `C = [cG⁻¹, −I]`, and the
-/// stored inverse is the old `G⁻¹` padded with zeros, so `stored + L C` is the bordered
-/// inverse of [`EqSet::add`]; applying it to a column is the same axpys in the same order
-/// as the immediate update, so the bits are those of the immediate update. A symmetric
-/// permutation of the set permutes the rows of `L` and the columns of `C` with the stored
-/// inverse; a column whose update has been applied has its column of `C` zeroed.
-#[derive(Debug, Default)]
-struct Border {
-    k: usize,
-    size: usize,
-    l: Vec<f64>,
-    c: Vec<f64>,
-}
-
-impl Border {
-    /// Apply the deferred update to column `j` (`col` of length at least `size`).
-    fn apply(&self, j: usize, col: &mut [f64]) {
-        self.apply_rows(j, col, 0..self.size);
-    }
-
-    /// The terms `(C[t, j], L_t[rows])` of column `j`'s update with `C[t, j] ≠ 0`.
-    fn terms(&self, j: usize, rows: std::ops::Range<usize>) -> impl Iterator<Item = (f64, &[f64])> {
-        let (k, size) = (self.k, self.size);
-        (0..k)
-            .map(move |t| {
-                (
-                    self.c[j * k + t],
-                    &self.l[t * size + rows.start..t * size + rows.end],
-                )
-            })
-            .filter(|t| t.0 != 0.0)
-    }
-
-    /// Apply the deferred update to the rows `rows` of column `j`.
-    fn apply_rows(&self, j: usize, col: &mut [f64], rows: std::ops::Range<usize>) {
-        axpy_terms(&mut col[rows.clone()], self.terms(j, rows));
-    }
-
-    /// Swap rows `a`, `b` of `L` and columns `a`, `b` of `C`.
-    fn swap(&mut self, a: usize, b: usize) {
-        let (k, size) = (self.k, self.size);
-        for t in 0..k {
-            self.l.swap(t * size + a, t * size + b);
-            self.c.swap(a * k + t, b * k + t);
-        }
-    }
 }
 
 /// `G⁻¹` (m×m) stored column-major in one buffer with column stride `ld ≥ m`, so that
@@ -490,7 +445,7 @@ impl EqSet {
                     }
                     b.c[(m + t) * k + t] = -1.0;
                 }
-                correct_solve(&new[..], &c[..], inv_b, s_inv, rhs, out, u0);
+                correct_solve(new, c, inv_b, s_inv, rhs, out, u0);
                 self.inv.resize(m + k);
                 self.pairs.extend_from_slice(new);
                 self.updates += 1;
@@ -728,39 +683,6 @@ fn solve_and_left(
             out[j] = dot(col, l);
         }
     }
-}
-
-/// The deferred updates of column `j` (`col` of length `keep + k`): the bordering (if any),
-/// then the downdate `col[..keep] −= Σ_t col[keep + t] · qt_t` (if `qt`). The rows
-/// `keep..` (the downdate's `R`) are bordered first, then each entry of `col[..keep]` gets
-/// the bordering's terms and the downdate's in one pass: per entry the sums of the two
-/// updates applied one after the other, in the same order.
-fn update_column(col: &mut [f64], j: usize, keep: usize, border: Option<&Border>, qt: Option<&[f64]>) {
-    match (border, qt) {
-        (Some(b), None) => b.apply(j, col),
-        (None, Some(qt)) => downdate_column(col, keep, qt),
-        (Some(b), Some(qt)) => {
-            b.apply_rows(j, col, keep..col.len());
-            let (top, r) = col.split_at_mut(keep);
-            let down = r
-                .iter()
-                .enumerate()
-                .map(|(t, &rt)| (-rt, &qt[t * keep..(t + 1) * keep]));
-            axpy_terms(top, b.terms(j, 0..keep).chain(down));
-        }
-        (None, None) => {}
-    }
-}
-
-/// One column of the downdate `P − (Q T⁻¹) R`: `col[..keep] −= Σ_t col[keep + t] · qt_t`
-/// (`col` of length keep + k, `qt` keep×k column-major).
-fn downdate_column(col: &mut [f64], keep: usize, qt: &[f64]) {
-    let (top, r) = col.split_at_mut(keep);
-    let terms = r
-        .iter()
-        .enumerate()
-        .map(|(t, &rt)| (-rt, &qt[t * keep..(t + 1) * keep]));
-    axpy_terms(top, terms);
 }
 
 /// `out = A b` for the inverse `A`, as axpys over contiguous columns (skipping `b_j = 0`).
