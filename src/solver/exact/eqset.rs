@@ -14,16 +14,21 @@
 //! whenever the caller sees a residual of the equalities above its tolerance.
 //!
 //! `G⁻¹` is stored in one column-major buffer whose column stride exceeds m, so both
-//! updates work in place without copying. An event of the solver costs two passes over
-//! it: the downdate of the nodes leaving the set is deferred and applied column by column
-//! inside the rate problem's read pass ([`EqSet::solve_and_left`], which also forms the
-//! products `G⁻¹b` and `cG⁻¹` that the following bordering needs), and the bordering
-//! update is one read-write pass ([`EqSet::add_prepared`]; [`EqSet::add_then_solve`] forms
-//! `G⁻¹b` and `cG⁻¹` in a pass of its own when they are not known). The rates of the set
-//! are carried through both by O(mk) corrections instead of solves. Every kernel keeps a
-//! fixed summation order (`simd`).
+//! updates work in place without copying. An event of the solver costs one read-write pass
+//! over it: the bordering of the nodes joining the set ([`EqSet::add_prepared`], with
+//! `G⁻¹b` and `cG⁻¹` from the rate problem's pass) and the downdate of the nodes leaving it
+//! ([`EqSet::remove_node`]) are both deferred (`deferred`) and applied column by column
+//! inside the next rate problem's pass ([`EqSet::solve_and_left`]), which also forms the
+//! products `G⁻¹b` and `cG⁻¹` that the following bordering needs. A downdate with a
+//! bordering pending permutes the bordering's factors with the set and applies it only to
+//! the columns it drops. [`EqSet::add_then_solve`] borders at once, in a pass of its own,
+//! when `G⁻¹b` and `cG⁻¹` are not known. The rates of the set are carried through both
+//! updates by O(mk) corrections instead of solves. Every kernel keeps a fixed summation
+//! order (`simd`), and a deferred update is the same axpys in the same order as the
+//! immediate one, so when an update is applied does not change a bit.
 
-use super::simd::{axpy, dot, dot4};
+use super::deferred::{Border, update_column};
+use super::simd::{axpy, axpy_terms, dot, dot4};
 use crate::dense::{Col, LuWork, Mat};
 
 /// A row combination `c1 e_{i1} + c2 e_{i2}` of the force vector.
@@ -77,6 +82,30 @@ impl Row {
     }
 }
 
+/// True if `ks` is square and bitwise symmetric (`ks[(i, j)]` and `ks[(j, i)]` have the same
+/// bits), so that a row of it can be read as the contiguous column of the same index.
+pub(super) fn bitwise_symmetric(ks: &Mat<f64>) -> bool {
+    let n = ks.nrows();
+    n == ks.ncols()
+        && (0..n).all(|j| {
+            let col = ks.col_as_slice(j);
+            (0..j).all(|i| col[i].to_bits() == ks[(j, i)].to_bits())
+        })
+}
+
+/// Append `row · Ks[:, p.col]` for every pair `p` to `out`, each as [`Row::dot_col`] computes
+/// it (same products, same sum). For a bitwise symmetric `Ks` (`sym`) the entries
+/// `Ks[i, col]` are read as `Ks[col, i]` from the two contiguous columns `i1`, `i2` instead
+/// of along the rows `i1`, `i2` (one cache line per entry).
+pub(super) fn row_times_cols(ks: &Mat<f64>, sym: bool, row: &Row, pairs: &[Pair], out: &mut Vec<f64>) {
+    if sym {
+        let (a, b) = (ks.col_as_slice(row.i1), ks.col_as_slice(row.i2));
+        out.extend(pairs.iter().map(|p| row.c1 * a[p.col] + row.c2 * b[p.col]));
+    } else {
+        out.extend(pairs.iter().map(|p| row.dot_col(ks, p.col)));
+    }
+}
+
 /// One equality of the equality set: unknown dof `col`, equation `row · Ṙ = 0`.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Pair {
@@ -89,6 +118,8 @@ pub(super) struct Pair {
 #[derive(Debug)]
 pub(super) struct EqSet {
     pub(super) pairs: Vec<Pair>,
+    /// `Ks` is bitwise symmetric ([`bitwise_symmetric`]): rows are read as columns.
+    sym: bool,
     inv: Inverse,
     pub(super) updates: usize,
     /// Scratch of the bordering updates (grown, never shrunk).
@@ -97,6 +128,9 @@ pub(super) struct EqSet {
     /// inverse (0: none): columns `0..m` still need `col[..m] −= Σ_t col[m + t] · qt_t`, with
     /// `qt = Q T⁻¹` in `work.qt` and the rows `m..m + k` of each column holding `R`.
     pending: usize,
+    /// A bordering update whose column updates are deferred to the next pass over the
+    /// inverse (see [`Border`]); applied to a column before a pending downdate.
+    border: Border,
 }
 
 /// `G⁻¹` (m×m) stored column-major in one buffer with column stride `ld ≥ m`, so that
@@ -190,9 +224,12 @@ pub(super) type Prepare<'p> = &'p dyn Fn(usize, &mut [f64], &mut [f64]);
 pub(super) struct Singular;
 
 impl EqSet {
-    pub(super) fn empty() -> Self {
+    /// An empty set for the stiffness `ks` (checked once for bitwise symmetry).
+    pub(super) fn new(ks: &Mat<f64>) -> Self {
         EqSet {
             pairs: Vec::new(),
+            sym: bitwise_symmetric(ks),
+            border: Border::default(),
             inv: Inverse::default(),
             updates: 0,
             work: Work::default(),
@@ -206,20 +243,32 @@ impl EqSet {
         self.inv.m = 0;
         self.updates = 0;
         self.pending = 0;
+        self.border.k = 0;
     }
 
-    /// Apply a deferred downdate (see [`EqSet::remove_node`]).
+    /// Apply a deferred bordering and downdate (see [`EqSet::remove_node`], [`Border`]).
     fn flush(&mut self) {
         let k = std::mem::take(&mut self.pending);
+        let border = (self.border.k > 0).then_some(&self.border);
+        if k == 0 && border.is_none() {
+            return;
+        }
         let (keep, ld) = (self.inv.m, self.inv.ld);
         for j in 0..keep {
-            downdate_column(&mut self.inv.data[j * ld..j * ld + keep + k], keep, &self.work.qt);
+            let col = &mut self.inv.data[j * ld..j * ld + keep + k];
+            update_column(col, j, keep, border, (k > 0).then_some(&self.work.qt[..]));
         }
+        self.border.k = 0;
     }
 
     /// A scheduled rebuild is due: `max(refresh_every, m)` updates since the last one. A
     /// rebuild costs O(m³) and an update O(m²), so counting in units of m keeps the
     /// rebuilds' share of the work bounded as the set grows.
+    /// `Ks` is bitwise symmetric.
+    pub(super) fn symmetric(&self) -> bool {
+        self.sym
+    }
+
     fn refresh_due(&self, refresh_every: usize) -> bool {
         self.updates >= refresh_every.max(self.pairs.len())
     }
@@ -230,6 +279,7 @@ impl EqSet {
 
     pub(super) fn rebuild(&mut self, ks: &Mat<f64>) -> Result<(), Singular> {
         self.pending = 0;
+        self.border.k = 0;
         let m = self.pairs.len();
         let g = zeroed(&mut self.work.g, m * m);
         for (c, pc) in self.pairs.iter().enumerate() {
@@ -287,17 +337,20 @@ impl EqSet {
         let w = &mut self.work;
         // b (m×k) and c (k×m, stored row by row: c[t·m + j]).
         let b = zeroed(&mut w.b, m * k);
-        let c = zeroed(&mut w.c, k * m);
         for t in 0..k {
             for (r, p) in self.pairs.iter().enumerate() {
                 b[t * m + r] = Self::g(ks, p, &new[t]);
-                c[t * m + r] = Self::g(ks, &new[t], p);
             }
         }
+        w.c.clear();
+        for p in new {
+            row_times_cols(ks, self.sym, &p.row, &self.pairs, &mut w.c);
+        }
+        let c = &w.c[..];
         // G⁻¹b (m×k) and c G⁻¹ (row t at c_inv[t·m..]) in one pass over the columns of G⁻¹.
         let inv_b = zeroed(&mut w.inv_b, m * k);
         let c_inv = zeroed(&mut w.c_inv, k * m);
-        solve_and_left(&mut self.inv, None, b, inv_b, c, c_inv);
+        solve_and_left(&mut self.inv, None, None, b, inv_b, c, c_inv);
         self.border(ks, new, solve, None)
     }
 
@@ -321,11 +374,9 @@ impl EqSet {
         }
         self.flush();
         let w = &mut self.work;
-        let c = zeroed(&mut w.c, k * m);
-        for t in 0..k {
-            for (r, p) in self.pairs.iter().enumerate() {
-                c[t * m + r] = Self::g(ks, &new[t], p);
-            }
+        w.c.clear();
+        for p in new {
+            row_times_cols(ks, self.sym, &p.row, &self.pairs, &mut w.c);
         }
         let inv_b = zeroed(&mut w.inv_b, m * k);
         let c_inv = zeroed(&mut w.c_inv, k * m);
@@ -366,13 +417,43 @@ impl EqSet {
         let s_inv = invert(&mut w.lu, k, |i, j| sm[j * k + i])?;
         // left = G⁻¹b S⁻¹ (m×k), bottom = S⁻¹ cG⁻¹ (k×m, row t at bottom[t·m..]).
         let left = zeroed(&mut w.left, m * k);
-        let bottom = zeroed(&mut w.bottom, k * m);
         for j in 0..k {
             for t in 0..k {
                 let st = s_inv[(t, j)];
                 axpy(&mut left[j * m..(j + 1) * m], st, &inv_b[t * m..(t + 1) * m]);
             }
         }
+        let solve = match (solve, u0) {
+            (Some((rhs, out)), Some(u0)) => {
+                // Nothing to accumulate in a pass: the update is deferred to the next pass
+                // ([`Border`]), and the rates are corrected from `u0`.
+                let size = m + k;
+                let b = &mut self.border;
+                b.k = k;
+                b.size = size;
+                b.l.clear();
+                b.l.resize(size * k, 0.0);
+                b.c.clear();
+                b.c.resize(size * k, 0.0);
+                for t in 0..k {
+                    b.l[t * size..t * size + m].copy_from_slice(&left[t * m..(t + 1) * m]);
+                    for r in 0..k {
+                        b.l[t * size + m + r] = -s_inv[(r, t)];
+                    }
+                    for j in 0..m {
+                        b.c[j * k + t] = c_inv[t * m + j];
+                    }
+                    b.c[(m + t) * k + t] = -1.0;
+                }
+                correct_solve(new, c, inv_b, s_inv, rhs, out, u0);
+                self.inv.resize(m + k);
+                self.pairs.extend_from_slice(new);
+                self.updates += 1;
+                return Ok(());
+            }
+            (solve, _) => solve,
+        };
+        let bottom = zeroed(&mut w.bottom, k * m);
         for j in 0..m {
             for t in 0..k {
                 let ct = c_inv[t * m + j];
@@ -383,35 +464,15 @@ impl EqSet {
         }
         // The solve for the new set (pairs, then new), if wanted: corrected from `u0` here,
         // or accumulated in the pass below.
-        let (rhs_b, mut out) = match (solve, u0) {
-            (Some((rhs, out)), Some(u0)) => {
-                // y = S⁻¹ (r₂ − c u0), r₂ = −(row · v) of the new pairs; x = u0 − G⁻¹b y.
-                let r2c: Vec<f64> = (0..k)
-                    .map(|t| {
-                        let cu = dot(&c[t * m..(t + 1) * m], u0);
-                        -rhs(&new[t].row) - cu
-                    })
-                    .collect();
-                out.clear();
-                out.extend_from_slice(&u0[..m]);
-                out.resize(m + k, 0.0);
-                for t in 0..k {
-                    out[m + t] = (0..k).map(|r| s_inv[(t, r)] * r2c[r]).sum();
-                }
-                for t in 0..k {
-                    let yt = out[m + t];
-                    axpy(&mut out[..m], -yt, &inv_b[t * m..(t + 1) * m]);
-                }
-                (None, None)
-            }
-            (Some((rhs, out)), None) => {
+        let (rhs_b, mut out) = match solve {
+            Some((rhs, out)) => {
                 w.rhs.clear();
                 w.rhs.extend(self.pairs.iter().chain(new).map(|p| -rhs(&p.row)));
                 out.clear();
                 out.resize(m + k, 0.0);
                 (Some(&w.rhs), Some(out))
             }
-            (None, _) => (None, None),
+            None => (None, None),
         };
         let mut accumulate = |j: usize, col: &[f64]| {
             if let (Some(b), Some(out)) = (rhs_b, out.as_deref_mut()) {
@@ -427,9 +488,8 @@ impl EqSet {
         let data = &mut self.inv.data;
         for j in 0..m {
             let col = &mut data[j * ld..j * ld + m + k];
-            for t in 0..k {
-                axpy(&mut col[..m], c_inv[t * m + j], &left[t * m..(t + 1) * m]);
-            }
+            let terms = (0..k).map(|t| (c_inv[t * m + j], &left[t * m..(t + 1) * m]));
+            axpy_terms(&mut col[..m], terms);
             for t in 0..k {
                 col[m + t] = -bottom[t * m + j];
             }
@@ -466,7 +526,9 @@ impl EqSet {
         if k == 0 {
             return Ok(true);
         }
-        self.flush();
+        if self.pending > 0 {
+            self.flush();
+        }
         let m = self.pairs.len();
         if m == k || self.refresh_due(refresh_every) {
             self.pairs.retain(|p| p.node != node);
@@ -482,6 +544,9 @@ impl EqSet {
                 if s != end {
                     self.pairs.swap(s, end);
                     self.inv.swap_rows_and_columns(s, end);
+                    if self.border.k > 0 {
+                        self.border.swap(s, end);
+                    }
                     if let Some(u) = u.as_deref_mut() {
                         u.swap(s, end);
                     }
@@ -492,6 +557,15 @@ impl EqSet {
         }
         let keep = m - k;
         let ld = self.inv.ld;
+        if self.border.k > 0 {
+            // The dropped columns are read now (T and Q): apply the deferred bordering to
+            // them; the kept columns get it in the next pass, before the downdate.
+            let kb = self.border.k;
+            for j in keep..m {
+                self.border.apply(j, &mut self.inv.data[j * ld..j * ld + m]);
+                self.border.c[j * kb..(j + 1) * kb].fill(0.0);
+            }
+        }
         let data = &self.inv.data;
         let t_inv = invert(&mut self.work.lu, k, |i, j| data[(keep + j) * ld + keep + i])?;
         // Q T⁻¹ (keep×k), Q = the old inverse's rows 0..keep of columns keep..m.
@@ -536,7 +610,9 @@ impl EqSet {
     ) {
         let k = std::mem::take(&mut self.pending);
         let pending = (k > 0).then_some((k, &self.work.qt[..]));
-        solve_and_left(&mut self.inv, pending, bs, outs, lefts, left_outs);
+        let border = (self.border.k > 0).then_some(&self.border);
+        solve_and_left(&mut self.inv, pending, border, bs, outs, lefts, left_outs);
+        self.border.k = 0;
     }
 
     /// `out = −G⁻¹ (row_r · v)_r`, with `b` as scratch.
@@ -555,10 +631,11 @@ impl EqSet {
 /// columns at a time ([`dot4`]; the remaining columns by [`dot`]).
 ///
 /// `pending = Some((k, qt))`: a deferred downdate ([`EqSet::remove_node`]) is applied to
-/// each column just before the column is read.
+/// each column just before the column is read; `border`, a deferred bordering, before that.
 fn solve_and_left(
     a: &mut Inverse,
     pending: Option<(usize, &[f64])>,
+    border: Option<&Border>,
     bs: &[f64],
     outs: &mut [f64],
     lefts: &[f64],
@@ -572,11 +649,11 @@ fn solve_and_left(
     }
     let ld = a.ld;
     // Apply the deferred downdate to columns lo..hi, just before they are read.
+    let k = pending.map_or(0, |p| p.0);
     let downdate = |a: &mut Inverse, lo: usize, hi: usize| {
-        if let Some((k, qt)) = pending {
-            for j in lo..hi {
-                downdate_column(&mut a.data[j * ld..j * ld + m + k], m, qt);
-            }
+        for j in lo..hi {
+            let col = &mut a.data[j * ld..j * ld + m + k];
+            update_column(col, j, m, border, pending.map(|p| p.1));
         }
     };
     let axpy = |out: &mut [f64], bj: f64, col: &[f64]| {
@@ -589,9 +666,7 @@ fn solve_and_left(
         downdate(a, j, j + 4);
         let cols = [a.col(j), a.col(j + 1), a.col(j + 2), a.col(j + 3)];
         for (b, out) in bs.chunks_exact(m).zip(outs.chunks_exact_mut(m)) {
-            for (d, col) in cols.iter().enumerate() {
-                axpy(out, b[j + d], col);
-            }
+            axpy_terms(out, (0..4).map(|d| (b[j + d], cols[d])).filter(|t| t.0 != 0.0));
         }
         for (l, out) in lefts.chunks_exact(m).zip(left_outs.chunks_exact_mut(m)) {
             out[j..j + 4].copy_from_slice(&dot4(cols, l));
@@ -607,15 +682,6 @@ fn solve_and_left(
         for (l, out) in lefts.chunks_exact(m).zip(left_outs.chunks_exact_mut(m)) {
             out[j] = dot(col, l);
         }
-    }
-}
-
-/// One column of the downdate `P − (Q T⁻¹) R`: `col[..keep] −= Σ_t col[keep + t] · qt_t`
-/// (`col` of length keep + k, `qt` keep×k column-major).
-fn downdate_column(col: &mut [f64], keep: usize, qt: &[f64]) {
-    let (top, r) = col.split_at_mut(keep);
-    for (t, &rt) in r.iter().enumerate() {
-        axpy(top, -rt, &qt[t * keep..(t + 1) * keep]);
     }
 }
 
@@ -643,3 +709,38 @@ fn invert(lu: &mut LuWork, k: usize, g: impl Fn(usize, usize) -> f64) -> Result<
     }
     Ok(inv)
 }
+
+/// The rates of the bordered set corrected from `u0 = −G⁻¹ r₁` of the old one, O(mk):
+/// `y = S⁻¹ (r₂ − c u0)` with `r₂ = −(row · v)` of the new pairs, `out = [u0 − G⁻¹b y; y]`.
+fn correct_solve(
+    new: &[Pair],
+    c: &[f64],
+    inv_b: &[f64],
+    s_inv: &Mat<f64>,
+    rhs: &dyn Fn(&Row) -> f64,
+    out: &mut Vec<f64>,
+    u0: &[f64],
+) {
+    let k = new.len();
+    let m = inv_b.len() / k.max(1);
+    let r2c: Vec<f64> = (0..k)
+        .map(|t| {
+            let cu = dot(&c[t * m..(t + 1) * m], u0);
+            -rhs(&new[t].row) - cu
+        })
+        .collect();
+    out.clear();
+    out.extend_from_slice(&u0[..m]);
+    out.resize(m + k, 0.0);
+    for t in 0..k {
+        out[m + t] = (0..k).map(|r| s_inv[(t, r)] * r2c[r]).sum();
+    }
+    for t in 0..k {
+        let yt = out[m + t];
+        axpy(&mut out[..m], -yt, &inv_b[t * m..(t + 1) * m]);
+    }
+}
+
+#[cfg(test)]
+#[path = "eqset_tests.rs"]
+mod tests;

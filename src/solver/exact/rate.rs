@@ -23,7 +23,7 @@
 //! the LCP (O(|C|³) per Lemke pivot sequence in practice; the enumeration only after a
 //! ray termination, at most `2^enumerate_max` small solves per block).
 
-use super::eqset::{Pair, Row, Singular};
+use super::eqset::{Pair, Row, Singular, row_times_cols};
 use super::unique::{Shear, blocks, enumerate_modes};
 use super::{Exact, Tols};
 use crate::dense::{Col, ColExt, Mat, col};
@@ -49,13 +49,24 @@ pub(super) struct Buffers {
 }
 
 /// What the rate LCP's pass over `G⁻¹` computed for its comps `e`: `ue_e = G⁻¹ b_e`
-/// (`b_e = −sign_e (row_p · Ks[:, dof_e])_p`) and `left_e = (row_e · Ks[:, col_p])_p G⁻¹`.
-/// A new pair whose column is a comp's dof and whose row is `sign_e row_e` (bit for bit)
-/// has `G⁻¹b = −sign_e ue_e` and `cG⁻¹ = sign_e left_e`, so its bordering update needs no
-/// pass of its own ([`super::eqset::EqSet::add_prepared`]).
+/// (`b_e = −sign_e (row_p · Ks[:, dof_e])_p`) and the left products
+/// `left_l = (row_l · Ks[:, col_p])_p G⁻¹` of a set of rows `l`. A new pair whose column is
+/// a comp's dof has `G⁻¹b = −sign_e ue_e`, and its `cG⁻¹` is its row's left product, so its
+/// bordering update needs no pass of its own ([`super::eqset::EqSet::add_prepared`]).
+///
+/// The rows are the comps' rows, except at an apex node: its three comps (`ẇ`, `v̇⁺`,
+/// `v̇⁻`) have the dofs `w_j`, `v_j`, `v_j` (so `ue` of `v̇⁻` is `−ue` of `v̇⁺`, exactly)
+/// and the rows `P_j`, `(±Q_j + f P_j)/φ`, while the node joins the set with rows that
+/// combine `Q_j` and `P_j` (open: `Q_j` and `P_j`; slipping: `(Q_j ± f P_j)/φ`). For an
+/// apex node the pass forms the left products of `P_j` and `Q_j`, and a joining pair's
+/// `cG⁻¹` is its row's combination of the two.
 #[derive(Default)]
 pub(super) struct Prepared {
     comps: Vec<Comp>,
+    /// Left row of each comp whose own row was formed (`None` for an apex node's `v̇±`).
+    left_of: Vec<Option<usize>>,
+    /// `(node, first comp, left row of Q_j)` of each apex node.
+    apex: Vec<(usize, usize, usize)>,
     ue: Vec<f64>,
     left: Vec<f64>,
     /// `u0 = −G⁻¹ (row · ΔF)` of the set the pass ran on.
@@ -64,17 +75,76 @@ pub(super) struct Prepared {
     valid: bool,
 }
 
+/// Where the pass left `G⁻¹b` and `cG⁻¹` of a joining pair: `G⁻¹b = −ue_sign · ue[ue]`,
+/// `cG⁻¹ = Σ coef · left[row]` over `left` (one or two terms).
+#[derive(Debug, Clone, Copy)]
+struct Source {
+    ue: usize,
+    ue_sign: f64,
+    left: [(usize, f64); 2],
+    terms: usize,
+}
+
 impl Prepared {
-    /// The comp whose dof and signed row are those of pair `p`, if any.
-    fn comp_of(&self, p: &Pair) -> Option<usize> {
-        self.comps.iter().position(|c| {
+    /// Where `G⁻¹b` and `cG⁻¹` of pair `p` are: a comp whose dof and signed row are those
+    /// of `p`, or any pair of an apex node (see [`Prepared`]).
+    fn source_of(&self, p: &Pair) -> Option<Source> {
+        if let Some(&(_, c0, q_row)) = self.apex.iter().find(|a| a.0 == p.node) {
+            let e = (c0..c0 + 2).find(|&e| self.comps[e].dof == p.col)?;
+            let basis = |i: usize| {
+                if i == p.node {
+                    Some(q_row)
+                } else if i == self.comps[c0].dof {
+                    self.left_of[c0]
+                } else {
+                    None
+                }
+            };
+            let first = (basis(p.row.i1)?, p.row.c1);
+            let single = p.row.i2 == p.row.i1 && p.row.c2 == 0.0;
+            let second = if single {
+                (0, 0.0)
+            } else {
+                (basis(p.row.i2)?, p.row.c2)
+            };
+            return Some(Source {
+                ue: e,
+                ue_sign: self.comps[e].sign,
+                left: [first, second],
+                terms: if single { 1 } else { 2 },
+            });
+        }
+        let e = self.comps.iter().position(|c| {
             c.node == p.node
                 && c.dof == p.col
                 && c.row.i1 == p.row.i1
                 && c.row.i2 == p.row.i2
                 && (c.sign * c.row.c1).to_bits() == p.row.c1.to_bits()
                 && (c.sign * c.row.c2).to_bits() == p.row.c2.to_bits()
+        })?;
+        let sign = self.comps[e].sign;
+        Some(Source {
+            ue: e,
+            ue_sign: sign,
+            left: [(self.left_of[e]?, sign), (0, 0.0)],
+            terms: 1,
         })
+    }
+
+    /// `cG⁻¹` of the pair at `s` into `out` (length `n_eq`).
+    fn left_into(&self, s: &Source, n_eq: usize, out: &mut [f64]) {
+        let row = |l: usize| &self.left[l * n_eq..(l + 1) * n_eq];
+        let (a, ca) = s.left[0];
+        if s.terms == 1 {
+            for (o, v) in out.iter_mut().zip(row(a)) {
+                *o = ca * v;
+            }
+        } else {
+            let (b, cb) = s.left[1];
+            for ((o, va), vb) in out.iter_mut().zip(row(a)).zip(row(b)) {
+                *o = ca * va + cb * vb;
+            }
+        }
     }
 }
 
@@ -269,7 +339,7 @@ impl Exact<'_> {
             let z = if c.comps.is_empty() {
                 Ok(Col::zeros(0))
             } else {
-                self.solve_rate_lcp(&c.comps, df, g)
+                self.solve_rate_lcp(&c.comps, &c.kinds, df, g)
             };
             // Remove the temporary frictionless shear pairs, then install the new states.
             if !c.extra_eq.is_empty() || c.comps.is_empty() {
@@ -321,8 +391,8 @@ impl Exact<'_> {
             let mut u = std::mem::take(&mut self.buf.u);
             let rhs = |r: &Row| r.dot(df);
             let prep = std::mem::take(&mut self.buf.prep);
-            let from_lcp: Option<Vec<usize>> = if prep.valid {
-                new_pairs.iter().map(|p| prep.comp_of(p)).collect()
+            let from_lcp: Option<Vec<Source>> = if prep.valid {
+                new_pairs.iter().map(|p| prep.source_of(p)).collect()
             } else {
                 None
             };
@@ -332,13 +402,11 @@ impl Exact<'_> {
                 Some(es) => {
                     let n_eq = self.eq.pairs.len();
                     let fill = |t: usize, inv_b: &mut [f64], c_inv: &mut [f64]| {
-                        let (e, sign) = (es[t], prep.comps[es[t]].sign);
-                        for (o, v) in inv_b.iter_mut().zip(&prep.ue[e * n_eq..(e + 1) * n_eq]) {
-                            *o = -(sign * v);
+                        let s = es[t];
+                        for (o, v) in inv_b.iter_mut().zip(&prep.ue[s.ue * n_eq..(s.ue + 1) * n_eq]) {
+                            *o = -(s.ue_sign * v);
                         }
-                        for (o, v) in c_inv.iter_mut().zip(&prep.left[e * n_eq..(e + 1) * n_eq]) {
-                            *o = sign * v;
-                        }
+                        prep.left_into(&s, n_eq, c_inv);
                     };
                     self.eq
                         .add_prepared(ks, &new_pairs, every, &fill, Some(((&rhs, &mut u), &prep.u0)))
@@ -390,12 +458,9 @@ impl Exact<'_> {
     /// `Ṙ = df + Ks ẋ` using the sparsity of `ẋ`.
     fn force_rates(&self, df: &Col<f64>, xdot: &Col<f64>) -> Col<f64> {
         let mut r = df.clone();
-        let rs = r.as_mut_slice();
-        for (c, &xd) in xdot.iter().enumerate() {
-            if xd != 0.0 {
-                super::simd::axpy(rs, xd, self.sys.stiffness.col_as_slice(c));
-            }
-        }
+        let ks = &self.sys.stiffness;
+        let terms = xdot.iter().enumerate().map(|(c, &xd)| (xd, ks.col_as_slice(c)));
+        super::simd::axpy_terms(r.as_mut_slice(), terms.filter(|t| t.0 != 0.0));
         r
     }
 
@@ -490,19 +555,63 @@ impl Exact<'_> {
 
     /// Build and solve the condensed rate LCP for `comps`; prove uniqueness of the
     /// resulting rates ([`Exact::prove_unique`]).
-    fn solve_rate_lcp(&mut self, comps: &[Comp], df: &Col<f64>, g: f64) -> Result<Col<f64>, SegmentFailure> {
+    fn solve_rate_lcp(
+        &mut self,
+        comps: &[Comp],
+        kinds: &[(usize, Kind, usize)],
+        df: &Col<f64>,
+        g: f64,
+    ) -> Result<Col<f64>, SegmentFailure> {
         let ks = &self.sys.stiffness;
         let m = comps.len();
         let n_eq = self.eq.pairs.len();
         // lk[l·n_eq + p] = row_l · Ks[:, col_p] for the equality pairs p.
-        fn couple(pairs: &[Pair], ks: &Mat<f64>, rows: &mut dyn Iterator<Item = Row>) -> Vec<f64> {
-            rows.flat_map(|l| pairs.iter().map(move |p| l.dot_col(ks, p.col)))
-                .collect()
+        let sym = self.eq.symmetric();
+        let couple = |pairs: &[Pair], rows: &mut dyn Iterator<Item = Row>| -> Vec<f64> {
+            let mut out = Vec::new();
+            for l in rows {
+                row_times_cols(ks, sym, &l, pairs, &mut out);
+            }
+            out
+        };
+        // The shear rows `Q_j` of the comps' nodes (for [`Shear`]).
+        let shear_rows: Vec<Row> = comps.iter().map(|c| Row::single(c.node)).collect();
+        let lq = couple(&self.eq.pairs, &mut shear_rows.iter().copied());
+        let lk = couple(&self.eq.pairs, &mut comps.iter().map(|c| c.row));
+        // The rows and right-hand sides of the pass (see [`Prepared`]): every comp's own,
+        // except an apex node's `v̇±` (`b` of `v̇⁻` is `−b` of `v̇⁺`; their rows combine
+        // `Q_j` and `P_j`), whose node contributes the row `Q_j` instead.
+        let mut prep = std::mem::take(&mut self.buf.prep);
+        let mut twin = vec![false; m];
+        prep.apex.clear();
+        for &(j, kind, c0) in kinds {
+            if matches!(kind, Kind::Apex) {
+                twin[c0 + 1] = true;
+                twin[c0 + 2] = true;
+                prep.apex.push((j, c0, 0));
+            }
         }
-        let lk = couple(&self.eq.pairs, ks, &mut comps.iter().map(|c| c.row));
+        let mut lefts = std::mem::take(&mut prep.left);
+        lefts.clear();
+        prep.left_of.clear();
+        let mut rows = 0;
+        for e in 0..m {
+            if twin[e] {
+                prep.left_of.push(None);
+            } else {
+                lefts.extend_from_slice(&lk[e * n_eq..(e + 1) * n_eq]);
+                prep.left_of.push(Some(rows));
+                rows += 1;
+            }
+        }
+        for a in &mut prep.apex {
+            lefts.extend_from_slice(&lq[a.1 * n_eq..(a.1 + 1) * n_eq]);
+            a.2 = rows;
+            rows += 1;
+        }
         // u0 = −G⁻¹ (row · ΔF), per comp e ue[e·n_eq + p], the equality-set rates per unit
-        // of comp e's unknown, and the left products lk_e G⁻¹ that a bordering update by
-        // comp e's pair needs ([`Prepared`]), all in one pass over G⁻¹.
+        // of comp e's unknown, and the left products that a bordering update by the comps'
+        // nodes needs ([`Prepared`]), all in one pass over G⁻¹.
         // u0 is known when the rates of the set have been tracked since its last solve.
         let known = self.buf.u_current && self.buf.u.len() == n_eq;
         let mut b = std::mem::take(&mut self.buf.b);
@@ -510,21 +619,39 @@ impl Exact<'_> {
         if !known {
             b.extend(self.eq.pairs.iter().map(|p| -p.row.dot(df)));
         }
-        for c in comps {
-            b.extend(self.eq.pairs.iter().map(|p| -(c.sign * p.row.dot_col(ks, c.dof))));
+        // The v̇⁻ comp of an apex node is solved as its v̇⁺ comp (slot `e − 1`), negated.
+        let solved = |e: usize| !(twin[e] && e > 0 && twin[e - 1] && comps[e - 1].node == comps[e].node);
+        for (e, c) in comps.iter().enumerate() {
+            if solved(e) {
+                b.extend(self.eq.pairs.iter().map(|p| -(c.sign * p.row.dot_col(ks, c.dof))));
+            }
         }
         let mut all = vec![0.0; b.len()];
-        let mut prep = std::mem::take(&mut self.buf.prep);
-        prep.left.clear();
-        prep.left.resize(m * n_eq, 0.0);
-        self.eq.solve_and_left(&b, &mut all, &lk, &mut prep.left);
+        let mut left_out = vec![0.0; lefts.len()];
+        self.eq.solve_and_left(&b, &mut all, &lefts, &mut left_out);
+        prep.left = left_out;
         self.buf.b = b;
-        let (u0, ue) = if known {
+        let (u0, solves) = if known {
             (self.buf.u.clone(), all)
         } else {
             let ue = all.split_off(n_eq);
             (all, ue)
         };
+        let mut ue = std::mem::take(&mut prep.ue);
+        ue.clear();
+        let mut slot = 0;
+        for e in 0..m {
+            if solved(e) {
+                ue.extend_from_slice(&solves[slot * n_eq..(slot + 1) * n_eq]);
+                slot += 1;
+            } else {
+                let prev = (e - 1) * n_eq;
+                for p in 0..n_eq {
+                    let v = -ue[prev + p];
+                    ue.push(v);
+                }
+            }
+        }
         let ue_of = |e: usize| &ue[e * n_eq..(e + 1) * n_eq];
         let dotv = super::simd::dot;
         fn row_of(v: &[f64], l: usize, n: usize) -> &[f64] {
@@ -546,8 +673,7 @@ impl Exact<'_> {
         );
         // Shear-rate rows of the comps' nodes, for the apex modes of f > 1 (see [`Shear`]).
         {
-            let rows: Vec<Row> = comps.iter().map(|c| Row::single(c.node)).collect();
-            let lq = couple(&self.eq.pairs, ks, &mut rows.iter().copied());
+            let rows = &shear_rows;
             fill(
                 &mut shear.m,
                 &mut shear.q,
