@@ -111,9 +111,11 @@ use serde::Serialize;
 use std::time::Instant;
 
 mod bracket;
+mod lambda1;
 mod lp;
 
 pub use bracket::DUAL_RESIDUAL_TOL;
+pub use lambda1::{Lambda1Options, Lambda1Result, NodeRecord, lambda1_large_n};
 use bracket::*;
 use lp::*;
 

@@ -1,0 +1,320 @@
+//! One node LP of the large-N λ1: the working-set LP of λ2 with the node's reversed width
+//! row added and objective `min λ`, and its certified bracket (weak duality below, a
+//! repaired witness above).
+
+use super::super::*;
+
+/// The node LP's solution: the LP of [`LpData::solve`] plus the width row's multiplier.
+pub(crate) struct NodeSolution {
+    pub(crate) sol: LpSolution,
+    /// Multiplier of the reversed width row `−(row_j0 + row_j1) ≥ 0`.
+    pub(crate) omega: f64,
+}
+
+/// Outcome of one node LP.
+pub(crate) enum NodeOutcome {
+    Solved(NodeSolution),
+    /// The LP with the lagged far forces is infeasible; the solver's certificate (its
+    /// multipliers of the 3N node rows, node j's rows effective) for [`node_dual_lower`].
+    Infeasible(Vec<f64>),
+    Failed(String),
+}
+
+/// Solve the node-`j` LP: the rows of [`LpData::solve`] (exact rows for `work` with their
+/// far rows, lagged far forces `far` and the objective correction `qv` for the others),
+/// the reversed width row of node `j` (both of its friction rows tight, module doc of
+/// [`crate::shakedown`]), objective `min λ`. Variables as in [`LpData::solve`].
+///
+/// One builder kept whole (about 150 lines, the same layout as [`LpData::solve`], with
+/// which it must stay in step).
+pub(crate) fn solve_node(
+    d: &LpData,
+    j: usize,
+    work: &[usize],
+    far_rows: &[FarRow],
+    far: &[f64],
+    qv: &[f64],
+) -> NodeOutcome {
+    let n = d.n;
+    let fs = d.fscale();
+    let nw = work.len();
+    let nv = n + 1 + 2 * nw;
+    let meq = 2 * nw;
+    // Equalities, node rows, the width row, λ ≥ 0, λ ≤ LAMBDA_CAP.
+    let wrow = meq + 3 * n;
+    let m = wrow + 3;
+    let mut pos = vec![usize::MAX; n];
+    for (w, &i) in work.iter().enumerate() {
+        pos[i] = w;
+    }
+    let mut cols: Vec<Vec<(usize, f64)>> = vec![Vec::new(); nv];
+    for (w, fr) in far_rows.iter().enumerate() {
+        for &(i, a, dd) in fr {
+            if a != 0.0 {
+                cols[i].push((2 * w, -a / d.k));
+            }
+            if dd != 0.0 {
+                cols[i].push((2 * w + 1, -dd / d.k));
+            }
+        }
+        cols[n + 1 + 2 * w].push((2 * w, 1.0));
+        cols[n + 2 + 2 * w].push((2 * w + 1, 1.0));
+    }
+    let mut b = vec![0.0; m];
+    for i in 0..n {
+        for t in 0..3 {
+            let r = meq + 3 * i + t;
+            // The width row is minus the sum of node j's rows 0 and 1.
+            let mirror = i == j && t < 2;
+            let mut push = |c: usize, v: f64| {
+                cols[c].push((r, v));
+                if mirror {
+                    cols[c].push((wrow, -v));
+                }
+            };
+            let (cq, cp) = coefficients(d.f[i], t);
+            for &(l, a, dd) in &d.rows[i] {
+                let val = (cq * a + cp * dd) / d.k;
+                if val != 0.0 {
+                    push(l, -val);
+                }
+            }
+            let gc = -(cq * d.f1[i] + cp * d.f1[n + i]).abs() / fs;
+            if gc != 0.0 {
+                push(n, -gc);
+            }
+            let mut h = cq * d.f0[i] + cp * d.f0[n + i];
+            if pos[i] == usize::MAX {
+                h += cq * far[i] + cp * far[n + i];
+            } else {
+                let w = pos[i];
+                if cq != 0.0 {
+                    push(n + 1 + 2 * w, -cq);
+                }
+                push(n + 2 + 2 * w, -cp);
+            }
+            b[r] = h / fs;
+            if mirror {
+                b[wrow] -= h / fs;
+            }
+        }
+    }
+    cols[n].push((m - 2, -1.0)); // λ ≥ 0
+    cols[n].push((m - 1, 1.0)); // λ ≤ LAMBDA_CAP
+    b[m - 1] = LAMBDA_CAP;
+    let mut colptr = vec![0usize];
+    let (mut rowval, mut nzval) = (Vec::new(), Vec::new());
+    for c in cols.iter_mut() {
+        c.sort_by_key(|e| e.0);
+        // The width row receives two entries per column of node j's rows: merge them.
+        let mut k = 0;
+        while k < c.len() {
+            let (r, mut v) = c[k];
+            k += 1;
+            while k < c.len() && c[k].0 == r {
+                v += c[k].1;
+                k += 1;
+            }
+            rowval.push(r);
+            nzval.push(v);
+        }
+        colptr.push(rowval.len());
+    }
+    let a = CscMatrix::new(m, nv, colptr, rowval, nzval);
+    let p = CscMatrix::<f64>::zeros((nv, nv));
+    let mut q = vec![0.0; nv];
+    q[..n].copy_from_slice(qv);
+    q[n] = 1.0;
+    let settings = match DefaultSettingsBuilder::default()
+        .verbose(false)
+        .tol_gap_abs(1e-10)
+        .tol_gap_rel(1e-10)
+        .tol_feas(1e-10)
+        .max_iter(200)
+        .build()
+    {
+        Ok(s) => s,
+        Err(e) => return NodeOutcome::Failed(format!("clarabel settings: {e:?}")),
+    };
+    let cones = if meq > 0 {
+        vec![ZeroConeT(meq), NonnegativeConeT(3 * n + 3)]
+    } else {
+        vec![NonnegativeConeT(3 * n + 3)]
+    };
+    let t = Instant::now();
+    let mut solver = match DefaultSolver::new(&p, &q, &a, &b, &cones, settings) {
+        Ok(s) => s,
+        Err(e) => return NodeOutcome::Failed(format!("clarabel: {e:?}")),
+    };
+    solver.solve();
+    let sol = &solver.solution;
+    match sol.status {
+        SolverStatus::Solved | SolverStatus::AlmostSolved => {}
+        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
+            let mut y = sol.z[meq..meq + 3 * n].to_vec();
+            y[3 * j] -= sol.z[wrow];
+            y[3 * j + 1] -= sol.z[wrow];
+            return NodeOutcome::Infeasible(y);
+        }
+        other => return NodeOutcome::Failed(format!("clarabel: {other:?}")),
+    }
+    let mut x = vec![0.0; 2 * n];
+    for (xi, si) in x.iter_mut().zip(&sol.x[..n]) {
+        *xi = si * fs / d.k;
+    }
+    NodeOutcome::Solved(NodeSolution {
+        sol: LpSolution {
+            lambda: sol.x[n],
+            x,
+            z: sol.z[meq..meq + 3 * n].to_vec(),
+            s: sol.s[meq..meq + 3 * n].to_vec(),
+            iterations: sol.iterations,
+            seconds: t.elapsed().as_secs_f64(),
+        },
+        omega: sol.z[wrow],
+    })
+}
+
+/// The effective multipliers of the 3N node rows of a node-`j` solution: the rows' own,
+/// with the width row's `ω` subtracted from node j's rows 0 and 1 (it is minus their sum).
+pub(crate) fn effective_multipliers(ns: &NodeSolution, j: usize) -> Vec<f64> {
+    let mut y = ns.sol.z.clone();
+    y[3 * j] -= ns.omega;
+    y[3 * j + 1] -= ns.omega;
+    y
+}
+
+/// A weak-duality lower bound of the node-`j` LP.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct NodeDual {
+    /// `λ1^(j) ≥ lower` (`+∞`: the node LP is infeasible).
+    pub(crate) lower: f64,
+    /// Relative stationarity residual, as [`DualBound::residual`].
+    pub(crate) residual: f64,
+}
+
+/// Lower bound of `λ1^(j)` by weak duality, the node-LP analogue of
+/// [`dual_upper_bound`]: multipliers `y` of the 3N node rows, `y_r ≥ 0` except node j's
+/// rows 0 and 1 (equalities in the node LP: any sign), are corrected to exact stationarity
+/// `(Kᵀ u(y))_v = 0` by the same `Δ` rule (added to a forward or backward row, which keeps
+/// every sign condition), and then every feasible `(v, λ ≥ 0)` of the node LP satisfies
+/// `0 ≤ Σ_r y_r (h_r(v) − λ g_r) = H − λ G` with `H = Σ y h⁰`, `G = Σ y g` (node j's rows
+/// are zero, the others non-negative). Hence `λ ≥ H/G` if `G < 0`, the LP is infeasible
+/// if `G ≥ 0 > H`, and only `λ ≥ 0` is known otherwise. `None` when the correction does not
+/// reach [`DUAL_RESIDUAL_TOL`].
+pub(crate) fn node_dual_lower(d: &LpData, z: &[f64], j: usize, ops: &Ops) -> Option<NodeDual> {
+    let (exact, approx) = (ops.apply_t, ops.approx_t);
+    let n = d.n;
+    let diag: Vec<f64> = (0..n).map(|i| d.diag(i)).collect();
+    let y_of = |delta: &[f64]| -> Vec<f64> {
+        let mut y: Vec<f64> = z
+            .iter()
+            .enumerate()
+            .map(|(r, v)| if r / 3 == j && r % 3 < 2 { *v } else { v.max(0.0) })
+            .collect();
+        for (i, &di) in delta.iter().enumerate() {
+            y[3 * i] += (-di).max(0.0);
+            y[3 * i + 1] += di.max(0.0);
+        }
+        y
+    };
+    let u_of = |y: &[f64]| d.dual_forces(y, 0..n);
+    let norm = |x: &[f64]| x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let mut delta = vec![0.0; n];
+    let mut residual = f64::INFINITY;
+    for round in 0..=DUAL_OUTER_MAX {
+        let u = u_of(&y_of(&delta));
+        let scale = (d.k * norm(&u)).max(f64::MIN_POSITIVE);
+        let rho = exact(&u);
+        residual = norm(&rho[..n]) / scale;
+        if residual <= DUAL_RESIDUAL_TOL || round == DUAL_OUTER_MAX {
+            break;
+        }
+        let base = approx(&u);
+        let target: Vec<f64> = (0..n).map(|i| base[i] - rho[i]).collect();
+        let goal = 1e-3 * norm(&rho[..n]);
+        let mut trial = delta.clone();
+        for _ in 0..DUAL_INNER_MAX {
+            let r = approx(&u_of(&y_of(&trial)));
+            let mut worst = 0.0f64;
+            for i in 0..n {
+                let e = r[i] - target[i];
+                worst = worst.max(e.abs());
+                trial[i] -= e / diag[i];
+            }
+            if !worst.is_finite() {
+                return None;
+            }
+            if worst <= goal {
+                break;
+            }
+        }
+        delta = trial;
+    }
+    if residual > DUAL_RESIDUAL_TOL {
+        return None;
+    }
+    let y = y_of(&delta);
+    let (mut yh, mut yg) = (0.0, 0.0);
+    for i in 0..n {
+        for t in 0..3 {
+            let (h, g) = d.row(i, t, None);
+            yh += y[3 * i + t] * h;
+            yg += y[3 * i + t] * g;
+        }
+    }
+    if !(yh.is_finite() && yg.is_finite()) {
+        return None;
+    }
+    let lower = if yg < 0.0 {
+        (yh / yg).max(0.0)
+    } else if yh < 0.0 {
+        f64::INFINITY
+    } else {
+        0.0
+    };
+    Some(NodeDual { lower, residual })
+}
+
+/// Tolerance (relative to the force scale) of the witness check: the same as the
+/// admissibility test of the λ2 bracket ([`admissible_lambda`]).
+pub(crate) const WITNESS_TOL: f64 = 1e-9;
+
+/// A certified witness of `λ1^(j) ≤ λ`: the slip `v` (input order), admissible at `λ` with
+/// both of node j's friction rows tight there, evaluated with the model's operator.
+pub(crate) struct Witness {
+    pub(crate) lambda: f64,
+    pub(crate) v: Vec<f64>,
+    pub(crate) kv: Vec<f64>,
+}
+
+/// The witness from an LP slip `v` (`kv = K [v; 0]`, exact) at `lambda`: the slip is
+/// repaired ([`repair_slip`], which lowers λ to where node j's band is non-empty and puts
+/// every violated node back inside its band), then `λ_w = (h_j0 + h_j1)/(g_j0 + g_j1)` is
+/// the λ at which node j's band closes (both rows tight), and the slip is a witness if every
+/// row is non-negative at `λ_w` to [`WITNESS_TOL`] of the force scale.
+pub(crate) fn node_witness(d: &LpData, j: usize, v: &[f64], kv: &[f64], lambda: f64, ops: &Ops) -> Option<Witness> {
+    let (vr, kvr) = repair_slip(d, v, kv, lambda, ops);
+    witness_at(d, j, vr, kvr)
+}
+
+/// The check of [`node_witness`] for a given slip and its exact forces.
+pub(crate) fn witness_at(d: &LpData, j: usize, v: Vec<f64>, kv: Vec<f64>) -> Option<Witness> {
+    let (h0, g0) = d.row(j, 0, Some(&kv));
+    let (h1, g1) = d.row(j, 1, Some(&kv));
+    if g0 + g1 <= 0.0 {
+        return None;
+    }
+    let lambda = (h0 + h1) / (g0 + g1);
+    if !(lambda >= 0.0 && lambda.is_finite()) {
+        return None;
+    }
+    let tol = WITNESS_TOL * d.fscale();
+    let ok = (0..d.n).into_par_iter().with_min_len(1024).all(|i| {
+        (0..3).all(|t| {
+            let (h, g) = d.row(i, t, Some(&kv));
+            h - lambda * g >= -tol
+        })
+    });
+    ok.then_some(Witness { lambda, v, kv })
+}
