@@ -250,6 +250,19 @@ fn text(b: &ShakedownBounds) -> String {
         value(b.lambda1, b.lambda1_status),
         node(b.lambda1_node, word)
     );
+    if let Some(d) = &b.large_n_lambda1_detail
+        && let (Some(lo), Some(up)) = (d.lambda_lower, d.lambda_upper)
+    {
+        s += &format!(
+            "lambda1 in       [{}, {}]  (certified for the sparse model; {} of {} cracks excluded by a bound, \
+             {} node LPs)\n",
+            value(Some(lo), ShakedownStatus::Ok),
+            value(Some(up), ShakedownStatus::Ok),
+            d.pruned_a_priori,
+            d.frictional_nodes,
+            d.nodes.len()
+        );
+    }
     s += &format!("lambda2          = {}\n", value(b.lambda2, b.lambda2_status));
     if let (Some(lo), Some(up)) = (b.lambda2_certified_lower, b.lambda2_certified_upper) {
         s += &format!(

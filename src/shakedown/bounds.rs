@@ -73,6 +73,9 @@ pub struct ShakedownBounds {
     /// The large-N iteration record (`None` for the dense model).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub large_n_detail: Option<large_n::Lambda2Result>,
+    /// The large-N λ1 record: node LPs, brackets, timings (`None` for the dense model or
+    /// without λ1).
+    pub large_n_lambda1_detail: Option<large_n::Lambda1Result>,
     /// Full λ1 result (`None` if not computed).
     pub lambda1_detail: Option<Lambda1Bound>,
     /// Timings and counters.
@@ -143,6 +146,7 @@ pub fn shakedown_bounds(sys: &FrictionSystem, opts: &ShakedownOptions) -> Shaked
         lambda2_certified_upper: None,
         lambda2_gap: None,
         large_n_detail: None,
+        large_n_lambda1_detail: None,
         lambda1: l1.as_ref().and_then(|l| l.lambda1),
         lambda1_node: l1.as_ref().and_then(|l| l.node),
         lambda1_status: l1_status,
@@ -251,7 +255,7 @@ pub fn bounds(problem: BoundsProblem<'_>, opts: &BoundsOptions) -> Result<Shaked
                              crack-by-crack Melan bound (lambda_uncoupled)",
                         ));
                     }
-                    large_n_bounds(set, material, case, &opts.large_n, choice.reason)
+                    large_n_bounds(set, material, case, opts, choice.reason)
                 }
             }
         }
@@ -269,30 +273,61 @@ fn crack_set_uncoupled(set: &CrackSet, case: &LoadCase) -> UncoupledBound {
     }))
 }
 
-/// The bounds with the large-N model: λ2 of the sparse operator with its certified
-/// bracket, the uncoupled bound; λ1 not computed.
+/// The bounds with the large-N model: λ2 and λ1 of the sparse operator with their
+/// certified brackets ([`large_n::lambda2_large_n`], [`large_n::lambda1_large_n`]; λ1
+/// only with `opts.dense.lambda1`), the uncoupled bound.
 fn large_n_bounds(
     set: &CrackSet,
     material: &Material,
     case: &LoadCase,
-    opts: &large_n::Lambda2Options,
+    all: &BoundsOptions,
     reason: String,
 ) -> Result<ShakedownBounds, InputError> {
+    let opts = &all.large_n;
+    all.large_n_lambda1.validate()?;
     let unc = crack_set_uncoupled(set, case);
     let r = large_n::lambda2_large_n(set, material, case, opts)?;
     let l2 = r.bound();
-    let mut notes = vec![
-        format!(
-            "large-N model ({reason}): sparse operator with eps = {}; lambda1 is not computed (it needs one dense \
-             LP per node)",
-            opts.eps
-        ),
+    let r1 = if all.dense.lambda1 {
+        Some(large_n::lambda1_large_n(
+            set,
+            material,
+            case,
+            opts,
+            &all.large_n_lambda1,
+            &r,
+        )?)
+    } else {
+        None
+    };
+    let l1 = r1.as_ref().map(|x| x.bound());
+    let mut notes = vec![format!(
+        "large-N model ({reason}): sparse operator with eps = {}",
+        opts.eps
+    )];
+    if let Some(x) = &r1 {
+        notes.push(format!(
+            "lambda1 of the sparse model: {} of {} node LPs excluded by their a-priori bound, {} solved; \
+             certified bracket [{}, {}] (a weak-duality lower end, a witness safe state with the node at both \
+             slip limits at the upper end), lambda1 is the upper end when the bracket is narrower than gap = {}",
+            x.pruned_a_priori,
+            x.frictional_nodes,
+            x.nodes.len(),
+            x.lambda_lower.map_or("none".into(), |v| v.to_string()),
+            x.lambda_upper.map_or("none".into(), |v| v.to_string()),
+            all.large_n_lambda1.gap
+        ));
+        if !x.note.is_empty() {
+            notes.push(format!("lambda1: {}", x.note));
+        }
+    }
+    notes.extend([
         "lambda2 is the LP optimum of the sparse model (the bracket's lower end when stopped on gap); \
          lambda2_certified_lower is the largest lambda at which the returned safe slip is admissible for that \
          model (direct evaluation), lambda2_certified_upper a weak-duality bound from the LP multipliers made \
          exactly stationary: lambda2 of the sparse model lies between them"
             .to_string(),
-    ];
+    ]);
     if set.len() > large_n::DIRECT_MAX {
         notes.push(format!(
             "N > {}: the bracket is evaluated with the FMM (not direct sums), so it holds to the FMM's accuracy \
@@ -318,19 +353,28 @@ fn large_n_bounds(
     let stats = ShakedownStats {
         method: None,
         lambda2_seconds: r.total_seconds,
-        lambda1_seconds: 0.0,
-        lp_solves: r.lambda_history.len(),
+        lambda1_seconds: r1.as_ref().map_or(0.0, |x| x.total_seconds),
+        lp_solves: r.lambda_history.len() + r1.as_ref().map_or(0, |x| x.nodes.iter().map(|n| n.lps).sum()),
         simplex_pivots: 0,
         simplex_flips: 0,
-        ipm_iterations: r.lp_iterations as usize,
+        ipm_iterations: r.lp_iterations as usize + r1.as_ref().map_or(0, |x| x.lp_iterations as usize),
     };
+    let l1_status = l1.as_ref().map_or(ShakedownStatus::NotComputed, |l| l.status);
+    let status = [l1_status, l2.status, unc.status]
+        .into_iter()
+        .max_by_key(|s| s.severity())
+        .unwrap_or(ShakedownStatus::Ok);
+    let separation_node = l2
+        .separation_node
+        .or(l1.as_ref().and_then(|l| l.separation_node))
+        .or(unc.separation_node);
     Ok(ShakedownBounds {
         method: BoundsModel::LargeN,
         method_reason: reason,
         eps: Some(opts.eps),
-        lambda1: None,
-        lambda1_node: None,
-        lambda1_status: ShakedownStatus::NotComputed,
+        lambda1: l1.as_ref().and_then(|l| l.lambda1),
+        lambda1_node: l1.as_ref().and_then(|l| l.node),
+        lambda1_status: l1_status,
         lambda2: l2.lambda2,
         lambda2_status: l2.status,
         lambda2_critical_nodes: l2.critical_nodes.clone(),
@@ -338,15 +382,16 @@ fn large_n_bounds(
         lambda_uncoupled: unc.lambda,
         lambda_uncoupled_node: unc.node,
         lambda_uncoupled_status: unc.status,
-        status: l2.status.worse(unc.status),
-        separation_node: l2.separation_node.or(unc.separation_node),
+        status,
+        separation_node,
         notes,
         lambda2_certified_lower: r.lambda_certified,
         lambda2_certified_upper: r.lambda_upper,
         lambda2_gap: r.gap(),
         lambda2_detail: l2,
-        lambda1_detail: None,
+        lambda1_detail: l1,
         large_n_detail: Some(r),
+        large_n_lambda1_detail: r1,
         stats,
     })
 }

@@ -46,8 +46,8 @@ pub enum ModelChoice {
     Auto,
     /// The dense symmetric stiffness: λ1, λ2 (vertex-exact) and the uncoupled bound.
     Dense,
-    /// The sparse operator (exact near pairs, Eq. 39 far field): λ2 with its certified
-    /// bracket and the uncoupled bound; no λ1.
+    /// The sparse operator (exact near pairs, Eq. 39 far field): λ1 and λ2 with their
+    /// certified brackets and the uncoupled bound.
     LargeN,
 }
 
@@ -82,6 +82,9 @@ pub struct BoundsOptions {
     /// Settings of the large-N λ2. Default [`large_n::Lambda2Options::default`] with
     /// `gap` = [`DEFAULT_LARGE_N_GAP`].
     pub large_n: large_n::Lambda2Options,
+    /// Settings of the large-N λ1 (computed when `dense.lambda1` is set, as for the dense
+    /// model). Default [`large_n::Lambda1Options::default`].
+    pub large_n_lambda1: large_n::Lambda1Options,
 }
 
 impl Default for BoundsOptions {
@@ -93,6 +96,7 @@ impl Default for BoundsOptions {
                 gap: DEFAULT_LARGE_N_GAP,
                 ..Default::default()
             },
+            large_n_lambda1: large_n::Lambda1Options::default(),
         }
     }
 }

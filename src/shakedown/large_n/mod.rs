@@ -115,7 +115,7 @@ mod lambda1;
 mod lp;
 
 pub use bracket::DUAL_RESIDUAL_TOL;
-pub use lambda1::{Lambda1Options, Lambda1Result, NodeRecord, lambda1_large_n};
+pub use lambda1::{Lambda1Options, Lambda1Result, NodeRecord, lambda1_dense, lambda1_large_n};
 use bracket::*;
 use lp::*;
 

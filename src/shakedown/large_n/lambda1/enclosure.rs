@@ -2,17 +2,25 @@
 //! the a-priori lower bounds of the node LPs derived from it (module doc, *Pruning*).
 
 use super::super::*;
+use crate::geometry::Crack;
+
+type C64 = faer::c64;
 
 /// Absolute far-field sums of every row: `(Σ_i |A39_ji| r_i, Σ_i |D39_ji| r_i)` over the
 /// pairs `i` not in node `j`'s near row (the model's far pairs, Eq. 39), O(N²) time, O(N)
 /// memory. Computed as the sum over all `i ≠ j` minus the near pairs' Eq. (39) values, so
-/// that no pair needs a look-up; a relative margin of `2N` ulps of the all-pairs sum
-/// covers the rounding of the sums (N terms ≥ 0, relative error below N ulps), so the
-/// result stays an upper bound.
+/// that no pair needs a look-up; a relative margin of `2N` ulps plus `1e-13` of the
+/// all-pairs sum covers the rounding of the sums (N terms ≥ 0, relative error below N
+/// ulps) and of the terms ([`far_abs`]), so the result stays an upper bound.
 pub(crate) fn far_abs_sums(d: &LpData, r: &[f64]) -> (Vec<f64>, Vec<f64>) {
-    let set = d.cracks.expect("far sums need the cracks");
-    let c = set.cracks();
     let n = d.n;
+    // A dense model holds every pair in its rows: no far pairs.
+    let Some(set) = d.cracks else {
+        return (vec![0.0; n], vec![0.0; n]);
+    };
+    let c = set.cracks();
+    let e: Vec<C64> = c.iter().map(|x| C64::from_polar(1.0, -2.0 * x.phi)).collect();
+    let m = 2.0 * n as f64 * f64::EPSILON + 1e-13;
     (0..n)
         .into_par_iter()
         .with_min_len(64)
@@ -22,39 +30,60 @@ pub(crate) fn far_abs_sums(d: &LpData, r: &[f64]) -> (Vec<f64>, Vec<f64>) {
                 if i == j || r[i] == 0.0 {
                     continue;
                 }
-                let p = pair_far_field(&c[i], &c[j], d.k);
-                sa += p.a.abs() * r[i];
-                sd += p.d.abs() * r[i];
+                let (a, dd) = far_abs(&c[i], &c[j], e[i], e[j]);
+                sa += a * r[i];
+                sd += dd * r[i];
             }
             let (mut na, mut nd) = (0.0f64, 0.0f64);
             for &(i, _, _) in &d.rows[j] {
                 if i == j || r[i] == 0.0 {
                     continue;
                 }
-                let p = pair_far_field(&c[i], &c[j], d.k);
-                na += p.a.abs() * r[i];
-                nd += p.d.abs() * r[i];
+                let (a, dd) = far_abs(&c[i], &c[j], e[i], e[j]);
+                na += a * r[i];
+                nd += dd * r[i];
             }
-            // Sums of at most N non-negative terms: relative rounding error below N ulps.
-            let m = 2.0 * n as f64 * f64::EPSILON;
+            let (sa, sd) = (0.5 * d.k * c[j].a * sa, 0.5 * d.k * c[j].a * sd);
+            let (na, nd) = (0.5 * d.k * c[j].a * na, 0.5 * d.k * c[j].a * nd);
             ((sa - na).max(0.0) + m * sa, (sd - nd).max(0.0) + m * sd)
         })
         .unzip()
 }
 
+/// `(|A39_ji|, |D39_ji|) / (k a_j / 2)` of the pair (source `ci`, receiver `cj`) with
+/// `e_i = e^{−2iφ_i}`, `e_j = e^{−2iφ_j}`: [`pair_far_field`] without trigonometry.
+/// With `w = e^{2iα} = (Δx + iΔy)²/r²`: `a = −c0 cos t4`, `d = −c0 (sin t4 − sin(2α − 2φ_i))`,
+/// `e^{i t4} = w² e_i e_j`, `c0 = k a_i a_j / (2 r²)`. Agrees with [`pair_far_field`] to
+/// a few ulps (tested); the margin of [`far_abs_sums`] covers that.
+#[inline]
+fn far_abs(ci: &Crack, cj: &Crack, ei: C64, ej: C64) -> (f64, f64) {
+    let (dx, dy) = (cj.x - ci.x, cj.y - ci.y);
+    let r2 = dx * dx + dy * dy;
+    let z = C64::new(dx * dx - dy * dy, 2.0 * dx * dy) / r2;
+    let wi = z * ei;
+    let t4 = wi * z * ej;
+    let c = ci.a / r2;
+    (c * t4.re.abs(), c * (t4.im - wi.im).abs())
+}
+
+/// Exact far coefficients of node `j` ([`LpData::far_row`]); none for a dense model, whose
+/// rows hold every pair.
+pub(crate) fn far_row_of(d: &LpData, j: usize) -> FarRow {
+    if d.cracks.is_some() { d.far_row(j) } else { Vec::new() }
+}
+
 /// The enclosure and the bounds derived from it.
 pub(crate) struct Enclosure {
-    /// `|v_i − v_ref,i| ≤ radius_i` for every `v ∈ S(λ)`, `λ ≥ lambda`.
+    /// `|v_i − v_ref,i| ≤ radius_i` for every `v ∈ S(λ)`, `λ ≥ λ_e`.
     pub(crate) radius: Vec<f64>,
-    /// The λ of the safe region enclosed.
-    pub(crate) lambda: f64,
+    /// `Σ_l |A39_il| R_l` and `Σ_l |D39_il| R_l` over the far pairs of each row, at `radius`.
+    pub(crate) far_a: Vec<f64>,
+    pub(crate) far_d: Vec<f64>,
     /// The row-sum ratio `ρ < 1` of the enclosure's M-matrix.
     pub(crate) rho: f64,
     /// Per node a lower bound of `λ1^(j)` (`+∞`: the node cannot reach both limits at
     /// any `λ ≥ lambda`).
     pub(crate) lower: Vec<f64>,
-    /// Direct O(N²) passes over the far pairs.
-    pub(crate) far_passes: usize,
 }
 
 /// Outer rounds (each one direct pass over the far pairs) of [`enclosure`].
@@ -86,7 +115,6 @@ pub(crate) fn enclosure(d: &LpData, kv_ref: &[f64], lambda_e: f64) -> Option<Enc
     };
     let ones = vec![1.0; n];
     let (fa1, fd1) = far_abs_sums(d, &ones);
-    let mut far_passes = 1;
     let mut rho = 0.0f64;
     for i in 0..n {
         let row = near_abs(i, &ones) + fa1[i] + d.f[i] * fd1[i];
@@ -100,6 +128,7 @@ pub(crate) fn enclosure(d: &LpData, kv_ref: &[f64], lambda_e: f64) -> Option<Enc
     // Far term of every row at the current radius (valid: R only decreases).
     let mut far: Vec<f64> = (0..n).map(|i| (fa1[i] + d.f[i] * fd1[i]) * r0).collect();
     let mut fd = fd1.iter().map(|x| x * r0).collect::<Vec<f64>>();
+    let mut fa_r = fa1.iter().map(|x| x * r0).collect::<Vec<f64>>();
     for outer in 0..OUTER {
         for _ in 0..INNER {
             let next: Vec<f64> = (0..n)
@@ -117,9 +146,9 @@ pub(crate) fn enclosure(d: &LpData, kv_ref: &[f64], lambda_e: f64) -> Option<Enc
             }
         }
         let (fa, fdn) = far_abs_sums(d, &r);
-        far_passes += 1;
         far = (0..n).map(|i| fa[i] + d.f[i] * fdn[i]).collect();
         fd = fdn;
+        fa_r = fa;
         if outer + 1 == OUTER {
             break;
         }
@@ -151,9 +180,39 @@ pub(crate) fn enclosure(d: &LpData, kv_ref: &[f64], lambda_e: f64) -> Option<Enc
         .collect();
     Some(Enclosure {
         radius: r,
-        lambda: lambda_e,
+        far_a: fa_r,
+        far_d: fd,
         rho,
         lower,
-        far_passes,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// The trigonometry-free form equals [`pair_far_field`] to round-off (1e-13 relative
+    /// of `c0`: a few ulps of the products, the margin of [`far_abs_sums`]).
+    #[test]
+    fn far_abs_matches_pair_far_field() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let k = 1.7;
+        for _ in 0..2000 {
+            let mk = |rng: &mut rand_chacha::ChaCha8Rng| Crack {
+                x: rng.random_range(-3.0..3.0),
+                y: rng.random_range(-3.0..3.0),
+                a: rng.random_range(0.01..0.2),
+                phi: rng.random_range(0.0..std::f64::consts::PI),
+            };
+            let (ci, cj) = (mk(&mut rng), mk(&mut rng));
+            let p = pair_far_field(&ci, &cj, k);
+            let e = |c: &Crack| C64::from_polar(1.0, -2.0 * c.phi);
+            let (a, d) = far_abs(&ci, &cj, e(&ci), e(&cj));
+            let s = 0.5 * k * cj.a;
+            let c0 = 0.5 * k * ci.a * cj.a / ((ci.x - cj.x).powi(2) + (ci.y - cj.y).powi(2));
+            assert!((s * a - p.a.abs()).abs() <= 1e-13 * c0, "{} vs {}", s * a, p.a);
+            assert!((s * d - p.d.abs()).abs() <= 1e-13 * c0, "{} vs {}", s * d, p.d);
+        }
+    }
 }

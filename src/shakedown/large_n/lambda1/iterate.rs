@@ -1,6 +1,7 @@
 //! The working-set iteration of one node LP and its certified bracket.
 
 use super::super::*;
+use super::enclosure::far_row_of;
 use super::node::*;
 
 /// The starting point of every node iteration: the λ2 run's working set (with its exact
@@ -60,7 +61,7 @@ pub(crate) fn node_bracket(
     if work.binary_search(&j).is_err() {
         let p = work.partition_point(|&w| w < j);
         work.insert(p, j);
-        far_rows.insert(p, d.far_row(j));
+        far_rows.insert(p, far_row_of(d, j));
     }
     let mut far = start.far.clone();
     let mut qv = vec![0.0; n];
@@ -139,7 +140,7 @@ pub(crate) fn node_bracket(
         if joined.is_empty() && steady {
             break;
         }
-        let new_rows: Vec<FarRow> = joined.par_iter().map(|&i| d.far_row(i)).collect();
+        let new_rows: Vec<FarRow> = joined.par_iter().map(|&i| far_row_of(d, i)).collect();
         let mut all: Vec<(usize, FarRow)> = work
             .drain(..)
             .zip(far_rows.drain(..))

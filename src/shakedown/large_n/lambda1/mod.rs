@@ -80,10 +80,12 @@ use crate::shakedown::Lambda1Bound;
 
 mod enclosure;
 mod iterate;
+mod local;
 mod node;
 
 use enclosure::*;
 use iterate::*;
+use local::*;
 use node::*;
 
 /// Settings of [`lambda1_large_n`].
@@ -226,6 +228,71 @@ impl Lambda1Result {
     }
 }
 
+/// Rounds of enclosure and local bounds (each at the least bound of the previous round).
+const ENCLOSURE_ROUNDS: usize = 3;
+
+/// Jacobi sweeps of [`centred`].
+const CENTRE_SWEEPS: usize = 10;
+
+/// The slip `v` moved towards the centre of every node's friction band at `lambda`
+/// (Jacobi sweeps `v_i += (s_i0 − s_i1)/(2 k_ii)` with the approximate operator, then
+/// one exact evaluation): a centre for the enclosure, whose radius is set by the larger
+/// slack of each node. Any slip is a valid centre; this one makes the radius about half
+/// the band. Returns `(v, K [v; 0])`, the forces exact.
+fn centred(d: &LpData, v: &[f64], lambda: f64, ops: &Ops) -> (Vec<f64>, Vec<f64>) {
+    let n = d.n;
+    let mut x: Vec<f64> = v.iter().copied().chain(std::iter::repeat_n(0.0, n)).collect();
+    let mut kv = (ops.approx)(&x);
+    for _ in 0..CENTRE_SWEEPS {
+        for i in 0..n {
+            let (h0, g0) = d.row(i, 0, Some(&kv));
+            let (h1, g1) = d.row(i, 1, Some(&kv));
+            x[i] += ((h0 - lambda * g0) - (h1 - lambda * g1)) / (2.0 * d.diag(i));
+        }
+        kv = (ops.approx)(&x);
+    }
+    let kv = (ops.apply)(&x);
+    x.truncate(n);
+    (x, kv)
+}
+
+/// An empty result (status `solver_failed`) of `n` nodes, `frictional` of them frictional.
+fn empty(n: usize, frictional: usize) -> Lambda1Result {
+    let _ = n;
+    Lambda1Result {
+        status: ShakedownStatus::SolverFailed,
+        lambda1: None,
+        node: None,
+        lambda_lower: None,
+        lambda_upper: None,
+        slip: Vec::new(),
+        separation_node: None,
+        frictional_nodes: frictional,
+        pruned_a_priori: 0,
+        unresolved: 0,
+        nodes: Vec::new(),
+        enclosure_rho: None,
+        lp_iterations: 0,
+        lp_seconds: 0.0,
+        enclosure_seconds: 0.0,
+        total_seconds: 0.0,
+        note: String::new(),
+    }
+}
+
+/// Why λ2's result leaves no λ1 (setting `out.status`), if it does: no safe state, or λ2
+/// failed.
+fn l2_blocks(l2: &Lambda2Result, out: &mut Lambda1Result) -> Option<String> {
+    match l2.bound_status() {
+        ShakedownStatus::NoSafeState => {
+            out.status = ShakedownStatus::NoSafeState;
+            Some("no safe state at lambda = 0".into())
+        }
+        ShakedownStatus::SolverFailed => Some("lambda2 failed, so lambda1 has no start: not computed".into()),
+        _ => None,
+    }
+}
+
 /// The LP data and operator of the sparse model of `set` (as [`lambda2_large_n`] builds them).
 fn model<'a>(
     set: &'a CrackSet,
@@ -286,25 +353,7 @@ pub fn lambda1_large_n(
             format!("λ2 result of {} cracks for a set of {n}", l2.v.len()),
         ));
     }
-    let mut out = Lambda1Result {
-        status: ShakedownStatus::SolverFailed,
-        lambda1: None,
-        node: None,
-        lambda_lower: None,
-        lambda_upper: None,
-        slip: Vec::new(),
-        separation_node: None,
-        frictional_nodes: if case.friction > 0.0 { n } else { 0 },
-        pruned_a_priori: 0,
-        unresolved: 0,
-        nodes: Vec::new(),
-        enclosure_rho: None,
-        lp_iterations: 0,
-        lp_seconds: 0.0,
-        enclosure_seconds: 0.0,
-        total_seconds: 0.0,
-        note: String::new(),
-    };
+    let mut out = empty(n, if case.friction > 0.0 { n } else { 0 });
     let finish = |mut out: Lambda1Result| {
         out.total_seconds = t0.elapsed().as_secs_f64();
         Ok(out)
@@ -314,17 +363,9 @@ pub fn lambda1_large_n(
         out.note = "every node is frictionless (f = 0): no node dissipates, so lambda1 is not defined".into();
         return finish(out);
     }
-    match l2.bound_status() {
-        ShakedownStatus::NoSafeState => {
-            out.status = ShakedownStatus::NoSafeState;
-            out.note = "no safe state at lambda = 0".into();
-            return finish(out);
-        }
-        ShakedownStatus::SolverFailed => {
-            out.note = "lambda2 failed, so lambda1 has no start: not computed".into();
-            return finish(out);
-        }
-        _ => {}
+    if let Some(why) = l2_blocks(l2, &mut out) {
+        out.note = why;
+        return finish(out);
     }
     let (op, d) = model(set, mat, case, opts)?;
     let apply = |x: &[f64]| {
@@ -341,24 +382,97 @@ pub fn lambda1_large_n(
         apply_t: &apply,
         approx_t: &approx,
     };
-    let x_ref: Vec<f64> = l2.v.iter().copied().chain(std::iter::repeat_n(0.0, n)).collect();
-    let kv_ref = apply(&x_ref);
-    // A-priori bounds: the enclosure of S(0), then of S(λ_L) with λ_L the least bound.
-    let te = Instant::now();
-    let mut lb = vec![0.0; n];
-    if let Some(e0) = enclosure(&d, &kv_ref, 0.0) {
-        out.enclosure_rho = Some(e0.rho);
-        lb = e0.lower;
-        let lam_l = lb.iter().copied().fold(f64::INFINITY, f64::min);
-        if lam_l > 0.0
-            && lam_l.is_finite()
-            && let Some(e1) = enclosure(&d, &kv_ref, lam_l)
-        {
-            for (a, b) in lb.iter_mut().zip(e1.lower) {
-                *a = a.max(b);
-            }
-        }
+    search(&d, &op, &ops, l1, l2, &mut out);
+    finish(out)
+}
+
+/// λ1 (module doc) of a discrete system with its dense stiffness, by the same search and
+/// bracket with every coefficient exact (no far field): the reference for
+/// [`lambda1_large_n`], as [`lambda2_dense`] is for λ2 (O(N²) memory and time per
+/// operator application, for N up to about 10³). `l2` is [`lambda2_dense`] of `sys`.
+/// Errors (naming the field): invalid options, a stiffness the sparse operator does not
+/// accept ([`SparseStiffness::from_dense`]), or `l2` of another system.
+pub fn lambda1_dense(sys: &FrictionSystem, l1: &Lambda1Options, l2: &Lambda2Result) -> Result<Lambda1Result, InputError> {
+    l1.validate()?;
+    let t0 = Instant::now();
+    let n = sys.n();
+    if l2.v.len() != n {
+        return Err(InputError::invalid(
+            "l2",
+            format!("λ2 result of {} cracks for a system of {n}", l2.v.len()),
+        ));
     }
+    let op = SparseStiffness::from_dense(&sys.stiffness)?;
+    let d = dense_data(sys);
+    let ks = &sys.stiffness;
+    let apply = |x: &[f64]| crate::dense::mat_vec(ks.as_ref(), x).as_slice().to_vec();
+    let ops = Ops {
+        apply: &apply,
+        approx: &apply,
+        apply_t: &apply,
+        approx_t: &apply,
+    };
+    let mut out = empty(n, sys.friction.iter().filter(|&&f| f > 0.0).count());
+    if out.frictional_nodes == 0 {
+        out.status = ShakedownStatus::NotComputed;
+        out.note = "every node is frictionless (f = 0): no node dissipates, so lambda1 is not defined".into();
+    } else if let Some(why) = l2_blocks(l2, &mut out) {
+        out.note = why;
+    } else {
+        search(&d, &op, &ops, l1, l2, &mut out);
+    }
+    out.total_seconds = t0.elapsed().as_secs_f64();
+    Ok(out)
+}
+
+/// The a-priori lower bound of every node LP (module doc, *Pruning*): the enclosure of
+/// `S(λ_e)` around the slip `v0` centred in the bands, the bound from it and the local
+/// dual bound ([`local_dual_bound`], for nodes at most `threshold`), repeated at `λ_e` =
+/// the least bound so far ([`ENCLOSURE_ROUNDS`] rounds). Returns the bounds (0 where no
+/// enclosure exists) and the enclosure's `ρ`.
+pub(crate) fn node_lower_bounds(d: &LpData, ops: &Ops, v0: &[f64], threshold: f64) -> (Vec<f64>, Option<f64>) {
+    let n = d.n;
+    let mut rho = None;
+    let (v_ref, kv_ref) = centred(d, v0, 0.0, ops);
+    // A-priori bounds: the enclosure of S(0), then of S(λ_L) with λ_L the least bound so
+    // far (valid for every node), re-centred there.
+    let mut lb = vec![0.0; n];
+    let mut centre = (v_ref, kv_ref);
+    let mut lam_e = 0.0;
+    for round in 0..ENCLOSURE_ROUNDS {
+        let Some(e) = enclosure(d, &centre.1, lam_e) else { break };
+        rho = Some(e.rho);
+        let local: Vec<f64> = (0..n)
+            .into_par_iter()
+            .map(|j| {
+                let b = e.lower[j].max(lb[j]);
+                if b > threshold {
+                    b
+                } else {
+                    b.max(local_dual_bound(d, &e, &centre.1, j, lam_e))
+                }
+            })
+            .collect();
+        lb = local;
+        let lam_l = lb.iter().copied().fold(f64::INFINITY, f64::min);
+        if !(lam_l > lam_e && lam_l.is_finite()) || round + 1 == ENCLOSURE_ROUNDS {
+            break;
+        }
+        lam_e = lam_l;
+        centre = centred(d, &centre.0, lam_e, ops);
+    }
+    (lb, rho)
+}
+
+/// The search of the module doc on the model `d` (far field of `op`, evaluations `ops`)
+/// from the λ2 result `l2`, into `out`.
+fn search(d: &LpData, op: &SparseStiffness, ops: &Ops, l1: &Lambda1Options, l2: &Lambda2Result, out: &mut Lambda1Result) {
+    let n = d.n;
+    let te = Instant::now();
+    let threshold = l2.lambda_upper.or(l2.lambda2).unwrap_or(f64::INFINITY);
+    let (lb, rho) = node_lower_bounds(d, ops, &l2.v, threshold);
+    out.enclosure_rho = rho;
+    let x_ref: Vec<f64> = l2.v.iter().copied().chain(std::iter::repeat_n(0.0, n)).collect();
     out.enclosure_seconds = te.elapsed().as_secs_f64();
     let lambda_scale = {
         let (mut hmax, mut gmax) = (0.0f64, 0.0f64);
@@ -373,13 +487,12 @@ pub fn lambda1_large_n(
     };
     let floor = crate::shakedown::ZERO_LAMBDA_REL * lambda_scale;
     let slack = |x: f64| x + 1e-9 * x.abs() + floor;
-    let threshold = l2.lambda_upper.or(l2.lambda2).unwrap_or(f64::INFINITY);
     let mut cand: Vec<usize> = (0..n).filter(|&j| lb[j] <= slack(threshold)).collect();
     cand.sort_by(|&a, &b| lb[a].total_cmp(&lb[b]).then(a.cmp(&b)));
     out.pruned_a_priori = n - cand.len();
     let start = Start {
         work: l2.working_set.clone(),
-        far_rows: l2.working_set.par_iter().map(|&j| d.far_row(j)).collect(),
+        far_rows: l2.working_set.par_iter().map(|&j| far_row_of(d, j)).collect(),
         far: op.far_lagged(&x_ref),
     };
     let mut best: Option<(usize, Witness)> = None;
@@ -422,8 +535,7 @@ pub fn lambda1_large_n(
     }
     let lower = lower_solved.min(unresolved_lb);
     out.lambda_lower = lower.is_finite().then_some(lower);
-    conclude(&mut out, &d, best, lower, l1.gap, failed, threshold);
-    finish(out)
+    conclude(out, d, best, lower, l1.gap, failed, threshold);
 }
 
 /// The status and value from the best witness and the certified lower end (module doc,
@@ -490,4 +602,59 @@ fn conclude(
         );
     }
     out.slip = w.v;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::loading::Stress;
+    use crate::population::{PopulationSpec, generate};
+    use crate::shakedown::{LpMethod, node_lambda1};
+
+    fn system(n: usize, seed: u64) -> FrictionSystem {
+        let spec = PopulationSpec {
+            n,
+            mean_a: 0.1 / (n as f64).sqrt(),
+            ..Default::default()
+        };
+        let set = generate(&spec, seed).unwrap().set;
+        crate::test_support::standard_system(&set, &Stress::new(0.0, 1.0, 0.0))
+    }
+
+    /// The pruning rule (module doc, *Pruning*): every node's a-priori bound (enclosure
+    /// and local dual) is at most its node LP's value, solved independently for every
+    /// node by the dense simplex on the same matrix (vertex-exact). 1e-9 relative is the
+    /// simplex's own vertex tolerance; a wrong bound (a sign, a missing far term) exceeds
+    /// the true value by the coupling, 1e-3 and more. Also the bound is not vacuous: it
+    /// excludes most nodes at the level of the true λ1.
+    #[test]
+    fn a_priori_bounds_never_exceed_the_node_lps() {
+        for seed in [1, 2] {
+            let sys = system(80, seed);
+            let l2 = lambda2_dense(&sys).unwrap();
+            let d = dense_data(&sys);
+            let ks = &sys.stiffness;
+            let apply = |x: &[f64]| crate::dense::mat_vec(ks.as_ref(), x).as_slice().to_vec();
+            let ops = Ops {
+                apply: &apply,
+                approx: &apply,
+                apply_t: &apply,
+                approx_t: &apply,
+            };
+            let (lb, rho) = node_lower_bounds(&d, &ops, &l2.v, f64::INFINITY);
+            assert!(rho.is_some_and(|r| r < 1.0));
+            let mut exact = Vec::new();
+            for (j, &b) in lb.iter().enumerate() {
+                let r = node_lambda1(&sys, j, LpMethod::Simplex).unwrap();
+                if let Some(l) = r.lambda1 {
+                    assert!(b <= l * (1.0 + 1e-9) + 1e-12, "seed {seed} node {j}: bound {b} > λ1^(j) {l}");
+                    exact.push(l);
+                }
+            }
+            let l1 = exact.iter().copied().fold(f64::INFINITY, f64::min);
+            let excluded = lb.iter().filter(|&&b| b > l1 * (1.0 + 1e-9)).count();
+            eprintln!("seed {seed}: λ1 {l1}, {excluded} of 80 excluded a priori");
+            assert!(excluded >= 40, "seed {seed}: only {excluded} excluded");
+        }
+    }
 }
