@@ -121,7 +121,7 @@ fn bench(c: &mut Criterion) {
 /// bracket to `gap = 1e-4`) on a population with I ≈ 0.3 (ā = 0.1/√N in the unit square),
 /// f = 0.6, S0 = {−1,0,−1}, S1 = {0,1,0}. Minutes per sample on the 2-core machine, so ten
 /// samples with a one-sample warm-up; run alone with `cargo bench --bench shakedown --
-/// lambda2_large_n`. λ1 of the large-N model is not computed (no large-N λ1 exists yet).
+/// lambda2_large_n`. λ1 of the large-N model: `bench_large_n_lambda1`.
 fn bench_large_n(c: &mut Criterion) {
     use crackdamp::loading::LoadCase;
     use crackdamp::population::{PopulationSpec, generate};
@@ -160,4 +160,46 @@ criterion_group! {
     config = Criterion::default().without_plots();
     targets = bench
 }
-criterion_main!(benches, large_n);
+/// λ1 of the large-N model (`lambda1_large_n`, default options: certified bracket to
+/// `gap = 1e-4`, at most 8 node LPs) at N = 2000 and 10⁴ on the populations of
+/// `bench_large_n` (I ≈ 0.3, f = 0.6, S0 = {−1,0,−1}, S1 = {0,1,0}), from a λ2 result
+/// computed once outside the timing. Minutes per sample on the 2-core machine: run alone
+/// with `cargo bench --bench shakedown -- lambda1_large_n`. Figures: docs/perf/lam1.md.
+fn bench_large_n_lambda1(c: &mut Criterion) {
+    use crackdamp::loading::LoadCase;
+    use crackdamp::population::{PopulationSpec, generate};
+    use crackdamp::shakedown::large_n::{Lambda1Options, Lambda2Options, lambda1_large_n, lambda2_large_n};
+    let mat = Material::default();
+    let case = LoadCase::new(0.6, Stress::new(-1.0, 0.0, -1.0), Stress::new(0.0, 1.0, 0.0));
+    let opts = Lambda2Options {
+        gap: 1e-4,
+        ..Default::default()
+    };
+    let mut g = c.benchmark_group("lambda1_large_n");
+    g.sample_size(10)
+        .warm_up_time(Duration::from_millis(1))
+        .measurement_time(Duration::from_secs(60));
+    for n in [2000, 10_000] {
+        let spec = PopulationSpec {
+            n,
+            mean_a: 0.1 / (n as f64).sqrt(),
+            ..Default::default()
+        };
+        let set = generate(&spec, 1).expect("population").set;
+        let l2 = lambda2_large_n(&set, &mat, &case, &opts).expect("valid input");
+        g.bench_function(BenchmarkId::from_parameter(n), |bch| {
+            bch.iter(|| {
+                black_box(lambda1_large_n(&set, &mat, &case, &opts, &Lambda1Options::default(), &l2).expect("valid input"))
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group! {
+    name = large_n_lambda1;
+    config = Criterion::default().without_plots();
+    targets = bench_large_n_lambda1
+}
+
+criterion_main!(benches, large_n, large_n_lambda1);

@@ -58,7 +58,9 @@
 //! [`far_abs_sums`]); the far part is frozen at an earlier radius during the sweeps over
 //! the near part (valid by the claim), then re-evaluated once. Nodes are visited in order
 //! of increasing bound; the search stops at the first whose bound exceeds the best
-//! witness (the rest are larger), or after [`Lambda1Options::max_node_lps`] nodes.
+//! witness (the rest are larger), or once a witness exists and more nodes remain at or
+//! below its level than [`Lambda1Options::max_node_lps`] allows (the result is then `solver_failed` with its
+//! bracket: it cannot be certified, and solving some of them would only narrow it).
 //!
 //! # Result
 //! `λ1 ∈ [lower, upper]` with `upper` the best witness and `lower` the least of the
@@ -505,7 +507,10 @@ fn search(d: &LpData, op: &SparseStiffness, ops: &Ops, l1: &Lambda1Options, l2: 
             out.pruned_a_priori += cand.len() - k;
             break;
         }
-        if out.nodes.len() == l1.max_node_lps {
+        // Stop as soon as the nodes left at or below the level outnumber the LPs left:
+        // the result cannot be certified, and their LPs would only narrow its bracket.
+        let left = cand[k..].iter().take_while(|&&i| lb[i] <= slack(level)).count();
+        if out.nodes.len() == l1.max_node_lps || (best.is_some() && left > l1.max_node_lps - out.nodes.len()) {
             let rest: Vec<usize> = cand[k..].iter().copied().filter(|&i| lb[i] <= slack(level)).collect();
             out.unresolved = rest.len();
             out.pruned_a_priori += cand.len() - k - rest.len();
