@@ -189,7 +189,10 @@ fn bench_large_n_lambda1(c: &mut Criterion) {
         let l2 = lambda2_large_n(&set, &mat, &case, &opts).expect("valid input");
         g.bench_function(BenchmarkId::from_parameter(n), |bch| {
             bch.iter(|| {
-                black_box(lambda1_large_n(&set, &mat, &case, &opts, &Lambda1Options::default(), &l2).expect("valid input"))
+                black_box(
+                    lambda1_large_n(&set, &mat, &case, &opts, &Lambda1Options::default(), &l2)
+                        .expect("valid input"),
+                )
             })
         });
     }

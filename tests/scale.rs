@@ -504,8 +504,10 @@ fn shakedown_command_large_n() {
     let d = json(&run(&["--json"]));
     let l = json(&run(&["--method", "large-n", "--json"]));
     assert_eq!(l["method"], "large-n");
-    assert!(l["lambda1"].is_null());
-    assert_eq!(l["lambda1_status"], "not_computed");
+    // λ1 of the sparse model (certified bracket), within its model error of the dense one.
+    assert_eq!(l["lambda1_status"], d["lambda1_status"]);
+    let (a1, b1) = (l["lambda1"].as_f64().unwrap(), d["lambda1"].as_f64().unwrap());
+    assert!((a1 / b1 - 1.0).abs() < 2e-4, "{a1} vs {b1}");
     assert_eq!(l["status"], d["status"]);
     assert_eq!(l["lambda_uncoupled"], d["lambda_uncoupled"]);
     assert_eq!(l["lambda_uncoupled_node"], d["lambda_uncoupled_node"]);

@@ -57,7 +57,10 @@ fn lambda1_on_the_dense_matrix_contains_the_dense_simplex_value() {
     );
     assert_eq!(r.status, ShakedownStatus::Ok, "{}", r.note);
     let (lo, up) = (r.lambda_lower.unwrap(), r.lambda_upper.unwrap());
-    assert!(lo <= exact * (1.0 + 1e-9) && up >= exact * (1.0 - 1e-9), "[{lo}, {up}] vs {exact}");
+    assert!(
+        lo <= exact * (1.0 + 1e-9) && up >= exact * (1.0 - 1e-9),
+        "[{lo}, {up}] vs {exact}"
+    );
     assert!(up - lo <= opts.gap * up);
     assert_eq!(r.lambda1, Some(up));
     assert_eq!(r.node, dense.lambda1_node);
@@ -102,11 +105,18 @@ fn large_n_lambda1_against_the_dense_lambda1_at_n500() {
     assert_eq!(r.status, ShakedownStatus::Ok, "{}", r.note);
     let (lo, up) = (r.lambda_lower.unwrap(), r.lambda_upper.unwrap());
     assert!(up - lo <= opts.gap * up, "[{lo}, {up}]");
-    assert!((up / exact - 1.0).abs() <= MODEL + opts.gap, "{up} vs dense {exact}");
+    assert!(
+        (up / exact - 1.0).abs() <= MODEL + opts.gap,
+        "{up} vs dense {exact}"
+    );
     assert_eq!(r.node, dense.lambda1_node);
     assert_eq!(r.slip.len(), 500);
     // λ1 ≤ λ2: the certified upper end of λ1 is below the certified lower end of λ2.
-    assert!(up <= l2.lambda_certified.unwrap(), "{up} vs λ2 {:?}", l2.lambda_certified);
+    assert!(
+        up <= l2.lambda_certified.unwrap(),
+        "{up} vs λ2 {:?}",
+        l2.lambda_certified
+    );
     let b = r.bound();
     assert_eq!(b.lambda1, r.lambda1);
     assert_eq!(b.certificate.ipm_bracket, Some([lo, up]));
@@ -138,23 +148,44 @@ fn uncoupled_limit_is_the_melan_bound() {
     let r = lambda1_dense(&sys, &opts, &l2).unwrap();
     assert_eq!(r.status, ShakedownStatus::Ok, "{}", r.note);
     let (lo, up) = (r.lambda_lower.unwrap(), r.lambda_upper.unwrap());
-    assert!(lo <= melan * (1.0 + 1e-9) && up >= melan * (1.0 - 1e-9), "[{lo}, {up}] vs {melan}");
+    assert!(
+        lo <= melan * (1.0 + 1e-9) && up >= melan * (1.0 - 1e-9),
+        "[{lo}, {up}] vs {melan}"
+    );
     assert!((up / melan - 1.0).abs() <= opts.gap + 1e-9);
     // Widely spaced cracks with the sparse model: the coupling is (a/r)² ≈ 1e-6, so λ1
     // is the Melan bound to that order.
     let far: Vec<Crack> = (0..25)
-        .map(|k| Crack::new(100.0 * (k % 5) as f64, 100.0 * (k / 5) as f64, 0.1 + 0.01 * k as f64, 0.3 * k as f64))
+        .map(|k| {
+            Crack::new(
+                100.0 * (k % 5) as f64,
+                100.0 * (k / 5) as f64,
+                0.1 + 0.01 * k as f64,
+                0.3 * k as f64,
+            )
+        })
         .collect();
     let far = CrackSet::new(far).unwrap();
     let sysf = FrictionSystem::from_load_case(&far, &mat, &c, Coupling::None).unwrap();
     let m = sysf.n();
     let melan_f = (0..m)
-        .map(|j| node_lambda_uncoupled(c.friction, sysf.mean_load[m + j], sysf.amplitude[m + j], sysf.amplitude[j]))
+        .map(|j| {
+            node_lambda_uncoupled(
+                c.friction,
+                sysf.mean_load[m + j],
+                sysf.amplitude[m + j],
+                sysf.amplitude[j],
+            )
+        })
         .fold(f64::INFINITY, f64::min);
     let l2f = lambda2_large_n(&far, &mat, &c, &gap_opts()).unwrap();
     let rf = lambda1_large_n(&far, &mat, &c, &gap_opts(), &opts, &l2f).unwrap();
     assert_eq!(rf.status, ShakedownStatus::Ok, "{}", rf.note);
-    assert!((rf.lambda1.unwrap() / melan_f - 1.0).abs() <= 1e-4, "{:?} vs {melan_f}", rf.lambda1);
+    assert!(
+        (rf.lambda1.unwrap() / melan_f - 1.0).abs() <= 1e-4,
+        "{:?} vs {melan_f}",
+        rf.lambda1
+    );
 }
 
 /// Units: λ1 and its bracket, node and status are the same in SI (μ = 30 GPa, p0 = 100 MPa,
@@ -190,7 +221,12 @@ fn large_n_lambda1_is_invariant_under_units() {
         let ctx = format!("mu {mu}, p0 {p0}, len {len}");
         assert_eq!(b.status, r.status, "{ctx}");
         assert_eq!(b.node, r.node, "{ctx}");
-        assert!(same(b.lambda1, r.lambda1), "{ctx}: {:?} vs {:?}", b.lambda1, r.lambda1);
+        assert!(
+            same(b.lambda1, r.lambda1),
+            "{ctx}: {:?} vs {:?}",
+            b.lambda1,
+            r.lambda1
+        );
         assert!(same(b.lambda_lower, r.lambda_lower), "{ctx}");
         assert!(same(b.lambda_upper, r.lambda_upper), "{ctx}");
     }
@@ -207,7 +243,15 @@ fn statuses_and_errors() {
     let l2 = lambda2_large_n(&set, &mat, &c, &gap_opts()).unwrap();
     let frictionless = LoadCase { friction: 0.0, ..c };
     let l2f = lambda2_large_n(&set, &mat, &frictionless, &gap_opts()).unwrap();
-    let r = lambda1_large_n(&set, &mat, &frictionless, &gap_opts(), &Lambda1Options::default(), &l2f).unwrap();
+    let r = lambda1_large_n(
+        &set,
+        &mat,
+        &frictionless,
+        &gap_opts(),
+        &Lambda1Options::default(),
+        &l2f,
+    )
+    .unwrap();
     assert_eq!(r.status, ShakedownStatus::NotComputed);
     assert!(r.lambda1.is_none());
     // A gap no bracket reaches in one pass: not certified, so no number.

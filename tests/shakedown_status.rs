@@ -151,7 +151,7 @@ fn zero_bounds_separation_and_frictionless_statuses() {
 }
 
 /// One entry point for both models: `bounds` picks the model by the library policy, the
-/// large-N result has the dense result's type, λ1 not computed, and the same uncoupled
+/// large-N result has the dense result's type, λ1 close to the dense one, and the same uncoupled
 /// bound bit for bit; a dense model that cannot fit in memory is refused before anything
 /// is allocated, naming the size (old main aborted on the allocation).
 #[test]
@@ -176,8 +176,11 @@ fn bounds_entry_point_for_both_models() {
     )
     .unwrap();
     assert_eq!(large.method, crackdamp::solver::auto::BoundsModel::LargeN);
-    assert_eq!(large.lambda1_status, ShakedownStatus::NotComputed);
-    assert!(large.lambda1.is_none());
+    // The large-N model computes λ1 too (its certified bracket), within the sparse model's
+    // error of the dense λ1 (tests/shakedown_large_n_lambda1.rs: 1e-4).
+    assert_eq!(large.lambda1_status, dense.lambda1_status);
+    let (a1, b1) = (large.lambda1.unwrap(), dense.lambda1.unwrap());
+    assert!((a1 / b1 - 1.0).abs() < 2e-4, "{a1} vs {b1}");
     assert_eq!(large.lambda_uncoupled, dense.lambda_uncoupled);
     assert_eq!(large.lambda_uncoupled_node, dense.lambda_uncoupled_node);
     assert_eq!(large.lambda2_status, dense.lambda2_status);
@@ -186,7 +189,10 @@ fn bounds_entry_point_for_both_models() {
     assert!((a / b - 1.0).abs() < 1e-4, "{a} vs {b}");
     let json = serde_json::to_value(&large).unwrap();
     assert_eq!(json["method"], "large-n");
-    assert_eq!(json["lambda1_status"], "not_computed");
+    assert_eq!(
+        json["lambda1_status"],
+        serde_json::to_value(dense.lambda1_status).unwrap()
+    );
     // Library errors name the field, not a command-line flag.
     let none = BoundsProblem::Cracks {
         set: &set,

@@ -34,7 +34,7 @@ pub struct Args {
     #[arg(long, default_value_t = super::cycle::DEFAULT_SEED)]
     pub seed: u64,
     /// Stiffness model: dense (λ1, λ2, exact) up to 2000 cracks with `auto`, the sparse
-    /// operator (λ2 with its certified bracket; no λ1) above.
+    /// operator (λ1, λ2 with their certified brackets) above.
     #[arg(long, value_enum, default_value_t = Method::Auto)]
     pub method: Method,
     /// Accuracy of the sparse operator (large-n only; default 0.1, valid 1e-6 ≤ eps ≤ 0.5).

@@ -147,7 +147,7 @@
 //!
 //! Memory of the dense model about `DENSE_BYTES_PER_N2 · N²` bytes ([`dense_bytes`]);
 //! time about O(N³) for λ2 (G and the interior point) plus O(N²) per simplex pivot. For
-//! more cracks the sparse operator's λ2 ([`large_n`], no λ1) is used; `bounds` chooses by
+//! more cracks the sparse operator's λ2 and λ1 ([`large_n`]) are used; `bounds` chooses by
 //! [`crate::solver::auto::choose_bounds_model`]. Measurements and the approaches tried are
 //! in `docs/performance.md` (shakedown section).
 //!

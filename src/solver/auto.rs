@@ -143,7 +143,7 @@ pub fn choose_node_operator(nodes: usize, available_bytes: u64) -> NodeOperatorC
 pub enum BoundsModel {
     /// Dense stiffness: λ1 and λ2, each by the exact simplex.
     Dense,
-    /// Sparse (FMM) operator: λ2 with a certified bracket, no λ1.
+    /// Sparse (FMM) operator: λ1 and λ2 with certified brackets.
     LargeN,
 }
 

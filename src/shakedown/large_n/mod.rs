@@ -115,8 +115,8 @@ mod lambda1;
 mod lp;
 
 pub use bracket::DUAL_RESIDUAL_TOL;
-pub use lambda1::{Lambda1Options, Lambda1Result, NodeRecord, lambda1_dense, lambda1_large_n};
 use bracket::*;
+pub use lambda1::{Lambda1Options, Lambda1Result, NodeRecord, lambda1_dense, lambda1_large_n};
 use lp::*;
 
 /// Largest N for which [`lambda2_sparse`] evaluates slacks and the certificate with

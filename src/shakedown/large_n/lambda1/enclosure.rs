@@ -69,7 +69,11 @@ fn far_abs(ci: &Crack, cj: &Crack, ei: C64, ej: C64) -> (f64, f64) {
 /// Exact far coefficients of node `j` ([`LpData::far_row`]); none for a dense model, whose
 /// rows hold every pair.
 pub(crate) fn far_row_of(d: &LpData, j: usize) -> FarRow {
-    if d.cracks.is_some() { d.far_row(j) } else { Vec::new() }
+    if d.cracks.is_some() {
+        d.far_row(j)
+    } else {
+        Vec::new()
+    }
 }
 
 /// The enclosure and the bounds derived from it.
@@ -136,10 +140,7 @@ pub(crate) fn enclosure(d: &LpData, kv_ref: &[f64], lambda_e: f64) -> Option<Enc
                 .with_min_len(1024)
                 .map(|i| ((s[i] + near_abs(i, &r) + far[i]) / diag[i]).min(r[i]))
                 .collect();
-            let change = next
-                .iter()
-                .zip(&r)
-                .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+            let change = next.iter().zip(&r).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
             r = next;
             if change <= 1e-6 * r.iter().fold(0.0f64, |m, x| m.max(*x)).max(f64::MIN_POSITIVE) {
                 break;

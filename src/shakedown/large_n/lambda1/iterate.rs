@@ -34,7 +34,11 @@ pub(crate) struct NodeBracket {
 impl NodeBracket {
     /// True once `upper − lower ≤ gap · upper` (or the node is proved infeasible).
     pub(crate) fn closed(&self, gap: f64) -> bool {
-        self.lower == f64::INFINITY || self.witness.as_ref().is_some_and(|w| w.lambda - self.lower <= gap * w.lambda)
+        self.lower == f64::INFINITY
+            || self
+                .witness
+                .as_ref()
+                .is_some_and(|w| w.lambda - self.lower <= gap * w.lambda)
     }
 }
 

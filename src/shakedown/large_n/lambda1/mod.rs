@@ -394,7 +394,11 @@ pub fn lambda1_large_n(
 /// operator application, for N up to about 10³). `l2` is [`lambda2_dense`] of `sys`.
 /// Errors (naming the field): invalid options, a stiffness the sparse operator does not
 /// accept ([`SparseStiffness::from_dense`]), or `l2` of another system.
-pub fn lambda1_dense(sys: &FrictionSystem, l1: &Lambda1Options, l2: &Lambda2Result) -> Result<Lambda1Result, InputError> {
+pub fn lambda1_dense(
+    sys: &FrictionSystem,
+    l1: &Lambda1Options,
+    l2: &Lambda2Result,
+) -> Result<Lambda1Result, InputError> {
     l1.validate()?;
     let t0 = Instant::now();
     let n = sys.n();
@@ -432,7 +436,12 @@ pub fn lambda1_dense(sys: &FrictionSystem, l1: &Lambda1Options, l2: &Lambda2Resu
 /// dual bound ([`local_dual_bound`], for nodes at most `threshold`), repeated at `λ_e` =
 /// the least bound so far ([`ENCLOSURE_ROUNDS`] rounds). Returns the bounds (0 where no
 /// enclosure exists) and the enclosure's `ρ`.
-pub(crate) fn node_lower_bounds(d: &LpData, ops: &Ops, v0: &[f64], threshold: f64) -> (Vec<f64>, Option<f64>) {
+pub(crate) fn node_lower_bounds(
+    d: &LpData,
+    ops: &Ops,
+    v0: &[f64],
+    threshold: f64,
+) -> (Vec<f64>, Option<f64>) {
     let n = d.n;
     let mut rho = None;
     let (v_ref, kv_ref) = centred(d, v0, 0.0, ops);
@@ -442,7 +451,9 @@ pub(crate) fn node_lower_bounds(d: &LpData, ops: &Ops, v0: &[f64], threshold: f6
     let mut centre = (v_ref, kv_ref);
     let mut lam_e = 0.0;
     for round in 0..ENCLOSURE_ROUNDS {
-        let Some(e) = enclosure(d, &centre.1, lam_e) else { break };
+        let Some(e) = enclosure(d, &centre.1, lam_e) else {
+            break;
+        };
         rho = Some(e.rho);
         let local: Vec<f64> = (0..n)
             .into_par_iter()
@@ -468,7 +479,14 @@ pub(crate) fn node_lower_bounds(d: &LpData, ops: &Ops, v0: &[f64], threshold: f6
 
 /// The search of the module doc on the model `d` (far field of `op`, evaluations `ops`)
 /// from the λ2 result `l2`, into `out`.
-fn search(d: &LpData, op: &SparseStiffness, ops: &Ops, l1: &Lambda1Options, l2: &Lambda2Result, out: &mut Lambda1Result) {
+fn search(
+    d: &LpData,
+    op: &SparseStiffness,
+    ops: &Ops,
+    l1: &Lambda1Options,
+    l2: &Lambda2Result,
+    out: &mut Lambda1Result,
+) {
     let n = d.n;
     let te = Instant::now();
     let threshold = l2.lambda_upper.or(l2.lambda2).unwrap_or(f64::INFINITY);
@@ -510,8 +528,13 @@ fn search(d: &LpData, op: &SparseStiffness, ops: &Ops, l1: &Lambda1Options, l2: 
         // Stop as soon as the nodes left at or below the level outnumber the LPs left:
         // the result cannot be certified, and their LPs would only narrow its bracket.
         let left = cand[k..].iter().take_while(|&&i| lb[i] <= slack(level)).count();
-        if out.nodes.len() == l1.max_node_lps || (best.is_some() && left > l1.max_node_lps - out.nodes.len()) {
-            let rest: Vec<usize> = cand[k..].iter().copied().filter(|&i| lb[i] <= slack(level)).collect();
+        if out.nodes.len() == l1.max_node_lps || (best.is_some() && left > l1.max_node_lps - out.nodes.len())
+        {
+            let rest: Vec<usize> = cand[k..]
+                .iter()
+                .copied()
+                .filter(|&i| lb[i] <= slack(level))
+                .collect();
             out.unresolved = rest.len();
             out.pruned_a_priori += cand.len() - k - rest.len();
             unresolved_lb = rest.iter().map(|&i| lb[i]).fold(f64::INFINITY, f64::min);
@@ -652,7 +675,10 @@ mod tests {
             for (j, &b) in lb.iter().enumerate() {
                 let r = node_lambda1(&sys, j, LpMethod::Simplex).unwrap();
                 if let Some(l) = r.lambda1 {
-                    assert!(b <= l * (1.0 + 1e-9) + 1e-12, "seed {seed} node {j}: bound {b} > λ1^(j) {l}");
+                    assert!(
+                        b <= l * (1.0 + 1e-9) + 1e-12,
+                        "seed {seed} node {j}: bound {b} > λ1^(j) {l}"
+                    );
                     exact.push(l);
                 }
             }

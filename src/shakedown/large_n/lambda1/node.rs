@@ -293,7 +293,14 @@ pub(crate) struct Witness {
 /// every violated node back inside its band), then `λ_w = (h_j0 + h_j1)/(g_j0 + g_j1)` is
 /// the λ at which node j's band closes (both rows tight), and the slip is a witness if every
 /// row is non-negative at `λ_w` to [`WITNESS_TOL`] of the force scale.
-pub(crate) fn node_witness(d: &LpData, j: usize, v: &[f64], kv: &[f64], lambda: f64, ops: &Ops) -> Option<Witness> {
+pub(crate) fn node_witness(
+    d: &LpData,
+    j: usize,
+    v: &[f64],
+    kv: &[f64],
+    lambda: f64,
+    ops: &Ops,
+) -> Option<Witness> {
     let (vr, kvr) = repair_slip(d, v, kv, lambda, ops);
     witness_at(d, j, vr, kvr)
 }
