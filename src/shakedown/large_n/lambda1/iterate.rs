@@ -124,7 +124,7 @@ pub(crate) fn node_bracket(
             *q = -r / d.k;
         }
         let kv = (ops.apply)(&sol.x);
-        if let Some(w) = node_witness(d, j, &sol.x[..n], &kv, sol.lambda, ops)
+        if let Some(w) = node_witness(d, &sol.x[..n], &kv, ops)
             && out.witness.as_ref().is_none_or(|b| w.lambda < b.lambda)
         {
             out.witness = Some(w);

@@ -19,10 +19,12 @@
 //!   `G < 0`; `G ≥ 0 > H` proves the node LP infeasible. Any `y` is valid; the LP's make
 //!   it sharp.
 //! * **upper** (a witness, [`node_witness`]): the LP's slip repaired by the sweeps of the
-//!   λ2 bracket ([`repair_slip`]), evaluated with the model's operator; at
-//!   `λ_w = (h_j0 + h_j1)/(g_j0 + g_j1)` node j's band has zero width, and if every row is
-//!   non-negative there to [`WITNESS_TOL`] of the force scale (the tolerance of the λ2
-//!   bracket's admissibility test), `λ1^(j) ≤ λ_w`.
+//!   λ2 bracket ([`repair_slip`]) at the largest λ at which every band is non-empty,
+//!   evaluated with the model's operator; at `λ_w = min_i (h_i0 + h_i1)/(g_i0 + g_i1)` the
+//!   minimising node's band has zero width, and if every row is non-negative there to
+//!   [`WITNESS_TOL`] of the force scale (the tolerance of the λ2 bracket's admissibility
+//!   test), `λ1 ≤ λ1^(i) ≤ λ_w` (usually `i = j`; a witness of another node bounds λ1 as
+//!   well). The λ2 slip is checked the same way before any node LP.
 //!
 //! # Pruning (which nodes need their LP)
 //! Let `U` be the best witness so far (before any, the upper end of the certified λ2
@@ -150,8 +152,11 @@ pub struct NodeRecord {
     pub a_priori: f64,
     /// Certified `λ1^(j) ≥ lower` (`None` = ∞: the node cannot reach both limits).
     pub lower: Option<f64>,
-    /// Certified `λ1^(j) ≤ upper` (a witness), if one was found.
+    /// Certified `λ1 ≤ upper` (a witness from this node's LPs), if one was found.
     pub upper: Option<f64>,
+    /// The node at both limits in that witness (usually this node; any node's witness
+    /// bounds λ1).
+    pub witness_node: Option<usize>,
     /// LP passes.
     pub lps: usize,
     /// Final working-set size.
@@ -515,7 +520,8 @@ fn search(
         far_rows: l2.working_set.par_iter().map(|&j| far_row_of(d, j)).collect(),
         far: op.far_lagged(&x_ref),
     };
-    let mut best: Option<(usize, Witness)> = None;
+    // The λ2 slip is a first witness when its first closing band is the critical node's.
+    let mut best: Option<(usize, Witness)> = witness_at(d, l2.v.clone(), (ops.apply)(&x_ref)).map(|w| (w.node, w));
     let mut lower_solved = f64::INFINITY;
     let mut unresolved_lb = f64::INFINITY;
     let mut failed = false;
@@ -551,6 +557,7 @@ fn search(
             a_priori: lb[j],
             lower: (lower < f64::INFINITY).then_some(lower),
             upper: nb.witness.as_ref().map(|w| w.lambda),
+            witness_node: nb.witness.as_ref().map(|w| w.node),
             lps: nb.lps,
             working_set: nb.working_set,
             failure: nb.failure.clone(),
@@ -558,7 +565,7 @@ fn search(
         if let Some(w) = nb.witness
             && best.as_ref().is_none_or(|b| w.lambda < b.1.lambda)
         {
-            best = Some((j, w));
+            best = Some((w.node, w));
         }
     }
     let lower = lower_solved.min(unresolved_lb);

@@ -280,42 +280,38 @@ pub(crate) fn node_dual_lower(d: &LpData, z: &[f64], j: usize, ops: &Ops) -> Opt
 /// admissibility test of the λ2 bracket ([`admissible_lambda`]).
 pub(crate) const WITNESS_TOL: f64 = 1e-9;
 
-/// A certified witness of `λ1^(j) ≤ λ`: the slip `v` (input order), admissible at `λ` with
-/// both of node j's friction rows tight there, evaluated with the model's operator.
+/// A certified witness of `λ1 ≤ λ1^(node) ≤ λ`: the slip `v` (input order), admissible at
+/// `λ` with both friction rows of `node` tight there, evaluated with the model's operator.
 pub(crate) struct Witness {
     pub(crate) lambda: f64,
+    pub(crate) node: usize,
     pub(crate) v: Vec<f64>,
     pub(crate) kv: Vec<f64>,
 }
 
-/// The witness from an LP slip `v` (`kv = K [v; 0]`, exact) at `lambda`: the slip is
-/// repaired ([`repair_slip`], which lowers λ to where node j's band is non-empty and puts
-/// every violated node back inside its band), then `λ_w = (h_j0 + h_j1)/(g_j0 + g_j1)` is
-/// the λ at which node j's band closes (both rows tight), and the slip is a witness if every
-/// row is non-negative at `λ_w` to [`WITNESS_TOL`] of the force scale.
-pub(crate) fn node_witness(
-    d: &LpData,
-    j: usize,
-    v: &[f64],
-    kv: &[f64],
-    lambda: f64,
-    ops: &Ops,
-) -> Option<Witness> {
-    let (vr, kvr) = repair_slip(d, v, kv, lambda, ops);
-    witness_at(d, j, vr, kvr)
+/// The witness from an LP slip `v` (`kv = K [v; 0]`, exact): the slip is repaired
+/// ([`repair_slip`] at the largest λ at which every band is non-empty, so that the node
+/// whose band closes first is put on it and every violated node back inside its band),
+/// then checked by [`witness_at`].
+pub(crate) fn node_witness(d: &LpData, v: &[f64], kv: &[f64], ops: &Ops) -> Option<Witness> {
+    let (vr, kvr) = repair_slip(d, v, kv, f64::INFINITY, ops);
+    witness_at(d, vr, kvr)
 }
 
-/// The check of [`node_witness`] for a given slip and its exact forces.
-pub(crate) fn witness_at(d: &LpData, j: usize, v: Vec<f64>, kv: Vec<f64>) -> Option<Witness> {
-    let (h0, g0) = d.row(j, 0, Some(&kv));
-    let (h1, g1) = d.row(j, 1, Some(&kv));
-    if g0 + g1 <= 0.0 {
-        return None;
-    }
-    let lambda = (h0 + h1) / (g0 + g1);
-    if !(lambda >= 0.0 && lambda.is_finite()) {
-        return None;
-    }
+/// The witness check of a slip `v` with its exact forces `kv`: at
+/// `λ_w = min_i (h_i0 + h_i1)/(g_i0 + g_i1)` the band of the minimising node i has zero
+/// width (both its rows tight, none wider), and the slip is a witness of `λ1 ≤ λ_w` if
+/// every row is non-negative at `λ_w` to [`WITNESS_TOL`] of the force scale.
+pub(crate) fn witness_at(d: &LpData, v: Vec<f64>, kv: Vec<f64>) -> Option<Witness> {
+    let close = |i: usize| -> Option<f64> {
+        let (h0, g0) = d.row(i, 0, Some(&kv));
+        let (h1, g1) = d.row(i, 1, Some(&kv));
+        let l = (h0 + h1) / (g0 + g1);
+        (d.f[i] > 0.0 && g0 + g1 > 0.0 && l.is_finite() && l >= 0.0).then_some(l)
+    };
+    let (node, lambda) = (0..d.n)
+        .filter_map(|i| close(i).map(|l| (i, l)))
+        .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)))?;
     let tol = WITNESS_TOL * d.fscale();
     let ok = (0..d.n).into_par_iter().with_min_len(1024).all(|i| {
         (0..3).all(|t| {
@@ -323,5 +319,5 @@ pub(crate) fn witness_at(d: &LpData, j: usize, v: Vec<f64>, kv: Vec<f64>) -> Opt
             h - lambda * g >= -tol
         })
     });
-    ok.then_some(Witness { lambda, v, kv })
+    ok.then_some(Witness { lambda, node, v, kv })
 }
