@@ -233,8 +233,8 @@ fn large_n_lambda1_is_invariant_under_units() {
 }
 
 /// Statuses and errors: frictionless → `not_computed`; a bracket that cannot close to the
-/// requested gap or nodes left unresolved → `solver_failed` with no number (the bracket
-/// stays in the result); invalid options name the field.
+/// requested gap within the passes allowed → `not_computed` with no number (the certified
+/// bracket stays in the result); invalid options name the field.
 #[test]
 fn statuses_and_errors() {
     let set = population(60, 2);
@@ -254,16 +254,19 @@ fn statuses_and_errors() {
     .unwrap();
     assert_eq!(r.status, ShakedownStatus::NotComputed);
     assert!(r.lambda1.is_none());
-    // A gap no bracket reaches in one pass: not certified, so no number.
+    // A gap no bracket reaches in one pass: the search's limit, not a solver failure, so
+    // `not_computed` and no number, the certified bracket kept.
     let tight = Lambda1Options {
         gap: 1e-15,
         max_iter: 1,
         ..Default::default()
     };
     let r = lambda1_large_n(&set, &mat, &c, &gap_opts(), &tight, &l2).unwrap();
-    assert_eq!(r.status, ShakedownStatus::SolverFailed, "{r:?}");
+    assert_eq!(r.status, ShakedownStatus::NotComputed, "{r:?}");
     assert!(r.lambda1.is_none() && r.node.is_none());
-    assert!(r.note.contains("not certified"), "{}", r.note);
+    assert!(r.note.contains("not computed to gap"), "{}", r.note);
+    let (lo, up) = (r.lambda_lower.unwrap(), r.lambda_upper.unwrap());
+    assert!(lo <= up);
     for (opts, field) in [
         (
             Lambda1Options {

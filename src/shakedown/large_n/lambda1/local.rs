@@ -20,7 +20,6 @@ pub(crate) const LOCAL_SWEEPS: usize = 12;
 /// `E` bounds `ρ · (v − v_ref)` by the enclosure: `Σ_l |ρ_near,l| R_l` plus
 /// `Σ_i |u_Q,i| far_a_i + |u_P,i| far_d_i` for the far pairs. Cost O(patch · near row).
 pub(crate) fn local_dual_bound(d: &LpData, enc: &Enclosure, kv_ref: &[f64], j: usize, lambda_e: f64) -> f64 {
-    let n = d.n;
     // The patch: j and its near neighbours up to LOCAL_RINGS hops.
     let mut patch: Vec<usize> = vec![j];
     let mut seen: HashMap<usize, usize> = HashMap::from([(j, 0)]);
@@ -84,7 +83,6 @@ pub(crate) fn local_dual_bound(d: &LpData, enc: &Enclosure, kv_ref: &[f64], j: u
             let r = rho.get(&i).copied().unwrap_or(0.0);
             delta[p] -= r / d.diag(i);
         }
-        let _ = n;
     }
     best
 }

@@ -60,8 +60,8 @@
 //! [`far_abs_sums`]); the far part is frozen at an earlier radius during the sweeps over
 //! the near part (valid by the claim), then re-evaluated once. Nodes are visited in order
 //! of increasing bound; the search stops at the first whose bound exceeds the best
-//! witness (the rest are larger), or once a witness exists and more nodes remain at or
-//! below its level than [`Lambda1Options::max_node_lps`] allows (the result is then `solver_failed` with its
+//! witness (the rest are larger), or once a node LP has been solved, a witness exists and
+//! more nodes remain at or below its level than [`Lambda1Options::max_node_lps`] allows (the result is then `solver_failed` with its
 //! bracket: it cannot be certified, and solving some of them would only narrow it).
 //!
 //! # Result
@@ -69,8 +69,13 @@
 //! solved nodes' lower ends and the bounds of the nodes neither solved nor excluded. The
 //! status is `ok` (or `separation_limited`, a node at `P = 0` in the witness) when every
 //! node is solved or excluded and `upper − lower ≤ gap · upper`; `λ1` is then `upper`
-//! (the witnessed value, with its slip). Otherwise `solver_failed` with the bracket in the
-//! note: never a number without its certificate.
+//! (the witnessed value, with its slip). Never a number without its certificate:
+//! otherwise `λ1` is `None` and the certified bracket is in the result and its note, with
+//! status `solver_failed` when a node LP that matters failed (as the dense path), and
+//! `not_computed` when only the search's own limits stopped it (more candidate nodes than
+//! [`Lambda1Options::max_node_lps`], or a bracket not closed in
+//! [`Lambda1Options::max_iter`] passes) — the run is well posed, so it is no solver
+//! failure.
 //!
 //! # Cost
 //! The enclosure: three direct passes over all pairs (O(N²), about a second each at
@@ -263,9 +268,8 @@ fn centred(d: &LpData, v: &[f64], lambda: f64, ops: &Ops) -> (Vec<f64>, Vec<f64>
     (x, kv)
 }
 
-/// An empty result (status `solver_failed`) of `n` nodes, `frictional` of them frictional.
-fn empty(n: usize, frictional: usize) -> Lambda1Result {
-    let _ = n;
+/// An empty result (status `solver_failed`) with `frictional` frictional nodes.
+fn empty(frictional: usize) -> Lambda1Result {
     Lambda1Result {
         status: ShakedownStatus::SolverFailed,
         lambda1: None,
@@ -360,7 +364,7 @@ pub fn lambda1_large_n(
             format!("λ2 result of {} cracks for a set of {n}", l2.v.len()),
         ));
     }
-    let mut out = empty(n, if case.friction > 0.0 { n } else { 0 });
+    let mut out = empty(if case.friction > 0.0 { n } else { 0 });
     let finish = |mut out: Lambda1Result| {
         out.total_seconds = t0.elapsed().as_secs_f64();
         Ok(out)
@@ -423,7 +427,7 @@ pub fn lambda1_dense(
         apply_t: &apply,
         approx_t: &apply,
     };
-    let mut out = empty(n, sys.friction.iter().filter(|&&f| f > 0.0).count());
+    let mut out = empty(sys.friction.iter().filter(|&&f| f > 0.0).count());
     if out.frictional_nodes == 0 {
         out.status = ShakedownStatus::NotComputed;
         out.note = "every node is frictionless (f = 0): no node dissipates, so lambda1 is not defined".into();
@@ -521,7 +525,8 @@ fn search(
         far: op.far_lagged(&x_ref),
     };
     // The λ2 slip is a first witness when its first closing band is the critical node's.
-    let mut best: Option<(usize, Witness)> = witness_at(d, l2.v.clone(), (ops.apply)(&x_ref)).map(|w| (w.node, w));
+    let mut best: Option<(usize, Witness)> =
+        witness_at(d, l2.v.clone(), (ops.apply)(&x_ref)).map(|w| (w.node, w));
     let mut lower_solved = f64::INFINITY;
     let mut unresolved_lb = f64::INFINITY;
     let mut failed = false;
@@ -534,7 +539,8 @@ fn search(
         // Stop as soon as the nodes left at or below the level outnumber the LPs left:
         // the result cannot be certified, and their LPs would only narrow its bracket.
         let left = cand[k..].iter().take_while(|&&i| lb[i] <= slack(level)).count();
-        if out.nodes.len() == l1.max_node_lps || (best.is_some() && left > l1.max_node_lps - out.nodes.len())
+        if out.nodes.len() == l1.max_node_lps
+            || (best.is_some() && !out.nodes.is_empty() && left > l1.max_node_lps - out.nodes.len())
         {
             let rest: Vec<usize> = cand[k..]
                 .iter()
@@ -621,15 +627,23 @@ fn conclude(
             ShakedownStatus::Ok
         };
     } else {
+        // A node LP that failed leaves λ1 uncertified (exit 3, as the dense path); the
+        // search's own limits (node LPs, passes) leave it not computed, with its bracket.
+        if !failed {
+            out.status = ShakedownStatus::NotComputed;
+        }
         out.note = format!(
-            "lambda1 is not certified to gap = {gap:e}: certified bracket [{lo}, {}] (node {j} at the upper \
-             end){}{}",
+            "lambda1 is not {} to gap = {gap:e}: certified bracket [{lo}, {}] (node {j} at the upper end){}{}",
+            if failed { "certified" } else { "computed" },
             w.lambda,
             if out.unresolved > 0 {
                 format!(
-                    "; {} nodes were neither solved nor excluded by their a-priori bound",
+                    "; {} nodes were neither solved nor excluded by their a-priori bound, more than the \
+                     max_node_lps node LPs left",
                     out.unresolved
                 )
+            } else if !failed {
+                "; the node LP did not close its bracket within max_iter passes".to_string()
             } else {
                 String::new()
             },
