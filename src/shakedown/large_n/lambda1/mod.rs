@@ -78,11 +78,16 @@
 //! failure.
 //!
 //! # Cost
-//! The enclosure: three direct passes over all pairs (O(N²), about a second each at
-//! N = 10⁴ on two cores) and O(N · near pairs) sweeps. Each node LP pass: one interior-point
-//! solve of the working-set LP (as λ2's), one direct evaluation of `K v`, the dual
-//! correction and the repair sweeps (the λ2 bracket's costs). Measurements:
-//! `docs/performance.md`.
+//! A-priori bounds: per enclosure round three direct passes over all pairs (the absolute
+//! Eq. 39 coefficients without trigonometry, O(N²) flops, O(N) memory), O(N · near pairs)
+//! Jacobi sweeps, and the local dual bound, O(patch · near row) per node (a patch of two
+//! near rings, about 10² nodes at eps = 0.1); [`ENCLOSURE_ROUNDS`] rounds. Each node-LP
+//! pass: one interior-point solve of the working-set LP (as λ2's: a sparse LDLᵀ per
+//! iteration, seconds at N = 10⁴), one direct evaluation of `K v`, the dual correction and
+//! the repair sweeps (the λ2 bracket's costs). The number of node LPs is what decides:
+//! one at N = 300–500 (every other node excluded a priori), but at N = 2000 the bounds
+//! leave hundreds of nodes below λ2, and the result is then `not_computed` with its
+//! bracket. Measurements: `docs/performance.md`.
 
 use super::*;
 use crate::shakedown::Lambda1Bound;
@@ -552,7 +557,7 @@ fn search(
             unresolved_lb = rest.iter().map(|&i| lb[i]).fold(f64::INFINITY, f64::min);
             break;
         }
-        let nb = node_bracket(&d, &op, &ops, j, &start, l1, slack(level));
+        let nb = node_bracket(d, op, ops, j, &start, l1, slack(level));
         out.lp_iterations += nb.ipm_iterations;
         out.lp_seconds += nb.lp_seconds;
         let lower = nb.lower.max(lb[j]);
