@@ -74,7 +74,8 @@ pub struct ShakedownBounds {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub large_n_detail: Option<large_n::Lambda2Result>,
     /// The large-N λ1 record: node LPs, brackets, timings (`None` for the dense model or
-    /// without λ1).
+    /// without λ1; then absent from the JSON, so the dense output is unchanged).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub large_n_lambda1_detail: Option<large_n::Lambda1Result>,
     /// Full λ1 result (`None` if not computed).
     pub lambda1_detail: Option<Lambda1Bound>,
