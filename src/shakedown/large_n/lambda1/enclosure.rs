@@ -99,7 +99,15 @@ const INNER: usize = 200;
 /// The enclosure of `S(λ_e)` around `v_ref` (with `kv_ref = K [v_ref; 0]`, exact), and
 /// the node bounds (module doc, *Pruning*). `None` if the M-matrix
 /// `diag(A) − |A − diag A| − f|D|` of the model is not strictly diagonally dominant.
-pub(crate) fn enclosure(d: &LpData, kv_ref: &[f64], lambda_e: f64) -> Option<Enclosure> {
+///
+/// `unit` is [`far_abs_sums`] at unit radius (the far row sums, which do not depend on
+/// the centre or `λ_e`: computed once for all rounds).
+pub(crate) fn enclosure(
+    d: &LpData,
+    kv_ref: &[f64],
+    lambda_e: f64,
+    unit: &(Vec<f64>, Vec<f64>),
+) -> Option<Enclosure> {
     let n = d.n;
     // Larger slack of v_ref at λ_e per node (rows 0, 1); ≥ 0.
     let s: Vec<f64> = (0..n)
@@ -118,7 +126,7 @@ pub(crate) fn enclosure(d: &LpData, kv_ref: &[f64], lambda_e: f64) -> Option<Enc
             .sum()
     };
     let ones = vec![1.0; n];
-    let (fa1, fd1) = far_abs_sums(d, &ones);
+    let (fa1, fd1) = (&unit.0, &unit.1);
     let mut rho = 0.0f64;
     for i in 0..n {
         let row = near_abs(i, &ones) + fa1[i] + d.f[i] * fd1[i];

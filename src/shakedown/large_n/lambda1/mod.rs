@@ -78,16 +78,18 @@
 //! failure.
 //!
 //! # Cost
-//! A-priori bounds: per enclosure round three direct passes over all pairs (the absolute
-//! Eq. 39 coefficients without trigonometry, O(N²) flops, O(N) memory), O(N · near pairs)
-//! Jacobi sweeps, and the local dual bound, O(patch · near row) per node (a patch of two
-//! near rings, about 10² nodes at eps = 0.1); [`ENCLOSURE_ROUNDS`] rounds. Each node-LP
-//! pass: one interior-point solve of the working-set LP (as λ2's: a sparse LDLᵀ per
-//! iteration, seconds at N = 10⁴), one direct evaluation of `K v`, the dual correction and
-//! the repair sweeps (the λ2 bracket's costs). The number of node LPs is what decides:
-//! one at N = 300–500 (every other node excluded a priori), but at N = 2000 the bounds
-//! leave hundreds of nodes below λ2, and the result is then `not_computed` with its
-//! bracket. Measurements: `docs/performance.md`.
+//! A-priori bounds: one direct pass over all pairs for the unit far sums, then per
+//! enclosure round two more (the absolute Eq. 39 coefficients without trigonometry,
+//! O(N²) flops, O(N) memory), O(N · near pairs) Jacobi sweeps, and the local dual bound,
+//! O(patch · near row) per node (a patch of two near rings, about 10² nodes at
+//! eps = 0.1); [`ENCLOSURE_ROUNDS`] rounds. Each node-LP pass: one interior-point solve
+//! of the working-set LP (as λ2's: a sparse LDLᵀ per iteration, seconds at N = 10⁴), one
+//! direct evaluation of `K v`, the dual correction and the repair sweeps (the λ2
+//! bracket's costs). The number of node LPs is what decides: measured 1 at N = 300, 500
+//! and 10⁴ and 4 at N = 2001 (every other node excluded a priori). The enclosure needs
+//! `ρ < 1`, and `ρ` grows slowly with N (0.59 at N = 500, 0.81 at N = 10⁴): without it
+//! nothing is excluded and the result is `not_computed` with its bracket. Measurements:
+//! `docs/performance.md`.
 
 use super::*;
 use crate::shakedown::Lambda1Bound;
@@ -464,8 +466,9 @@ pub(crate) fn node_lower_bounds(
     let mut lb = vec![0.0; n];
     let mut centre = (v_ref, kv_ref);
     let mut lam_e = 0.0;
+    let unit = far_abs_sums(d, &vec![1.0; n]);
     for round in 0..ENCLOSURE_ROUNDS {
-        let Some(e) = enclosure(d, &centre.1, lam_e) else {
+        let Some(e) = enclosure(d, &centre.1, lam_e, &unit) else {
             break;
         };
         rho = Some(e.rho);
