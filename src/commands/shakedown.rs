@@ -34,7 +34,7 @@ pub struct Args {
     #[arg(long, default_value_t = super::cycle::DEFAULT_SEED)]
     pub seed: u64,
     /// Stiffness model: dense (λ1, λ2, exact) up to 2000 cracks with `auto`, the sparse
-    /// operator (λ2 with its certified bracket; no λ1) above.
+    /// operator (λ1, λ2 with their certified brackets) above.
     #[arg(long, value_enum, default_value_t = Method::Auto)]
     pub method: Method,
     /// Accuracy of the sparse operator (large-n only; default 0.1, valid 1e-6 ≤ eps ≤ 0.5).
@@ -250,6 +250,19 @@ fn text(b: &ShakedownBounds) -> String {
         value(b.lambda1, b.lambda1_status),
         node(b.lambda1_node, word)
     );
+    if let Some(d) = &b.large_n_lambda1_detail
+        && let (Some(lo), Some(up)) = (d.lambda_lower, d.lambda_upper)
+    {
+        s += &format!(
+            "lambda1 in       [{}, {}]  (certified for the sparse model; {} of {} cracks excluded by a bound, \
+             {} node LPs)\n",
+            value(Some(lo), ShakedownStatus::Ok),
+            value(Some(up), ShakedownStatus::Ok),
+            d.pruned_a_priori,
+            d.frictional_nodes,
+            d.nodes.len()
+        );
+    }
     s += &format!("lambda2          = {}\n", value(b.lambda2, b.lambda2_status));
     if let (Some(lo), Some(up)) = (b.lambda2_certified_lower, b.lambda2_certified_upper) {
         s += &format!(

@@ -122,11 +122,13 @@ use std::time::Instant;
 
 mod bracket;
 mod direct;
+mod lambda1;
 mod lp;
 
 pub use bracket::DUAL_RESIDUAL_TOL;
 use bracket::*;
 use direct::DirectModel;
+pub use lambda1::{Lambda1Options, Lambda1Result, NodeRecord, lambda1_dense, lambda1_large_n};
 use lp::*;
 
 /// Largest N for which [`lambda2_sparse`] evaluates slacks and the certificate with
