@@ -165,7 +165,7 @@ criterion_group! {
 /// `gap = 1e-4`, at most 8 node LPs) at N = 2000 and 10⁴ on the populations of
 /// `bench_large_n` (I ≈ 0.3, f = 0.6, S0 = {−1,0,−1}, S1 = {0,1,0}), from a λ2 result
 /// computed once outside the timing. Minutes per sample on the 2-core machine: run alone
-/// with `cargo bench --bench shakedown -- lambda1_large_n`. Figures: docs/perf/lam1.md.
+/// with `cargo bench --bench shakedown -- lambda1_large_n`. Figures: docs/performance.md, "Shakedown λ1 for large populations".
 fn bench_large_n_lambda1(c: &mut Criterion) {
     use crackdamp::loading::LoadCase;
     use crackdamp::population::{PopulationSpec, generate};

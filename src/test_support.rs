@@ -28,3 +28,15 @@ pub(crate) fn standard_system(set: &CrackSet, s1: &Stress) -> FrictionSystem {
 pub(crate) fn rejection_set(n: usize, seed: u64) -> CrackSet {
     crate::samples::rejection_set(n, crate::samples::bench_mean_a(n), seed)
 }
+
+/// The standard system (amplitude S1 = {0, 1, 0}) of a generated population of `n` cracks
+/// at I ≈ 0.3 (`mean_a = 0.1/√n` in the unit square), the shakedown tests' sets.
+pub(crate) fn population_system(n: usize, seed: u64) -> FrictionSystem {
+    let spec = crate::population::PopulationSpec {
+        n,
+        mean_a: 0.1 / (n as f64).sqrt(),
+        ..Default::default()
+    };
+    let set = crate::population::generate(&spec, seed).unwrap().set;
+    standard_system(&set, &Stress::new(0.0, 1.0, 0.0))
+}

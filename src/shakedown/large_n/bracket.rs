@@ -61,11 +61,39 @@ pub(crate) struct DualBound {
 /// direct sums), then Jacobi sweeps on the diagonal `k_jj` with `ops.approx_t` (the FMM; may be
 /// `exact`). `None` when the sweeps do not reach [`DUAL_RESIDUAL_TOL`] or `Σ y g ≤ 0`.
 pub(crate) fn dual_upper_bound(d: &LpData, z: &[f64], ops: &Ops) -> Option<DualBound> {
+    let (yh, yg, residual) = stationary_dual_sums(d, z, None, ops)?;
+    (yg > 0.0 && yh.is_finite()).then(|| DualBound {
+        upper: yh / yg,
+        residual,
+    })
+}
+
+/// The defect correction of [`dual_upper_bound`], shared with the node LPs of λ1: `y` from
+/// `z` (clamped to `y ≥ 0`, except rows 0 and 1 of node `free`, equalities of a node LP that
+/// keep their sign) corrected to exact stationarity, and the weak-duality sums
+/// `(Σ y h, Σ y g, residual)`. `None` when the residual does not reach [`DUAL_RESIDUAL_TOL`]
+/// or a sweep is not finite.
+pub(crate) fn stationary_dual_sums(
+    d: &LpData,
+    z: &[f64],
+    free: Option<usize>,
+    ops: &Ops,
+) -> Option<(f64, f64, f64)> {
     let (exact, approx) = (ops.apply_t, ops.approx_t);
     let n = d.n;
     let diag: Vec<f64> = (0..n).map(|j| d.diag(j)).collect();
     let y_of = |delta: &[f64]| -> Vec<f64> {
-        let mut y: Vec<f64> = z.iter().map(|v| v.max(0.0)).collect();
+        let mut y: Vec<f64> = z
+            .iter()
+            .enumerate()
+            .map(|(r, v)| {
+                if free == Some(r / 3) && r % 3 < 2 {
+                    *v
+                } else {
+                    v.max(0.0)
+                }
+            })
+            .collect();
         for (j, &dj) in delta.iter().enumerate() {
             y[3 * j] += (-dj).max(0.0);
             y[3 * j + 1] += dj.max(0.0);
@@ -118,10 +146,7 @@ pub(crate) fn dual_upper_bound(d: &LpData, z: &[f64], ops: &Ops) -> Option<DualB
             yg += y[3 * j + t] * g;
         }
     }
-    (yg > 0.0 && yh.is_finite()).then(|| DualBound {
-        upper: yh / yg,
-        residual,
-    })
+    Some((yh, yg, residual))
 }
 
 /// The largest admissible λ on the segment `v_θ = θ v + (1 − θ) v_c`, `θ ∈ [0, 1]`, given

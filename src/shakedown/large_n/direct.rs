@@ -16,7 +16,7 @@
 //! the CPU has it, chosen at run time), the blocks split over the rayon pool; O(N) memory
 //! besides the near CSR. At N = 10⁴ this is about four times faster than
 //! [`SparseStiffness::apply_direct`], whose pair loop is scalar complex arithmetic
-//! (0.3 s against 1.2 s on the shared machine, `docs/perf/lam2.md`).
+//! (0.3 s against 1.2 s on the shared machine, docs/performance.md, "Shakedown λ2 at N = 10⁴: the certified bracket").
 
 use super::*;
 use crate::geometry::length_scale;

@@ -731,20 +731,10 @@ pub fn lambda2_dense(sys: &FrictionSystem) -> Result<Lambda2Result, InputError> 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::loading::Stress;
-    use crate::population::{PopulationSpec, generate};
     use crate::shakedown::{LpMethod, lambda2_bound};
     use rand::{Rng, SeedableRng};
 
-    fn system(n: usize, seed: u64) -> FrictionSystem {
-        let spec = PopulationSpec {
-            n,
-            mean_a: 0.1 / (n as f64).sqrt(),
-            ..Default::default()
-        };
-        let set = generate(&spec, seed).unwrap().set;
-        crate::test_support::standard_system(&set, &Stress::new(0.0, 1.0, 0.0))
-    }
+    use crate::test_support::population_system as system;
 
     /// Weak duality holds for *any* multipliers once made stationary: random `z ≥ 0`
     /// give upper bounds of the vertex-exact λ2 (dense simplex, an independent LP

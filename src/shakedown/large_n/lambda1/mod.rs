@@ -664,19 +664,9 @@ fn conclude(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::loading::Stress;
-    use crate::population::{PopulationSpec, generate};
     use crate::shakedown::{LpMethod, node_lambda1};
 
-    fn system(n: usize, seed: u64) -> FrictionSystem {
-        let spec = PopulationSpec {
-            n,
-            mean_a: 0.1 / (n as f64).sqrt(),
-            ..Default::default()
-        };
-        let set = generate(&spec, seed).unwrap().set;
-        crate::test_support::standard_system(&set, &Stress::new(0.0, 1.0, 0.0))
-    }
+    use crate::test_support::population_system as system;
 
     /// The pruning rule (module doc, *Pruning*): every node's a-priori bound (enclosure
     /// and local dual) is at most its node LP's value, solved independently for every

@@ -203,66 +203,7 @@ pub(crate) struct NodeDual {
 /// if `G ≥ 0 > H`, and only `λ ≥ 0` is known otherwise. `None` when the correction does not
 /// reach [`DUAL_RESIDUAL_TOL`].
 pub(crate) fn node_dual_lower(d: &LpData, z: &[f64], j: usize, ops: &Ops) -> Option<NodeDual> {
-    let (exact, approx) = (ops.apply_t, ops.approx_t);
-    let n = d.n;
-    let diag: Vec<f64> = (0..n).map(|i| d.diag(i)).collect();
-    let y_of = |delta: &[f64]| -> Vec<f64> {
-        let mut y: Vec<f64> = z
-            .iter()
-            .enumerate()
-            .map(|(r, v)| if r / 3 == j && r % 3 < 2 { *v } else { v.max(0.0) })
-            .collect();
-        for (i, &di) in delta.iter().enumerate() {
-            y[3 * i] += (-di).max(0.0);
-            y[3 * i + 1] += di.max(0.0);
-        }
-        y
-    };
-    let u_of = |y: &[f64]| d.dual_forces(y, 0..n);
-    let norm = |x: &[f64]| x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    let mut delta = vec![0.0; n];
-    let mut residual = f64::INFINITY;
-    for round in 0..=DUAL_OUTER_MAX {
-        let u = u_of(&y_of(&delta));
-        let scale = (d.k * norm(&u)).max(f64::MIN_POSITIVE);
-        let rho = exact(&u);
-        residual = norm(&rho[..n]) / scale;
-        if residual <= DUAL_RESIDUAL_TOL || round == DUAL_OUTER_MAX {
-            break;
-        }
-        let base = approx(&u);
-        let target: Vec<f64> = (0..n).map(|i| base[i] - rho[i]).collect();
-        let goal = 1e-3 * norm(&rho[..n]);
-        let mut trial = delta.clone();
-        for _ in 0..DUAL_INNER_MAX {
-            let r = approx(&u_of(&y_of(&trial)));
-            let mut worst = 0.0f64;
-            for i in 0..n {
-                let e = r[i] - target[i];
-                worst = worst.max(e.abs());
-                trial[i] -= e / diag[i];
-            }
-            if !worst.is_finite() {
-                return None;
-            }
-            if worst <= goal {
-                break;
-            }
-        }
-        delta = trial;
-    }
-    if residual > DUAL_RESIDUAL_TOL {
-        return None;
-    }
-    let y = y_of(&delta);
-    let (mut yh, mut yg) = (0.0, 0.0);
-    for i in 0..n {
-        for t in 0..3 {
-            let (h, g) = d.row(i, t, None);
-            yh += y[3 * i + t] * h;
-            yg += y[3 * i + t] * g;
-        }
-    }
+    let (yh, yg, residual) = stationary_dual_sums(d, z, Some(j), ops)?;
     if !(yh.is_finite() && yg.is_finite()) {
         return None;
     }
