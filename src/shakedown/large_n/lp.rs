@@ -144,32 +144,14 @@ impl LpData<'_> {
             colptr.push(rowval.len());
         }
         let a = CscMatrix::new(m, nv, colptr, rowval, nzval);
-        let p = CscMatrix::<f64>::zeros((nv, nv));
         let mut q = vec![0.0; nv];
         q[..n].copy_from_slice(qv);
         q[n] = -1.0;
-        let settings = match DefaultSettingsBuilder::default()
-            .verbose(false)
-            .tol_gap_abs(1e-10)
-            .tol_gap_rel(1e-10)
-            .tol_feas(1e-10)
-            .max_iter(200)
-            .build()
-        {
-            Ok(s) => s,
-            Err(e) => return LpOutcome::Failed(format!("clarabel settings: {e:?}")),
-        };
-        let cones = if meq > 0 {
-            vec![ZeroConeT(meq), NonnegativeConeT(3 * n + 2)]
-        } else {
-            vec![NonnegativeConeT(3 * n + 2)]
-        };
         let t = Instant::now();
-        let mut solver = match DefaultSolver::new(&p, &q, &a, &b, &cones, settings) {
+        let solver = match clarabel_lp(&a, &q, &b, meq, 3 * n + 2) {
             Ok(s) => s,
-            Err(e) => return LpOutcome::Failed(format!("clarabel: {e:?}")),
+            Err(e) => return LpOutcome::Failed(e),
         };
-        solver.solve();
         let sol = &solver.solution;
         match sol.status {
             SolverStatus::Solved | SolverStatus::AlmostSolved => {}
@@ -236,4 +218,34 @@ impl LpData<'_> {
             })
             .collect()
     }
+}
+
+/// One clarabel solve of `min qᵀx` s.t. `A x + s = b`, `s ∈ {0}^meq × ℝ₊^nineq`, at the
+/// working-set LPs' tolerances (gap and feasibility 1e-10, 200 iterations): the solver after
+/// `solve()`, or why it could not start.
+pub(crate) fn clarabel_lp(
+    a: &CscMatrix<f64>,
+    q: &[f64],
+    b: &[f64],
+    meq: usize,
+    nineq: usize,
+) -> Result<DefaultSolver<f64>, String> {
+    let settings = DefaultSettingsBuilder::default()
+        .verbose(false)
+        .tol_gap_abs(1e-10)
+        .tol_gap_rel(1e-10)
+        .tol_feas(1e-10)
+        .max_iter(200)
+        .build()
+        .map_err(|e| format!("clarabel settings: {e:?}"))?;
+    let cones = if meq > 0 {
+        vec![ZeroConeT(meq), NonnegativeConeT(nineq)]
+    } else {
+        vec![NonnegativeConeT(nineq)]
+    };
+    let p = CscMatrix::<f64>::zeros((q.len(), q.len()));
+    let mut solver =
+        DefaultSolver::new(&p, q, a, b, &cones, settings).map_err(|e| format!("clarabel: {e:?}"))?;
+    solver.solve();
+    Ok(solver)
 }

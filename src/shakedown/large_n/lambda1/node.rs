@@ -121,32 +121,14 @@ pub(crate) fn solve_node(
         colptr.push(rowval.len());
     }
     let a = CscMatrix::new(m, nv, colptr, rowval, nzval);
-    let p = CscMatrix::<f64>::zeros((nv, nv));
     let mut q = vec![0.0; nv];
     q[..n].copy_from_slice(qv);
     q[n] = 1.0;
-    let settings = match DefaultSettingsBuilder::default()
-        .verbose(false)
-        .tol_gap_abs(1e-10)
-        .tol_gap_rel(1e-10)
-        .tol_feas(1e-10)
-        .max_iter(200)
-        .build()
-    {
-        Ok(s) => s,
-        Err(e) => return NodeOutcome::Failed(format!("clarabel settings: {e:?}")),
-    };
-    let cones = if meq > 0 {
-        vec![ZeroConeT(meq), NonnegativeConeT(3 * n + 3)]
-    } else {
-        vec![NonnegativeConeT(3 * n + 3)]
-    };
     let t = Instant::now();
-    let mut solver = match DefaultSolver::new(&p, &q, &a, &b, &cones, settings) {
+    let solver = match clarabel_lp(&a, &q, &b, meq, 3 * n + 3) {
         Ok(s) => s,
-        Err(e) => return NodeOutcome::Failed(format!("clarabel: {e:?}")),
+        Err(e) => return NodeOutcome::Failed(e),
     };
-    solver.solve();
     let sol = &solver.solution;
     match sol.status {
         SolverStatus::Solved | SolverStatus::AlmostSolved => {}
