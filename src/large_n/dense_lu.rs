@@ -1,75 +1,41 @@
-//! A small dense LU factorisation with partial pivoting (row-major, sequential), for the
-//! Newton solves of node groups ([`super::group_newton`]). Cost `r³/3` multiply–adds to
-//! factor, `r²` to solve.
+//! The dense LU factorisation of a node group's Newton matrix ([`super::group_newton`]):
+//! faer's LU with partial pivoting ([`crate::dense::lu_checked`]) on a row-major matrix,
+//! kept between visits of the group. Cost `2r³/3` flops to factor, `2r²` to solve.
 
-/// `P A = L U` of a square matrix (module doc).
+use crate::dense::{Mat, lu_checked};
+use faer::linalg::solvers::{PartialPivLu, Solve};
+
+/// `P A = L U` of a square matrix (module doc), or nothing before a successful factorisation.
 #[derive(Debug, Clone, Default)]
 pub(super) struct DenseLu {
-    /// `L` (unit diagonal, below) and `U` (on and above), row-major.
-    a: Vec<f64>,
-    /// Row `i` of `P A` is row `perm[i]` of `A`.
-    perm: Vec<usize>,
-    r: usize,
+    lu: Option<PartialPivLu<f64>>,
 }
 
 impl DenseLu {
-    /// Factor the `r × r` row-major matrix `a`; false (and unusable) if a pivot is zero,
-    /// not finite or below `1e-13 ×` the largest entry (numerically singular).
-    pub(super) fn factor(&mut self, mut a: Vec<f64>, r: usize) -> bool {
+    /// Factor the `r × r` row-major matrix `a`; false (and unusable) if a pivot is not
+    /// finite or at most `1e-13 ×` the largest entry (numerically singular).
+    pub(super) fn factor(&mut self, a: Vec<f64>, r: usize) -> bool {
         assert_eq!(a.len(), r * r);
         let scale = a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-        let mut perm: Vec<usize> = (0..r).collect();
-        for c in 0..r {
-            let (mut piv, mut best) = (c, a[c * r + c].abs());
-            for i in c + 1..r {
-                let v = a[i * r + c].abs();
-                if v > best {
-                    (piv, best) = (i, v);
-                }
-            }
-            if !(best.is_finite() && best > 1e-13 * scale) {
-                self.r = 0;
-                return false;
-            }
-            if piv != c {
-                for k in 0..r {
-                    a.swap(c * r + k, piv * r + k);
-                }
-                perm.swap(c, piv);
-            }
-            let d = a[c * r + c];
-            let (top, rest) = a.split_at_mut((c + 1) * r);
-            let prow = &top[c * r + c + 1..c * r + r];
-            for row in rest.chunks_exact_mut(r) {
-                let l = row[c] / d;
-                row[c] = l;
-                if l != 0.0 {
-                    for (x, u) in row[c + 1..].iter_mut().zip(prow) {
-                        *x -= l * u;
-                    }
-                }
-            }
-        }
-        (self.a, self.perm, self.r) = (a, perm, r);
-        true
+        let m = Mat::from_fn(r, r, |i, j| a[i * r + j]);
+        self.lu = lu_checked(&m, 1e-13 * scale).filter(|lu| {
+            let u = lu.U();
+            (0..r).all(|i| u[(i, i)].is_finite())
+        });
+        self.lu.is_some()
     }
 
-    /// Overwrite `b` (length r) with `A⁻¹ b`.
-    pub(super) fn solve(&self, b: &mut [f64]) {
-        let r = self.r;
-        assert_eq!(b.len(), r);
-        let mut y: Vec<f64> = self.perm.iter().map(|&i| b[i]).collect();
-        for i in 0..r {
-            let row = &self.a[i * r..i * r + i];
-            let s: f64 = row.iter().zip(&y[..i]).map(|(l, y)| l * y).sum();
-            y[i] -= s;
+    /// Overwrite `b` (length r) with `A⁻¹ b`; false (and `b` unchanged) without a
+    /// successful factorisation.
+    pub(super) fn solve(&self, b: &mut [f64]) -> bool {
+        let Some(lu) = self.lu.as_ref() else {
+            return false;
+        };
+        let x = lu.solve(crate::dense::col(b));
+        for (i, v) in b.iter_mut().enumerate() {
+            *v = x[i];
         }
-        for i in (0..r).rev() {
-            let row = &self.a[i * r + i + 1..(i + 1) * r];
-            let s: f64 = row.iter().zip(&y[i + 1..]).map(|(u, y)| u * y).sum();
-            y[i] = (y[i] - s) / self.a[i * r + i];
-        }
-        b.copy_from_slice(&y);
+        true
     }
 }
 
@@ -94,9 +60,21 @@ mod tests {
         let mut lu = DenseLu::default();
         assert!(lu.factor(a, r));
         let mut y = b;
-        lu.solve(&mut y);
+        assert!(lu.solve(&mut y));
         for (u, v) in y.iter().zip(&x) {
             assert!((u - v).abs() < 1e-12, "{u} vs {v}");
         }
+    }
+
+    /// A numerically singular matrix (two equal rows) is refused, and a refused or missing
+    /// factorisation does not solve.
+    #[test]
+    fn singular_matrices_are_refused() {
+        let mut lu = DenseLu::default();
+        let mut b = vec![1.0, 2.0];
+        assert!(!lu.solve(&mut b));
+        assert!(!lu.factor(vec![1.0, 2.0, 1.0, 2.0], 2));
+        assert!(!lu.solve(&mut b) && b == [1.0, 2.0]);
+        assert!(!lu.factor(vec![1.0, f64::NAN, 0.0, 1.0], 2));
     }
 }

@@ -296,8 +296,7 @@ fn linear_solve(
             return false;
         }
     }
-    factor.lu.solve(&mut rhs);
-    if rhs.iter().any(|d| !d.is_finite()) {
+    if !factor.lu.solve(&mut rhs) || rhs.iter().any(|d| !d.is_finite()) {
         return false;
     }
     for (l, &jj) in nodes.iter().enumerate() {
