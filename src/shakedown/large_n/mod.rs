@@ -632,33 +632,8 @@ pub fn lambda2_large_n(
 ) -> Result<Lambda2Result, InputError> {
     case.validate()?;
     opts.validate()?;
-    let (f, p0, s0, s1) = (case.friction, case.p0, &case.s0, &case.s1);
-    let op = SparseStiffness::new(
-        set,
-        mat,
-        &SparseOptions {
-            eps: opts.eps,
-            leaf_target: opts.leaf_target,
-        },
-    )?;
+    let (op, d) = sparse_model(set, mat, case, opts)?;
     let n = set.len();
-    let rows = (0..n)
-        .map(|j| {
-            let (cols, blocks) = op.near_row(j);
-            let mut r: Vec<(usize, f64, f64)> = vec![(j, op.k(), 0.0)];
-            r.extend(cols.iter().zip(blocks).map(|(&i, b)| (i as usize, b[0], b[2])));
-            r
-        })
-        .collect();
-    let d = LpData {
-        n,
-        k: op.k(),
-        f: vec![f; n],
-        f0: nodal_forces(set, &s0.scaled(p0)).as_slice().to_vec(),
-        f1: nodal_forces(set, &s1.scaled(p0)).as_slice().to_vec(),
-        rows,
-        cracks: Some(set),
-    };
     // Slacks and the certificate with the model's exact far field (direct O(N²) sums,
     // O(N) memory) up to DIRECT_MAX cracks, with the FMM beyond.
     let direct = (n <= DIRECT_MAX).then(|| DirectModel::new(set, &op));
@@ -679,6 +654,43 @@ pub fn lambda2_large_n(
         approx_t: &approx,
     };
     Ok(run(&d, Some(&op), &ops, opts))
+}
+
+/// The LP data and operator of the sparse model of `set` (exact near pairs, Eq. 39 beyond, accuracy
+/// `opts.eps`): the model of [`lambda2_large_n`] and [`lambda1_large_n`].
+pub(crate) fn sparse_model<'a>(
+    set: &'a CrackSet,
+    mat: &Material,
+    case: &LoadCase,
+    opts: &Lambda2Options,
+) -> Result<(SparseStiffness, LpData<'a>), InputError> {
+    let op = SparseStiffness::new(
+        set,
+        mat,
+        &SparseOptions {
+            eps: opts.eps,
+            leaf_target: opts.leaf_target,
+        },
+    )?;
+    let n = set.len();
+    let rows = (0..n)
+        .map(|j| {
+            let (cols, blocks) = op.near_row(j);
+            let mut r: Vec<(usize, f64, f64)> = vec![(j, op.k(), 0.0)];
+            r.extend(cols.iter().zip(blocks).map(|(&i, b)| (i as usize, b[0], b[2])));
+            r
+        })
+        .collect();
+    let d = LpData {
+        n,
+        k: op.k(),
+        f: vec![case.friction; n],
+        f0: nodal_forces(set, &case.s0.scaled(case.p0)).as_slice().to_vec(),
+        f1: nodal_forces(set, &case.s1.scaled(case.p0)).as_slice().to_vec(),
+        rows,
+        cracks: Some(set),
+    };
+    Ok((op, d))
 }
 
 /// The LP data of a discrete system with its dense stiffness (every coefficient exact).

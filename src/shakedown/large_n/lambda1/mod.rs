@@ -311,42 +311,6 @@ fn l2_blocks(l2: &Lambda2Result, out: &mut Lambda1Result) -> Option<String> {
     }
 }
 
-/// The LP data and operator of the sparse model of `set` (as [`lambda2_large_n`] builds them).
-fn model<'a>(
-    set: &'a CrackSet,
-    mat: &Material,
-    case: &LoadCase,
-    opts: &Lambda2Options,
-) -> Result<(SparseStiffness, LpData<'a>), InputError> {
-    let op = SparseStiffness::new(
-        set,
-        mat,
-        &SparseOptions {
-            eps: opts.eps,
-            leaf_target: opts.leaf_target,
-        },
-    )?;
-    let n = set.len();
-    let rows = (0..n)
-        .map(|j| {
-            let (cols, blocks) = op.near_row(j);
-            let mut r: Vec<(usize, f64, f64)> = vec![(j, op.k(), 0.0)];
-            r.extend(cols.iter().zip(blocks).map(|(&i, b)| (i as usize, b[0], b[2])));
-            r
-        })
-        .collect();
-    let d = LpData {
-        n,
-        k: op.k(),
-        f: vec![case.friction; n],
-        f0: nodal_forces(set, &case.s0.scaled(case.p0)).as_slice().to_vec(),
-        f1: nodal_forces(set, &case.s1.scaled(case.p0)).as_slice().to_vec(),
-        rows,
-        cracks: Some(set),
-    };
-    Ok((op, d))
-}
-
 /// λ1 (module doc) of a crack set under `case`, for the sparse model of accuracy
 /// `opts.eps` (the model of [`lambda2_large_n`]), given that model's λ2 result `l2` (its
 /// certified slip is the enclosure's centre, its working set the node LPs' start, its
@@ -385,7 +349,7 @@ pub fn lambda1_large_n(
         out.note = why;
         return finish(out);
     }
-    let (op, d) = model(set, mat, case, opts)?;
+    let (op, d) = sparse_model(set, mat, case, opts)?;
     let apply = |x: &[f64]| {
         if n <= DIRECT_MAX {
             op.apply_direct(x)
