@@ -3,26 +3,14 @@
 //! which both are affordable in a test. Loading of Section 5.1: S0 = {−1, 0, −1},
 //! S1 = {0, 1, 0}, p0 = 1, f = 0.6; population with I ≈ 0.3 (ā = 0.1/√N, unit square).
 
-use crackdamp::geometry::CrackSet;
-use crackdamp::loading::{LoadCase, Stress};
 use crackdamp::material::Material;
 use crackdamp::population::{PopulationSpec, generate};
 use crackdamp::shakedown::large_n::{Lambda2Options, Lambda2Status, lambda2_large_n};
 use crackdamp::shakedown::{LpMethod, ShakedownStatus, lambda2_bound};
 use crackdamp::system::{Coupling, FrictionSystem};
 
-fn case() -> LoadCase {
-    LoadCase::new(0.6, Stress::new(-1.0, 0.0, -1.0), Stress::new(0.0, 1.0, 0.0))
-}
-
-fn population(n: usize, seed: u64) -> CrackSet {
-    let spec = PopulationSpec {
-        n,
-        mean_a: 0.1 / (n as f64).sqrt(),
-        ..Default::default()
-    };
-    generate(&spec, seed).unwrap().set
-}
+mod common;
+use common::shakedown::{dilute_population as population, standard_case as case};
 
 /// At N = 1000 the certified bracket of the large-N λ2 (stopped at `gap = 1e-4`) contains
 /// the dense simplex's λ2 up to the sparse model's own error, and the reported λ2 (the

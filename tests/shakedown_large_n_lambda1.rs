@@ -5,9 +5,8 @@
 //! S1 = {0, 1, 0}, p0 = 1, f = 0.6; populations with I ≈ 0.3 (ā = 0.1/√N, unit square).
 
 use crackdamp::geometry::{Crack, CrackSet};
-use crackdamp::loading::{LoadCase, Stress};
+use crackdamp::loading::LoadCase;
 use crackdamp::material::{Material, Plane};
-use crackdamp::population::{PopulationSpec, generate};
 use crackdamp::shakedown::large_n::{
     Lambda1Options, Lambda2Options, lambda1_dense, lambda1_large_n, lambda2_dense, lambda2_large_n,
 };
@@ -15,18 +14,8 @@ use crackdamp::shakedown::{ShakedownOptions, ShakedownStatus, shakedown_bounds};
 use crackdamp::system::{Coupling, FrictionSystem};
 use crackdamp::uncoupled::node_lambda_uncoupled;
 
-fn case() -> LoadCase {
-    LoadCase::new(0.6, Stress::new(-1.0, 0.0, -1.0), Stress::new(0.0, 1.0, 0.0))
-}
-
-fn population(n: usize, seed: u64) -> CrackSet {
-    let spec = PopulationSpec {
-        n,
-        mean_a: 0.1 / (n as f64).sqrt(),
-        ..Default::default()
-    };
-    generate(&spec, seed).unwrap().set
-}
+mod common;
+use common::shakedown::{dilute_population as population, standard_case as case};
 
 fn gap_opts() -> Lambda2Options {
     Lambda2Options {

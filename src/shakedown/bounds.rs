@@ -130,15 +130,7 @@ pub fn shakedown_bounds(sys: &FrictionSystem, opts: &ShakedownOptions) -> Shaked
     } else {
         None
     };
-    let l1_status = l1.as_ref().map_or(ShakedownStatus::NotComputed, |l| l.status);
-    let status = [l1_status, l2.status, unc.status]
-        .into_iter()
-        .max_by_key(|s| s.severity())
-        .unwrap_or(ShakedownStatus::Ok);
-    let separation_node = l2
-        .separation_node
-        .or(l1.as_ref().and_then(|l| l.separation_node))
-        .or(unc.separation_node);
+    let (status, separation_node) = overall(l1.as_ref(), &l2, &unc);
     ShakedownBounds {
         method: BoundsModel::Dense,
         method_reason: "dense model".into(),
@@ -150,7 +142,7 @@ pub fn shakedown_bounds(sys: &FrictionSystem, opts: &ShakedownOptions) -> Shaked
         large_n_lambda1_detail: None,
         lambda1: l1.as_ref().and_then(|l| l.lambda1),
         lambda1_node: l1.as_ref().and_then(|l| l.node),
-        lambda1_status: l1_status,
+        lambda1_status: l1.as_ref().map_or(ShakedownStatus::NotComputed, |l| l.status),
         lambda2: l2.lambda2,
         lambda2_status: l2.status,
         lambda2_critical_nodes: l2.critical_nodes.clone(),
@@ -360,22 +352,14 @@ fn large_n_bounds(
         simplex_flips: 0,
         ipm_iterations: r.lp_iterations as usize + r1.as_ref().map_or(0, |x| x.lp_iterations as usize),
     };
-    let l1_status = l1.as_ref().map_or(ShakedownStatus::NotComputed, |l| l.status);
-    let status = [l1_status, l2.status, unc.status]
-        .into_iter()
-        .max_by_key(|s| s.severity())
-        .unwrap_or(ShakedownStatus::Ok);
-    let separation_node = l2
-        .separation_node
-        .or(l1.as_ref().and_then(|l| l.separation_node))
-        .or(unc.separation_node);
+    let (status, separation_node) = overall(l1.as_ref(), &l2, &unc);
     Ok(ShakedownBounds {
         method: BoundsModel::LargeN,
         method_reason: reason,
         eps: Some(opts.eps),
         lambda1: l1.as_ref().and_then(|l| l.lambda1),
         lambda1_node: l1.as_ref().and_then(|l| l.node),
-        lambda1_status: l1_status,
+        lambda1_status: l1.as_ref().map_or(ShakedownStatus::NotComputed, |l| l.status),
         lambda2: l2.lambda2,
         lambda2_status: l2.status,
         lambda2_critical_nodes: l2.critical_nodes.clone(),
@@ -395,4 +379,23 @@ fn large_n_bounds(
         large_n_lambda1_detail: r1,
         stats,
     })
+}
+
+/// The overall status of the three bounds (the most severe) and the separation node they
+/// name (λ2's first, then λ1's, then the uncoupled bound's).
+fn overall(
+    l1: Option<&Lambda1Bound>,
+    l2: &Lambda2Bound,
+    unc: &UncoupledBound,
+) -> (ShakedownStatus, Option<usize>) {
+    let l1_status = l1.map_or(ShakedownStatus::NotComputed, |l| l.status);
+    let status = [l1_status, l2.status, unc.status]
+        .into_iter()
+        .max_by_key(|s| s.severity())
+        .unwrap_or(ShakedownStatus::Ok);
+    let separation_node = l2
+        .separation_node
+        .or(l1.and_then(|l| l.separation_node))
+        .or(unc.separation_node);
+    (status, separation_node)
 }

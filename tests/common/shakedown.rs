@@ -12,6 +12,21 @@ pub const S0: Stress = Stress::new(-1.0, 0.0, -1.0);
 
 pub const S1: Stress = Stress::new(0.0, 1.0, 0.0);
 
+/// The load case of Section 5.1 the large-N bounds are tested on: f = 0.6, S0, S1, p0 = 1.
+pub fn standard_case() -> crackdamp::loading::LoadCase {
+    crackdamp::loading::LoadCase::new(0.6, S0, S1)
+}
+
+/// A generated population of `n` cracks at I ≈ 0.3 (ā = 0.1/√n in the unit square).
+pub fn dilute_population(n: usize, seed: u64) -> CrackSet {
+    let spec = crackdamp::population::PopulationSpec {
+        n,
+        mean_a: 0.1 / (n as f64).sqrt(),
+        ..Default::default()
+    };
+    crackdamp::population::generate(&spec, seed).unwrap().set
+}
+
 /// Seeded rejection sampling of non-overlapping cracks in the unit square.
 pub fn random_cracks(n: usize, a_mean: f64, seed: u64) -> CrackSet {
     crackdamp::samples::rejection_set(n, a_mean, seed)
