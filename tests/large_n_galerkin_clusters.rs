@@ -7,7 +7,7 @@
 use crackdamp::galerkin::{GALERKIN_NEAR_FACTOR, galerkin_dense_operator, run_galerkin_large};
 use crackdamp::galerkin::{GalerkinOptions, GalerkinSystem, ModeChoice, Projection};
 use crackdamp::geometry::{Crack, CrackSet};
-use crackdamp::large_n::{LargeOptions, NodeGroups, NodeRun, crack_clusters, crack_couplings};
+use crackdamp::large_n::{LargeOptions, NodeGroups, NodeOperator, NodeRun, crack_clusters, crack_couplings};
 use crackdamp::loading::{LoadCase, Stress};
 use crackdamp::material::Material;
 use crackdamp::solver::cycle::LoadProgram;
@@ -95,71 +95,84 @@ fn clustered_newton_groups_give_the_crack_by_crack_w() {
 /// is `10 tol × force scale`: a converged group leaves every node within `tol ×` force
 /// scale of its own solution, and the last sub-tolerance moves of the other nodes of its
 /// row reach it through the row sum of the couplings over `k` (measured 0.86 tol).
-/// The slip direction is not checked on the first step after a load reversal: there a
-/// few nodes of one crack move backwards by a slip that leaves them inside the cone
-/// (law residual 2e-2 × force scale), with the crack-by-crack point sweep exactly as
-/// with the clustered Newton groups, so it comes from the evolver's step start after a
-/// reversal, not from the group solve.
+///
+/// The slip-direction law holds exactly when the far-field consistency tolerance is the
+/// Gauss–Seidel one (`far_tol = tol`). With the default `far_tol`, a block starts from the
+/// exact far field while the previous block ended on an estimate within `far_tol ×` force
+/// scale of it; on the first step after a load reversal that jump can leave a node of the
+/// cone just outside it, [`crackdamp::large_n::node_step`] projects it back (a slip in the
+/// old direction) and the node then sticks inside the cone. Such a slip is at most
+/// `(far_tol + 10 tol) × force scale / k` (measured: up to 7e-7 × force scale / k with
+/// `far_tol` = 1e-5, on the first step after a reversal only), so it is allowed there.
 #[test]
 fn clustered_newton_steps_satisfy_the_coulomb_laws() {
     let set = cluster_set();
     let modes = ModeChoice::Auto { tol: 1e-6 };
     let gs = system(&set, modes);
     let op = galerkin_dense_operator(&gs, &set, GALERKIN_NEAR_FACTOR).unwrap();
-    let opts = LargeOptions {
-        tol: 1e-9,
-        ..Default::default()
-    };
-    let lists = crack_clusters(&op, gs.layout.all_modes(), &opts.clusters());
-    assert!(lists.len() < set.len(), "the cluster is merged");
-    let groups = NodeGroups::from_lists(&op, &lists);
-    let run = NodeRun {
-        op: &op,
-        friction: &gs.system.friction,
-        groups: Some(&groups),
-    };
     let program = LoadProgram::proportional(&gs.system, 5.0);
-    let mut rows: Vec<TraceRow> = Vec::new();
-    let r = run.program(&program, None, &opts, &mut rows);
-    assert!(r.cycle.converged);
     let n = gs.n_nodes();
     let fscale = program.force_scale();
     let f = case().friction;
-    let mut worst = 0.0f64;
-    let (mut slipping, mut open) = (0usize, 0usize);
-    for (s, row) in rows.iter().enumerate() {
-        for j in 0..n {
-            let (q, p) = (row.forces[j], row.forces[n + j]);
-            let w = row.x[n + j];
-            assert!(w >= 0.0);
-            let mut res = (-p).max(0.0).max(q.abs() - f * p.max(0.0));
-            if w > 0.0 {
-                open += 1;
-                res = res.max(p.abs()).max(q.abs());
-            }
-            let closed_over_step = w == 0.0 && s > 0 && rows[s - 1].x[n + j] == 0.0;
-            // The slip direction is not checked on the first step after a reversal
-            // (doc comment).
-            let after_reversal = s >= 2 && (row.g - rows[s - 1].g) * (rows[s - 1].g - rows[s - 2].g) < 0.0;
-            let closed_over_step = closed_over_step && !after_reversal;
-            if closed_over_step {
-                match row.states[j] {
-                    NodeState::SlipPos => res = res.max((q + f * p).abs()),
-                    NodeState::SlipNeg => res = res.max((q - f * p).abs()),
-                    _ => {}
+    let tol = 1e-9;
+    for far_tol in [tol, LargeOptions::default().far_tol] {
+        let opts = LargeOptions {
+            tol,
+            far_tol,
+            ..Default::default()
+        };
+        let lists = crack_clusters(&op, gs.layout.all_modes(), &opts.clusters());
+        assert!(lists.len() < set.len(), "the cluster is merged");
+        let groups = NodeGroups::from_lists(&op, &lists);
+        let run = NodeRun {
+            op: &op,
+            friction: &gs.system.friction,
+            groups: Some(&groups),
+        };
+        let mut rows: Vec<TraceRow> = Vec::new();
+        let r = run.program(&program, None, &opts, &mut rows);
+        assert!(r.cycle.converged);
+        // A slip of at most this times force scale / k may come from the projection of a
+        // far-field jump (doc comment); it is not required to end on the cone.
+        let projection = if far_tol > tol { far_tol + 10.0 * tol } else { 0.0 };
+        let mut worst = 0.0f64;
+        let (mut slipping, mut open, mut projected) = (0usize, 0usize, 0usize);
+        for (s, row) in rows.iter().enumerate() {
+            for j in 0..n {
+                let (q, p) = (row.forces[j], row.forces[n + j]);
+                let w = row.x[n + j];
+                assert!(w >= 0.0);
+                let mut res = (-p).max(0.0).max(q.abs() - f * p.max(0.0));
+                if w > 0.0 {
+                    open += 1;
+                    res = res.max(p.abs()).max(q.abs());
                 }
-                slipping += matches!(row.states[j], NodeState::SlipPos | NodeState::SlipNeg) as usize;
+                let closed_over_step = w == 0.0 && s > 0 && rows[s - 1].x[n + j] == 0.0;
+                let on_cone = match row.states[j] {
+                    NodeState::SlipPos => (q + f * p).abs(),
+                    NodeState::SlipNeg => (q - f * p).abs(),
+                    _ => 0.0,
+                };
+                if closed_over_step && on_cone > 0.0 {
+                    slipping += 1;
+                    let slip = op.diag(j) * (row.x[j] - rows[s - 1].x[j]).abs() / fscale;
+                    if on_cone > 10.0 * tol * fscale && slip <= projection {
+                        projected += 1;
+                    } else {
+                        res = res.max(on_cone);
+                    }
+                }
+                worst = worst.max(res / fscale);
             }
-            worst = worst.max(res / fscale);
         }
+        eprintln!(
+            "far_tol {far_tol:e}: {} steps × {n} nodes: worst law residual {worst:e} × force scale (tol {tol:e}); \
+             {slipping} slipping ({projected} by a far-field projection only), {open} open node-steps",
+            rows.len(),
+        );
+        assert!(slipping > 0 && open > 0, "the run exercises slip and opening");
+        assert!(worst <= 10.0 * tol, "law residual {worst:e} × force scale");
     }
-    eprintln!(
-        "{} steps × {n} nodes: worst law residual {worst:e} × force scale (tol {:e}); {slipping} slipping, {open} open node-steps",
-        rows.len(),
-        opts.tol
-    );
-    assert!(slipping > 0 && open > 0, "the run exercises slip and opening");
-    assert!(worst <= 10.0 * opts.tol, "law residual {worst:e} × force scale");
 }
 
 /// The clustering merges the most strongly coupled pair first, respects the node cap,
