@@ -88,8 +88,8 @@ use super::nodes::inverse_jump_matrix;
 use crate::error::InputError;
 use crate::geometry::CrackSet;
 use crate::large_n::fmm::Fmm;
-use crate::large_n::fmm_order;
 use crate::large_n::node_operator::{Diagonal, add_block_rows};
+use crate::large_n::{SparseOptions, fmm_order};
 use crate::material::Material;
 use crate::spatial::Grid;
 use rayon::prelude::*;
@@ -140,24 +140,18 @@ impl GalerkinSparseOptions {
         }
     }
 
-    /// Check the ranges stated on each field; errors name the field.
+    /// Check the ranges stated on each field; errors name the field (`eps` and
+    /// `leaf_target` as for the first-order operator, [`SparseOptions::validate`]).
     pub fn validate(&self) -> Result<(), InputError> {
-        if !(self.eps.is_finite() && (1e-6..=0.5).contains(&self.eps)) {
-            return Err(InputError::invalid(
-                "eps",
-                format!("must satisfy 1e-6 ≤ eps ≤ 0.5, got {}", self.eps),
-            ));
+        SparseOptions {
+            eps: self.eps,
+            leaf_target: self.leaf_target,
         }
+        .validate()?;
         if !(self.near_coupling.is_finite() && self.near_coupling > 0.0 && self.near_coupling <= 1.0) {
             return Err(InputError::invalid(
                 "near_coupling",
                 format!("must satisfy 0 < near_coupling ≤ 1, got {}", self.near_coupling),
-            ));
-        }
-        if !(1..=1024).contains(&self.leaf_target) {
-            return Err(InputError::invalid(
-                "leaf_target",
-                format!("must satisfy 1 ≤ leaf_target ≤ 1024, got {}", self.leaf_target),
             ));
         }
         Ok(())
