@@ -1,7 +1,9 @@
 //! λ1 by the extremal-constraint criterion: one LP per node (both rows of the node tight,
 //! minimise λ), with a-priori and weak-duality pruning so that only a few node LPs are
-//! solved; the search runs on all rayon threads and is exact (a node is skipped only if a
-//! rigorous lower bound exceeds the best value found).
+//! solved; the search solves rounds of node LPs in parallel (sizes 1, 2, 4, …
+//! [`SEARCH_ROUND_MAX`], each against the best value at its start, folded in candidate
+//! order, so that every count is independent of threads and timing) and is exact (a node is
+//! skipped only if a rigorous lower bound exceeds the best value found).
 
 use super::*;
 
@@ -84,6 +86,10 @@ pub(crate) struct SearchCounts {
     /// Failed node LPs with their lower bound.
     pub(crate) failed: Vec<(usize, f64)>,
 }
+
+/// Largest round of node LPs the λ1 search solves in parallel (rounds grow 1, 2, 4, … up to
+/// this): enough to keep 16 cores busy once the first rounds have set a level that prunes.
+const SEARCH_ROUND_MAX: usize = 16;
 
 impl Ctx {
     pub(crate) fn node_spec(&self, j: usize) -> LpSpec {
@@ -233,12 +239,9 @@ impl Ctx {
         };
         cand.sort_by(|&a, &b| lb0[a].total_cmp(&lb0[b]).then(rank[a].cmp(&rank[b])));
         // (value, node, result) of the best node so far.
-        let best: Mutex<Option<(f64, usize, NodeLambda1)>> = Mutex::new(None);
-        let level =
-            |b: &Option<(f64, usize, NodeLambda1)>| b.as_ref().map_or(threshold, |x| x.0.min(threshold));
-        let next = AtomicUsize::new(0);
-        let counters = Mutex::new(SearchCounts::default());
-        let workers = rayon::current_num_threads().clamp(1, cand.len().max(1));
+        let mut best: Option<(f64, usize, NodeLambda1)> = None;
+        let level = |b: &Option<(f64, usize, NodeLambda1)>| b.as_ref().map_or(threshold, |x| x.0.min(threshold));
+        let mut c = SearchCounts::default();
         let method = opts.method;
         // Many fixed points follow: one O(N³) solve for G makes each application a matvec.
         let explicit = if method == LpMethod::Simplex && cand.len() > 64 {
@@ -247,55 +250,55 @@ impl Ctx {
             None
         };
         let ops_fp = explicit.as_ref().or(self.ops.as_ref());
-        rayon::scope(|sc| {
-            for _ in 0..workers {
-                sc.spawn(|_| {
-                    loop {
-                        let k = next.fetch_add(1, Ordering::SeqCst);
-                        if k >= cand.len() {
-                            break;
-                        }
-                        let j = cand[k];
-                        let lev = level(&best.lock().expect("lock"));
-                        if lb0[j] > slack(lev) {
-                            break; // candidates are sorted by lb0: the rest are excluded too
-                        }
-                        counters.lock().expect("lock").visited += 1;
-                        let current = || slack(level(&best.lock().expect("lock")));
-                        let Some((res, lower)) = self.search_node(j, lb0[j], opts, ops_fp, &current) else {
-                            counters.lock().expect("lock").pruned_dual += 1;
-                            continue;
-                        };
-                        {
-                            let mut c = counters.lock().expect("lock");
-                            c.lps += 1;
-                            c.pivots += res.certificate.pivots;
-                            c.flips += res.certificate.flips;
-                            c.ipm_iterations += res.certificate.ipm_iterations;
-                            match res.status {
-                                LpStatus::Infeasible => c.infeasible += 1,
-                                LpStatus::Optimal => {}
-                                _ => c.failed.push((j, lower)),
-                            }
-                        }
-                        if res.status == LpStatus::Optimal {
-                            let val = self.lambda_of(&res.x);
-                            let mut b = best.lock().expect("lock");
-                            let better = b.as_ref().is_none_or(|(bv, bj, _)| match val.total_cmp(bv) {
-                                std::cmp::Ordering::Less => true,
-                                std::cmp::Ordering::Equal => j < *bj,
-                                std::cmp::Ordering::Greater => false,
-                            });
-                            if better {
-                                let r = self.node_result(j, res);
-                                *b = Some((val, j, r));
-                            }
-                        }
-                    }
-                });
+        // Rounds of candidates of sizes 1, 2, 4, … SEARCH_ROUND_MAX, each solved in parallel
+        // against the level at the round's start and folded in candidate order: every count
+        // and every failed node is the same whatever the number of threads or their timing.
+        let mut k = 0;
+        let mut round = 1;
+        while k < cand.len() {
+            let lev = level(&best);
+            let cut = slack(lev);
+            // Candidates are sorted by lb0: past the first excluded one all are excluded.
+            let end = (k + round).min(cand.len());
+            let end = k + cand[k..end].iter().take_while(|&&j| lb0[j] <= cut).count();
+            if end == k {
+                break;
             }
-        });
-        let c = counters.into_inner().expect("lock");
+            let results: Vec<_> = cand[k..end]
+                .par_iter()
+                .map(|&j| (j, self.search_node(j, lb0[j], opts, ops_fp, &|| cut)))
+                .collect();
+            for (j, found) in results {
+                c.visited += 1;
+                let Some((res, lower)) = found else {
+                    c.pruned_dual += 1;
+                    continue;
+                };
+                c.lps += 1;
+                c.pivots += res.certificate.pivots;
+                c.flips += res.certificate.flips;
+                c.ipm_iterations += res.certificate.ipm_iterations;
+                match res.status {
+                    LpStatus::Infeasible => c.infeasible += 1,
+                    LpStatus::Optimal => {}
+                    _ => c.failed.push((j, lower)),
+                }
+                if res.status == LpStatus::Optimal {
+                    let val = self.lambda_of(&res.x);
+                    let better = best.as_ref().is_none_or(|(bv, bj, _)| match val.total_cmp(bv) {
+                        std::cmp::Ordering::Less => true,
+                        std::cmp::Ordering::Equal => j < *bj,
+                        std::cmp::Ordering::Greater => false,
+                    });
+                    if better {
+                        let r = self.node_result(j, res);
+                        best = Some((val, j, r));
+                    }
+                }
+            }
+            k = end;
+            round = (2 * round).min(SEARCH_ROUND_MAX);
+        }
         out.pruned_a_priori += cand.len() - c.visited;
         out.pruned_dual = c.pruned_dual;
         out.lps_solved = c.lps;
@@ -305,7 +308,6 @@ impl Ctx {
         stats.simplex_flips += c.flips;
         stats.ipm_iterations += c.ipm_iterations;
         let failed = c.failed;
-        let best = best.into_inner().expect("lock");
         let final_level = best.as_ref().map_or(threshold, |b| b.0);
         // A failed node matters only if its lower bound does not exclude it. Once a certified
         // node gives λ1, a failed node whose bound is at least λ1 less the pruning margin can

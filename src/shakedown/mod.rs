@@ -142,8 +142,10 @@
 //! λ1 needs one LP per node. Nodes are excluded first by a rigorous a-priori bound
 //! ([`a_priori_bounds`], an enclosure of `S(0)`), then by the weak-duality bound of the
 //! node's own fixed-point dual, and only the remaining candidates are solved (a few at
-//! N = 1000), in order of increasing bound on all rayon threads. The pruning is exact: a
-//! node is skipped only if its lower bound exceeds the best value found.
+//! N = 1000), in order of increasing bound, in rounds of 1, 2, 4, … 16 node LPs solved in
+//! parallel against the best value at the round's start (so the result and every count are
+//! the same whatever the number of threads). The pruning is exact: a node is skipped only
+//! if its lower bound exceeds the best value found.
 //!
 //! Memory of the dense model about `DENSE_BYTES_PER_N2 · N²` bytes ([`dense_bytes`]);
 //! time about O(N³) for λ2 (G and the interior point) plus O(N²) per simplex pivot. For
@@ -169,8 +171,6 @@ use crate::solver::auto::{BoundsChoice, BoundsModel};
 use crate::system::{Coupling, FrictionSystem};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use std::sync::Mutex;
-use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 mod bounds;
