@@ -13,21 +13,24 @@
 //! at most about as much as the updates between them, for any m), when the set is emptied, and
 //! whenever the caller sees a residual of the equalities above its tolerance.
 //!
-//! `G⁻¹` is stored in one column-major buffer whose column stride exceeds m, so both
-//! updates work in place without copying. An event of the solver costs one read-write pass
-//! over it: the bordering of the nodes joining the set ([`EqSet::add_prepared`], with
-//! `G⁻¹b` and `cG⁻¹` from the rate problem's pass) and the downdate of the nodes leaving it
-//! ([`EqSet::remove_node`]) are both deferred (`deferred`) and applied column by column
-//! inside the next rate problem's pass ([`EqSet::solve_and_left`]), which also forms the
-//! products `G⁻¹b` and `cG⁻¹` that the following bordering needs. A downdate with a
-//! bordering pending permutes the bordering's factors with the set and applies it only to
-//! the columns it drops. [`EqSet::add_then_solve`] borders at once, in a pass of its own,
-//! when `G⁻¹b` and `cG⁻¹` are not known. The rates of the set are carried through both
-//! updates by O(mk) corrections instead of solves. Every kernel keeps a fixed summation
-//! order (`simd`), and a deferred update is the same axpys in the same order as the
-//! immediate one, so when an update is applied does not change a bit.
+//! `G⁻¹` is kept as `S + Σ_t L_t C_tᵀ` (`lowrank`): a stored matrix `S` in one
+//! column-major buffer whose column stride exceeds m, so that both updates work in place
+//! without copying, plus the rank-1 terms of the updates since `S` was last written. A
+//! bordering by k equalities ([`EqSet::add_prepared`], with `G⁻¹b` and `cG⁻¹` from the rate
+//! problem's pass) and a downdate by k ([`EqSet::remove_node`]) each add k terms in O(mk)
+//! without touching `S` (a downdate swaps the dropped slots to the end and reads their k
+//! rows and columns). An event of the solver then costs one read of `S`
+//! ([`EqSet::solve_and_left`]: the rate problem's solves `G⁻¹b` and left products `cG⁻¹`,
+//! which the following bordering reuses) plus O(K m) per vector for the K terms; the terms
+//! are written into `S` by one blocked matrix product when there are more than
+//! `lowrank::max_terms(m)` of them (about every 10 events at m ≥ 1024), instead of a
+//! read-write pass over `S` at every event. [`EqSet::add_then_solve`] forms `G⁻¹b` and `cG⁻¹`
+//! in a read of its own when they are not known. The rates of the set are carried through
+//! both updates by O(mk) corrections instead of solves. The kernels keep a fixed summation
+//! order (`simd`, faer's product on one thread), so a run's bits do not depend on anything
+//! but its input.
 
-use super::deferred::{Border, update_column};
+use super::lowrank::{LowRank, max_terms};
 use super::simd::{axpy, axpy_terms, dot, dot4};
 use crate::dense::{Col, LuWork, Mat};
 
@@ -120,20 +123,16 @@ pub(super) struct EqSet {
     pub(super) pairs: Vec<Pair>,
     /// `Ks` is bitwise symmetric ([`bitwise_symmetric`]): rows are read as columns.
     sym: bool,
+    /// The stored part `S` of the inverse.
     inv: Inverse,
+    /// The updates not yet written into `S`: `G⁻¹ = S + Σ_t L_t C_tᵀ`.
+    terms: LowRank,
     pub(super) updates: usize,
     /// Scratch of the bordering updates (grown, never shrunk).
     work: Work,
-    /// Size k of a downdate whose column updates are deferred to the next pass over the
-    /// inverse (0: none): columns `0..m` still need `col[..m] −= Σ_t col[m + t] · qt_t`, with
-    /// `qt = Q T⁻¹` in `work.qt` and the rows `m..m + k` of each column holding `R`.
-    pending: usize,
-    /// A bordering update whose column updates are deferred to the next pass over the
-    /// inverse (see [`Border`]); applied to a column before a pending downdate.
-    border: Border,
 }
 
-/// `G⁻¹` (m×m) stored column-major in one buffer with column stride `ld ≥ m`, so that
+/// `S` (m×m) stored column-major in one buffer with column stride `ld ≥ m`, so that
 /// bordering (m → m + k) and downdating (m → m − k) keep every column in place; the
 /// buffer is reallocated (×1.5) only when m outgrows `ld`.
 #[derive(Debug, Clone, Default)]
@@ -193,7 +192,6 @@ impl Inverse {
 /// Scratch vectors of [`EqSet::add`] and [`EqSet::remove_node`], column-major.
 #[derive(Debug, Default)]
 struct Work {
-    rhs: Vec<f64>,
     g: Vec<f64>,
     s: Vec<f64>,
     lu: LuWork,
@@ -202,7 +200,8 @@ struct Work {
     inv_b: Vec<f64>,
     c_inv: Vec<f64>,
     left: Vec<f64>,
-    bottom: Vec<f64>,
+    qcols: Vec<f64>,
+    rrows: Vec<f64>,
     qt: Vec<f64>,
 }
 
@@ -229,11 +228,10 @@ impl EqSet {
         EqSet {
             pairs: Vec::new(),
             sym: bitwise_symmetric(ks),
-            border: Border::default(),
             inv: Inverse::default(),
+            terms: LowRank::default(),
             updates: 0,
             work: Work::default(),
-            pending: 0,
         }
     }
 
@@ -242,33 +240,41 @@ impl EqSet {
         self.pairs.clear();
         self.inv.m = 0;
         self.updates = 0;
-        self.pending = 0;
-        self.border.k = 0;
+        self.terms.clear();
     }
 
-    /// Apply a deferred bordering and downdate (see [`EqSet::remove_node`], [`Border`]).
+    /// Write the pending terms into the stored inverse ([`LowRank::write_into`]).
     fn flush(&mut self) {
-        let k = std::mem::take(&mut self.pending);
-        let border = (self.border.k > 0).then_some(&self.border);
-        if k == 0 && border.is_none() {
-            return;
+        if self.terms.k > 0 {
+            self.terms.write_into(&mut self.inv.data, self.inv.m);
         }
-        let (keep, ld) = (self.inv.m, self.inv.ld);
-        for j in 0..keep {
-            let col = &mut self.inv.data[j * ld..j * ld + keep + k];
-            update_column(col, j, keep, border, (k > 0).then_some(&self.work.qt[..]));
-        }
-        self.border.k = 0;
     }
 
-    /// A scheduled rebuild is due: `max(refresh_every, m)` updates since the last one. A
-    /// rebuild costs O(m³) and an update O(m²), so counting in units of m keeps the
-    /// rebuilds' share of the work bounded as the set grows.
+    /// Make room for `k` more terms on a set growing to `m` equalities: the pending terms
+    /// are written out first when there would be more than [`max_terms`] or when the
+    /// stored inverse must be reallocated (the terms share its stride).
+    fn reserve(&mut self, k: usize, m: usize) {
+        if self.terms.k > 0 && (self.terms.k + k > max_terms(m) || m > self.inv.ld) {
+            self.flush();
+        }
+    }
+
+    /// After an update: an update larger than [`max_terms`] on its own is written out at
+    /// once (the read-write pass it would have cost anyway).
+    fn settle(&mut self) {
+        if self.terms.k > max_terms(self.pairs.len()) {
+            self.flush();
+        }
+    }
+
     /// `Ks` is bitwise symmetric.
     pub(super) fn symmetric(&self) -> bool {
         self.sym
     }
 
+    /// A scheduled rebuild is due: `max(refresh_every, m)` updates since the last one. A
+    /// rebuild costs O(m³) and an update O(m²), so counting in units of m keeps the
+    /// rebuilds' share of the work bounded as the set grows.
     fn refresh_due(&self, refresh_every: usize) -> bool {
         self.updates >= refresh_every.max(self.pairs.len())
     }
@@ -278,8 +284,7 @@ impl EqSet {
     }
 
     pub(super) fn rebuild(&mut self, ks: &Mat<f64>) -> Result<(), Singular> {
-        self.pending = 0;
-        self.border.k = 0;
+        self.terms.clear();
         let m = self.pairs.len();
         let g = zeroed(&mut self.work.g, m * m);
         for (c, pc) in self.pairs.iter().enumerate() {
@@ -289,22 +294,20 @@ impl EqSet {
         }
         let inv = invert(&mut self.work.lu, m, |i, j| g[j * m + i])?;
         self.inv.set(inv);
+        self.terms.set_ld(self.inv.ld);
         self.updates = 0;
         Ok(())
     }
 
     /// Bordering update: append `new` pairs. With `G' = [[G, b], [c, d]]` and the Schur
     /// complement `S = d − c G⁻¹ b`:
-    /// `G'⁻¹ = [[G⁻¹ + G⁻¹b S⁻¹ cG⁻¹, −G⁻¹b S⁻¹], [−S⁻¹ cG⁻¹, S⁻¹]]`, O(m² k) in place.
+    /// `G'⁻¹ = [[G⁻¹ + G⁻¹b S⁻¹ cG⁻¹, −G⁻¹b S⁻¹], [−S⁻¹ cG⁻¹, S⁻¹]]`, added as k terms.
     pub(super) fn add(&mut self, ks: &Mat<f64>, new: &[Pair], refresh_every: usize) -> Result<(), Singular> {
         self.add_then_solve(ks, new, refresh_every, None)
     }
 
     /// [`EqSet::add`], then `out = −G'⁻¹ (row_r · v)_r` for the new set when `solve` is
-    /// `Some((rhs, out))` (`rhs(row) = row · v`). After a bordering update the solve is done
-    /// in the update's own pass over the inverse: each column is added into `out` as soon
-    /// as it is final, in column order and skipping zero coefficients, i.e. exactly the
-    /// axpys of [`EqSet::solve_neg_into`].
+    /// `Some((rhs, out))` (`rhs(row) = row · v`), by a read of the new inverse.
     pub(super) fn add_then_solve(
         &mut self,
         ks: &Mat<f64>,
@@ -325,7 +328,6 @@ impl EqSet {
             done(self, solve);
             return Ok(());
         }
-        self.flush();
         let m = self.pairs.len();
         let k = new.len();
         if m == 0 || self.refresh_due(refresh_every) {
@@ -347,19 +349,21 @@ impl EqSet {
             row_times_cols(ks, self.sym, &p.row, &self.pairs, &mut w.c);
         }
         let c = &w.c[..];
-        // G⁻¹b (m×k) and c G⁻¹ (row t at c_inv[t·m..]) in one pass over the columns of G⁻¹.
+        // G⁻¹b (m×k) and c G⁻¹ (row t at c_inv[t·m..]) in one read of the inverse.
         let inv_b = zeroed(&mut w.inv_b, m * k);
         let c_inv = zeroed(&mut w.c_inv, k * m);
-        solve_and_left(&mut self.inv, None, None, b, inv_b, c, c_inv);
-        self.border(ks, new, solve, None)
+        solve_and_left(&self.inv, &self.terms, b, inv_b, c, c_inv);
+        self.border(ks, new, None)?;
+        done(self, solve);
+        Ok(())
     }
 
     /// [`EqSet::add_then_solve`] with `G⁻¹b` and `cG⁻¹` of the new pairs already known
     /// (from the rate problem's pass over the same inverse, [`EqSet::solve_and_left`]):
     /// `prepared(t, inv_b_t, c_inv_t)` writes column `t` of `G⁻¹b` and row `t` of `cG⁻¹`,
-    /// each length m. The update then reads `G⁻¹` once (read-write) instead of twice, and
-    /// the solve is not accumulated in it but corrected from `u0 = −G⁻¹ (row_r · v)_r` of the
-    /// old set (O(mk), see [`EqSet::border`]).
+    /// each length m. The update then reads nothing of the inverse, and the solve is
+    /// corrected from `u0 = −G⁻¹ (row_r · v)_r` of the old set (O(mk), see
+    /// [`EqSet::border`]).
     pub(super) fn add_prepared(
         &mut self,
         ks: &Mat<f64>,
@@ -372,7 +376,6 @@ impl EqSet {
         if k == 0 || m == 0 || self.refresh_due(refresh_every) {
             return self.add_then_solve(ks, new, refresh_every, solve.map(|s| s.0));
         }
-        self.flush();
         let w = &mut self.work;
         w.c.clear();
         for p in new {
@@ -384,21 +387,20 @@ impl EqSet {
             prepared(t, &mut inv_b[t * m..(t + 1) * m], &mut c_inv[t * m..(t + 1) * m]);
         }
         match solve {
-            Some((solve, u0)) => self.border(ks, new, Some(solve), Some(u0)),
-            None => self.border(ks, new, None, None),
+            Some(((rhs, out), u0)) => self.border(ks, new, Some((rhs, out, u0))),
+            None => self.border(ks, new, None),
         }
     }
 
     /// The bordering update from `c`, `G⁻¹b` and `cG⁻¹` in the work buffers: the Schur
-    /// complement, then one read-write pass over `G⁻¹` (rank-k update, border, and the
-    /// optional solve: accumulated in that pass, or, given `u0 = −G⁻¹ r₁` of the old set,
-    /// corrected in O(mk): `y = S⁻¹ (r₂ − c u0)`, `out = [u0 − G⁻¹b y; y]`).
+    /// complement, then k terms `L_t = [G⁻¹b S⁻¹; −S⁻¹]_t`, `C_t = [cG⁻¹, −I]_t` (O(mk)),
+    /// and, given `u0 = −G⁻¹ r₁` of the old set, the rates of the new one corrected in
+    /// O(mk): `y = S⁻¹ (r₂ − c u0)`, `out = [u0 − G⁻¹b y; y]`.
     fn border(
         &mut self,
         ks: &Mat<f64>,
         new: &[Pair],
-        solve: Option<Solve<'_>>,
-        u0: Option<&[f64]>,
+        solve: Option<(&dyn Fn(&Row) -> f64, &mut Vec<f64>, &[f64])>,
     ) -> Result<(), Singular> {
         let (m, k) = (self.pairs.len(), new.len());
         let w = &mut self.work;
@@ -415,7 +417,7 @@ impl EqSet {
             }
         }
         let s_inv = invert(&mut w.lu, k, |i, j| sm[j * k + i])?;
-        // left = G⁻¹b S⁻¹ (m×k), bottom = S⁻¹ cG⁻¹ (k×m, row t at bottom[t·m..]).
+        // left = G⁻¹b S⁻¹ (m×k).
         let left = zeroed(&mut w.left, m * k);
         for j in 0..k {
             for t in 0..k {
@@ -423,94 +425,35 @@ impl EqSet {
                 axpy(&mut left[j * m..(j + 1) * m], st, &inv_b[t * m..(t + 1) * m]);
             }
         }
-        let solve = match (solve, u0) {
-            (Some((rhs, out)), Some(u0)) => {
-                // Nothing to accumulate in a pass: the update is deferred to the next pass
-                // ([`Border`]), and the rates are corrected from `u0`.
-                let size = m + k;
-                let b = &mut self.border;
-                b.k = k;
-                b.size = size;
-                b.l.clear();
-                b.l.resize(size * k, 0.0);
-                b.c.clear();
-                b.c.resize(size * k, 0.0);
-                for t in 0..k {
-                    b.l[t * size..t * size + m].copy_from_slice(&left[t * m..(t + 1) * m]);
-                    for r in 0..k {
-                        b.l[t * size + m + r] = -s_inv[(r, t)];
-                    }
-                    for j in 0..m {
-                        b.c[j * k + t] = c_inv[t * m + j];
-                    }
-                    b.c[(m + t) * k + t] = -1.0;
-                }
-                correct_solve(new, c, inv_b, s_inv, rhs, out, u0);
-                self.inv.resize(m + k);
-                self.pairs.extend_from_slice(new);
-                self.updates += 1;
-                return Ok(());
-            }
-            (solve, _) => solve,
-        };
-        let bottom = zeroed(&mut w.bottom, k * m);
-        for j in 0..m {
-            for t in 0..k {
-                let ct = c_inv[t * m + j];
-                for r in 0..k {
-                    bottom[r * m + j] += s_inv[(r, t)] * ct;
-                }
-            }
+        if let Some((rhs, out, u0)) = solve {
+            correct_solve(new, c, inv_b, s_inv, rhs, out, u0);
         }
-        // The solve for the new set (pairs, then new), if wanted: corrected from `u0` here,
-        // or accumulated in the pass below.
-        let (rhs_b, mut out) = match solve {
-            Some((rhs, out)) => {
-                w.rhs.clear();
-                w.rhs.extend(self.pairs.iter().chain(new).map(|p| -rhs(&p.row)));
-                out.clear();
-                out.resize(m + k, 0.0);
-                (Some(&w.rhs), Some(out))
-            }
-            None => (None, None),
-        };
-        let mut accumulate = |j: usize, col: &[f64]| {
-            if let (Some(b), Some(out)) = (rhs_b, out.as_deref_mut()) {
-                let bj = b[j];
-                if bj != 0.0 {
-                    axpy(out, bj, col);
-                }
-            }
-        };
-        // G⁻¹ += Σ_t left_t (cG⁻¹)_t, then grow in place and write the border.
+        // [`EqSet::reserve`], written out on the fields (`w` borrows the work buffers).
+        let grow = m + k > self.inv.ld;
+        if self.terms.k > 0 && (self.terms.k + k > max_terms(m + k) || grow) {
+            self.terms.write_into(&mut self.inv.data, self.inv.m);
+        }
         self.inv.resize(m + k);
-        let ld = self.inv.ld;
-        let data = &mut self.inv.data;
-        for j in 0..m {
-            let col = &mut data[j * ld..j * ld + m + k];
-            let terms = (0..k).map(|t| (c_inv[t * m + j], &left[t * m..(t + 1) * m]));
-            axpy_terms(&mut col[..m], terms);
-            for t in 0..k {
-                col[m + t] = -bottom[t * m + j];
-            }
-            accumulate(j, col);
-        }
+        self.terms.set_ld(self.inv.ld);
         for t in 0..k {
-            let col = &mut data[(m + t) * ld..(m + t) * ld + m + k];
-            for (o, v) in col[..m].iter_mut().zip(&left[t * m..(t + 1) * m]) {
-                *o = -v;
+            let (l, ct) = self.terms.push();
+            l[..m].copy_from_slice(&left[t * m..(t + 1) * m]);
+            for r in 0..k {
+                l[m + r] = -s_inv[(r, t)];
             }
-            col[m..].copy_from_slice(s_inv.col_as_slice(t));
-            accumulate(m + t, col);
+            ct[..m].copy_from_slice(&c_inv[t * m..(t + 1) * m]);
+            ct[m + t] = -1.0;
         }
         self.pairs.extend_from_slice(new);
         self.updates += 1;
+        self.settle();
         Ok(())
     }
 
     /// Schur-complement downdate: drop every pair of `node`. The dropped slots are swapped
-    /// to the end (rows and columns of the inverse together), then the inverse of the kept
-    /// block is `P − Q T⁻¹ R` with the blocks of the old inverse, O(m² k) in place.
+    /// to the end (rows and columns of the inverse and its terms together), then the inverse
+    /// of the kept block is `P − Q T⁻¹ R` with the blocks of the old inverse, added as k
+    /// terms `L_t = −(Q T⁻¹)_t`, `C_t = R_t` (O(mk) plus the k strided rows `R` of `S`).
     ///
     /// If `u` holds a solution `G⁻¹ r` of the old set, it becomes that of the kept set for
     /// the kept right-hand side, `u_keep − Q T⁻¹ u_drop` (O(mk)), and the result is `true`;
@@ -526,14 +469,12 @@ impl EqSet {
         if k == 0 {
             return Ok(true);
         }
-        if self.pending > 0 {
-            self.flush();
-        }
         let m = self.pairs.len();
         if m == k || self.refresh_due(refresh_every) {
             self.pairs.retain(|p| p.node != node);
             return self.rebuild(ks).map(|()| false);
         }
+        self.reserve(k, m);
         let mut u = u.filter(|u| u.len() == m);
         // Move the dropped slots to positions m-k..m.
         let mut end = m;
@@ -544,9 +485,7 @@ impl EqSet {
                 if s != end {
                     self.pairs.swap(s, end);
                     self.inv.swap_rows_and_columns(s, end);
-                    if self.border.k > 0 {
-                        self.border.swap(s, end);
-                    }
+                    self.terms.swap(s, end);
                     if let Some(u) = u.as_deref_mut() {
                         u.swap(s, end);
                     }
@@ -557,30 +496,29 @@ impl EqSet {
         }
         let keep = m - k;
         let ld = self.inv.ld;
-        if self.border.k > 0 {
-            // The dropped columns are read now (T and Q): apply the deferred bordering to
-            // them; the kept columns get it in the next pass, before the downdate.
-            let kb = self.border.k;
-            for j in keep..m {
-                self.border.apply(j, &mut self.inv.data[j * ld..j * ld + m]);
-                self.border.c[j * kb..(j + 1) * kb].fill(0.0);
+        // The dropped columns (Q over T) and rows (R) of the current inverse S + L C.
+        let qcols = zeroed(&mut self.work.qcols, k * m);
+        let rrows = zeroed(&mut self.work.rrows, k * keep);
+        for t in 0..k {
+            let d = keep + t;
+            let q = &mut qcols[t * m..(t + 1) * m];
+            q.copy_from_slice(&self.inv.data[d * ld..d * ld + m]);
+            self.terms.add_column(d, q);
+            let r = &mut rrows[t * keep..(t + 1) * keep];
+            for (j, o) in r.iter_mut().enumerate() {
+                *o = self.inv.data[j * ld + d];
             }
+            self.terms.add_row(d, r);
         }
-        let data = &self.inv.data;
-        let t_inv = invert(&mut self.work.lu, k, |i, j| data[(keep + j) * ld + keep + i])?;
-        // Q T⁻¹ (keep×k), Q = the old inverse's rows 0..keep of columns keep..m.
+        let t_inv = invert(&mut self.work.lu, k, |i, j| qcols[j * m + keep + i])?;
+        // Q T⁻¹ (keep×k).
         let qt = zeroed(&mut self.work.qt, keep * k);
         for j in 0..k {
             for t in 0..k {
                 let tt = t_inv[(t, j)];
-                let q = &self.inv.data[(keep + t) * ld..(keep + t) * ld + keep];
-                axpy(&mut qt[j * keep..(j + 1) * keep], tt, q);
+                axpy(&mut qt[j * keep..(j + 1) * keep], tt, &qcols[t * m..t * m + keep]);
             }
         }
-        // P −= (Q T⁻¹) R column by column (R = rows keep..m of columns 0..keep, which the
-        // update of rows 0..keep does not touch), deferred to the next pass over the
-        // inverse, which applies it to each column just before reading it.
-        self.pending = k;
         let tracked = match u {
             Some(u) => {
                 for t in 0..k {
@@ -592,15 +530,24 @@ impl EqSet {
             }
             None => false,
         };
+        self.terms.truncate(keep, m);
+        for t in 0..k {
+            let (l, c) = self.terms.push();
+            for (o, v) in l[..keep].iter_mut().zip(&qt[t * keep..(t + 1) * keep]) {
+                *o = -v;
+            }
+            c[..keep].copy_from_slice(&rrows[t * keep..(t + 1) * keep]);
+        }
         self.inv.m = keep;
         self.pairs.truncate(keep);
         self.updates += 1;
+        self.settle();
         Ok(tracked)
     }
 
     /// `out_t = G⁻¹ b_t` for the right-hand sides `b_t` stored one after the other in `bs`
     /// (each of length m, results likewise in `outs`) and `left_out_t = l_t G⁻¹` for the
-    /// rows `l_t` stored likewise in `lefts`, in one pass over `G⁻¹`.
+    /// rows `l_t` stored likewise in `lefts`, in one read of the inverse.
     pub(super) fn solve_and_left(
         &mut self,
         bs: &[f64],
@@ -608,34 +555,27 @@ impl EqSet {
         lefts: &[f64],
         left_outs: &mut [f64],
     ) {
-        let k = std::mem::take(&mut self.pending);
-        let pending = (k > 0).then_some((k, &self.work.qt[..]));
-        let border = (self.border.k > 0).then_some(&self.border);
-        solve_and_left(&mut self.inv, pending, border, bs, outs, lefts, left_outs);
-        self.border.k = 0;
+        solve_and_left(&self.inv, &self.terms, bs, outs, lefts, left_outs);
     }
 
     /// `out = −G⁻¹ (row_r · v)_r`, with `b` as scratch.
     pub(super) fn solve_neg_into(&mut self, rhs: impl Fn(&Row) -> f64, b: &mut Vec<f64>, out: &mut [f64]) {
-        self.flush();
         b.clear();
         b.extend(self.pairs.iter().map(|p| -rhs(&p.row)));
         mat_vec(&self.inv, b, out);
+        self.terms.add_solve(self.inv.m, b, out);
     }
 }
 
-/// `out_t = A b_t` for several right-hand sides (`bs` and `outs` hold them one after the
-/// other, each of length m) and `left_out_t[j] = l_t · A[:, j]` for several rows (`lefts`,
-/// `left_outs` likewise), in one pass over the columns of `A`. Each `out_t` receives
-/// exactly the axpys of [`mat_vec`], in the same order; the left products are taken four
-/// columns at a time ([`dot4`]; the remaining columns by [`dot`]).
-///
-/// `pending = Some((k, qt))`: a deferred downdate ([`EqSet::remove_node`]) is applied to
-/// each column just before the column is read; `border`, a deferred bordering, before that.
+/// `out_t = G⁻¹ b_t` for several right-hand sides (`bs` and `outs` hold them one after the
+/// other, each of length m) and `left_out_t[j] = l_t · G⁻¹[:, j]` for several rows (`lefts`,
+/// `left_outs` likewise), with `G⁻¹ = S + L C` (`a` = S, `terms` = L C): one read of the
+/// columns of `S` (each `out_t` gets the axpys of [`mat_vec`] in the same order, the left
+/// products are taken four columns at a time, [`dot4`], the remaining columns by
+/// [`dot`]), then the terms' O(K m) corrections of each vector.
 fn solve_and_left(
-    a: &mut Inverse,
-    pending: Option<(usize, &[f64])>,
-    border: Option<&Border>,
+    a: &Inverse,
+    terms: &LowRank,
     bs: &[f64],
     outs: &mut [f64],
     lefts: &[f64],
@@ -647,15 +587,6 @@ fn solve_and_left(
     if m == 0 {
         return;
     }
-    let ld = a.ld;
-    // Apply the deferred downdate to columns lo..hi, just before they are read.
-    let k = pending.map_or(0, |p| p.0);
-    let downdate = |a: &mut Inverse, lo: usize, hi: usize| {
-        for j in lo..hi {
-            let col = &mut a.data[j * ld..j * ld + m + k];
-            update_column(col, j, m, border, pending.map(|p| p.1));
-        }
-    };
     let axpy = |out: &mut [f64], bj: f64, col: &[f64]| {
         if bj != 0.0 {
             axpy(out, bj, col);
@@ -663,7 +594,6 @@ fn solve_and_left(
     };
     let mut j = 0;
     while j + 4 <= m {
-        downdate(a, j, j + 4);
         let cols = [a.col(j), a.col(j + 1), a.col(j + 2), a.col(j + 3)];
         for (b, out) in bs.chunks_exact(m).zip(outs.chunks_exact_mut(m)) {
             axpy_terms(out, (0..4).map(|d| (b[j + d], cols[d])).filter(|t| t.0 != 0.0));
@@ -674,7 +604,6 @@ fn solve_and_left(
         j += 4;
     }
     for j in j..m {
-        downdate(a, j, j + 1);
         let col = a.col(j);
         for (b, out) in bs.chunks_exact(m).zip(outs.chunks_exact_mut(m)) {
             axpy(out, b[j], col);
@@ -683,9 +612,16 @@ fn solve_and_left(
             out[j] = dot(col, l);
         }
     }
+    for (b, out) in bs.chunks_exact(m).zip(outs.chunks_exact_mut(m)) {
+        terms.add_solve(m, b, out);
+    }
+    for (l, out) in lefts.chunks_exact(m).zip(left_outs.chunks_exact_mut(m)) {
+        terms.add_left(m, l, out);
+    }
 }
 
-/// `out = A b` for the inverse `A`, as axpys over contiguous columns (skipping `b_j = 0`).
+/// `out = S b` for the stored inverse `S`, as axpys over contiguous columns (skipping
+/// `b_j = 0`).
 fn mat_vec(a: &Inverse, b: &[f64], out: &mut [f64]) {
     out.fill(0.0);
     for (j, &bj) in b.iter().enumerate() {

@@ -1,4 +1,4 @@
-//! The deferred bordering of [`EqSet`] against the immediate update and a fresh inverse.
+//! The inverse of [`EqSet`] kept as stored part plus rank-1 terms, against a fresh inverse.
 
 use super::*;
 
@@ -48,10 +48,33 @@ fn node_pairs(j: usize, n: usize, open: bool) -> Vec<Pair> {
     }
 }
 
-/// The inverse after applying everything deferred, column by column.
-fn inverse(eq: &mut EqSet) -> Vec<Vec<f64>> {
-    eq.flush();
-    (0..eq.inv.m).map(|j| eq.inv.col(j).to_vec()).collect()
+/// The current inverse `S + L C` column by column, without writing the terms out.
+fn inverse(eq: &EqSet) -> Vec<Vec<f64>> {
+    (0..eq.inv.m)
+        .map(|j| {
+            let mut col = eq.inv.col(j).to_vec();
+            eq.terms.add_column(j, &mut col);
+            col
+        })
+        .collect()
+}
+
+/// Largest `|a_ij − fresh_ij|` over the largest `|a_ij|`, with `fresh` a fresh inverse of
+/// the set's `G`.
+fn error_to_fresh(eq: &EqSet, ks: &Mat<f64>, a: &[Vec<f64>]) -> f64 {
+    let m = eq.pairs.len();
+    let g = |i: usize, j: usize| EqSet::g(ks, &eq.pairs[i], &eq.pairs[j]);
+    let fresh = invert(&mut LuWork::default(), m, g).ok().unwrap().clone();
+    let scale = (0..m)
+        .map(|j| a[j].iter().fold(0.0f64, |s, x| s.max(x.abs())))
+        .fold(0.0, f64::max);
+    let mut err = 0.0f64;
+    for j in 0..m {
+        for i in 0..m {
+            err = err.max((a[j][i] - fresh[(i, j)]).abs());
+        }
+    }
+    err / scale
 }
 
 /// Border `eq` by `new` through [`EqSet::add_prepared`] with the rates (the deferred path):
@@ -82,61 +105,65 @@ fn add_deferred(eq: &mut EqSet, ks: &Mat<f64>, new: &[Pair], v: &[f64]) -> Vec<f
     u
 }
 
-/// Borders, downdates with a bordering pending, and passes (and flushes) that apply both: the inverse is
-/// bit for bit that of the immediate updates (the same axpys in the same order), and within
-/// 1e-12 of a fresh inverse of `G` (diagonally dominant, condition number below 10, so
-/// the round-off of a few dozen O(m²) updates stays far below that).
+/// Borders (from the rate problem's pass and on their own) and downdates, with more
+/// updates than [`max_terms`](super::super::lowrank::max_terms) so that the terms are written out several times, some with
+/// terms pending across a downdate: after every step the inverse `S + L C` is within 1e-12
+/// of a fresh inverse of `G` (diagonally dominant, condition number below 10, so the
+/// round-off of a few dozen O(m²) updates stays far below that), writing the terms out
+/// changes it by round-off only (1e-14), and the rates carried by corrections agree with a
+/// solve to 1e-12.
 #[test]
-fn deferred_bordering_matches_immediate_updates() {
-    let n = 12;
+fn low_rank_inverse_matches_a_fresh_inverse() {
+    let n = 40;
     let ks = stiffness(n, 0x2545_f491_4f6c_dd1d);
     let v: Vec<f64> = (0..2 * n).map(|i| (i as f64 * 0.37).sin()).collect();
+    let rhs = |r: &Row| r.c1 * v[r.i1] + r.c2 * v[r.i2];
     let start: Vec<Pair> = (0..6).flat_map(|j| node_pairs(j, n, j % 2 == 0)).collect();
-    let (mut deferred, mut immediate) = (EqSet::new(&ks), EqSet::new(&ks));
-    for eq in [&mut deferred, &mut immediate] {
-        eq.pairs.extend_from_slice(&start);
-        assert!(eq.rebuild(&ks).is_ok());
-    }
-    // (join, leave): join a node, then drop another while the bordering is still pending.
-    let steps = [
-        (6, Some(1)),
-        (7, None),
-        (8, Some(0)),
-        (9, Some(7)),
-        (1, Some(8)),
-        (10, Some(9)),
-    ];
-    for (step, &(join, leave)) in steps.iter().enumerate() {
-        let new = node_pairs(join, n, join % 3 == 0);
-        add_deferred(&mut deferred, &ks, &new, &v);
-        assert!(deferred.border.k > 0, "step {step}: the bordering is deferred");
-        assert!(immediate.add(&ks, &new, 1000).is_ok());
-        if let Some(leave) = leave {
-            for eq in [&mut deferred, &mut immediate] {
-                assert!(eq.remove_node(&ks, leave, 1000, None).is_ok());
+    let mut eq = EqSet::new(&ks);
+    eq.pairs.extend_from_slice(&start);
+    assert!(eq.rebuild(&ks).is_ok());
+    let mut members: Vec<usize> = (0..6).collect();
+    let mut written = 0;
+    for step in 0..60 {
+        let join = (6 + 7 * step) % n;
+        let before = eq.terms.k;
+        if !members.contains(&join) {
+            let new = node_pairs(join, n, join % 3 == 0);
+            let u = if step % 3 == 2 {
+                assert!(eq.add(&ks, &new, 10_000).is_ok());
+                None
+            } else {
+                Some(add_deferred(&mut eq, &ks, &new, &v))
+            };
+            members.push(join);
+            if let Some(u) = u {
+                let mut fresh = vec![0.0; eq.pairs.len()];
+                eq.solve_neg_into(rhs, &mut Vec::new(), &mut fresh);
+                for (a, b) in u.iter().zip(&fresh) {
+                    assert!((a - b).abs() <= 1e-12, "step {step}: rates {a} vs {b}");
+                }
             }
         }
-        if step % 2 == 0 {
-            // Leave the bordering and downdate pending: the next step's pass applies both.
-            continue;
+        if step % 4 != 1 && members.len() > 3 {
+            let leave = members.remove((step * 5) % members.len());
+            assert!(eq.remove_node(&ks, leave, 10_000, None).is_ok());
         }
-        let (a, b) = (inverse(&mut deferred), inverse(&mut immediate));
-        assert_eq!(a, b, "step {step}: deferred and immediate inverses differ");
-        let m = deferred.pairs.len();
-        let g = |i: usize, j: usize| EqSet::g(&ks, &deferred.pairs[i], &deferred.pairs[j]);
-        let fresh = invert(&mut LuWork::default(), m, g).ok().unwrap().clone();
-        let scale = (0..m)
-            .map(|j| a[j].iter().fold(0.0f64, |s, x| s.max(x.abs())))
-            .fold(0.0, f64::max);
-        for j in 0..m {
-            for i in 0..m {
+        if eq.terms.k < before {
+            written += 1;
+        }
+        let a = inverse(&eq);
+        assert!(error_to_fresh(&eq, &ks, &a) <= 1e-12, "step {step}");
+        if step % 25 == 24 {
+            eq.flush();
+            let b = inverse(&eq);
+            let scale = a.iter().flatten().fold(0.0f64, |s, x| s.max(x.abs()));
+            for (x, y) in a.iter().flatten().zip(b.iter().flatten()) {
                 assert!(
-                    (a[j][i] - fresh[(i, j)]).abs() <= 1e-12 * scale,
-                    "step {step}: entry ({i}, {j}) {} vs {}",
-                    a[j][i],
-                    fresh[(i, j)]
+                    (x - y).abs() <= 1e-14 * scale,
+                    "step {step}: written out {x} vs {y}"
                 );
             }
         }
     }
+    assert!(written >= 2, "the terms were written out {written} times");
 }

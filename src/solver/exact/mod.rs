@@ -31,19 +31,20 @@
 //! divided by `max(1, f)`; Lemke works on a power-of-two scaled copy of its LCP. So any
 //! consistent units give the same states, events and statuses as `μ = p0 = 1`.
 //!
-//! Cost per event: one read-write pass over the equality-set inverse (`eqset`) for the
-//! condensed rate LCP of |C| critical nodes (O(|C| |U|²); the downdate of the nodes that
-//! left the set and the bordering of those that joined it at the previous event are
-//! applied to each column in the same pass, O(k |U|²)), the force rates `Ṙ = ΔF + Ks ẋ`
-//! (O(N |U|), a read of the |U| columns of `Ks` touched by `ẋ`), and an O(|U|³) rebuild
-//! every `max(refresh_every, |U|)` updates and at each segment start (`eqset`), plus, only
-//! for a rate problem that neither the symmetric-part test nor mode enumeration settles,
-//! one O((2N)³) Cholesky for the small-friction uniqueness test (`unique`). The axpys that
-//! update one vector from several columns run four columns per pass over the vector
-//! (`simd::axpy_terms`, the bits of one axpy per column).
+//! Cost per event: one read of the stored part of the equality-set inverse (`eqset`)
+//! for the condensed rate LCP of |C| critical nodes (O(|C| |U|²)); the updates of the set
+//! (downdate of the nodes that left it, bordering of those that joined it) are kept as
+//! rank-1 terms, O(K |U|) per vector read for K terms, and written into the stored part by
+//! one blocked product every few events (`lowrank`, O(K |U|²) per K terms); the force
+//! rates `Ṙ = ΔF + Ks ẋ` (O(N |U|), a read of the |U| columns of `Ks` touched by `ẋ`), and
+//! an O(|U|³) rebuild every `max(refresh_every, |U|)` updates and at each segment start
+//! (`eqset`), plus, only for a rate problem that neither the symmetric-part test nor mode
+//! enumeration settles, one O((2N)³) Cholesky for the small-friction uniqueness test
+//! (`unique`). The axpys that update one vector from several columns run four columns per
+//! pass over the vector (`simd::axpy_terms`, the bits of one axpy per column).
 
-mod deferred;
 mod eqset;
+mod lowrank;
 mod rate;
 mod simd;
 mod unique;
