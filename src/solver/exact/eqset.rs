@@ -31,7 +31,7 @@
 //! but its input.
 
 use super::lowrank::{LowRank, max_terms};
-use super::simd::{axpy, axpy_terms, dot, dot4};
+use super::simd::{axpy, dot, pass4};
 use crate::dense::{Col, LuWork, Mat};
 
 /// A row combination `c1 e_{i1} + c2 e_{i2}` of the force vector.
@@ -570,9 +570,10 @@ impl EqSet {
 /// `out_t = G⁻¹ b_t` for several right-hand sides (`bs` and `outs` hold them one after the
 /// other, each of length m) and `left_out_t[j] = l_t · G⁻¹[:, j]` for several rows (`lefts`,
 /// `left_outs` likewise), with `G⁻¹ = S + L C` (`a` = S, `terms` = L C): one read of the
-/// columns of `S` (each `out_t` gets the axpys of [`mat_vec`] in the same order, the left
-/// products are taken four columns at a time, [`dot4`], the remaining columns by
-/// [`dot`]), then the terms' O(K m) corrections of each vector.
+/// columns of `S`, four at a time for all the vectors ([`pass4`]: each `out_t` gets the
+/// axpys of [`mat_vec`] in the same order, each left product four lane sums per column; the
+/// remaining columns by `axpy` and [`dot`]), then the terms' O(K m) corrections of each
+/// vector.
 fn solve_and_left(
     a: &Inverse,
     terms: &LowRank,
@@ -595,12 +596,7 @@ fn solve_and_left(
     let mut j = 0;
     while j + 4 <= m {
         let cols = [a.col(j), a.col(j + 1), a.col(j + 2), a.col(j + 3)];
-        for (b, out) in bs.chunks_exact(m).zip(outs.chunks_exact_mut(m)) {
-            axpy_terms(out, (0..4).map(|d| (b[j + d], cols[d])).filter(|t| t.0 != 0.0));
-        }
-        for (l, out) in lefts.chunks_exact(m).zip(left_outs.chunks_exact_mut(m)) {
-            out[j..j + 4].copy_from_slice(&dot4(cols, l));
-        }
+        pass4(cols, j, bs, outs, lefts, left_outs);
         j += 4;
     }
     for j in j..m {

@@ -134,84 +134,185 @@ dispatch! {
     }
 }
 
-/// The dot products of four columns with `y`, each in the order of [`dot_ref`] with four
-/// partial sums per column (one four-lane vector per column, four independent chains).
-pub(super) fn dot4(cols: [&[f64]; 4], y: &[f64]) -> [f64; 4] {
-    let len = y
-        .len()
-        .min(cols[0].len())
-        .min(cols[1].len())
-        .min(cols[2].len())
-        .min(cols[3].len());
-    let (y, body) = (&y[..len], len / 4 * 4);
-    let cols = cols.map(|c| &c[..len]);
+/// One group of four columns `cols = A[:, j..j + 4]` of a pass over an m×m matrix for
+/// several vectors at once: `out_v += Σ_d b_v[j + d] col_d` for every right-hand side `b_v`
+/// (`bs` and `outs` hold them one after the other, each of length m; the bits of one
+/// [`axpy4`] per vector) and `left_out_l[j + d] = col_d · y_l` for every row `y_l` (`lefts`,
+/// `left_outs` likewise; four lane sums per column, the order of [`dot_ref`] with 4 lanes). Each chunk of four entries of the columns is
+/// loaded once for all the vectors instead of once per vector, which is what bounded the
+/// pass (load ports, the columns being in L1 after their first read).
+pub(super) fn pass4(
+    cols: [&[f64]; 4],
+    j: usize,
+    bs: &[f64],
+    outs: &mut [f64],
+    lefts: &[f64],
+    left_outs: &mut [f64],
+) {
+    let m = cols[0].len();
+    assert!(cols.iter().all(|c| c.len() == m) && j + 4 <= m);
+    assert!(bs.len() == outs.len() && lefts.len() == left_outs.len());
+    assert!(bs.len().is_multiple_of(m) && lefts.len().is_multiple_of(m));
     #[cfg(target_arch = "x86_64")]
-    let acc = if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU supports AVX2 (checked just above).
-        unsafe { dot4_body_avx2(cols, &y[..body]) }
-    } else {
-        dot4_body(cols, &y[..body])
-    };
-    #[cfg(not(target_arch = "x86_64"))]
-    let acc = dot4_body(cols, &y[..body]);
-    let mut out = [0.0; 4];
-    for (c, col) in cols.iter().enumerate() {
-        let a = acc[c];
-        let mut s = (a[0] + a[1]) + (a[2] + a[3]);
-        for i in body..len {
-            s += col[i] * y[i];
-        }
-        out[c] = s;
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2 (checked just above); the lengths are asserted.
+        unsafe { pass4_avx2(cols, j, bs, outs, lefts, left_outs) };
+        return;
     }
-    out
+    pass4_body(cols, j, bs, outs, lefts, left_outs);
 }
 
-/// The lane sums of [`dot4`] over `y` (a multiple of 4 long), plain code.
-fn dot4_body(cols: [&[f64]; 4], y: &[f64]) -> [[f64; 4]; 4] {
-    let mut acc = [[0.0f64; 4]; 4];
-    for (i, ys) in y.chunks_exact(4).enumerate() {
-        for (c, col) in cols.iter().enumerate() {
-            for l in 0..4 {
-                acc[c][l] += col[4 * i + l] * ys[l];
+/// The scalar tails of [`pass4`]: rows `body..m` of every `out_v`, and the dot products'
+/// lane sums `acc` combined and completed by the rows `body..m`, written to `left_outs`.
+fn pass4_tails(
+    cols: [&[f64]; 4],
+    j: usize,
+    (bs, outs): (&[f64], &mut [f64]),
+    (lefts, left_outs): (&[f64], &mut [f64]),
+    (l0, acc): (usize, &[[[f64; 4]; 4]]),
+    do_outs: bool,
+) {
+    let m = cols[0].len();
+    let body = m / 4 * 4;
+    if do_outs {
+        for (b, out) in bs.chunks_exact(m).zip(outs.chunks_exact_mut(m)) {
+            let a = &b[j..j + 4];
+            for i in body..m {
+                let mut o = out[i];
+                for d in 0..4 {
+                    o += a[d] * cols[d][i];
+                }
+                out[i] = o;
             }
         }
     }
-    acc
+    for (t, lanes) in acc.iter().enumerate() {
+        let y = &lefts[(l0 + t) * m..(l0 + t + 1) * m];
+        for d in 0..4 {
+            let a = lanes[d];
+            let mut s = (a[0] + a[1]) + (a[2] + a[3]);
+            for i in body..m {
+                s += cols[d][i] * y[i];
+            }
+            left_outs[(l0 + t) * m + j + d] = s;
+        }
+    }
 }
 
-/// [`dot4_body`] with AVX2 vectors: per column one vector of the four lane sums, each step a
-/// rounded multiply then a rounded add per lane (no FMA), so the bits are those of
-/// [`dot4_body`].
+/// [`pass4`] in plain code: the lefts two at a time (the first group also does the
+/// right-hand sides), each entry's operations in the order of [`axpy4`] and [`dot_ref`].
+pub(super) fn pass4_body(
+    cols: [&[f64]; 4],
+    j: usize,
+    bs: &[f64],
+    outs: &mut [f64],
+    lefts: &[f64],
+    left_outs: &mut [f64],
+) {
+    let m = cols[0].len();
+    let body = m / 4 * 4;
+    let nl = lefts.len() / m;
+    for g in 0..nl.div_ceil(2).max(1) {
+        let (l0, ln) = (2 * g, nl.saturating_sub(2 * g).min(2));
+        let do_outs = g == 0;
+        let mut acc = [[[0.0f64; 4]; 4]; 2];
+        for i in (0..body).step_by(4) {
+            if do_outs {
+                for (b, out) in bs.chunks_exact(m).zip(outs.chunks_exact_mut(m)) {
+                    for lane in 0..4 {
+                        let mut o = out[i + lane];
+                        for d in 0..4 {
+                            o += b[j + d] * cols[d][i + lane];
+                        }
+                        out[i + lane] = o;
+                    }
+                }
+            }
+            for (t, a) in acc.iter_mut().enumerate().take(ln) {
+                let y = &lefts[(l0 + t) * m + i..(l0 + t) * m + i + 4];
+                for d in 0..4 {
+                    for lane in 0..4 {
+                        a[d][lane] += cols[d][i + lane] * y[lane];
+                    }
+                }
+            }
+        }
+        pass4_tails(cols, j, (bs, outs), (lefts, left_outs), (l0, &acc[..ln]), do_outs);
+    }
+}
+
+/// [`pass4_body`] with AVX2 vectors (a rounded multiply then a rounded add per lane, no
+/// FMA), so the bits are those of [`pass4_body`].
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn dot4_body_avx2(cols: [&[f64]; 4], y: &[f64]) -> [[f64; 4]; 4] {
+fn pass4_avx2(
+    cols: [&[f64]; 4],
+    j: usize,
+    bs: &[f64],
+    outs: &mut [f64],
+    lefts: &[f64],
+    left_outs: &mut [f64],
+) {
     use std::arch::x86_64::*;
-    let n = y.len();
-    assert!(cols.iter().all(|c| c.len() >= n) && n.is_multiple_of(4));
-    let mut acc = [_mm256_setzero_pd(); 4];
-    let mut i = 0;
-    while i < n {
-        // SAFETY: i + 4 ≤ n ≤ the length of `y` and of every column (asserted above).
-        unsafe {
-            let yv = _mm256_loadu_pd(y.as_ptr().add(i));
-            for c in 0..4 {
-                let xv = _mm256_loadu_pd(cols[c].as_ptr().add(i));
-                acc[c] = _mm256_add_pd(acc[c], _mm256_mul_pd(xv, yv));
+    let m = cols[0].len();
+    let body = m / 4 * 4;
+    let (nb, nl) = (bs.len() / m, lefts.len() / m);
+    for g in 0..nl.div_ceil(2).max(1) {
+        let (l0, ln) = (2 * g, nl.saturating_sub(2 * g).min(2));
+        let do_outs = g == 0;
+        let mut acc = [[_mm256_setzero_pd(); 4]; 2];
+        let mut i = 0;
+        while i < body {
+            // SAFETY: i + 4 ≤ body ≤ m, the length of every column, of every `out_v`, `b_v`
+            // and `y_l` (asserted by `pass4`); j + 4 ≤ m.
+            unsafe {
+                let c = [
+                    _mm256_loadu_pd(cols[0].as_ptr().add(i)),
+                    _mm256_loadu_pd(cols[1].as_ptr().add(i)),
+                    _mm256_loadu_pd(cols[2].as_ptr().add(i)),
+                    _mm256_loadu_pd(cols[3].as_ptr().add(i)),
+                ];
+                if do_outs {
+                    for v in 0..nb {
+                        let a = bs.as_ptr().add(v * m + j);
+                        let o_ptr = outs.as_mut_ptr().add(v * m + i);
+                        let mut o = _mm256_loadu_pd(o_ptr);
+                        for (d, cd) in c.iter().enumerate() {
+                            o = _mm256_add_pd(o, _mm256_mul_pd(_mm256_set1_pd(*a.add(d)), *cd));
+                        }
+                        _mm256_storeu_pd(o_ptr, o);
+                    }
+                }
+                for (t, a) in acc.iter_mut().enumerate().take(ln) {
+                    let y = _mm256_loadu_pd(lefts.as_ptr().add((l0 + t) * m + i));
+                    for d in 0..4 {
+                        a[d] = _mm256_add_pd(a[d], _mm256_mul_pd(c[d], y));
+                    }
+                }
+            }
+            i += 4;
+        }
+        let mut lanes = [[[0.0f64; 4]; 4]; 2];
+        for t in 0..ln {
+            for d in 0..4 {
+                // SAFETY: `lanes[t][d]` has room for the four lanes.
+                unsafe { _mm256_storeu_pd(lanes[t][d].as_mut_ptr(), acc[t][d]) };
             }
         }
-        i += 4;
+        pass4_tails(
+            cols,
+            j,
+            (bs, outs),
+            (lefts, left_outs),
+            (l0, &lanes[..ln]),
+            do_outs,
+        );
     }
-    let mut out = [[0.0f64; 4]; 4];
-    for c in 0..4 {
-        // SAFETY: `out[c]` has room for the four lanes.
-        unsafe { _mm256_storeu_pd(out[c].as_mut_ptr(), acc[c]) };
-    }
-    out
 }
 
-/// The summation order of [`dot`] and [`dot4`], written out as plain scalar code: partial
+/// The summation order of [`dot`] and [`pass4`]'s dot products, written out as plain scalar code: partial
 /// sums `acc_l = Σ_i x[l + lanes·i] y[l + lanes·i]` over the whole blocks of `lanes`, combined
-/// pairwise as [`dot`] (8 lanes) or [`dot4`] (4 lanes) does, then the tail in order.
+/// pairwise as [`dot`] (8 lanes) or [`pass4`] (4 lanes) does, then the tail in order.
 #[cfg(test)]
 pub(super) fn dot_ref(x: &[f64], y: &[f64], lanes: usize) -> f64 {
     let len = x.len().min(y.len());

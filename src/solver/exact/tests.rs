@@ -151,7 +151,7 @@ fn segment_records_per_node() {
 /// mixed signs and magnitudes, with zeros, subnormals and huge values among them.
 #[test]
 fn simd_matches_scalar() {
-    use super::simd::{axpy, axpy_terms, dot, dot_ref, dot4};
+    use super::simd::{axpy, axpy_terms, dot, dot_ref};
     let mut seed = 0x9e37_79b9_7f4a_7c15u64;
     let mut next = move || {
         seed ^= seed << 13;
@@ -178,9 +178,8 @@ fn simd_matches_scalar() {
             let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
             assert_eq!(bits(&out), bits(&want), "axpy, length {len}");
             let cols: Vec<Vec<f64>> = (0..9).map(|_| (0..len).map(|_| next()).collect()).collect();
-            let got = dot4([&cols[0], &cols[1], &cols[2], &cols[3]], &x);
-            for (c, g) in cols.iter().zip(got) {
-                assert_eq!(g.to_bits(), dot_ref(c, &x, 4).to_bits(), "dot4, length {len}");
+            if len >= 4 {
+                pass4_matches(&cols, &mut next);
             }
             // Several columns into one vector, four at a time: the bits of one axpy each.
             for terms in 1..=cols.len() {
@@ -199,6 +198,58 @@ fn simd_matches_scalar() {
                 dot_ref(&cols[0], &x, 8).to_bits(),
                 "dot, length {len}"
             );
+        }
+    }
+}
+
+/// [`pass4`](super::simd::pass4) (AVX2 when the CPU has it) and its plain copy against
+/// one `axpy` per column for each right-hand side and [`dot_ref`](super::simd::dot_ref)
+/// (4 lanes) for each left row, bit for bit, for 0–3 right-hand sides and 0–5 rows.
+fn pass4_matches(cols: &[Vec<f64>], next: &mut impl FnMut() -> f64) {
+    use super::simd::{axpy, dot_ref, pass4, pass4_body};
+    let m = cols[0].len();
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    for j in [0, m / 2 - m / 2 % 4, m - 4] {
+        let four = [
+            &cols[j % 9][..],
+            &cols[(j + 1) % 9],
+            &cols[(j + 2) % 9],
+            &cols[(j + 3) % 9],
+        ];
+        for (nb, nl) in [(0, 1), (1, 0), (1, 1), (2, 2), (3, 5), (0, 3)] {
+            let bs: Vec<f64> = (0..nb * m).map(|_| next()).collect();
+            let ys: Vec<f64> = (0..nl * m).map(|_| next()).collect();
+            let outs0: Vec<f64> = (0..nb * m).map(|_| next()).collect();
+            let mut want = outs0.clone();
+            for v in 0..nb {
+                for (d, col) in four.iter().enumerate() {
+                    axpy(&mut want[v * m..(v + 1) * m], bs[v * m + j + d], col);
+                }
+            }
+            let mut want_left = vec![0.0; nl * m];
+            for l in 0..nl {
+                for (d, col) in four.iter().enumerate() {
+                    want_left[l * m + j + d] = dot_ref(col, &ys[l * m..(l + 1) * m], 4);
+                }
+            }
+            for fast in [true, false] {
+                let (mut outs, mut left) = (outs0.clone(), vec![0.0; nl * m]);
+                if fast {
+                    pass4(four, j, &bs, &mut outs, &ys, &mut left);
+                } else {
+                    pass4_body(four, j, &bs, &mut outs, &ys, &mut left);
+                }
+                assert_eq!(
+                    bits(&outs),
+                    bits(&want),
+                    "pass4 solves, m {m}, {nb} rhs, fast {fast}"
+                );
+                assert_eq!(
+                    bits(&left),
+                    bits(&want_left),
+                    "pass4 lefts, m {m}, {nl} rows, fast {fast}"
+                );
+            }
         }
     }
 }
