@@ -88,24 +88,49 @@ dispatch! {
     }
 }
 
+dispatch! {
+    /// Eight [`axpy`] calls in order, `out` read and written once (see [`axpy2`]).
+    fn axpy8(out: &mut [f64], a: [f64; 8], x: [&[f64]; 8]) {
+        let n = out.len();
+        let x = x.map(|v| &v[..n]);
+        for i in 0..n {
+            let mut o = out[i];
+            o += a[0] * x[0][i];
+            o += a[1] * x[1][i];
+            o += a[2] * x[2][i];
+            o += a[3] * x[3][i];
+            o += a[4] * x[4][i];
+            o += a[5] * x[5][i];
+            o += a[6] * x[6][i];
+            o += a[7] * x[7][i];
+            out[i] = o;
+        }
+    }
+}
+
 /// `out += Σ_t a_t x_t` with the bits of one [`axpy`] per term in the order given (each
-/// entry gets the same rounded products and sums), four terms per pass over `out` (a caller
+/// entry gets the same rounded products and sums), eight terms per pass over `out` (a caller
 /// that skips zero coefficients filters them out of `terms`). Every `x_t` is at least as
 /// long as `out`.
 pub(super) fn axpy_terms<'a>(out: &mut [f64], terms: impl IntoIterator<Item = (f64, &'a [f64])>) {
-    let mut a = [0.0; 4];
-    let mut x: [&[f64]; 4] = [&[]; 4];
+    let mut a = [0.0; 8];
+    let mut x: [&[f64]; 8] = [&[]; 8];
     let mut n = 0;
     for (at, xt) in terms {
         a[n] = at;
         x[n] = xt;
         n += 1;
-        if n == 4 {
-            axpy4(out, a, x);
+        if n == 8 {
+            axpy8(out, a, x);
             n = 0;
         }
     }
-    match n {
+    let (mut a, mut x) = (&a[..n], &x[..n]);
+    if a.len() >= 4 {
+        axpy4(out, [a[0], a[1], a[2], a[3]], [x[0], x[1], x[2], x[3]]);
+        (a, x) = (&a[4..], &x[4..]);
+    }
+    match a.len() {
         1 => axpy(out, a[0], &x[0][..out.len()]),
         2 => axpy2(out, [a[0], a[1]], [x[0], x[1]]),
         3 => axpy3(out, [a[0], a[1], a[2]], [x[0], x[1], x[2]]),
