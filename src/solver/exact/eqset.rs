@@ -27,8 +27,8 @@
 //! read-write pass over `S` at every event. [`EqSet::add_then_solve`] forms `G⁻¹b` and `cG⁻¹`
 //! in a read of its own when they are not known. The rates of the set are carried through
 //! both updates by O(mk) corrections instead of solves. The kernels keep a fixed summation
-//! order (`simd`, faer's product on one thread), so a run's bits do not depend on anything
-//! but its input.
+//! order (`simd`; faer's product runs on one thread), so a run's bits depend only on its
+//! input and on the kernels faer picks for the CPU (as the rebuilds' LU already did).
 
 use super::lowrank::{LowRank, max_terms};
 use super::simd::{axpy, dot, pass4};
@@ -386,10 +386,7 @@ impl EqSet {
         for t in 0..k {
             prepared(t, &mut inv_b[t * m..(t + 1) * m], &mut c_inv[t * m..(t + 1) * m]);
         }
-        match solve {
-            Some(((rhs, out), u0)) => self.border(ks, new, Some((rhs, out, u0))),
-            None => self.border(ks, new, None),
-        }
+        self.border(ks, new, solve)
     }
 
     /// The bordering update from `c`, `G⁻¹b` and `cG⁻¹` in the work buffers: the Schur
@@ -400,7 +397,7 @@ impl EqSet {
         &mut self,
         ks: &Mat<f64>,
         new: &[Pair],
-        solve: Option<(&dyn Fn(&Row) -> f64, &mut Vec<f64>, &[f64])>,
+        solve: Option<(Solve<'_>, &[f64])>,
     ) -> Result<(), Singular> {
         let (m, k) = (self.pairs.len(), new.len());
         let w = &mut self.work;
@@ -425,7 +422,7 @@ impl EqSet {
                 axpy(&mut left[j * m..(j + 1) * m], st, &inv_b[t * m..(t + 1) * m]);
             }
         }
-        if let Some((rhs, out, u0)) = solve {
+        if let Some(((rhs, out), u0)) = solve {
             correct_solve(new, c, inv_b, s_inv, rhs, out, u0);
         }
         // [`EqSet::reserve`], written out on the fields (`w` borrows the work buffers).

@@ -6,7 +6,7 @@
 //! costs one read of `S` plus O(K m) per right-hand side or left row (K terms), instead of a
 //! read-write pass over `S` at every update: the terms are written into `S` in one pass only
 //! when there are more than [`max_terms`] of them ([`LowRank::write_into`], O(K m²) flops,
-//! one read-write of `S` per [`max_terms`] updates).
+//! one read-write of `S` per [`max_terms`] terms).
 //!
 //! Every entry of a term at or beyond the set's size is zero, so a bordering that grows the
 //! set pads the existing terms with zeros as the bordering formula needs.
