@@ -30,6 +30,15 @@ pub(crate) fn coefficients(f: f64, t: usize) -> (f64, f64) {
     }
 }
 
+/// Whether a node's separation row `P ≥ 0` (type 2) is implied by its two cone rows, so
+/// that the working-set LP can leave it out: for `f > 0` the sum of the rows `fP ∓ Q`
+/// at their worst extremes gives `2f P(v) ≥ λ (|fP1 − Q1| + |fP1 + Q1|) ≥ 2 λ f |P1|`
+/// (λ ≥ 0), which is the separation row. The LP then has `2N` node rows instead of `3N`
+/// and the same feasible set and optimum; the left-out rows get multiplier 0.
+pub(crate) fn implied_rows(f: f64) -> bool {
+    f > 0.0
+}
+
 /// One LP solution.
 pub(crate) struct LpSolution {
     pub(crate) lambda: f64,
@@ -75,14 +84,31 @@ impl LpData<'_> {
     /// Solve the LP with exact rows for `work` (with their far rows `far_rows`) and the
     /// far forces `far` (`[Q; P]`) as data for the other nodes. Variables (scaled):
     /// `ṽ = v k / fs` (N), λ, then `F̃_Q, F̃_P` (force / fs) per working node.
-    pub(crate) fn solve(&self, work: &[usize], far_rows: &[FarRow], far: &[f64], qv: &[f64]) -> LpOutcome {
+    pub(crate) fn solve(
+        &self,
+        work: &[usize],
+        far_rows: &[FarRow],
+        far: &[f64],
+        qv: &[f64],
+        tol: f64,
+    ) -> LpOutcome {
         let n = self.n;
         let fs = self.fscale();
         let nw = work.len();
         let nv = n + 1 + 2 * nw;
         let meq = 2 * nw;
+        // Node rows `(j, t)` in the LP: all three, except the separation row `P ≥ 0` of a
+        // node with `f_j > 0`, which the two cone rows imply ([`implied_rows`]).
+        let lp_rows: Vec<(usize, usize)> = (0..n)
+            .flat_map(|j| {
+                (0..3)
+                    .filter(move |&t| t < 2 || !implied_rows(self.f[j]))
+                    .map(move |t| (j, t))
+            })
+            .collect();
+        let nr = lp_rows.len();
         // Node rows, then λ ≥ 0 (the collapsed rows assume it), then λ ≤ LAMBDA_CAP.
-        let m = meq + 3 * n + 2;
+        let m = meq + nr + 2;
         let mut pos = vec![usize::MAX; n];
         for (w, &j) in work.iter().enumerate() {
             pos[j] = w;
@@ -102,9 +128,9 @@ impl LpData<'_> {
             cols[n + 2 + 2 * w].push((2 * w + 1, 1.0));
         }
         let mut b = vec![0.0; m];
-        for j in 0..n {
-            for t in 0..3 {
-                let r = meq + 3 * j + t;
+        for (k, &(j, t)) in lp_rows.iter().enumerate() {
+            {
+                let r = meq + k;
                 let (cq, cp) = coefficients(self.f[j], t);
                 for &(i, a, d) in &self.rows[j] {
                     let val = (cq * a + cp * d) / self.k;
@@ -148,7 +174,7 @@ impl LpData<'_> {
         q[..n].copy_from_slice(qv);
         q[n] = -1.0;
         let t = Instant::now();
-        let solver = match clarabel_lp(&a, &q, &b, meq, 3 * n + 2) {
+        let solver = match clarabel_lp(&a, &q, &b, (meq, nr + 2), tol) {
             Ok(s) => s,
             Err(e) => return LpOutcome::Failed(e),
         };
@@ -164,11 +190,18 @@ impl LpData<'_> {
         for (xi, si) in x.iter_mut().zip(&sol.x[..n]) {
             *xi = si * fs / self.k;
         }
+        // An implied row has multiplier 0 (a valid dual of the full LP: its optimum is
+        // the same) and is never reported binding.
+        let (mut z, mut s) = (vec![0.0; 3 * n], vec![f64::INFINITY; 3 * n]);
+        for (k, &(j, t)) in lp_rows.iter().enumerate() {
+            z[3 * j + t] = sol.z[meq + k];
+            s[3 * j + t] = sol.s[meq + k];
+        }
         LpOutcome::Solved(LpSolution {
             lambda: sol.x[n],
             x,
-            z: sol.z[meq..meq + 3 * n].to_vec(),
-            s: sol.s[meq..meq + 3 * n].to_vec(),
+            z,
+            s,
             iterations: sol.iterations,
             seconds: t.elapsed().as_secs_f64(),
         })
@@ -220,6 +253,9 @@ impl LpData<'_> {
     }
 }
 
+/// Gap and feasibility tolerance of the working-set LPs (relative, clarabel's).
+pub(crate) const LP_TOL: f64 = 1e-10;
+
 /// One clarabel solve of `min qᵀx` s.t. `A x + s = b`, `s ∈ {0}^meq × ℝ₊^nineq`, at the
 /// working-set LPs' tolerances (gap and feasibility 1e-10, 200 iterations): the solver after
 /// `solve()`, or why it could not start.
@@ -227,14 +263,14 @@ pub(crate) fn clarabel_lp(
     a: &CscMatrix<f64>,
     q: &[f64],
     b: &[f64],
-    meq: usize,
-    nineq: usize,
+    (meq, nineq): (usize, usize),
+    tol: f64,
 ) -> Result<DefaultSolver<f64>, String> {
     let settings = DefaultSettingsBuilder::default()
         .verbose(false)
-        .tol_gap_abs(1e-10)
-        .tol_gap_rel(1e-10)
-        .tol_feas(1e-10)
+        .tol_gap_abs(tol)
+        .tol_gap_rel(tol)
+        .tol_feas(tol)
         .max_iter(200)
         .build()
         .map_err(|e| format!("clarabel settings: {e:?}"))?;

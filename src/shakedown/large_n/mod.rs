@@ -382,6 +382,22 @@ fn enter_bracket(
     upper
 }
 
+/// Gap and feasibility tolerance of each working-set LP: [`LP_TOL`] when iterating to
+/// convergence (`gap = 0`, the LP's λ is the result); with a bracket target `gap > 0` the
+/// LPs only supply the slip and the multipliers that the certificates then check
+/// (whatever the LP returns, both ends stay bounds), so `gap / 10` suffices: an LP whose
+/// λ is off by that uses a tenth of the bracket's allowed width. Clamped to
+/// `[LP_TOL, 1e-5]`: an interior point stopped earlier returns slips far inside the
+/// optimal face, a poor seed for the next LP's far forces (at N = 10⁴ a first LP at
+/// 1e-2 took the bracket from 3 to 6 LPs).
+pub(crate) fn lp_tolerance(gap: f64) -> f64 {
+    if gap > 0.0 {
+        (0.1 * gap).clamp(LP_TOL, 1e-5)
+    } else {
+        LP_TOL
+    }
+}
+
 /// The working-set iteration of the module doc (`op = None`: dense, one LP).
 ///
 /// One algorithm, kept whole (about 170 lines): each pass is one LP, the far-field update,
@@ -390,6 +406,7 @@ fn run(d: &LpData, op: Option<&SparseStiffness>, ops: &Ops, opts: &Lambda2Option
     let apply = ops.apply;
     let t0 = Instant::now();
     let n = d.n;
+    let tol = lp_tolerance(opts.gap);
     let mut res = empty_result(Lambda2Status::MaxIterations, n, String::new());
     let mut work: Vec<usize> = Vec::new();
     let mut far_rows: Vec<FarRow> = Vec::new();
@@ -402,19 +419,28 @@ fn run(d: &LpData, op: Option<&SparseStiffness>, ops: &Ops, opts: &Lambda2Option
     // `K x` of the last LP's slip when its certificates are deferred: they are then
     // evaluated while the next LP is solved (the interior point uses one core).
     let mut deferred: Option<Vec<f64>> = None;
-    // Whether the last LP's multipliers entered (or will enter) the upper end.
+    // Whether the last certified LP's multipliers entered the upper end (a deferred LP's
+    // certificates set it when they are evaluated).
     let mut upper_last = true;
     for _ in 0..opts.max_iter {
         let outcome = match (deferred.take(), last.take()) {
             (Some(kv), Some((prev, _, _))) => {
                 let (outcome, upper_done) = std::thread::scope(|s| {
-                    let lp = s.spawn(|| d.solve(&work, &far_rows, &far, &qv));
-                    let up = enter_bracket(d, (&prev, &kv), (opts.gap, false), &mut lower, &mut res, ops);
+                    let lp = s.spawn(|| d.solve(&work, &far_rows, &far, &qv, tol));
+                    let up = enter_bracket(
+                        d,
+                        (&prev, &kv),
+                        (opts.gap, !upper_last),
+                        &mut lower,
+                        &mut res,
+                        ops,
+                    );
                     (lp.join().unwrap_or_else(|e| std::panic::resume_unwind(e)), up)
                 });
                 if let Some(b) = res.bracket_history.last_mut() {
                     *b = [lower.lambda, res.lambda_upper];
                 }
+                upper_last = upper_done;
                 last = Some((prev, Some(kv), upper_done));
                 if let (Some(lo), Some(up)) = (lower.lambda, res.lambda_upper)
                     && up - lo <= opts.gap * up
@@ -431,7 +457,7 @@ fn run(d: &LpData, op: Option<&SparseStiffness>, ops: &Ops, opts: &Lambda2Option
             }
             (_, prev) => {
                 last = prev;
-                d.solve(&work, &far_rows, &far, &qv)
+                d.solve(&work, &far_rows, &far, &qv, tol)
             }
         };
         let sol = match outcome {
@@ -483,8 +509,13 @@ fn run(d: &LpData, op: Option<&SparseStiffness>, ops: &Ops, opts: &Lambda2Option
         }
         let kv = apply(&sol.x);
         let slack = d.slacks(sol.lambda, &kv);
-        // With `gap > 0` the first certificates are evaluated while the next LP is solved.
-        let defer = opts.gap > 0.0 && res.lambda_upper.is_none();
+        // With `gap > 0` the certificates are evaluated while the next LP is solved when
+        // they are unlikely to close the bracket: for the first LP, and for an LP whose λ
+        // is more than CERTIFY_WINDOW gaps below the best upper end (performance only).
+        let defer = opts.gap > 0.0
+            && res
+                .lambda_upper
+                .is_none_or(|u| sol.lambda < (1.0 - CERTIFY_WINDOW * opts.gap) * u);
         let upper_done = !defer
             && enter_bracket(
                 d,
@@ -494,7 +525,9 @@ fn run(d: &LpData, op: Option<&SparseStiffness>, ops: &Ops, opts: &Lambda2Option
                 &mut res,
                 ops,
             );
-        upper_last = upper_done || defer;
+        if !defer {
+            upper_last = upper_done;
+        }
         res.bracket_history.push([lower.lambda, res.lambda_upper]);
         let kv = if defer {
             deferred = Some(kv);

@@ -125,7 +125,7 @@ pub(crate) fn solve_node(
     q[..n].copy_from_slice(qv);
     q[n] = 1.0;
     let t = Instant::now();
-    let solver = match clarabel_lp(&a, &q, &b, meq, 3 * n + 3) {
+    let solver = match clarabel_lp(&a, &q, &b, (meq, 3 * n + 3), LP_TOL) {
         Ok(s) => s,
         Err(e) => return NodeOutcome::Failed(e),
     };
