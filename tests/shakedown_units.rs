@@ -144,3 +144,36 @@ fn large_n_lambda2_is_invariant_under_units() {
         assert_eq!(b.separation_node, r.separation_node, "{ctx}");
     }
 }
+
+/// Units for the large-N λ2 at N = 1000, where the bracket takes about 15 working-set LPs
+/// (the first solved to `gap / 10` only): the LP data are non-dimensional (slips times
+/// `k / fs`, forces over the force scale `fs`), so both unit systems solve the same LPs to
+/// the rounding of their inputs, and the bracket's ends agree to 1e-9 as for the small
+/// set above (measured 6e-15; with every LP solved to `gap / 10` it was 9.4e-10, which is
+/// why only the first is).
+#[test]
+fn large_n_lambda2_bracket_at_n1000_is_invariant_under_units() {
+    use crackdamp::shakedown::large_n::{Lambda2Options, lambda2_large_n};
+    let base = dilute_population(1000, 1);
+    let opts = Lambda2Options {
+        gap: 1e-4,
+        ..Default::default()
+    };
+    let at = |mu: f64, p0: f64, len: f64| {
+        let mat = Material::new(mu, 0.25, crackdamp::material::Plane::Strain).unwrap();
+        lambda2_large_n(&scaled_set(&base, len), &mat, &standard_case().with_p0(p0), &opts).unwrap()
+    };
+    let r = at(1.0, 1.0, 1.0);
+    let (mu, p0, len) = UNIT_SCALINGS[0];
+    let b = at(mu, p0, len);
+    let ctx = format!("mu {mu}, p0 {p0}, len {len}");
+    assert_eq!(b.status, r.status, "{ctx}");
+    assert_eq!(b.lambda_history.len(), r.lambda_history.len(), "{ctx}");
+    for (x, y) in [
+        (b.lambda2, r.lambda2),
+        (b.lambda_certified, r.lambda_certified),
+        (b.lambda_upper, r.lambda_upper),
+    ] {
+        assert!(same(x, y, 1e-9), "{ctx}: {x:?} vs {y:?}");
+    }
+}

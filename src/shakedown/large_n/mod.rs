@@ -382,16 +382,18 @@ fn enter_bracket(
     upper
 }
 
-/// Gap and feasibility tolerance of each working-set LP: [`LP_TOL`] when iterating to
-/// convergence (`gap = 0`, the LP's λ is the result); with a bracket target `gap > 0` the
-/// LPs only supply the slip and the multipliers that the certificates then check
-/// (whatever the LP returns, both ends stay bounds), so `gap / 10` suffices: an LP whose
-/// λ is off by that uses a tenth of the bracket's allowed width. Clamped to
-/// `[LP_TOL, 1e-5]`: an interior point stopped earlier returns slips far inside the
-/// optimal face, a poor seed for the next LP's far forces (at N = 10⁴ a first LP at
-/// 1e-2 took the bracket from 3 to 6 LPs).
-pub(crate) fn lp_tolerance(gap: f64) -> f64 {
-    if gap > 0.0 {
+/// Gap and feasibility tolerance of the working-set LP number `k` (0-based). Every LP is
+/// solved to [`LP_TOL`] except, with a bracket target `gap > 0`, the first: its far
+/// forces are all zero (its data differ from the model by the whole far field, 3e-3 of
+/// the force scale at I ≈ 0.3), it mainly seeds the far forces and the dual correction of
+/// the next LP, and its certificates are valid whatever it returns; `gap / 10` (clamped
+/// to `[LP_TOL, 1e-5]`) then suffices for them to close a dilute set's bracket. A loose
+/// tolerance for the later LPs as well saves more iterations but leaves the certified
+/// ends dependent on the units at 1e-9 (the interior point stopped far from the optimal
+/// face amplifies the rounding of the inputs; docs/perf/lam2b.md), so they stay at
+/// [`LP_TOL`], which also washes out the first LP's rounding (1e-14 at N = 1000).
+pub(crate) fn lp_tolerance(gap: f64, k: usize) -> f64 {
+    if gap > 0.0 && k == 0 {
         (0.1 * gap).clamp(LP_TOL, 1e-5)
     } else {
         LP_TOL
@@ -406,7 +408,6 @@ fn run(d: &LpData, op: Option<&SparseStiffness>, ops: &Ops, opts: &Lambda2Option
     let apply = ops.apply;
     let t0 = Instant::now();
     let n = d.n;
-    let tol = lp_tolerance(opts.gap);
     let mut res = empty_result(Lambda2Status::MaxIterations, n, String::new());
     let mut work: Vec<usize> = Vec::new();
     let mut far_rows: Vec<FarRow> = Vec::new();
@@ -423,6 +424,7 @@ fn run(d: &LpData, op: Option<&SparseStiffness>, ops: &Ops, opts: &Lambda2Option
     // certificates set it when they are evaluated).
     let mut upper_last = true;
     for _ in 0..opts.max_iter {
+        let tol = lp_tolerance(opts.gap, res.lambda_history.len());
         let outcome = match (deferred.take(), last.take()) {
             (Some(kv), Some((prev, _, _))) => {
                 let (outcome, upper_done) = std::thread::scope(|s| {
