@@ -146,11 +146,11 @@ fn large_n_lambda2_is_invariant_under_units() {
 }
 
 /// Units for the large-N λ2 at N = 1000, where the bracket takes about 15 working-set LPs
-/// (the first solved to `gap / 10` only): the LP data are non-dimensional (slips times
+/// (the first two solved to `gap / 10` only): the LP data are non-dimensional (slips times
 /// `k / fs`, forces over the force scale `fs`), so both unit systems solve the same LPs to
 /// the rounding of their inputs, and the bracket's ends agree to 1e-9 as for the small
-/// set above (measured 6e-15; with every LP solved to `gap / 10` it was 9.4e-10, which is
-/// why only the first is).
+/// set above (measured 5e-14; with every LP solved to `gap / 10` it was 9.4e-10, which is
+/// why the later ones are solved to 1e-10).
 #[test]
 fn large_n_lambda2_bracket_at_n1000_is_invariant_under_units() {
     use crackdamp::shakedown::large_n::{Lambda2Options, lambda2_large_n};

@@ -382,18 +382,22 @@ fn enter_bracket(
     upper
 }
 
+/// Working-set LPs that only seed the far-field lag ([`lp_tolerance`]).
+pub const SEED_LPS: usize = 2;
+
 /// Gap and feasibility tolerance of the working-set LP number `k` (0-based). Every LP is
-/// solved to [`LP_TOL`] except, with a bracket target `gap > 0`, the first: its far
-/// forces are all zero (its data differ from the model by the whole far field, 3e-3 of
-/// the force scale at I ≈ 0.3), it mainly seeds the far forces and the dual correction of
-/// the next LP, and its certificates are valid whatever it returns; `gap / 10` (clamped
-/// to `[LP_TOL, 1e-5]`) then suffices for them to close a dilute set's bracket. A loose
-/// tolerance for the later LPs as well saves more iterations but leaves the certified
-/// ends dependent on the units at 1e-9 (the interior point stopped far from the optimal
-/// face amplifies the rounding of the inputs; docs/perf/lam2b.md), so they stay at
-/// [`LP_TOL`], which also washes out the first LP's rounding (1e-14 at N = 1000).
+/// solved to [`LP_TOL`] except, with a bracket target `gap > 0`, the first two, which
+/// seed the lag: the first has no far forces at all, the second those of the first's
+/// slips, which saw no far field (their data differ from the model by about the whole far
+/// field: the far forces change by 3e-3 and 1e-2 of the force scale after them at
+/// N = 10⁴, I ≈ 0.3). Their certificates are valid whatever they return, and `gap / 10`
+/// (clamped to `[LP_TOL, 1e-5]`) lets a dilute set's first LP still close the bracket.
+/// A loose tolerance for the later LPs as well saves more iterations but leaves the
+/// certified ends dependent on the units at 1e-9 (an interior point stopped off the
+/// optimal face amplifies the rounding of the inputs; docs/perf/lam2b.md), so they stay at
+/// [`LP_TOL`], which also washes out the seeds' rounding (5e-14 at N = 1000).
 pub(crate) fn lp_tolerance(gap: f64, k: usize) -> f64 {
-    if gap > 0.0 && k == 0 {
+    if gap > 0.0 && k < SEED_LPS {
         (0.1 * gap).clamp(LP_TOL, 1e-5)
     } else {
         LP_TOL
