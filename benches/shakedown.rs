@@ -119,10 +119,10 @@ fn bench(c: &mut Criterion) {
 // No plots: the plotters backend needs fonts the benchmark machines may not have.
 /// λ2 of the large-N model at N = 10⁴ (`lambda2_large_n`, default options: eps 0.1, certified
 /// bracket to `gap = 1e-4`) on a population with I ≈ 0.3 (ā = 0.1/√N in the unit square),
-/// f = 0.6, S0 = {−1,0,−1}, S1 = {0,1,0}. Tens of seconds per sample on the shared 2-core
-/// machine (three LPs of about 30 interior-point iterations, and the certified brackets), so ten
-/// samples with a one-sample warm-up; run alone with `cargo bench --bench shakedown --
-/// lambda2_large_n`. λ1 of the large-N model: `bench_large_n_lambda1`.
+/// f = 0.6, S0 = {−1,0,−1}, S1 = {0,1,0}. About 8.5 s per sample on the lightly loaded
+/// 2-core machine, 11–14 s beside another build (three LPs, 80 interior-point iterations,
+/// and the certified brackets), so ten samples with a one-sample warm-up; run alone with
+/// `cargo bench --bench shakedown -- lambda2_large_n`. λ1 of the large-N model: `bench_large_n_lambda1`.
 fn bench_large_n(c: &mut Criterion) {
     use crackdamp::loading::LoadCase;
     use crackdamp::population::{PopulationSpec, generate};

@@ -39,6 +39,28 @@ pub(crate) fn implied_rows(f: f64) -> bool {
     f > 0.0
 }
 
+/// Which node rows a working-set LP has ([`LpData::assemble`]).
+#[derive(Clone, Copy)]
+pub(crate) struct LpShape {
+    /// Leave out the implied separation rows of frictional nodes ([`implied_rows`]).
+    pub(crate) leave_implied: bool,
+    /// Add the reversed width row `−(row_j0 + row_j1) ≥ 0` of this node (λ1's node LP).
+    pub(crate) width_node: Option<usize>,
+}
+
+/// The constraint data of a working-set LP in clarabel's form `A x + s = b`, `s` in
+/// `{0}^meq × ℝ₊^(m − meq)`.
+pub(crate) struct LpMatrix {
+    pub(crate) a: CscMatrix<f64>,
+    pub(crate) b: Vec<f64>,
+    /// Equality rows (two per working node), first.
+    pub(crate) meq: usize,
+    /// `(node, type)` of the node rows, in order after the equalities.
+    pub(crate) lp_rows: Vec<(usize, usize)>,
+    /// The width row, after the node rows.
+    pub(crate) width_row: Option<usize>,
+}
+
 /// One LP solution.
 pub(crate) struct LpSolution {
     pub(crate) lambda: f64,
@@ -81,34 +103,33 @@ impl LpData<'_> {
             .collect()
     }
 
-    /// Solve the LP with exact rows for `work` (with their far rows `far_rows`) and the
-    /// far forces `far` (`[Q; P]`) as data for the other nodes. Variables (scaled):
-    /// `ṽ = v k / fs` (N), λ, then `F̃_Q, F̃_P` (force / fs) per working node.
-    pub(crate) fn solve(
+    /// The constraint data `A x + s = b` of a working-set LP: exact rows for `work` (with
+    /// their far rows `far_rows`), the far forces `far` (`[Q; P]`) as data for the other
+    /// nodes, the node rows of `shape`, then `λ ≥ 0` (the collapsed rows assume it) and
+    /// `λ ≤ LAMBDA_CAP`. Variables (scaled): `ṽ = v k / fs` (N), λ, then `F̃_Q, F̃_P`
+    /// (force / fs) per working node. The one builder of the λ2 LP ([`LpData::solve`])
+    /// and of λ1's node LPs (`lambda1/node.rs`).
+    pub(crate) fn assemble(
         &self,
-        work: &[usize],
-        far_rows: &[FarRow],
-        far: &[f64],
-        qv: &[f64],
-        tol: f64,
-    ) -> LpOutcome {
+        (work, far_rows, far): (&[usize], &[FarRow], &[f64]),
+        shape: LpShape,
+    ) -> LpMatrix {
         let n = self.n;
         let fs = self.fscale();
         let nw = work.len();
         let nv = n + 1 + 2 * nw;
         let meq = 2 * nw;
-        // Node rows `(j, t)` in the LP: all three, except the separation row `P ≥ 0` of a
-        // node with `f_j > 0`, which the two cone rows imply ([`implied_rows`]).
+        // Node rows `(j, t)` in the LP: all three, or without the separation row `P ≥ 0`
+        // of a node with `f_j > 0`, which the two cone rows imply ([`implied_rows`]).
         let lp_rows: Vec<(usize, usize)> = (0..n)
             .flat_map(|j| {
-                (0..3)
-                    .filter(move |&t| t < 2 || !implied_rows(self.f[j]))
-                    .map(move |t| (j, t))
+                let keep = !(shape.leave_implied && implied_rows(self.f[j]));
+                (0..3).filter(move |&t| t < 2 || keep).map(move |t| (j, t))
             })
             .collect();
         let nr = lp_rows.len();
-        // Node rows, then λ ≥ 0 (the collapsed rows assume it), then λ ≤ LAMBDA_CAP.
-        let m = meq + nr + 2;
+        let width_row = shape.width_node.map(|_| meq + nr);
+        let m = meq + nr + usize::from(width_row.is_some()) + 2;
         let mut pos = vec![usize::MAX; n];
         for (w, &j) in work.iter().enumerate() {
             pos[j] = w;
@@ -129,31 +150,40 @@ impl LpData<'_> {
         }
         let mut b = vec![0.0; m];
         for (k, &(j, t)) in lp_rows.iter().enumerate() {
-            {
-                let r = meq + k;
-                let (cq, cp) = coefficients(self.f[j], t);
-                for &(i, a, d) in &self.rows[j] {
-                    let val = (cq * a + cp * d) / self.k;
-                    if val != 0.0 {
-                        cols[i].push((r, -val));
-                    }
+            let r = meq + k;
+            // The width row is minus the sum of the width node's rows 0 and 1.
+            let mirror = width_row.filter(|_| shape.width_node == Some(j) && t < 2);
+            let mut push = |c: usize, v: f64| {
+                cols[c].push((r, v));
+                if let Some(wr) = mirror {
+                    cols[c].push((wr, -v));
                 }
-                // Worst extreme: the λ term is −λ |c_Q Q1 + c_P P1|.
-                let gc = -(cq * self.f1[j] + cp * self.f1[n + j]).abs() / fs;
-                if gc != 0.0 {
-                    cols[n].push((r, -gc));
+            };
+            let (cq, cp) = coefficients(self.f[j], t);
+            for &(i, a, d) in &self.rows[j] {
+                let val = (cq * a + cp * d) / self.k;
+                if val != 0.0 {
+                    push(i, -val);
                 }
-                let mut h = cq * self.f0[j] + cp * self.f0[n + j];
-                if pos[j] == usize::MAX {
-                    h += cq * far[j] + cp * far[n + j];
-                } else {
-                    let w = pos[j];
-                    if cq != 0.0 {
-                        cols[n + 1 + 2 * w].push((r, -cq));
-                    }
-                    cols[n + 2 + 2 * w].push((r, -cp));
+            }
+            // Worst extreme: the λ term is −λ |c_Q Q1 + c_P P1|.
+            let gc = -(cq * self.f1[j] + cp * self.f1[n + j]).abs() / fs;
+            if gc != 0.0 {
+                push(n, -gc);
+            }
+            let mut h = cq * self.f0[j] + cp * self.f0[n + j];
+            if pos[j] == usize::MAX {
+                h += cq * far[j] + cp * far[n + j];
+            } else {
+                let w = pos[j];
+                if cq != 0.0 {
+                    push(n + 1 + 2 * w, -cq);
                 }
-                b[r] = h / fs;
+                push(n + 2 + 2 * w, -cp);
+            }
+            b[r] = h / fs;
+            if let Some(wr) = mirror {
+                b[wr] -= h / fs;
             }
         }
         cols[n].push((m - 2, -1.0)); // λ ≥ 0
@@ -163,18 +193,52 @@ impl LpData<'_> {
         let (mut rowval, mut nzval) = (Vec::new(), Vec::new());
         for c in cols.iter_mut() {
             c.sort_by_key(|e| e.0);
-            for &(r, v) in c.iter() {
+            // The width row receives two entries per column of its node's rows: merge them.
+            let mut k = 0;
+            while k < c.len() {
+                let (r, mut v) = c[k];
+                k += 1;
+                while k < c.len() && c[k].0 == r {
+                    v += c[k].1;
+                    k += 1;
+                }
                 rowval.push(r);
                 nzval.push(v);
             }
             colptr.push(rowval.len());
         }
-        let a = CscMatrix::new(m, nv, colptr, rowval, nzval);
-        let mut q = vec![0.0; nv];
+        LpMatrix {
+            a: CscMatrix::new(m, nv, colptr, rowval, nzval),
+            b,
+            meq,
+            lp_rows,
+            width_row,
+        }
+    }
+
+    /// Solve the λ2 LP ([`LpData::assemble`] without the implied rows, objective `max λ +
+    /// qvᵀ ṽ`) to clarabel's gap and feasibility tolerance `tol`.
+    pub(crate) fn solve(
+        &self,
+        work: &[usize],
+        far_rows: &[FarRow],
+        far: &[f64],
+        qv: &[f64],
+        tol: f64,
+    ) -> LpOutcome {
+        let n = self.n;
+        let fs = self.fscale();
+        let shape = LpShape {
+            leave_implied: true,
+            width_node: None,
+        };
+        let lp = self.assemble((work, far_rows, far), shape);
+        let (meq, nr) = (lp.meq, lp.lp_rows.len());
+        let mut q = vec![0.0; lp.a.n];
         q[..n].copy_from_slice(qv);
         q[n] = -1.0;
         let t = Instant::now();
-        let solver = match clarabel_lp(&a, &q, &b, (meq, nr + 2), tol) {
+        let solver = match clarabel_lp(&lp.a, &q, &lp.b, (meq, nr + 2), tol) {
             Ok(s) => s,
             Err(e) => return LpOutcome::Failed(e),
         };
@@ -193,7 +257,7 @@ impl LpData<'_> {
         // An implied row has multiplier 0 (a valid dual of the full LP: its optimum is
         // the same) and is never reported binding.
         let (mut z, mut s) = (vec![0.0; 3 * n], vec![f64::INFINITY; 3 * n]);
-        for (k, &(j, t)) in lp_rows.iter().enumerate() {
+        for (k, &(j, t)) in lp.lp_rows.iter().enumerate() {
             z[3 * j + t] = sol.z[meq + k];
             s[3 * j + t] = sol.s[meq + k];
         }

@@ -13,7 +13,9 @@
 //!
 //! (`A`, `D` the v-columns of `Ks`, Section 3.1). For λ ≥ 0 each pair of `g = ±1` rows
 //! collapses exactly to the row at its more restrictive extreme (`λ g c ≤ λ |c|`), so the LP
-//! has three rows per node and the row `λ ≥ 0`. Above this λ no initial condition can
+//! has three rows per node and the row `λ ≥ 0`; for `f_j > 0` the third (`P_j ≥ λ|P1_j|`)
+//! is the half sum of the other two and is left out of the working-set LP (same feasible
+//! set and optimum, multiplier 0; `implied_rows` in `lp.rs`). Above this λ no initial condition can
 //! shake down into complete contact, and below it the state `v` does not slip (Melan's
 //! static condition, Ahn, Bertocchi & Barber 2008); it is λ2 whenever shaken-down
 //! states are in complete contact (true near λ2 for the loading of Section 5, where
@@ -78,9 +80,12 @@
 //! `lambda2` is then the lower end. The upper end (the dearer certificate) is evaluated
 //! after the first LP, then only when the lower end comes within [`CERTIFY_WINDOW`] gaps
 //! of it or it was skipped at the previous LP (so a loose upper end is still tightened).
-//! The first LP's certificates are evaluated on the calling thread while the second LP is
-//! solved on another (the interior point uses one core); should they close the bracket,
-//! that LP is not used. None of this changes a bound, only when it is evaluated.
+//! The certificates of the first LP, and of any LP whose λ is more than
+//! [`CERTIFY_WINDOW`] gaps below the best upper end, are evaluated on the calling thread
+//! while the next LP is solved on another (the interior point uses one core); should they
+//! close the bracket, that LP is not used. None of this changes a bound, only when it is
+//! evaluated. The first [`SEED_LPS`] LPs only seed the far-field lag and are solved to
+//! `gap / 10` (`lp_tolerance`); the bracket's ends do not depend on any LP's accuracy.
 //! Both ends are certified up to the floating-point rounding of the direct sums (a
 //! vectorised all-pairs evaluation of the model, `direct.rs`; the dual's residual is
 //! reported) — above [`DIRECT_MAX`] cracks the evaluations are
@@ -89,7 +94,7 @@
 //! distance to the dense model is the operator error controlled by `eps` (measured below).
 //!
 //! # Cost
-//! Each LP is a fresh interior-point solve (clarabel, 30–35 iterations, each one sparse
+//! Each LP is a fresh interior-point solve (clarabel, 25–35 iterations, each one sparse
 //! LDLᵀ factorisation of the KKT system: about 90 % of the time). The factorisation is
 //! dominated by the |W| dense far rows (|W| ≈ 0.1 N at convergence), roughly
 //! O(|W|² N) per LP, so iterating to convergence is practical to N ≈ 10³; with an empty
@@ -99,8 +104,10 @@
 //! at N = 2000 for `gap = 1e-4`). Direct evaluation of the model is O(N²) time and O(N)
 //! memory (about 0.3 s at N = 10⁴ on the shared two-core machine; one per LP for the slacks, one to three
 //! for the lower end, two to four for the upper end). At N = 10⁴ (I ≈ 0.3, `gap = 1e-4`)
-//! three LPs close the bracket and they are about 80 % of the time. Measurements:
-//! `docs/performance.md` (shakedown section).
+//! three LPs (80 interior-point iterations) close the bracket and they are about 85 % of
+//! the time; the certificates of the first two overlap the next LP, those of the third
+//! (about 1 s) do not. Measurements: `docs/performance.md` (shakedown section) and
+//! `docs/perf/lam2b.md`.
 
 use crate::dense::ColExt;
 use crate::error::InputError;
@@ -382,7 +389,8 @@ fn enter_bracket(
     upper
 }
 
-/// Working-set LPs that only seed the far-field lag ([`lp_tolerance`]).
+/// Working-set LPs that only seed the far-field lag: with `gap > 0` they are solved to
+/// `gap / 10` instead of 1e-10 (module doc, *Certified bracket*).
 pub const SEED_LPS: usize = 2;
 
 /// Gap and feasibility tolerance of the working-set LP number `k` (0-based). Every LP is

@@ -20,13 +20,10 @@ pub(crate) enum NodeOutcome {
     Failed(String),
 }
 
-/// Solve the node-`j` LP: the rows of [`LpData::solve`] (exact rows for `work` with their
-/// far rows, lagged far forces `far` and the objective correction `qv` for the others),
+/// Solve the node-`j` LP: the rows of [`LpData::assemble`] (exact rows for `work` with
+/// their far rows, lagged far forces `far` for the others; all three rows per node) with
 /// the reversed width row of node `j` (both of its friction rows tight, module doc of
-/// [`crate::shakedown`]), objective `min λ`. Variables as in [`LpData::solve`].
-///
-/// One builder kept whole (about 150 lines, the same layout as [`LpData::solve`], with
-/// which it must stay in step).
+/// [`crate::shakedown`]), objective `min λ + qvᵀ ṽ`. Variables as in [`LpData::assemble`].
 pub(crate) fn solve_node(
     d: &LpData,
     j: usize,
@@ -37,95 +34,17 @@ pub(crate) fn solve_node(
 ) -> NodeOutcome {
     let n = d.n;
     let fs = d.fscale();
-    let nw = work.len();
-    let nv = n + 1 + 2 * nw;
-    let meq = 2 * nw;
-    // Equalities, node rows, the width row, λ ≥ 0, λ ≤ LAMBDA_CAP.
-    let wrow = meq + 3 * n;
-    let m = wrow + 3;
-    let mut pos = vec![usize::MAX; n];
-    for (w, &i) in work.iter().enumerate() {
-        pos[i] = w;
-    }
-    let mut cols: Vec<Vec<(usize, f64)>> = vec![Vec::new(); nv];
-    for (w, fr) in far_rows.iter().enumerate() {
-        for &(i, a, dd) in fr {
-            if a != 0.0 {
-                cols[i].push((2 * w, -a / d.k));
-            }
-            if dd != 0.0 {
-                cols[i].push((2 * w + 1, -dd / d.k));
-            }
-        }
-        cols[n + 1 + 2 * w].push((2 * w, 1.0));
-        cols[n + 2 + 2 * w].push((2 * w + 1, 1.0));
-    }
-    let mut b = vec![0.0; m];
-    for i in 0..n {
-        for t in 0..3 {
-            let r = meq + 3 * i + t;
-            // The width row is minus the sum of node j's rows 0 and 1.
-            let mirror = i == j && t < 2;
-            let mut push = |c: usize, v: f64| {
-                cols[c].push((r, v));
-                if mirror {
-                    cols[c].push((wrow, -v));
-                }
-            };
-            let (cq, cp) = coefficients(d.f[i], t);
-            for &(l, a, dd) in &d.rows[i] {
-                let val = (cq * a + cp * dd) / d.k;
-                if val != 0.0 {
-                    push(l, -val);
-                }
-            }
-            let gc = -(cq * d.f1[i] + cp * d.f1[n + i]).abs() / fs;
-            if gc != 0.0 {
-                push(n, -gc);
-            }
-            let mut h = cq * d.f0[i] + cp * d.f0[n + i];
-            if pos[i] == usize::MAX {
-                h += cq * far[i] + cp * far[n + i];
-            } else {
-                let w = pos[i];
-                if cq != 0.0 {
-                    push(n + 1 + 2 * w, -cq);
-                }
-                push(n + 2 + 2 * w, -cp);
-            }
-            b[r] = h / fs;
-            if mirror {
-                b[wrow] -= h / fs;
-            }
-        }
-    }
-    cols[n].push((m - 2, -1.0)); // λ ≥ 0
-    cols[n].push((m - 1, 1.0)); // λ ≤ LAMBDA_CAP
-    b[m - 1] = LAMBDA_CAP;
-    let mut colptr = vec![0usize];
-    let (mut rowval, mut nzval) = (Vec::new(), Vec::new());
-    for c in cols.iter_mut() {
-        c.sort_by_key(|e| e.0);
-        // The width row receives two entries per column of node j's rows: merge them.
-        let mut k = 0;
-        while k < c.len() {
-            let (r, mut v) = c[k];
-            k += 1;
-            while k < c.len() && c[k].0 == r {
-                v += c[k].1;
-                k += 1;
-            }
-            rowval.push(r);
-            nzval.push(v);
-        }
-        colptr.push(rowval.len());
-    }
-    let a = CscMatrix::new(m, nv, colptr, rowval, nzval);
-    let mut q = vec![0.0; nv];
+    let shape = LpShape {
+        leave_implied: false,
+        width_node: Some(j),
+    };
+    let lp = d.assemble((work, far_rows, far), shape);
+    let (meq, wrow) = (lp.meq, lp.width_row.expect("the node LP has a width row"));
+    let mut q = vec![0.0; lp.a.n];
     q[..n].copy_from_slice(qv);
     q[n] = 1.0;
     let t = Instant::now();
-    let solver = match clarabel_lp(&a, &q, &b, (meq, 3 * n + 3), LP_TOL) {
+    let solver = match clarabel_lp(&lp.a, &q, &lp.b, (meq, 3 * n + 3), LP_TOL) {
         Ok(s) => s,
         Err(e) => return NodeOutcome::Failed(e),
     };
