@@ -344,3 +344,39 @@ pub(crate) fn separation_node(d: &LpData, lambda: f64, kv: &[f64]) -> Option<usi
         .min_by(|a, b| a.1.total_cmp(&b.1))
         .map(|(j, _)| j)
 }
+
+/// Relative distance, in bracket widths, from the best upper end within which a new
+/// lower end makes the upper end worth evaluating (module doc, *Certified bracket*).
+pub const CERTIFY_WINDOW: f64 = 10.0;
+
+/// Offer an LP's slip (with `kv = K x`) to the lower end of the bracket and, with
+/// `gap > 0`, its multipliers to the upper end (the smallest bound is kept) when there is
+/// none yet, when the lower end is within [`CERTIFY_WINDOW`] gaps of it (the bracket may
+/// close), or when `force` (it was skipped at the previous LP: an upper end that is
+/// loose by more than the window is thereby still tightened every other LP). Skipping
+/// is performance only: it delays the stop by an LP at most and cannot make a bound
+/// wrong. Returns whether the upper end was evaluated.
+pub(crate) fn enter_bracket(
+    d: &LpData,
+    (sol, kv): (&LpSolution, &[f64]),
+    (gap, force): (f64, bool),
+    lower: &mut Lower,
+    res: &mut Lambda2Result,
+    ops: &Ops,
+) -> bool {
+    lower.offer(d, (&sol.x[..d.n], kv), sol.lambda, ops);
+    let near = |u: f64| {
+        lower
+            .lambda
+            .is_some_and(|l| l >= (1.0 - CERTIFY_WINDOW * gap) * u)
+    };
+    let upper = gap > 0.0 && (force || res.lambda_upper.is_none_or(near));
+    if upper
+        && let Some(b) = dual_upper_bound(d, &sol.z, ops)
+        && res.lambda_upper.is_none_or(|u| b.upper < u)
+    {
+        res.lambda_upper = Some(b.upper);
+        res.dual_residual = Some(b.residual);
+    }
+    upper
+}

@@ -320,6 +320,29 @@ impl LpData<'_> {
 /// Gap and feasibility tolerance of the working-set LPs (relative, clarabel's).
 pub(crate) const LP_TOL: f64 = 1e-10;
 
+/// Working-set LPs that only seed the far-field lag: with `gap > 0` they are solved to
+/// `gap / 10` instead of 1e-10 (module doc, *Certified bracket*).
+pub const SEED_LPS: usize = 2;
+
+/// Gap and feasibility tolerance of the working-set LP number `k` (0-based). Every LP is
+/// solved to [`LP_TOL`] except, with a bracket target `gap > 0`, the first two, which
+/// seed the lag: the first has no far forces at all, the second those of the first's
+/// slips, which saw no far field (their data differ from the model by about the whole far
+/// field: the far forces change by 3e-3 and 1e-2 of the force scale after them at
+/// N = 10⁴, I ≈ 0.3). Their certificates are valid whatever they return, and `gap / 10`
+/// (clamped to `[LP_TOL, 1e-5]`) lets a dilute set's first LP still close the bracket.
+/// A loose tolerance for the later LPs as well saves more iterations but leaves the
+/// certified ends dependent on the units at 1e-9 (an interior point stopped off the
+/// optimal face amplifies the rounding of the inputs; docs/perf/lam2b.md), so they stay at
+/// [`LP_TOL`], which also washes out the seeds' rounding (5e-14 at N = 1000).
+pub(crate) fn lp_tolerance(gap: f64, k: usize) -> f64 {
+    if gap > 0.0 && k < SEED_LPS {
+        (0.1 * gap).clamp(LP_TOL, 1e-5)
+    } else {
+        LP_TOL
+    }
+}
+
 /// One clarabel solve of `min qᵀx` s.t. `A x + s = b`, `s ∈ {0}^meq × ℝ₊^nineq`, at the
 /// working-set LPs' tolerances (gap and feasibility 1e-10, 200 iterations): the solver after
 /// `solve()`, or why it could not start.

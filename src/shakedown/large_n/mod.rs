@@ -132,10 +132,11 @@ mod direct;
 mod lambda1;
 mod lp;
 
-pub use bracket::DUAL_RESIDUAL_TOL;
 use bracket::*;
+pub use bracket::{CERTIFY_WINDOW, DUAL_RESIDUAL_TOL};
 use direct::DirectModel;
 pub use lambda1::{Lambda1Options, Lambda1Result, NodeRecord, lambda1_dense, lambda1_large_n};
+pub use lp::SEED_LPS;
 use lp::*;
 
 /// Largest N for which [`lambda2_sparse`] evaluates slacks and the certificate with
@@ -350,65 +351,6 @@ fn empty_result(status: Lambda2Status, n: usize, note: String) -> Lambda2Result 
         lp_seconds: 0.0,
         total_seconds: 0.0,
         note,
-    }
-}
-
-/// Relative distance, in bracket widths, from the best upper end within which a new
-/// lower end makes the upper end worth evaluating (module doc, *Certified bracket*).
-pub const CERTIFY_WINDOW: f64 = 10.0;
-
-/// Offer an LP's slip (with `kv = K x`) to the lower end of the bracket and, with
-/// `gap > 0`, its multipliers to the upper end (the smallest bound is kept) when there is
-/// none yet, when the lower end is within [`CERTIFY_WINDOW`] gaps of it (the bracket may
-/// close), or when `force` (it was skipped at the previous LP: an upper end that is
-/// loose by more than the window is thereby still tightened every other LP). Skipping
-/// is performance only: it delays the stop by an LP at most and cannot make a bound
-/// wrong. Returns whether the upper end was evaluated.
-fn enter_bracket(
-    d: &LpData,
-    (sol, kv): (&LpSolution, &[f64]),
-    (gap, force): (f64, bool),
-    lower: &mut Lower,
-    res: &mut Lambda2Result,
-    ops: &Ops,
-) -> bool {
-    lower.offer(d, (&sol.x[..d.n], kv), sol.lambda, ops);
-    let near = |u: f64| {
-        lower
-            .lambda
-            .is_some_and(|l| l >= (1.0 - CERTIFY_WINDOW * gap) * u)
-    };
-    let upper = gap > 0.0 && (force || res.lambda_upper.is_none_or(near));
-    if upper
-        && let Some(b) = dual_upper_bound(d, &sol.z, ops)
-        && res.lambda_upper.is_none_or(|u| b.upper < u)
-    {
-        res.lambda_upper = Some(b.upper);
-        res.dual_residual = Some(b.residual);
-    }
-    upper
-}
-
-/// Working-set LPs that only seed the far-field lag: with `gap > 0` they are solved to
-/// `gap / 10` instead of 1e-10 (module doc, *Certified bracket*).
-pub const SEED_LPS: usize = 2;
-
-/// Gap and feasibility tolerance of the working-set LP number `k` (0-based). Every LP is
-/// solved to [`LP_TOL`] except, with a bracket target `gap > 0`, the first two, which
-/// seed the lag: the first has no far forces at all, the second those of the first's
-/// slips, which saw no far field (their data differ from the model by about the whole far
-/// field: the far forces change by 3e-3 and 1e-2 of the force scale after them at
-/// N = 10⁴, I ≈ 0.3). Their certificates are valid whatever they return, and `gap / 10`
-/// (clamped to `[LP_TOL, 1e-5]`) lets a dilute set's first LP still close the bracket.
-/// A loose tolerance for the later LPs as well saves more iterations but leaves the
-/// certified ends dependent on the units at 1e-9 (an interior point stopped off the
-/// optimal face amplifies the rounding of the inputs; docs/perf/lam2b.md), so they stay at
-/// [`LP_TOL`], which also washes out the seeds' rounding (5e-14 at N = 1000).
-pub(crate) fn lp_tolerance(gap: f64, k: usize) -> f64 {
-    if gap > 0.0 && k < SEED_LPS {
-        (0.1 * gap).clamp(LP_TOL, 1e-5)
-    } else {
-        LP_TOL
     }
 }
 
