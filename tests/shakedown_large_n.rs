@@ -93,3 +93,34 @@ fn first_lp_certificates_close_the_bracket_while_the_second_lp_runs() {
     assert_eq!(r.lambda2, Some(lo));
     assert_eq!(r.v.len(), 200);
 }
+
+/// With one LP allowed, the first LP's certificates (deferred to run beside a next LP
+/// that never comes) are evaluated after the loop: the bracket history then shows them,
+/// and a bracket they close is reported as bracketed, not as out of iterations (a false
+/// solver failure). Same dilute set and tolerance as above.
+#[test]
+fn certificates_of_the_last_lp_enter_the_history_and_the_status() {
+    const MODEL: f64 = 2e-5;
+    let spec = PopulationSpec {
+        n: 200,
+        mean_a: 0.0005,
+        ..Default::default()
+    };
+    let set = generate(&spec, 4).unwrap().set;
+    let mat = Material::default();
+    let sys = FrictionSystem::from_load_case(&set, &mat, &case(), Coupling::Full).unwrap();
+    let dense = lambda2_bound(&sys, LpMethod::Simplex).lambda2.unwrap();
+    let opts = Lambda2Options {
+        gap: 1e-4,
+        max_iter: 1,
+        ..Default::default()
+    };
+    let r = lambda2_large_n(&set, &mat, &case(), &opts).unwrap();
+    let (lo, up) = (r.lambda_certified.unwrap(), r.lambda_upper.unwrap());
+    assert_eq!(r.bracket_history, vec![[Some(lo), Some(up)]]);
+    assert!(up - lo <= 1e-4 * up, "[{lo}, {up}]");
+    assert_eq!(r.status, Lambda2Status::Bracketed);
+    assert_eq!(r.bound_status(), ShakedownStatus::Ok);
+    assert_eq!(r.lambda2, Some(lo));
+    assert!(lo <= dense * (1.0 + MODEL) && up >= dense * (1.0 - MODEL));
+}

@@ -39,6 +39,43 @@ pub(crate) fn implied_rows(f: f64) -> bool {
     f > 0.0
 }
 
+/// The LP data and operator of the sparse model of `set` (exact near pairs, Eq. 39 beyond, accuracy
+/// `opts.eps`): the model of [`lambda2_large_n`] and [`lambda1_large_n`].
+pub(crate) fn sparse_model<'a>(
+    set: &'a CrackSet,
+    mat: &Material,
+    case: &LoadCase,
+    opts: &Lambda2Options,
+) -> Result<(SparseStiffness, LpData<'a>), InputError> {
+    let op = SparseStiffness::new(
+        set,
+        mat,
+        &SparseOptions {
+            eps: opts.eps,
+            leaf_target: opts.leaf_target,
+        },
+    )?;
+    let n = set.len();
+    let rows = (0..n)
+        .map(|j| {
+            let (cols, blocks) = op.near_row(j);
+            let mut r: Vec<(usize, f64, f64)> = vec![(j, op.k(), 0.0)];
+            r.extend(cols.iter().zip(blocks).map(|(&i, b)| (i as usize, b[0], b[2])));
+            r
+        })
+        .collect();
+    let d = LpData {
+        n,
+        k: op.k(),
+        f: vec![case.friction; n],
+        f0: nodal_forces(set, &case.s0.scaled(case.p0)).as_slice().to_vec(),
+        f1: nodal_forces(set, &case.s1.scaled(case.p0)).as_slice().to_vec(),
+        rows,
+        cracks: Some(set),
+    };
+    Ok((op, d))
+}
+
 /// Which node rows a working-set LP has ([`LpData::assemble`]).
 #[derive(Clone, Copy)]
 pub(crate) struct LpShape {

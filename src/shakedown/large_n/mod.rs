@@ -558,6 +558,9 @@ fn run(d: &LpData, op: Option<&SparseStiffness>, ops: &Ops, opts: &Lambda2Option
         if res.status != Lambda2Status::Unbounded {
             res.lambda2 = Some(sol.lambda);
         }
+        // A last LP whose certificates were deferred (the loop ended before the next LP)
+        // gets them here, and its bracket entry is brought up to date.
+        let late = offered.is_none() && opts.gap > 0.0;
         let kv = offered.unwrap_or_else(|| {
             let kv = apply(&sol.x);
             lower.offer(d, (&sol.x[..n], &kv), sol.lambda, ops);
@@ -571,6 +574,16 @@ fn run(d: &LpData, op: Option<&SparseStiffness>, ops: &Ops, opts: &Lambda2Option
         {
             res.lambda_upper = Some(b.upper);
             res.dual_residual = Some(b.residual);
+        }
+        if late && let Some(b) = res.bracket_history.last_mut() {
+            *b = [lower.lambda, res.lambda_upper];
+            // Out of LPs, but these certificates closed the bracket: that is a result.
+            if let [Some(lo), Some(up)] = *b
+                && up - lo <= opts.gap * up
+                && res.status == Lambda2Status::MaxIterations
+            {
+                res.status = Lambda2Status::Bracketed;
+            }
         }
         if res.status == Lambda2Status::Bracketed {
             res.lambda2 = res.lambda_certified;
@@ -643,43 +656,6 @@ pub fn lambda2_large_n(
         approx_t: &approx,
     };
     Ok(run(&d, Some(&op), &ops, opts))
-}
-
-/// The LP data and operator of the sparse model of `set` (exact near pairs, Eq. 39 beyond, accuracy
-/// `opts.eps`): the model of [`lambda2_large_n`] and [`lambda1_large_n`].
-pub(crate) fn sparse_model<'a>(
-    set: &'a CrackSet,
-    mat: &Material,
-    case: &LoadCase,
-    opts: &Lambda2Options,
-) -> Result<(SparseStiffness, LpData<'a>), InputError> {
-    let op = SparseStiffness::new(
-        set,
-        mat,
-        &SparseOptions {
-            eps: opts.eps,
-            leaf_target: opts.leaf_target,
-        },
-    )?;
-    let n = set.len();
-    let rows = (0..n)
-        .map(|j| {
-            let (cols, blocks) = op.near_row(j);
-            let mut r: Vec<(usize, f64, f64)> = vec![(j, op.k(), 0.0)];
-            r.extend(cols.iter().zip(blocks).map(|(&i, b)| (i as usize, b[0], b[2])));
-            r
-        })
-        .collect();
-    let d = LpData {
-        n,
-        k: op.k(),
-        f: vec![case.friction; n],
-        f0: nodal_forces(set, &case.s0.scaled(case.p0)).as_slice().to_vec(),
-        f1: nodal_forces(set, &case.s1.scaled(case.p0)).as_slice().to_vec(),
-        rows,
-        cracks: Some(set),
-    };
-    Ok((op, d))
 }
 
 /// The LP data of a discrete system with its dense stiffness (every coefficient exact).
