@@ -30,6 +30,74 @@ pub(crate) fn coefficients(f: f64, t: usize) -> (f64, f64) {
     }
 }
 
+/// Whether a node's separation row `P ≥ 0` (type 2) is implied by its two cone rows, so
+/// that the working-set LP can leave it out: for `f > 0` the sum of the rows `fP ∓ Q`
+/// at their worst extremes gives `2f P(v) ≥ λ (|fP1 − Q1| + |fP1 + Q1|) ≥ 2 λ f |P1|`
+/// (λ ≥ 0), which is the separation row. The LP then has `2N` node rows instead of `3N`
+/// and the same feasible set and optimum; the left-out rows get multiplier 0.
+pub(crate) fn implied_rows(f: f64) -> bool {
+    f > 0.0
+}
+
+/// The LP data and operator of the sparse model of `set` (exact near pairs, Eq. 39 beyond, accuracy
+/// `opts.eps`): the model of [`lambda2_large_n`] and [`lambda1_large_n`].
+pub(crate) fn sparse_model<'a>(
+    set: &'a CrackSet,
+    mat: &Material,
+    case: &LoadCase,
+    opts: &Lambda2Options,
+) -> Result<(SparseStiffness, LpData<'a>), InputError> {
+    let op = SparseStiffness::new(
+        set,
+        mat,
+        &SparseOptions {
+            eps: opts.eps,
+            leaf_target: opts.leaf_target,
+        },
+    )?;
+    let n = set.len();
+    let rows = (0..n)
+        .map(|j| {
+            let (cols, blocks) = op.near_row(j);
+            let mut r: Vec<(usize, f64, f64)> = vec![(j, op.k(), 0.0)];
+            r.extend(cols.iter().zip(blocks).map(|(&i, b)| (i as usize, b[0], b[2])));
+            r
+        })
+        .collect();
+    let d = LpData {
+        n,
+        k: op.k(),
+        f: vec![case.friction; n],
+        f0: nodal_forces(set, &case.s0.scaled(case.p0)).as_slice().to_vec(),
+        f1: nodal_forces(set, &case.s1.scaled(case.p0)).as_slice().to_vec(),
+        rows,
+        cracks: Some(set),
+    };
+    Ok((op, d))
+}
+
+/// Which node rows a working-set LP has ([`LpData::assemble`]).
+#[derive(Clone, Copy)]
+pub(crate) struct LpShape {
+    /// Leave out the implied separation rows of frictional nodes ([`implied_rows`]).
+    pub(crate) leave_implied: bool,
+    /// Add the reversed width row `−(row_j0 + row_j1) ≥ 0` of this node (λ1's node LP).
+    pub(crate) width_node: Option<usize>,
+}
+
+/// The constraint data of a working-set LP in clarabel's form `A x + s = b`, `s` in
+/// `{0}^meq × ℝ₊^(m − meq)`.
+pub(crate) struct LpMatrix {
+    pub(crate) a: CscMatrix<f64>,
+    pub(crate) b: Vec<f64>,
+    /// Equality rows (two per working node), first.
+    pub(crate) meq: usize,
+    /// `(node, type)` of the node rows, in order after the equalities.
+    pub(crate) lp_rows: Vec<(usize, usize)>,
+    /// The width row, after the node rows.
+    pub(crate) width_row: Option<usize>,
+}
+
 /// One LP solution.
 pub(crate) struct LpSolution {
     pub(crate) lambda: f64,
@@ -72,17 +140,33 @@ impl LpData<'_> {
             .collect()
     }
 
-    /// Solve the LP with exact rows for `work` (with their far rows `far_rows`) and the
-    /// far forces `far` (`[Q; P]`) as data for the other nodes. Variables (scaled):
-    /// `ṽ = v k / fs` (N), λ, then `F̃_Q, F̃_P` (force / fs) per working node.
-    pub(crate) fn solve(&self, work: &[usize], far_rows: &[FarRow], far: &[f64], qv: &[f64]) -> LpOutcome {
+    /// The constraint data `A x + s = b` of a working-set LP: exact rows for `work` (with
+    /// their far rows `far_rows`), the far forces `far` (`[Q; P]`) as data for the other
+    /// nodes, the node rows of `shape`, then `λ ≥ 0` (the collapsed rows assume it) and
+    /// `λ ≤ LAMBDA_CAP`. Variables (scaled): `ṽ = v k / fs` (N), λ, then `F̃_Q, F̃_P`
+    /// (force / fs) per working node. The one builder of the λ2 LP ([`LpData::solve`])
+    /// and of λ1's node LPs (`lambda1/node.rs`).
+    pub(crate) fn assemble(
+        &self,
+        (work, far_rows, far): (&[usize], &[FarRow], &[f64]),
+        shape: LpShape,
+    ) -> LpMatrix {
         let n = self.n;
         let fs = self.fscale();
         let nw = work.len();
         let nv = n + 1 + 2 * nw;
         let meq = 2 * nw;
-        // Node rows, then λ ≥ 0 (the collapsed rows assume it), then λ ≤ LAMBDA_CAP.
-        let m = meq + 3 * n + 2;
+        // Node rows `(j, t)` in the LP: all three, or without the separation row `P ≥ 0`
+        // of a node with `f_j > 0`, which the two cone rows imply ([`implied_rows`]).
+        let lp_rows: Vec<(usize, usize)> = (0..n)
+            .flat_map(|j| {
+                let keep = !(shape.leave_implied && implied_rows(self.f[j]));
+                (0..3).filter(move |&t| t < 2 || keep).map(move |t| (j, t))
+            })
+            .collect();
+        let nr = lp_rows.len();
+        let width_row = shape.width_node.map(|_| meq + nr);
+        let m = meq + nr + usize::from(width_row.is_some()) + 2;
         let mut pos = vec![usize::MAX; n];
         for (w, &j) in work.iter().enumerate() {
             pos[j] = w;
@@ -102,32 +186,41 @@ impl LpData<'_> {
             cols[n + 2 + 2 * w].push((2 * w + 1, 1.0));
         }
         let mut b = vec![0.0; m];
-        for j in 0..n {
-            for t in 0..3 {
-                let r = meq + 3 * j + t;
-                let (cq, cp) = coefficients(self.f[j], t);
-                for &(i, a, d) in &self.rows[j] {
-                    let val = (cq * a + cp * d) / self.k;
-                    if val != 0.0 {
-                        cols[i].push((r, -val));
-                    }
+        for (k, &(j, t)) in lp_rows.iter().enumerate() {
+            let r = meq + k;
+            // The width row is minus the sum of the width node's rows 0 and 1.
+            let mirror = width_row.filter(|_| shape.width_node == Some(j) && t < 2);
+            let mut push = |c: usize, v: f64| {
+                cols[c].push((r, v));
+                if let Some(wr) = mirror {
+                    cols[c].push((wr, -v));
                 }
-                // Worst extreme: the λ term is −λ |c_Q Q1 + c_P P1|.
-                let gc = -(cq * self.f1[j] + cp * self.f1[n + j]).abs() / fs;
-                if gc != 0.0 {
-                    cols[n].push((r, -gc));
+            };
+            let (cq, cp) = coefficients(self.f[j], t);
+            for &(i, a, d) in &self.rows[j] {
+                let val = (cq * a + cp * d) / self.k;
+                if val != 0.0 {
+                    push(i, -val);
                 }
-                let mut h = cq * self.f0[j] + cp * self.f0[n + j];
-                if pos[j] == usize::MAX {
-                    h += cq * far[j] + cp * far[n + j];
-                } else {
-                    let w = pos[j];
-                    if cq != 0.0 {
-                        cols[n + 1 + 2 * w].push((r, -cq));
-                    }
-                    cols[n + 2 + 2 * w].push((r, -cp));
+            }
+            // Worst extreme: the λ term is −λ |c_Q Q1 + c_P P1|.
+            let gc = -(cq * self.f1[j] + cp * self.f1[n + j]).abs() / fs;
+            if gc != 0.0 {
+                push(n, -gc);
+            }
+            let mut h = cq * self.f0[j] + cp * self.f0[n + j];
+            if pos[j] == usize::MAX {
+                h += cq * far[j] + cp * far[n + j];
+            } else {
+                let w = pos[j];
+                if cq != 0.0 {
+                    push(n + 1 + 2 * w, -cq);
                 }
-                b[r] = h / fs;
+                push(n + 2 + 2 * w, -cp);
+            }
+            b[r] = h / fs;
+            if let Some(wr) = mirror {
+                b[wr] -= h / fs;
             }
         }
         cols[n].push((m - 2, -1.0)); // λ ≥ 0
@@ -137,18 +230,52 @@ impl LpData<'_> {
         let (mut rowval, mut nzval) = (Vec::new(), Vec::new());
         for c in cols.iter_mut() {
             c.sort_by_key(|e| e.0);
-            for &(r, v) in c.iter() {
+            // The width row receives two entries per column of its node's rows: merge them.
+            let mut k = 0;
+            while k < c.len() {
+                let (r, mut v) = c[k];
+                k += 1;
+                while k < c.len() && c[k].0 == r {
+                    v += c[k].1;
+                    k += 1;
+                }
                 rowval.push(r);
                 nzval.push(v);
             }
             colptr.push(rowval.len());
         }
-        let a = CscMatrix::new(m, nv, colptr, rowval, nzval);
-        let mut q = vec![0.0; nv];
+        LpMatrix {
+            a: CscMatrix::new(m, nv, colptr, rowval, nzval),
+            b,
+            meq,
+            lp_rows,
+            width_row,
+        }
+    }
+
+    /// Solve the λ2 LP ([`LpData::assemble`] without the implied rows, objective `max λ +
+    /// qvᵀ ṽ`) to clarabel's gap and feasibility tolerance `tol`.
+    pub(crate) fn solve(
+        &self,
+        work: &[usize],
+        far_rows: &[FarRow],
+        far: &[f64],
+        qv: &[f64],
+        tol: f64,
+    ) -> LpOutcome {
+        let n = self.n;
+        let fs = self.fscale();
+        let shape = LpShape {
+            leave_implied: true,
+            width_node: None,
+        };
+        let lp = self.assemble((work, far_rows, far), shape);
+        let (meq, nr) = (lp.meq, lp.lp_rows.len());
+        let mut q = vec![0.0; lp.a.n];
         q[..n].copy_from_slice(qv);
         q[n] = -1.0;
         let t = Instant::now();
-        let solver = match clarabel_lp(&a, &q, &b, meq, 3 * n + 2) {
+        let solver = match clarabel_lp(&lp.a, &q, &lp.b, (meq, nr + 2), tol) {
             Ok(s) => s,
             Err(e) => return LpOutcome::Failed(e),
         };
@@ -164,11 +291,18 @@ impl LpData<'_> {
         for (xi, si) in x.iter_mut().zip(&sol.x[..n]) {
             *xi = si * fs / self.k;
         }
+        // An implied row has multiplier 0 (a valid dual of the full LP: its optimum is
+        // the same) and is never reported binding.
+        let (mut z, mut s) = (vec![0.0; 3 * n], vec![f64::INFINITY; 3 * n]);
+        for (k, &(j, t)) in lp.lp_rows.iter().enumerate() {
+            z[3 * j + t] = sol.z[meq + k];
+            s[3 * j + t] = sol.s[meq + k];
+        }
         LpOutcome::Solved(LpSolution {
             lambda: sol.x[n],
             x,
-            z: sol.z[meq..meq + 3 * n].to_vec(),
-            s: sol.s[meq..meq + 3 * n].to_vec(),
+            z,
+            s,
             iterations: sol.iterations,
             seconds: t.elapsed().as_secs_f64(),
         })
@@ -220,6 +354,32 @@ impl LpData<'_> {
     }
 }
 
+/// Gap and feasibility tolerance of the working-set LPs (relative, clarabel's).
+pub(crate) const LP_TOL: f64 = 1e-10;
+
+/// Working-set LPs that only seed the far-field lag: with `gap > 0` they are solved to
+/// `gap / 10` instead of 1e-10 (module doc, *Certified bracket*).
+pub const SEED_LPS: usize = 2;
+
+/// Gap and feasibility tolerance of the working-set LP number `k` (0-based). Every LP is
+/// solved to [`LP_TOL`] except, with a bracket target `gap > 0`, the first two, which
+/// seed the lag: the first has no far forces at all, the second those of the first's
+/// slips, which saw no far field (their data differ from the model by about the whole far
+/// field: the far forces change by 3e-3 and 1e-2 of the force scale after them at
+/// N = 10⁴, I ≈ 0.3). Their certificates are valid whatever they return, and `gap / 10`
+/// (clamped to `[LP_TOL, 1e-5]`) lets a dilute set's first LP still close the bracket.
+/// A loose tolerance for the later LPs as well saves more iterations but leaves the
+/// certified ends dependent on the units at 1e-9 (an interior point stopped off the
+/// optimal face amplifies the rounding of the inputs; docs/perf/lam2b.md), so they stay at
+/// [`LP_TOL`], which also washes out the seeds' rounding (5e-14 at N = 1000).
+pub(crate) fn lp_tolerance(gap: f64, k: usize) -> f64 {
+    if gap > 0.0 && k < SEED_LPS {
+        (0.1 * gap).clamp(LP_TOL, 1e-5)
+    } else {
+        LP_TOL
+    }
+}
+
 /// One clarabel solve of `min qᵀx` s.t. `A x + s = b`, `s ∈ {0}^meq × ℝ₊^nineq`, at the
 /// working-set LPs' tolerances (gap and feasibility 1e-10, 200 iterations): the solver after
 /// `solve()`, or why it could not start.
@@ -227,14 +387,14 @@ pub(crate) fn clarabel_lp(
     a: &CscMatrix<f64>,
     q: &[f64],
     b: &[f64],
-    meq: usize,
-    nineq: usize,
+    (meq, nineq): (usize, usize),
+    tol: f64,
 ) -> Result<DefaultSolver<f64>, String> {
     let settings = DefaultSettingsBuilder::default()
         .verbose(false)
-        .tol_gap_abs(1e-10)
-        .tol_gap_rel(1e-10)
-        .tol_feas(1e-10)
+        .tol_gap_abs(tol)
+        .tol_gap_rel(tol)
+        .tol_feas(tol)
         .max_iter(200)
         .build()
         .map_err(|e| format!("clarabel settings: {e:?}"))?;

@@ -13,7 +13,9 @@
 //!
 //! (`A`, `D` the v-columns of `Ks`, Section 3.1). For λ ≥ 0 each pair of `g = ±1` rows
 //! collapses exactly to the row at its more restrictive extreme (`λ g c ≤ λ |c|`), so the LP
-//! has three rows per node and the row `λ ≥ 0`. Above this λ no initial condition can
+//! has three rows per node and the row `λ ≥ 0`; for `f_j > 0` the third (`P_j ≥ λ|P1_j|`)
+//! is the half sum of the other two and is left out of the working-set LP (same feasible
+//! set and optimum, multiplier 0; `implied_rows` in `lp.rs`). Above this λ no initial condition can
 //! shake down into complete contact, and below it the state `v` does not slip (Melan's
 //! static condition, Ahn, Bertocchi & Barber 2008); it is λ2 whenever shaken-down
 //! states are in complete contact (true near λ2 for the loading of Section 5, where
@@ -78,9 +80,12 @@
 //! `lambda2` is then the lower end. The upper end (the dearer certificate) is evaluated
 //! after the first LP, then only when the lower end comes within [`CERTIFY_WINDOW`] gaps
 //! of it or it was skipped at the previous LP (so a loose upper end is still tightened).
-//! The first LP's certificates are evaluated on the calling thread while the second LP is
-//! solved on another (the interior point uses one core); should they close the bracket,
-//! that LP is not used. None of this changes a bound, only when it is evaluated.
+//! The certificates of the first LP, and of any LP whose λ is more than
+//! [`CERTIFY_WINDOW`] gaps below the best upper end, are evaluated on the calling thread
+//! while the next LP is solved on another (the interior point uses one core); should they
+//! close the bracket, that LP is not used. None of this changes a bound, only when it is
+//! evaluated. The first [`SEED_LPS`] LPs only seed the far-field lag and are solved to
+//! `gap / 10` (`lp_tolerance`); the bracket's ends do not depend on any LP's accuracy.
 //! Both ends are certified up to the floating-point rounding of the direct sums (a
 //! vectorised all-pairs evaluation of the model, `direct.rs`; the dual's residual is
 //! reported) — above [`DIRECT_MAX`] cracks the evaluations are
@@ -89,7 +94,7 @@
 //! distance to the dense model is the operator error controlled by `eps` (measured below).
 //!
 //! # Cost
-//! Each LP is a fresh interior-point solve (clarabel, 30–35 iterations, each one sparse
+//! Each LP is a fresh interior-point solve (clarabel, 25–35 iterations, each one sparse
 //! LDLᵀ factorisation of the KKT system: about 90 % of the time). The factorisation is
 //! dominated by the |W| dense far rows (|W| ≈ 0.1 N at convergence), roughly
 //! O(|W|² N) per LP, so iterating to convergence is practical to N ≈ 10³; with an empty
@@ -99,8 +104,10 @@
 //! at N = 2000 for `gap = 1e-4`). Direct evaluation of the model is O(N²) time and O(N)
 //! memory (about 0.3 s at N = 10⁴ on the shared two-core machine; one per LP for the slacks, one to three
 //! for the lower end, two to four for the upper end). At N = 10⁴ (I ≈ 0.3, `gap = 1e-4`)
-//! three LPs close the bracket and they are about 80 % of the time. Measurements:
-//! `docs/performance.md` (shakedown section).
+//! three LPs (80 interior-point iterations) close the bracket and they are about 85 % of
+//! the time; the certificates of the first two overlap the next LP, those of the third
+//! (about 1 s) do not. Measurements: `docs/performance.md` (shakedown section) and
+//! `docs/perf/lam2b.md`.
 
 use crate::dense::ColExt;
 use crate::error::InputError;
@@ -125,10 +132,11 @@ mod direct;
 mod lambda1;
 mod lp;
 
-pub use bracket::DUAL_RESIDUAL_TOL;
 use bracket::*;
+pub use bracket::{CERTIFY_WINDOW, DUAL_RESIDUAL_TOL};
 use direct::DirectModel;
 pub use lambda1::{Lambda1Options, Lambda1Result, NodeRecord, lambda1_dense, lambda1_large_n};
+pub use lp::SEED_LPS;
 use lp::*;
 
 /// Largest N for which [`lambda2_sparse`] evaluates slacks and the certificate with
@@ -346,42 +354,6 @@ fn empty_result(status: Lambda2Status, n: usize, note: String) -> Lambda2Result 
     }
 }
 
-/// Relative distance, in bracket widths, from the best upper end within which a new
-/// lower end makes the upper end worth evaluating (module doc, *Certified bracket*).
-pub const CERTIFY_WINDOW: f64 = 10.0;
-
-/// Offer an LP's slip (with `kv = K x`) to the lower end of the bracket and, with
-/// `gap > 0`, its multipliers to the upper end (the smallest bound is kept) when there is
-/// none yet, when the lower end is within [`CERTIFY_WINDOW`] gaps of it (the bracket may
-/// close), or when `force` (it was skipped at the previous LP: an upper end that is
-/// loose by more than the window is thereby still tightened every other LP). Skipping
-/// is performance only: it delays the stop by an LP at most and cannot make a bound
-/// wrong. Returns whether the upper end was evaluated.
-fn enter_bracket(
-    d: &LpData,
-    (sol, kv): (&LpSolution, &[f64]),
-    (gap, force): (f64, bool),
-    lower: &mut Lower,
-    res: &mut Lambda2Result,
-    ops: &Ops,
-) -> bool {
-    lower.offer(d, (&sol.x[..d.n], kv), sol.lambda, ops);
-    let near = |u: f64| {
-        lower
-            .lambda
-            .is_some_and(|l| l >= (1.0 - CERTIFY_WINDOW * gap) * u)
-    };
-    let upper = gap > 0.0 && (force || res.lambda_upper.is_none_or(near));
-    if upper
-        && let Some(b) = dual_upper_bound(d, &sol.z, ops)
-        && res.lambda_upper.is_none_or(|u| b.upper < u)
-    {
-        res.lambda_upper = Some(b.upper);
-        res.dual_residual = Some(b.residual);
-    }
-    upper
-}
-
 /// The working-set iteration of the module doc (`op = None`: dense, one LP).
 ///
 /// One algorithm, kept whole (about 170 lines): each pass is one LP, the far-field update,
@@ -402,19 +374,29 @@ fn run(d: &LpData, op: Option<&SparseStiffness>, ops: &Ops, opts: &Lambda2Option
     // `K x` of the last LP's slip when its certificates are deferred: they are then
     // evaluated while the next LP is solved (the interior point uses one core).
     let mut deferred: Option<Vec<f64>> = None;
-    // Whether the last LP's multipliers entered (or will enter) the upper end.
+    // Whether the last certified LP's multipliers entered the upper end (a deferred LP's
+    // certificates set it when they are evaluated).
     let mut upper_last = true;
     for _ in 0..opts.max_iter {
+        let tol = lp_tolerance(opts.gap, res.lambda_history.len());
         let outcome = match (deferred.take(), last.take()) {
             (Some(kv), Some((prev, _, _))) => {
                 let (outcome, upper_done) = std::thread::scope(|s| {
-                    let lp = s.spawn(|| d.solve(&work, &far_rows, &far, &qv));
-                    let up = enter_bracket(d, (&prev, &kv), (opts.gap, false), &mut lower, &mut res, ops);
+                    let lp = s.spawn(|| d.solve(&work, &far_rows, &far, &qv, tol));
+                    let up = enter_bracket(
+                        d,
+                        (&prev, &kv),
+                        (opts.gap, !upper_last),
+                        &mut lower,
+                        &mut res,
+                        ops,
+                    );
                     (lp.join().unwrap_or_else(|e| std::panic::resume_unwind(e)), up)
                 });
                 if let Some(b) = res.bracket_history.last_mut() {
                     *b = [lower.lambda, res.lambda_upper];
                 }
+                upper_last = upper_done;
                 last = Some((prev, Some(kv), upper_done));
                 if let (Some(lo), Some(up)) = (lower.lambda, res.lambda_upper)
                     && up - lo <= opts.gap * up
@@ -431,7 +413,7 @@ fn run(d: &LpData, op: Option<&SparseStiffness>, ops: &Ops, opts: &Lambda2Option
             }
             (_, prev) => {
                 last = prev;
-                d.solve(&work, &far_rows, &far, &qv)
+                d.solve(&work, &far_rows, &far, &qv, tol)
             }
         };
         let sol = match outcome {
@@ -483,8 +465,13 @@ fn run(d: &LpData, op: Option<&SparseStiffness>, ops: &Ops, opts: &Lambda2Option
         }
         let kv = apply(&sol.x);
         let slack = d.slacks(sol.lambda, &kv);
-        // With `gap > 0` the first certificates are evaluated while the next LP is solved.
-        let defer = opts.gap > 0.0 && res.lambda_upper.is_none();
+        // With `gap > 0` the certificates are evaluated while the next LP is solved when
+        // they are unlikely to close the bracket: for the first LP, and for an LP whose λ
+        // is more than CERTIFY_WINDOW gaps below the best upper end (performance only).
+        let defer = opts.gap > 0.0
+            && res
+                .lambda_upper
+                .is_none_or(|u| sol.lambda < (1.0 - CERTIFY_WINDOW * opts.gap) * u);
         let upper_done = !defer
             && enter_bracket(
                 d,
@@ -494,7 +481,9 @@ fn run(d: &LpData, op: Option<&SparseStiffness>, ops: &Ops, opts: &Lambda2Option
                 &mut res,
                 ops,
             );
-        upper_last = upper_done || defer;
+        if !defer {
+            upper_last = upper_done;
+        }
         res.bracket_history.push([lower.lambda, res.lambda_upper]);
         let kv = if defer {
             deferred = Some(kv);
@@ -569,6 +558,9 @@ fn run(d: &LpData, op: Option<&SparseStiffness>, ops: &Ops, opts: &Lambda2Option
         if res.status != Lambda2Status::Unbounded {
             res.lambda2 = Some(sol.lambda);
         }
+        // A last LP whose certificates were deferred (the loop ended before the next LP)
+        // gets them here, and its bracket entry is brought up to date.
+        let late = offered.is_none() && opts.gap > 0.0;
         let kv = offered.unwrap_or_else(|| {
             let kv = apply(&sol.x);
             lower.offer(d, (&sol.x[..n], &kv), sol.lambda, ops);
@@ -582,6 +574,16 @@ fn run(d: &LpData, op: Option<&SparseStiffness>, ops: &Ops, opts: &Lambda2Option
         {
             res.lambda_upper = Some(b.upper);
             res.dual_residual = Some(b.residual);
+        }
+        if late && let Some(b) = res.bracket_history.last_mut() {
+            *b = [lower.lambda, res.lambda_upper];
+            // Out of LPs, but these certificates closed the bracket: that is a result.
+            if let [Some(lo), Some(up)] = *b
+                && up - lo <= opts.gap * up
+                && res.status == Lambda2Status::MaxIterations
+            {
+                res.status = Lambda2Status::Bracketed;
+            }
         }
         if res.status == Lambda2Status::Bracketed {
             res.lambda2 = res.lambda_certified;
@@ -654,43 +656,6 @@ pub fn lambda2_large_n(
         approx_t: &approx,
     };
     Ok(run(&d, Some(&op), &ops, opts))
-}
-
-/// The LP data and operator of the sparse model of `set` (exact near pairs, Eq. 39 beyond, accuracy
-/// `opts.eps`): the model of [`lambda2_large_n`] and [`lambda1_large_n`].
-pub(crate) fn sparse_model<'a>(
-    set: &'a CrackSet,
-    mat: &Material,
-    case: &LoadCase,
-    opts: &Lambda2Options,
-) -> Result<(SparseStiffness, LpData<'a>), InputError> {
-    let op = SparseStiffness::new(
-        set,
-        mat,
-        &SparseOptions {
-            eps: opts.eps,
-            leaf_target: opts.leaf_target,
-        },
-    )?;
-    let n = set.len();
-    let rows = (0..n)
-        .map(|j| {
-            let (cols, blocks) = op.near_row(j);
-            let mut r: Vec<(usize, f64, f64)> = vec![(j, op.k(), 0.0)];
-            r.extend(cols.iter().zip(blocks).map(|(&i, b)| (i as usize, b[0], b[2])));
-            r
-        })
-        .collect();
-    let d = LpData {
-        n,
-        k: op.k(),
-        f: vec![case.friction; n],
-        f0: nodal_forces(set, &case.s0.scaled(case.p0)).as_slice().to_vec(),
-        f1: nodal_forces(set, &case.s1.scaled(case.p0)).as_slice().to_vec(),
-        rows,
-        cracks: Some(set),
-    };
-    Ok((op, d))
 }
 
 /// The LP data of a discrete system with its dense stiffness (every coefficient exact).
