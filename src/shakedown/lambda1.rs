@@ -240,7 +240,8 @@ impl Ctx {
         cand.sort_by(|&a, &b| lb0[a].total_cmp(&lb0[b]).then(rank[a].cmp(&rank[b])));
         // (value, node, result) of the best node so far.
         let mut best: Option<(f64, usize, NodeLambda1)> = None;
-        let level = |b: &Option<(f64, usize, NodeLambda1)>| b.as_ref().map_or(threshold, |x| x.0.min(threshold));
+        let level =
+            |b: &Option<(f64, usize, NodeLambda1)>| b.as_ref().map_or(threshold, |x| x.0.min(threshold));
         let mut c = SearchCounts::default();
         let method = opts.method;
         // Many fixed points follow: one O(N³) solve for G makes each application a matvec.
