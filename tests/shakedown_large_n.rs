@@ -3,6 +3,7 @@
 //! which both are affordable in a test. Loading of Section 5.1: S0 = {−1, 0, −1},
 //! S1 = {0, 1, 0}, p0 = 1, f = 0.6; population with I ≈ 0.3 (ā = 0.1/√N, unit square).
 
+use crackdamp::geometry::CrackSet;
 use crackdamp::material::Material;
 use crackdamp::population::{PopulationSpec, generate};
 use crackdamp::shakedown::large_n::{Lambda2Options, Lambda2Status, lambda2_large_n};
@@ -57,15 +58,9 @@ fn large_n_bracket_contains_the_dense_lambda2_at_n1000() {
     assert_eq!(r.v.len(), 1000);
 }
 
-/// A dilute population (I ≈ 5e-5): the far field of the first LP's slips is so small that
-/// its certificates, evaluated while the second LP is solved, already close the bracket.
-/// The run then stops on the first LP (the second is solved but not used: one λ in the
-/// history) with a bracket that contains the dense simplex's λ2. Tolerance as above: the
-/// sparse model differs from the dense one by its operator error, far below the 2e-5
-/// allowed (the far field itself is of relative size I here).
-#[test]
-fn first_lp_certificates_close_the_bracket_while_the_second_lp_runs() {
-    const MODEL: f64 = 2e-5;
+/// The very dilute set of the next two tests (N = 200, I ≈ 5e-5, seed 4), its material and
+/// the dense simplex's λ2.
+fn very_dilute_set() -> (CrackSet, Material, f64) {
     let spec = PopulationSpec {
         n: 200,
         mean_a: 0.0005,
@@ -75,6 +70,19 @@ fn first_lp_certificates_close_the_bracket_while_the_second_lp_runs() {
     let mat = Material::default();
     let sys = FrictionSystem::from_load_case(&set, &mat, &case(), Coupling::Full).unwrap();
     let dense = lambda2_bound(&sys, LpMethod::Simplex).lambda2.unwrap();
+    (set, mat, dense)
+}
+
+/// A dilute population (I ≈ 5e-5): the far field of the first LP's slips is so small that
+/// its certificates, evaluated while the second LP is solved, already close the bracket.
+/// The run then stops on the first LP (the second is solved but not used: one λ in the
+/// history) with a bracket that contains the dense simplex's λ2. Tolerance as above: the
+/// sparse model differs from the dense one by its operator error, far below the 2e-5
+/// allowed (the far field itself is of relative size I here).
+#[test]
+fn first_lp_certificates_close_the_bracket_while_the_second_lp_runs() {
+    const MODEL: f64 = 2e-5;
+    let (set, mat, dense) = very_dilute_set();
     let gap = 1e-4;
     let opts = Lambda2Options {
         gap,
@@ -101,15 +109,7 @@ fn first_lp_certificates_close_the_bracket_while_the_second_lp_runs() {
 #[test]
 fn certificates_of_the_last_lp_enter_the_history_and_the_status() {
     const MODEL: f64 = 2e-5;
-    let spec = PopulationSpec {
-        n: 200,
-        mean_a: 0.0005,
-        ..Default::default()
-    };
-    let set = generate(&spec, 4).unwrap().set;
-    let mat = Material::default();
-    let sys = FrictionSystem::from_load_case(&set, &mat, &case(), Coupling::Full).unwrap();
-    let dense = lambda2_bound(&sys, LpMethod::Simplex).lambda2.unwrap();
+    let (set, mat, dense) = very_dilute_set();
     let opts = Lambda2Options {
         gap: 1e-4,
         max_iter: 1,
