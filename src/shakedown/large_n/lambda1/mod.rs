@@ -329,12 +329,7 @@ pub fn lambda1_large_n(
     l1.validate()?;
     let t0 = Instant::now();
     let n = set.len();
-    if l2.v.len() != n {
-        return Err(InputError::invalid(
-            "l2",
-            format!("λ2 result of {} cracks for a set of {n}", l2.v.len()),
-        ));
-    }
+    check_l2(l2, n, "set")?;
     let mut out = empty(if case.friction > 0.0 { n } else { 0 });
     let finish = |mut out: Lambda1Result| {
         out.total_seconds = t0.elapsed().as_secs_f64();
@@ -368,6 +363,17 @@ pub fn lambda1_large_n(
     finish(out)
 }
 
+/// `l2` must be the λ2 result of the `n` cracks of this set or system (`what`).
+fn check_l2(l2: &Lambda2Result, n: usize, what: &str) -> Result<(), InputError> {
+    if l2.v.len() != n {
+        return Err(InputError::invalid(
+            "l2",
+            format!("λ2 result of {} cracks for a {what} of {n}", l2.v.len()),
+        ));
+    }
+    Ok(())
+}
+
 /// λ1 (module doc) of a discrete system with its dense stiffness, by the same search and
 /// bracket with every coefficient exact (no far field): the reference for
 /// [`lambda1_large_n`], as [`lambda2_dense`] is for λ2 (O(N²) memory and time per
@@ -382,12 +388,7 @@ pub fn lambda1_dense(
     l1.validate()?;
     let t0 = Instant::now();
     let n = sys.n();
-    if l2.v.len() != n {
-        return Err(InputError::invalid(
-            "l2",
-            format!("λ2 result of {} cracks for a system of {n}", l2.v.len()),
-        ));
-    }
+    check_l2(l2, n, "system")?;
     let op = SparseStiffness::from_dense(&sys.stiffness)?;
     let d = dense_data(sys);
     let ks = &sys.stiffness;
