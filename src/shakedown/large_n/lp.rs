@@ -361,6 +361,16 @@ pub(crate) const LP_TOL: f64 = 1e-10;
 /// `gap / 10` instead of 1e-10 (module doc, *Certified bracket*).
 pub const SEED_LPS: usize = 2;
 
+/// Largest change of the far forces between two working-set LPs, relative to the force
+/// scale (the far-field lag's convergence measure, `far_change` in the results).
+pub(crate) fn far_change(new: &[f64], old: &[f64], fscale: f64) -> f64 {
+    new.iter()
+        .zip(old)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max)
+        / fscale
+}
+
 /// Gap and feasibility tolerance of the working-set LP number `k` (0-based). Every LP is
 /// solved to [`LP_TOL`] except, with a bracket target `gap > 0`, the first two, which
 /// seed the lag: the first has no far forces at all, the second those of the first's

@@ -449,12 +449,7 @@ fn run(d: &LpData, op: Option<&SparseStiffness>, ops: &Ops, opts: &Lambda2Option
         };
         // True slacks with the far forces at the new v.
         let far_new = op.far_lagged(&sol.x);
-        res.far_change = far_new
-            .iter()
-            .zip(&far)
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f64::max)
-            / d.fscale();
+        res.far_change = lp::far_change(&far_new, &far, d.fscale());
         far = far_new;
         // Dual correction for the lagged rows: q_v = (A_fᵀ z)_v over rows outside W
         // (A_f = −F/k in the scaled variables; F symmetric, so (Fᵀ u)_v = (F u)_Q).

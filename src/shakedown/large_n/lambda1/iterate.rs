@@ -111,12 +111,7 @@ pub(crate) fn node_bracket(
         out.ipm_iterations += sol.iterations;
         out.lp_seconds += sol.seconds;
         let far_new = op.far_lagged(&sol.x);
-        let far_change = far_new
-            .iter()
-            .zip(&far)
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f64::max)
-            / d.fscale();
+        let far_change = lp::far_change(&far_new, &far, d.fscale());
         far = far_new;
         let u = d.dual_forces(&y, (0..n).filter(|i| work.binary_search(i).is_err()));
         let fu = op.far_lagged(&u);
